@@ -1,0 +1,81 @@
+cmake_minimum_required(VERSION 3.18)
+project(auvfunnel VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(AUVFUNNEL_BUILD_PYTHON "Build the pybind11 extension auvfunnel._core" ON)
+option(AUVFUNNEL_BUILD_TESTS "Build the C++ unit tests (ctest)" OFF)
+option(AUVFUNNEL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+# Eigen: PyPI's cmeel-eigen (a build requirement; its package lives under
+# site-packages/cmeel.prefix), Debian's libeigen3-dev as a fallback.
+find_package(Python COMPONENTS Interpreter QUIET)
+if(Python_EXECUTABLE)
+  execute_process(
+    COMMAND "${Python_EXECUTABLE}" -c
+            "import os, sys; print(';'.join(p for p in (os.path.join(d, 'cmeel.prefix') for d in sys.path if d) if os.path.isdir(p)))"
+    OUTPUT_VARIABLE AUVFUNNEL_CMEEL_PREFIXES OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+endif()
+find_package(Eigen3 3.3 CONFIG REQUIRED HINTS ${AUVFUNNEL_CMEEL_PREFIXES} /usr/share/eigen3/cmake)
+get_target_property(_eigen_include Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+message(STATUS "auvfunnel: using Eigen ${Eigen3_VERSION} from ${Eigen3_DIR} (include: ${_eigen_include})")
+
+if(MSVC)
+  set(AUVFUNNEL_WARNINGS /W4)
+else()
+  set(AUVFUNNEL_WARNINGS -Wall -Wextra -Wpedantic)
+endif()
+
+set(AUVFUNNEL_SOURCES
+    cpp/src/vehicle.cpp cpp/src/environment.cpp cpp/src/trajectory.cpp cpp/src/funnel.cpp
+    cpp/src/observer.cpp cpp/src/actor_network.cpp cpp/src/critic_network.cpp
+    cpp/src/controller.cpp cpp/src/recorder.cpp cpp/src/closed_loop.cpp)
+
+function(auvfunnel_library name)
+  add_library(${name} STATIC ${AUVFUNNEL_SOURCES})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
+  target_link_libraries(${name} PUBLIC Eigen3::Eigen)
+  target_compile_options(${name} PRIVATE ${AUVFUNNEL_WARNINGS})
+  find_package(Threads REQUIRED)
+  target_link_libraries(${name} PUBLIC Threads::Threads)
+  if(AUVFUNNEL_SANITIZE)
+    target_compile_options(${name} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
+                                          -fno-sanitize-recover=undefined)
+    target_link_options(${name} PUBLIC -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+auvfunnel_library(auvfunnel_core)
+
+if(AUVFUNNEL_BUILD_PYTHON)
+  find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(
+    _core
+    cpp/bindings/module.cpp cpp/bindings/bind_vehicle.cpp cpp/bindings/bind_environment.cpp
+    cpp/bindings/bind_trajectory.cpp cpp/bindings/bind_funnel.cpp cpp/bindings/bind_observer.cpp
+    cpp/bindings/bind_networks.cpp cpp/bindings/bind_controller.cpp
+    cpp/bindings/bind_closed_loop.cpp)
+  target_link_libraries(_core PRIVATE auvfunnel_core)
+  target_compile_options(_core PRIVATE ${AUVFUNNEL_WARNINGS})
+  install(TARGETS _core LIBRARY DESTINATION auvfunnel)
+endif()
+
+if(AUVFUNNEL_BUILD_TESTS)
+  enable_testing()
+  add_executable(auvfunnel_tests cpp/tests/test_main.cpp)
+  target_link_libraries(auvfunnel_tests PRIVATE auvfunnel_core)
+  add_test(NAME auvfunnel_tests COMMAND auvfunnel_tests)
+  # The hot loop must not allocate: the same tests with Eigen's malloc guard armed.
+  auvfunnel_library(auvfunnel_core_nomalloc)
+  target_compile_definitions(auvfunnel_core_nomalloc PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+  add_executable(auvfunnel_nomalloc_tests cpp/tests/test_no_malloc.cpp)
+  target_link_libraries(auvfunnel_nomalloc_tests PRIVATE auvfunnel_core_nomalloc)
+  add_test(NAME auvfunnel_nomalloc_tests COMMAND auvfunnel_nomalloc_tests)
+endif()

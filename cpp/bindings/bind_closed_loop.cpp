@@ -1,0 +1,272 @@
+#include "auvfunnel/closed_loop.hpp"
+#include "bind_helpers.hpp"
+
+namespace auvfunnel::bindings {
+
+namespace {
+
+ControllerKind to_kind(const py::object& controller) {
+  if (py::isinstance<py::str>(controller)) return controller_from_name(controller.cast<std::string>());
+  try {
+    return controller.cast<ControllerKind>();
+  } catch (const py::cast_error&) {
+    throw py::type_error("controller: expected a name ('nfrlc', 'ppc_mnn', 'nppofc', 'pd') or a ControllerKind");
+  }
+}
+
+py::dict funnel_dict(const FunnelState& f) {
+  py::dict d;
+  d["eta"] = f.eta;
+  d["eta_dot"] = f.eta_dot;
+  d["eta_ddot"] = f.eta_ddot;
+  d["eta_lower"] = f.lower;
+  d["eta_lower_dot"] = f.lower_dot;
+  d["eta_lower_ddot"] = f.lower_ddot;
+  d["eta_upper"] = f.upper;
+  d["eta_upper_dot"] = f.upper_dot;
+  d["eta_upper_ddot"] = f.upper_ddot;
+  return d;
+}
+
+py::dict stage_dict(const ClosedLoop& loop, const StageSignals& s, const StateVector& ds, bool ok) {
+  py::dict d;
+  d["ok"] = ok;
+  d["q_d"] = s.desired.pose;
+  d["q_d_dot"] = s.desired.velocity;
+  d["q_d_ddot"] = s.desired.acceleration;
+  d["funnel"] = funnel_dict(s.funnel);
+  d["e"] = s.e;
+  d["z"] = s.transform.z;
+  d["breach"] = s.breach_axis >= 0;
+  d["breach_axis"] = s.breach_axis;
+  if (!ok) return d;
+  const Vector6 q = s.q_measured;
+  d["epsilon"] = s.transform.epsilon;
+  d["T"] = s.transform.T;
+  d["Psi"] = s.transform.Psi;
+  d["D_frak"] = Matrix6(s.transform.T.asDiagonal() * kinematics_matrix(q));
+  d["kappa"] = s.kappa;
+  d["epsilon_dot_hat"] = s.epsilon_dot_hat;
+  d["filtered_error_hat"] = s.filtered_error_hat;
+  d["nu_hat"] = s.nu_hat;
+  d["x_hat"] = s.x_hat;
+  d["xi"] = s.actor.xi;
+  d["sigma"] = s.actor.sigma;
+  d["sigma_prime"] = ActorNetwork::sigma_prime(s.actor);
+  d["actor_output"] = s.actor.output;
+  d["sigma_f"] = s.critic.sigma_f;
+  d["critic_output"] = s.critic.output;
+  d["reinforcement"] = s.reinforcement;
+  d["rho"] = s.rho;
+  d["H"] = s.H;
+  d["hbar"] = s.hbar;
+  d["tau"] = s.tau;
+  d["tau_s"] = s.tau_applied;
+  d["disturbance"] = s.disturbance;
+  d["epsilon_dot_true"] = s.epsilon_dot_true;
+  d["observer_error"] = s.observer_error;
+  d["W_dot"] = OutputWeights(Eigen::Map<const OutputWeights>(ds.data() + layout::W));
+  d["V_dot"] = InputWeights(Eigen::Map<const InputWeights>(ds.data() + layout::V));
+  d["F_dot"] = CriticWeights(Eigen::Map<const CriticWeights>(ds.data() + layout::F));
+  d["p_dot"] = Vector6(ds.segment<6>(layout::p_hat));
+  d["l1_dot"] = Vector6(ds.segment<6>(layout::l1));
+  d["l2_dot"] = Vector6(ds.segment<6>(layout::l2));
+  d["q_dot"] = Vector6(ds.segment<6>(layout::q));
+  d["nu_dot"] = Vector6(ds.segment<6>(layout::nu));
+  d["derivative"] = to_numpy(ds.data(), layout::size, 1);
+  (void)loop;
+  return d;
+}
+
+py::dict signals_dict(const Recorder& r) {
+  py::dict d;
+  for (int c = 0; c < kChannelCount; ++c) {
+    const Channel ch = Channel(c);
+    d[channel_name(ch)] = to_numpy(r.channel(ch).data(), r.rows(), channel_width(ch));
+  }
+  return d;
+}
+
+}  // namespace
+
+void bind_closed_loop(py::module_& m) {
+  py::enum_<Status>(m, "Status", "How a run ended.")
+      .value("running", Status::running, "Not finished yet.")
+      .value("finished", Status::finished, "Reached the duration.")
+      .value("funnel_breach", Status::funnel_breach, "An error reached its enforced funnel.")
+      .value("diverged", Status::diverged, "Non-finite state, or weights/observer above bounds.")
+      .value("singular_attitude", Status::singular_attitude, "|cos theta| < 1e-6.");
+
+  py::class_<StatusInfo>(m, "StatusInfo", "The status of a run with where and why.")
+      .def(py::init<>(), "A running status.")
+      .def_readwrite("status", &StatusInfo::status, "The Status.")
+      .def_readwrite("time", &StatusInfo::time, "When [s].")
+      .def_readwrite("axis", &StatusInfo::axis, "Axis 0..5 involved, or -1.")
+      .def_readwrite("value", &StatusInfo::value, "The offending value.")
+      .def_readwrite("message", &StatusInfo::message, "A message a user can act on.")
+      .def("__repr__", [](const StatusInfo& s) {
+        return std::string("StatusInfo(") + status_name(s.status) + ", t=" +
+               detail::format_number(s.time) + ", axis=" + std::to_string(s.axis) + ", '" +
+               s.message + "')";
+      });
+
+  py::class_<MonitorSettings> mo(m, "MonitorSettings", "Runtime monitors ending a run as diverged.");
+  mo.def(py::init<>(), "Defaults: weight norms <= 1e6, observer peaking unbounded.");
+  mo.def_readwrite("max_weight_norm", &MonitorSettings::max_weight_norm,
+                   "Bound on ||W||_F, ||V||_F, ||F||_F.");
+  mo.def_readwrite("max_observer_rate", &MonitorSettings::max_observer_rate,
+                   "Bound on |l2/k_o|_inf (inf = off).");
+  mo.def("validate", &MonitorSettings::validate, "Raise ValueError naming the invalid field.");
+  add_repr(mo, "MonitorSettings", {"max_weight_norm", "max_observer_rate"});
+
+  py::class_<WeightRecording> wr(m, "WeightRecording", "Which weights are recorded and how often.");
+  wr.def(py::init<>(), "All of W and V every 100 steps.");
+  wr.def_readwrite("enabled", &WeightRecording::enabled, "Record W_hat and V_hat at all.");
+  wr.def_readwrite("every", &WeightRecording::every, "Steps between weight samples (>= 1).");
+  wr.def_readwrite("w_entries", &WeightRecording::w_entries,
+                   "Entries of vec(W) (column-major, 0..41); empty = all.");
+  wr.def_readwrite("v_entries", &WeightRecording::v_entries,
+                   "Entries of vec(V) (column-major, 0..473); empty = all.");
+  wr.def("validate", &WeightRecording::validate, "Raise ValueError naming the invalid field.");
+  add_repr(wr, "WeightRecording", {"enabled", "every", "w_entries", "v_entries"});
+
+  py::class_<Scenario> sc(m, "Scenario",
+                          "Everything that defines one run. Defaults: the paper's Scenario 1 "
+                          "on the SPEC 1 benchmark (vehicle pe1999, helix, SPEC 1.2 disturbance).");
+  sc.def(py::init<>(), "Scenario 1.");
+  sc.def_readwrite("vehicle", &Scenario::vehicle, "VehicleParameters of the true plant.");
+  sc.def_readwrite("environment", &Scenario::environment, "EnvironmentParameters.");
+  sc.def_property(
+      "trajectory",
+      [](py::object self) {
+        Scenario& s = self.cast<Scenario&>();
+        return std::visit(
+            [&](auto& tr) { return py::cast(&tr, py::return_value_policy::reference_internal, self); },
+            s.trajectory);
+      },
+      [](Scenario& s, const py::object& value) {
+        if (py::isinstance<HelixTrajectory>(value)) s.trajectory = value.cast<HelixTrajectory>();
+        else if (py::isinstance<ConstantTrajectory>(value)) s.trajectory = value.cast<ConstantTrajectory>();
+        else if (py::isinstance<SinusoidTrajectory>(value)) s.trajectory = value.cast<SinusoidTrajectory>();
+        else if (py::isinstance<TableTrajectory>(value)) s.trajectory = value.cast<TableTrajectory>();
+        else
+          throw py::type_error("trajectory: expected a HelixTrajectory, ConstantTrajectory, "
+                               "SinusoidTrajectory or TableTrajectory");
+      },
+      "The desired trajectory (Helix, Constant, Sinusoid or Table).");
+  sc.def_readwrite("gains", &Scenario::gains, "ControllerGains.");
+  eigen_field(sc, "q0", &Scenario::q0, "q(0) [m, rad].");
+  eigen_field(sc, "nu0", &Scenario::nu0, "nu(0) [m/s, rad/s].");
+  sc.def_readwrite("duration", &Scenario::duration, "Run length [s].");
+  sc.def_readwrite("dt", &Scenario::dt, "RK4 step h [s].");
+  sc.def_readwrite("record_every", &Scenario::record_every, "Steps between recorded samples.");
+  sc.def_readwrite("weights", &Scenario::weights, "WeightRecording.");
+  sc.def_readwrite("monitors", &Scenario::monitors, "MonitorSettings.");
+  sc.def("validate", &Scenario::validate, "Raise ValueError naming the invalid field.");
+  sc.def("steps", &Scenario::steps, "Number of RK4 steps, round(duration/dt).");
+  sc.def("__copy__", [](const Scenario& s) { return Scenario(s); }, "A copy.");
+  sc.def("__deepcopy__", [](const Scenario& s, py::dict) { return Scenario(s); }, py::arg("memo"),
+         "A deep copy.");
+  sc.def("copy", [](const Scenario& s) { return Scenario(s); }, "A deep copy of the scenario.");
+  m.def("_paper_scenario", &paper_scenario, py::arg("number"),
+        "The paper's Scenario 1 or 2 (SPEC 1-2).");
+
+  py::class_<ClosedLoop>(m, "ClosedLoop",
+                         "Plant + controller as one ODE (SPEC 3), RK4 at dt, recording every "
+                         "signal of SPEC 5. One object must not be stepped from two threads at "
+                         "once (RuntimeError); distinct objects run in parallel.")
+      .def(py::init([](const Scenario& s, const py::object& controller) {
+             return std::make_unique<ClosedLoop>(s, to_kind(controller));
+           }),
+           py::arg("scenario"), py::arg("controller") = "nfrlc",
+           "Validate the scenario and refuse initial errors outside the funnel (ValueError).")
+      .def("step", &ClosedLoop::step, py::call_guard<py::gil_scoped_release>(),
+           "One RK4 step; returns the Status afterwards.")
+      .def("run", &ClosedLoop::run, py::arg("steps") = -1, py::call_guard<py::gil_scoped_release>(),
+           "Up to `steps` steps (all when negative) or until the run ends; GIL released.")
+      .def_property_readonly("status", &ClosedLoop::status, "StatusInfo of the run.")
+      .def_property_readonly("time", &ClosedLoop::time, "Current time [s].")
+      .def_property_readonly("step_index", &ClosedLoop::step_index, "Steps taken.")
+      .def_property_readonly("total_steps", &ClosedLoop::total_steps, "Steps of the whole run.")
+      .def_property_readonly(
+          "state", [](const ClosedLoop& l) { return to_numpy(l.state().data(), layout::size, 1); },
+          "The 618-number closed-loop state s (copy).")
+      .def_property_readonly("tau_previous", &ClosedLoop::tau_previous,
+                             "Commanded tau of stage 1 of the last step.")
+      .def_property_readonly("min_margin", &ClosedLoop::min_margin,
+                             "Minimum normalised funnel margin per axis over all steps.")
+      .def_property_readonly("first_breach_time", &ClosedLoop::first_breach_time,
+                             "First time a funnel was left, or -1.")
+      .def_property_readonly("wall_time", &ClosedLoop::wall_time, "Seconds spent running.")
+      .def_property_readonly("controller",
+                             [](const ClosedLoop& l) { return l.controller().kind(); },
+                             "The ControllerKind.")
+      .def_property_readonly("scenario", &ClosedLoop::scenario, "A copy of the scenario.")
+      .def("signals", [](const ClosedLoop& l) { return signals_dict(l.recorder()); },
+           "Recorded signals: dict name -> array (samples x width, 1-D for scalars).")
+      .def(
+          "weights",
+          [](const ClosedLoop& l) {
+            const Recorder& r = l.recorder();
+            py::dict d;
+            d["t"] = to_numpy(r.weight_times().data(), r.weight_rows(), 1);
+            py::array_t<double> w({py::ssize_t(r.weight_rows()), py::ssize_t(r.w_width())});
+            std::copy(r.weights_W().begin(), r.weights_W().begin() + std::ptrdiff_t(r.weight_rows()) * r.w_width(), w.mutable_data());
+            py::array_t<double> v({py::ssize_t(r.weight_rows()), py::ssize_t(r.v_width())});
+            std::copy(r.weights_V().begin(), r.weights_V().begin() + std::ptrdiff_t(r.weight_rows()) * r.v_width(), v.mutable_data());
+            d["W"] = w;
+            d["V"] = v;
+            return d;
+          },
+          "Recorded weights: dict t, W (samples x entries), V (samples x entries).")
+      .def(
+          "evaluate",
+          [](const ClosedLoop& l, double t, const py::object& state, const py::object& tau_prev) {
+            const StateVector s = to_eigen<StateVector>(state, "state");
+            const Vector6 tp = to_eigen<Vector6>(tau_prev, "tau_prev");
+            StageSignals sig;
+            StateVector ds = StateVector::Zero();
+            const bool ok = l.evaluate(t, s, tp, sig, ds);
+            return stage_dict(l, sig, ds, ok);
+          },
+          py::arg("t"), py::arg("state"), py::arg("tau_prev"),
+          "Every intermediate of one evaluation at (t, s) with tau_prev (no noise or current), "
+          "as a dict; 'ok' is False on a breach or singular attitude.");
+
+  m.def(
+      "simulate_open_loop",
+      [](const VehicleParameters& v, const EnvironmentParameters& env, const py::object& q0,
+         const py::object& nu0, double duration, double dt, const py::object& tau,
+         const py::object& tau_times, const py::object& tau_values) {
+        const Vector6 q = to_eigen<Vector6>(q0, "q0"), n = to_eigen<Vector6>(nu0, "nu0");
+        Vector6 constant = Vector6::Zero();
+        std::vector<double> times;
+        std::vector<Vector6> values;
+        if (!tau.is_none()) constant = to_eigen<Vector6>(tau, "tau");
+        if (!tau_times.is_none() || !tau_values.is_none()) {
+          if (tau_times.is_none() || tau_values.is_none())
+            throw py::value_error("tau_times and tau_values must be given together");
+          times = to_values(tau_times, "tau_times");
+          values = to_rows(tau_values, "tau_values");
+          if (times.empty()) throw py::value_error("tau_times: must not be empty");
+        }
+        OpenLoopResult r;
+        {
+          py::gil_scoped_release release;
+          r = simulate_open_loop(v, env, q, n, duration, dt, constant, times, values);
+        }
+        py::dict d;
+        d["t"] = to_numpy(r.t.data(), py::ssize_t(r.t.size()), 1);
+        d["q"] = to_numpy(r.q.data(), py::ssize_t(r.t.size()), 6);
+        d["nu"] = to_numpy(r.nu.data(), py::ssize_t(r.t.size()), 6);
+        d["status"] = r.status;
+        return d;
+      },
+      py::arg("vehicle"), py::arg("environment"), py::arg("q0"), py::arg("nu0"),
+      py::arg("duration"), py::arg("dt"), py::arg("tau") = py::none(),
+      py::arg("tau_times") = py::none(), py::arg("tau_values") = py::none(),
+      "Open-loop RK4 run of the plant under a constant tau or a table (tau_times, tau_values) "
+      "interpolated linearly; returns dict t, q, nu, status.");
+}
+
+}  // namespace auvfunnel::bindings

@@ -1,0 +1,19 @@
+//! \file module.cpp
+//! \brief The single pybind11 module auvfunnel._core: one bind_<component> per component file.
+#include "bind_helpers.hpp"
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() =
+      "auvfunnel._core: the C++17/Eigen core of auvfunnel (6-DOF AUV plant, funnel, high-gain "
+      "observer, actor MNN, critic IT2FNN, NFRLC and baselines, closed loop). Equation numbers "
+      "refer to Elhaki et al., IEEE Access 9 (2021); SPEC sections to the project's SPEC.md.";
+  using namespace auvfunnel::bindings;
+  bind_vehicle(m);
+  bind_environment(m);
+  bind_trajectory(m);
+  bind_funnel(m);
+  bind_observer(m);
+  bind_networks(m);
+  bind_controller(m);
+  bind_closed_loop(m);
+}

@@ -1,0 +1,53 @@
+//! \file actor_network.hpp
+//! \brief The actor: the multilayer neural network (18) and its adaptive laws (32)-(33).
+#pragma once
+
+#include "auvfunnel/common.hpp"
+
+namespace auvfunnel {
+
+//! Actor adaptation gains (32)-(33): Gamma_w = gamma_w I_7, Gamma_v = gamma_v I_79.
+struct ActorParameters {
+  double gamma_w = 0.01;  //!< gamma_w > 0, learning rate of W_hat [-]
+  double delta_w = 1.0;   //!< delta_w >= 0, sigma-modification of W_hat [-]
+  double gamma_v = 2.0;   //!< gamma_v > 0, learning rate of V_hat [-]
+  double delta_v = 0.1;   //!< delta_v >= 0, sigma-modification of V_hat [-]
+  //! Throws std::invalid_argument naming the first invalid field and its value.
+  void validate() const;
+};
+
+//! Quantities of the MNN (18) at one input.
+struct ActorState {
+  Vector6 xi;                      //!< V_hat^T x_hat
+  HiddenVector sigma;              //!< sigma = [1, sigma_bar(xi_1..6)]
+  Vector6 sigma_prime_diagonal;    //!< sigma_bar_j (1 - sigma_bar_j); sigma' = [0; diag(.)]
+  HiddenVector sigma_prime_xi;     //!< sigma' V_hat^T x_hat = [0; sigma'_j xi_j]
+  Vector6 output;                  //!< W_hat^T sigma, the actor's estimate of varsigma
+};
+
+//! The multilayer NN (18): varsigma_hat = W_hat^T sigma(V_hat^T x_hat).
+class ActorNetwork {
+ public:
+  explicit ActorNetwork(const ActorParameters& parameters = ActorParameters{});
+  const ActorParameters& parameters() const { return parameters_; }
+
+  //! Overflow-free logistic sigma_bar(xi) = 1/(1 + exp(-xi)).
+  static double logistic(double xi);
+  //! Evaluates (18) and sigma' at x_hat for the weights (W, V).
+  static void evaluate(const NetworkInput& x_hat, const OutputWeights& W, const InputWeights& V,
+                       ActorState& out);
+  //! sigma' as the 7x6 matrix [0_(1x6); diag(sigma_bar (1 - sigma_bar))].
+  static Eigen::Matrix<double, kHidden + 1, kHidden> sigma_prime(const ActorState& state);
+  //! Adaptive laws (32)-(33) with reinforcement S_x:
+  //! W_dot = Gamma_w (sigma - sigma' V^T x) S_x^T - delta_w Gamma_w W,
+  //! V_dot = Gamma_v x (S_x^T W^T sigma') - delta_v Gamma_v V.
+  void weight_derivatives(const NetworkInput& x_hat, const ActorState& state,
+                          const Vector6& reinforcement, const OutputWeights& W,
+                          const InputWeights& V, Eigen::Ref<OutputWeights> W_dot,
+                          Eigen::Ref<InputWeights> V_dot) const;
+
+ private:
+  ActorParameters parameters_;
+};
+
+}  // namespace auvfunnel

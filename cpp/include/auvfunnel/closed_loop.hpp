@@ -1,0 +1,170 @@
+//! \file closed_loop.hpp
+//! \brief Scenario, the closed loop (plant + controller as one ODE, SPEC 3), the fixed-step RK4
+//! integrator, run status and monitors, and the open-loop simulation of the plant.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <limits>
+#include <string>
+
+#include "auvfunnel/controller.hpp"
+#include "auvfunnel/environment.hpp"
+#include "auvfunnel/recorder.hpp"
+
+namespace auvfunnel {
+
+//! How a run ended (or that it is still running).
+enum class Status {
+  running,            //!< not finished yet (step-by-step use)
+  finished,           //!< reached the scenario's duration
+  funnel_breach,      //!< an error reached its enforced funnel (|z| >= pi/2)
+  diverged,           //!< a non-finite state, weights or observer above their bounds
+  singular_attitude   //!< |cos theta| < 1e-6, J2 singular
+};
+const char* status_name(Status s);
+
+//! The status with where and why it happened.
+struct StatusInfo {
+  Status status = Status::running;
+  double time = 0.0;   //!< [s]
+  int axis = -1;       //!< axis 0..5 involved, or -1
+  double value = 0.0;  //!< the offending value (error, z, norm, cos theta)
+  std::string message;
+};
+
+//! Runtime monitors that end a run with Status::diverged (SPEC 7 of the reliability issue).
+struct MonitorSettings {
+  double max_weight_norm = 1e6;  //!< bound on ||W||_F, ||V||_F, ||F||_F [-]
+  //! bound on |l2/k_o|_inf, observer peaking (infinite = off) [1/s]
+  double max_observer_rate = std::numeric_limits<double>::infinity();
+  void validate() const;
+};
+
+//! Weight recording options (signals are recorded every Scenario::record_every steps).
+struct WeightRecording {
+  bool enabled = true;      //!< record W_hat and V_hat at all
+  int every = 100;          //!< steps between weight samples (>= 1)
+  std::vector<int> w_entries;  //!< entries of vec(W) (column-major, 0..41); empty = all
+  std::vector<int> v_entries;  //!< entries of vec(V) (column-major, 0..473); empty = all
+  void validate() const;
+};
+
+//! Everything that defines one run. Defaults: Scenario 1 of the paper (SPEC 1-2).
+struct Scenario {
+  VehicleParameters vehicle;
+  EnvironmentParameters environment;
+  TrajectoryVariant trajectory = HelixTrajectory{};
+  ControllerGains gains;
+  Vector6 q0 = vector6(10.0, 10.0, 10.0, kPi / 4, kPi / 4, kPi / 4);  //!< q(0) [m, rad]
+  Vector6 nu0 = Vector6::Zero();  //!< nu(0) [m/s, rad/s]
+  double duration = 100.0;        //!< [s]
+  double dt = 1e-3;               //!< RK4 step h [s]
+  int record_every = 10;          //!< steps between recorded samples (>= 1)
+  WeightRecording weights;
+  MonitorSettings monitors;
+  //! Throws std::invalid_argument naming the first invalid field and its value.
+  void validate() const;
+  //! Number of RK4 steps, round(duration / dt).
+  long steps() const;
+};
+
+//! The paper's Scenario 1 or 2 (SPEC 1-2).
+Scenario paper_scenario(int number);
+
+//! Classical RK4 step of ds/dt = f(t, s) over h; f returns false to abort (the step is then not
+//! applied and `failed_stage` tells which stage, 1..4, failed).
+template <typename State, typename F>
+bool rk4_step(F&& f, double t, double h, State& s, State& k1, State& k2, State& k3, State& k4,
+              State& tmp, int& failed_stage) {
+  if (!f(1, t, s, k1)) return failed_stage = 1, false;
+  tmp = s + (0.5 * h) * k1;
+  if (!f(2, t + 0.5 * h, tmp, k2)) return failed_stage = 2, false;
+  tmp = s + (0.5 * h) * k2;
+  if (!f(3, t + 0.5 * h, tmp, k3)) return failed_stage = 3, false;
+  tmp = s + h * k3;
+  if (!f(4, t + h, tmp, k4)) return failed_stage = 4, false;
+  s += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  return true;
+}
+
+//! Plant and controller as one ODE over s = [q, nu, l1, l2, vec W, vec V, vec F, p_hat],
+//! integrated by RK4 at h; the control law is evaluated at every stage (SPEC 3). Not
+//! thread-safe for one object: a second thread calling step()/run() while one runs gets
+//! std::runtime_error. Distinct objects are independent and may run in parallel.
+class ClosedLoop {
+ public:
+  //! Validates the scenario and refuses (std::invalid_argument) initial errors outside the
+  //! funnel (Assumption 1), naming the axis, the error and the bounds.
+  ClosedLoop(const Scenario& scenario, ControllerKind kind);
+
+  //! One RK4 step; returns the status afterwards (running while not done).
+  Status step();
+  //! Up to `steps` steps (all remaining when negative) or until the run ends.
+  Status run(long steps = -1);
+
+  const Scenario& scenario() const { return scenario_; }
+  const Controller& controller() const { return controller_; }
+  const Vehicle& vehicle() const { return vehicle_; }
+  const StatusInfo& status() const { return status_; }
+  const Recorder& recorder() const { return recorder_; }
+  const StateVector& state() const { return state_; }
+  double time() const { return time_; }
+  long step_index() const { return step_; }
+  long total_steps() const { return total_steps_; }
+  //! Commanded tau of stage 1 of the last step (the tau_prev of the next step).
+  const Vector6& tau_previous() const { return tau_prev_; }
+  //! Minimum normalised funnel margin per axis over all steps so far (SPEC 6).
+  const Vector6& min_margin() const { return min_margin_; }
+  //! First time an (unenforced) funnel was left, or NaN-free -1 when never.
+  double first_breach_time() const { return first_breach_time_; }
+  //! Wall-clock seconds spent in step()/run().
+  double wall_time() const { return wall_time_; }
+
+  //! Evaluates every signal and the derivative at (t, s) with tau_prev, without noise or
+  //! current. Returns false when the evaluation fails (breach or singular attitude).
+  bool evaluate(double t, const StateVector& s, const Vector6& tau_prev, StageSignals& out,
+                StateVector& ds) const;
+
+ private:
+  bool stage(int index, double t, const StateVector& s, StateVector& ds);
+  void record(const StateVector& s, const StageSignals& sig);
+  void finish(Status status, double t, int axis, double value, std::string message);
+  bool check_state(double t);
+
+  Scenario scenario_;
+  Vehicle vehicle_;
+  Environment environment_;
+  Controller controller_;
+  StateVector state_, k1_, k2_, k3_, k4_, tmp_;
+  StageSignals signals_;
+  Vector6 tau_prev_ = Vector6::Zero(), tau_stage1_ = Vector6::Zero();
+  Vector6 min_margin_;
+  double first_breach_time_ = -1.0;
+  double time_ = 0.0;
+  long step_ = 0, total_steps_ = 0;
+  bool record_now_ = false, noisy_ = false, current_ = false;
+  StatusInfo status_;
+  Recorder recorder_;
+  std::vector<int> w_entries_, v_entries_;
+  double wall_time_ = 0.0;
+  std::atomic<bool> busy_{false};
+};
+
+//! Open-loop run of the plant alone under a constant or tabulated input.
+struct OpenLoopResult {
+  std::vector<double> t;       //!< n + 1 times
+  std::vector<double> q, nu;   //!< (n + 1) x 6 row-major
+  StatusInfo status;
+};
+//! Integrates the plant by RK4 at dt for duration under tau (constant, saturated by (3)), or
+//! under a table (tau_times, tau_values) interpolated linearly per axis at each stage time and
+//! held at its end values outside. Ends with singular_attitude or diverged when they happen.
+OpenLoopResult simulate_open_loop(const VehicleParameters& vehicle,
+                                  const EnvironmentParameters& environment, const Vector6& q0,
+                                  const Vector6& nu0, double duration, double dt,
+                                  const Vector6& tau, const std::vector<double>& tau_times,
+                                  const std::vector<Vector6>& tau_values);
+
+}  // namespace auvfunnel

@@ -1,0 +1,56 @@
+//! \file recorder.hpp
+//! \brief Preallocated, decimated recording of the signals of SPEC 5 into row-major arrays.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "auvfunnel/common.hpp"
+
+namespace auvfunnel {
+
+//! The recorded channels: name and width of each.
+enum class Channel : int {
+  t, q, q_desired, e, eta_lower, eta_upper, epsilon, nu, nu_hat, observer_error,
+  filtered_error_hat, tau, tau_applied, p_hat, W_norm, V_norm, F_norm, reinforcement, rho,
+  disturbance, count
+};
+constexpr int kChannelCount = int(Channel::count);
+const char* channel_name(Channel c);
+int channel_width(Channel c);
+
+//! A fixed-capacity table of rows per channel; appending never allocates.
+class Recorder {
+ public:
+  Recorder() = default;
+  //! Reserves room for `capacity` signal samples and `weight_capacity` weight samples.
+  Recorder(int capacity, int weight_capacity, int w_width, int v_width);
+  //! Pointer to the row of channel c for the next sample (call begin_sample() first).
+  double* row(Channel c) { return channels_[int(c)].data() + std::size_t(rows_) * channel_width(c); }
+  //! Starts a new signal sample; returns false when the capacity is exhausted.
+  bool begin_sample() {
+    if (rows_ >= capacity_) return false;
+    return true;
+  }
+  void end_sample() { ++rows_; }
+  //! Starts a weight sample; returns pointers for (t, W, V) rows, or false if full.
+  bool begin_weight_sample(double t, double*& w_row, double*& v_row);
+  void end_weight_sample() { ++weight_rows_; }
+
+  int rows() const { return rows_; }
+  int weight_rows() const { return weight_rows_; }
+  int w_width() const { return w_width_; }
+  int v_width() const { return v_width_; }
+  //! Row-major data of channel c (rows() x width).
+  const std::vector<double>& channel(Channel c) const { return channels_[int(c)]; }
+  const std::vector<double>& weight_times() const { return weight_t_; }
+  const std::vector<double>& weights_W() const { return weight_W_; }
+  const std::vector<double>& weights_V() const { return weight_V_; }
+
+ private:
+  std::array<std::vector<double>, kChannelCount> channels_;
+  std::vector<double> weight_t_, weight_W_, weight_V_;
+  int capacity_ = 0, weight_capacity_ = 0, rows_ = 0, weight_rows_ = 0, w_width_ = 0, v_width_ = 0;
+};
+
+}  // namespace auvfunnel

@@ -1,0 +1,109 @@
+//! \file vehicle.hpp
+//! \brief The 6-DOF vehicle plant: parameters, kinematics J(q), Coriolis C(nu), restoring g(q),
+//! actuator saturation (3)-(4) and the dynamics (1)-(2) of the paper.
+#pragma once
+
+#include "auvfunnel/common.hpp"
+
+namespace auvfunnel {
+
+//! Physical parameters of the vehicle, Eq. (1)-(4). Defaults: the "pe1999" set of SPEC 1.1.
+struct VehicleParameters {
+  //! M = M_RB + M_A, symmetric positive definite [kg (1-3), kg m^2 (4-6)].
+  Matrix6 inertia = diagonal6(215.0, 265.0, 265.0, 40.0, 80.0, 80.0);
+  //! D, linear damping; D + D^T must be positive semidefinite [kg/s, kg m^2/s].
+  Matrix6 linear_damping = diagonal6(70.0, 100.0, 100.0, 30.0, 50.0, 50.0);
+  //! c >= 0 of the unmodeled term u_d(nu) = c o nu o |nu| (quadratic drag) [kg/m, kg m^2].
+  Vector6 quadratic_drag = vector6(100.0, 200.0, 200.0, 50.0, 100.0, 100.0);
+  //! W, weight [N].
+  double weight = 1813.0;
+  //! B, buoyancy [N].
+  double buoyancy = 1813.0;
+  //! r_g, centre of gravity in the body frame [m].
+  Vector3 center_of_gravity = vector3(0.0, 0.0, 0.02);
+  //! r_b, centre of buoyancy in the body frame [m].
+  Vector3 center_of_buoyancy = vector3(0.0, 0.0, 0.0);
+  //! tau_max > 0, actuator limits of (3) [N (1-3), N m (4-6)].
+  Vector6 tau_max = vector6(300.0, 300.0, 300.0, 100.0, 100.0, 100.0);
+  //! r > 0, ratio between commanded and applied input in (3) [-].
+  double saturation_ratio = 1.0;
+
+  //! Throws std::invalid_argument naming the first invalid field and its value.
+  void validate() const;
+  //! The Pettersen & Egeland (1999) parameter set of SPEC 1.1 (the defaults).
+  static VehicleParameters pe1999() { return VehicleParameters{}; }
+};
+
+//! Trigonometric values of the attitude (phi, theta, psi), computed once per evaluation.
+struct Attitude {
+  double sin_phi = 0.0, cos_phi = 1.0, sin_theta = 0.0, cos_theta = 1.0, sin_psi = 0.0,
+         cos_psi = 1.0;
+  //! Fills the values from q(3..5).
+  void set(const Vector6& q);
+  //! True when |cos theta| < 1e-6, where J2 of SPEC 1.1 is singular.
+  bool singular() const { return std::abs(cos_theta) < kSingularCosine; }
+};
+
+//! J(q) = blkdiag(J1, J2) of Eq. (2) and its inverse, from one set of trig values.
+struct Kinematics {
+  Matrix3 rotation;                //!< J1: zyx rotation body -> inertial.
+  Matrix3 euler_rate;              //!< J2: body rates -> Euler-angle rates.
+  Matrix3 euler_rate_inverse;      //!< J2^{-1} (analytic).
+  //! Fills J1, J2, J2^{-1}; returns false (leaving J2 unset) when the attitude is singular.
+  bool set(const Attitude& attitude);
+  //! J(q) nu.
+  Vector6 apply(const Vector6& nu) const;
+  //! J(q)^{-1} y.
+  Vector6 apply_inverse(const Vector6& y) const;
+  //! J(q)^T y.
+  Vector6 apply_transpose(const Vector6& y) const;
+  //! J(q) as a 6x6 matrix.
+  Matrix6 matrix() const;
+};
+
+//! J1(phi, theta, psi), zyx rotation matrix body -> inertial (SPEC 1.1).
+Matrix3 rotation_matrix(const Vector6& q);
+//! J2(phi, theta), Euler-rate matrix; throws std::domain_error when |cos theta| < 1e-6.
+Matrix3 euler_rate_matrix(const Vector6& q);
+//! J(q) = blkdiag(J1, J2) of Eq. (2); throws std::domain_error when singular.
+Matrix6 kinematics_matrix(const Vector6& q);
+//! C(nu) of Eq. (2), the general Fossen form for a symmetric M (skew-symmetric).
+Matrix6 coriolis_matrix(const Matrix6& inertia, const Vector6& nu);
+
+//! The plant of Eq. (1)-(4): holds validated parameters and M^{-1}.
+class Vehicle {
+ public:
+  explicit Vehicle(const VehicleParameters& parameters = VehicleParameters{});
+
+  const VehicleParameters& parameters() const { return parameters_; }
+  const Matrix6& inertia_inverse() const { return inertia_inverse_; }
+
+  //! tau_s = clamp(r tau, -tau_max, tau_max), Eq. (3).
+  Vector6 saturate(const Vector6& tau) const;
+  //! d_tau(tau) = tau_s - tau, Eq. (4).
+  Vector6 saturation_nonlinearity(const Vector6& tau) const;
+  //! g(q), general Fossen restoring vector (SPEC 1.1).
+  Vector6 restoring(const Attitude& attitude) const;
+  //! g(q) from a pose.
+  Vector6 restoring(const Vector6& q) const;
+  //! u_d(nu) = c o nu o |nu|, the unmodeled term.
+  Vector6 unmodeled(const Vector6& nu) const;
+  //! C(nu) nu without forming C.
+  Vector6 coriolis_times(const Vector6& nu) const;
+  //! nu_dot from M nu_dot = -C(nu_r)nu_r - D nu_r - g(q) - u_d(nu_r) + tau_s + delta, Eq. (2),
+  //! where nu_r = nu - nu_current is the velocity relative to the water (nu_current = 0 by default).
+  Vector6 acceleration(const Attitude& attitude, const Vector6& nu_relative,
+                       const Vector6& tau_applied, const Vector6& disturbance) const;
+  //! Convenience overload computing the attitude from q (no current).
+  Vector6 acceleration(const Vector6& q, const Vector6& nu, const Vector6& tau_applied,
+                       const Vector6& disturbance) const;
+  //! 0.5 nu^T M nu [J].
+  double kinetic_energy(const Vector6& nu) const { return 0.5 * nu.dot(parameters_.inertia * nu); }
+
+ private:
+  VehicleParameters parameters_;
+  Matrix6 inertia_inverse_;
+  Vector3 moment_gravity_;   //!< W r_g - B r_b
+};
+
+}  // namespace auvfunnel

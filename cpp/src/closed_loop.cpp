@@ -1,0 +1,414 @@
+#include "auvfunnel/closed_loop.hpp"
+
+#include <algorithm>
+
+namespace auvfunnel {
+
+const char* status_name(Status s) {
+  switch (s) {
+    case Status::running: return "running";
+    case Status::finished: return "finished";
+    case Status::funnel_breach: return "funnel_breach";
+    case Status::diverged: return "diverged";
+    case Status::singular_attitude: return "singular_attitude";
+  }
+  return "unknown";
+}
+
+namespace {
+const char* kAxisNames[6] = {"x", "y", "z", "phi", "theta", "psi"};
+
+std::string axis_label(int i) {
+  return "axis " + std::to_string(i) + " (" + kAxisNames[i] + ")";
+}
+
+void validate_entries(const std::vector<int>& entries, int size, const char* field) {
+  for (std::size_t k = 0; k < entries.size(); ++k)
+    if (entries[k] < 0 || entries[k] >= size)
+      detail::fail(detail::element(field, int(k)),
+                   "must be in [0, " + std::to_string(size) + ")", entries[k]);
+}
+
+std::vector<int> all_or(const std::vector<int>& entries, int size) {
+  if (!entries.empty()) return entries;
+  std::vector<int> all(static_cast<std::size_t>(size));
+  for (int i = 0; i < size; ++i) all[std::size_t(i)] = i;
+  return all;
+}
+}  // namespace
+
+void MonitorSettings::validate() const {
+  if (!(max_weight_norm > 0.0)) detail::fail("max_weight_norm", "must be > 0", max_weight_norm);
+  if (!(max_observer_rate > 0.0))
+    detail::fail("max_observer_rate", "must be > 0", max_observer_rate);
+}
+
+void WeightRecording::validate() const {
+  if (every < 1) detail::fail("weights.every", "must be >= 1", every);
+  validate_entries(w_entries, 42, "w_entries");
+  validate_entries(v_entries, 474, "v_entries");
+}
+
+long Scenario::steps() const { return std::lround(duration / dt); }
+
+void Scenario::validate() const {
+  using namespace detail;
+  vehicle.validate();
+  environment.validate();
+  validate_trajectory(trajectory);
+  gains.validate();
+  require_finite("q0", q0);
+  require_finite("nu0", nu0);
+  require_positive("dt", dt);
+  require_positive("duration", duration);
+  if (!(duration >= dt)) fail("duration", "must be >= dt = " + format_number(dt), duration);
+  if (double(steps()) > 1e9) fail("duration", "gives more than 1e9 steps of dt", duration);
+  if (record_every < 1) fail("record_every", "must be >= 1", record_every);
+  weights.validate();
+  monitors.validate();
+  if (std::abs(std::cos(q0(4))) < kSingularCosine)
+    fail("q0[4]", "theta must keep |cos(theta)| >= 1e-6 (J2 is singular at +-90 deg)", q0(4));
+  // RK4's stability interval on the negative real axis is |lambda h| <= 2.785.
+  const double pole = gains.observer.fastest_pole();
+  if (pole * dt > 2.5)
+    fail("dt", "is too large for the observer's fastest pole " + format_number(pole) +
+                   " rad/s under RK4 (need dt <= " + format_number(2.5 / pole) + " s)",
+         dt);
+}
+
+Scenario paper_scenario(int number) {
+  Scenario s;
+  s.gains = ControllerGains::paper(number);
+  return s;
+}
+
+ClosedLoop::ClosedLoop(const Scenario& scenario, ControllerKind kind)
+    : scenario_(scenario),
+      vehicle_((scenario.validate(), scenario.vehicle)),
+      environment_(scenario.environment),
+      controller_(scenario.gains, kind) {
+  total_steps_ = scenario_.steps();
+  noisy_ = (scenario_.environment.measurement_noise_std.array() > 0.0).any();
+  current_ = scenario_.environment.current_mean.squaredNorm() > 0.0 ||
+             (scenario_.environment.current_std.array() > 0.0).any();
+
+  // Assumption 1: the initial error lies strictly inside the funnel.
+  DesiredState d0;
+  evaluate_trajectory(scenario_.trajectory, 0.0, d0);
+  FunnelState f0;
+  controller_.funnel().evaluate(0.0, f0);
+  const Vector6 e0 = scenario_.q0 - d0.pose;
+  for (int i = 0; i < 6; ++i)
+    if (!(e0(i) > f0.lower(i) && e0(i) < f0.upper(i)))
+      throw std::invalid_argument(
+          "q0: the initial error on " + axis_label(i) + " is e = " + detail::format_number(e0(i)) +
+          ", outside the funnel (eta_lower = " + detail::format_number(f0.lower(i)) +
+          ", eta_upper = " + detail::format_number(f0.upper(i)) +
+          ") at t = 0; Assumption 1 needs eta_lower < e(0) < eta_upper: move q0 or widen "
+          "eta_0/alpha/beta");
+  state_.setZero();
+  state_.segment<6>(layout::q) = scenario_.q0;
+  state_.segment<6>(layout::nu) = scenario_.nu0;
+  controller_.initial_state(e0, f0, state_);
+  min_margin_.setConstant(std::numeric_limits<double>::infinity());
+
+  w_entries_ = all_or(scenario_.weights.w_entries, 42);
+  v_entries_ = all_or(scenario_.weights.v_entries, 474);
+  const int every = scenario_.record_every;
+  const long samples = total_steps_ / every + 2;
+  const long weight_samples =
+      scenario_.weights.enabled ? total_steps_ / scenario_.weights.every + 2 : 0;
+  recorder_ = Recorder(int(samples), int(weight_samples), int(w_entries_.size()),
+                       int(v_entries_.size()));
+  status_.message = "running";
+}
+
+bool ClosedLoop::evaluate(double t, const StateVector& s, const Vector6& tau_prev,
+                          StageSignals& out, StateVector& ds) const {
+  const Vector6 q = s.segment<6>(layout::q);
+  Attitude attitude;
+  attitude.set(q);
+  Kinematics kin;
+  if (!kin.set(attitude)) return false;
+  out.t = t;
+  evaluate_trajectory(scenario_.trajectory, t, out.desired);
+  controller_.funnel().evaluate(t, out.funnel);
+  out.q_measured = q;
+  out.disturbance = environment_.disturbance(t);
+  if (!controller_.evaluate(s, kin, tau_prev, vehicle_, out, ds)) return false;
+  const Vector6 nu = s.segment<6>(layout::nu);
+  ds.segment<6>(layout::q) = kin.apply(nu);
+  ds.segment<6>(layout::nu) = vehicle_.acceleration(attitude, nu, out.tau_applied, out.disturbance);
+  return true;
+}
+
+bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& ds) {
+  StageSignals& sig = signals_;
+  const Vector6 q = s.segment<6>(layout::q);
+  const Vector6 nu = s.segment<6>(layout::nu);
+  Attitude attitude;
+  attitude.set(q);
+  Kinematics kin;
+  if (!kin.set(attitude)) {
+    finish(Status::singular_attitude, t, 4, attitude.cos_theta,
+           "attitude singularity: |cos(theta)| = " + detail::format_number(std::abs(attitude.cos_theta)) +
+               " < 1e-6 (theta = " + detail::format_number(q(4)) + " rad), J2 is singular");
+    return false;
+  }
+  sig.t = t;
+  evaluate_trajectory(scenario_.trajectory, t, sig.desired);
+  controller_.funnel().evaluate(t, sig.funnel);
+  sig.disturbance = environment_.disturbance(t);
+  bool ok;
+  if (noisy_) {
+    sig.q_measured = q + environment_.measurement_noise();
+    Attitude measured;
+    measured.set(sig.q_measured);
+    Kinematics kin_measured;
+    if (!kin_measured.set(measured)) {
+      finish(Status::singular_attitude, t, 4, measured.cos_theta,
+             "attitude singularity in the measured pose: |cos(theta)| < 1e-6");
+      return false;
+    }
+    ok = controller_.evaluate(s, kin_measured, tau_prev_, vehicle_, sig, ds);
+  } else {
+    sig.q_measured = q;
+    ok = controller_.evaluate(s, kin, tau_prev_, vehicle_, sig, ds);
+  }
+  if (index == 1) {
+    // Funnel margin of this step (every step, so that metrics see what samples miss).
+    for (int i = 0; i < 6; ++i) {
+      const double width = sig.funnel.upper(i) - sig.funnel.lower(i);
+      const double margin =
+          std::min(sig.funnel.upper(i) - sig.e(i), sig.e(i) - sig.funnel.lower(i)) / width;
+      min_margin_(i) = std::min(min_margin_(i), margin);
+      if (margin <= 0.0 && first_breach_time_ < 0.0) first_breach_time_ = t;
+    }
+  }
+  if (!ok) {
+    const int i = sig.breach_axis;
+    finish(Status::funnel_breach, t, i, sig.e(i),
+           "funnel breach on " + axis_label(i) + " at t = " + detail::format_number(t) +
+               " s: e = " + detail::format_number(sig.e(i)) + " outside (" +
+               detail::format_number(sig.funnel.lower(i)) + ", " +
+               detail::format_number(sig.funnel.upper(i)) + "), z = " +
+               detail::format_number(sig.transform.z(i)));
+    return false;
+  }
+  ds.segment<6>(layout::q) = kin.apply(nu);
+  Vector6 nu_relative = nu;
+  if (current_) nu_relative.head<3>() -= kin.rotation.transpose() * environment_.current();
+  ds.segment<6>(layout::nu) =
+      vehicle_.acceleration(attitude, nu_relative, sig.tau_applied, sig.disturbance);
+  if (index == 1) {
+    tau_stage1_ = sig.tau;
+    if (record_now_) record(s, sig);
+  }
+  return true;
+}
+
+void ClosedLoop::record(const StateVector& s, const StageSignals& sig) {
+  if (!recorder_.begin_sample()) return;
+  auto put = [&](Channel c, const auto& v) {
+    double* row = recorder_.row(c);
+    for (int i = 0; i < v.size(); ++i) row[i] = v(i);
+  };
+  *recorder_.row(Channel::t) = sig.t;
+  put(Channel::q, s.segment<6>(layout::q));
+  put(Channel::q_desired, sig.desired.pose);
+  put(Channel::e, sig.e);
+  put(Channel::eta_lower, sig.funnel.lower);
+  put(Channel::eta_upper, sig.funnel.upper);
+  put(Channel::epsilon, sig.transform.epsilon);
+  put(Channel::nu, s.segment<6>(layout::nu));
+  put(Channel::nu_hat, sig.nu_hat);
+  put(Channel::observer_error, sig.observer_error);
+  put(Channel::filtered_error_hat, sig.filtered_error_hat);
+  put(Channel::tau, sig.tau);
+  put(Channel::tau_applied, sig.tau_applied);
+  put(Channel::p_hat, s.segment<6>(layout::p_hat));
+  *recorder_.row(Channel::W_norm) = s.segment<layout::V - layout::W>(layout::W).norm();
+  *recorder_.row(Channel::V_norm) = s.segment<layout::F - layout::V>(layout::V).norm();
+  *recorder_.row(Channel::F_norm) = s.segment<layout::p_hat - layout::F>(layout::F).norm();
+  put(Channel::reinforcement, sig.reinforcement);
+  put(Channel::rho, sig.rho);
+  put(Channel::disturbance, sig.disturbance);
+  recorder_.end_sample();
+  if (scenario_.weights.enabled && step_ % scenario_.weights.every == 0) {
+    double *w_row, *v_row;
+    if (recorder_.begin_weight_sample(sig.t, w_row, v_row)) {
+      for (std::size_t k = 0; k < w_entries_.size(); ++k) w_row[k] = s(layout::W + w_entries_[k]);
+      for (std::size_t k = 0; k < v_entries_.size(); ++k) v_row[k] = s(layout::V + v_entries_[k]);
+      recorder_.end_weight_sample();
+    }
+  }
+}
+
+void ClosedLoop::finish(Status status, double t, int axis, double value, std::string message) {
+  status_.status = status;
+  status_.time = t;
+  status_.axis = axis;
+  status_.value = value;
+  status_.message = std::move(message);
+}
+
+bool ClosedLoop::check_state(double t) {
+  if (!state_.allFinite()) {
+    int index = 0;
+    for (; index < layout::size; ++index)
+      if (!std::isfinite(state_(index))) break;
+    finish(Status::diverged, t, -1, double(index),
+           "diverged: a non-finite value in the state (entry " + std::to_string(index) + ")");
+    return false;
+  }
+  const double limit = scenario_.monitors.max_weight_norm;
+  const double norms[3] = {state_.segment<layout::V - layout::W>(layout::W).norm(),
+                           state_.segment<layout::F - layout::V>(layout::V).norm(),
+                           state_.segment<layout::p_hat - layout::F>(layout::F).norm()};
+  const char* names[3] = {"||W_hat||_F", "||V_hat||_F", "||F_hat||_F"};
+  for (int k = 0; k < 3; ++k)
+    if (norms[k] > limit) {
+      finish(Status::diverged, t, -1, norms[k],
+             std::string("diverged: ") + names[k] + " = " + detail::format_number(norms[k]) +
+                 " above max_weight_norm = " + detail::format_number(limit));
+      return false;
+    }
+  const double rate = (state_.segment<6>(layout::l2) / scenario_.gains.observer.k_o).cwiseAbs().maxCoeff();
+  if (rate > scenario_.monitors.max_observer_rate) {
+    finish(Status::diverged, t, -1, rate,
+           "diverged: observer peaking |l2/k_o| = " + detail::format_number(rate) +
+               " above max_observer_rate");
+    return false;
+  }
+  return true;
+}
+
+namespace {
+struct BusyGuard {
+  std::atomic<bool>& flag;
+  explicit BusyGuard(std::atomic<bool>& f) : flag(f) {
+    bool expected = false;
+    if (!flag.compare_exchange_strong(expected, true))
+      throw std::runtime_error(
+          "ClosedLoop: step()/run() called while another thread is running this loop; use one "
+          "ClosedLoop per thread");
+  }
+  ~BusyGuard() { flag.store(false); }
+};
+}  // namespace
+
+Status ClosedLoop::run(long steps) {
+  BusyGuard guard(busy_);
+  const auto start = std::chrono::steady_clock::now();
+  const double h = scenario_.dt;
+  const int every = scenario_.record_every;
+  long done = 0;
+  while (status_.status == Status::running && (steps < 0 || done < steps)) {
+    if (step_ >= total_steps_) {
+      // Final sample at t_n with the tau_prev of the last step (SPEC 3).
+      record_now_ = true;
+      stage(1, time_, state_, k1_);
+      if (status_.status == Status::running)
+        finish(Status::finished, time_, -1, 0.0, "finished");
+      break;
+    }
+    if (current_ || noisy_) environment_.advance(h);
+    record_now_ = step_ % every == 0;
+    int failed_stage = 0;
+    auto f = [this](int index, double t, const StateVector& s, StateVector& ds) {
+      return stage(index, t, s, ds);
+    };
+    if (!rk4_step(f, time_, h, state_, k1_, k2_, k3_, k4_, tmp_, failed_stage)) break;
+    tau_prev_ = tau_stage1_;
+    ++step_;
+    time_ = double(step_) * h;
+    ++done;
+    if (!check_state(time_)) break;
+  }
+  wall_time_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return status_.status;
+}
+
+Status ClosedLoop::step() { return run(1); }
+
+OpenLoopResult simulate_open_loop(const VehicleParameters& vehicle_parameters,
+                                  const EnvironmentParameters& environment_parameters,
+                                  const Vector6& q0, const Vector6& nu0, double duration, double dt,
+                                  const Vector6& tau, const std::vector<double>& tau_times,
+                                  const std::vector<Vector6>& tau_values) {
+  using namespace detail;
+  const Vehicle vehicle(vehicle_parameters);
+  Environment environment(environment_parameters);
+  require_finite("q0", q0);
+  require_finite("nu0", nu0);
+  require_positive("dt", dt);
+  require_positive("duration", duration);
+  require_finite("tau", tau);
+  if (tau_times.size() != tau_values.size())
+    fail("tau_values", "must have one row per entry of tau_times (" +
+                           std::to_string(tau_times.size()) + "; number of rows shown)",
+         double(tau_values.size()));
+  for (std::size_t k = 0; k < tau_times.size(); ++k) {
+    require_finite(element("tau_times", int(k)), tau_times[k]);
+    require_finite("tau_values[" + std::to_string(k) + "]", tau_values[k]);
+    if (k > 0 && !(tau_times[k] > tau_times[k - 1]))
+      fail(element("tau_times", int(k)), "must be strictly increasing", tau_times[k]);
+  }
+  const bool table = !tau_times.empty();
+  auto input = [&](double t) -> Vector6 {
+    if (!table) return tau;
+    if (t <= tau_times.front()) return tau_values.front();
+    if (t >= tau_times.back()) return tau_values.back();
+    const std::size_t k =
+        std::size_t(std::upper_bound(tau_times.begin(), tau_times.end(), t) - tau_times.begin()) - 1;
+    const double w = (t - tau_times[k]) / (tau_times[k + 1] - tau_times[k]);
+    return (1.0 - w) * tau_values[k] + w * tau_values[k + 1];
+  };
+  using State12 = Eigen::Matrix<double, 12, 1>;
+  const long n = std::lround(duration / dt);
+  OpenLoopResult result;
+  result.t.reserve(std::size_t(n + 1));
+  result.q.reserve(std::size_t(6 * (n + 1)));
+  result.nu.reserve(std::size_t(6 * (n + 1)));
+  State12 s, k1, k2, k3, k4, tmp;
+  s << q0, nu0;
+  auto push = [&](double t) {
+    result.t.push_back(t);
+    for (int i = 0; i < 6; ++i) result.q.push_back(s(i));
+    for (int i = 0; i < 6; ++i) result.nu.push_back(s(6 + i));
+  };
+  Attitude a0;
+  a0.set(q0);
+  if (a0.singular()) fail("q0[4]", "theta must keep |cos(theta)| >= 1e-6", q0(4));
+  push(0.0);
+  auto f = [&](int, double t, const State12& x, State12& dx) {
+    Attitude attitude;
+    attitude.set(x.head<6>());
+    Kinematics kin;
+    if (!kin.set(attitude)) return false;
+    dx.head<6>() = kin.apply(x.tail<6>());
+    dx.tail<6>() = vehicle.acceleration(attitude, x.tail<6>(), vehicle.saturate(input(t)),
+                                        environment.disturbance(t));
+    return true;
+  };
+  result.status.status = Status::finished;
+  result.status.message = "finished";
+  for (long k = 0; k < n; ++k) {
+    const double t = double(k) * dt;
+    int failed = 0;
+    if (!rk4_step(f, t, dt, s, k1, k2, k3, k4, tmp, failed)) {
+      result.status = StatusInfo{Status::singular_attitude, t, 4, s(4),
+                                 "attitude singularity: |cos(theta)| < 1e-6, J2 is singular"};
+      break;
+    }
+    if (!s.allFinite()) {
+      result.status = StatusInfo{Status::diverged, t + dt, -1, 0.0, "diverged: non-finite state"};
+      break;
+    }
+    push(double(k + 1) * dt);
+  }
+  if (result.status.status == Status::finished) result.status.time = result.t.back();
+  return result;
+}
+
+}  // namespace auvfunnel

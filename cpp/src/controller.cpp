@@ -1,0 +1,221 @@
+#include "auvfunnel/controller.hpp"
+
+namespace auvfunnel {
+
+const char* controller_name(ControllerKind kind) {
+  switch (kind) {
+    case ControllerKind::nfrlc: return "nfrlc";
+    case ControllerKind::ppc_mnn: return "ppc_mnn";
+    case ControllerKind::nppofc: return "nppofc";
+    case ControllerKind::pd: return "pd";
+  }
+  return "unknown";
+}
+
+ControllerKind controller_from_name(const std::string& name) {
+  for (ControllerKind k : {ControllerKind::nfrlc, ControllerKind::ppc_mnn, ControllerKind::nppofc,
+                           ControllerKind::pd})
+    if (name == controller_name(k)) return k;
+  throw std::invalid_argument("controller: unknown name '" + name +
+                              "', expected one of 'nfrlc', 'ppc_mnn', 'nppofc', 'pd'");
+}
+
+void NfrlcParameters::validate() const {
+  using namespace detail;
+  require_positive("lambda_epsilon", lambda_epsilon);
+  require_positive("k_p", k_p);
+  require_nonnegative("k_robust", k_robust);
+  require_positive("c_r", c_r);
+  require_positive("q_gain", q_gain);
+  require_nonnegative("theta", theta);
+  require_finite("p0", p0);
+}
+
+void PdParameters::validate() const {
+  detail::require_nonnegative("pd_kp", pd_kp);
+  detail::require_nonnegative("pd_kd", pd_kd);
+}
+
+void ControllerGains::validate() const {
+  funnel.validate();
+  observer.validate();
+  actor.validate();
+  critic.validate();
+  nfrlc.validate();
+  pd.validate();
+}
+
+ControllerGains ControllerGains::paper(int scenario) {
+  if (scenario != 1 && scenario != 2)
+    detail::fail("scenario", "must be 1 or 2 (the paper's scenarios)", scenario);
+  ControllerGains g;
+  if (scenario == 2) {
+    g.funnel.a.head<3>().setConstant(0.1);
+    g.nfrlc.lambda_epsilon = vector6(12.0, 12.0, 12.0, 1.0, 1.0, 1.0);
+  }
+  return g;
+}
+
+Controller::Controller(const ControllerGains& gains, ControllerKind kind)
+    : gains_(gains),
+      kind_(kind),
+      funnel_(gains.funnel),
+      observer_(gains.observer),
+      actor_(gains.actor),
+      critic_(gains.critic) {
+  gains_.validate();
+}
+
+void Controller::initial_state(const Vector6& e0, const FunnelState& funnel0, StateVector& s) const {
+  Vector6 l1 = e0;
+  if (kind_ == ControllerKind::nfrlc || kind_ == ControllerKind::ppc_mnn) {
+    TransformState tr;
+    if (ErrorTransform::evaluate(e0, funnel0, tr) >= 0)
+      throw std::invalid_argument("initial error outside the funnel");
+    l1 = tr.epsilon;
+  }
+  s.segment<6>(layout::l1) = l1;
+  s.segment<6>(layout::l2).setZero();
+  s.segment<layout::V - layout::W>(layout::W).setZero();
+  s.segment<layout::F - layout::V>(layout::V).setZero();
+  s.segment<layout::p_hat - layout::F>(layout::F).setZero();
+  s.segment<6>(layout::p_hat) = gains_.nfrlc.p0;
+}
+
+bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vector6& tau_prev,
+                          const Vehicle& vehicle, StageSignals& out, StateVector& ds) const {
+  using ConstOutputMap = Eigen::Map<const OutputWeights>;
+  using ConstInputMap = Eigen::Map<const InputWeights>;
+  using ConstCriticMap = Eigen::Map<const CriticWeights>;
+  const ConstOutputMap W(s.data() + layout::W);
+  const ConstInputMap V(s.data() + layout::V);
+  const ConstCriticMap F(s.data() + layout::F);
+  const Vector6 l1 = s.segment<6>(layout::l1);
+  const Vector6 l2 = s.segment<6>(layout::l2);
+  const Vector6 p_hat = s.segment<6>(layout::p_hat);
+  const Vector6 nu = s.segment<6>(layout::nu);
+  const NfrlcParameters& g = gains_.nfrlc;
+  const bool transformed = enforces_funnel();
+  const bool critic_on = kind_ == ControllerKind::nfrlc;
+
+  // Error and transformation (8)-(12).
+  out.e = out.q_measured - out.desired.pose;
+  out.breach_axis = ErrorTransform::evaluate(out.e, out.funnel, out.transform);
+  if (transformed) {
+    if (out.breach_axis >= 0) return false;
+  } else {
+    // NPPOFC / PD: epsilon := e, T = 1, Psi = 0 (the funnel is only monitored).
+    out.transform.epsilon = out.e;
+    out.transform.T.setOnes();
+    out.transform.Psi.setZero();
+  }
+  const TransformState& tr = out.transform;
+  out.kappa = tr.Psi - tr.T.cwiseProduct(out.desired.velocity);
+
+  // Observer (21)-(22) and the estimates built on it.
+  Vector6 l1_dot, l2_dot;
+  observer_.derivative(l1, l2, tr.epsilon, l1_dot, l2_dot);
+  ds.segment<6>(layout::l1) = l1_dot;
+  ds.segment<6>(layout::l2) = l2_dot;
+  out.epsilon_dot_hat = observer_.rate_estimate(l2);
+  const double saturation = 1.0 / std::sqrt(1.0 + tr.epsilon.squaredNorm());
+  out.filtered_error_hat =
+      out.epsilon_dot_hat + g.lambda_epsilon.cwiseProduct(tr.epsilon) * saturation;
+  // nu_hat = D^{-1}(l2/k_o - varkappa), D = diag(T) J.
+  out.nu_hat = kin.apply_inverse((out.epsilon_dot_hat - out.kappa).cwiseQuotient(tr.T));
+  out.epsilon_dot_true = tr.T.cwiseProduct(kin.apply(nu)) + out.kappa;
+  out.observer_error = out.epsilon_dot_hat - out.epsilon_dot_true;
+
+  auto& W_dot_block = ds;  // alias for readability below
+  Eigen::Map<OutputWeights> W_dot(W_dot_block.data() + layout::W);
+  Eigen::Map<InputWeights> V_dot(ds.data() + layout::V);
+  Eigen::Map<CriticWeights> F_dot(ds.data() + layout::F);
+
+  if (kind_ == ControllerKind::pd) {
+    const Vector6 command = -gains_.pd.pd_kp.cwiseProduct(out.e) -
+                            gains_.pd.pd_kd.cwiseProduct(out.epsilon_dot_hat);
+    out.tau = kin.apply_transpose(command);
+    out.tau_applied = vehicle.saturate(out.tau);
+    out.x_hat.setZero();
+    out.actor.xi.setZero();
+    out.actor.sigma.setZero();
+    out.actor.sigma_prime_diagonal.setZero();
+    out.actor.sigma_prime_xi.setZero();
+    out.actor.output.setZero();
+    out.critic.sigma_f.setZero();
+    out.critic.output.setZero();
+    out.reinforcement = out.filtered_error_hat;
+    out.rho.setZero();
+    out.H.setZero();
+    out.hbar.setZero();
+    W_dot.setZero();
+    V_dot.setZero();
+    F_dot.setZero();
+    ds.segment<6>(layout::p_hat).setZero();
+    return true;
+  }
+
+  // Network input x_hat (SPEC 2).
+  NetworkInput& x = out.x_hat;
+  x(0) = 1.0;
+  x.segment<6>(1) = tr.epsilon;
+  x.segment<6>(7) = out.epsilon_dot_hat;
+  x.segment<6>(13) = out.nu_hat;
+  x.segment<6>(19) = tau_prev;
+  x.segment<6>(25) = out.funnel.lower;
+  x.segment<6>(31) = out.funnel.lower_dot;
+  x.segment<6>(37) = out.funnel.lower_ddot;
+  x.segment<6>(43) = out.funnel.upper;
+  x.segment<6>(49) = out.funnel.upper_dot;
+  x.segment<6>(55) = out.funnel.upper_ddot;
+  x.segment<6>(61) = out.q_measured;
+  x.segment<6>(67) = out.desired.velocity;
+  x.segment<6>(73) = out.desired.acceleration;
+
+  // Actor (18) and critic (25)-(26), reinforcement signal (29).
+  ActorNetwork::evaluate(x, W, V, out.actor);
+  critic_.evaluate(x, F, out.critic);
+  const double filtered_norm = out.filtered_error_hat.norm();
+  out.reinforcement = critic_on ? reinforcement_signal(out.filtered_error_hat, out.critic.output)
+                                : out.filtered_error_hat;
+
+  // Robust terms (31).
+  const double a = out.actor.sigma_prime_xi.norm() + out.actor.sigma.norm();
+  const double x_norm2 = x.squaredNorm();
+  // ||W^T sigma'||_F^2 = sum_j sigma'_j^2 ||W(j+1, :)||^2
+  const double w_sigma_prime2 =
+      out.actor.sigma_prime_diagonal.cwiseAbs2().dot(W.bottomRows<kHidden>().rowwise().squaredNorm());
+  out.rho(3) = a * a + x_norm2 * w_sigma_prime2;
+  if (critic_on) {
+    const Vector6 f_sigma = 2.0 * out.critic.output;  // F^T sigma_f
+    out.rho(0) = a * a * f_sigma.squaredNorm();
+    const Vector6 chain =
+        out.actor.sigma_prime_diagonal.cwiseProduct(W.bottomRows<kHidden>() * f_sigma);
+    out.rho(1) = x_norm2 * chain.squaredNorm();
+    out.rho(2) = out.critic.sigma_f.squaredNorm() * out.actor.output.squaredNorm();
+  } else {
+    out.rho.head<3>().setZero();
+  }
+
+  // Control law (30).
+  for (int i = 0; i < 6; ++i) out.H(i) = std::tanh(out.filtered_error_hat(i) / g.c_r(i));
+  const double robust_gain = g.k_robust.dot(out.rho);
+  out.hbar = -robust_gain * out.filtered_error_hat - out.H.cwiseProduct(p_hat);
+  const Vector6 inner =
+      -g.k_p.cwiseProduct(out.filtered_error_hat) - out.actor.output + out.hbar;
+  out.tau = kin.apply_transpose(tr.T.cwiseProduct(inner));  // D^T inner = J^T (T o inner)
+  out.tau_applied = vehicle.saturate(out.tau);
+
+  // Adaptive laws (32)-(35).
+  actor_.weight_derivatives(x, out.actor, out.reinforcement, W, V, W_dot, V_dot);
+  if (critic_on)
+    critic_.weight_derivative(out.critic, filtered_norm, out.actor.output, F, F_dot);
+  else
+    F_dot.setZero();
+  ds.segment<6>(layout::p_hat) =
+      g.q_gain.cwiseProduct(out.H.cwiseProduct(out.filtered_error_hat) -
+                            g.theta.cwiseProduct(p_hat - g.p0));
+  return true;
+}
+
+}  // namespace auvfunnel

@@ -1,0 +1,63 @@
+#include "auvfunnel/funnel.hpp"
+
+namespace auvfunnel {
+
+void FunnelParameters::validate() const {
+  using namespace detail;
+  require_positive("eta_inf", eta_inf);
+  require_finite("eta_0", eta_0);
+  for (int i = 0; i < 6; ++i)
+    if (!(eta_0(i) > eta_inf(i)))
+      fail(element("eta_0", i), "must be > eta_inf[" + std::to_string(i) + "] = " +
+                                    format_number(eta_inf(i)),
+           eta_0(i));
+  require_positive("a", a);
+  require_positive("alpha", alpha);
+  require_positive("beta", beta);
+}
+
+Funnel::Funnel(const FunnelParameters& parameters) : parameters_(parameters) {
+  parameters_.validate();
+}
+
+void Funnel::evaluate(double t, FunnelState& out) const {
+  const auto& p = parameters_;
+  for (int i = 0; i < 6; ++i) {
+    const double decay = (p.eta_0(i) - p.eta_inf(i)) * std::exp(-p.a(i) * t);
+    out.eta(i) = decay + p.eta_inf(i);
+    out.eta_dot(i) = -p.a(i) * decay;
+    out.eta_ddot(i) = p.a(i) * p.a(i) * decay;
+  }
+  out.lower = -p.alpha.cwiseProduct(out.eta);
+  out.lower_dot = -p.alpha.cwiseProduct(out.eta_dot);
+  out.lower_ddot = -p.alpha.cwiseProduct(out.eta_ddot);
+  out.upper = p.beta.cwiseProduct(out.eta);
+  out.upper_dot = p.beta.cwiseProduct(out.eta_dot);
+  out.upper_ddot = p.beta.cwiseProduct(out.eta_ddot);
+}
+
+int ErrorTransform::evaluate(const Vector6& e, const FunnelState& f, TransformState& out) {
+  for (int i = 0; i < 6; ++i) {
+    const double width = f.upper(i) - f.lower(i);
+    const double z = 0.5 * kPi * (2.0 * e(i) - f.upper(i) - f.lower(i)) / width;
+    out.z(i) = z;
+    if (!(std::abs(z) < 0.5 * kPi)) return i;
+    const double eps = std::tan(z);
+    const double sec2 = 1.0 + eps * eps;
+    out.epsilon(i) = eps;
+    out.T(i) = kPi * sec2 / width;
+    out.d_eps_d_upper(i) = kPi * sec2 * (f.lower(i) - e(i)) / (width * width);
+    out.d_eps_d_lower(i) = kPi * sec2 * (e(i) - f.upper(i)) / (width * width);
+    out.Psi(i) = out.d_eps_d_upper(i) * f.upper_dot(i) + out.d_eps_d_lower(i) * f.lower_dot(i);
+  }
+  return -1;
+}
+
+Vector6 ErrorTransform::inverse(const Vector6& epsilon, const FunnelState& f) {
+  Vector6 e;
+  for (int i = 0; i < 6; ++i)
+    e(i) = (f.upper(i) - f.lower(i)) / kPi * std::atan(epsilon(i)) + 0.5 * (f.upper(i) + f.lower(i));
+  return e;
+}
+
+}  // namespace auvfunnel

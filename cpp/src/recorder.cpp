@@ -1,0 +1,42 @@
+#include "auvfunnel/recorder.hpp"
+
+namespace auvfunnel {
+
+const char* channel_name(Channel c) {
+  static const char* names[] = {"t",          "q",          "q_desired",         "e",
+                                "eta_lower",  "eta_upper",  "epsilon",           "nu",
+                                "nu_hat",     "observer_error", "filtered_error_hat", "tau",
+                                "tau_applied", "p_hat",     "W_norm",            "V_norm",
+                                "F_norm",     "reinforcement", "rho",            "disturbance"};
+  return names[int(c)];
+}
+
+int channel_width(Channel c) {
+  switch (c) {
+    case Channel::t:
+    case Channel::W_norm:
+    case Channel::V_norm:
+    case Channel::F_norm: return 1;
+    case Channel::rho: return 4;
+    default: return 6;
+  }
+}
+
+Recorder::Recorder(int capacity, int weight_capacity, int w_width, int v_width)
+    : capacity_(capacity), weight_capacity_(weight_capacity), w_width_(w_width), v_width_(v_width) {
+  for (int c = 0; c < kChannelCount; ++c)
+    channels_[c].assign(std::size_t(capacity) * channel_width(Channel(c)), 0.0);
+  weight_t_.assign(std::size_t(weight_capacity), 0.0);
+  weight_W_.assign(std::size_t(weight_capacity) * w_width, 0.0);
+  weight_V_.assign(std::size_t(weight_capacity) * v_width, 0.0);
+}
+
+bool Recorder::begin_weight_sample(double t, double*& w_row, double*& v_row) {
+  if (weight_rows_ >= weight_capacity_) return false;
+  weight_t_[weight_rows_] = t;
+  w_row = weight_W_.data() + std::size_t(weight_rows_) * w_width_;
+  v_row = weight_V_.data() + std::size_t(weight_rows_) * v_width_;
+  return true;
+}
+
+}  // namespace auvfunnel
