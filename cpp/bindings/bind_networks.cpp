@@ -9,9 +9,9 @@ void bind_networks(py::module_& m) {
                                  "Actor adaptation gains (32)-(33): Gamma_w = gamma_w I_7, "
                                  "Gamma_v = gamma_v I_79.");
   ap.def(py::init<>(), "The paper's values.");
-  ap.def_readwrite("gamma_w", &ActorParameters::gamma_w, "gamma_w > 0 [-].");
+  ap.def_readwrite("gamma_w", &ActorParameters::gamma_w, "gamma_w >= 0 [-].");
   ap.def_readwrite("delta_w", &ActorParameters::delta_w, "delta_w >= 0 [-].");
-  ap.def_readwrite("gamma_v", &ActorParameters::gamma_v, "gamma_v > 0 [-].");
+  ap.def_readwrite("gamma_v", &ActorParameters::gamma_v, "gamma_v >= 0 [-].");
   ap.def_readwrite("delta_v", &ActorParameters::delta_v, "delta_v >= 0 [-].");
   ap.def("validate", &ActorParameters::validate, "Raise ValueError naming the invalid field.");
   add_repr(ap, "ActorParameters", {"gamma_w", "delta_w", "gamma_v", "delta_v"});
@@ -47,7 +47,7 @@ void bind_networks(py::module_& m) {
              const OutputWeights& W, const InputWeights& V) {
             OutputWeights wd;
             InputWeights vd;
-            a.weight_derivatives(x, s, sx, W, V, wd, vd);
+            a.weight_derivatives(x, s, sx, W, V, OutputWeightsMap(wd.data()), InputWeightsMap(vd.data()));
             return py::make_tuple(wd, vd);
           },
           py::arg("x_hat"), py::arg("state"), py::arg("reinforcement"), py::arg("W"), py::arg("V"),
@@ -59,7 +59,7 @@ void bind_networks(py::module_& m) {
   cp.def_readwrite("sigma_upper", &CriticParameters::sigma_upper, "Upper width > 0 [-].");
   cp.def_readwrite("sigma_lower", &CriticParameters::sigma_lower, "Lower width > 0 [-].");
   eigen_field(cp, "critic_means", &CriticParameters::critic_means, "m_j per rule [-].");
-  cp.def_readwrite("gamma_f", &CriticParameters::gamma_f, "gamma_f > 0 [-].");
+  cp.def_readwrite("gamma_f", &CriticParameters::gamma_f, "gamma_f >= 0 [-].");
   cp.def_readwrite("delta_f", &CriticParameters::delta_f, "delta_f >= 0 [-].");
   cp.def("validate", &CriticParameters::validate, "Raise ValueError naming the invalid field.");
   add_repr(cp, "CriticParameters",
@@ -95,7 +95,7 @@ void bind_networks(py::module_& m) {
           [](const CriticNetwork& c, const CriticState& s, double norm, const Vector6& out,
              const CriticWeights& F) {
             CriticWeights fd;
-            c.weight_derivative(s, norm, out, F, fd);
+            c.weight_derivative(s, norm, out, F, CriticWeightsMap(fd.data()));
             return fd;
           },
           py::arg("state"), py::arg("filtered_error_norm"), py::arg("actor_output"), py::arg("F"),

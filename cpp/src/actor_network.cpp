@@ -3,9 +3,9 @@
 namespace auvfunnel {
 
 void ActorParameters::validate() const {
-  detail::require_positive("gamma_w", gamma_w);
+  detail::require_nonnegative("gamma_w", gamma_w);
   detail::require_nonnegative("delta_w", delta_w);
-  detail::require_positive("gamma_v", gamma_v);
+  detail::require_nonnegative("gamma_v", gamma_v);
   detail::require_nonnegative("delta_v", delta_v);
 }
 
@@ -41,17 +41,17 @@ Eigen::Matrix<double, kHidden + 1, kHidden> ActorNetwork::sigma_prime(const Acto
 
 void ActorNetwork::weight_derivatives(const NetworkInput& x_hat, const ActorState& state,
                                       const Vector6& s_x, const OutputWeights& W,
-                                      const InputWeights& V, Eigen::Ref<OutputWeights> W_dot,
-                                      Eigen::Ref<InputWeights> V_dot) const {
+                                      const InputWeights& V, OutputWeightsMap W_dot,
+                                      InputWeightsMap V_dot) const {
   const double gw = parameters_.gamma_w, gv = parameters_.gamma_v;
   const HiddenVector w_direction = gw * (state.sigma - state.sigma_prime_xi);
-  W_dot.noalias() = w_direction * s_x.transpose();
-  W_dot.noalias() -= (parameters_.delta_w * gw) * W;
+  const double w_leak = parameters_.delta_w * gw, v_leak = parameters_.delta_v * gv;
   // S_x^T W^T sigma' = (sigma'^T W S_x)^T; sigma'^T W = diag(sigma'_j) W(1:, :).
   const Vector6 hidden_signal =
-      state.sigma_prime_diagonal.cwiseProduct(W.bottomRows<kHidden>() * s_x);
-  V_dot.noalias() = (gv * x_hat) * hidden_signal.transpose();
-  V_dot.noalias() -= (parameters_.delta_v * gv) * V;
+      gv * state.sigma_prime_diagonal.cwiseProduct(W.bottomRows<kHidden>() * s_x);
+  // Column by column, one fused pass each (outer product minus leakage).
+  for (int j = 0; j < kAxes; ++j) W_dot.col(j) = s_x(j) * w_direction - w_leak * W.col(j);
+  for (int j = 0; j < kHidden; ++j) V_dot.col(j) = hidden_signal(j) * x_hat - v_leak * V.col(j);
 }
 
 }  // namespace auvfunnel

@@ -142,6 +142,18 @@ bool ClosedLoop::evaluate(double t, const StateVector& s, const Vector6& tau_pre
   return true;
 }
 
+const ClosedLoop::TimeSignals& ClosedLoop::time_signals(double t) {
+  for (const TimeSignals& slot : time_cache_)
+    if (slot.t == t) return slot;
+  TimeSignals& slot = time_cache_[cache_slot_];
+  cache_slot_ ^= 1;
+  slot.t = t;
+  evaluate_trajectory(scenario_.trajectory, t, slot.desired);
+  controller_.funnel().evaluate(t, slot.funnel);
+  slot.disturbance = environment_.disturbance(t);
+  return slot;
+}
+
 bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& ds) {
   StageSignals& sig = signals_;
   const Vector6 q = s.segment<6>(layout::q);
@@ -149,16 +161,25 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
   Attitude attitude;
   attitude.set(q);
   Kinematics kin;
-  if (!kin.set(attitude)) {
+  // A stage whose cos(theta) has the other sign than at the step's start crossed theta = +-90
+  // deg between two evaluations: as singular as landing on it.
+  if (index == 1) cos_theta_start_ = attitude.cos_theta;
+  const bool crossed = attitude.cos_theta * cos_theta_start_ < 0.0;
+  if (!kin.set(attitude) || crossed) {
     finish(Status::singular_attitude, t, 4, attitude.cos_theta,
-           "attitude singularity: |cos(theta)| = " + detail::format_number(std::abs(attitude.cos_theta)) +
-               " < 1e-6 (theta = " + detail::format_number(q(4)) + " rad), J2 is singular");
+           "attitude singularity: theta = " + detail::format_number(q(4)) +
+               " rad reached +-90 deg (|cos(theta)| = " +
+               detail::format_number(std::abs(attitude.cos_theta)) +
+               (crossed ? ", crossed within the step" : " < 1e-6") + "), J2 is singular");
     return false;
   }
   sig.t = t;
-  evaluate_trajectory(scenario_.trajectory, t, sig.desired);
-  controller_.funnel().evaluate(t, sig.funnel);
-  sig.disturbance = environment_.disturbance(t);
+  {
+    const TimeSignals& cached = time_signals(t);
+    sig.desired = cached.desired;
+    sig.funnel = cached.funnel;
+    sig.disturbance = cached.disturbance;
+  }
   bool ok;
   if (noisy_) {
     sig.q_measured = q + environment_.measurement_noise();
@@ -203,6 +224,7 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
   if (index == 1) {
     tau_stage1_ = sig.tau;
     if (record_now_) record(s, sig);
+    if (weights_now_) record_weights(s, t);
   }
   return true;
 }
@@ -234,9 +256,12 @@ void ClosedLoop::record(const StateVector& s, const StageSignals& sig) {
   put(Channel::rho, sig.rho);
   put(Channel::disturbance, sig.disturbance);
   recorder_.end_sample();
-  if (scenario_.weights.enabled && step_ % scenario_.weights.every == 0) {
+}
+
+void ClosedLoop::record_weights(const StateVector& s, double t) {
+  {
     double *w_row, *v_row;
-    if (recorder_.begin_weight_sample(sig.t, w_row, v_row)) {
+    if (recorder_.begin_weight_sample(t, w_row, v_row)) {
       for (std::size_t k = 0; k < w_entries_.size(); ++k) w_row[k] = s(layout::W + w_entries_[k]);
       for (std::size_t k = 0; k < v_entries_.size(); ++k) v_row[k] = s(layout::V + v_entries_[k]);
       recorder_.end_weight_sample();
@@ -253,6 +278,16 @@ void ClosedLoop::finish(Status status, double t, int axis, double value, std::st
 }
 
 bool ClosedLoop::check_state(double t) {
+  const double w2 = state_.segment<layout::V - layout::W>(layout::W).squaredNorm();
+  const double v2 = state_.segment<layout::F - layout::V>(layout::V).squaredNorm();
+  const double f2 = state_.segment<layout::p_hat - layout::F>(layout::F).squaredNorm();
+  const double rest2 = state_.head<layout::W>().squaredNorm() + state_.tail<6>().squaredNorm();
+  const double bound2 = scenario_.monitors.max_weight_norm * scenario_.monitors.max_weight_norm;
+  const double rate = (state_.segment<6>(layout::l2) / scenario_.gains.observer.k_o).cwiseAbs().maxCoeff();
+  // Finite sums of squares imply finite entries; the slow path below names the culprit.
+  if (std::isfinite(rest2) && w2 <= bound2 && v2 <= bound2 && f2 <= bound2 &&
+      rate <= scenario_.monitors.max_observer_rate)
+    return true;
   if (!state_.allFinite()) {
     int index = 0;
     for (; index < layout::size; ++index)
@@ -273,7 +308,6 @@ bool ClosedLoop::check_state(double t) {
                  " above max_weight_norm = " + detail::format_number(limit));
       return false;
     }
-  const double rate = (state_.segment<6>(layout::l2) / scenario_.gains.observer.k_o).cwiseAbs().maxCoeff();
   if (rate > scenario_.monitors.max_observer_rate) {
     finish(Status::diverged, t, -1, rate,
            "diverged: observer peaking |l2/k_o| = " + detail::format_number(rate) +
@@ -307,6 +341,7 @@ Status ClosedLoop::run(long steps) {
     if (step_ >= total_steps_) {
       // Final sample at t_n with the tau_prev of the last step (SPEC 3).
       record_now_ = true;
+      weights_now_ = scenario_.weights.enabled;
       stage(1, time_, state_, k1_);
       if (status_.status == Status::running)
         finish(Status::finished, time_, -1, 0.0, "finished");
@@ -314,14 +349,16 @@ Status ClosedLoop::run(long steps) {
     }
     if (current_ || noisy_) environment_.advance(h);
     record_now_ = step_ % every == 0;
+    weights_now_ = scenario_.weights.enabled && step_ % scenario_.weights.every == 0;
     int failed_stage = 0;
     auto f = [this](int index, double t, const StateVector& s, StateVector& ds) {
       return stage(index, t, s, ds);
     };
-    if (!rk4_step(f, time_, h, state_, k1_, k2_, k3_, k4_, tmp_, failed_stage)) break;
+    const double t_next = double(step_ + 1) * h;
+    if (!rk4_step(f, time_, t_next, state_, k1_, k2_, k3_, k4_, tmp_, failed_stage)) break;
     tau_prev_ = tau_stage1_;
     ++step_;
-    time_ = double(step_) * h;
+    time_ = t_next;
     ++done;
     if (!check_state(time_)) break;
   }
@@ -381,11 +418,14 @@ OpenLoopResult simulate_open_loop(const VehicleParameters& vehicle_parameters,
   a0.set(q0);
   if (a0.singular()) fail("q0[4]", "theta must keep |cos(theta)| >= 1e-6", q0(4));
   push(0.0);
-  auto f = [&](int, double t, const State12& x, State12& dx) {
+  double cos_theta_start = 1.0;
+  auto f = [&](int index, double t, const State12& x, State12& dx) {
     Attitude attitude;
     attitude.set(x.head<6>());
     Kinematics kin;
-    if (!kin.set(attitude)) return false;
+    if (index == 1) cos_theta_start = attitude.cos_theta;
+    // cos(theta) changing sign within a step crossed the singularity at +-90 deg
+    if (!kin.set(attitude) || attitude.cos_theta * cos_theta_start < 0.0) return false;
     dx.head<6>() = kin.apply(x.tail<6>());
     dx.tail<6>() = vehicle.acceleration(attitude, x.tail<6>(), vehicle.saturate(input(t)),
                                         environment.disturbance(t));
@@ -396,9 +436,11 @@ OpenLoopResult simulate_open_loop(const VehicleParameters& vehicle_parameters,
   for (long k = 0; k < n; ++k) {
     const double t = double(k) * dt;
     int failed = 0;
-    if (!rk4_step(f, t, dt, s, k1, k2, k3, k4, tmp, failed)) {
+    if (!rk4_step(f, t, double(k + 1) * dt, s, k1, k2, k3, k4, tmp, failed)) {
       result.status = StatusInfo{Status::singular_attitude, t, 4, s(4),
-                                 "attitude singularity: |cos(theta)| < 1e-6, J2 is singular"};
+                                 "attitude singularity: theta reached +-90 deg (|cos(theta)| < "
+                                 "1e-6 or crossed within the step at t = " +
+                                     detail::format_number(t) + " s), J2 is singular"};
       break;
     }
     if (!s.allFinite()) {

@@ -126,10 +126,9 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
   out.epsilon_dot_true = tr.T.cwiseProduct(kin.apply(nu)) + out.kappa;
   out.observer_error = out.epsilon_dot_hat - out.epsilon_dot_true;
 
-  auto& W_dot_block = ds;  // alias for readability below
-  Eigen::Map<OutputWeights> W_dot(W_dot_block.data() + layout::W);
-  Eigen::Map<InputWeights> V_dot(ds.data() + layout::V);
-  Eigen::Map<CriticWeights> F_dot(ds.data() + layout::F);
+  OutputWeightsMap W_dot(ds.data() + layout::W);
+  InputWeightsMap V_dot(ds.data() + layout::V);
+  CriticWeightsMap F_dot(ds.data() + layout::F);
 
   if (kind_ == ControllerKind::pd) {
     const Vector6 command = -gains_.pd.pd_kp.cwiseProduct(out.e) -

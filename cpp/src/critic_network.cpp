@@ -6,7 +6,7 @@ void CriticParameters::validate() const {
   detail::require_positive("sigma_upper", sigma_upper);
   detail::require_positive("sigma_lower", sigma_lower);
   detail::require_finite("critic_means", critic_means);
-  detail::require_positive("gamma_f", gamma_f);
+  detail::require_nonnegative("gamma_f", gamma_f);
   detail::require_nonnegative("delta_f", delta_f);
 }
 
@@ -28,7 +28,9 @@ void softmax(const Vector6& logits, Out&& out) {
   const double top = logits.maxCoeff();
   double total = 0.0;
   for (int j = 0; j < kRules; ++j) {
-    const double v = std::exp(logits(j) - top);
+    const double shifted = logits(j) - top;
+    // exp underflows to exactly 0 below -745.2: skip the call, the result is identical.
+    const double v = shifted < -746.0 ? 0.0 : std::exp(shifted);
     out(j) = v;
     total += v;
   }
@@ -55,10 +57,11 @@ void CriticNetwork::evaluate(const NetworkInput& x_hat, const CriticWeights& F,
 
 void CriticNetwork::weight_derivative(const CriticState& state, double filtered_error_norm,
                                       const Vector6& actor_output, const CriticWeights& F,
-                                      Eigen::Ref<CriticWeights> F_dot) const {
+                                      CriticWeightsMap F_dot) const {
   const double gf = parameters_.gamma_f;
-  F_dot.noalias() = (gf * filtered_error_norm * state.sigma_f) * actor_output.transpose();
-  F_dot.noalias() -= (parameters_.delta_f * gf) * F;
+  const FiringVector direction = (gf * filtered_error_norm) * state.sigma_f;
+  const double leak = parameters_.delta_f * gf;
+  for (int j = 0; j < kAxes; ++j) F_dot.col(j) = actor_output(j) * direction - leak * F.col(j);
 }
 
 }  // namespace auvfunnel

@@ -37,11 +37,16 @@ void Funnel::evaluate(double t, FunnelState& out) const {
 }
 
 int ErrorTransform::evaluate(const Vector6& e, const FunnelState& f, TransformState& out) {
+  int breach = -1;
   for (int i = 0; i < 6; ++i) {
     const double width = f.upper(i) - f.lower(i);
     const double z = 0.5 * kPi * (2.0 * e(i) - f.upper(i) - f.lower(i)) / width;
     out.z(i) = z;
-    if (!(std::abs(z) < 0.5 * kPi)) return i;
+    if (!(std::abs(z) < 0.5 * kPi)) {
+      // Outside the funnel tan would wrap: leave this axis' transform unset, keep every z.
+      if (breach < 0) breach = i;
+      continue;
+    }
     const double eps = std::tan(z);
     const double sec2 = 1.0 + eps * eps;
     out.epsilon(i) = eps;
@@ -50,7 +55,7 @@ int ErrorTransform::evaluate(const Vector6& e, const FunnelState& f, TransformSt
     out.d_eps_d_lower(i) = kPi * sec2 * (e(i) - f.upper(i)) / (width * width);
     out.Psi(i) = out.d_eps_d_upper(i) * f.upper_dot(i) + out.d_eps_d_lower(i) * f.lower_dot(i);
   }
-  return -1;
+  return breach;
 }
 
 Vector6 ErrorTransform::inverse(const Vector6& epsilon, const FunnelState& f) {

@@ -8,9 +8,9 @@ namespace auvfunnel {
 
 //! Actor adaptation gains (32)-(33): Gamma_w = gamma_w I_7, Gamma_v = gamma_v I_79.
 struct ActorParameters {
-  double gamma_w = 0.01;  //!< gamma_w > 0, learning rate of W_hat [-]
+  double gamma_w = 0.01;  //!< gamma_w >= 0, learning rate of W_hat [-]
   double delta_w = 1.0;   //!< delta_w >= 0, sigma-modification of W_hat [-]
-  double gamma_v = 2.0;   //!< gamma_v > 0, learning rate of V_hat [-]
+  double gamma_v = 2.0;   //!< gamma_v >= 0, learning rate of V_hat [-]
   double delta_v = 0.1;   //!< delta_v >= 0, sigma-modification of V_hat [-]
   //! Throws std::invalid_argument naming the first invalid field and its value.
   void validate() const;
@@ -43,8 +43,7 @@ class ActorNetwork {
   //! V_dot = Gamma_v x (S_x^T W^T sigma') - delta_v Gamma_v V.
   void weight_derivatives(const NetworkInput& x_hat, const ActorState& state,
                           const Vector6& reinforcement, const OutputWeights& W,
-                          const InputWeights& V, Eigen::Ref<OutputWeights> W_dot,
-                          Eigen::Ref<InputWeights> V_dot) const;
+                          const InputWeights& V, OutputWeightsMap W_dot, InputWeightsMap V_dot) const;
 
  private:
   ActorParameters parameters_;

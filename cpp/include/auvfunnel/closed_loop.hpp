@@ -73,18 +73,20 @@ struct Scenario {
 //! The paper's Scenario 1 or 2 (SPEC 1-2).
 Scenario paper_scenario(int number);
 
-//! Classical RK4 step of ds/dt = f(t, s) over h; f returns false to abort (the step is then not
-//! applied and `failed_stage` tells which stage, 1..4, failed).
+//! Classical RK4 step of ds/dt = f(t, s) from t to t_next = t + h; f returns false to abort
+//! (the step is then not applied and `failed_stage` tells which stage, 1..4, failed). The last
+//! stage is evaluated at t_next exactly, so that callers may reuse time-only signals of it.
 template <typename State, typename F>
-bool rk4_step(F&& f, double t, double h, State& s, State& k1, State& k2, State& k3, State& k4,
-              State& tmp, int& failed_stage) {
+bool rk4_step(F&& f, double t, double t_next, State& s, State& k1, State& k2, State& k3,
+              State& k4, State& tmp, int& failed_stage) {
+  const double h = t_next - t, t_half = t + 0.5 * h;
   if (!f(1, t, s, k1)) return failed_stage = 1, false;
   tmp = s + (0.5 * h) * k1;
-  if (!f(2, t + 0.5 * h, tmp, k2)) return failed_stage = 2, false;
+  if (!f(2, t_half, tmp, k2)) return failed_stage = 2, false;
   tmp = s + (0.5 * h) * k2;
-  if (!f(3, t + 0.5 * h, tmp, k3)) return failed_stage = 3, false;
+  if (!f(3, t_half, tmp, k3)) return failed_stage = 3, false;
   tmp = s + h * k3;
-  if (!f(4, t + h, tmp, k4)) return failed_stage = 4, false;
+  if (!f(4, t_next, tmp, k4)) return failed_stage = 4, false;
   s += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
   return true;
 }
@@ -128,8 +130,18 @@ class ClosedLoop {
                 StateVector& ds) const;
 
  private:
+  //! Signals that depend on time only (q_d, funnel, delta), cached for the two distinct times
+  //! a step needs after the first (t + h/2 twice, t + h shared with the next step).
+  struct TimeSignals {
+    double t = std::numeric_limits<double>::quiet_NaN();
+    DesiredState desired;
+    FunnelState funnel;
+    Vector6 disturbance;
+  };
+  const TimeSignals& time_signals(double t);
   bool stage(int index, double t, const StateVector& s, StateVector& ds);
   void record(const StateVector& s, const StageSignals& sig);
+  void record_weights(const StateVector& s, double t);
   void finish(Status status, double t, int axis, double value, std::string message);
   bool check_state(double t);
 
@@ -142,10 +154,13 @@ class ClosedLoop {
   Vector6 tau_prev_ = Vector6::Zero(), tau_stage1_ = Vector6::Zero();
   Vector6 min_margin_;
   double first_breach_time_ = -1.0;
+  double cos_theta_start_ = 1.0;
   double time_ = 0.0;
   long step_ = 0, total_steps_ = 0;
-  bool record_now_ = false, noisy_ = false, current_ = false;
+  bool record_now_ = false, weights_now_ = false, noisy_ = false, current_ = false;
   StatusInfo status_;
+  TimeSignals time_cache_[2];
+  int cache_slot_ = 0;
   Recorder recorder_;
   std::vector<int> w_entries_, v_entries_;
   double wall_time_ = 0.0;

@@ -35,6 +35,9 @@ using OutputWeights = Eigen::Matrix<double, kHidden + 1, kAxes>; //!< W_hat (7x6
 using InputWeights = Eigen::Matrix<double, kInputs, kHidden>;    //!< V_hat (79x6)
 using FiringVector = Eigen::Matrix<double, 2 * kRules, 1>;       //!< sigma_f (12)
 using CriticWeights = Eigen::Matrix<double, 2 * kRules, kAxes>;  //!< F_hat (12x6)
+using OutputWeightsMap = Eigen::Map<OutputWeights>;  //!< W_hat block of the closed-loop state
+using InputWeightsMap = Eigen::Map<InputWeights>;    //!< V_hat block of the closed-loop state
+using CriticWeightsMap = Eigen::Map<CriticWeights>;  //!< F_hat block of the closed-loop state
 
 //! |cos(theta)| below which the Euler-rate matrix J2 is treated as singular (SPEC 1.1).
 constexpr double kSingularCosine = 1e-6;

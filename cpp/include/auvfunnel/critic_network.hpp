@@ -13,7 +13,7 @@ struct CriticParameters {
   double sigma_lower = 0.1;  //!< lower membership width sigma_underbar > 0 (25) [-]
   //! m_j, mean of rule j for every input (25) [-].
   Vector6 critic_means = vector6(-10.0, -6.0, -2.0, 2.0, 6.0, 10.0);
-  double gamma_f = 1.0;   //!< gamma_f > 0, learning rate of F_hat (34) [-]
+  double gamma_f = 1.0;   //!< gamma_f >= 0, learning rate of F_hat (34) [-]
   double delta_f = 0.01;  //!< delta_f >= 0, sigma-modification of F_hat (34) [-]
   //! Throws std::invalid_argument naming the first invalid field and its value.
   void validate() const;
@@ -40,7 +40,7 @@ class CriticNetwork {
   //! Eq. (34): F_dot = Gamma_f ||eps_f_hat|| sigma_f (W^T sigma)^T - delta_f Gamma_f F.
   void weight_derivative(const CriticState& state, double filtered_error_norm,
                          const Vector6& actor_output, const CriticWeights& F,
-                         Eigen::Ref<CriticWeights> F_dot) const;
+                         CriticWeightsMap F_dot) const;
 
  private:
   CriticParameters parameters_;

@@ -55,7 +55,8 @@ struct TransformState {
 class ErrorTransform {
  public:
   //! Evaluates (8)-(10) at the error e inside the funnel f. Returns the index of the first
-  //! axis with |z_i| >= pi/2 (a funnel breach; out is then incomplete), or -1.
+  //! axis with |z_i| >= pi/2 (a funnel breach: z is complete, the other fields of breached
+  //! axes are left unset), or -1.
   static int evaluate(const Vector6& e, const FunnelState& f, TransformState& out);
   //! e = rho(epsilon), Eq. (7).
   static Vector6 inverse(const Vector6& epsilon, const FunnelState& f);

@@ -1,0 +1,801 @@
+"""Plots of closed-loop runs: one function per panel of the paper's Figures 4 and 5.
+
+Elhaki et al. (IEEE Access 9, 2021), Figures 4 (Scenario 1) and 5 (Scenario 2) show sixteen
+panels (a)-(p); each has a function here, listed in :data:`PANELS`:
+
+====== ================================ ===================================================
+panel  function                         content
+====== ================================ ===================================================
+(a)    :func:`plot_trajectory_3d`       paths in xyz space against the desired path
+(b)    :func:`plot_p_hat`               upper-bound estimate ``p_hat`` of the unknown vector p
+(c)-(h) :func:`plot_error` (axis 0..5)  tracking errors inside the funnel (performance bounds)
+(i)    :func:`plot_forces`              input forces with the actuator limits
+(j)    :func:`plot_torques`             input torques with the actuator limits
+(k)    :func:`plot_weight_norms`        Frobenius norms of W_hat, V_hat (and F_hat)
+(l)    :func:`plot_reinforcement_linear`   linear reinforcement signals S_x(1..3)
+(m)    :func:`plot_reinforcement_angular`  angular reinforcement signals S_x(4..6)
+(n)    :func:`plot_W_weights`           growth of the W_hat weights
+(o)    :func:`plot_V_weights`           growth of the V_hat weights
+(p)    :func:`plot_observer_error`      HGO estimation errors
+====== ================================ ===================================================
+
+:func:`figure_sheet` lays the sixteen panels out on a 4x4 grid like the paper's figures and
+:func:`animate_vehicle` animates the vehicle along its path.
+
+Every panel function takes ``results`` -- one :class:`~auvfunnel.Result`, a sequence of them,
+or a dict ``name -> Result`` (as returned by ``auvfunnel.compare``) -- and overlays them; the
+legend labels are the controller names unless ``labels=`` is given. Extra keyword arguments
+(``linewidth``, ``alpha``, ...) are passed on to the data lines. Each returns the
+:class:`matplotlib.axes.Axes` it drew on (a new figure when ``ax`` is None).
+
+matplotlib is imported only when a function is called, so ``import auvfunnel`` (and even
+``from auvfunnel import plotting``) works without it.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, NamedTuple, Optional, Union
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.animation import FuncAnimation
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from .simulation import Result
+
+__all__ = [
+    "PANELS",
+    "Panel",
+    "animate_vehicle",
+    "figure_sheet",
+    "plot_V_weights",
+    "plot_W_weights",
+    "plot_error",
+    "plot_errors",
+    "plot_forces",
+    "plot_observer_error",
+    "plot_p_hat",
+    "plot_reinforcement_angular",
+    "plot_reinforcement_linear",
+    "plot_torques",
+    "plot_trajectory_3d",
+    "plot_weight_norms",
+]
+
+ResultsLike = Union["Result", Sequence["Result"], Mapping[str, "Result"]]
+
+#: Axis names, error symbols and units of the six degrees of freedom (panels (c)-(h)).
+AXIS_NAMES = ("x", "y", "z", "phi", "theta", "psi")
+ERROR_SYMBOLS = (r"$x_e$", r"$y_e$", r"$z_e$", r"$\phi_e$", r"$\theta_e$", r"$\psi_e$")
+AXIS_UNITS = ("m", "m", "m", "rad", "rad", "rad")
+
+TIME_LABEL = "t [s]"
+# Line styles that tell several results apart in the panels whose colours mean components.
+_RESULT_LINESTYLES = ("-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)))
+_LEGEND_FONTSIZE = "small"
+
+
+# --------------------------------------------------------------------------------- helpers
+def _pyplot():
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "auvfunnel.plotting needs matplotlib: pip install 'auvfunnel[plot]'"
+        ) from exc
+    return plt
+
+
+def _as_results(results: ResultsLike, labels: Optional[Sequence[str]]) -> tuple[list, list[str]]:
+    """Normalise ``results`` to a list and pick one legend label per result."""
+    if isinstance(results, Mapping):
+        items = list(results.values())
+        default = [str(k) for k in results.keys()]
+    elif hasattr(results, "t") and hasattr(results, "controller"):
+        items = [results]
+        default = [str(results.controller)]
+    else:
+        items = list(results)
+        default = [str(getattr(r, "controller", f"result {i}")) for i, r in enumerate(items)]
+    if not items:
+        raise ValueError("results: expected at least one Result")
+    for r in items:
+        if not (hasattr(r, "t") and hasattr(r, "controller")):
+            raise TypeError(f"results: expected auvfunnel.Result objects, got {type(r).__name__}")
+    if labels is None:
+        # Several runs of the same controller: number them so the legend tells them apart.
+        counts = {name: default.count(name) for name in default}
+        seen: dict[str, int] = {}
+        out = []
+        for name in default:
+            if counts[name] > 1:
+                seen[name] = seen.get(name, 0) + 1
+                out.append(f"{name} #{seen[name]}")
+            else:
+                out.append(name)
+        labels = out
+    else:
+        labels = [str(lab) for lab in labels]
+        if len(labels) != len(items):
+            raise ValueError(f"labels: expected {len(items)} labels, got {len(labels)}")
+    return items, labels
+
+
+def _new_axes(ax, projection: Optional[str] = None, figsize=(7.0, 4.2)):
+    if ax is not None:
+        if projection == "3d" and getattr(ax, "name", "") != "3d":
+            raise ValueError("ax: this panel needs a 3-D axes (projection='3d')")
+        return ax
+    plt = _pyplot()
+    fig = plt.figure(figsize=figsize)
+    return fig.add_subplot(1, 1, 1, projection=projection) if projection else fig.add_subplot()
+
+
+def _result_color(i: int) -> str:
+    return f"C{i % 10}"
+
+
+def _line_kwargs(style: dict, **defaults) -> dict:
+    kw = dict(defaults)
+    kw.update(style)
+    return kw
+
+
+def _finish(ax, ylabel: str, title: Optional[str], legend: bool, xlabel: str = TIME_LABEL):
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    if legend and ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=_LEGEND_FONTSIZE, loc="best")
+    return ax
+
+
+def _plot_components(
+    ax,
+    items: list,
+    labels: list[str],
+    series: Callable[[Any], tuple[np.ndarray, np.ndarray]],
+    component_labels: Sequence[str],
+    style: dict,
+    color_by: str = "component",
+    legend: bool = True,
+):
+    """Draw a (n, k) signal of each result: k lines per result.
+
+    One result: one colour per component. Several results: ``color_by="component"`` keeps a
+    colour per component and gives each result its own line style; ``color_by="result"`` gives
+    each result its colour and each component a line style. The legend explains both.
+    """
+    from matplotlib.lines import Line2D
+
+    if color_by not in ("component", "result"):
+        raise ValueError(f"color_by: expected 'component' or 'result', got {color_by!r}")
+    several = len(items) > 1
+    k = len(component_labels)
+    for i, (r, lab) in enumerate(zip(items, labels)):
+        t, y = series(r)
+        y = np.asarray(y, dtype=float).reshape(len(t), -1)
+        for j in range(y.shape[1]):
+            if not several:
+                kw = _line_kwargs(style, color=_result_color(j), linewidth=1.2,
+                                  label=component_labels[j])
+            elif color_by == "component":
+                kw = _line_kwargs(style, color=_result_color(j), linewidth=1.2,
+                                  linestyle=_RESULT_LINESTYLES[i % len(_RESULT_LINESTYLES)])
+            else:
+                kw = _line_kwargs(style, color=_result_color(i), linewidth=1.2,
+                                  linestyle=_RESULT_LINESTYLES[j % len(_RESULT_LINESTYLES)])
+            ax.plot(t, y[:, j], **kw)
+    if several and legend:
+        handles = []
+        if color_by == "component":
+            handles += [Line2D([], [], color=_result_color(j), label=component_labels[j])
+                        for j in range(k)]
+            handles += [Line2D([], [], color="0.3", label=lab,
+                               linestyle=_RESULT_LINESTYLES[i % len(_RESULT_LINESTYLES)])
+                        for i, lab in enumerate(labels)]
+        else:
+            handles += [Line2D([], [], color=_result_color(i), label=lab)
+                        for i, lab in enumerate(labels)]
+            handles += [Line2D([], [], color="0.3", label=component_labels[j],
+                               linestyle=_RESULT_LINESTYLES[j % len(_RESULT_LINESTYLES)])
+                        for j in range(k)]
+        ax.legend(handles=handles, fontsize=_LEGEND_FONTSIZE, loc="best",
+                  ncol=2 if len(handles) > 5 else 1, framealpha=0.7)
+    return ax
+
+
+# ------------------------------------------------------------------------------ panel (a)
+def plot_trajectory_3d(
+    results: ResultsLike,
+    ax: Optional[Axes] = None,
+    *,
+    labels: Optional[Sequence[str]] = None,
+    desired: bool = True,
+    markers: bool = True,
+    title: Optional[str] = None,
+    legend: bool = True,
+    **style: Any,
+) -> Axes:
+    """Panel (a) of Figures 4/5: trajectories of the AUVs in xyz space.
+
+    Draws the path ``q[:, :3]`` of each result and, dashed black, the desired path
+    ``q_desired[:, :3]`` (once when the results share it); ``markers`` marks the start (circle)
+    and end (square) of each path. ``ax`` must be a 3-D axes (``projection='3d'``).
+    """
+    items, labels = _as_results(results, labels)
+    ax = _new_axes(ax, projection="3d", figsize=(6.5, 5.5))
+    drawn: list[np.ndarray] = []
+    if desired:
+        for r in items:
+            qd = np.asarray(r.q_desired)[:, :3]
+            if any(d.shape == qd.shape and np.allclose(d, qd) for d in drawn):
+                continue
+            ax.plot(qd[:, 0], qd[:, 1], qd[:, 2], color="k", linestyle="--", linewidth=1.0,
+                    label="desired" if not drawn else None)
+            drawn.append(qd)
+    for i, (r, lab) in enumerate(zip(items, labels)):
+        p = np.asarray(r.q)[:, :3]
+        kw = _line_kwargs(style, color=_result_color(i), linewidth=1.4, label=lab)
+        line = ax.plot(p[:, 0], p[:, 1], p[:, 2], **kw)[0]
+        if markers and len(p):
+            c = line.get_color()
+            ax.scatter(*p[0], color=c, marker="o", s=18)
+            ax.scatter(*p[-1], color=c, marker="s", s=18)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    if title:
+        ax.set_title(title)
+    if legend:
+        ax.legend(fontsize=_LEGEND_FONTSIZE, loc="upper left")
+    return ax
+
+
+# ------------------------------------------------------------------------------ panel (b)
+def plot_p_hat(
+    results: ResultsLike,
+    ax: Optional[Axes] = None,
+    *,
+    labels: Optional[Sequence[str]] = None,
+    color_by: str = "component",
+    title: Optional[str] = None,
+    legend: bool = True,
+    **style: Any,
+) -> Axes:
+    """Panel (b) of Figures 4/5: the upper-bound estimate ``p_hat`` of the unknown vector p.
+
+    Six lines per result (Eq. 35); several results are told apart by line style.
+    """
+    items, labels = _as_results(results, labels)
+    ax = _new_axes(ax)
+    comps = [rf"$\hat p_{j + 1}$" for j in range(6)]
+    _plot_components(ax, items, labels, lambda r: (r.t, r.p_hat), comps, style, color_by, legend)
+    return _finish(ax, r"$\hat p$ [-]", title, legend and len(items) == 1)
+
+
+# -------------------------------------------------------------------------- panels (c)-(h)
+def plot_error(
+    results: ResultsLike,
+    axis: int,
+    ax: Optional[Axes] = None,
+    *,
+    labels: Optional[Sequence[str]] = None,
+    funnel: bool = True,
+    yscale: str = "linear",
+    title: Optional[str] = None,
+    legend: bool = True,
+    **style: Any,
+) -> Axes:
+    """Panels (c)-(h) of Figures 4/5: tracking error of one axis inside its funnel.
+
+    ``axis`` 0..5 selects x_e, y_e, z_e [m] (panels c-e) or phi_e, theta_e, psi_e [rad]
+    (panels f-h). The funnel ``eta_lower < e < eta_upper`` (the performance bounds) is shaded
+    grey (``fill_between``; once when the results share it) and the error of each result is a
+    line. ``yscale='symlog'`` shows the late, narrow part of the funnel.
+    """
+    axis = int(axis)
+    if not 0 <= axis < 6:
+        raise ValueError(f"axis: expected 0..5 (x, y, z, phi, theta, psi), got {axis}")
+    items, labels = _as_results(results, labels)
+    ax = _new_axes(ax)
+    if funnel:
+        drawn: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        for r in items:
+            t = np.asarray(r.t)
+            lo = np.asarray(r.eta_lower)[:, axis]
+            hi = np.asarray(r.eta_upper)[:, axis]
+            if any(d[0].shape == t.shape and np.allclose(d[0], t) and np.allclose(d[1], lo)
+                   and np.allclose(d[2], hi) for d in drawn):
+                continue
+            ax.fill_between(t, lo, hi, color="0.6", alpha=0.3, linewidth=0,
+                            label="funnel" if not drawn else None)
+            ax.plot(t, lo, color="0.35", linewidth=0.8)
+            ax.plot(t, hi, color="0.35", linewidth=0.8)
+            drawn.append((t, lo, hi))
+    for i, (r, lab) in enumerate(zip(items, labels)):
+        kw = _line_kwargs(style, color=_result_color(i), linewidth=1.3, label=lab)
+        ax.plot(r.t, np.asarray(r.e)[:, axis], **kw)
+    if yscale == "symlog":
+        ax.set_yscale("symlog", linthresh=0.01 if axis < 3 else 0.005)
+    elif yscale != "linear":
+        ax.set_yscale(yscale)
+    return _finish(ax, f"{ERROR_SYMBOLS[axis]} [{AXIS_UNITS[axis]}]", title, legend)
+
+
+def plot_errors(
+    results: ResultsLike,
+    axes: Optional[Sequence[Axes]] = None,
+    **kwargs: Any,
+) -> np.ndarray:
+    """Panels (c)-(h) of Figures 4/5 together: the six tracking errors with their funnels.
+
+    ``axes``: six axes to draw on (a new 2x3 figure when None). ``kwargs`` go to
+    :func:`plot_error`. Returns the six axes as an array.
+    """
+    if axes is None:
+        plt = _pyplot()
+        fig, grid = plt.subplots(2, 3, figsize=(14, 6.5), constrained_layout=True)
+        axes = grid.ravel()
+    axes = np.asarray(axes, dtype=object).ravel()
+    if axes.size != 6:
+        raise ValueError(f"axes: expected 6 axes, got {axes.size}")
+    for k in range(6):
+        plot_error(results, k, ax=axes[k], **kwargs)
+    return axes
+
+
+# --------------------------------------------------------------------------- panels (i)-(j)
+def _plot_inputs(ax, results, labels, cols, comp_labels, unit, commanded, limits, color_by,
+                 title, legend, style):
+    items, labels = _as_results(results, labels)
+    ax = _new_axes(ax)
+    k = len(cols)
+    _plot_components(ax, items, labels, lambda r: (r.t, np.asarray(r.tau_applied)[:, cols]),
+                     comp_labels, style, color_by, legend)
+    if commanded:
+        for i, r in enumerate(items):
+            tau = np.asarray(r.tau)[:, cols]
+            for j in range(k):
+                c = _result_color(i if (len(items) > 1 and color_by == "result") else j)
+                ax.plot(r.t, tau[:, j], color=c, linewidth=0.7, alpha=0.45, linestyle=":")
+    if limits:
+        tau_max = np.vstack([np.asarray(r.scenario.vehicle.tau_max)[cols] for r in items])
+        values = np.unique(np.round(tau_max.ravel(), 12))
+        first = True
+        for v in values:
+            for sign in (1.0, -1.0):
+                ax.axhline(sign * v, color="k", linestyle="--", linewidth=1.0,
+                           label=r"$\pm\tau_{\max}$" if first else None)
+                first = False
+    if len(items) == 1 or not legend:
+        if commanded and legend:
+            from matplotlib.lines import Line2D
+            handles, _ = ax.get_legend_handles_labels()
+            handles.append(Line2D([], [], color="0.3", linestyle=":", label="commanded"))
+            ax.legend(handles=handles, fontsize=_LEGEND_FONTSIZE, loc="best")
+            legend = False
+        return _finish(ax, f"applied input [{unit}]", title, legend)
+    # Several results: _plot_components made the legend; add the limit (and commanded) entries.
+    leg = ax.get_legend()
+    if leg is not None:
+        from matplotlib.lines import Line2D
+        handles = list(getattr(leg, "legend_handles", None) or leg.legendHandles)
+        if limits:
+            handles.append(Line2D([], [], color="k", linestyle="--", label=r"$\pm\tau_{\max}$"))
+        if commanded:
+            handles.append(Line2D([], [], color="0.3", linestyle=":", label="commanded"))
+        ax.legend(handles=handles, fontsize=_LEGEND_FONTSIZE, loc="best",
+                  ncol=2 if len(handles) > 5 else 1, framealpha=0.7)
+    return _finish(ax, f"applied input [{unit}]", title, False)
+
+
+def plot_forces(
+    results: ResultsLike,
+    ax: Optional[Axes] = None,
+    *,
+    labels: Optional[Sequence[str]] = None,
+    commanded: bool = False,
+    limits: bool = True,
+    color_by: str = "result",
+    title: Optional[str] = None,
+    legend: bool = True,
+    **style: Any,
+) -> Axes:
+    """Panel (i) of Figures 4/5: input forces tau_1..3 [N].
+
+    Draws the applied (saturated) forces ``tau_applied[:, :3]``, the commanded ``tau`` dotted
+    when ``commanded=True``, and the actuator limits ``+-tau_max`` as dashed black lines.
+    Several results: one colour per result and a line style per component
+    (``color_by="component"`` swaps that).
+    """
+    comps = [r"$\tau_1$ (surge)", r"$\tau_2$ (sway)", r"$\tau_3$ (heave)"]
+    return _plot_inputs(ax, results, labels, [0, 1, 2], comps, "N", commanded, limits,
+                        color_by, title, legend, style)
+
+
+def plot_torques(
+    results: ResultsLike,
+    ax: Optional[Axes] = None,
+    *,
+    labels: Optional[Sequence[str]] = None,
+    commanded: bool = False,
+    limits: bool = True,
+    color_by: str = "result",
+    title: Optional[str] = None,
+    legend: bool = True,
+    **style: Any,
+) -> Axes:
+    """Panel (j) of Figures 4/5: input torques tau_4..6 [N m].
+
+    Draws the applied (saturated) torques ``tau_applied[:, 3:]``, the commanded ``tau`` dotted
+    when ``commanded=True``, and the actuator limits ``+-tau_max`` as dashed black lines.
+    Several results: one colour per result and a line style per component
+    (``color_by="component"`` swaps that).
+    """
+    comps = [r"$\tau_4$ (roll)", r"$\tau_5$ (pitch)", r"$\tau_6$ (yaw)"]
+    return _plot_inputs(ax, results, labels, [3, 4, 5], comps, "N m", commanded, limits,
+                        color_by, title, legend, style)
+
+
+# ------------------------------------------------------------------------------ panel (k)
+def plot_weight_norms(
+    results: ResultsLike,
+    ax: Optional[Axes] = None,
+    *,
+    labels: Optional[Sequence[str]] = None,
+    include_F: bool = True,
+    yscale: str = "linear",
+    color_by: str = "component",
+    title: Optional[str] = None,
+    legend: bool = True,
+    **style: Any,
+) -> Axes:
+    """Panel (k) of Figures 4/5: Frobenius norms of the approximated NN weight matrices.
+
+    ``||W_hat||_F`` and ``||V_hat||_F`` of the actor MNN and, with ``include_F``, ``||F_hat||_F``
+    of the critic IT2FNN (zero for controllers without a critic).
+    """
+    items, labels = _as_results(results, labels)
+    ax = _new_axes(ax)
+    comps = [r"$\|\hat W\|_F$", r"$\|\hat V\|_F$"] + ([r"$\|\hat F\|_F$"] if include_F else [])
+
+    def series(r):
+        cols = [r.W_norm, r.V_norm] + ([r.F_norm] if include_F else [])
+        return r.t, np.column_stack(cols)
+
+    _plot_components(ax, items, labels, series, comps, style, color_by, legend)
+    if yscale != "linear":
+        ax.set_yscale(yscale)
+    return _finish(ax, "Frobenius norm [-]", title, legend and len(items) == 1)
+
+
+# --------------------------------------------------------------------------- panels (l)-(m)
+def plot_reinforcement_linear(
+    results: ResultsLike,
+    ax: Optional[Axes] = None,
+    *,
+    labels: Optional[Sequence[str]] = None,
+    color_by: str = "component",
+    title: Optional[str] = None,
+    legend: bool = True,
+    **style: Any,
+) -> Axes:
+    """Panel (l) of Figures 4/5: linear reinforcement signals S_x(1..3) (Eq. 29)."""
+    items, labels = _as_results(results, labels)
+    ax = _new_axes(ax)
+    comps = [rf"$\hat S_{{x,{j + 1}}}$" for j in range(3)]
+    _plot_components(ax, items, labels, lambda r: (r.t, np.asarray(r.reinforcement)[:, :3]),
+                     comps, style, color_by, legend)
+    return _finish(ax, "linear reinforcement [-]", title, legend and len(items) == 1)
+
+
+def plot_reinforcement_angular(
+    results: ResultsLike,
+    ax: Optional[Axes] = None,
+    *,
+    labels: Optional[Sequence[str]] = None,
+    color_by: str = "component",
+    title: Optional[str] = None,
+    legend: bool = True,
+    **style: Any,
+) -> Axes:
+    """Panel (m) of Figures 4/5: angular reinforcement signals S_x(4..6) (Eq. 29)."""
+    items, labels = _as_results(results, labels)
+    ax = _new_axes(ax)
+    comps = [rf"$\hat S_{{x,{j + 1}}}$" for j in range(3, 6)]
+    _plot_components(ax, items, labels, lambda r: (r.t, np.asarray(r.reinforcement)[:, 3:]),
+                     comps, style, color_by, legend)
+    return _finish(ax, "angular reinforcement [-]", title, legend and len(items) == 1)
+
+
+# --------------------------------------------------------------------------- panels (n)-(o)
+def _plot_weights(ax, results, labels, attr, ylabel, title, legend, style):
+    from matplotlib.lines import Line2D
+
+    items, labels = _as_results(results, labels)
+    ax = _new_axes(ax)
+    several = len(items) > 1
+    handles = []
+    for i, (r, lab) in enumerate(zip(items, labels)):
+        t = np.asarray(r.t_weights)
+        w = np.asarray(getattr(r, attr), dtype=float)
+        if w.ndim != 2 or w.shape[0] == 0 or w.shape[1] == 0:
+            continue  # weight recording disabled for this run
+        if several:
+            kw = _line_kwargs(style, color=_result_color(i), linewidth=0.6, alpha=0.6)
+            ax.plot(t, w, **kw)
+            handles.append(Line2D([], [], color=_result_color(i), label=lab))
+        else:
+            # One result: matplotlib's colour cycle over the entries, like the paper.
+            kw = _line_kwargs(style, linewidth=0.7)
+            ax.plot(t, w, **kw)
+    if not handles and not several and legend:
+        handles = [Line2D([], [], color="0.3", label=f"{labels[0]} (all recorded entries)")]
+    if legend and handles:
+        ax.legend(handles=handles, fontsize=_LEGEND_FONTSIZE, loc="best")
+    return _finish(ax, ylabel, title, False)
+
+
+def plot_W_weights(
+    results: ResultsLike,
+    ax: Optional[Axes] = None,
+    *,
+    labels: Optional[Sequence[str]] = None,
+    title: Optional[str] = None,
+    legend: bool = True,
+    **style: Any,
+) -> Axes:
+    """Panel (n) of Figures 4/5: the growth of the W_hat weights (Eq. 32).
+
+    Every recorded entry of ``vec(W_hat)`` (``result.W``) against ``result.t_weights``; one
+    colour per result when several are overlaid. Runs without recorded weights draw nothing.
+    """
+    return _plot_weights(ax, results, labels, "W", r"$\hat W$ entries [-]", title, legend, style)
+
+
+def plot_V_weights(
+    results: ResultsLike,
+    ax: Optional[Axes] = None,
+    *,
+    labels: Optional[Sequence[str]] = None,
+    title: Optional[str] = None,
+    legend: bool = True,
+    **style: Any,
+) -> Axes:
+    """Panel (o) of Figures 4/5: the growth of the V_hat weights (Eq. 33).
+
+    Every recorded entry of ``vec(V_hat)`` (``result.V``, all 474 or the chosen subset)
+    against ``result.t_weights``; one colour per result when several are overlaid.
+    """
+    return _plot_weights(ax, results, labels, "V", r"$\hat V$ entries [-]", title, legend, style)
+
+
+# ------------------------------------------------------------------------------ panel (p)
+def plot_observer_error(
+    results: ResultsLike,
+    ax: Optional[Axes] = None,
+    *,
+    labels: Optional[Sequence[str]] = None,
+    color_by: str = "component",
+    title: Optional[str] = None,
+    legend: bool = True,
+    **style: Any,
+) -> Axes:
+    """Panel (p) of Figures 4/5: HGO estimation errors ``l2/k_o - d(epsilon)/dt`` (6 lines).
+
+    The high-gain observer's estimate of the transformed-error rate minus the true rate
+    (Eq. 21-22), one line per axis.
+    """
+    items, labels = _as_results(results, labels)
+    ax = _new_axes(ax)
+    comps = [f"{name} axis" for name in ("x", "y", "z", r"$\phi$", r"$\theta$", r"$\psi$")]
+    _plot_components(ax, items, labels, lambda r: (r.t, r.observer_error), comps, style,
+                     color_by, legend)
+    return _finish(ax, "HGO estimation error [1/s]", title, legend and len(items) == 1)
+
+
+# ------------------------------------------------------------------------------ registry
+class Panel(NamedTuple):
+    """One panel of Figures 4/5: ``function(results, ax=None, **style) -> Axes`` and what it shows."""
+
+    function: Callable[..., Any]
+    description: str
+
+
+def _error_panel(axis: int) -> Callable[..., Any]:
+    f = functools.partial(plot_error, axis=axis)
+    f.__doc__ = f"Panel ({'cdefgh'[axis]}): plot_error(results, axis={axis}, ax=None, **style)."
+    return f
+
+
+#: The sixteen panels (a)-(p) of the paper's Figures 4 and 5, in order.
+PANELS: dict[str, Panel] = {
+    "a": Panel(plot_trajectory_3d, "Trajectories of the AUVs in xyz space"),
+    "b": Panel(plot_p_hat, "Upper-bound estimate p_hat of the unknown vector p"),
+    "c": Panel(_error_panel(0), "Tracking error x_e [m] with performance bounds"),
+    "d": Panel(_error_panel(1), "Tracking error y_e [m] with performance bounds"),
+    "e": Panel(_error_panel(2), "Tracking error z_e [m] with performance bounds"),
+    "f": Panel(_error_panel(3), "Tracking error phi_e [rad] with performance bounds"),
+    "g": Panel(_error_panel(4), "Tracking error theta_e [rad] with performance bounds"),
+    "h": Panel(_error_panel(5), "Tracking error psi_e [rad] with performance bounds"),
+    "i": Panel(plot_forces, "Input forces [N] with actuator limits"),
+    "j": Panel(plot_torques, "Input torques [N m] with actuator limits"),
+    "k": Panel(plot_weight_norms, "Frobenius norms of the NN weight matrices"),
+    "l": Panel(plot_reinforcement_linear, "Linear reinforcement signals"),
+    "m": Panel(plot_reinforcement_angular, "Angular reinforcement signals"),
+    "n": Panel(plot_W_weights, "Growth of the W_hat weights"),
+    "o": Panel(plot_V_weights, "Growth of the V_hat weights"),
+    "p": Panel(plot_observer_error, "HGO estimation errors"),
+}
+
+_SHEET_TITLES = {
+    "a": "trajectories in xyz space",
+    "b": r"upper-bound estimate $\hat p$",
+    "c": r"$x_e$ and funnel",
+    "d": r"$y_e$ and funnel",
+    "e": r"$z_e$ and funnel",
+    "f": r"$\phi_e$ and funnel",
+    "g": r"$\theta_e$ and funnel",
+    "h": r"$\psi_e$ and funnel",
+    "i": "input forces",
+    "j": "input torques",
+    "k": "Frobenius norms of NN weights",
+    "l": "linear reinforcement signals",
+    "m": "angular reinforcement signals",
+    "n": r"growth of $\hat W$ weights",
+    "o": r"growth of $\hat V$ weights",
+    "p": "HGO estimation errors",
+}
+
+
+def figure_sheet(
+    results: ResultsLike,
+    fig: Optional[Figure] = None,
+    title: Optional[str] = None,
+    *,
+    labels: Optional[Sequence[str]] = None,
+    figsize: tuple[float, float] = (22.0, 17.0),
+    **style: Any,
+) -> Figure:
+    """All sixteen panels (a)-(p) of Figure 4/5 on a 4x4 grid, in the paper's order.
+
+    Panel letters are in the axes titles; panel (a) is 3-D. ``fig``: a figure to draw into
+    (cleared first); a new one of ``figsize`` otherwise. ``title`` becomes the suptitle. The
+    result is ready for ``fig.savefig(path)``.
+    """
+    items, labels = _as_results(results, labels)
+    if fig is None:
+        plt = _pyplot()
+        fig = plt.figure(figsize=figsize)
+    else:
+        fig.clear()
+    fig.set_layout_engine("constrained")
+    for n, (letter, panel) in enumerate(PANELS.items()):
+        if letter == "a":
+            ax = fig.add_subplot(4, 4, n + 1, projection="3d")
+        else:
+            ax = fig.add_subplot(4, 4, n + 1)
+        panel.function(items, ax=ax, labels=labels, **style)
+        ax.set_title(f"({letter}) {_SHEET_TITLES[letter]}", loc="left", fontsize="medium")
+    if title:
+        fig.suptitle(title, fontsize="x-large")
+    return fig
+
+
+# ------------------------------------------------------------------------------ animation
+def _rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
+    """J1 of Eq. (2): the zyx rotation Rz(psi) Ry(theta) Rx(phi), body -> inertial."""
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    cp, sp = np.cos(psi), np.sin(psi)
+    return np.array([
+        [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
+        [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
+        [-st, ct * sf, ct * cf],
+    ])
+
+
+# Box corner order and a single polyline that runs over all 12 edges.
+_BOX_CORNERS = np.array([
+    [1, 1, 1], [1, -1, 1], [-1, -1, 1], [-1, 1, 1],
+    [1, 1, -1], [1, -1, -1], [-1, -1, -1], [-1, 1, -1],
+], dtype=float)
+_BOX_PATH = [0, 1, 2, 3, 0, 4, 5, 1, 5, 6, 2, 6, 7, 3, 7, 4]
+
+
+def vehicle_geometry(q: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:
+    """Hull box polyline (16, 3) and body-frame triad tips (3, 3) of the vehicle at pose ``q``.
+
+    The hull is a box of half-sizes ``size * (1, 0.3, 0.3)`` along the body axes, the triad
+    has axes of length ``1.6 * size``; both are rotated by J1(q[3:6]) and moved to q[:3].
+    Used by :func:`animate_vehicle`.
+    """
+    q = np.asarray(q, dtype=float)
+    R = _rotation_zyx(q[3], q[4], q[5])
+    half = size * np.array([1.0, 0.3, 0.3])
+    hull = (_BOX_CORNERS[_BOX_PATH] * half) @ R.T + q[:3]
+    tips = q[:3] + 1.6 * size * R.T  # row k = tip of body axis k
+    return hull, tips
+
+
+def animate_vehicle(
+    result: Result,
+    interval: int = 50,
+    stride: int = 10,
+    ax: Optional[Axes] = None,
+    *,
+    size: Optional[float] = None,
+    trail: bool = True,
+) -> FuncAnimation:
+    """3-D animation of the vehicle moving along its path (companion of panel (a)).
+
+    The vehicle is a box with its body-frame triad (x red, y green, z blue), placed at
+    ``q[:3]`` and rotated by the zyx rotation J1(q[3:6]); the desired path is drawn dashed and,
+    with ``trail``, the travelled path grows behind the vehicle. One frame every ``stride``
+    recorded samples (the last sample always included), ``interval`` ms apart. ``size``: the
+    hull half-length [m] (default 4 % of the path's extent). Save with
+    ``anim.save("run.gif", writer=matplotlib.animation.PillowWriter(fps=20))`` or show it in a
+    notebook with ``IPython.display.HTML(anim.to_jshtml())``.
+    """
+    from matplotlib.animation import FuncAnimation
+
+    items, labels = _as_results(result, None)
+    if len(items) != 1:
+        raise ValueError("result: animate_vehicle animates one Result")
+    r = items[0]
+    q = np.asarray(r.q, dtype=float)
+    qd = np.asarray(r.q_desired, dtype=float)
+    if len(q) == 0:
+        raise ValueError("result: no recorded samples to animate")
+    stride = max(1, int(stride))
+    frames = list(range(0, len(q), stride))
+    if frames[-1] != len(q) - 1:
+        frames.append(len(q) - 1)
+
+    ax = _new_axes(ax, projection="3d", figsize=(6.5, 5.5))
+    fig = ax.figure
+    pts = np.vstack([q[:, :3], qd[:, :3]])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    extent = float(np.max(hi - lo)) or 1.0
+    if size is None:
+        size = 0.04 * extent
+    pad = 0.1 * extent + 1.6 * size
+    center = 0.5 * (lo + hi)
+    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), center):
+        setter(c - 0.5 * extent - pad, c + 0.5 * extent + pad)
+    ax.set_box_aspect((1, 1, 1))
+    ax.plot(qd[:, 0], qd[:, 1], qd[:, 2], color="k", linestyle="--", linewidth=1.0,
+            label="desired")
+    trail_line = ax.plot([], [], [], color="C0", linewidth=1.3, label=labels[0])[0]
+    hull_line = ax.plot([], [], [], color="0.2", linewidth=1.2)[0]
+    triad = [ax.plot([], [], [], color=c, linewidth=2.0)[0] for c in ("r", "g", "b")]
+    text = ax.text2D(0.02, 0.95, "", transform=ax.transAxes)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(f"{labels[0]}: vehicle along its path")
+    ax.legend(fontsize=_LEGEND_FONTSIZE, loc="upper right")
+    t = np.asarray(r.t)
+
+    def update(frame_number: int):
+        k = frames[frame_number]
+        hull, tips = vehicle_geometry(q[k], size)
+        hull_line.set_data_3d(hull[:, 0], hull[:, 1], hull[:, 2])
+        for axis_line, tip in zip(triad, tips):
+            axis_line.set_data_3d([q[k, 0], tip[0]], [q[k, 1], tip[1]], [q[k, 2], tip[2]])
+        if trail:
+            trail_line.set_data_3d(q[: k + 1, 0], q[: k + 1, 1], q[: k + 1, 2])
+        text.set_text(f"t = {t[k]:.1f} s")
+        return [hull_line, trail_line, text, *triad]
+
+    update(0)
+    anim = FuncAnimation(fig, update, frames=len(frames), interval=interval, blit=False)
+    anim.frame_indices = frames  # recorded sample index of each frame
+    return anim

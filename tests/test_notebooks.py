@@ -1,0 +1,87 @@
+"""The example notebooks run headless (AUVFUNNEL_QUICK=1) and are stored without outputs."""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+import pytest
+
+nbformat = pytest.importorskip("nbformat")
+nbclient = pytest.importorskip("nbclient")
+pytest.importorskip("ipykernel")
+pytest.importorskip("matplotlib")
+
+import auvfunnel  # noqa: E402
+
+NOTEBOOK_DIR = Path(__file__).resolve().parent.parent / "notebooks"
+NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
+EXPECTED = [
+    "01_scenario1.ipynb",
+    "02_scenario2.ipynb",
+    "03_compare_controllers.ipynb",
+    "04_tuning.ipynb",
+    "05_your_own_vehicle.ipynb",
+]
+CELL_TIMEOUT = 300
+
+
+def test_expected_notebooks_exist():
+    assert [p.name for p in NOTEBOOKS] == EXPECTED
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+def test_notebook_is_stored_without_outputs(path):
+    nb = nbformat.read(path, as_version=4)
+    nbformat.validate(nb)
+    for i, cell in enumerate(nb.cells):
+        if cell.cell_type != "code":
+            continue
+        assert cell.get("outputs", []) == [], f"{path.name}: cell {i} has outputs"
+        assert cell.get("execution_count") is None, f"{path.name}: cell {i} has an execution count"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+def test_notebook_uses_only_the_public_api(path):
+    nb = nbformat.read(path, as_version=4)
+    source = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
+    assert "import auvfunnel as af" in source
+    assert "_core" not in source, f"{path.name} uses the private extension module"
+    private = re.findall(r"\b(?:af|plotting)\._\w+", source)
+    assert not private, f"{path.name} uses private names {private}"
+    assert "AUVFUNNEL_QUICK" in nb.cells[1].source or "AUVFUNNEL_QUICK" in nb.cells[0].source
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+def test_notebook_executes(path, tmp_path, monkeypatch):
+    # The kernel is a subprocess: it inherits this environment, so it imports the same
+    # auvfunnel and runs the quick (short) variant.
+    package_root = str(Path(auvfunnel.__file__).resolve().parent.parent)
+    pythonpath = os.environ.get("PYTHONPATH", "")
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(p for p in (package_root, pythonpath) if p))
+    monkeypatch.setenv("AUVFUNNEL_QUICK", "1")
+    nb = nbformat.read(path, as_version=4)
+    # A last cell (in memory only) reports which auvfunnel the kernel imported.
+    nb.cells.append(nbformat.v4.new_code_cell(
+        "import auvfunnel as _af, os as _os\nprint('AUVFUNNEL', _os.path.realpath(_af.__file__))"
+    ))
+    client = nbclient.NotebookClient(
+        nb,
+        timeout=CELL_TIMEOUT,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(tmp_path)}},
+        allow_errors=False,
+    )
+    client.execute()  # raises CellExecutionError on the first failing cell
+    errors = [
+        out
+        for cell in nb.cells
+        if cell.cell_type == "code"
+        for out in cell.get("outputs", [])
+        if out.get("output_type") == "error"
+    ]
+    assert not errors
+    # The kernel imported the package under test, not another installed copy.
+    printed = "".join(out.get("text", "") for out in nb.cells[-1].get("outputs", []))
+    assert f"AUVFUNNEL {os.path.realpath(auvfunnel.__file__)}" in printed

@@ -1,0 +1,437 @@
+"""Tests of auvfunnel.plotting: the panels (a)-(p) of the paper's Figures 4/5."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+matplotlib = pytest.importorskip("matplotlib")
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.collections import PolyCollection  # noqa: E402
+
+import auvfunnel as af  # noqa: E402
+from auvfunnel import plotting  # noqa: E402
+
+CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc")
+
+
+def _scenario(number: int = 1, duration: float = 5.0):
+    s = af.paper_scenario(number)
+    s.duration = duration
+    s.record_every = 50
+    return s
+
+
+@pytest.fixture(scope="module")
+def runs():
+    s = _scenario()
+    return [af.simulate(s, c) for c in CONTROLLERS]
+
+
+@pytest.fixture(scope="module")
+def one(runs):
+    return runs[0]
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")
+
+
+def _data_lines(ax):
+    """2-D lines carrying data (more than two points: not axhlines)."""
+    return [ln for ln in ax.get_lines() if len(ln.get_xdata()) > 2]
+
+
+def _has_line(ax, x, y):
+    x, y = np.asarray(x), np.asarray(y)
+    for ln in ax.get_lines():
+        lx, ly = np.asarray(ln.get_xdata(), float), np.asarray(ln.get_ydata(), float)
+        if lx.shape == x.shape and np.allclose(lx, x) and np.allclose(ly, y):
+            return True
+    return False
+
+
+def _hlines(ax):
+    """y values of the horizontal lines (axhline) of ``ax``."""
+    out = []
+    for ln in ax.get_lines():
+        y = np.asarray(ln.get_ydata(), float)
+        x = np.asarray(ln.get_xdata(), float)
+        if len(y) == 2 and y[0] == y[1] and np.allclose(x, [0, 1]):
+            out.append(float(y[0]))
+    return sorted(out)
+
+
+def _legend_texts(ax):
+    leg = ax.get_legend()
+    assert leg is not None, "panel has no legend"
+    return [t.get_text() for t in leg.get_texts()]
+
+
+# ------------------------------------------------------------------------------- basics
+def test_import_does_not_need_matplotlib():
+    code = (
+        "import sys, auvfunnel, auvfunnel.plotting\n"
+        "assert 'matplotlib' not in sys.modules, 'matplotlib imported eagerly'\n"
+    )
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(Path(af.__file__).resolve().parent.parent), env.get("PYTHONPATH", "")]
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, env=env)
+
+
+def test_panels_registry_covers_a_to_p():
+    assert list(plotting.PANELS) == list("abcdefghijklmnop")
+    for letter, panel in plotting.PANELS.items():
+        func, description = panel
+        assert callable(func)
+        assert isinstance(description, str) and description
+    assert plotting.PANELS["a"].function is plotting.plot_trajectory_3d
+    assert plotting.PANELS["i"].function is plotting.plot_forces
+    assert plotting.PANELS["p"].function is plotting.plot_observer_error
+    for k, letter in enumerate("cdefgh"):
+        assert plotting.PANELS[letter].function.keywords == {"axis": k}
+
+
+def test_public_functions_have_docstrings():
+    for name in plotting.__all__:
+        obj = getattr(plotting, name)
+        if callable(obj) and not isinstance(obj, dict):
+            assert obj.__doc__ and obj.__doc__.strip(), name
+    for letter, panel in plotting.PANELS.items():
+        if letter in "cdefgh":
+            continue
+        assert f"Panel ({letter})" in panel.function.__doc__, letter
+
+
+@pytest.mark.parametrize("letter", list("abcdefghijklmnop"))
+@pytest.mark.parametrize("several", [False, True])
+def test_every_panel_draws_on_one_and_several(runs, letter, several):
+    results = runs if several else runs[0]
+    func = plotting.PANELS[letter].function
+    fig = plt.figure()
+    ax = fig.add_subplot(projection="3d") if letter == "a" else fig.add_subplot()
+    out = func(results, ax=ax)
+    assert out is ax
+    assert ax.get_lines(), f"panel {letter} drew no line"
+    assert ax.get_legend() is not None, f"panel {letter} has no legend"
+    if letter != "a":
+        assert ax.get_xlabel() == "t [s]"
+    assert ax.get_ylabel()
+    fig.canvas.draw()
+
+
+@pytest.mark.parametrize("letter", list("abcdefghijklmnop"))
+def test_every_panel_creates_its_own_axes(one, letter):
+    ax = plotting.PANELS[letter].function(one)
+    assert ax is not None and ax.figure is not None
+
+
+def test_labels_argument_and_dict_input(runs):
+    ax = plotting.plot_error(runs, 0, labels=["A", "B", "C"])
+    assert {"A", "B", "C"} <= set(_legend_texts(ax))
+    ax = plotting.plot_error({"first": runs[0], "second": runs[1]}, 1)
+    assert {"first", "second"} <= set(_legend_texts(ax))
+    with pytest.raises(ValueError):
+        plotting.plot_error(runs, 0, labels=["only one"])
+    with pytest.raises(ValueError):
+        plotting.plot_p_hat([])
+
+
+def test_same_controller_twice_gets_distinct_labels(one):
+    ax = plotting.plot_error([one, one], 0)
+    texts = _legend_texts(ax)
+    assert "nfrlc #1" in texts and "nfrlc #2" in texts
+
+
+def test_style_kwargs_reach_the_data_lines(one):
+    ax = plotting.plot_error(one, 2, linewidth=3.5)
+    line = [ln for ln in ax.get_lines() if ln.get_label() == "nfrlc"][0]
+    assert line.get_linewidth() == 3.5
+
+
+# ---------------------------------------------------------------------------- panel (a)
+def test_trajectory_3d_draws_paths_and_desired(runs):
+    ax = plotting.plot_trajectory_3d(runs)
+    assert ax.name == "3d"
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    assert set(CONTROLLERS) | {"desired"} <= set(lines)
+    for r in runs:
+        x, y, z = lines[r.controller].get_data_3d()
+        np.testing.assert_allclose(np.c_[x, y, z], r.q[:, :3])
+    x, y, z = lines["desired"].get_data_3d()
+    np.testing.assert_allclose(np.c_[x, y, z], runs[0].q_desired[:, :3])
+    # The shared desired path is drawn once.
+    assert sum(ln.get_label() == "desired" or ln.get_linestyle() == "--"
+               for ln in ax.get_lines()) == 1
+    assert ax.get_xlabel() == "x [m]" and ax.get_zlabel() == "z [m]"
+
+
+def test_trajectory_3d_rejects_2d_axes(one):
+    _, ax = plt.subplots()
+    with pytest.raises(ValueError, match="3-D"):
+        plotting.plot_trajectory_3d(one, ax=ax)
+
+
+# ---------------------------------------------------------------------------- panel (b)
+def test_p_hat_six_lines_per_result(runs, one):
+    ax = plotting.plot_p_hat(one)
+    assert len(_data_lines(ax)) == 6
+    for j in range(6):
+        assert _has_line(ax, one.t, one.p_hat[:, j])
+    ax = plotting.plot_p_hat(runs)
+    assert len(_data_lines(ax)) == 6 * len(runs)
+    for r in runs:
+        assert _has_line(ax, r.t, r.p_hat[:, 5])
+    assert set(CONTROLLERS) <= set(_legend_texts(ax))
+
+
+# ------------------------------------------------------------------------ panels (c)-(h)
+@pytest.mark.parametrize("axis", range(6))
+def test_error_panel_has_funnel_and_error(runs, axis):
+    ax = plotting.plot_error(runs, axis)
+    polys = [c for c in ax.collections if isinstance(c, PolyCollection)]
+    assert len(polys) == 1, "a shared funnel is shaded once"
+    verts = polys[0].get_paths()[0].vertices
+    r = runs[0]
+    lo, hi = r.eta_lower[:, axis], r.eta_upper[:, axis]
+    assert np.isclose(verts[:, 1].max(), hi.max())
+    assert np.isclose(verts[:, 1].min(), lo.min())
+    assert np.isclose(verts[:, 0].min(), r.t[0]) and np.isclose(verts[:, 0].max(), r.t[-1])
+    assert _has_line(ax, r.t, lo) and _has_line(ax, r.t, hi)
+    for res in runs:
+        line = [ln for ln in ax.get_lines() if ln.get_label() == res.controller]
+        assert len(line) == 1
+        np.testing.assert_allclose(line[0].get_ydata(), res.e[:, axis])
+        np.testing.assert_allclose(line[0].get_xdata(), res.t)
+    unit = "m" if axis < 3 else "rad"
+    assert ax.get_ylabel().endswith(f"[{unit}]")
+    assert "funnel" in _legend_texts(ax)
+
+
+def test_error_panel_shades_each_distinct_funnel():
+    s1 = _scenario(1)
+    s2 = _scenario(1)
+    s2.gains.funnel.a = np.array(s2.gains.funnel.a) * 3.0
+    r1, r2 = af.simulate(s1, "nfrlc"), af.simulate(s2, "nfrlc")
+    ax = plotting.plot_error([r1, r2], 0, labels=["slow", "fast"])
+    assert len([c for c in ax.collections if isinstance(c, PolyCollection)]) == 2
+    ax = plotting.plot_error(r1, 0, funnel=False)
+    assert not [c for c in ax.collections if isinstance(c, PolyCollection)]
+
+
+def test_error_panel_rejects_bad_axis(one):
+    with pytest.raises(ValueError):
+        plotting.plot_error(one, 6)
+
+
+def test_error_panel_symlog(one):
+    ax = plotting.plot_error(one, 0, yscale="symlog")
+    assert ax.get_yscale() == "symlog"
+
+
+def test_plot_errors_draws_six_axes(runs):
+    axes = plotting.plot_errors(runs)
+    assert len(axes) == 6
+    for k, ax in enumerate(axes):
+        assert _has_line(ax, runs[1].t, runs[1].e[:, k])
+        assert ax.get_ylabel().startswith(plotting.ERROR_SYMBOLS[k])
+    fig, grid = plt.subplots(3, 2)
+    out = plotting.plot_errors(runs[0], axes=grid)
+    assert list(out) == list(grid.ravel())
+    with pytest.raises(ValueError):
+        plotting.plot_errors(runs[0], axes=grid.ravel()[:4])
+
+
+# ------------------------------------------------------------------------ panels (i)-(j)
+@pytest.mark.parametrize("func, cols", [(plotting.plot_forces, slice(0, 3)),
+                                        (plotting.plot_torques, slice(3, 6))])
+def test_inputs_panel_draws_applied_and_limits(runs, func, cols):
+    for results in (runs[0], runs):
+        ax = func(results)
+        items = results if isinstance(results, list) else [results]
+        tau_max = np.asarray(items[0].scenario.vehicle.tau_max)[cols]
+        limits = _hlines(ax)
+        for v in np.unique(tau_max):
+            assert v in limits and -v in limits
+        dashed = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == 2]
+        assert all(ln.get_linestyle() == "--" for ln in dashed)
+        for r in items:
+            for j in range(3):
+                assert _has_line(ax, r.t, r.tau_applied[:, cols][:, j])
+        assert len(_data_lines(ax)) == 3 * len(items)
+        unit = "[N]" if cols.start == 0 else "[N m]"
+        assert ax.get_ylabel().endswith(unit)
+        texts = " ".join(_legend_texts(ax))
+        assert "tau" in texts
+    ax = func(runs[0], commanded=True)
+    assert len(_data_lines(ax)) == 6
+    for j in range(3):
+        assert _has_line(ax, runs[0].t, runs[0].tau[:, cols][:, j])
+    ax = func(runs[0], limits=False)
+    assert not _hlines(ax)
+
+
+def test_force_limits_follow_the_vehicle():
+    s = _scenario()
+    s.vehicle.tau_max = np.array([250.0, 250.0, 250.0, 80.0, 80.0, 80.0])
+    r = af.simulate(s, "nfrlc")
+    assert _hlines(plotting.plot_forces(r)) == [-250.0, 250.0]
+    assert _hlines(plotting.plot_torques(r)) == [-80.0, 80.0]
+
+
+# ---------------------------------------------------------------------------- panel (k)
+def test_weight_norms(runs, one):
+    ax = plotting.plot_weight_norms(one)
+    for name in ("W_norm", "V_norm", "F_norm"):
+        assert _has_line(ax, one.t, getattr(one, name))
+    assert len(_data_lines(ax)) == 3
+    ax = plotting.plot_weight_norms(runs, include_F=False)
+    assert len(_data_lines(ax)) == 2 * len(runs)
+    for r in runs:
+        assert _has_line(ax, r.t, r.V_norm)
+
+
+# ------------------------------------------------------------------------ panels (l)-(m)
+@pytest.mark.parametrize("func, cols", [(plotting.plot_reinforcement_linear, [0, 1, 2]),
+                                        (plotting.plot_reinforcement_angular, [3, 4, 5])])
+def test_reinforcement(runs, func, cols):
+    ax = func(runs[0])
+    assert len(_data_lines(ax)) == 3
+    for j in cols:
+        assert _has_line(ax, runs[0].t, runs[0].reinforcement[:, j])
+    other = [c for c in range(6) if c not in cols]
+    assert not any(_has_line(ax, runs[0].t, runs[0].reinforcement[:, j]) for j in other)
+    ax = func(runs)
+    assert len(_data_lines(ax)) == 3 * len(runs)
+
+
+# ------------------------------------------------------------------------ panels (n)-(o)
+def test_weight_entries(runs, one):
+    ax = plotting.plot_W_weights(one)
+    assert len(_data_lines(ax)) == one.W.shape[1] == 42
+    for k in (0, 17, 41):
+        assert _has_line(ax, one.t_weights, one.W[:, k])
+    ax = plotting.plot_V_weights(one)
+    assert len(_data_lines(ax)) == one.V.shape[1]
+    assert _has_line(ax, one.t_weights, one.V[:, 123])
+    ax = plotting.plot_V_weights(runs)
+    assert len(_data_lines(ax)) == sum(r.V.shape[1] for r in runs)
+    assert set(CONTROLLERS) <= set(_legend_texts(ax))
+
+
+def test_weight_entries_chosen_subset():
+    s = _scenario()
+    s.weights.v_entries = [0, 5, 100]
+    r = af.simulate(s, "nfrlc")
+    assert r.V.shape[1] == 3
+    ax = plotting.plot_V_weights(r)
+    assert len(_data_lines(ax)) == 3
+
+
+# ---------------------------------------------------------------------------- panel (p)
+def test_observer_error(runs, one):
+    ax = plotting.plot_observer_error(one)
+    assert len(_data_lines(ax)) == 6
+    for j in range(6):
+        assert _has_line(ax, one.t, one.observer_error[:, j])
+    ax = plotting.plot_observer_error(runs, color_by="result")
+    assert len(_data_lines(ax)) == 6 * len(runs)
+    with pytest.raises(ValueError):
+        plotting.plot_observer_error(runs, color_by="nonsense")
+
+
+# ------------------------------------------------------------------------- figure sheet
+@pytest.mark.parametrize("several", [False, True])
+def test_figure_sheet(runs, tmp_path, several):
+    fig = plotting.figure_sheet(runs if several else runs[0], title="Scenario 1")
+    axes = fig.get_axes()
+    assert len(axes) == 16
+    titles = [ax.get_title(loc="left") for ax in axes]
+    for letter, title in zip("abcdefghijklmnop", titles):
+        assert title.startswith(f"({letter})"), title
+    assert axes[0].name == "3d"
+    assert all(ax.name != "3d" for ax in axes[1:])
+    assert fig._suptitle is not None and fig._suptitle.get_text() == "Scenario 1"
+    # Panel (c) is the x error with its funnel.
+    assert _has_line(axes[2], runs[0].t, runs[0].e[:, 0])
+    assert any(isinstance(c, PolyCollection) for c in axes[2].collections)
+    path = tmp_path / "sheet.png"
+    fig.savefig(path, dpi=40)
+    assert path.stat().st_size > 10_000
+
+
+def test_figure_sheet_reuses_a_figure(one):
+    fig = plt.figure()
+    fig.add_subplot()
+    out = plotting.figure_sheet(one, fig=fig)
+    assert out is fig and len(fig.get_axes()) == 16
+
+
+# ---------------------------------------------------------------------------- animation
+def test_vehicle_geometry_uses_J1():
+    q = np.array([1.0, -2.0, 3.0, 0.3, -0.4, 1.1])
+    hull, tips = plotting.vehicle_geometry(q, size=2.0)
+    R = af.rotation_matrix(q)
+    np.testing.assert_allclose(plotting._rotation_zyx(*q[3:]), R, atol=1e-12)
+    np.testing.assert_allclose(tips - q[:3], 1.6 * 2.0 * R.T, atol=1e-12)
+    # The hull's centre is the position; its long axis is the body x axis.
+    corners = np.unique(np.round(hull, 9), axis=0)
+    assert corners.shape == (8, 3)
+    np.testing.assert_allclose(corners.mean(axis=0), q[:3], atol=1e-9)
+    body = (corners - q[:3]) @ R
+    np.testing.assert_allclose(np.abs(body), np.tile([2.0, 0.6, 0.6], (8, 1)), atol=1e-9)
+
+
+def test_animate_vehicle_frames(one, tmp_path):
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    anim = plotting.animate_vehicle(one, interval=20, stride=25)
+    assert isinstance(anim, FuncAnimation)
+    n = len(one.t)
+    assert anim.frame_indices[0] == 0 and anim.frame_indices[-1] == n - 1
+    assert len(anim.frame_indices) == len(range(0, n, 25)) + (0 if (n - 1) % 25 == 0 else 1)
+    ax = anim._fig.axes[0]
+    assert ax.name == "3d"
+    # Draw the last frame and check the vehicle sits at the last recorded pose.
+    artists = anim._func(len(anim.frame_indices) - 1)
+    hull_line = artists[0]
+    x, y, z = hull_line.get_data_3d()
+    hull, tips = plotting.vehicle_geometry(one.q[-1], anim_size(ax, one))
+    np.testing.assert_allclose(np.c_[x, y, z], hull, atol=1e-9)
+    for line, tip in zip(artists[3:], tips):
+        lx, ly, lz = line.get_data_3d()
+        np.testing.assert_allclose([lx[0], ly[0], lz[0]], one.q[-1, :3])
+        np.testing.assert_allclose([lx[1], ly[1], lz[1]], tip)
+    trail = artists[1]
+    np.testing.assert_allclose(np.column_stack(trail.get_data_3d()), one.q[:, :3])
+    assert "t = " in artists[2].get_text()
+    anim._fig.canvas.draw()
+    path = tmp_path / "run.gif"
+    anim.save(path, writer=PillowWriter(fps=5), dpi=30)
+    assert path.stat().st_size > 1000
+    from PIL import Image
+
+    with Image.open(path) as im:
+        assert im.n_frames == len(anim.frame_indices)
+
+
+def anim_size(ax, result):
+    """The default hull size animate_vehicle picks (4 % of the path's extent)."""
+    pts = np.vstack([result.q[:, :3], result.q_desired[:, :3]])
+    return 0.04 * float(np.max(pts.max(axis=0) - pts.min(axis=0)))
+
+
+def test_animate_vehicle_rejects_several(runs):
+    with pytest.raises(ValueError):
+        plotting.animate_vehicle(runs)
