@@ -643,12 +643,22 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens) -> list[d
                                           for c in tt.index) + ".")
         if len(have) == 3:
             ok = med["nfrlc"] > med["ppc_mnn"] > med["nppofc"]
+            lo = {c: float(tt.loc[c, "min"]) for c in have}
+            hi = {c: float(tt.loc[c, "max"]) for c in have}
+            # The ordering counts only if the repeats' [min, max] ranges do not overlap.
+            distinct = lo["nfrlc"] > hi["ppc_mnn"] and lo["ppc_mnn"] > hi["nppofc"]
             if n == 1 or 1 not in scenarios:  # the paper times Scenario 1 only
-                flags.append(bool(ok))
+                flags.append(bool(ok and distinct))
+            if ok and distinct:
+                how = "holds, beyond the spread of the repeats"
+            elif ok:
+                how = ("holds for the medians, but the repeats' min-max ranges overlap: the "
+                       "differences are within timing noise")
+            else:
+                how = "does not hold"
             lines.append(f"Ratios to NPPOFC: NFRLC {med['nfrlc'] / med['nppofc']:.2f}, [6] "
                          f"{med['ppc_mnn'] / med['nppofc']:.2f} (paper: "
-                         f"{62 / 15:.2f}, {46 / 15:.2f}); ordering NFRLC > [6] > NPPOFC "
-                         f"{'holds' if ok else 'does not hold'}.")
+                         f"{62 / 15:.2f}, {46 / 15:.2f}); ordering NFRLC > [6] > NPPOFC {how}.")
     lines.append("Paper (Scenario 1 only, 2.4 GHz Core i5): NFRLC 62 ms, [6] 46 ms, NPPOFC 15 "
                  "ms. Absolute times are not comparable (different machine, language, "
                  "integrator and step, unknown in the paper); only the ordering is tested, and "
