@@ -13,8 +13,8 @@ from ._core import (
     Status,
     StatusInfo,
 )
-from .scenarios import paper_scenario
-from .simulation import Result, simulate
+from .scenarios import load_scenario, paper_scenario, save_scenario
+from .simulation import Result, load, simulate
 
 __version__ = "0.1.0"
 
@@ -25,6 +25,9 @@ __all__ = [
     "Scenario",
     "Status",
     "StatusInfo",
+    "load",
+    "load_scenario",
     "paper_scenario",
+    "save_scenario",
     "simulate",
 ]

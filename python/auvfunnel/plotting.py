@@ -135,6 +135,15 @@ def _new_axes(ax, projection: Optional[str] = None, figsize=(7.0, 4.2)):
     return fig.add_subplot(1, 1, 1, projection=projection) if projection else fig.add_subplot()
 
 
+def _legend_loc(legend: Union[bool, str]) -> Optional[str]:
+    """``legend``: True -> 'best', False/None -> no legend, a string -> that location."""
+    if legend is True:
+        return "best"
+    if not legend:
+        return None
+    return str(legend)
+
+
 def _result_color(i: int) -> str:
     return f"C{i % 10}"
 
@@ -145,14 +154,15 @@ def _line_kwargs(style: dict, **defaults) -> dict:
     return kw
 
 
-def _finish(ax, ylabel: str, title: Optional[str], legend: bool, xlabel: str = TIME_LABEL):
+def _finish(ax, ylabel: str, title: Optional[str], legend, xlabel: str = TIME_LABEL):
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     if title:
         ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    if legend and ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=_LEGEND_FONTSIZE, loc="best")
+    loc = _legend_loc(legend)
+    if loc and ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=_LEGEND_FONTSIZE, loc=loc, framealpha=0.7)
     return ax
 
 
@@ -164,7 +174,7 @@ def _plot_components(
     component_labels: Sequence[str],
     style: dict,
     color_by: str = "component",
-    legend: bool = True,
+    legend: Union[bool, str] = True,
 ):
     """Draw a (n, k) signal of each result: k lines per result.
 
@@ -192,7 +202,7 @@ def _plot_components(
                 kw = _line_kwargs(style, color=_result_color(i), linewidth=1.2,
                                   linestyle=_RESULT_LINESTYLES[j % len(_RESULT_LINESTYLES)])
             ax.plot(t, y[:, j], **kw)
-    if several and legend:
+    if several and _legend_loc(legend):
         handles = []
         if color_by == "component":
             handles += [Line2D([], [], color=_result_color(j), label=component_labels[j])
@@ -206,7 +216,7 @@ def _plot_components(
             handles += [Line2D([], [], color="0.3", label=component_labels[j],
                                linestyle=_RESULT_LINESTYLES[j % len(_RESULT_LINESTYLES)])
                         for j in range(k)]
-        ax.legend(handles=handles, fontsize=_LEGEND_FONTSIZE, loc="best",
+        ax.legend(handles=handles, fontsize=_LEGEND_FONTSIZE, loc=_legend_loc(legend),
                   ncol=2 if len(handles) > 5 else 1, framealpha=0.7)
     return ax
 
@@ -220,7 +230,7 @@ def plot_trajectory_3d(
     desired: bool = True,
     markers: bool = True,
     title: Optional[str] = None,
-    legend: bool = True,
+    legend: Union[bool, str] = True,
     **style: Any,
 ) -> Axes:
     """Panel (a) of Figures 4/5: trajectories of the AUVs in xyz space.
@@ -254,7 +264,8 @@ def plot_trajectory_3d(
     if title:
         ax.set_title(title)
     if legend:
-        ax.legend(fontsize=_LEGEND_FONTSIZE, loc="upper left")
+        ax.legend(fontsize=_LEGEND_FONTSIZE,
+                  loc="upper left" if legend is True else _legend_loc(legend))
     return ax
 
 
@@ -266,7 +277,7 @@ def plot_p_hat(
     labels: Optional[Sequence[str]] = None,
     color_by: str = "component",
     title: Optional[str] = None,
-    legend: bool = True,
+    legend: Union[bool, str] = True,
     **style: Any,
 ) -> Axes:
     """Panel (b) of Figures 4/5: the upper-bound estimate ``p_hat`` of the unknown vector p.
@@ -277,7 +288,7 @@ def plot_p_hat(
     ax = _new_axes(ax)
     comps = [rf"$\hat p_{j + 1}$" for j in range(6)]
     _plot_components(ax, items, labels, lambda r: (r.t, r.p_hat), comps, style, color_by, legend)
-    return _finish(ax, r"$\hat p$ [-]", title, legend and len(items) == 1)
+    return _finish(ax, r"$\hat p$ [-]", title, legend if len(items) == 1 else False)
 
 
 # -------------------------------------------------------------------------- panels (c)-(h)
@@ -290,7 +301,7 @@ def plot_error(
     funnel: bool = True,
     yscale: str = "linear",
     title: Optional[str] = None,
-    legend: bool = True,
+    legend: Union[bool, str] = True,
     **style: Any,
 ) -> Axes:
     """Panels (c)-(h) of Figures 4/5: tracking error of one axis inside its funnel.
@@ -374,24 +385,21 @@ def _plot_inputs(ax, results, labels, cols, comp_labels, unit, commanded, limits
                 ax.axhline(sign * v, color="k", linestyle="--", linewidth=1.0,
                            label=r"$\pm\tau_{\max}$" if first else None)
                 first = False
-    if len(items) == 1 or not legend:
-        if commanded and legend:
-            from matplotlib.lines import Line2D
-            handles, _ = ax.get_legend_handles_labels()
-            handles.append(Line2D([], [], color="0.3", linestyle=":", label="commanded"))
-            ax.legend(handles=handles, fontsize=_LEGEND_FONTSIZE, loc="best")
-            legend = False
-        return _finish(ax, f"applied input [{unit}]", title, legend)
-    # Several results: _plot_components made the legend; add the limit (and commanded) entries.
-    leg = ax.get_legend()
-    if leg is not None:
+    loc = _legend_loc(legend)
+    if loc:
         from matplotlib.lines import Line2D
-        handles = list(getattr(leg, "legend_handles", None) or leg.legendHandles)
-        if limits:
-            handles.append(Line2D([], [], color="k", linestyle="--", label=r"$\pm\tau_{\max}$"))
+
+        if len(items) == 1:
+            handles = list(ax.get_legend_handles_labels()[0])
+        else:  # _plot_components made a legend of results and components
+            leg = ax.get_legend()
+            handles = list(getattr(leg, "legend_handles", None) or leg.legendHandles)
+            if limits:
+                handles.append(Line2D([], [], color="k", linestyle="--",
+                                      label=r"$\pm\tau_{\max}$"))
         if commanded:
             handles.append(Line2D([], [], color="0.3", linestyle=":", label="commanded"))
-        ax.legend(handles=handles, fontsize=_LEGEND_FONTSIZE, loc="best",
+        ax.legend(handles=handles, fontsize=_LEGEND_FONTSIZE, loc=loc,
                   ncol=2 if len(handles) > 5 else 1, framealpha=0.7)
     return _finish(ax, f"applied input [{unit}]", title, False)
 
@@ -405,7 +413,7 @@ def plot_forces(
     limits: bool = True,
     color_by: str = "result",
     title: Optional[str] = None,
-    legend: bool = True,
+    legend: Union[bool, str] = True,
     **style: Any,
 ) -> Axes:
     """Panel (i) of Figures 4/5: input forces tau_1..3 [N].
@@ -429,7 +437,7 @@ def plot_torques(
     limits: bool = True,
     color_by: str = "result",
     title: Optional[str] = None,
-    legend: bool = True,
+    legend: Union[bool, str] = True,
     **style: Any,
 ) -> Axes:
     """Panel (j) of Figures 4/5: input torques tau_4..6 [N m].
@@ -454,7 +462,7 @@ def plot_weight_norms(
     yscale: str = "linear",
     color_by: str = "component",
     title: Optional[str] = None,
-    legend: bool = True,
+    legend: Union[bool, str] = True,
     **style: Any,
 ) -> Axes:
     """Panel (k) of Figures 4/5: Frobenius norms of the approximated NN weight matrices.
@@ -473,7 +481,7 @@ def plot_weight_norms(
     _plot_components(ax, items, labels, series, comps, style, color_by, legend)
     if yscale != "linear":
         ax.set_yscale(yscale)
-    return _finish(ax, "Frobenius norm [-]", title, legend and len(items) == 1)
+    return _finish(ax, "Frobenius norm [-]", title, legend if len(items) == 1 else False)
 
 
 # --------------------------------------------------------------------------- panels (l)-(m)
@@ -484,7 +492,7 @@ def plot_reinforcement_linear(
     labels: Optional[Sequence[str]] = None,
     color_by: str = "component",
     title: Optional[str] = None,
-    legend: bool = True,
+    legend: Union[bool, str] = True,
     **style: Any,
 ) -> Axes:
     """Panel (l) of Figures 4/5: linear reinforcement signals S_x(1..3) (Eq. 29)."""
@@ -493,7 +501,7 @@ def plot_reinforcement_linear(
     comps = [rf"$\hat S_{{x,{j + 1}}}$" for j in range(3)]
     _plot_components(ax, items, labels, lambda r: (r.t, np.asarray(r.reinforcement)[:, :3]),
                      comps, style, color_by, legend)
-    return _finish(ax, "linear reinforcement [-]", title, legend and len(items) == 1)
+    return _finish(ax, "linear reinforcement [-]", title, legend if len(items) == 1 else False)
 
 
 def plot_reinforcement_angular(
@@ -503,7 +511,7 @@ def plot_reinforcement_angular(
     labels: Optional[Sequence[str]] = None,
     color_by: str = "component",
     title: Optional[str] = None,
-    legend: bool = True,
+    legend: Union[bool, str] = True,
     **style: Any,
 ) -> Axes:
     """Panel (m) of Figures 4/5: angular reinforcement signals S_x(4..6) (Eq. 29)."""
@@ -512,7 +520,7 @@ def plot_reinforcement_angular(
     comps = [rf"$\hat S_{{x,{j + 1}}}$" for j in range(3, 6)]
     _plot_components(ax, items, labels, lambda r: (r.t, np.asarray(r.reinforcement)[:, 3:]),
                      comps, style, color_by, legend)
-    return _finish(ax, "angular reinforcement [-]", title, legend and len(items) == 1)
+    return _finish(ax, "angular reinforcement [-]", title, legend if len(items) == 1 else False)
 
 
 # --------------------------------------------------------------------------- panels (n)-(o)
@@ -536,10 +544,11 @@ def _plot_weights(ax, results, labels, attr, ylabel, title, legend, style):
             # One result: matplotlib's colour cycle over the entries, like the paper.
             kw = _line_kwargs(style, linewidth=0.7)
             ax.plot(t, w, **kw)
-    if not handles and not several and legend:
+    loc = _legend_loc(legend)
+    if not handles and not several:
         handles = [Line2D([], [], color="0.3", label=f"{labels[0]} (all recorded entries)")]
-    if legend and handles:
-        ax.legend(handles=handles, fontsize=_LEGEND_FONTSIZE, loc="best")
+    if loc and handles:
+        ax.legend(handles=handles, fontsize=_LEGEND_FONTSIZE, loc=loc, framealpha=0.7)
     return _finish(ax, ylabel, title, False)
 
 
@@ -549,7 +558,7 @@ def plot_W_weights(
     *,
     labels: Optional[Sequence[str]] = None,
     title: Optional[str] = None,
-    legend: bool = True,
+    legend: Union[bool, str] = True,
     **style: Any,
 ) -> Axes:
     """Panel (n) of Figures 4/5: the growth of the W_hat weights (Eq. 32).
@@ -566,7 +575,7 @@ def plot_V_weights(
     *,
     labels: Optional[Sequence[str]] = None,
     title: Optional[str] = None,
-    legend: bool = True,
+    legend: Union[bool, str] = True,
     **style: Any,
 ) -> Axes:
     """Panel (o) of Figures 4/5: the growth of the V_hat weights (Eq. 33).
@@ -585,7 +594,7 @@ def plot_observer_error(
     labels: Optional[Sequence[str]] = None,
     color_by: str = "component",
     title: Optional[str] = None,
-    legend: bool = True,
+    legend: Union[bool, str] = True,
     **style: Any,
 ) -> Axes:
     """Panel (p) of Figures 4/5: HGO estimation errors ``l2/k_o - d(epsilon)/dt`` (6 lines).
@@ -598,7 +607,7 @@ def plot_observer_error(
     comps = [f"{name} axis" for name in ("x", "y", "z", r"$\phi$", r"$\theta$", r"$\psi$")]
     _plot_components(ax, items, labels, lambda r: (r.t, r.observer_error), comps, style,
                      color_by, legend)
-    return _finish(ax, "HGO estimation error [1/s]", title, legend and len(items) == 1)
+    return _finish(ax, "HGO estimation error [1/s]", title, legend if len(items) == 1 else False)
 
 
 # ------------------------------------------------------------------------------ registry
@@ -655,6 +664,15 @@ _SHEET_TITLES = {
 }
 
 
+# Legend corners of the sheet's panels: where the paper's curves usually leave room.
+_SHEET_LEGEND_LOC = {
+    "a": "upper left", "b": "upper right", "c": "upper right", "d": "upper right",
+    "e": "upper right", "f": "upper right", "g": "upper right", "h": "upper right",
+    "i": "upper right", "j": "upper right", "k": "center right", "l": "upper right",
+    "m": "upper right", "n": "upper left", "o": "upper left", "p": "lower left",
+}
+
+
 def figure_sheet(
     results: ResultsLike,
     fig: Optional[Figure] = None,
@@ -662,13 +680,16 @@ def figure_sheet(
     *,
     labels: Optional[Sequence[str]] = None,
     figsize: tuple[float, float] = (22.0, 17.0),
+    legend: Union[bool, str, None] = None,
     **style: Any,
 ) -> Figure:
     """All sixteen panels (a)-(p) of Figure 4/5 on a 4x4 grid, in the paper's order.
 
     Panel letters are in the axes titles; panel (a) is 3-D. ``fig``: a figure to draw into
-    (cleared first); a new one of ``figsize`` otherwise. ``title`` becomes the suptitle. The
-    result is ready for ``fig.savefig(path)``.
+    (cleared first); a new one of ``figsize`` otherwise. ``title`` becomes the suptitle.
+    ``legend``: None puts each panel's legend at a fixed corner (fast to draw), True lets
+    matplotlib pick the 'best' place (slow on long runs), False draws none, a string is the
+    location of all of them. The result is ready for ``fig.savefig(path)``.
     """
     items, labels = _as_results(results, labels)
     if fig is None:
@@ -682,7 +703,8 @@ def figure_sheet(
             ax = fig.add_subplot(4, 4, n + 1, projection="3d")
         else:
             ax = fig.add_subplot(4, 4, n + 1)
-        panel.function(items, ax=ax, labels=labels, **style)
+        loc = _SHEET_LEGEND_LOC[letter] if legend is None else legend
+        panel.function(items, ax=ax, labels=labels, legend=loc, **style)
         ax.set_title(f"({letter}) {_SHEET_TITLES[letter]}", loc="left", fontsize="medium")
     if title:
         fig.suptitle(title, fontsize="x-large")

@@ -14,7 +14,18 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["paper_scenario", "reference_params"]
+__all__ = [
+    "paper_scenario",
+    "reference_params",
+    "scenario_to_dict",
+    "scenario_from_dict",
+    "save_scenario",
+    "load_scenario",
+    "FORMAT_VERSION",
+]
+
+#: Version of the scenario file format written by :func:`save_scenario`.
+FORMAT_VERSION = 1
 
 
 def paper_scenario(number: int) -> _core.Scenario:
@@ -94,3 +105,175 @@ def reference_params(scenario: _core.Scenario) -> dict[str, Any]:
         "duration": scenario.duration,
         "dt": scenario.dt,
     }
+
+
+ENVIRONMENT_FIELDS = DISTURBANCE_FIELDS + [
+    "current_mean", "current_std", "current_time_constant", "measurement_noise_std", "seed",
+]
+TRAJECTORY_FIELDS = {
+    "helix": ["radius", "angular_rate", "center", "climb_rate", "yaw_rate", "yaw_0", "roll", "pitch"],
+    "constant": ["pose"],
+    "sinusoid": ["offset", "amplitude", "frequency", "phase"],
+    "table": ["times", "poses"],
+}
+TRAJECTORY_TYPES = {
+    "helix": _core.HelixTrajectory,
+    "constant": _core.ConstantTrajectory,
+    "sinusoid": _core.SinusoidTrajectory,
+    "table": _core.TableTrajectory,
+}
+WEIGHT_FIELDS = ["enabled", "every", "w_entries", "v_entries"]
+MONITOR_FIELDS = ["max_weight_norm", "max_observer_rate"]
+TOP_FIELDS = ["q0", "nu0", "duration", "dt", "record_every"]
+
+
+def _plain(value: Any) -> Any:
+    """Numbers and nested lists only (exact: floats are written with repr)."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, (np.floating,)):
+        return float(value)
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    return value
+
+
+def scenario_to_dict(scenario: _core.Scenario) -> dict[str, Any]:
+    """The scenario as a nested dict of plain numbers and lists (round-trips exactly)."""
+    out: dict[str, Any] = {"format_version": FORMAT_VERSION}
+    for name in TOP_FIELDS:
+        out[name] = _plain(getattr(scenario, name))
+    out["vehicle"] = {n: _plain(getattr(scenario.vehicle, n)) for n in VEHICLE_FIELDS}
+    out["environment"] = {n: _plain(getattr(scenario.environment, n)) for n in ENVIRONMENT_FIELDS}
+    trajectory = scenario.trajectory
+    kind = next(k for k, t in TRAJECTORY_TYPES.items() if isinstance(trajectory, t))
+    out["trajectory"] = {"kind": kind}
+    out["trajectory"].update({n: _plain(getattr(trajectory, n)) for n in TRAJECTORY_FIELDS[kind]})
+    out["gains"] = {
+        group: {n: _plain(getattr(getattr(scenario.gains, group), n)) for n in names}
+        for group, names in GAIN_GROUPS.items()
+    }
+    out["weights"] = {n: _plain(getattr(scenario.weights, n)) for n in WEIGHT_FIELDS}
+    out["monitors"] = {n: _plain(getattr(scenario.monitors, n)) for n in MONITOR_FIELDS}
+    return out
+
+
+def _assign(target: Any, key: str, name: str, value: Any) -> None:
+    try:
+        setattr(target, name, value)
+    except ValueError as error:
+        raise ValueError(f"{key}: {error}") from None
+    except TypeError as error:
+        raise ValueError(f"{key}: bad value {value!r} ({error})") from None
+
+
+def _check_keys(data: Any, allowed: list[str], where: str) -> dict[str, Any]:
+    if not isinstance(data, dict):
+        raise ValueError(f"{where or 'scenario'}: expected a table/dict, got {type(data).__name__}")
+    unknown = [k for k in data if k not in allowed]
+    if unknown:
+        prefix = f"{where}." if where else ""
+        raise ValueError(
+            f"unknown key '{prefix}{unknown[0]}' (allowed in {where or 'the top level'}: "
+            f"{', '.join(allowed)})"
+        )
+    return data
+
+
+def scenario_from_dict(data: dict[str, Any], base: _core.Scenario | None = None) -> _core.Scenario:
+    """Build a :class:`Scenario` from a dict of :func:`scenario_to_dict`'s shape.
+
+    Keys may be omitted (the value of ``base``, default Scenario 1, is kept); unknown keys and
+    bad values raise ``ValueError`` naming the key. The result is validated.
+    """
+    sections = ["vehicle", "environment", "trajectory", "gains", "weights", "monitors"]
+    _check_keys(data, ["format_version", *TOP_FIELDS, *sections], "")
+    version = data.get("format_version", FORMAT_VERSION)
+    if version != FORMAT_VERSION:
+        raise ValueError(f"format_version: this auvfunnel reads version {FORMAT_VERSION}, got {version!r}")
+    scenario = base.copy() if base is not None else _core.Scenario()
+    for name in TOP_FIELDS:
+        if name in data:
+            _assign(scenario, name, name, data[name])
+    for section, fields, target in (
+        ("vehicle", VEHICLE_FIELDS, scenario.vehicle),
+        ("environment", ENVIRONMENT_FIELDS, scenario.environment),
+        ("weights", WEIGHT_FIELDS, scenario.weights),
+        ("monitors", MONITOR_FIELDS, scenario.monitors),
+    ):
+        for name, value in _check_keys(data.get(section, {}), fields, section).items():
+            _assign(target, f"{section}.{name}", name, value)
+    gains = _check_keys(data.get("gains", {}), list(GAIN_GROUPS), "gains")
+    for group, values in gains.items():
+        target = getattr(scenario.gains, group)
+        for name, value in _check_keys(values, GAIN_GROUPS[group], f"gains.{group}").items():
+            _assign(target, f"gains.{group}.{name}", name, value)
+    if "trajectory" in data:
+        spec = dict(_check_keys(data["trajectory"], ["kind", *sorted({f for v in TRAJECTORY_FIELDS.values() for f in v})], "trajectory"))
+        kind = spec.pop("kind", None)
+        if kind not in TRAJECTORY_TYPES:
+            raise ValueError(f"trajectory.kind: expected one of {', '.join(TRAJECTORY_TYPES)}, got {kind!r}")
+        _check_keys(spec, TRAJECTORY_FIELDS[kind], f"trajectory ({kind})")
+        if kind == "table":
+            try:
+                scenario.trajectory = _core.TableTrajectory(spec["times"], spec["poses"])
+            except KeyError as missing:
+                raise ValueError(f"trajectory.{missing.args[0]}: required for a table") from None
+            except ValueError as error:
+                raise ValueError(f"trajectory.{error}") from None
+        else:
+            trajectory = TRAJECTORY_TYPES[kind]()
+            for name, value in spec.items():
+                _assign(trajectory, f"trajectory.{name}", name, value)
+            scenario.trajectory = trajectory
+    scenario.validate()
+    return scenario
+
+
+def _atomic_write_bytes(path: Any, payload: bytes) -> None:
+    import os
+    import tempfile
+
+    path = os.fspath(path)
+    directory = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(payload)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def save_scenario(scenario: _core.Scenario, path: Any) -> None:
+    """Write the scenario to a TOML file atomically (temp file + rename), exact round trip."""
+    import tomli_w
+
+    _atomic_write_bytes(path, tomli_w.dumps(scenario_to_dict(scenario)).encode())
+
+
+def load_scenario(path: Any) -> _core.Scenario:
+    """Read a scenario TOML file; unknown keys, bad values and broken files raise ValueError."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python < 3.11
+        import tomli as tomllib
+    try:
+        with open(path, "rb") as handle:
+            data = tomllib.load(handle)
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"{path}: not a valid scenario TOML file ({error})") from None
+    return scenario_from_dict(data)
+
+
+# Methods on the bound class, so that scenario.to_toml(path) reads naturally.
+_core.Scenario.to_dict = scenario_to_dict
+_core.Scenario.from_dict = staticmethod(scenario_from_dict)
+_core.Scenario.to_toml = save_scenario
+_core.Scenario.from_toml = staticmethod(load_scenario)

@@ -9,7 +9,11 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["Result", "simulate", "SIGNALS"]
+__all__ = ["Result", "simulate", "load", "SIGNALS", "RESULT_FORMAT_VERSION"]
+
+#: Version of the result file format written by :meth:`Result.save`.
+RESULT_FORMAT_VERSION = 1
+AXES = ("x", "y", "z", "phi", "theta", "psi")
 
 #: Recorded signals (SPEC 5); rows are samples, columns axes.
 SIGNALS = (
@@ -91,6 +95,52 @@ class Result:
             wall_time=float(loop.wall_time),
         )
 
+    def to_dataframe(self):
+        """The recorded signals as a pandas DataFrame indexed by time (columns like ``e_x``)."""
+        import pandas as pd
+
+        columns: dict[str, np.ndarray] = {}
+        for name in SIGNALS[1:]:
+            values = getattr(self, name)
+            if values.ndim == 1:
+                columns[name] = values
+            else:
+                labels = AXES if values.shape[1] == 6 else [str(i + 1) for i in range(values.shape[1])]
+                for k, label in enumerate(labels):
+                    columns[f"{name}_{label}"] = values[:, k]
+        frame = pd.DataFrame(columns, index=pd.Index(self.t, name="t"))
+        frame.attrs["controller"] = self.controller
+        frame.attrs["status"] = self.status_name
+        return frame
+
+    def save(self, path) -> None:
+        """Write the result to a ``.npz`` file atomically (temp file + rename), with a format
+        version, the scenario and the status; :func:`load` reads it back."""
+        import io
+        import json
+
+        from .scenarios import _atomic_write_bytes, scenario_to_dict
+
+        meta = {
+            "format_version": RESULT_FORMAT_VERSION,
+            "controller": self.controller,
+            "status": {
+                "status": self.status_name,
+                "time": self.status.time,
+                "axis": self.status.axis,
+                "value": self.status.value,
+                "message": self.status.message,
+            },
+            "first_breach_time": self.first_breach_time,
+            "wall_time": self.wall_time,
+            "scenario": scenario_to_dict(self.scenario),
+        }
+        arrays = {name: getattr(self, name) for name in SIGNALS}
+        arrays.update(t_weights=self.t_weights, W=self.W, V=self.V, min_margin=self.min_margin)
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, meta=np.array(json.dumps(meta)), **arrays)
+        _atomic_write_bytes(path, buffer.getvalue())
+
     def __repr__(self) -> str:
         return (
             f"Result(controller={self.controller!r}, status={self.status_name!r}, "
@@ -111,15 +161,86 @@ def _controller_name(controller: ControllerLike) -> str:
     return controller
 
 
-def simulate(scenario: _core.Scenario, controller: ControllerLike = "nfrlc") -> Result:
+def _want_progress(progress: bool | None) -> bool:
+    if progress is not None:
+        return bool(progress)
+    import sys
+
+    return bool(getattr(sys.stderr, "isatty", lambda: False)())
+
+
+def simulate(
+    scenario: _core.Scenario, controller: ControllerLike = "nfrlc", progress: bool | None = False
+) -> Result:
     """Run ``scenario`` in closed loop with ``controller`` and return its :class:`Result`.
 
     The C++ core runs the whole RK4 loop with the GIL released. Invalid scenarios raise
     ``ValueError`` naming the field; expected outcomes (funnel breach, divergence, singular
-    attitude) are reported in ``result.status``, never as NaN.
+    attitude) are reported in ``result.status``, never as NaN. ``progress=True`` (or ``None``:
+    only on a terminal) shows a tqdm bar for runs longer than a second.
     """
     if not isinstance(scenario, _core.Scenario):
         raise TypeError(f"scenario: expected an auvfunnel.Scenario, got {type(scenario).__name__}")
     loop = _core.ClosedLoop(scenario, _controller_name(controller))
-    loop.run()
+    if not _want_progress(progress):
+        loop.run()
+        return Result.from_loop(loop)
+    import time
+
+    from tqdm.auto import tqdm
+
+    chunk = 2000
+    started = time.perf_counter()
+    bar = None
+    while loop.run(chunk) == _core.Status.running:
+        if bar is None and time.perf_counter() - started > 1.0:
+            bar = tqdm(total=loop.total_steps, unit="step", desc=_controller_name(controller))
+            bar.update(loop.step_index)
+        elif bar is not None:
+            bar.update(loop.step_index - bar.n)
+    if bar is not None:
+        bar.update(loop.step_index - bar.n)
+        bar.close()
     return Result.from_loop(loop)
+
+
+def load(path) -> Result:
+    """Read a result written by :meth:`Result.save`; a truncated, corrupted or foreign file
+    raises ``ValueError`` saying so."""
+    import json
+    import zipfile
+
+    from .scenarios import scenario_from_dict
+
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["meta"]))
+            arrays = {name: np.array(data[name]) for name in data.files if name != "meta"}
+    except FileNotFoundError:
+        raise
+    except (zipfile.BadZipFile, KeyError, ValueError, OSError, EOFError) as error:
+        raise ValueError(
+            f"{path}: not a readable auvfunnel result file (truncated or corrupted?): {error}"
+        ) from None
+    if meta.get("format_version") != RESULT_FORMAT_VERSION:
+        raise ValueError(
+            f"{path}: result format_version {meta.get('format_version')!r}, this auvfunnel "
+            f"reads {RESULT_FORMAT_VERSION}"
+        )
+    status = _core.StatusInfo()
+    status.status = getattr(_core.Status, meta["status"]["status"])
+    status.time = meta["status"]["time"]
+    status.axis = meta["status"]["axis"]
+    status.value = meta["status"]["value"]
+    status.message = meta["status"]["message"]
+    missing = [n for n in (*SIGNALS, "t_weights", "W", "V", "min_margin") if n not in arrays]
+    if missing:
+        raise ValueError(f"{path}: result file lacks the arrays {missing}")
+    return Result(
+        controller=meta["controller"],
+        status=status,
+        scenario=scenario_from_dict(meta["scenario"]),
+        first_breach_time=meta["first_breach_time"],
+        wall_time=meta["wall_time"],
+        **arrays,
+    )

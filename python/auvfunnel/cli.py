@@ -1,0 +1,147 @@
+"""The ``auvfunnel`` command line: run a scenario, compare controllers, write the report.
+
+    auvfunnel run paper1 --controller nfrlc --out results/
+    auvfunnel run my_scenario.toml --controller ppc_mnn --duration 20 --out out/
+    auvfunnel compare paper2 --controllers nfrlc ppc_mnn nppofc pd --out cmp/
+    auvfunnel report --out report/
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+
+CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
+
+
+def _scenario(name: str, duration: float | None):
+    from .scenarios import load_scenario, paper_scenario
+
+    if name in ("paper1", "paper2", "1", "2"):
+        scenario = paper_scenario(int(name[-1]))
+    elif os.path.exists(name):
+        scenario = load_scenario(name)
+    else:
+        raise SystemExit(f"auvfunnel: scenario '{name}' is neither paper1, paper2 nor a TOML file")
+    if duration is not None:
+        scenario.duration = duration
+    return scenario
+
+
+def _write_metrics(frame, out: str, stem: str) -> None:
+    frame.to_csv(os.path.join(out, f"{stem}.csv"))
+    with open(os.path.join(out, f"{stem}.md"), "w") as handle:
+        handle.write(frame.to_markdown() if _has_tabulate() else frame.to_string())
+        handle.write("\n")
+
+
+def _has_tabulate() -> bool:
+    try:
+        import tabulate  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import pandas as pd
+
+    from . import plotting
+    from .metrics import metrics
+    from .simulation import simulate
+
+    scenario = _scenario(args.scenario, args.duration)
+    os.makedirs(args.out, exist_ok=True)
+    result = simulate(scenario, args.controller, progress=None)
+    result.save(os.path.join(args.out, "result.npz"))
+    result.to_dataframe().to_csv(os.path.join(args.out, "signals.csv"))
+    scenario.to_toml(os.path.join(args.out, "scenario.toml"))
+    table = metrics(result)
+    _write_metrics(table, args.out, "metrics")
+    figure = plotting.figure_sheet(result, title=f"{args.scenario}: {args.controller}")
+    figure_path = os.path.join(args.out, "figure_sheet.png")
+    figure.savefig(figure_path, dpi=args.dpi)
+    with pd.option_context("display.width", 160, "display.max_columns", 20):
+        print(f"status: {result.status_name} at t = {result.status.time:g} s ({result.status.message})")
+        print(table.to_string(float_format=lambda v: f"{v:.4g}"))
+    print(f"wrote {args.out}/result.npz, signals.csv, scenario.toml, metrics.csv, metrics.md, figure_sheet.png")
+    return 0 if result.finished else 2
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+    from . import plotting
+    from .comparison import compare
+
+    scenario = _scenario(args.scenario, args.duration)
+    os.makedirs(args.out, exist_ok=True)
+    table, results = compare(scenario, controllers=args.controllers)
+    _write_metrics(table, args.out, "comparison")
+    for name, result in results.items():
+        result.save(os.path.join(args.out, f"{name}.npz"))
+    figure = plotting.figure_sheet(list(results.values()), title=args.scenario)
+    figure.savefig(os.path.join(args.out, "figure_sheet.png"), dpi=args.dpi)
+    print(table.to_string(float_format=lambda v: f"{v:.4g}"))
+    print(f"wrote {args.out}/comparison.csv, comparison.md, figure_sheet.png and one .npz per controller")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from .comparison import report
+
+    os.makedirs(args.out, exist_ok=True)
+    report(args.out, controllers=tuple(args.controllers), duration=args.duration)
+    print(f"wrote the reproduction report to {args.out}/reproduction.md")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="auvfunnel",
+        description="Simulate the paper's NFRLC and its baselines on a 6-DOF AUV (SPEC scenarios).",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run one scenario with one controller")
+    run.add_argument("scenario", help="paper1, paper2 or a scenario TOML file")
+    run.add_argument("--controller", default="nfrlc", choices=CONTROLLERS)
+    run.add_argument("--duration", type=float, default=None, help="override the duration [s]")
+    run.add_argument("--out", default="results", help="output folder (created)")
+    run.add_argument("--dpi", type=int, default=110)
+    run.set_defaults(func=cmd_run)
+    cmp = sub.add_parser("compare", help="run several controllers on one scenario")
+    cmp.add_argument("scenario", help="paper1, paper2 or a scenario TOML file")
+    cmp.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
+    cmp.add_argument("--duration", type=float, default=None)
+    cmp.add_argument("--out", default="comparison")
+    cmp.add_argument("--dpi", type=int, default=110)
+    cmp.set_defaults(func=cmd_compare)
+    rep = sub.add_parser("report", help="tables, figures and claim-by-claim reproduction notes")
+    rep.add_argument("--out", default="report")
+    rep.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
+    rep.add_argument("--duration", type=float, default=None)
+    rep.set_defaults(func=cmd_report)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ValueError as error:
+        print(f"auvfunnel: {error}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
