@@ -168,6 +168,21 @@ void bind_closed_loop(py::module_& m) {
   sc.def("__deepcopy__", [](const Scenario& s, py::dict) { return Scenario(s); }, py::arg("memo"),
          "A deep copy.");
   sc.def("copy", [](const Scenario& s) { return Scenario(s); }, "A deep copy of the scenario.");
+  // File formats live in Python (auvfunnel.scenarios); these methods forward to it.
+  auto scenarios = [](const char* name) {
+    return py::module_::import("auvfunnel.scenarios").attr(name);
+  };
+  sc.def("to_dict", [scenarios](py::object self) { return scenarios("scenario_to_dict")(self); },
+         "The scenario as a nested dict of plain numbers and lists (exact round trip).");
+  sc.def_static(
+      "from_dict", [scenarios](py::object data) { return scenarios("scenario_from_dict")(data); },
+      py::arg("data"),
+      "Build a Scenario from a dict; unknown keys and bad values raise ValueError naming the key.");
+  sc.def("to_toml", [scenarios](py::object self, py::object path) { scenarios("save_scenario")(self, path); },
+         py::arg("path"), "Write the scenario to a TOML file atomically (exact round trip).");
+  sc.def_static(
+      "from_toml", [scenarios](py::object path) { return scenarios("load_scenario")(path); },
+      py::arg("path"), "Read a scenario TOML file (ValueError naming a bad or unknown key).");
   m.def("_paper_scenario", &paper_scenario, py::arg("number"),
         "The paper's Scenario 1 or 2 (SPEC 1-2).");
 

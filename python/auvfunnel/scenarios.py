@@ -271,9 +271,3 @@ def load_scenario(path: Any) -> _core.Scenario:
         raise ValueError(f"{path}: not a valid scenario TOML file ({error})") from None
     return scenario_from_dict(data)
 
-
-# Methods on the bound class, so that scenario.to_toml(path) reads naturally.
-_core.Scenario.to_dict = scenario_to_dict
-_core.Scenario.from_dict = staticmethod(scenario_from_dict)
-_core.Scenario.to_toml = save_scenario
-_core.Scenario.from_toml = staticmethod(load_scenario)

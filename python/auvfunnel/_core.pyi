@@ -1,0 +1,1637 @@
+"""
+auvfunnel._core: the C++17/Eigen core of auvfunnel (6-DOF AUV plant, funnel, high-gain observer, actor MNN, critic IT2FNN, NFRLC and baselines, closed loop). Equation numbers refer to Elhaki et al., IEEE Access 9 (2021); SPEC sections to the project's SPEC.md.
+"""
+from __future__ import annotations
+import collections.abc
+import numpy
+import numpy.typing
+import typing
+__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'ClosedLoop', 'ConstantTrajectory', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'Funnel', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'MonitorSettings', 'NfrlcParameters', 'ObserverParameters', 'PdParameters', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'reinforcement_signal', 'rotation_matrix', 'simulate_open_loop', 'skew']
+class VehicleParameters:
+    """
+    Physical parameters of the vehicle, Eq. (1)-(4). Defaults: the 'pe1999' set of SPEC 1.1 (Pettersen & Egeland 1999).
+    """
+    @staticmethod
+    def pe1999() -> VehicleParameters:
+        """
+        The parameter set of SPEC 1.1.
+        """
+    def __init__(self) -> None:
+        """
+        The pe1999 defaults.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the first invalid field and its value.
+        """
+    @property
+    def buoyancy(self) -> float:
+        """
+        B, buoyancy [N].
+        """
+    @buoyancy.setter
+    def buoyancy(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def center_of_buoyancy(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        r_b, centre of buoyancy, body frame [m].
+        """
+    @center_of_buoyancy.setter
+    def center_of_buoyancy(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def center_of_gravity(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        r_g, centre of gravity, body frame [m].
+        """
+    @center_of_gravity.setter
+    def center_of_gravity(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def inertia(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 6]"]:
+        """
+        M = M_RB + M_A (6x6, symmetric positive definite) [kg, kg m^2].
+        """
+    @inertia.setter
+    def inertia(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def linear_damping(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 6]"]:
+        """
+        D, linear damping (6x6, D + D^T positive semidefinite) [kg/s, kg m^2/s].
+        """
+    @linear_damping.setter
+    def linear_damping(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def quadratic_drag(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        c >= 0 of u_d(nu) = c o nu o |nu|, the unmodeled term [kg/m, kg m^2].
+        """
+    @quadratic_drag.setter
+    def quadratic_drag(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def saturation_ratio(self) -> float:
+        """
+        r > 0 of Eq. (3) [-].
+        """
+    @saturation_ratio.setter
+    def saturation_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tau_max(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        tau_max > 0, actuator limits of Eq. (3) [N, N m].
+        """
+    @tau_max.setter
+    def tau_max(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def weight(self) -> float:
+        """
+        W, weight [N].
+        """
+    @weight.setter
+    def weight(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class Vehicle:
+    """
+    The plant of Eq. (1)-(4) with validated parameters.
+    """
+    def __init__(self, parameters: VehicleParameters = ...) -> None:
+        """
+        Validate the parameters (ValueError) and precompute M^-1.
+        """
+    def acceleration(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], nu: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], tau_applied: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], disturbance: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        nu_dot from M nu_dot = -C(nu)nu - D nu - g(q) - u_d(nu) + tau_s + delta, Eq. (2).
+        """
+    def coriolis_times(self, nu: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        C(nu) nu.
+        """
+    def kinetic_energy(self, nu: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> float:
+        """
+        0.5 nu^T M nu [J].
+        """
+    def restoring(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        g(q), the general Fossen restoring vector (SPEC 1.1).
+        """
+    def saturate(self, tau: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        tau_s = clamp(r tau, -tau_max, tau_max), Eq. (3).
+        """
+    def saturation_nonlinearity(self, tau: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        d_tau(tau) = tau_s - tau, Eq. (4).
+        """
+    def unmodeled(self, nu: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        u_d(nu) = c o nu o |nu|.
+        """
+    @property
+    def parameters(self) -> VehicleParameters:
+        """
+        The vehicle's parameters.
+        """
+class EnvironmentParameters:
+    """
+    Disturbance delta(t) of SPEC 1.2, Gauss-Markov current and measurement noise (off by default).
+    """
+    def __init__(self) -> None:
+        """
+        SPEC 1.2 defaults, no current, no noise.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the first invalid field and its value.
+        """
+    @property
+    def current_mean(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        Mean ocean current, inertial frame [m/s].
+        """
+    @current_mean.setter
+    def current_mean(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def current_std(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        Stationary std of the first-order Gauss-Markov current [m/s].
+        """
+    @current_std.setter
+    def current_std(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def current_time_constant(self) -> float:
+        """
+        T_c > 0, correlation time of the current [s].
+        """
+    @current_time_constant.setter
+    def current_time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def disturbance_amplitude(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        A of delta_i = A_i sin(omega_i t + phase_i) [N, N m].
+        """
+    @disturbance_amplitude.setter
+    def disturbance_amplitude(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def disturbance_frequency(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        omega >= 0 [rad/s].
+        """
+    @disturbance_frequency.setter
+    def disturbance_frequency(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def disturbance_phase(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        phase [rad] (pi/2 gives the cos terms of SPEC 1.2).
+        """
+    @disturbance_phase.setter
+    def disturbance_phase(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def measurement_noise_std(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        Std of white noise on the measured pose q [m, rad].
+        """
+    @measurement_noise_std.setter
+    def measurement_noise_std(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        """
+        Seed of the current and noise.
+        """
+    @seed.setter
+    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class Environment:
+    """
+    The stateful environment of one run.
+    """
+    def __init__(self, parameters: EnvironmentParameters = ...) -> None:
+        """
+        Validate and seed.
+        """
+    def advance(self, h: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Draw the current and noise of the next step of length h.
+        """
+    def disturbance(self, t: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        delta(t), SPEC 1.2.
+        """
+    def reset(self) -> None:
+        """
+        Restart the generators from the seed.
+        """
+    @property
+    def current(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        Current velocity (inertial) of the present step [m/s].
+        """
+    @property
+    def measurement_noise(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        Noise on q of the present step.
+        """
+class DesiredState:
+    """
+    q_d, q_d_dot, q_d_ddot at one time.
+    """
+    def __init__(self) -> None:
+        """
+        Zeros.
+        """
+    @property
+    def acceleration(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        q_d_ddot [m/s^2, rad/s^2].
+        """
+    @acceleration.setter
+    def acceleration(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def pose(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        q_d [m, rad].
+        """
+    @pose.setter
+    def pose(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def velocity(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        q_d_dot [m/s, rad/s].
+        """
+    @velocity.setter
+    def velocity(self, arg1: typing.Any) -> None:
+        ...
+class HelixTrajectory:
+    """
+    Helix of SPEC 1.3: x = c_x + R cos(w t), y = c_y + R sin(w t), z = c_z + v_z t, phi = roll, theta = pitch, psi = yaw_0 + yaw_rate t.
+    """
+    def __init__(self) -> None:
+        """
+        The SPEC 1.3 helix.
+        """
+    def __repr__(self) -> str:
+        ...
+    def evaluate(self, t: typing.SupportsFloat | typing.SupportsIndex) -> DesiredState:
+        """
+        DesiredState at t.
+        """
+    def validate(self) -> None:
+        """
+        Raise ValueError on an invalid field.
+        """
+    @property
+    def angular_rate(self) -> float:
+        """
+        w [rad/s].
+        """
+    @angular_rate.setter
+    def angular_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def center(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        (c_x, c_y, c_z) [m].
+        """
+    @center.setter
+    def center(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def climb_rate(self) -> float:
+        """
+        v_z [m/s].
+        """
+    @climb_rate.setter
+    def climb_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def pitch(self) -> float:
+        """
+        Constant theta_d [rad].
+        """
+    @pitch.setter
+    def pitch(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def radius(self) -> float:
+        """
+        R [m].
+        """
+    @radius.setter
+    def radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def roll(self) -> float:
+        """
+        Constant phi_d [rad].
+        """
+    @roll.setter
+    def roll(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def yaw_0(self) -> float:
+        """
+        psi_d(0) [rad].
+        """
+    @yaw_0.setter
+    def yaw_0(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def yaw_rate(self) -> float:
+        """
+        [rad/s].
+        """
+    @yaw_rate.setter
+    def yaw_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ConstantTrajectory:
+    """
+    A constant pose q_d.
+    """
+    @typing.overload
+    def __init__(self) -> None:
+        """
+        Zero pose.
+        """
+    @typing.overload
+    def __init__(self, pose: typing.Any) -> None:
+        """
+        The constant pose q_d [m, rad].
+        """
+    def __repr__(self) -> str:
+        ...
+    def evaluate(self, t: typing.SupportsFloat | typing.SupportsIndex) -> DesiredState:
+        """
+        DesiredState at t.
+        """
+    def validate(self) -> None:
+        """
+        Raise ValueError on an invalid field.
+        """
+    @property
+    def pose(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        q_d [m, rad].
+        """
+    @pose.setter
+    def pose(self, arg1: typing.Any) -> None:
+        ...
+class SinusoidTrajectory:
+    """
+    q_d,i = offset_i + amplitude_i sin(frequency_i t + phase_i).
+    """
+    def __init__(self) -> None:
+        """
+        All zeros.
+        """
+    def __repr__(self) -> str:
+        ...
+    def evaluate(self, t: typing.SupportsFloat | typing.SupportsIndex) -> DesiredState:
+        """
+        DesiredState at t.
+        """
+    def validate(self) -> None:
+        """
+        Raise ValueError on an invalid field.
+        """
+    @property
+    def amplitude(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        [m, rad].
+        """
+    @amplitude.setter
+    def amplitude(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def frequency(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        [rad/s].
+        """
+    @frequency.setter
+    def frequency(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def offset(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        [m, rad].
+        """
+    @offset.setter
+    def offset(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def phase(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        [rad].
+        """
+    @phase.setter
+    def phase(self, arg1: typing.Any) -> None:
+        ...
+class TableTrajectory:
+    """
+    A table (t_k, q_d,k) through a natural cubic spline per axis (C^2), extrapolated linearly with the end slope.
+    """
+    def __init__(self, times: typing.Any, poses: typing.Any) -> None:
+        """
+        times: (n,) strictly increasing [s]; poses: (n, 6) [m, rad]. ValueError otherwise.
+        """
+    def __repr__(self) -> str:
+        ...
+    def evaluate(self, t: typing.SupportsFloat | typing.SupportsIndex) -> DesiredState:
+        """
+        DesiredState at t.
+        """
+    def validate(self) -> None:
+        """
+        Raise ValueError on an invalid table.
+        """
+    @property
+    def poses(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The table's poses (n, 6) [m, rad].
+        """
+    @property
+    def times(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The table's times [s].
+        """
+class FunnelParameters:
+    """
+    Funnel of Section II-C: eta = (eta_0 - eta_inf) exp(-a t) + eta_inf, eta_l = -alpha eta, eta_u = beta eta. Defaults: Scenario 1.
+    """
+    def __init__(self) -> None:
+        """
+        Scenario 1 values.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def a(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        a > 0, decay rate [1/s].
+        """
+    @a.setter
+    def a(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def alpha(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        alpha > 0 of eta_l = -alpha eta [-].
+        """
+    @alpha.setter
+    def alpha(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def beta(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        beta > 0 of eta_u = beta eta [-].
+        """
+    @beta.setter
+    def beta(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def eta_0(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        eta_0 > eta_inf [m, rad].
+        """
+    @eta_0.setter
+    def eta_0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def eta_inf(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        eta_inf > 0 [m, rad].
+        """
+    @eta_inf.setter
+    def eta_inf(self, arg1: typing.Any) -> None:
+        ...
+class FunnelState:
+    """
+    eta, eta_l, eta_u and their derivatives.
+    """
+    def __init__(self) -> None:
+        """
+        Uninitialised values.
+        """
+    @property
+    def eta(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        eta(t).
+        """
+    @eta.setter
+    def eta(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def eta_ddot(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        d^2 eta/dt^2.
+        """
+    @eta_ddot.setter
+    def eta_ddot(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def eta_dot(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        d eta/dt.
+        """
+    @eta_dot.setter
+    def eta_dot(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def lower(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        eta_l = -alpha eta.
+        """
+    @lower.setter
+    def lower(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def lower_ddot(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        d^2 eta_l/dt^2.
+        """
+    @lower_ddot.setter
+    def lower_ddot(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def lower_dot(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        d eta_l/dt.
+        """
+    @lower_dot.setter
+    def lower_dot(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def upper(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        eta_u = beta eta.
+        """
+    @upper.setter
+    def upper(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def upper_ddot(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        d^2 eta_u/dt^2.
+        """
+    @upper_ddot.setter
+    def upper_ddot(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def upper_dot(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        d eta_u/dt.
+        """
+    @upper_dot.setter
+    def upper_dot(self, arg1: typing.Any) -> None:
+        ...
+class Funnel:
+    """
+    The performance funnel (Section II-C).
+    """
+    def __init__(self, parameters: FunnelParameters = ...) -> None:
+        """
+        Validate the parameters (ValueError).
+        """
+    def evaluate(self, t: typing.SupportsFloat | typing.SupportsIndex) -> FunnelState:
+        """
+        FunnelState at t (exact derivatives).
+        """
+    @property
+    def parameters(self) -> FunnelParameters:
+        """
+        The funnel's parameters.
+        """
+class TransformState:
+    """
+    Quantities of the transformation (8)-(12).
+    """
+    def __init__(self) -> None:
+        """
+        Uninitialised values.
+        """
+    @property
+    def Psi(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        Psi of Eq. (9).
+        """
+    @Psi.setter
+    def Psi(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def T(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        d eps/d e, Eq. (10).
+        """
+    @T.setter
+    def T(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def d_eps_d_lower(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        d eps/d eta_l.
+        """
+    @d_eps_d_lower.setter
+    def d_eps_d_lower(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def d_eps_d_upper(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        d eps/d eta_u.
+        """
+    @d_eps_d_upper.setter
+    def d_eps_d_upper(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def epsilon(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        epsilon_e = tan z, Eq. (8).
+        """
+    @epsilon.setter
+    def epsilon(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def z(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        (pi/2)(2e - eta_u - eta_l)/(eta_u - eta_l).
+        """
+    @z.setter
+    def z(self, arg1: typing.Any) -> None:
+        ...
+class ErrorTransform:
+    """
+    The transformation epsilon = rho^-1(e) of (7)-(12).
+    """
+    @staticmethod
+    def evaluate(e: typing.Any, funnel: FunnelState) -> tuple[TransformState, int]:
+        """
+        (TransformState, breach_axis): breach_axis is the first axis with |z| >= pi/2 (then the state is incomplete), or -1.
+        """
+    @staticmethod
+    def inverse(epsilon: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], funnel: FunnelState) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        e = rho(epsilon), Eq. (7).
+        """
+class ObserverParameters:
+    """
+    High-gain observer (21)-(22). Defaults: k_o = lambda_1 = 10.
+    """
+    def __init__(self) -> None:
+        """
+        The paper's values.
+        """
+    def __repr__(self) -> str:
+        ...
+    def fastest_pole(self) -> float:
+        """
+        Magnitude of the fastest observer pole [rad/s].
+        """
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def k_o(self) -> float:
+        """
+        k_o > 0 [s].
+        """
+    @k_o.setter
+    def k_o(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def lambda_1(self) -> float:
+        """
+        lambda_1 > 0 [-].
+        """
+    @lambda_1.setter
+    def lambda_1(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class HighGainObserver:
+    """
+    k_o l1' = l2, k_o l2' = -lambda_1 l2 - l1 + eps, Eq. (21)-(22).
+    """
+    def __init__(self, parameters: ObserverParameters = ...) -> None:
+        """
+        Validate the parameters (ValueError).
+        """
+    def derivative(self, l1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], l2: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], epsilon: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]]:
+        """
+        (l1_dot, l2_dot), Eq. (21)-(22).
+        """
+    def rate_estimate(self, l2: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        l2/k_o, the estimate of d epsilon/dt (Lemma 1).
+        """
+    @property
+    def parameters(self) -> ObserverParameters:
+        """
+        The parameters.
+        """
+class ActorParameters:
+    """
+    Actor adaptation gains (32)-(33): Gamma_w = gamma_w I_7, Gamma_v = gamma_v I_79.
+    """
+    def __init__(self) -> None:
+        """
+        The paper's values.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def delta_v(self) -> float:
+        """
+        delta_v >= 0 [-].
+        """
+    @delta_v.setter
+    def delta_v(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def delta_w(self) -> float:
+        """
+        delta_w >= 0 [-].
+        """
+    @delta_w.setter
+    def delta_w(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gamma_v(self) -> float:
+        """
+        gamma_v >= 0 [-].
+        """
+    @gamma_v.setter
+    def gamma_v(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gamma_w(self) -> float:
+        """
+        gamma_w >= 0 [-].
+        """
+    @gamma_w.setter
+    def gamma_w(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ActorState:
+    """
+    Quantities of the MNN (18) at one input.
+    """
+    def __init__(self) -> None:
+        """
+        Uninitialised values.
+        """
+    @property
+    def output(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        W^T sigma (6).
+        """
+    @output.setter
+    def output(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def sigma(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[7, 1]"]:
+        """
+        [1, sigma_bar(xi)] (7).
+        """
+    @sigma.setter
+    def sigma(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def sigma_prime_diagonal(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        sigma_bar (1 - sigma_bar) (6).
+        """
+    @sigma_prime_diagonal.setter
+    def sigma_prime_diagonal(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def sigma_prime_xi(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[7, 1]"]:
+        """
+        sigma' V^T x_hat (7).
+        """
+    @sigma_prime_xi.setter
+    def sigma_prime_xi(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def xi(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        V^T x_hat.
+        """
+    @xi.setter
+    def xi(self, arg1: typing.Any) -> None:
+        ...
+class ActorNetwork:
+    """
+    The multilayer NN (18) and its laws (32)-(33).
+    """
+    @staticmethod
+    def evaluate(x_hat: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[79, 1]"], W: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[7, 6]"], V: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[79, 6]"]) -> ActorState:
+        """
+        ActorState of (18) at x_hat.
+        """
+    @staticmethod
+    def logistic(xi: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        Overflow-free 1/(1 + exp(-xi)).
+        """
+    @staticmethod
+    def sigma_prime(state: ActorState) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[7, 6]"]:
+        """
+        sigma' as the 7x6 matrix [0; diag(sigma_bar (1 - sigma_bar))].
+        """
+    def __init__(self, parameters: ActorParameters = ...) -> None:
+        """
+        Validate the parameters (ValueError).
+        """
+    def weight_derivatives(self, x_hat: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[79, 1]"], state: ActorState, reinforcement: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], W: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[7, 6]"], V: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[79, 6]"]) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[7, 6]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[79, 6]"]]:
+        """
+        (W_dot, V_dot) of Eq. (32)-(33).
+        """
+    @property
+    def parameters(self) -> ActorParameters:
+        """
+        The parameters.
+        """
+class CriticParameters:
+    """
+    Critic IT2FNN (25)-(26), (34). Defaults: the paper's values.
+    """
+    def __init__(self) -> None:
+        """
+        The paper's values.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def critic_means(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        m_j per rule [-].
+        """
+    @critic_means.setter
+    def critic_means(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def delta_f(self) -> float:
+        """
+        delta_f >= 0 [-].
+        """
+    @delta_f.setter
+    def delta_f(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gamma_f(self) -> float:
+        """
+        gamma_f >= 0 [-].
+        """
+    @gamma_f.setter
+    def gamma_f(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sigma_lower(self) -> float:
+        """
+        Lower width > 0 [-].
+        """
+    @sigma_lower.setter
+    def sigma_lower(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sigma_upper(self) -> float:
+        """
+        Upper width > 0 [-].
+        """
+    @sigma_upper.setter
+    def sigma_upper(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class CriticState:
+    """
+    Quantities of the IT2FNN at one input.
+    """
+    def __init__(self) -> None:
+        """
+        Uninitialised values.
+        """
+    @property
+    def output(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        0.5 F^T sigma_f, Eq. (26).
+        """
+    @output.setter
+    def output(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def sigma_f(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 1]"]:
+        """
+        Normalised firing strengths (12).
+        """
+    @sigma_f.setter
+    def sigma_f(self, arg1: typing.Any) -> None:
+        ...
+class CriticNetwork:
+    """
+    The IT2FNN critic (25)-(26) and its law (34).
+    """
+    def __init__(self, parameters: CriticParameters = ...) -> None:
+        """
+        Validate the parameters (ValueError).
+        """
+    def evaluate(self, x_hat: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[79, 1]"], F: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[12, 6]"]) -> CriticState:
+        """
+        CriticState at x_hat.
+        """
+    def firing_strengths(self, x_hat: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[79, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 1]"]:
+        """
+        Normalised firing strengths [lower; upper] in the log domain.
+        """
+    def weight_derivative(self, state: CriticState, filtered_error_norm: typing.SupportsFloat | typing.SupportsIndex, actor_output: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], F: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[12, 6]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[12, 6]"]:
+        """
+        F_dot of Eq. (34).
+        """
+    @property
+    def parameters(self) -> CriticParameters:
+        """
+        The parameters.
+        """
+class ControllerKind:
+    """
+    Which controller closes the loop (SPEC 2, 4).
+    
+    Members:
+    
+      nfrlc : The paper's NFRLC, Eq. (30)-(35).
+    
+      ppc_mnn : NFRLC without critic (F = 0, S_x = eps_f, rho_1..3 = 0): stands for [6].
+    
+      nppofc : PPC-MNN without transformation (eps := e); funnels monitored, not enforced.
+    
+      pd : Saturated PD on the HGO rate estimate, no adaptation.
+    """
+    __members__: typing.ClassVar[dict[str, ControllerKind]]
+    nfrlc: typing.ClassVar[ControllerKind]
+    nppofc: typing.ClassVar[ControllerKind]
+    pd: typing.ClassVar[ControllerKind]
+    ppc_mnn: typing.ClassVar[ControllerKind]
+    @typing.overload
+    def __eq__(self, other: ControllerKind) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: ControllerKind) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class NfrlcParameters:
+    """
+    Gains of the control law (30)-(31) and of (35); diagonal matrices by their diagonals. Defaults: Scenario 1.
+    """
+    def __init__(self) -> None:
+        """
+        Scenario 1 values.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def c_r(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        c_ir > 0 of H = diag(tanh(eps_f/c_r)).
+        """
+    @c_r.setter
+    def c_r(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def k_p(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        diag(K_p) > 0 of (30).
+        """
+    @k_p.setter
+    def k_p(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def k_robust(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[4, 1]"]:
+        """
+        k_1..k_4 >= 0 of (30).
+        """
+    @k_robust.setter
+    def k_robust(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def lambda_epsilon(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        diag(Lambda) > 0 of (15).
+        """
+    @lambda_epsilon.setter
+    def lambda_epsilon(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def p0(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        p^0 = p_hat(0) of (35).
+        """
+    @p0.setter
+    def p0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def q_gain(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        diag(Q) > 0 of (35).
+        """
+    @q_gain.setter
+    def q_gain(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def theta(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        diag(Theta) >= 0 of (35).
+        """
+    @theta.setter
+    def theta(self, arg1: typing.Any) -> None:
+        ...
+class PdParameters:
+    """
+    Gains of the PD floor tau = J^T(-K_P e - K_D l2/k_o).
+    """
+    def __init__(self) -> None:
+        """
+        Default PD gains.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def pd_kd(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        K_D >= 0 [N s/m, N m s/rad].
+        """
+    @pd_kd.setter
+    def pd_kd(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def pd_kp(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        K_P >= 0 [N/m, N m/rad].
+        """
+    @pd_kp.setter
+    def pd_kp(self, arg1: typing.Any) -> None:
+        ...
+class ControllerGains:
+    """
+    Every gain of every controller.
+    """
+    @staticmethod
+    def paper(scenario: typing.SupportsInt | typing.SupportsIndex) -> ControllerGains:
+        """
+        The paper's gains of Scenario 1 or 2.
+        """
+    def __init__(self) -> None:
+        """
+        Scenario 1 gains.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def actor(self) -> ActorParameters:
+        """
+        ActorParameters.
+        """
+    @actor.setter
+    def actor(self, arg0: ActorParameters) -> None:
+        ...
+    @property
+    def critic(self) -> CriticParameters:
+        """
+        CriticParameters.
+        """
+    @critic.setter
+    def critic(self, arg0: CriticParameters) -> None:
+        ...
+    @property
+    def funnel(self) -> FunnelParameters:
+        """
+        FunnelParameters.
+        """
+    @funnel.setter
+    def funnel(self, arg0: FunnelParameters) -> None:
+        ...
+    @property
+    def nfrlc(self) -> NfrlcParameters:
+        """
+        NfrlcParameters.
+        """
+    @nfrlc.setter
+    def nfrlc(self, arg0: NfrlcParameters) -> None:
+        ...
+    @property
+    def observer(self) -> ObserverParameters:
+        """
+        ObserverParameters.
+        """
+    @observer.setter
+    def observer(self, arg0: ObserverParameters) -> None:
+        ...
+    @property
+    def pd(self) -> PdParameters:
+        """
+        PdParameters.
+        """
+    @pd.setter
+    def pd(self, arg0: PdParameters) -> None:
+        ...
+class Status:
+    """
+    How a run ended.
+    
+    Members:
+    
+      running : Not finished yet.
+    
+      finished : Reached the duration.
+    
+      funnel_breach : An error reached its enforced funnel.
+    
+      diverged : Non-finite state, or weights/observer above bounds.
+    
+      singular_attitude : |cos theta| < 1e-6.
+    """
+    __members__: typing.ClassVar[dict[str, Status]]
+    diverged: typing.ClassVar[Status]
+    finished: typing.ClassVar[Status]
+    funnel_breach: typing.ClassVar[Status]
+    running: typing.ClassVar[Status]
+    singular_attitude: typing.ClassVar[Status]
+    @typing.overload
+    def __eq__(self, other: Status) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: Status) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class StatusInfo:
+    """
+    The status of a run with where and why.
+    """
+    def __init__(self) -> None:
+        """
+        A running status.
+        """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def axis(self) -> int:
+        """
+        Axis 0..5 involved, or -1.
+        """
+    @axis.setter
+    def axis(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def message(self) -> str:
+        """
+        A message a user can act on.
+        """
+    @message.setter
+    def message(self, arg0: str) -> None:
+        ...
+    @property
+    def status(self) -> Status:
+        """
+        The Status.
+        """
+    @status.setter
+    def status(self, arg0: Status) -> None:
+        ...
+    @property
+    def time(self) -> float:
+        """
+        When [s].
+        """
+    @time.setter
+    def time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def value(self) -> float:
+        """
+        The offending value.
+        """
+    @value.setter
+    def value(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class MonitorSettings:
+    """
+    Runtime monitors ending a run as diverged.
+    """
+    def __init__(self) -> None:
+        """
+        Defaults: weight norms <= 1e6, observer peaking unbounded.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def max_observer_rate(self) -> float:
+        """
+        Bound on |l2/k_o|_inf (inf = off).
+        """
+    @max_observer_rate.setter
+    def max_observer_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_weight_norm(self) -> float:
+        """
+        Bound on ||W||_F, ||V||_F, ||F||_F.
+        """
+    @max_weight_norm.setter
+    def max_weight_norm(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class WeightRecording:
+    """
+    Which weights are recorded and how often.
+    """
+    def __init__(self) -> None:
+        """
+        All of W and V every 100 steps.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def enabled(self) -> bool:
+        """
+        Record W_hat and V_hat at all.
+        """
+    @enabled.setter
+    def enabled(self, arg0: bool) -> None:
+        ...
+    @property
+    def every(self) -> int:
+        """
+        Steps between weight samples (>= 1).
+        """
+    @every.setter
+    def every(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def v_entries(self) -> list[int]:
+        """
+        Entries of vec(V) (column-major, 0..473); empty = all.
+        """
+    @v_entries.setter
+    def v_entries(self, arg0: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex]) -> None:
+        ...
+    @property
+    def w_entries(self) -> list[int]:
+        """
+        Entries of vec(W) (column-major, 0..41); empty = all.
+        """
+    @w_entries.setter
+    def w_entries(self, arg0: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex]) -> None:
+        ...
+class Scenario:
+    """
+    Everything that defines one run. Defaults: the paper's Scenario 1 on the SPEC 1 benchmark (vehicle pe1999, helix, SPEC 1.2 disturbance).
+    """
+    @staticmethod
+    def from_dict(data: typing.Any) -> typing.Any:
+        """
+        Build a Scenario from a dict; unknown keys and bad values raise ValueError naming the key.
+        """
+    @staticmethod
+    def from_toml(path: typing.Any) -> typing.Any:
+        """
+        Read a scenario TOML file (ValueError naming a bad or unknown key).
+        """
+    def __copy__(self) -> Scenario:
+        """
+        A copy.
+        """
+    def __deepcopy__(self, memo: dict) -> Scenario:
+        """
+        A deep copy.
+        """
+    def __init__(self) -> None:
+        """
+        Scenario 1.
+        """
+    def copy(self) -> Scenario:
+        """
+        A deep copy of the scenario.
+        """
+    def steps(self) -> int:
+        """
+        Number of RK4 steps, round(duration/dt).
+        """
+    def to_dict(self) -> typing.Any:
+        """
+        The scenario as a nested dict of plain numbers and lists (exact round trip).
+        """
+    def to_toml(self, path: typing.Any) -> None:
+        """
+        Write the scenario to a TOML file atomically (exact round trip).
+        """
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def dt(self) -> float:
+        """
+        RK4 step h [s].
+        """
+    @dt.setter
+    def dt(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def duration(self) -> float:
+        """
+        Run length [s].
+        """
+    @duration.setter
+    def duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def environment(self) -> EnvironmentParameters:
+        """
+        EnvironmentParameters.
+        """
+    @environment.setter
+    def environment(self, arg0: EnvironmentParameters) -> None:
+        ...
+    @property
+    def gains(self) -> ControllerGains:
+        """
+        ControllerGains.
+        """
+    @gains.setter
+    def gains(self, arg0: ControllerGains) -> None:
+        ...
+    @property
+    def monitors(self) -> MonitorSettings:
+        """
+        MonitorSettings.
+        """
+    @monitors.setter
+    def monitors(self, arg0: MonitorSettings) -> None:
+        ...
+    @property
+    def nu0(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        nu(0) [m/s, rad/s].
+        """
+    @nu0.setter
+    def nu0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def q0(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        q(0) [m, rad].
+        """
+    @q0.setter
+    def q0(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def record_every(self) -> int:
+        """
+        Steps between recorded samples.
+        """
+    @record_every.setter
+    def record_every(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def trajectory(self) -> typing.Any:
+        """
+        The desired trajectory (Helix, Constant, Sinusoid or Table).
+        """
+    @trajectory.setter
+    def trajectory(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def vehicle(self) -> VehicleParameters:
+        """
+        VehicleParameters of the true plant.
+        """
+    @vehicle.setter
+    def vehicle(self, arg0: VehicleParameters) -> None:
+        ...
+    @property
+    def weights(self) -> WeightRecording:
+        """
+        WeightRecording.
+        """
+    @weights.setter
+    def weights(self, arg0: WeightRecording) -> None:
+        ...
+class ClosedLoop:
+    """
+    Plant + controller as one ODE (SPEC 3), RK4 at dt, recording every signal of SPEC 5. One object must not be stepped from two threads at once (RuntimeError); distinct objects run in parallel.
+    """
+    def __init__(self, scenario: Scenario, controller: typing.Any = 'nfrlc') -> None:
+        """
+        Validate the scenario and refuse initial errors outside the funnel (ValueError).
+        """
+    def evaluate(self, t: typing.SupportsFloat | typing.SupportsIndex, state: typing.Any, tau_prev: typing.Any) -> dict:
+        """
+        Every intermediate of one evaluation at (t, s) with tau_prev (no noise or current), as a dict; 'ok' is False on a breach or singular attitude.
+        """
+    def run(self, steps: typing.SupportsInt | typing.SupportsIndex = -1) -> Status:
+        """
+        Up to `steps` steps (all when negative) or until the run ends; GIL released.
+        """
+    def signals(self) -> dict:
+        """
+        Recorded signals: dict name -> array (samples x width, 1-D for scalars).
+        """
+    def step(self) -> Status:
+        """
+        One RK4 step; returns the Status afterwards.
+        """
+    def weights(self) -> dict:
+        """
+        Recorded weights: dict t, W (samples x entries), V (samples x entries).
+        """
+    @property
+    def controller(self) -> ControllerKind:
+        """
+        The ControllerKind.
+        """
+    @property
+    def first_breach_time(self) -> float:
+        """
+        First time a funnel was left, or -1.
+        """
+    @property
+    def min_margin(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        Minimum normalised funnel margin per axis over all steps.
+        """
+    @property
+    def scenario(self) -> Scenario:
+        """
+        A copy of the scenario.
+        """
+    @property
+    def state(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The 618-number closed-loop state s (copy).
+        """
+    @property
+    def status(self) -> StatusInfo:
+        """
+        StatusInfo of the run.
+        """
+    @property
+    def step_index(self) -> int:
+        """
+        Steps taken.
+        """
+    @property
+    def tau_previous(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        Commanded tau of stage 1 of the last step.
+        """
+    @property
+    def time(self) -> float:
+        """
+        Current time [s].
+        """
+    @property
+    def total_steps(self) -> int:
+        """
+        Steps of the whole run.
+        """
+    @property
+    def wall_time(self) -> float:
+        """
+        Seconds spent running.
+        """
+def _paper_scenario(number: typing.SupportsInt | typing.SupportsIndex) -> Scenario:
+    """
+    The paper's Scenario 1 or 2 (SPEC 1-2).
+    """
+def controller_from_name(name: str) -> ControllerKind:
+    """
+    ControllerKind from 'nfrlc', 'ppc_mnn', 'nppofc' or 'pd' (ValueError otherwise).
+    """
+def controller_name(kind: ControllerKind) -> str:
+    """
+    The name of a ControllerKind.
+    """
+def coriolis_matrix(inertia: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 6]"], nu: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 6]"]:
+    """
+    C(nu) of Eq. (2), general Fossen form for symmetric M (skew-symmetric).
+    """
+def euler_rate_matrix(q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
+    """
+    J2(phi, theta): Euler-rate matrix; ValueError when |cos theta| < 1e-6.
+    """
+def kinematics_matrix(q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 6]"]:
+    """
+    J(q) = blkdiag(J1, J2) of Eq. (2); ValueError when singular.
+    """
+def reinforcement_signal(filtered_error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], critic_output: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+    """
+    S_x = eps_f + ||eps_f|| (0.5 F^T sigma_f), Eq. (29).
+    """
+def rotation_matrix(q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
+    """
+    J1(phi, theta, psi): zyx rotation body -> inertial (SPEC 1.1).
+    """
+def simulate_open_loop(vehicle: VehicleParameters, environment: EnvironmentParameters, q0: typing.Any, nu0: typing.Any, duration: typing.SupportsFloat | typing.SupportsIndex, dt: typing.SupportsFloat | typing.SupportsIndex, tau: typing.Any = None, tau_times: typing.Any = None, tau_values: typing.Any = None) -> dict:
+    """
+    Open-loop RK4 run of the plant under a constant tau or a table (tau_times, tau_values) interpolated linearly; returns dict t, q, nu, status.
+    """
+def skew(a: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
+    """
+    S(a), the cross-product matrix: S(a) b = a x b.
+    """
