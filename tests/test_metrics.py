@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import math
 from types import SimpleNamespace
 
@@ -9,8 +10,10 @@ import auvfunnel as af
 import numpy as np
 import pandas as pd
 import pytest
-from auvfunnel import metrics as m
 from auvfunnel.comparison import DEFAULT_CONTROLLERS, compare, convergence_times, report
+
+# The module, not the function: the package may export a function named `metrics` too.
+m = importlib.import_module("auvfunnel.metrics")
 
 TAU_MAX = np.array([300.0, 300.0, 300.0, 100.0, 100.0, 100.0])
 A = np.array([0.055, 0.055, 0.055, 0.1, 0.1, 0.1])
@@ -180,16 +183,17 @@ def test_every_step_margin_wins_over_samples():
 
 
 def test_funnel_breach_status_counts_as_breach():
-    # A run stopped at a breach: core margins stay positive, the status says where it broke.
-    e = np.zeros((T.size, 6))
-    r = fake_result(T, e, status="funnel_breach", status_axis=2, status_value=1.5)
-    df = m.metrics(r, settling_time=0.0)
-    assert df.loc["z", "breached"]
-    # Fake funnel: eta = 1, bounds (-1, 1); e = 1.5 gives margin -0.25.
-    assert df.loc["z", "min_margin"] == pytest.approx(-0.25)
-    assert df.loc["z", "breach_time"] == pytest.approx(T_END)
-    assert df.loc["overall", "breached"]
-    assert df.loc["overall", "status"] == "funnel_breach"
+    # A real run stopped at a breach: the core's min_margin includes the breaching stage.
+    s = af.paper_scenario(1)
+    s.gains.funnel.a[5] = 5.0
+    s.duration = 10.0
+    r = af.simulate(s, "nfrlc")
+    assert r.status_name == "funnel_breach" and r.status.axis == 5
+    df = m.metrics(r)
+    assert df.loc["psi", "breached"] and df.loc["psi", "min_margin"] <= 0.0
+    assert df.loc["psi", "breach_time"] == pytest.approx(r.status.time)
+    assert r.first_breach_time == pytest.approx(r.status.time)
+    assert df.loc["overall", "breached"] and df.loc["overall", "status"] == "funnel_breach"
     assert not df.loc["x", "breached"]
 
 

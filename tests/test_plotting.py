@@ -225,7 +225,15 @@ def test_error_panel_shades_each_distinct_funnel():
     s2.gains.funnel.a = np.array(s2.gains.funnel.a) * 3.0
     r1, r2 = af.simulate(s1, "nfrlc"), af.simulate(s2, "nfrlc")
     ax = plotting.plot_error([r1, r2], 0, labels=["slow", "fast"])
-    assert len([c for c in ax.collections if isinstance(c, PolyCollection)]) == 2
+    polys = [c for c in ax.collections if isinstance(c, PolyCollection)]
+    assert len(polys) == 2
+    assert {"funnel (slow)", "funnel (fast)"} <= set(_legend_texts(ax))
+    # Each band is the funnel of its own run.
+    for poly, r in zip(polys, (r1, r2)):
+        y = poly.get_paths()[0].vertices[:, 1]
+        assert np.isclose(y.max(), r.eta_upper[:, 0].max())
+        assert np.isclose(y.min(), r.eta_lower[:, 0].min())
+    assert not np.allclose(r1.eta_upper[-1, 0], r2.eta_upper[-1, 0])
     ax = plotting.plot_error(r1, 0, funnel=False)
     assert not [c for c in ax.collections if isinstance(c, PolyCollection)]
 
@@ -396,11 +404,12 @@ def test_vehicle_geometry_uses_J1():
 def test_animate_vehicle_frames(one, tmp_path):
     from matplotlib.animation import FuncAnimation, PillowWriter
 
-    anim = plotting.animate_vehicle(one, interval=20, stride=25)
+    anim = plotting.animate_vehicle(one, interval=20, stride=30)
     assert isinstance(anim, FuncAnimation)
     n = len(one.t)
     assert anim.frame_indices[0] == 0 and anim.frame_indices[-1] == n - 1
-    assert len(anim.frame_indices) == len(range(0, n, 25)) + (0 if (n - 1) % 25 == 0 else 1)
+    assert (n - 1) % 30 != 0, "pick a stride that misses the last sample"
+    assert anim.frame_indices == list(range(0, n, 30)) + [n - 1]
     ax = anim._fig.axes[0]
     assert ax.name == "3d"
     # Draw the last frame and check the vehicle sits at the last recorded pose.
@@ -435,3 +444,24 @@ def anim_size(ax, result):
 def test_animate_vehicle_rejects_several(runs):
     with pytest.raises(ValueError):
         plotting.animate_vehicle(runs)
+
+
+@pytest.mark.parametrize("letter", list("abcdefghijklmnop"))
+def test_legend_can_be_placed_or_dropped(runs, letter):
+    func = plotting.PANELS[letter].function
+    for results in (runs[0], runs):
+        fig = plt.figure()
+        ax = fig.add_subplot(projection="3d") if letter == "a" else fig.add_subplot()
+        func(results, ax=ax, legend=False)
+        assert ax.get_legend() is None
+        fig = plt.figure()
+        ax = fig.add_subplot(projection="3d") if letter == "a" else fig.add_subplot()
+        func(results, ax=ax, legend="lower left")
+        assert ax.get_legend()._loc == 3  # matplotlib's code of 'lower left'
+
+
+def test_figure_sheet_legend_options(one):
+    fig = plotting.figure_sheet(one, legend=False)
+    assert all(ax.get_legend() is None for ax in fig.get_axes())
+    fig = plotting.figure_sheet(one)
+    assert all(ax.get_legend() is not None for ax in fig.get_axes())

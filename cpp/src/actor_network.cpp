@@ -22,6 +22,10 @@ double ActorNetwork::logistic(double xi) {
 void ActorNetwork::evaluate(const NetworkInput& x_hat, const OutputWeights& W,
                             const InputWeights& V, ActorState& out) {
   out.xi.noalias() = V.transpose() * x_hat;
+  evaluate_hidden(W, out);
+}
+
+void ActorNetwork::evaluate_hidden(const OutputWeights& W, ActorState& out) {
   out.sigma(0) = 1.0;
   out.sigma_prime_xi(0) = 0.0;
   for (int j = 0; j < kHidden; ++j) {
@@ -39,18 +43,28 @@ Eigen::Matrix<double, kHidden + 1, kHidden> ActorNetwork::sigma_prime(const Acto
   return m;
 }
 
+Vector6 ActorNetwork::input_weight_signal(const ActorState& state, const Vector6& s_x,
+                                          const OutputWeights& W) const {
+  // S_x^T W^T sigma' = (sigma'^T W S_x)^T; sigma'^T W = diag(sigma'_j) W(1:, :).
+  return parameters_.gamma_v * state.sigma_prime_diagonal.cwiseProduct(W.bottomRows<kHidden>() * s_x);
+}
+
+void ActorNetwork::output_weight_derivative(const ActorState& state, const Vector6& s_x,
+                                            const OutputWeights& W, OutputWeightsMap W_dot) const {
+  const double gw = parameters_.gamma_w;
+  const HiddenVector w_direction = gw * (state.sigma - state.sigma_prime_xi);
+  const double w_leak = parameters_.delta_w * gw;
+  for (int j = 0; j < kAxes; ++j) W_dot.col(j) = s_x(j) * w_direction - w_leak * W.col(j);
+}
+
 void ActorNetwork::weight_derivatives(const NetworkInput& x_hat, const ActorState& state,
                                       const Vector6& s_x, const OutputWeights& W,
                                       const InputWeights& V, OutputWeightsMap W_dot,
                                       InputWeightsMap V_dot) const {
-  const double gw = parameters_.gamma_w, gv = parameters_.gamma_v;
-  const HiddenVector w_direction = gw * (state.sigma - state.sigma_prime_xi);
-  const double w_leak = parameters_.delta_w * gw, v_leak = parameters_.delta_v * gv;
-  // S_x^T W^T sigma' = (sigma'^T W S_x)^T; sigma'^T W = diag(sigma'_j) W(1:, :).
-  const Vector6 hidden_signal =
-      gv * state.sigma_prime_diagonal.cwiseProduct(W.bottomRows<kHidden>() * s_x);
+  output_weight_derivative(state, s_x, W, W_dot);
+  const Vector6 hidden_signal = input_weight_signal(state, s_x, W);
+  const double v_leak = input_weight_leak();
   // Column by column, one fused pass each (outer product minus leakage).
-  for (int j = 0; j < kAxes; ++j) W_dot.col(j) = s_x(j) * w_direction - w_leak * W.col(j);
   for (int j = 0; j < kHidden; ++j) V_dot.col(j) = hidden_signal(j) * x_hat - v_leak * V.col(j);
 }
 

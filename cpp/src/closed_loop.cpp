@@ -154,7 +154,8 @@ const ClosedLoop::TimeSignals& ClosedLoop::time_signals(double t) {
   return slot;
 }
 
-bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& ds) {
+bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& ds,
+                       const InputWeightsStage* stage_weights, Vector6* input_signal) {
   StageSignals& sig = signals_;
   const Vector6 q = s.segment<6>(layout::q);
   const Vector6 nu = s.segment<6>(layout::nu);
@@ -191,13 +192,15 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
              "attitude singularity in the measured pose: |cos(theta)| < 1e-6");
       return false;
     }
-    ok = controller_.evaluate(s, kin_measured, tau_prev_, vehicle_, sig, ds);
+    ok = controller_.evaluate(s, kin_measured, tau_prev_, vehicle_, sig, ds, stage_weights,
+                              input_signal);
   } else {
     sig.q_measured = q;
-    ok = controller_.evaluate(s, kin, tau_prev_, vehicle_, sig, ds);
+    ok = controller_.evaluate(s, kin, tau_prev_, vehicle_, sig, ds, stage_weights, input_signal);
   }
-  if (index == 1) {
-    // Funnel margin of this step (every step, so that metrics see what samples miss).
+  if (index == 1 || !ok) {
+    // Funnel margin of this step (every step, so that metrics see what samples miss), and of
+    // the stage that breached an enforced funnel.
     for (int i = 0; i < 6; ++i) {
       const double width = sig.funnel.upper(i) - sig.funnel.lower(i);
       const double margin =
@@ -342,7 +345,7 @@ Status ClosedLoop::run(long steps) {
       // Final sample at t_n with the tau_prev of the last step (SPEC 3).
       record_now_ = true;
       weights_now_ = scenario_.weights.enabled;
-      stage(1, time_, state_, k1_);
+      stage(1, time_, state_, k1_, nullptr, nullptr);
       if (status_.status == Status::running)
         finish(Status::finished, time_, -1, 0.0, "finished");
       break;
@@ -350,12 +353,8 @@ Status ClosedLoop::run(long steps) {
     if (current_ || noisy_) environment_.advance(h);
     record_now_ = step_ % every == 0;
     weights_now_ = scenario_.weights.enabled && step_ % scenario_.weights.every == 0;
-    int failed_stage = 0;
-    auto f = [this](int index, double t, const StateVector& s, StateVector& ds) {
-      return stage(index, t, s, ds);
-    };
     const double t_next = double(step_ + 1) * h;
-    if (!rk4_step(f, time_, t_next, state_, k1_, k2_, k3_, k4_, tmp_, failed_stage)) break;
+    if (!rk4_step_closed_loop(time_, t_next)) break;
     tau_prev_ = tau_stage1_;
     ++step_;
     time_ = t_next;
@@ -367,6 +366,73 @@ Status ClosedLoop::run(long steps) {
 }
 
 Status ClosedLoop::step() { return run(1); }
+
+bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
+  // Plain RK4 on [q, nu, l1, l2, W] and [F, p_hat]; V_hat through V_i = a_i V + sum x_j g_ij^T
+  // (law (33) is V_dot = x h^T - lambda V), which is the same RK4, never forming V_i or V_dot.
+  constexpr int head = layout::V, tail = layout::size - layout::F;
+  const double h = t_next - t, half = 0.5 * h, lambda = controller_.input_weight_leak();
+  const double t_half = t + half;
+  InputWeightsStage view;
+  view.V = state_.data() + layout::V;
+  Vector6 signal[4];
+  // Stage 1: V_1 = V.
+  if (!stage(1, t, state_, k1_, &view, &signal[0])) return false;
+  stage_inputs_[0] = signals_.x_hat;
+  tmp_.head<head>() = state_.head<head>() + half * k1_.head<head>();
+  tmp_.tail<tail>() = state_.tail<tail>() + half * k1_.tail<tail>();
+  // Stage 2: V_2 = V + (h/2) D_1 = a2 V + x1 g21^T.
+  const double a2 = 1.0 - half * lambda;
+  const Vector6 g21 = half * signal[0];
+  view.alpha = a2;
+  view.terms = 1;
+  view.x[0] = &stage_inputs_[0];
+  view.g[0] = g21;
+  if (!stage(2, t_half, tmp_, k2_, &view, &signal[1])) return false;
+  stage_inputs_[1] = signals_.x_hat;
+  tmp_.head<head>() = state_.head<head>() + half * k2_.head<head>();
+  tmp_.tail<tail>() = state_.tail<tail>() + half * k2_.tail<tail>();
+  // Stage 3: V_3 = V + (h/2)(x2 h2^T - lambda V_2).
+  const double a3 = 1.0 - half * lambda * a2;
+  const Vector6 g31 = -half * lambda * g21, g32 = half * signal[1];
+  view.alpha = a3;
+  view.terms = 2;
+  view.x[1] = &stage_inputs_[1];
+  view.g[0] = g31;
+  view.g[1] = g32;
+  if (!stage(3, t_half, tmp_, k3_, &view, &signal[2])) return false;
+  stage_inputs_[2] = signals_.x_hat;
+  tmp_.head<head>() = state_.head<head>() + h * k3_.head<head>();
+  tmp_.tail<tail>() = state_.tail<tail>() + h * k3_.tail<tail>();
+  // Stage 4: V_4 = V + h (x3 h3^T - lambda V_3).
+  const double a4 = 1.0 - h * lambda * a3;
+  const Vector6 g41 = -h * lambda * g31, g42 = -h * lambda * g32, g43 = h * signal[2];
+  view.alpha = a4;
+  view.terms = 3;
+  view.x[2] = &stage_inputs_[2];
+  view.g[0] = g41;
+  view.g[1] = g42;
+  view.g[2] = g43;
+  if (!stage(4, t_next, tmp_, k4_, &view, &signal[3])) return false;
+  stage_inputs_[3] = signals_.x_hat;
+  // Combination s += h/6 (k1 + 2 k2 + 2 k3 + k4).
+  const double sixth = h / 6.0;
+  state_.head<head>() +=
+      sixth * (k1_.head<head>() + 2.0 * k2_.head<head>() + 2.0 * k3_.head<head>() + k4_.head<head>());
+  state_.tail<tail>() +=
+      sixth * (k1_.tail<tail>() + 2.0 * k2_.tail<tail>() + 2.0 * k3_.tail<tail>() + k4_.tail<tail>());
+  // V_new = V + h/6 sum_i w_i (x_i h_i^T - lambda V_i) = alpha V + sum_j x_j c_j^T.
+  const double alpha = 1.0 - sixth * lambda * (1.0 + 2.0 * a2 + 2.0 * a3 + a4);
+  const Vector6 c1 = sixth * (signal[0] - lambda * (2.0 * g21 + 2.0 * g31 + g41));
+  const Vector6 c2 = sixth * (2.0 * signal[1] - lambda * (2.0 * g32 + g42));
+  const Vector6 c3 = sixth * (2.0 * signal[2] - lambda * g43);
+  const Vector6 c4 = sixth * signal[3];
+  InputWeightsMap V(state_.data() + layout::V);
+  for (int j = 0; j < kHidden; ++j)
+    V.col(j) = alpha * V.col(j) + c1(j) * stage_inputs_[0] + c2(j) * stage_inputs_[1] +
+               c3(j) * stage_inputs_[2] + c4(j) * stage_inputs_[3];
+  return true;
+}
 
 OpenLoopResult simulate_open_loop(const VehicleParameters& vehicle_parameters,
                                   const EnvironmentParameters& environment_parameters,

@@ -83,12 +83,13 @@ void Controller::initial_state(const Vector6& e0, const FunnelState& funnel0, St
 }
 
 bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vector6& tau_prev,
-                          const Vehicle& vehicle, StageSignals& out, StateVector& ds) const {
+                          const Vehicle& vehicle, StageSignals& out, StateVector& ds,
+                          const InputWeightsStage* stage_weights, Vector6* input_signal) const {
   using ConstOutputMap = Eigen::Map<const OutputWeights>;
   using ConstInputMap = Eigen::Map<const InputWeights>;
   using ConstCriticMap = Eigen::Map<const CriticWeights>;
   const ConstOutputMap W(s.data() + layout::W);
-  const ConstInputMap V(s.data() + layout::V);
+  const ConstInputMap V(stage_weights ? stage_weights->V : s.data() + layout::V);
   const ConstCriticMap F(s.data() + layout::F);
   const Vector6 l1 = s.segment<6>(layout::l1);
   const Vector6 l2 = s.segment<6>(layout::l2);
@@ -148,7 +149,8 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
     out.H.setZero();
     out.hbar.setZero();
     W_dot.setZero();
-    V_dot.setZero();
+    if (stage_weights) input_signal->setZero();
+    else V_dot.setZero();
     F_dot.setZero();
     ds.segment<6>(layout::p_hat).setZero();
     return true;
@@ -172,7 +174,14 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
   x.segment<6>(73) = out.desired.acceleration;
 
   // Actor (18) and critic (25)-(26), reinforcement signal (29).
-  ActorNetwork::evaluate(x, W, V, out.actor);
+  if (stage_weights) {
+    out.actor.xi.noalias() = stage_weights->alpha * (V.transpose() * x);
+    for (int j = 0; j < stage_weights->terms; ++j)
+      out.actor.xi += stage_weights->x[j]->dot(x) * stage_weights->g[j];
+    ActorNetwork::evaluate_hidden(W, out.actor);
+  } else {
+    ActorNetwork::evaluate(x, W, V, out.actor);
+  }
   critic_.evaluate(x, F, out.critic);
   const double filtered_norm = out.filtered_error_hat.norm();
   out.reinforcement = critic_on ? reinforcement_signal(out.filtered_error_hat, out.critic.output)
@@ -206,7 +215,12 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
   out.tau_applied = vehicle.saturate(out.tau);
 
   // Adaptive laws (32)-(35).
-  actor_.weight_derivatives(x, out.actor, out.reinforcement, W, V, W_dot, V_dot);
+  if (stage_weights) {
+    actor_.output_weight_derivative(out.actor, out.reinforcement, W, W_dot);
+    *input_signal = actor_.input_weight_signal(out.actor, out.reinforcement, W);
+  } else {
+    actor_.weight_derivatives(x, out.actor, out.reinforcement, W, V, W_dot, V_dot);
+  }
   if (critic_on)
     critic_.weight_derivative(out.critic, filtered_norm, out.actor.output, F, F_dot);
   else

@@ -13,13 +13,23 @@ from ._core import (
     Status,
     StatusInfo,
 )
+from .comparison import compare, report
+from .metrics import metrics, summary
 from .scenarios import load_scenario, paper_scenario, save_scenario
 from .simulation import Result, load, simulate
+from .sweep import Uncertainty, perturb, sweep
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ClosedLoop",
+    "Uncertainty",
+    "compare",
+    "metrics",
+    "perturb",
+    "report",
+    "summary",
+    "sweep",
     "ControllerKind",
     "Result",
     "Scenario",

@@ -479,7 +479,9 @@ def report(
             gpath = out / f"scenario{n}_gain_study.csv"
             gains[n].to_csv(gpath)
             files.append(gpath)
+        load = os.getloadavg()[0] if hasattr(os, "getloadavg") else math.nan
         timing[n] = time_controllers(s, controllers, timing_repeats)
+        timing[n].attrs["load_average"] = load
         if "nfrlc" in results:
             sens[n] = sensitivity(s, "nfrlc", base=results["nfrlc"],
                                   settling_time=settling_time)
@@ -638,9 +640,12 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens) -> list[d
         tt = timing[n]
         have = [c for c in ("nfrlc", "ppc_mnn", "nppofc") if c in tt.index]
         med = {c: float(tt.loc[c, "median"]) for c in tt.index}
+        load = tt.attrs.get("load_average", math.nan)
         lines.append(f"Scenario {n}, median C++ wall time of {int(tt['repeats'].iloc[0])} serial "
                      "runs: " + ", ".join(f"{LABELS.get(c, c)} {1e3 * med[c]:.0f} ms"
-                                          for c in tt.index) + ".")
+                                          for c in tt.index)
+                     + f" (1-min load average before timing: {_fmt(load, 3)} on "
+                     f"{os.cpu_count()} CPUs).")
         if len(have) == 3:
             ok = med["nfrlc"] > med["ppc_mnn"] > med["nppofc"]
             lo = {c: float(tt.loc[c, "min"]) for c in have}

@@ -273,27 +273,6 @@ def _nanmin(x: np.ndarray) -> float:
     return float(np.nanmin(x)) if np.any(~np.isnan(x)) else math.nan
 
 
-def _breach_margin(result: Any) -> tuple[int, float, float]:
-    """(axis, margin, time) of a funnel_breach status, or (-1, nan, nan)."""
-    if _status_name(result) != "funnel_breach":
-        return -1, math.nan, math.nan
-    status = result.status
-    axis = int(getattr(status, "axis", -1))
-    time = float(getattr(status, "time", math.nan))
-    if not 0 <= axis < 6:
-        return -1, math.nan, math.nan
-    margin = 0.0
-    try:
-        f = result.scenario.gains.funnel
-        lo, up = funnel_bounds(time, f.eta_0, f.eta_inf, f.a, f.alpha, f.beta)
-        m = float(funnel_margin(float(status.value), lo[axis], up[axis]))
-        if math.isfinite(m):
-            margin = min(m, 0.0)
-    except (AttributeError, TypeError, ValueError):
-        pass
-    return axis, margin, time
-
-
 def metrics(result: Any, settling_time: float | Sequence[float] | None = None):
     """All SPEC 6 metrics of one run: a DataFrame with rows x..psi and ``overall``.
 
@@ -320,25 +299,22 @@ def metrics(result: Any, settling_time: float | Sequence[float] | None = None):
     tau_max = np.asarray(scenario.vehicle.tau_max, dtype=float).reshape(6)
     ts = _settling_times(result, settling_time)
 
-    # Funnel margins: every step (core) and sampled, plus the breaching state of a stopped run.
+    # Funnel margins: every step (core) and sampled.
     margins = funnel_margin(e, lo, up)
     sampled = np.min(margins, axis=0) if n else np.full(6, np.nan)
     every = np.asarray(getattr(result, "min_margin", np.full(6, np.nan)), dtype=float).reshape(6)
+    # (the core's min_margin includes the stage at which an enforced funnel was breached)
     min_margin = np.fmin(every, sampled)
-    b_axis, b_margin, b_time = _breach_margin(result)
-    if b_axis >= 0:
-        min_margin[b_axis] = np.fmin(min_margin[b_axis], b_margin)
     breached = ~(min_margin > 0)  # NaN (nothing known) counts as not breached below
     breached &= ~np.isnan(min_margin)
-    if b_axis >= 0:
-        breached[b_axis] = True
     breach_time = np.full(6, np.nan)
     for i in range(6):
         hit = np.flatnonzero(~(margins[:, i] > 0) & ~np.isnan(margins[:, i]))
         if hit.size:
             breach_time[i] = t[hit[0]]
-    if b_axis >= 0:
-        breach_time[b_axis] = np.fmin(breach_time[b_axis], b_time)
+    if _status_name(result) == "funnel_breach" and 0 <= int(result.status.axis) < 6:
+        axis = int(result.status.axis)
+        breach_time[axis] = np.fmin(breach_time[axis], float(result.status.time))
     first = float(getattr(result, "first_breach_time", -1.0))
     overall_breach_time = _nanmin(np.append(breach_time, first if first >= 0 else np.nan))
 

@@ -308,8 +308,8 @@ def plot_error(
 
     ``axis`` 0..5 selects x_e, y_e, z_e [m] (panels c-e) or phi_e, theta_e, psi_e [rad]
     (panels f-h). The funnel ``eta_lower < e < eta_upper`` (the performance bounds) is shaded
-    grey (``fill_between``; once when the results share it) and the error of each result is a
-    line. ``yscale='symlog'`` shows the late, narrow part of the funnel.
+    (``fill_between``): grey once when the results share it, else in each result's colour;
+    the error of each result is a line. ``yscale='symlog'`` shows the late, narrow part of the funnel.
     """
     axis = int(axis)
     if not 0 <= axis < 6:
@@ -317,19 +317,26 @@ def plot_error(
     items, labels = _as_results(results, labels)
     ax = _new_axes(ax)
     if funnel:
-        drawn: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        for r in items:
+        # Distinct funnels only: one grey band when the results share it, else one band in
+        # each result's colour.
+        bands: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []
+        for i, r in enumerate(items):
             t = np.asarray(r.t)
             lo = np.asarray(r.eta_lower)[:, axis]
             hi = np.asarray(r.eta_upper)[:, axis]
-            if any(d[0].shape == t.shape and np.allclose(d[0], t) and np.allclose(d[1], lo)
-                   and np.allclose(d[2], hi) for d in drawn):
+            if any(b[1].shape == t.shape and np.allclose(b[1], t) and np.allclose(b[2], lo)
+                   and np.allclose(b[3], hi) for b in bands):
                 continue
-            ax.fill_between(t, lo, hi, color="0.6", alpha=0.3, linewidth=0,
-                            label="funnel" if not drawn else None)
-            ax.plot(t, lo, color="0.35", linewidth=0.8)
-            ax.plot(t, hi, color="0.35", linewidth=0.8)
-            drawn.append((t, lo, hi))
+            bands.append((i, t, lo, hi))
+        for i, t, lo, hi in bands:
+            if len(bands) == 1:
+                color, edge, label, alpha = "0.6", "0.35", "funnel", 0.3
+            else:
+                color = edge = _result_color(i)
+                label, alpha = f"funnel ({labels[i]})", 0.12
+            ax.fill_between(t, lo, hi, color=color, alpha=alpha, linewidth=0, label=label)
+            ax.plot(t, lo, color=edge, linewidth=0.8, alpha=0.8)
+            ax.plot(t, hi, color=edge, linewidth=0.8, alpha=0.8)
     for i, (r, lab) in enumerate(zip(items, labels)):
         kw = _line_kwargs(style, color=_result_color(i), linewidth=1.3, label=lab)
         ax.plot(r.t, np.asarray(r.e)[:, axis], **kw)

@@ -139,7 +139,11 @@ class ClosedLoop {
     Vector6 disturbance;
   };
   const TimeSignals& time_signals(double t);
-  bool stage(int index, double t, const StateVector& s, StateVector& ds);
+  bool stage(int index, double t, const StateVector& s, StateVector& ds,
+             const InputWeightsStage* stage_weights, Vector6* input_signal);
+  //! Classical RK4 from time_ to t_next over the whole state, with V_hat advanced once per
+  //! step through its stage representation (InputWeightsStage). False when a stage failed.
+  bool rk4_step_closed_loop(double t, double t_next);
   void record(const StateVector& s, const StageSignals& sig);
   void record_weights(const StateVector& s, double t);
   void finish(Status status, double t, int axis, double value, std::string message);
@@ -150,6 +154,7 @@ class ClosedLoop {
   Environment environment_;
   Controller controller_;
   StateVector state_, k1_, k2_, k3_, k4_, tmp_;
+  NetworkInput stage_inputs_[4];
   StageSignals signals_;
   Vector6 tau_prev_ = Vector6::Zero(), tau_stage1_ = Vector6::Zero();
   Vector6 min_margin_;

@@ -97,6 +97,18 @@ struct StageSignals {
   Vector6 observer_error;    //!< l2/k_o - epsilon_dot_true
 };
 
+//! V_hat of one RK4 stage without forming it: V_i = alpha V + sum_j x_j g_j^T, where V is
+//! V_hat at the step's start. Linear adaptive law (33) makes every stage of that form, so the
+//! stepper advances V_hat once per step instead of through every stage (same RK4, fewer passes
+//! over its 474 entries).
+struct InputWeightsStage {
+  const double* V = nullptr;                //!< V_hat at the step's start (column-major 79x6)
+  double alpha = 1.0;
+  int terms = 0;                            //!< number of rank-one terms (0..3)
+  const NetworkInput* x[3] = {nullptr, nullptr, nullptr};
+  Vector6 g[3];
+};
+
 //! One controller of the closed loop: constant parameters, no allocation in evaluate().
 class Controller {
  public:
@@ -119,8 +131,16 @@ class Controller {
   //! funnel, q_measured, disturbance) and the kinematics of q_measured. Writes every other
   //! field of `out` and the controller block of ds (observer, adaptive laws). Returns false when
   //! the enforced funnel is breached (out.breach_axis >= 0; ds is then not written).
+  //! With `stage_weights`, V_hat is taken from it instead of s, the V block of ds is not
+  //! written, and `input_signal` receives h with V_dot = x_hat h^T - input_weight_leak() V.
   bool evaluate(const StateVector& s, const Kinematics& kinematics, const Vector6& tau_prev,
-                const Vehicle& vehicle, StageSignals& out, StateVector& ds) const;
+                const Vehicle& vehicle, StageSignals& out, StateVector& ds,
+                const InputWeightsStage* stage_weights = nullptr,
+                Vector6* input_signal = nullptr) const;
+  //! The leakage rate lambda of V_dot = x h^T - lambda V (delta_v gamma_v; 0 for pd).
+  double input_weight_leak() const {
+    return kind_ == ControllerKind::pd ? 0.0 : actor_.input_weight_leak();
+  }
 
  private:
   ControllerGains gains_;
