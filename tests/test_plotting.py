@@ -13,11 +13,10 @@ import pytest
 matplotlib = pytest.importorskip("matplotlib")
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.collections import PolyCollection  # noqa: E402
-
 import auvfunnel as af  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
 from auvfunnel import plotting  # noqa: E402
+from matplotlib.collections import PolyCollection  # noqa: E402
 
 CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc")
 
@@ -92,7 +91,7 @@ def test_import_does_not_need_matplotlib():
 
 def test_panels_registry_covers_a_to_p():
     assert list(plotting.PANELS) == list("abcdefghijklmnop")
-    for letter, panel in plotting.PANELS.items():
+    for panel in plotting.PANELS.values():
         func, description = panel
         assert callable(func)
         assert isinstance(description, str) and description
@@ -436,9 +435,9 @@ def test_animate_vehicle_frames(one, tmp_path):
 
 
 def anim_size(ax, result):
-    """The default hull size animate_vehicle picks (4 % of the path's extent)."""
+    """The default hull size animate_vehicle picks (6 % of the path's extent)."""
     pts = np.vstack([result.q[:, :3], result.q_desired[:, :3]])
-    return 0.04 * float(np.max(pts.max(axis=0) - pts.min(axis=0)))
+    return 0.06 * float(np.max(pts.max(axis=0) - pts.min(axis=0)))
 
 
 def test_animate_vehicle_rejects_several(runs):
@@ -465,3 +464,14 @@ def test_figure_sheet_legend_options(one):
     assert all(ax.get_legend() is None for ax in fig.get_axes())
     fig = plotting.figure_sheet(one)
     assert all(ax.get_legend() is not None for ax in fig.get_axes())
+
+
+def test_weight_panels_without_recorded_weights():
+    s = _scenario()
+    s.weights.enabled = False
+    r = af.simulate(s, "nfrlc")
+    for func in (plotting.plot_W_weights, plotting.plot_V_weights):
+        ax = func(r)
+        assert not _data_lines(ax)
+    fig = plotting.figure_sheet(r)
+    assert len(fig.get_axes()) == 16

@@ -52,7 +52,7 @@ def test_threads_equal_serial_runs_bit_for_bit():
     for case in make_cases(base, samples=4, seed=11, uncertainty=UNCERTAINTY, controllers=["nfrlc", "ppc_mnn"]):
         serial = af.simulate(af.Scenario.from_dict(case["scenario"]), case["controller"])
         row = frame.loc[case["case"]]
-        assert row["control_energy"] == af.metrics.summary(serial)["control_energy"]
+        assert row["control_energy"] == af.summary(serial)["control_energy"]
         assert row["min_margin_z"] == serial.min_margin[2]
 
 

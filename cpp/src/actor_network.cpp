@@ -19,13 +19,13 @@ double ActorNetwork::logistic(double xi) {
   return e / (1.0 + e);
 }
 
-void ActorNetwork::evaluate(const NetworkInput& x_hat, const OutputWeights& W,
-                            const InputWeights& V, ActorState& out) {
+void ActorNetwork::evaluate(const NetworkInput& x_hat, const ConstOutputWeightsMap& W,
+                            const ConstInputWeightsMap& V, ActorState& out) {
   out.xi.noalias() = V.transpose() * x_hat;
   evaluate_hidden(W, out);
 }
 
-void ActorNetwork::evaluate_hidden(const OutputWeights& W, ActorState& out) {
+void ActorNetwork::evaluate_hidden(const ConstOutputWeightsMap& W, ActorState& out) {
   out.sigma(0) = 1.0;
   out.sigma_prime_xi(0) = 0.0;
   for (int j = 0; j < kHidden; ++j) {
@@ -44,13 +44,13 @@ Eigen::Matrix<double, kHidden + 1, kHidden> ActorNetwork::sigma_prime(const Acto
 }
 
 Vector6 ActorNetwork::input_weight_signal(const ActorState& state, const Vector6& s_x,
-                                          const OutputWeights& W) const {
+                                          const ConstOutputWeightsMap& W) const {
   // S_x^T W^T sigma' = (sigma'^T W S_x)^T; sigma'^T W = diag(sigma'_j) W(1:, :).
   return parameters_.gamma_v * state.sigma_prime_diagonal.cwiseProduct(W.bottomRows<kHidden>() * s_x);
 }
 
 void ActorNetwork::output_weight_derivative(const ActorState& state, const Vector6& s_x,
-                                            const OutputWeights& W, OutputWeightsMap W_dot) const {
+                                            const ConstOutputWeightsMap& W, OutputWeightsMap W_dot) const {
   const double gw = parameters_.gamma_w;
   const HiddenVector w_direction = gw * (state.sigma - state.sigma_prime_xi);
   const double w_leak = parameters_.delta_w * gw;
@@ -58,8 +58,8 @@ void ActorNetwork::output_weight_derivative(const ActorState& state, const Vecto
 }
 
 void ActorNetwork::weight_derivatives(const NetworkInput& x_hat, const ActorState& state,
-                                      const Vector6& s_x, const OutputWeights& W,
-                                      const InputWeights& V, OutputWeightsMap W_dot,
+                                      const Vector6& s_x, const ConstOutputWeightsMap& W,
+                                      const ConstInputWeightsMap& V, OutputWeightsMap W_dot,
                                       InputWeightsMap V_dot) const {
   output_weight_derivative(state, s_x, W, W_dot);
   const Vector6 hidden_signal = input_weight_signal(state, s_x, W);

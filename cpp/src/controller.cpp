@@ -85,12 +85,9 @@ void Controller::initial_state(const Vector6& e0, const FunnelState& funnel0, St
 bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vector6& tau_prev,
                           const Vehicle& vehicle, StageSignals& out, StateVector& ds,
                           const InputWeightsStage* stage_weights, Vector6* input_signal) const {
-  using ConstOutputMap = Eigen::Map<const OutputWeights>;
-  using ConstInputMap = Eigen::Map<const InputWeights>;
-  using ConstCriticMap = Eigen::Map<const CriticWeights>;
-  const ConstOutputMap W(s.data() + layout::W);
-  const ConstInputMap V(stage_weights ? stage_weights->V : s.data() + layout::V);
-  const ConstCriticMap F(s.data() + layout::F);
+  const ConstOutputWeightsMap W(s.data() + layout::W);
+  const ConstInputWeightsMap V(stage_weights ? stage_weights->V : s.data() + layout::V);
+  const ConstCriticWeightsMap F(s.data() + layout::F);
   const Vector6 l1 = s.segment<6>(layout::l1);
   const Vector6 l2 = s.segment<6>(layout::l2);
   const Vector6 p_hat = s.segment<6>(layout::p_hat);

@@ -49,14 +49,14 @@ void CriticNetwork::firing_strengths(const NetworkInput& x_hat,
   softmax(upper, sigma_f.tail<kRules>());
 }
 
-void CriticNetwork::evaluate(const NetworkInput& x_hat, const CriticWeights& F,
+void CriticNetwork::evaluate(const NetworkInput& x_hat, const ConstCriticWeightsMap& F,
                              CriticState& out) const {
   firing_strengths(x_hat, out.sigma_f);
   out.output.noalias() = 0.5 * F.transpose() * out.sigma_f;
 }
 
 void CriticNetwork::weight_derivative(const CriticState& state, double filtered_error_norm,
-                                      const Vector6& actor_output, const CriticWeights& F,
+                                      const Vector6& actor_output, const ConstCriticWeightsMap& F,
                                       CriticWeightsMap F_dot) const {
   const double gf = parameters_.gamma_f;
   const FiringVector direction = (gf * filtered_error_norm) * state.sigma_f;

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any, Callable, NamedTuple, Optional, Union
+from typing import TYPE_CHECKING, Any, Callable, NamedTuple, Union
 
 import numpy as np
 
@@ -90,7 +90,7 @@ def _pyplot():
     return plt
 
 
-def _as_results(results: ResultsLike, labels: Optional[Sequence[str]]) -> tuple[list, list[str]]:
+def _as_results(results: ResultsLike, labels: Sequence[str] | None) -> tuple[list, list[str]]:
     """Normalise ``results`` to a list and pick one legend label per result."""
     if isinstance(results, Mapping):
         items = list(results.values())
@@ -125,7 +125,7 @@ def _as_results(results: ResultsLike, labels: Optional[Sequence[str]]) -> tuple[
     return items, labels
 
 
-def _new_axes(ax, projection: Optional[str] = None, figsize=(7.0, 4.2)):
+def _new_axes(ax, projection: str | None = None, figsize=(7.0, 4.2)):
     if ax is not None:
         if projection == "3d" and getattr(ax, "name", "") != "3d":
             raise ValueError("ax: this panel needs a 3-D axes (projection='3d')")
@@ -135,7 +135,7 @@ def _new_axes(ax, projection: Optional[str] = None, figsize=(7.0, 4.2)):
     return fig.add_subplot(1, 1, 1, projection=projection) if projection else fig.add_subplot()
 
 
-def _legend_loc(legend: Union[bool, str]) -> Optional[str]:
+def _legend_loc(legend: bool | str) -> str | None:
     """``legend``: True -> 'best', False/None -> no legend, a string -> that location."""
     if legend is True:
         return "best"
@@ -154,7 +154,7 @@ def _line_kwargs(style: dict, **defaults) -> dict:
     return kw
 
 
-def _finish(ax, ylabel: str, title: Optional[str], legend, xlabel: str = TIME_LABEL):
+def _finish(ax, ylabel: str, title: str | None, legend, xlabel: str = TIME_LABEL):
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     if title:
@@ -174,7 +174,7 @@ def _plot_components(
     component_labels: Sequence[str],
     style: dict,
     color_by: str = "component",
-    legend: Union[bool, str] = True,
+    legend: bool | str = True,
 ):
     """Draw a (n, k) signal of each result: k lines per result.
 
@@ -188,7 +188,7 @@ def _plot_components(
         raise ValueError(f"color_by: expected 'component' or 'result', got {color_by!r}")
     several = len(items) > 1
     k = len(component_labels)
-    for i, (r, lab) in enumerate(zip(items, labels)):
+    for i, (r, _lab) in enumerate(zip(items, labels)):
         t, y = series(r)
         y = np.asarray(y, dtype=float).reshape(len(t), -1)
         for j in range(y.shape[1]):
@@ -224,13 +224,13 @@ def _plot_components(
 # ------------------------------------------------------------------------------ panel (a)
 def plot_trajectory_3d(
     results: ResultsLike,
-    ax: Optional[Axes] = None,
+    ax: Axes | None = None,
     *,
-    labels: Optional[Sequence[str]] = None,
+    labels: Sequence[str] | None = None,
     desired: bool = True,
     markers: bool = True,
-    title: Optional[str] = None,
-    legend: Union[bool, str] = True,
+    title: str | None = None,
+    legend: bool | str = True,
     **style: Any,
 ) -> Axes:
     """Panel (a) of Figures 4/5: trajectories of the AUVs in xyz space.
@@ -272,12 +272,12 @@ def plot_trajectory_3d(
 # ------------------------------------------------------------------------------ panel (b)
 def plot_p_hat(
     results: ResultsLike,
-    ax: Optional[Axes] = None,
+    ax: Axes | None = None,
     *,
-    labels: Optional[Sequence[str]] = None,
+    labels: Sequence[str] | None = None,
     color_by: str = "component",
-    title: Optional[str] = None,
-    legend: Union[bool, str] = True,
+    title: str | None = None,
+    legend: bool | str = True,
     **style: Any,
 ) -> Axes:
     """Panel (b) of Figures 4/5: the upper-bound estimate ``p_hat`` of the unknown vector p.
@@ -295,13 +295,13 @@ def plot_p_hat(
 def plot_error(
     results: ResultsLike,
     axis: int,
-    ax: Optional[Axes] = None,
+    ax: Axes | None = None,
     *,
-    labels: Optional[Sequence[str]] = None,
+    labels: Sequence[str] | None = None,
     funnel: bool = True,
     yscale: str = "linear",
-    title: Optional[str] = None,
-    legend: Union[bool, str] = True,
+    title: str | None = None,
+    legend: bool | str = True,
     **style: Any,
 ) -> Axes:
     """Panels (c)-(h) of Figures 4/5: tracking error of one axis inside its funnel.
@@ -309,7 +309,8 @@ def plot_error(
     ``axis`` 0..5 selects x_e, y_e, z_e [m] (panels c-e) or phi_e, theta_e, psi_e [rad]
     (panels f-h). The funnel ``eta_lower < e < eta_upper`` (the performance bounds) is shaded
     (``fill_between``): grey once when the results share it, else in each result's colour;
-    the error of each result is a line. ``yscale='symlog'`` shows the late, narrow part of the funnel.
+    the error of each result is a line. ``yscale='symlog'`` shows the late, narrow part of the
+    funnel.
     """
     axis = int(axis)
     if not 0 <= axis < 6:
@@ -349,7 +350,7 @@ def plot_error(
 
 def plot_errors(
     results: ResultsLike,
-    axes: Optional[Sequence[Axes]] = None,
+    axes: Sequence[Axes] | None = None,
     **kwargs: Any,
 ) -> np.ndarray:
     """Panels (c)-(h) of Figures 4/5 together: the six tracking errors with their funnels.
@@ -413,14 +414,14 @@ def _plot_inputs(ax, results, labels, cols, comp_labels, unit, commanded, limits
 
 def plot_forces(
     results: ResultsLike,
-    ax: Optional[Axes] = None,
+    ax: Axes | None = None,
     *,
-    labels: Optional[Sequence[str]] = None,
+    labels: Sequence[str] | None = None,
     commanded: bool = False,
     limits: bool = True,
     color_by: str = "result",
-    title: Optional[str] = None,
-    legend: Union[bool, str] = True,
+    title: str | None = None,
+    legend: bool | str = True,
     **style: Any,
 ) -> Axes:
     """Panel (i) of Figures 4/5: input forces tau_1..3 [N].
@@ -437,14 +438,14 @@ def plot_forces(
 
 def plot_torques(
     results: ResultsLike,
-    ax: Optional[Axes] = None,
+    ax: Axes | None = None,
     *,
-    labels: Optional[Sequence[str]] = None,
+    labels: Sequence[str] | None = None,
     commanded: bool = False,
     limits: bool = True,
     color_by: str = "result",
-    title: Optional[str] = None,
-    legend: Union[bool, str] = True,
+    title: str | None = None,
+    legend: bool | str = True,
     **style: Any,
 ) -> Axes:
     """Panel (j) of Figures 4/5: input torques tau_4..6 [N m].
@@ -462,14 +463,14 @@ def plot_torques(
 # ------------------------------------------------------------------------------ panel (k)
 def plot_weight_norms(
     results: ResultsLike,
-    ax: Optional[Axes] = None,
+    ax: Axes | None = None,
     *,
-    labels: Optional[Sequence[str]] = None,
+    labels: Sequence[str] | None = None,
     include_F: bool = True,
     yscale: str = "linear",
     color_by: str = "component",
-    title: Optional[str] = None,
-    legend: Union[bool, str] = True,
+    title: str | None = None,
+    legend: bool | str = True,
     **style: Any,
 ) -> Axes:
     """Panel (k) of Figures 4/5: Frobenius norms of the approximated NN weight matrices.
@@ -494,12 +495,12 @@ def plot_weight_norms(
 # --------------------------------------------------------------------------- panels (l)-(m)
 def plot_reinforcement_linear(
     results: ResultsLike,
-    ax: Optional[Axes] = None,
+    ax: Axes | None = None,
     *,
-    labels: Optional[Sequence[str]] = None,
+    labels: Sequence[str] | None = None,
     color_by: str = "component",
-    title: Optional[str] = None,
-    legend: Union[bool, str] = True,
+    title: str | None = None,
+    legend: bool | str = True,
     **style: Any,
 ) -> Axes:
     """Panel (l) of Figures 4/5: linear reinforcement signals S_x(1..3) (Eq. 29)."""
@@ -513,12 +514,12 @@ def plot_reinforcement_linear(
 
 def plot_reinforcement_angular(
     results: ResultsLike,
-    ax: Optional[Axes] = None,
+    ax: Axes | None = None,
     *,
-    labels: Optional[Sequence[str]] = None,
+    labels: Sequence[str] | None = None,
     color_by: str = "component",
-    title: Optional[str] = None,
-    legend: Union[bool, str] = True,
+    title: str | None = None,
+    legend: bool | str = True,
     **style: Any,
 ) -> Axes:
     """Panel (m) of Figures 4/5: angular reinforcement signals S_x(4..6) (Eq. 29)."""
@@ -561,11 +562,11 @@ def _plot_weights(ax, results, labels, attr, ylabel, title, legend, style):
 
 def plot_W_weights(
     results: ResultsLike,
-    ax: Optional[Axes] = None,
+    ax: Axes | None = None,
     *,
-    labels: Optional[Sequence[str]] = None,
-    title: Optional[str] = None,
-    legend: Union[bool, str] = True,
+    labels: Sequence[str] | None = None,
+    title: str | None = None,
+    legend: bool | str = True,
     **style: Any,
 ) -> Axes:
     """Panel (n) of Figures 4/5: the growth of the W_hat weights (Eq. 32).
@@ -578,11 +579,11 @@ def plot_W_weights(
 
 def plot_V_weights(
     results: ResultsLike,
-    ax: Optional[Axes] = None,
+    ax: Axes | None = None,
     *,
-    labels: Optional[Sequence[str]] = None,
-    title: Optional[str] = None,
-    legend: Union[bool, str] = True,
+    labels: Sequence[str] | None = None,
+    title: str | None = None,
+    legend: bool | str = True,
     **style: Any,
 ) -> Axes:
     """Panel (o) of Figures 4/5: the growth of the V_hat weights (Eq. 33).
@@ -596,12 +597,12 @@ def plot_V_weights(
 # ------------------------------------------------------------------------------ panel (p)
 def plot_observer_error(
     results: ResultsLike,
-    ax: Optional[Axes] = None,
+    ax: Axes | None = None,
     *,
-    labels: Optional[Sequence[str]] = None,
+    labels: Sequence[str] | None = None,
     color_by: str = "component",
-    title: Optional[str] = None,
-    legend: Union[bool, str] = True,
+    title: str | None = None,
+    legend: bool | str = True,
     **style: Any,
 ) -> Axes:
     """Panel (p) of Figures 4/5: HGO estimation errors ``l2/k_o - d(epsilon)/dt`` (6 lines).
@@ -619,7 +620,7 @@ def plot_observer_error(
 
 # ------------------------------------------------------------------------------ registry
 class Panel(NamedTuple):
-    """One panel of Figures 4/5: ``function(results, ax=None, **style) -> Axes`` and what it shows."""
+    """One panel of Figures 4/5: ``function(results, ax=None, **style) -> Axes``, description."""
 
     function: Callable[..., Any]
     description: str
@@ -682,12 +683,12 @@ _SHEET_LEGEND_LOC = {
 
 def figure_sheet(
     results: ResultsLike,
-    fig: Optional[Figure] = None,
-    title: Optional[str] = None,
+    fig: Figure | None = None,
+    title: str | None = None,
     *,
-    labels: Optional[Sequence[str]] = None,
+    labels: Sequence[str] | None = None,
     figsize: tuple[float, float] = (22.0, 17.0),
-    legend: Union[bool, str, None] = None,
+    legend: bool | str | None = None,
     **style: Any,
 ) -> Figure:
     """All sixteen panels (a)-(p) of Figure 4/5 on a 4x4 grid, in the paper's order.
@@ -758,9 +759,9 @@ def animate_vehicle(
     result: Result,
     interval: int = 50,
     stride: int = 10,
-    ax: Optional[Axes] = None,
+    ax: Axes | None = None,
     *,
-    size: Optional[float] = None,
+    size: float | None = None,
     trail: bool = True,
 ) -> FuncAnimation:
     """3-D animation of the vehicle moving along its path (companion of panel (a)).
@@ -769,7 +770,7 @@ def animate_vehicle(
     ``q[:3]`` and rotated by the zyx rotation J1(q[3:6]); the desired path is drawn dashed and,
     with ``trail``, the travelled path grows behind the vehicle. One frame every ``stride``
     recorded samples (the last sample always included), ``interval`` ms apart. ``size``: the
-    hull half-length [m] (default 4 % of the path's extent). Save with
+    hull half-length [m] (default 6 % of the path's extent). Save with
     ``anim.save("run.gif", writer=matplotlib.animation.PillowWriter(fps=20))`` or show it in a
     notebook with ``IPython.display.HTML(anim.to_jshtml())``.
     """
@@ -794,7 +795,7 @@ def animate_vehicle(
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     extent = float(np.max(hi - lo)) or 1.0
     if size is None:
-        size = 0.04 * extent
+        size = 0.06 * extent
     pad = 0.1 * extent + 1.6 * size
     center = 0.5 * (lo + hi)
     for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), center):

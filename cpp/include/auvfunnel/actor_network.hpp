@@ -34,13 +34,13 @@ class ActorNetwork {
   //! Overflow-free logistic sigma_bar(xi) = 1/(1 + exp(-xi)).
   static double logistic(double xi);
   //! Evaluates (18) and sigma' at x_hat for the weights (W, V).
-  static void evaluate(const NetworkInput& x_hat, const OutputWeights& W, const InputWeights& V,
+  static void evaluate(const NetworkInput& x_hat, const ConstOutputWeightsMap& W, const ConstInputWeightsMap& V,
                        ActorState& out);
   //! Evaluates (18) from out.xi = V^T x_hat already set.
-  static void evaluate_hidden(const OutputWeights& W, ActorState& out);
+  static void evaluate_hidden(const ConstOutputWeightsMap& W, ActorState& out);
   //! gamma_v sigma'^T W S_x: V_dot = x_hat h^T - delta_v gamma_v V, Eq. (33), with this h.
   Vector6 input_weight_signal(const ActorState& state, const Vector6& reinforcement,
-                              const OutputWeights& W) const;
+                              const ConstOutputWeightsMap& W) const;
   //! delta_v gamma_v, the leakage rate of V_hat in (33).
   double input_weight_leak() const { return parameters_.delta_v * parameters_.gamma_v; }
   //! sigma' as the 7x6 matrix [0_(1x6); diag(sigma_bar (1 - sigma_bar))].
@@ -49,11 +49,11 @@ class ActorNetwork {
   //! W_dot = Gamma_w (sigma - sigma' V^T x) S_x^T - delta_w Gamma_w W,
   //! V_dot = Gamma_v x (S_x^T W^T sigma') - delta_v Gamma_v V.
   void weight_derivatives(const NetworkInput& x_hat, const ActorState& state,
-                          const Vector6& reinforcement, const OutputWeights& W,
-                          const InputWeights& V, OutputWeightsMap W_dot, InputWeightsMap V_dot) const;
+                          const Vector6& reinforcement, const ConstOutputWeightsMap& W,
+                          const ConstInputWeightsMap& V, OutputWeightsMap W_dot, InputWeightsMap V_dot) const;
   //! W_dot of (32) alone.
   void output_weight_derivative(const ActorState& state, const Vector6& reinforcement,
-                                const OutputWeights& W, OutputWeightsMap W_dot) const;
+                                const ConstOutputWeightsMap& W, OutputWeightsMap W_dot) const;
 
  private:
   ActorParameters parameters_;

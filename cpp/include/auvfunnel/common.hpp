@@ -38,6 +38,9 @@ using CriticWeights = Eigen::Matrix<double, 2 * kRules, kAxes>;  //!< F_hat (12x
 using OutputWeightsMap = Eigen::Map<OutputWeights>;  //!< W_hat block of the closed-loop state
 using InputWeightsMap = Eigen::Map<InputWeights>;    //!< V_hat block of the closed-loop state
 using CriticWeightsMap = Eigen::Map<CriticWeights>;  //!< F_hat block of the closed-loop state
+using ConstOutputWeightsMap = Eigen::Map<const OutputWeights>;  //!< read-only W_hat view
+using ConstInputWeightsMap = Eigen::Map<const InputWeights>;    //!< read-only V_hat view
+using ConstCriticWeightsMap = Eigen::Map<const CriticWeights>;  //!< read-only F_hat view
 
 //! |cos(theta)| below which the Euler-rate matrix J2 is treated as singular (SPEC 1.1).
 constexpr double kSingularCosine = 1e-6;

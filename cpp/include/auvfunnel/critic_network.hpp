@@ -36,10 +36,10 @@ class CriticNetwork {
   //! common term sum x_i^2 cancels), separately for the lower and upper widths.
   void firing_strengths(const NetworkInput& x_hat, Eigen::Ref<FiringVector> sigma_f) const;
   //! Evaluates sigma_f and the output 0.5 F^T sigma_f.
-  void evaluate(const NetworkInput& x_hat, const CriticWeights& F, CriticState& out) const;
+  void evaluate(const NetworkInput& x_hat, const ConstCriticWeightsMap& F, CriticState& out) const;
   //! Eq. (34): F_dot = Gamma_f ||eps_f_hat|| sigma_f (W^T sigma)^T - delta_f Gamma_f F.
   void weight_derivative(const CriticState& state, double filtered_error_norm,
-                         const Vector6& actor_output, const CriticWeights& F,
+                         const Vector6& actor_output, const ConstCriticWeightsMap& F,
                          CriticWeightsMap F_dot) const;
 
  private:

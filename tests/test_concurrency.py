@@ -1,0 +1,453 @@
+"""Concurrency and file-integrity tests.
+
+* Many ClosedLoop objects stepped in parallel Python threads (run() releases the GIL) give
+  bit-identical results to serial runs, for every controller.
+* One loop shared by two threads: the second caller is refused with RuntimeError and the run
+  that goes on equals a serial run.
+* Results and scenario files are written atomically: no temp file is left, a failed write
+  leaves the old file intact; truncated or corrupted files are refused with ValueError.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import auvfunnel as af
+from auvfunnel.simulation import SIGNALS
+
+CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
+ARRAYS = (*SIGNALS, "t_weights", "W", "V", "min_margin")
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _scenarios():
+    """Eight different short scenarios: both paper scenarios, noise, current, other paths."""
+    out = []
+    for k in range(8):
+        s = af.paper_scenario(1 + k % 2)
+        s.duration = 1.0
+        s.record_every = 1 + k
+        s.weights.every = 7 + k
+        if k % 4 == 1:
+            s.environment.measurement_noise_std[:] = 1e-4
+            s.environment.seed = 1000 + k
+        if k % 4 == 2:
+            s.environment.current_std[:] = 0.1
+            s.environment.current_mean[:] = [0.05, -0.02, 0.0]
+            s.environment.seed = 2000 + k
+        if k % 4 == 3:
+            s.trajectory = af.ConstantTrajectory([9.0, 9.5, 10.5, 0.7, 0.7, 0.9])
+        s.q0[0] += 0.01 * k
+        out.append(s)
+    return out
+
+
+def _serial(scenario, controller):
+    loop = af.ClosedLoop(scenario, controller)
+    loop.run()
+    return loop
+
+
+def _assert_identical(a: af.ClosedLoop, b: af.ClosedLoop):
+    ra, rb = af.Result.from_loop(a), af.Result.from_loop(b)
+    assert ra.status_name == rb.status_name and ra.status.time == rb.status.time
+    for name in ARRAYS:
+        x, y = np.asarray(getattr(ra, name)), np.asarray(getattr(rb, name))
+        assert x.shape == y.shape, name
+        # bit-identical, NaN-aware (there should be none)
+        assert x.tobytes() == y.tobytes(), name
+    assert np.asarray(a.state).tobytes() == np.asarray(b.state).tobytes()
+
+
+@pytest.mark.parametrize("chunk", [-1, 37])
+def test_parallel_loops_are_bit_identical_to_serial_runs(chunk):
+    jobs = [(s, c) for s in _scenarios() for c in CONTROLLERS]  # 32 loops
+    serial = [_serial(s, c) for s, c in jobs]
+    loops = [af.ClosedLoop(s, c) for s, c in jobs]
+
+    def drive(loop):
+        if chunk < 0:
+            loop.run()
+        else:
+            while loop.run(chunk) == af.Status.running:
+                pass
+        return loop
+
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        done = list(pool.map(drive, loops))
+    for (s, c), a, b in zip(jobs, done, serial):
+        assert a.status.status != af.Status.running, c
+        _assert_identical(a, b)
+
+
+def test_parallel_simulate_calls_are_bit_identical():
+    jobs = [(s, c) for s in _scenarios()[:4] for c in CONTROLLERS]
+    serial = [af.simulate(s, c) for s, c in jobs]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        parallel = list(pool.map(lambda job: af.simulate(*job), jobs))
+    for a, b in zip(parallel, serial):
+        assert a.status_name == b.status_name
+        for name in ARRAYS:
+            assert np.asarray(getattr(a, name)).tobytes() == np.asarray(getattr(b, name)).tobytes(), name
+
+
+def _long_scenario():
+    s = af.paper_scenario(1)
+    s.duration = 2.0
+    s.dt = 2.5e-4  # 8000 steps: long enough for a second thread to arrive while it runs
+    s.record_every = 20
+    return s
+
+
+def test_shared_loop_second_thread_is_refused():
+    reference = _serial(_long_scenario(), "nfrlc")
+    for attempt in range(10):
+        loop = af.ClosedLoop(_long_scenario(), "nfrlc")
+        outcome = {}
+        started = threading.Event()
+
+        def first():
+            started.set()
+            try:
+                outcome["first"] = loop.run()
+            except RuntimeError as error:  # pragma: no cover - would be a bug
+                outcome["first"] = error
+
+        worker = threading.Thread(target=first)
+        worker.start()
+        started.wait()
+        refused = None
+        deadline = time.monotonic() + 10.0
+        # wait until the worker's run() is under way (a benign read of a counter)
+        while loop.step_index == 0 and worker.is_alive() and time.monotonic() < deadline:
+            time.sleep(0)
+        try:
+            loop.step()  # refused while the worker runs; a no-op once it has finished
+        except RuntimeError as error:
+            refused = error
+        worker.join()
+        if refused is None:
+            continue  # no overlap this time; try again with a fresh loop
+        assert "another thread" in str(refused)
+        assert outcome["first"] == af.Status.finished
+        _assert_identical(loop, reference)
+        return
+    pytest.fail("could not get two threads to overlap on one loop in 10 attempts")
+
+
+def test_shared_loop_two_threads_started_together():
+    """Both threads call run() at once: at most one is refused, and the loop equals a serial
+    run whatever the interleaving (a refused call changes nothing)."""
+    reference = _serial(_long_scenario(), "ppc_mnn")
+    refusals = 0
+    for _ in range(3):
+        loop = af.ClosedLoop(_long_scenario(), "ppc_mnn")
+        barrier = threading.Barrier(2)
+        results = [None, None]
+
+        def go(k):
+            barrier.wait()
+            try:
+                results[k] = loop.run()
+            except RuntimeError as error:
+                results[k] = error
+
+        threads = [threading.Thread(target=go, args=(k,)) for k in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        errors = [r for r in results if isinstance(r, RuntimeError)]
+        assert len(errors) <= 1
+        assert any(r == af.Status.finished for r in results)
+        refusals += len(errors)
+        _assert_identical(loop, reference)
+
+
+# ------------------------------------------------------------------------ atomic file writes
+
+
+@pytest.fixture(scope="module")
+def result():
+    s = af.paper_scenario(1)
+    s.duration = 0.3
+    return af.simulate(s, "nfrlc")
+
+
+def _listing(directory):
+    return sorted(os.listdir(directory))
+
+
+def test_result_save_is_atomic_and_leaves_no_temp_file(tmp_path, result):
+    path = tmp_path / "run.npz"
+    result.save(path)
+    assert _listing(tmp_path) == ["run.npz"]
+    loaded = af.load(path)
+    for name in ARRAYS:
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(result, name))
+    result.save(path)  # overwrite
+    assert _listing(tmp_path) == ["run.npz"]
+
+
+def test_scenario_save_is_atomic_and_leaves_no_temp_file(tmp_path):
+    path = tmp_path / "s.toml"
+    s = af.paper_scenario(2)
+    s.to_toml(path)
+    s.to_toml(path)
+    assert _listing(tmp_path) == ["s.toml"]
+    assert af.Scenario.from_toml(path).to_dict() == s.to_dict()
+
+
+def _fail(*args, **kwargs):
+    raise OSError(28, "No space left on device (simulated)")
+
+
+@pytest.mark.parametrize("where", ["fsync", "replace"])
+def test_failed_result_write_keeps_the_old_file(tmp_path, result, monkeypatch, where):
+    path = tmp_path / "run.npz"
+    result.save(path)
+    before = path.read_bytes()
+    monkeypatch.setattr(os, where, _fail)
+    with pytest.raises(OSError):
+        result.save(path)
+    monkeypatch.undo()
+    assert path.read_bytes() == before
+    assert _listing(tmp_path) == ["run.npz"]
+    af.load(path)
+
+
+@pytest.mark.parametrize("where", ["fsync", "replace"])
+def test_failed_scenario_write_keeps_the_old_file(tmp_path, monkeypatch, where):
+    path = tmp_path / "s.toml"
+    af.paper_scenario(1).to_toml(path)
+    before = path.read_bytes()
+    changed = af.paper_scenario(2)
+    monkeypatch.setattr(os, where, _fail)
+    with pytest.raises(OSError):
+        changed.to_toml(path)
+    monkeypatch.undo()
+    assert path.read_bytes() == before
+    assert _listing(tmp_path) == ["s.toml"]
+
+
+def test_unserialisable_result_does_not_touch_the_old_file(tmp_path, result):
+    import copy
+
+    path = tmp_path / "run.npz"
+    result.save(path)
+    before = path.read_bytes()
+    broken = copy.copy(result)
+    broken.controller = object()  # not JSON-serialisable: fails before anything is written
+    with pytest.raises(TypeError):
+        broken.save(path)
+    assert path.read_bytes() == before and _listing(tmp_path) == ["run.npz"]
+
+
+def test_write_onto_a_directory_leaves_no_temp_file(tmp_path, result):
+    target = tmp_path / "adir"
+    target.mkdir()
+    with pytest.raises(OSError):
+        result.save(target)
+    with pytest.raises(OSError):
+        af.paper_scenario(1).to_toml(target)
+    assert _listing(tmp_path) == ["adir"] and _listing(target) == []
+
+
+@pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0, reason="root ignores directory permissions")
+def test_read_only_directory_keeps_the_old_file(tmp_path, result):
+    path = tmp_path / "run.npz"
+    result.save(path)
+    before = path.read_bytes()
+    os.chmod(tmp_path, 0o500)
+    try:
+        with pytest.raises(OSError):
+            result.save(path)
+        with pytest.raises(OSError):
+            af.paper_scenario(1).to_toml(tmp_path / "s.toml")
+    finally:
+        os.chmod(tmp_path, 0o700)
+    assert path.read_bytes() == before and _listing(tmp_path) == ["run.npz"]
+
+
+def test_crash_during_write_keeps_the_old_file(tmp_path, result):
+    """A process killed between writing the temp file and renaming it (os._exit in fsync)
+    leaves the old file intact and readable; only its .tmp-* file may remain."""
+    path = tmp_path / "run.npz"
+    result.save(path)
+    before = path.read_bytes()
+    script = textwrap.dedent(
+        f"""
+        import os, auvfunnel as af
+        s = af.paper_scenario(2); s.duration = 0.1
+        r = af.simulate(s, "pd")
+        os.fsync = lambda fd: os._exit(3)
+        r.save({str(path)!r})
+        """
+    )
+    env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "python"))
+    done = subprocess.run([sys.executable, "-c", script], env=env, timeout=120)
+    assert done.returncode == 3
+    assert path.read_bytes() == before
+    assert af.load(path).controller == "nfrlc"
+    assert all(name == "run.npz" or name.startswith(".tmp-") for name in _listing(tmp_path))
+
+
+# ------------------------------------------------------------- truncated and corrupted files
+
+
+def test_truncated_result_files_are_refused(tmp_path, result):
+    path = tmp_path / "run.npz"
+    result.save(path)
+    raw = path.read_bytes()
+    broken = tmp_path / "broken.npz"
+    for n in sorted({0, 1, 4, 22, 100, len(raw) // 3, len(raw) // 2, len(raw) - 22, len(raw) - 1}):
+        broken.write_bytes(raw[:n])
+        with pytest.raises(ValueError, match="broken.npz"):
+            af.load(broken)
+
+
+def test_foreign_files_are_refused(tmp_path):
+    path = tmp_path / "x.npz"
+    for payload in (b"", b"hello", b"PK\x03\x04" + b"\x00" * 40, b"\x93NUMPY\x01\x00"):
+        path.write_bytes(payload)
+        with pytest.raises(ValueError):
+            af.load(path)
+    buffer = io.BytesIO()
+    np.savez(buffer, a=np.zeros(3))
+    path.write_bytes(buffer.getvalue())
+    with pytest.raises(ValueError):
+        af.load(path)
+    with pytest.raises(FileNotFoundError):
+        af.load(tmp_path / "missing.npz")
+
+
+def _flipped(raw: bytes, positions):
+    for i in positions:
+        b = bytearray(raw)
+        b[i] ^= 0xFF
+        yield i, bytes(b)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="BUG (python/auvfunnel/simulation.py load): a corrupted deflate stream inside the .npz "
+    "raises zlib.error, which load() does not catch (it catches BadZipFile, KeyError, ValueError, "
+    "OSError, EOFError), instead of the documented ValueError",
+)
+def test_corrupted_result_files_are_refused(tmp_path, result):
+    path = tmp_path / "run.npz"
+    result.save(path)
+    raw = path.read_bytes()
+    broken = tmp_path / "broken.npz"
+    # flip bytes across the whole file (headers, compressed data, central directory)
+    for i, payload in _flipped(raw, range(40, len(raw) - 1, max(1, len(raw) // 200))):
+        broken.write_bytes(payload)
+        try:
+            af.load(broken)
+        except ValueError:
+            pass  # refused, as documented (a flip in an unchecked header field may also load)
+
+
+def _npz(**arrays):
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    return buffer.getvalue()
+
+
+def _valid_parts(path):
+    with np.load(path) as data:
+        meta = json.loads(str(data["meta"]))
+        arrays = {k: np.array(data[k]) for k in data.files if k != "meta"}
+    return meta, arrays
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="BUG (python/auvfunnel/simulation.py load): the JSON meta of a result file is not "
+    "validated: missing keys give KeyError, an unknown status AttributeError, a non-dict meta "
+    "AttributeError, a wrong-typed status field TypeError, instead of ValueError",
+)
+@pytest.mark.parametrize("case", ["no_status", "no_controller", "bogus_status", "meta_list", "time_str"])
+def test_malformed_result_meta_is_refused(tmp_path, result, case):
+    path = tmp_path / "run.npz"
+    result.save(path)
+    meta, arrays = _valid_parts(path)
+    if case == "no_status":
+        del meta["status"]
+    elif case == "no_controller":
+        del meta["controller"]
+    elif case == "bogus_status":
+        meta["status"]["status"] = "bogus"
+    elif case == "time_str":
+        meta["status"]["time"] = "abc"
+    else:
+        meta = [1, 2]
+    path.write_bytes(_npz(meta=np.array(json.dumps(meta)), **arrays))
+    with pytest.raises(ValueError):
+        af.load(path)
+
+
+def test_truncated_scenario_files_mid_line_are_refused(tmp_path):
+    path = tmp_path / "s.toml"
+    af.paper_scenario(1).to_toml(path)
+    raw = path.read_bytes()
+    broken = tmp_path / "broken.toml"
+    tried = 0
+    for n in range(1, len(raw)):
+        # cut inside an array value: the TOML is unterminated
+        if raw[n - 1 : n] in (b"[", b","):
+            broken.write_bytes(raw[:n])
+            with pytest.raises(ValueError):
+                af.load_scenario(broken)
+            tried += 1
+    assert tried > 20
+
+
+def test_corrupted_scenario_files_only_raise_value_errors(tmp_path):
+    path = tmp_path / "s.toml"
+    af.paper_scenario(1).to_toml(path)
+    raw = path.read_bytes()
+    broken = tmp_path / "broken.toml"
+    accepted = 0
+    for i, payload in _flipped(raw, range(0, len(raw), 7)):
+        broken.write_bytes(payload)
+        try:
+            af.load_scenario(broken)
+            accepted += 1
+        except ValueError:
+            pass
+    assert accepted < len(raw) // 7
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="MISSING VALIDATION (python/auvfunnel/scenarios.py load_scenario/scenario_from_dict): "
+    "a scenario file cut at a line boundary, or inside a number, is valid TOML with fewer keys "
+    "or a shorter number, and loads silently (missing keys take Scenario 1's values): a "
+    "truncated file is not told from a partial one",
+)
+def test_truncated_scenario_files_are_refused(tmp_path):
+    path = tmp_path / "s.toml"
+    s = af.paper_scenario(2)
+    s.duration = 12.5
+    s.to_toml(path)
+    raw = path.read_bytes()
+    broken = tmp_path / "broken.toml"
+    for n in range(1, len(raw) - 1):
+        broken.write_bytes(raw[:n])
+        try:
+            loaded = af.load_scenario(broken)
+        except ValueError:
+            continue
+        assert loaded.to_dict() == s.to_dict(), f"truncated at byte {n} of {len(raw)} loads silently"
