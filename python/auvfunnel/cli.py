@@ -24,7 +24,7 @@ def _scenario(name: str, duration: float | None):
     elif os.path.exists(name):
         scenario = load_scenario(name)
     else:
-        raise SystemExit(f"auvfunnel: scenario '{name}' is neither paper1, paper2 nor a TOML file")
+        raise ValueError(f"scenario '{name}' is neither paper1, paper2 nor an existing TOML file")
     if duration is not None:
         scenario.duration = duration
     return scenario
