@@ -59,19 +59,35 @@ def callgrind_instructions(controller: str, seconds: float = 2.0) -> float | Non
         return None
     build = pathlib.Path(tempfile.gettempdir()) / "auvfunnel-bench-build"
     cmd = [
-        "cmake", "-S", str(ROOT), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release",
-        "-DAUVFUNNEL_BUILD_PYTHON=OFF", "-DAUVFUNNEL_BUILD_BENCHMARKS=ON",
+        "cmake",
+        "-S",
+        str(ROOT),
+        "-B",
+        str(build),
+        "-DCMAKE_BUILD_TYPE=Release",
+        "-DAUVFUNNEL_BUILD_PYTHON=OFF",
+        "-DAUVFUNNEL_BUILD_BENCHMARKS=ON",
         f"-DPython_EXECUTABLE={sys.executable}",
     ]
     subprocess.run(cmd, check=True, capture_output=True)
-    subprocess.run(["cmake", "--build", str(build), "--target", "bench_step", "-j", str(os.cpu_count() or 2)],
-                   check=True, capture_output=True)
+    subprocess.run(
+        ["cmake", "--build", str(build), "--target", "bench_step", "-j", str(os.cpu_count() or 2)],
+        check=True,
+        capture_output=True,
+    )
     counts = []
     for duration in (seconds, 2 * seconds):
         done = subprocess.run(
-            ["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null",
-             str(build / "bench_step"), str(duration), controller],
-            capture_output=True, text=True,
+            [
+                "valgrind",
+                "--tool=callgrind",
+                "--callgrind-out-file=/dev/null",
+                str(build / "bench_step"),
+                str(duration),
+                controller,
+            ],
+            capture_output=True,
+            text=True,
         )
         match = re.search(r"Collected : (\d+)", done.stderr)
         if not match:
@@ -84,7 +100,9 @@ def callgrind_instructions(controller: str, seconds: float = 2.0) -> float | Non
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=100.0, help="C++ run length [s]")
-    parser.add_argument("--reference-duration", type=float, default=10.0, help="NumPy run length [s]")
+    parser.add_argument(
+        "--reference-duration", type=float, default=10.0, help="NumPy run length [s]"
+    )
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--controllers", nargs="+", default=["nfrlc"])
     parser.add_argument("--no-callgrind", action="store_true")
@@ -94,14 +112,22 @@ def main() -> None:
         ref_wall, ref_steps = time_reference(args.reference_duration, controller)
         cpp_us = 1e6 * cpp_wall / cpp_steps
         ref_us = 1e6 * ref_wall / ref_steps
-        print(f"[{controller}] C++ : {args.duration:g} s run in {cpp_wall:.3f} s "
-              f"(median of {args.repeats}), {cpp_us:.2f} us per RK4 step")
-        print(f"[{controller}] NumPy reference: {args.reference_duration:g} s run in {ref_wall:.2f} s, "
-              f"{ref_us:.1f} us per RK4 step")
-        print(f"[{controller}] ratio (per step) NumPy / C++ = {ref_us / cpp_us:.0f}x "
-              f"(targets: >= 200x issue 3, >= 300x issue 6)")
-        print(f"[{controller}] 100 s Scenario 1 run: {cpp_us * 1e5 / 1e6:.3f} s "
-              f"(targets: <= 0.5 s issue 3, <= 0.3 s issue 6)")
+        print(
+            f"[{controller}] C++ : {args.duration:g} s run in {cpp_wall:.3f} s "
+            f"(median of {args.repeats}), {cpp_us:.2f} us per RK4 step"
+        )
+        print(
+            f"[{controller}] NumPy reference: {args.reference_duration:g} s run in {ref_wall:.2f} s, "
+            f"{ref_us:.1f} us per RK4 step"
+        )
+        print(
+            f"[{controller}] ratio (per step) NumPy / C++ = {ref_us / cpp_us:.0f}x "
+            f"(targets: >= 200x issue 3, >= 300x issue 6)"
+        )
+        print(
+            f"[{controller}] 100 s Scenario 1 run: {cpp_us * 1e5 / 1e6:.3f} s "
+            f"(targets: <= 0.5 s issue 3, <= 0.3 s issue 6)"
+        )
         if not args.no_callgrind:
             instructions = callgrind_instructions(controller)
             if instructions is None:

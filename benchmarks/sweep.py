@@ -31,8 +31,12 @@ def main() -> None:
         if backend == "dask":
             from dask.distributed import Client, LocalCluster
 
-            with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                              dashboard_address=None) as cluster, Client(cluster) as client:
+            with (
+                LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+                ) as cluster,
+                Client(cluster) as client,
+            ):
                 client.run(lambda: __import__("auvfunnel"))  # warm the workers' imports
                 start = time.perf_counter()
                 frame = sweep(base, backend="dask", client=client, **kwargs)
@@ -43,9 +47,13 @@ def main() -> None:
             wall = time.perf_counter() - start
         key = f"{backend}x{workers}"
         frames[key], rates[key] = frame, args.cases / wall
-        print(f"{key:10s}: {args.cases} cases of {args.duration:g} s in {wall:7.2f} s = "
-              f"{rates[key]:6.2f} cases/s  (statuses: {dict(frame['status'].value_counts())})")
-    print(f"thread scaling 1 -> 2 cores: {rates['threadsx2'] / rates['threadsx1']:.2f}x (target >= 1.8x)")
+        print(
+            f"{key:10s}: {args.cases} cases of {args.duration:g} s in {wall:7.2f} s = "
+            f"{rates[key]:6.2f} cases/s  (statuses: {dict(frame['status'].value_counts())})"
+        )
+    print(
+        f"thread scaling 1 -> 2 cores: {rates['threadsx2'] / rates['threadsx1']:.2f}x (target >= 1.8x)"
+    )
     cols = [c for c in frames["threadsx1"].columns if c != "wall_time"]
     for key, frame in frames.items():
         same = frame[cols].equals(frames["threadsx1"][cols])

@@ -47,7 +47,8 @@ def test_stubs_are_in_sync(tmp_path):
         pytest.fail("pybind11-stubgen is needed (pip install '.[test]')")
     subprocess.run(
         [sys.executable, "-m", "pybind11_stubgen", "auvfunnel._core", "-o", str(tmp_path)],
-        check=True, capture_output=True,
+        check=True,
+        capture_output=True,
     )
     generated = (tmp_path / "auvfunnel" / "_core.pyi").read_text()
     shipped = (ROOT / "python" / "auvfunnel" / "_core.pyi").read_text()
@@ -94,7 +95,10 @@ def test_scenario_toml_round_trip_is_exact(tmp_path):
         ({"vehicle": {"weight": "heavy"}}, "vehicle.weight"),
         ({"trajectory": {"kind": "spiral"}}, "trajectory.kind"),
         ({"trajectory": {"kind": "constant", "radius": 2.0}}, "radius"),
-        ({"trajectory": {"kind": "table", "times": [0, 0], "poses": [[0] * 6, [0] * 6]}}, "times[1]"),
+        (
+            {"trajectory": {"kind": "table", "times": [0, 0], "poses": [[0] * 6, [0] * 6]}},
+            "times[1]",
+        ),
         ({"format_version": 99}, "format_version"),
         ({"dt": -1.0}, "dt"),
     ],

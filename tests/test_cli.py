@@ -14,8 +14,17 @@ from auvfunnel.cli import main
 
 def test_run_writes_results_metrics_and_figure(tmp_path, capsys):
     out = tmp_path / "run"
-    assert main(["run", "paper1", "--controller", "nfrlc", "--duration", "2", "--out", str(out)]) == 0
-    for name in ("result.npz", "signals.csv", "scenario.toml", "metrics.csv", "metrics.md", "figure_sheet.png"):
+    assert (
+        main(["run", "paper1", "--controller", "nfrlc", "--duration", "2", "--out", str(out)]) == 0
+    )
+    for name in (
+        "result.npz",
+        "signals.csv",
+        "scenario.toml",
+        "metrics.csv",
+        "metrics.md",
+        "figure_sheet.png",
+    ):
         assert (out / name).stat().st_size > 0, name
     printed = capsys.readouterr().out
     assert "status: finished" in printed and "min_margin" in printed
@@ -30,7 +39,10 @@ def test_run_from_a_scenario_file_and_compare(tmp_path):
     path = tmp_path / "mine.toml"
     s.to_toml(path)
     assert main(["run", str(path), "--controller", "ppc_mnn", "--out", str(tmp_path / "a")]) == 0
-    assert main(["compare", str(path), "--controllers", "nfrlc", "pd", "--out", str(tmp_path / "b")]) == 0
+    assert (
+        main(["compare", str(path), "--controllers", "nfrlc", "pd", "--out", str(tmp_path / "b")])
+        == 0
+    )
     assert (tmp_path / "b" / "comparison.csv").exists() and (tmp_path / "b" / "pd.npz").exists()
     a = af.load(tmp_path / "a" / "result.npz")
     b = af.simulate(s, "ppc_mnn")
@@ -41,7 +53,14 @@ def test_bad_scenario_name_and_help(capsys):
     assert main(["run", "nonexistent.toml"]) == 1
     assert "neither paper1, paper2" in capsys.readouterr().err
     env = dict(os.environ)
-    done = subprocess.run([sys.executable, "-m", "auvfunnel", "--help"], capture_output=True, text=True, env=env)
+    done = subprocess.run(
+        [sys.executable, "-m", "auvfunnel", "--help"], capture_output=True, text=True, env=env
+    )
     assert done.returncode == 0 and "run" in done.stdout and "report" in done.stdout
-    done = subprocess.run([sys.executable, "-m", "auvfunnel", "run", "--help"], capture_output=True, text=True, env=env)
+    done = subprocess.run(
+        [sys.executable, "-m", "auvfunnel", "run", "--help"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert done.returncode == 0 and "--controller" in done.stdout

@@ -9,14 +9,60 @@ from conftest import random_state, ref, reference_params, relative_error
 import auvfunnel as af
 
 INTERMEDIATES = [
-    "e", "z", "epsilon", "T", "Psi", "D_frak", "kappa", "epsilon_dot_hat", "filtered_error_hat",
-    "nu_hat", "x_hat", "xi", "sigma", "sigma_prime", "actor_output", "sigma_f", "critic_output",
-    "reinforcement", "rho", "H", "hbar", "tau", "tau_s", "W_dot", "V_dot", "F_dot", "p_dot",
-    "l1_dot", "l2_dot", "q_dot", "nu_dot", "epsilon_dot_true", "observer_error", "derivative",
+    "e",
+    "z",
+    "epsilon",
+    "T",
+    "Psi",
+    "D_frak",
+    "kappa",
+    "epsilon_dot_hat",
+    "filtered_error_hat",
+    "nu_hat",
+    "x_hat",
+    "xi",
+    "sigma",
+    "sigma_prime",
+    "actor_output",
+    "sigma_f",
+    "critic_output",
+    "reinforcement",
+    "rho",
+    "H",
+    "hbar",
+    "tau",
+    "tau_s",
+    "W_dot",
+    "V_dot",
+    "F_dot",
+    "p_dot",
+    "l1_dot",
+    "l2_dot",
+    "q_dot",
+    "nu_dot",
+    "epsilon_dot_true",
+    "observer_error",
+    "derivative",
 ]
 # PD has no network: compare what it computes.
-PD_INTERMEDIATES = ["e", "epsilon", "epsilon_dot_hat", "filtered_error_hat", "nu_hat", "tau", "tau_s",
-                    "W_dot", "V_dot", "F_dot", "p_dot", "l1_dot", "l2_dot", "q_dot", "nu_dot", "derivative"]
+PD_INTERMEDIATES = [
+    "e",
+    "epsilon",
+    "epsilon_dot_hat",
+    "filtered_error_hat",
+    "nu_hat",
+    "tau",
+    "tau_s",
+    "W_dot",
+    "V_dot",
+    "F_dot",
+    "p_dot",
+    "l1_dot",
+    "l2_dot",
+    "q_dot",
+    "nu_dot",
+    "derivative",
+]
 
 
 @pytest.mark.parametrize("controller", ["nfrlc", "ppc_mnn", "nppofc", "pd"])
@@ -53,8 +99,23 @@ def test_five_second_run_matches_reference(controller):
     theirs = ref.simulate_closed_loop(reference_params(s), controller, record_every=25)
     assert ours.status_name == theirs["status"] == "finished"
     assert len(ours.t) == len(theirs["t"]) == 201
-    for key in ["t", "q", "e", "epsilon", "nu", "nu_hat", "observer_error", "filtered_error_hat",
-                "tau", "tau_applied", "p_hat", "W_norm", "V_norm", "F_norm", "reinforcement"]:
+    for key in [
+        "t",
+        "q",
+        "e",
+        "epsilon",
+        "nu",
+        "nu_hat",
+        "observer_error",
+        "filtered_error_hat",
+        "tau",
+        "tau_applied",
+        "p_hat",
+        "W_norm",
+        "V_norm",
+        "F_norm",
+        "reinforcement",
+    ]:
         assert relative_error(getattr(ours, key), theirs[key]) < 1e-8, key
     if controller != "pd":
         assert relative_error(ours.rho, theirs["rho"]) < 1e-8

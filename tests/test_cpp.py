@@ -24,21 +24,31 @@ def cpp_build(tmp_path_factory):
         pytest.fail("cmake is needed for the C++ tests (pip install '.[test]' brings it)")
     build = tmp_path_factory.mktemp("cpp-build")
     configure = [
-        _cmake(), "-S", str(ROOT), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release",
-        "-DAUVFUNNEL_BUILD_PYTHON=OFF", "-DAUVFUNNEL_BUILD_TESTS=ON",
+        _cmake(),
+        "-S",
+        str(ROOT),
+        "-B",
+        str(build),
+        "-DCMAKE_BUILD_TYPE=Release",
+        "-DAUVFUNNEL_BUILD_PYTHON=OFF",
+        "-DAUVFUNNEL_BUILD_TESTS=ON",
         f"-DPython_EXECUTABLE={sys.executable}",
     ]
     if shutil.which("ninja"):
         configure += ["-G", "Ninja"]
     subprocess.run(configure, check=True, capture_output=True, text=True)
     jobs = str(os.cpu_count() or 2)
-    done = subprocess.run([_cmake(), "--build", str(build), "-j", jobs], capture_output=True, text=True)
+    done = subprocess.run(
+        [_cmake(), "--build", str(build), "-j", jobs], capture_output=True, text=True
+    )
     assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-4000:]
     return build
 
 
 @pytest.mark.parametrize("executable", ["auvfunnel_tests", "auvfunnel_nomalloc_tests"])
 def test_cpp_unit_tests(cpp_build, executable):
-    done = subprocess.run([str(cpp_build / executable)], capture_output=True, text=True, timeout=300)
+    done = subprocess.run(
+        [str(cpp_build / executable)], capture_output=True, text=True, timeout=300
+    )
     assert done.returncode == 0, done.stdout
     assert " 0 failed" in done.stdout.splitlines()[-1]

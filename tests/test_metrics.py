@@ -6,10 +6,11 @@ import importlib
 import math
 from types import SimpleNamespace
 
-import auvfunnel as af
 import numpy as np
 import pandas as pd
 import pytest
+
+import auvfunnel as af
 from auvfunnel.comparison import DEFAULT_CONTROLLERS, compare, convergence_times, report
 
 # The module, not the function: the package may export a function named `metrics` too.
@@ -19,9 +20,21 @@ TAU_MAX = np.array([300.0, 300.0, 300.0, 100.0, 100.0, 100.0])
 A = np.array([0.055, 0.055, 0.055, 0.1, 0.1, 0.1])
 
 
-def fake_result(t, e=None, tau=None, lower=None, upper=None, *, min_margin=None,
-                status="finished", status_axis=-1, status_value=0.0, first_breach_time=-1.0,
-                wall_time=0.25, record_every=1):
+def fake_result(
+    t,
+    e=None,
+    tau=None,
+    lower=None,
+    upper=None,
+    *,
+    min_margin=None,
+    status="finished",
+    status_axis=-1,
+    status_value=0.0,
+    first_breach_time=-1.0,
+    wall_time=0.25,
+    record_every=1,
+):
     """A stand-in for af.Result with just the attributes metrics() reads."""
     t = np.asarray(t, dtype=float)
     n = t.size
@@ -32,17 +45,35 @@ def fake_result(t, e=None, tau=None, lower=None, upper=None, *, min_margin=None,
     if min_margin is None:
         min_margin = m.funnel_margin(e, lower, upper).min(axis=0) if n else np.full(6, np.nan)
     dt = float(t[1] - t[0]) / record_every if n > 1 else 0.001
-    funnel = SimpleNamespace(a=A, eta_0=np.ones(6), eta_inf=np.ones(6), alpha=np.ones(6),
-                             beta=np.ones(6))
-    scenario = SimpleNamespace(vehicle=SimpleNamespace(tau_max=TAU_MAX),
-                               gains=SimpleNamespace(funnel=funnel), dt=dt,
-                               record_every=record_every)
-    st = SimpleNamespace(status=SimpleNamespace(name=status), time=float(t[-1]) if n else 0.0,
-                         axis=status_axis, value=status_value)
-    return SimpleNamespace(controller="fake", t=t, e=e, tau_applied=tau, eta_lower=lower,
-                           eta_upper=upper, min_margin=np.asarray(min_margin, dtype=float),
-                           first_breach_time=first_breach_time, wall_time=wall_time,
-                           status=st, status_name=status, scenario=scenario)
+    funnel = SimpleNamespace(
+        a=A, eta_0=np.ones(6), eta_inf=np.ones(6), alpha=np.ones(6), beta=np.ones(6)
+    )
+    scenario = SimpleNamespace(
+        vehicle=SimpleNamespace(tau_max=TAU_MAX),
+        gains=SimpleNamespace(funnel=funnel),
+        dt=dt,
+        record_every=record_every,
+    )
+    st = SimpleNamespace(
+        status=SimpleNamespace(name=status),
+        time=float(t[-1]) if n else 0.0,
+        axis=status_axis,
+        value=status_value,
+    )
+    return SimpleNamespace(
+        controller="fake",
+        t=t,
+        e=e,
+        tau_applied=tau,
+        eta_lower=lower,
+        eta_upper=upper,
+        min_margin=np.asarray(min_margin, dtype=float),
+        first_breach_time=first_breach_time,
+        wall_time=wall_time,
+        status=st,
+        status_name=status,
+        scenario=scenario,
+    )
 
 
 T_END, H = 10.0, 0.01
@@ -96,8 +127,9 @@ def test_convergence_time():
 
 
 def test_funnel_settling_time_default_rule():
-    np.testing.assert_allclose(m.funnel_settling_time([0.055, 0.1]),
-                               np.log(20.0) / np.array([0.055, 0.1]))
+    np.testing.assert_allclose(
+        m.funnel_settling_time([0.055, 0.1]), np.log(20.0) / np.array([0.055, 0.1])
+    )
     assert m.funnel_settling_time([0.0])[0] == 0.0
 
 
@@ -214,8 +246,8 @@ def test_saturated_constant_tau():
 def test_saturation_fraction_partial_and_any_axis():
     tau = np.zeros((T.size, 6))
     k = 250
-    tau[:k, 1] = TAU_MAX[1]           # first k samples on y
-    tau[-k:, 5] = -TAU_MAX[5]         # last k samples on psi
+    tau[:k, 1] = TAU_MAX[1]  # first k samples on y
+    tau[-k:, 5] = -TAU_MAX[5]  # last k samples on psi
     df = m.metrics(fake_result(T, tau=tau), settling_time=0.0)
     q = k / T.size
     assert df.loc["y", "saturation_fraction"] == pytest.approx(q)
@@ -299,7 +331,8 @@ def test_compare_rows_and_columns(compared):
         assert results[c].controller == c
         assert table.loc[c, "end_time"] == pytest.approx(5.0)
         assert table.loc[c, "min_margin"] == pytest.approx(
-            min(table.loc[c, f"min_margin_{a}"] for a in m.AXES))
+            min(table.loc[c, f"min_margin_{a}"] for a in m.AXES)
+        )
     assert set(table.attrs["units"]) >= expected
 
 
@@ -321,8 +354,7 @@ def test_compare_equals_serial_runs(compared, short_scenario):
                 assert got[key] == value, key
     # Serial compare gives the same table (up to wall times).
     table2, _ = compare(short_scenario, DEFAULT_CONTROLLERS, parallel=False)
-    pd.testing.assert_frame_equal(table.drop(columns="wall_time"),
-                                  table2.drop(columns="wall_time"))
+    pd.testing.assert_frame_equal(table.drop(columns="wall_time"), table2.drop(columns="wall_time"))
 
 
 def test_compare_does_not_modify_scenario(short_scenario):
@@ -337,18 +369,23 @@ def test_metrics_of_real_run(compared):
     r = results["nfrlc"]
     df = m.metrics(r)
     np.testing.assert_allclose(df["settling_time"].iloc[:6], np.log(20.0) / A)
-    np.testing.assert_allclose(df["min_margin"].iloc[:6], np.fmin(r.min_margin,
-                                                                   df["min_margin_sampled"][:6]))
+    np.testing.assert_allclose(
+        df["min_margin"].iloc[:6], np.fmin(r.min_margin, df["min_margin_sampled"][:6])
+    )
     assert df.loc["overall", "wall_time"] == r.wall_time
-    energy = np.trapezoid(r.tau_applied**2, r.t, axis=0) if hasattr(np, "trapezoid") else \
-        np.trapz(r.tau_applied**2, r.t, axis=0)
+    energy = (
+        np.trapezoid(r.tau_applied**2, r.t, axis=0)
+        if hasattr(np, "trapezoid")
+        else np.trapz(r.tau_applied**2, r.t, axis=0)
+    )
     np.testing.assert_allclose(df["control_energy"].iloc[:6], energy, rtol=1e-12)
     assert convergence_times(r).shape == (6,)
 
 
 def test_report_smoke(tmp_path):
-    out = report(tmp_path, scenarios=(1, 2), duration=1.0, timing_repeats=1,
-                 gain_factors=(1.0, 2.0))
+    out = report(
+        tmp_path, scenarios=(1, 2), duration=1.0, timing_repeats=1, gain_factors=(1.0, 2.0)
+    )
     for n in (1, 2):
         for name in ("errors.png", "forces.png", "torques.png", "metrics.md", "metrics.csv"):
             assert (tmp_path / f"scenario{n}_{name}").stat().st_size > 0

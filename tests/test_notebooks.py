@@ -63,9 +63,11 @@ def test_notebook_executes(path, tmp_path, monkeypatch):
     monkeypatch.setenv("AUVFUNNEL_QUICK", "1")
     nb = nbformat.read(path, as_version=4)
     # A last cell (in memory only) reports which auvfunnel the kernel imported.
-    nb.cells.append(nbformat.v4.new_code_cell(
-        "import auvfunnel as _af, os as _os\nprint('AUVFUNNEL', _os.path.realpath(_af.__file__))"
-    ))
+    nb.cells.append(
+        nbformat.v4.new_code_cell(
+            "import auvfunnel as _af, os as _os\nprint('AUVFUNNEL', _os.path.realpath(_af.__file__))"
+        )
+    )
     client = nbclient.NotebookClient(
         nb,
         timeout=CELL_TIMEOUT,

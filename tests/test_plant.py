@@ -135,14 +135,18 @@ def test_energy_never_increases_without_input():
     # No restoring moment (r_g = r_b): kinetic energy alone must decay.
     v = af.VehicleParameters()
     v.center_of_gravity = np.zeros(3)
-    run = _energy_run(v, np.array([0, 0, 0, 0.2, 0.1, 0.3]), np.array([1.0, -0.5, 0.3, 0.4, -0.3, 0.2]))
+    run = _energy_run(
+        v, np.array([0, 0, 0, 0.2, 0.1, 0.3]), np.array([1.0, -0.5, 0.3, 0.4, -0.3, 0.2])
+    )
     plant = af.Vehicle(v)
     ke = np.array([plant.kinetic_energy(nu) for nu in run["nu"]])
     assert ke[0] > 0 and ke[-1] < 0.5 * ke[0]
     assert np.all(np.diff(ke) <= 1e-12 * ke[0])
     # With the restoring moment of r_g, total energy KE + W BG_z (1 - cos phi cos theta) decays.
     v = af.VehicleParameters()
-    run = _energy_run(v, np.array([0, 0, 0, 0.4, -0.3, 0.3]), np.array([0.5, -0.5, 0.3, 0.4, -0.3, 0.2]))
+    run = _energy_run(
+        v, np.array([0, 0, 0, 0.4, -0.3, 0.3]), np.array([0.5, -0.5, 0.3, 0.4, -0.3, 0.2])
+    )
     plant = af.Vehicle(v)
     bg = v.center_of_gravity[2] - v.center_of_buoyancy[2]
     q = run["q"]
@@ -157,7 +161,9 @@ def test_neutral_vehicle_at_rest_stays_at_rest():
     env = af.EnvironmentParameters()
     env.disturbance_amplitude = np.zeros(6)
     q0 = np.array([1.0, 2.0, 3.0, 0.0, 0.0, 0.7])
-    run = af.simulate_open_loop(af.VehicleParameters(), env, q0, np.zeros(6), 10.0, 1e-2, tau=np.zeros(6))
+    run = af.simulate_open_loop(
+        af.VehicleParameters(), env, q0, np.zeros(6), 10.0, 1e-2, tau=np.zeros(6)
+    )
     assert np.array_equal(run["q"][-1], q0)
     assert np.array_equal(run["nu"][-1], np.zeros(6))
 
@@ -173,7 +179,9 @@ def test_saturation_and_nonlinearity_match_eq_3_4():
         expected = np.where(r_tau >= tau_max, tau_max, np.where(r_tau <= -tau_max, -tau_max, r_tau))
         assert np.array_equal(plant.saturate(tau), expected)
         d_expected = np.where(
-            r_tau >= tau_max, tau_max - tau, np.where(r_tau <= -tau_max, -tau_max - tau, (0.8 - 1) * tau)
+            r_tau >= tau_max,
+            tau_max - tau,
+            np.where(r_tau <= -tau_max, -tau_max - tau, (0.8 - 1) * tau),
         )
         assert np.allclose(plant.saturation_nonlinearity(tau), d_expected, rtol=0, atol=1e-12)
     # exactly at the limit: r tau = tau_max gives tau_max
@@ -188,7 +196,14 @@ def test_restoring_reduces_to_spec(rng):
         q = np.concatenate([np.zeros(3), rng.uniform(-1, 1, 3)])
         phi, theta = q[3], q[4]
         bg = 0.02
-        expected = [0, 0, 0, v.weight * bg * np.cos(theta) * np.sin(phi), v.weight * bg * np.sin(theta), 0]
+        expected = [
+            0,
+            0,
+            0,
+            v.weight * bg * np.cos(theta) * np.sin(phi),
+            v.weight * bg * np.sin(theta),
+            0,
+        ]
         assert np.allclose(plant.restoring(q), expected, atol=1e-12)
 
 
@@ -200,7 +215,15 @@ def test_open_loop_singular_attitude_is_a_status():
     v.linear_damping = np.zeros((6, 6))
     v.quadratic_drag = np.zeros(6)
     # pitch rate carries theta through 90 deg
-    run = af.simulate_open_loop(v, env, np.array([0, 0, 0, 0, 1.5, 0]), np.array([0, 0, 0, 0, 1.0, 0]), 1.0, 1e-3, tau=np.zeros(6))
+    run = af.simulate_open_loop(
+        v,
+        env,
+        np.array([0, 0, 0, 0, 1.5, 0]),
+        np.array([0, 0, 0, 0, 1.0, 0]),
+        1.0,
+        1e-3,
+        tau=np.zeros(6),
+    )
     assert run["status"].status == af.Status.singular_attitude
     assert "cos" in run["status"].message
     assert np.all(np.isfinite(run["q"])) and np.all(np.isfinite(run["nu"]))

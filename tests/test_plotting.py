@@ -13,10 +13,11 @@ import pytest
 matplotlib = pytest.importorskip("matplotlib")
 matplotlib.use("Agg")
 
-import auvfunnel as af  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
-from auvfunnel import plotting  # noqa: E402
 from matplotlib.collections import PolyCollection  # noqa: E402
+
+import auvfunnel as af  # noqa: E402
+from auvfunnel import plotting  # noqa: E402
 
 CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc")
 
@@ -171,8 +172,9 @@ def test_trajectory_3d_draws_paths_and_desired(runs):
     x, y, z = lines["desired"].get_data_3d()
     np.testing.assert_allclose(np.c_[x, y, z], runs[0].q_desired[:, :3])
     # The shared desired path is drawn once.
-    assert sum(ln.get_label() == "desired" or ln.get_linestyle() == "--"
-               for ln in ax.get_lines()) == 1
+    assert (
+        sum(ln.get_label() == "desired" or ln.get_linestyle() == "--" for ln in ax.get_lines()) == 1
+    )
     assert ax.get_xlabel() == "x [m]" and ax.get_zlabel() == "z [m]"
 
 
@@ -261,8 +263,9 @@ def test_plot_errors_draws_six_axes(runs):
 
 
 # ------------------------------------------------------------------------ panels (i)-(j)
-@pytest.mark.parametrize("func, cols", [(plotting.plot_forces, slice(0, 3)),
-                                        (plotting.plot_torques, slice(3, 6))])
+@pytest.mark.parametrize(
+    "func, cols", [(plotting.plot_forces, slice(0, 3)), (plotting.plot_torques, slice(3, 6))]
+)
 def test_inputs_panel_draws_applied_and_limits(runs, func, cols):
     for results in (runs[0], runs):
         ax = func(results)
@@ -310,8 +313,13 @@ def test_weight_norms(runs, one):
 
 
 # ------------------------------------------------------------------------ panels (l)-(m)
-@pytest.mark.parametrize("func, cols", [(plotting.plot_reinforcement_linear, [0, 1, 2]),
-                                        (plotting.plot_reinforcement_angular, [3, 4, 5])])
+@pytest.mark.parametrize(
+    "func, cols",
+    [
+        (plotting.plot_reinforcement_linear, [0, 1, 2]),
+        (plotting.plot_reinforcement_angular, [3, 4, 5]),
+    ],
+)
 def test_reinforcement(runs, func, cols):
     ax = func(runs[0])
     assert len(_data_lines(ax)) == 3

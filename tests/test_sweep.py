@@ -46,10 +46,19 @@ def test_perturb_changes_the_plant_not_the_controller():
 
 def test_threads_equal_serial_runs_bit_for_bit():
     base = _base()
-    frame = sweep(base, samples=4, seed=11, uncertainty=UNCERTAINTY, backend="threads", workers=2,
-                  controllers=["nfrlc", "ppc_mnn"])
+    frame = sweep(
+        base,
+        samples=4,
+        seed=11,
+        uncertainty=UNCERTAINTY,
+        backend="threads",
+        workers=2,
+        controllers=["nfrlc", "ppc_mnn"],
+    )
     assert len(frame) == 8
-    for case in make_cases(base, samples=4, seed=11, uncertainty=UNCERTAINTY, controllers=["nfrlc", "ppc_mnn"]):
+    for case in make_cases(
+        base, samples=4, seed=11, uncertainty=UNCERTAINTY, controllers=["nfrlc", "ppc_mnn"]
+    ):
         serial = af.simulate(af.Scenario.from_dict(case["scenario"]), case["controller"])
         row = frame.loc[case["case"]]
         assert row["control_energy"] == af.summary(serial)["control_energy"]
@@ -73,7 +82,9 @@ def test_dask_local_cluster_gives_identical_numbers():
     base = _base(1.0)
     kwargs = dict(samples=4, seed=9, uncertainty=UNCERTAINTY, controllers=["nfrlc", "nppofc"])
     threads = sweep(base, backend="threads", **kwargs)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
         with Client(cluster) as client:
             dask = sweep(base, backend="dask", client=client, batch_size=3, **kwargs)
     assert _same(threads, dask)
@@ -84,7 +95,9 @@ def test_failing_cases_are_rows_not_exceptions():
     grid = {"gains.funnel.a[5]": [0.1, 5.0], "vehicle.tau_max[0]": [300.0, -1.0]}
     frame = sweep(base, grid=grid, backend="threads", workers=2)
     assert len(frame) == 4
-    status = dict(zip(zip(frame["gains.funnel.a[5]"], frame["vehicle.tau_max[0]"]), frame["status"]))
+    status = dict(
+        zip(zip(frame["gains.funnel.a[5]"], frame["vehicle.tau_max[0]"]), frame["status"])
+    )
     assert status[(0.1, 300.0)] == "finished"
     assert status[(5.0, 300.0)] == "funnel_breach"
     assert status[(0.1, -1.0)] == "invalid" and status[(5.0, -1.0)] == "invalid"

@@ -13,9 +13,17 @@ def _run_validate(obj):
 
 
 VEHICLE_CASES = [
-    ("inertia", lambda v: setattr(v, "inertia", np.array(v.inertia) + np.triu(np.ones((6, 6)), 1)), "symmetric"),
+    (
+        "inertia",
+        lambda v: setattr(v, "inertia", np.array(v.inertia) + np.triu(np.ones((6, 6)), 1)),
+        "symmetric",
+    ),
     ("inertia", lambda v: setattr(v, "inertia", -np.eye(6)), "positive definite"),
-    ("inertia", lambda v: setattr(v, "inertia", np.diag([215, 265, 265, 40, 80, 0.0])), "positive definite"),
+    (
+        "inertia",
+        lambda v: setattr(v, "inertia", np.diag([215, 265, 265, 40, 80, 0.0])),
+        "positive definite",
+    ),
     ("linear_damping", lambda v: setattr(v, "linear_damping", -np.eye(6)), "negative damping"),
     ("quadratic_drag[2]", lambda v: setattr(v, "quadratic_drag", [1, 1, -1, 1, 1, 1]), ">= 0"),
     ("tau_max[0]", lambda v: setattr(v, "tau_max", [0, 1, 1, 1, 1, 1]), "> 0"),
@@ -90,9 +98,15 @@ SCENARIO_CASES = [
     ("k_p[0]", lambda s: s.gains.nfrlc.k_p.__setitem__(0, 0.0)),
     ("c_r[3]", lambda s: s.gains.nfrlc.c_r.__setitem__(3, 0.0)),
     ("delta_v", lambda s: setattr(s.gains.actor, "delta_v", -1.0)),
-    ("disturbance_frequency[0]", lambda s: s.environment.disturbance_frequency.__setitem__(0, -1.0)),
+    (
+        "disturbance_frequency[0]",
+        lambda s: s.environment.disturbance_frequency.__setitem__(0, -1.0),
+    ),
     ("current_time_constant", lambda s: setattr(s.environment, "current_time_constant", 0.0)),
-    ("measurement_noise_std[2]", lambda s: s.environment.measurement_noise_std.__setitem__(2, -0.1)),
+    (
+        "measurement_noise_std[2]",
+        lambda s: s.environment.measurement_noise_std.__setitem__(2, -0.1),
+    ),
     ("max_weight_norm", lambda s: setattr(s.monitors, "max_weight_norm", 0.0)),
     ("v_entries[0]", lambda s: setattr(s.weights, "v_entries", [474])),
     ("radius", lambda s: setattr(s.trajectory, "radius", np.nan)),

@@ -6,11 +6,13 @@ namespace auvfunnel::bindings {
 namespace {
 
 ControllerKind to_kind(const py::object& controller) {
-  if (py::isinstance<py::str>(controller)) return controller_from_name(controller.cast<std::string>());
+  if (py::isinstance<py::str>(controller))
+    return controller_from_name(controller.cast<std::string>());
   try {
     return controller.cast<ControllerKind>();
   } catch (const py::cast_error&) {
-    throw py::type_error("controller: expected a name ('nfrlc', 'ppc_mnn', 'nppofc', 'pd') or a ControllerKind");
+    throw py::type_error(
+        "controller: expected a name ('nfrlc', 'ppc_mnn', 'nppofc', 'pd') or a ControllerKind");
   }
 }
 
@@ -105,12 +107,13 @@ void bind_closed_loop(py::module_& m) {
       .def_readwrite("value", &StatusInfo::value, "The offending value.")
       .def_readwrite("message", &StatusInfo::message, "A message a user can act on.")
       .def("__repr__", [](const StatusInfo& s) {
-        return std::string("StatusInfo(") + status_name(s.status) + ", t=" +
-               detail::format_number(s.time) + ", axis=" + std::to_string(s.axis) + ", '" +
+        return std::string("StatusInfo(") + status_name(s.status) +
+               ", t=" + detail::format_number(s.time) + ", axis=" + std::to_string(s.axis) + ", '" +
                s.message + "')";
       });
 
-  py::class_<MonitorSettings> mo(m, "MonitorSettings", "Runtime monitors ending a run as diverged.");
+  py::class_<MonitorSettings> mo(m, "MonitorSettings",
+                                 "Runtime monitors ending a run as diverged.");
   mo.def(py::init<>(), "Defaults: weight norms <= 1e6, observer peaking unbounded.");
   mo.def_readwrite("max_weight_norm", &MonitorSettings::max_weight_norm,
                    "Bound on ||W||_F, ||V||_F, ||F||_F.");
@@ -141,17 +144,24 @@ void bind_closed_loop(py::module_& m) {
       [](py::object self) {
         Scenario& s = self.cast<Scenario&>();
         return std::visit(
-            [&](auto& tr) { return py::cast(&tr, py::return_value_policy::reference_internal, self); },
+            [&](auto& tr) {
+              return py::cast(&tr, py::return_value_policy::reference_internal, self);
+            },
             s.trajectory);
       },
       [](Scenario& s, const py::object& value) {
-        if (py::isinstance<HelixTrajectory>(value)) s.trajectory = value.cast<HelixTrajectory>();
-        else if (py::isinstance<ConstantTrajectory>(value)) s.trajectory = value.cast<ConstantTrajectory>();
-        else if (py::isinstance<SinusoidTrajectory>(value)) s.trajectory = value.cast<SinusoidTrajectory>();
-        else if (py::isinstance<TableTrajectory>(value)) s.trajectory = value.cast<TableTrajectory>();
+        if (py::isinstance<HelixTrajectory>(value))
+          s.trajectory = value.cast<HelixTrajectory>();
+        else if (py::isinstance<ConstantTrajectory>(value))
+          s.trajectory = value.cast<ConstantTrajectory>();
+        else if (py::isinstance<SinusoidTrajectory>(value))
+          s.trajectory = value.cast<SinusoidTrajectory>();
+        else if (py::isinstance<TableTrajectory>(value))
+          s.trajectory = value.cast<TableTrajectory>();
         else
-          throw py::type_error("trajectory: expected a HelixTrajectory, ConstantTrajectory, "
-                               "SinusoidTrajectory or TableTrajectory");
+          throw py::type_error(
+              "trajectory: expected a HelixTrajectory, ConstantTrajectory, "
+              "SinusoidTrajectory or TableTrajectory");
       },
       "The desired trajectory (Helix, Constant, Sinusoid or Table).");
   sc.def_readwrite("gains", &Scenario::gains, "ControllerGains.");
@@ -165,21 +175,25 @@ void bind_closed_loop(py::module_& m) {
   sc.def("validate", &Scenario::validate, "Raise ValueError naming the invalid field.");
   sc.def("steps", &Scenario::steps, "Number of RK4 steps, round(duration/dt).");
   sc.def("__copy__", [](const Scenario& s) { return Scenario(s); }, "A copy.");
-  sc.def("__deepcopy__", [](const Scenario& s, py::dict) { return Scenario(s); }, py::arg("memo"),
-         "A deep copy.");
+  sc.def(
+      "__deepcopy__", [](const Scenario& s, py::dict) { return Scenario(s); }, py::arg("memo"),
+      "A deep copy.");
   sc.def("copy", [](const Scenario& s) { return Scenario(s); }, "A deep copy of the scenario.");
   // File formats live in Python (auvfunnel.scenarios); these methods forward to it.
   auto scenarios = [](const char* name) {
     return py::module_::import("auvfunnel.scenarios").attr(name);
   };
-  sc.def("to_dict", [scenarios](py::object self) { return scenarios("scenario_to_dict")(self); },
-         "The scenario as a nested dict of plain numbers and lists (exact round trip).");
+  sc.def(
+      "to_dict", [scenarios](py::object self) { return scenarios("scenario_to_dict")(self); },
+      "The scenario as a nested dict of plain numbers and lists (exact round trip).");
   sc.def_static(
       "from_dict", [scenarios](py::object data) { return scenarios("scenario_from_dict")(data); },
       py::arg("data"),
       "Build a Scenario from a dict; unknown keys and bad values raise ValueError naming the key.");
-  sc.def("to_toml", [scenarios](py::object self, py::object path) { scenarios("save_scenario")(self, path); },
-         py::arg("path"), "Write the scenario to a TOML file atomically (exact round trip).");
+  sc.def(
+      "to_toml",
+      [scenarios](py::object self, py::object path) { scenarios("save_scenario")(self, path); },
+      py::arg("path"), "Write the scenario to a TOML file atomically (exact round trip).");
   sc.def_static(
       "from_toml", [scenarios](py::object path) { return scenarios("load_scenario")(path); },
       py::arg("path"), "Read a scenario TOML file (ValueError naming a bad or unknown key).");
@@ -213,12 +227,13 @@ void bind_closed_loop(py::module_& m) {
       .def_property_readonly("first_breach_time", &ClosedLoop::first_breach_time,
                              "First time a funnel was left, or -1.")
       .def_property_readonly("wall_time", &ClosedLoop::wall_time, "Seconds spent running.")
-      .def_property_readonly("controller",
-                             [](const ClosedLoop& l) { return l.controller().kind(); },
-                             "The ControllerKind.")
+      .def_property_readonly(
+          "controller", [](const ClosedLoop& l) { return l.controller().kind(); },
+          "The ControllerKind.")
       .def_property_readonly("scenario", &ClosedLoop::scenario, "A copy of the scenario.")
-      .def("signals", [](const ClosedLoop& l) { return signals_dict(l.recorder()); },
-           "Recorded signals: dict name -> array (samples x width, 1-D for scalars).")
+      .def(
+          "signals", [](const ClosedLoop& l) { return signals_dict(l.recorder()); },
+          "Recorded signals: dict name -> array (samples x width, 1-D for scalars).")
       .def(
           "weights",
           [](const ClosedLoop& l) {
@@ -226,9 +241,13 @@ void bind_closed_loop(py::module_& m) {
             py::dict d;
             d["t"] = to_numpy(r.weight_times().data(), r.weight_rows(), 1);
             py::array_t<double> w({py::ssize_t(r.weight_rows()), py::ssize_t(r.w_width())});
-            std::copy(r.weights_W().begin(), r.weights_W().begin() + std::ptrdiff_t(r.weight_rows()) * r.w_width(), w.mutable_data());
+            std::copy(r.weights_W().begin(),
+                      r.weights_W().begin() + std::ptrdiff_t(r.weight_rows()) * r.w_width(),
+                      w.mutable_data());
             py::array_t<double> v({py::ssize_t(r.weight_rows()), py::ssize_t(r.v_width())});
-            std::copy(r.weights_V().begin(), r.weights_V().begin() + std::ptrdiff_t(r.weight_rows()) * r.v_width(), v.mutable_data());
+            std::copy(r.weights_V().begin(),
+                      r.weights_V().begin() + std::ptrdiff_t(r.weight_rows()) * r.v_width(),
+                      v.mutable_data());
             d["W"] = w;
             d["V"] = v;
             return d;

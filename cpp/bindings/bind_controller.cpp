@@ -27,9 +27,11 @@ void bind_controller(py::module_& m) {
   eigen_field(n, "theta", &NfrlcParameters::theta, "diag(Theta) >= 0 of (35).");
   eigen_field(n, "p0", &NfrlcParameters::p0, "p^0 = p_hat(0) of (35).");
   n.def("validate", &NfrlcParameters::validate, "Raise ValueError naming the invalid field.");
-  add_repr(n, "NfrlcParameters", {"lambda_epsilon", "k_p", "k_robust", "c_r", "q_gain", "theta", "p0"});
+  add_repr(n, "NfrlcParameters",
+           {"lambda_epsilon", "k_p", "k_robust", "c_r", "q_gain", "theta", "p0"});
 
-  py::class_<PdParameters> pd(m, "PdParameters", "Gains of the PD floor tau = J^T(-K_P e - K_D l2/k_o).");
+  py::class_<PdParameters> pd(m, "PdParameters",
+                              "Gains of the PD floor tau = J^T(-K_P e - K_D l2/k_o).");
   pd.def(py::init<>(), "Default PD gains.");
   eigen_field(pd, "pd_kp", &PdParameters::pd_kp, "K_P >= 0 [N/m, N m/rad].");
   eigen_field(pd, "pd_kd", &PdParameters::pd_kd, "K_D >= 0 [N s/m, N m s/rad].");

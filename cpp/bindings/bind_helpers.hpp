@@ -49,7 +49,7 @@ T to_eigen(const py::handle& obj, const std::string& field) {
 //! Binds an Eigen field: reading gives a writable numpy view into the struct, writing checks
 //! the shape (ValueError naming the field).
 template <typename C, typename T, typename Class>
-void eigen_field(Class& cls, const char* name, T C::*member, const char* doc) {
+void eigen_field(Class& cls, const char* name, T C::* member, const char* doc) {
   const std::string field = name;
   cls.def_property(
       name, [member](C& self) -> T& { return self.*member; },
@@ -64,8 +64,9 @@ inline std::vector<Vector6> to_rows(const py::handle& obj, const std::string& fi
   auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
   if (!a) throw py::value_error(field + ": expected an (n, 6) array of numbers");
   if (a.ndim() != 2 || a.shape(1) != 6)
-    throw py::value_error(field + ": expected shape (n, 6), got ndim " + std::to_string(a.ndim()) +
-                          (a.ndim() >= 2 ? " with " + std::to_string(a.shape(1)) + " columns" : ""));
+    throw py::value_error(
+        field + ": expected shape (n, 6), got ndim " + std::to_string(a.ndim()) +
+        (a.ndim() >= 2 ? " with " + std::to_string(a.shape(1)) + " columns" : ""));
   std::vector<Vector6> rows(std::size_t(a.shape(0)));
   auto r = a.unchecked<2>();
   for (py::ssize_t k = 0; k < a.shape(0); ++k)

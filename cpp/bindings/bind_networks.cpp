@@ -35,7 +35,8 @@ void bind_networks(py::module_& m) {
           "evaluate",
           [](const NetworkInput& x, const OutputWeights& W, const InputWeights& V) {
             ActorState s;
-            ActorNetwork::evaluate(x, ConstOutputWeightsMap(W.data()), ConstInputWeightsMap(V.data()), s);
+            ActorNetwork::evaluate(x, ConstOutputWeightsMap(W.data()),
+                                   ConstInputWeightsMap(V.data()), s);
             return s;
           },
           py::arg("x_hat"), py::arg("W"), py::arg("V"), "ActorState of (18) at x_hat.")
@@ -47,8 +48,9 @@ void bind_networks(py::module_& m) {
              const OutputWeights& W, const InputWeights& V) {
             OutputWeights wd;
             InputWeights vd;
-            a.weight_derivatives(x, s, sx, ConstOutputWeightsMap(W.data()), ConstInputWeightsMap(V.data()),
-                                OutputWeightsMap(wd.data()), InputWeightsMap(vd.data()));
+            a.weight_derivatives(x, s, sx, ConstOutputWeightsMap(W.data()),
+                                 ConstInputWeightsMap(V.data()), OutputWeightsMap(wd.data()),
+                                 InputWeightsMap(vd.data()));
             return py::make_tuple(wd, vd);
           },
           py::arg("x_hat"), py::arg("state"), py::arg("reinforcement"), py::arg("W"), py::arg("V"),
@@ -96,7 +98,8 @@ void bind_networks(py::module_& m) {
           [](const CriticNetwork& c, const CriticState& s, double norm, const Vector6& out,
              const CriticWeights& F) {
             CriticWeights fd;
-            c.weight_derivative(s, norm, out, ConstCriticWeightsMap(F.data()), CriticWeightsMap(fd.data()));
+            c.weight_derivative(s, norm, out, ConstCriticWeightsMap(F.data()),
+                                CriticWeightsMap(fd.data()));
             return fd;
           },
           py::arg("state"), py::arg("filtered_error_norm"), py::arg("actor_output"), py::arg("F"),

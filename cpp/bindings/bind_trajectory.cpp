@@ -34,8 +34,9 @@ void bind_trajectory(py::module_& m) {
   h.def_readwrite("pitch", &HelixTrajectory::pitch, "Constant theta_d [rad].");
   h.def("validate", &HelixTrajectory::validate, "Raise ValueError on an invalid field.");
   h.def("evaluate", &evaluate_one<HelixTrajectory>, py::arg("t"), "DesiredState at t.");
-  add_repr(h, "HelixTrajectory",
-           {"radius", "angular_rate", "center", "climb_rate", "yaw_rate", "yaw_0", "roll", "pitch"});
+  add_repr(
+      h, "HelixTrajectory",
+      {"radius", "angular_rate", "center", "climb_rate", "yaw_rate", "yaw_0", "roll", "pitch"});
 
   py::class_<ConstantTrajectory> c(m, "ConstantTrajectory", "A constant pose q_d.");
   c.def(py::init<>(), "Zero pose.");
@@ -70,7 +71,10 @@ void bind_trajectory(py::module_& m) {
          py::arg("times"), py::arg("poses"),
          "times: (n,) strictly increasing [s]; poses: (n, 6) [m, rad]. ValueError otherwise.");
   tb.def_property_readonly(
-      "times", [](const TableTrajectory& t) { return to_numpy(t.times().data(), py::ssize_t(t.times().size()), 1); },
+      "times",
+      [](const TableTrajectory& t) {
+        return to_numpy(t.times().data(), py::ssize_t(t.times().size()), 1);
+      },
       "The table's times [s].");
   tb.def_property_readonly(
       "poses",

@@ -38,7 +38,8 @@ void ActorNetwork::evaluate_hidden(const ConstOutputWeightsMap& W, ActorState& o
 }
 
 Eigen::Matrix<double, kHidden + 1, kHidden> ActorNetwork::sigma_prime(const ActorState& state) {
-  Eigen::Matrix<double, kHidden + 1, kHidden> m = Eigen::Matrix<double, kHidden + 1, kHidden>::Zero();
+  Eigen::Matrix<double, kHidden + 1, kHidden> m =
+      Eigen::Matrix<double, kHidden + 1, kHidden>::Zero();
   m.bottomRows<kHidden>() = state.sigma_prime_diagonal.asDiagonal();
   return m;
 }
@@ -46,11 +47,13 @@ Eigen::Matrix<double, kHidden + 1, kHidden> ActorNetwork::sigma_prime(const Acto
 Vector6 ActorNetwork::input_weight_signal(const ActorState& state, const Vector6& s_x,
                                           const ConstOutputWeightsMap& W) const {
   // S_x^T W^T sigma' = (sigma'^T W S_x)^T; sigma'^T W = diag(sigma'_j) W(1:, :).
-  return parameters_.gamma_v * state.sigma_prime_diagonal.cwiseProduct(W.bottomRows<kHidden>() * s_x);
+  return parameters_.gamma_v *
+         state.sigma_prime_diagonal.cwiseProduct(W.bottomRows<kHidden>() * s_x);
 }
 
 void ActorNetwork::output_weight_derivative(const ActorState& state, const Vector6& s_x,
-                                            const ConstOutputWeightsMap& W, OutputWeightsMap W_dot) const {
+                                            const ConstOutputWeightsMap& W,
+                                            OutputWeightsMap W_dot) const {
   const double gw = parameters_.gamma_w;
   const HiddenVector w_direction = gw * (state.sigma - state.sigma_prime_xi);
   const double w_leak = parameters_.delta_w * gw;

@@ -6,11 +6,16 @@ namespace auvfunnel {
 
 const char* status_name(Status s) {
   switch (s) {
-    case Status::running: return "running";
-    case Status::finished: return "finished";
-    case Status::funnel_breach: return "funnel_breach";
-    case Status::diverged: return "diverged";
-    case Status::singular_attitude: return "singular_attitude";
+    case Status::running:
+      return "running";
+    case Status::finished:
+      return "finished";
+    case Status::funnel_breach:
+      return "funnel_breach";
+    case Status::diverged:
+      return "diverged";
+    case Status::singular_attitude:
+      return "singular_attitude";
   }
   return "unknown";
 }
@@ -18,15 +23,13 @@ const char* status_name(Status s) {
 namespace {
 const char* kAxisNames[6] = {"x", "y", "z", "phi", "theta", "psi"};
 
-std::string axis_label(int i) {
-  return "axis " + std::to_string(i) + " (" + kAxisNames[i] + ")";
-}
+std::string axis_label(int i) { return "axis " + std::to_string(i) + " (" + kAxisNames[i] + ")"; }
 
 void validate_entries(const std::vector<int>& entries, int size, const char* field) {
   for (std::size_t k = 0; k < entries.size(); ++k)
     if (entries[k] < 0 || entries[k] >= size)
-      detail::fail(detail::element(field, int(k)),
-                   "must be in [0, " + std::to_string(size) + ")", entries[k]);
+      detail::fail(detail::element(field, int(k)), "must be in [0, " + std::to_string(size) + ")",
+                   entries[k]);
 }
 
 std::vector<int> all_or(const std::vector<int>& entries, int size) {
@@ -71,8 +74,9 @@ void Scenario::validate() const {
   // RK4's stability interval on the negative real axis is |lambda h| <= 2.785.
   const double pole = gains.observer.fastest_pole();
   if (pole * dt > 2.5)
-    fail("dt", "is too large for the observer's fastest pole " + format_number(pole) +
-                   " rad/s under RK4 (need dt <= " + format_number(2.5 / pole) + " s)",
+    fail("dt",
+         "is too large for the observer's fastest pole " + format_number(pole) +
+             " rad/s under RK4 (need dt <= " + format_number(2.5 / pole) + " s)",
          dt);
 }
 
@@ -118,8 +122,8 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, ControllerKind kind)
   const long samples = total_steps_ / every + 2;
   const long weight_samples =
       scenario_.weights.enabled ? total_steps_ / scenario_.weights.every + 2 : 0;
-  recorder_ = Recorder(int(samples), int(weight_samples), int(w_entries_.size()),
-                       int(v_entries_.size()));
+  recorder_ =
+      Recorder(int(samples), int(weight_samples), int(w_entries_.size()), int(v_entries_.size()));
   status_.message = "running";
 }
 
@@ -215,8 +219,8 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
            "funnel breach on " + axis_label(i) + " at t = " + detail::format_number(t) +
                " s: e = " + detail::format_number(sig.e(i)) + " outside (" +
                detail::format_number(sig.funnel.lower(i)) + ", " +
-               detail::format_number(sig.funnel.upper(i)) + "), z = " +
-               detail::format_number(sig.transform.z(i)));
+               detail::format_number(sig.funnel.upper(i)) +
+               "), z = " + detail::format_number(sig.transform.z(i)));
     return false;
   }
   ds.segment<6>(layout::q) = kin.apply(nu);
@@ -286,7 +290,8 @@ bool ClosedLoop::check_state(double t) {
   const double f2 = state_.segment<layout::p_hat - layout::F>(layout::F).squaredNorm();
   const double rest2 = state_.head<layout::W>().squaredNorm() + state_.tail<6>().squaredNorm();
   const double bound2 = scenario_.monitors.max_weight_norm * scenario_.monitors.max_weight_norm;
-  const double rate = (state_.segment<6>(layout::l2) / scenario_.gains.observer.k_o).cwiseAbs().maxCoeff();
+  const double rate =
+      (state_.segment<6>(layout::l2) / scenario_.gains.observer.k_o).cwiseAbs().maxCoeff();
   // Finite sums of squares imply finite entries; the slow path below names the culprit.
   if (std::isfinite(rest2) && w2 <= bound2 && v2 <= bound2 && f2 <= bound2 &&
       rate <= scenario_.monitors.max_observer_rate)
@@ -346,8 +351,7 @@ Status ClosedLoop::run(long steps) {
       record_now_ = true;
       weights_now_ = scenario_.weights.enabled;
       stage(1, time_, state_, k1_, nullptr, nullptr);
-      if (status_.status == Status::running)
-        finish(Status::finished, time_, -1, 0.0, "finished");
+      if (status_.status == Status::running) finish(Status::finished, time_, -1, 0.0, "finished");
       break;
     }
     if (current_ || noisy_) environment_.advance(h);
@@ -417,10 +421,10 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   stage_inputs_[3] = signals_.x_hat;
   // Combination s += h/6 (k1 + 2 k2 + 2 k3 + k4).
   const double sixth = h / 6.0;
-  state_.head<head>() +=
-      sixth * (k1_.head<head>() + 2.0 * k2_.head<head>() + 2.0 * k3_.head<head>() + k4_.head<head>());
-  state_.tail<tail>() +=
-      sixth * (k1_.tail<tail>() + 2.0 * k2_.tail<tail>() + 2.0 * k3_.tail<tail>() + k4_.tail<tail>());
+  state_.head<head>() += sixth * (k1_.head<head>() + 2.0 * k2_.head<head>() +
+                                  2.0 * k3_.head<head>() + k4_.head<head>());
+  state_.tail<tail>() += sixth * (k1_.tail<tail>() + 2.0 * k2_.tail<tail>() +
+                                  2.0 * k3_.tail<tail>() + k4_.tail<tail>());
   // V_new = V + h/6 sum_i w_i (x_i h_i^T - lambda V_i) = alpha V + sum_j x_j c_j^T.
   const double alpha = 1.0 - sixth * lambda * (1.0 + 2.0 * a2 + 2.0 * a3 + a4);
   const Vector6 c1 = sixth * (signal[0] - lambda * (2.0 * g21 + 2.0 * g31 + g41));
@@ -448,8 +452,9 @@ OpenLoopResult simulate_open_loop(const VehicleParameters& vehicle_parameters,
   require_positive("duration", duration);
   require_finite("tau", tau);
   if (tau_times.size() != tau_values.size())
-    fail("tau_values", "must have one row per entry of tau_times (" +
-                           std::to_string(tau_times.size()) + "; number of rows shown)",
+    fail("tau_values",
+         "must have one row per entry of tau_times (" + std::to_string(tau_times.size()) +
+             "; number of rows shown)",
          double(tau_values.size()));
   for (std::size_t k = 0; k < tau_times.size(); ++k) {
     require_finite(element("tau_times", int(k)), tau_times[k]);
@@ -463,7 +468,8 @@ OpenLoopResult simulate_open_loop(const VehicleParameters& vehicle_parameters,
     if (t <= tau_times.front()) return tau_values.front();
     if (t >= tau_times.back()) return tau_values.back();
     const std::size_t k =
-        std::size_t(std::upper_bound(tau_times.begin(), tau_times.end(), t) - tau_times.begin()) - 1;
+        std::size_t(std::upper_bound(tau_times.begin(), tau_times.end(), t) - tau_times.begin()) -
+        1;
     const double w = (t - tau_times[k]) / (tau_times[k + 1] - tau_times[k]);
     return (1.0 - w) * tau_values[k] + w * tau_values[k + 1];
   };

@@ -4,17 +4,21 @@ namespace auvfunnel {
 
 const char* controller_name(ControllerKind kind) {
   switch (kind) {
-    case ControllerKind::nfrlc: return "nfrlc";
-    case ControllerKind::ppc_mnn: return "ppc_mnn";
-    case ControllerKind::nppofc: return "nppofc";
-    case ControllerKind::pd: return "pd";
+    case ControllerKind::nfrlc:
+      return "nfrlc";
+    case ControllerKind::ppc_mnn:
+      return "ppc_mnn";
+    case ControllerKind::nppofc:
+      return "nppofc";
+    case ControllerKind::pd:
+      return "pd";
   }
   return "unknown";
 }
 
 ControllerKind controller_from_name(const std::string& name) {
-  for (ControllerKind k : {ControllerKind::nfrlc, ControllerKind::ppc_mnn, ControllerKind::nppofc,
-                           ControllerKind::pd})
+  for (ControllerKind k :
+       {ControllerKind::nfrlc, ControllerKind::ppc_mnn, ControllerKind::nppofc, ControllerKind::pd})
     if (name == controller_name(k)) return k;
   throw std::invalid_argument("controller: unknown name '" + name +
                               "', expected one of 'nfrlc', 'ppc_mnn', 'nppofc', 'pd'");
@@ -66,7 +70,8 @@ Controller::Controller(const ControllerGains& gains, ControllerKind kind)
   gains_.validate();
 }
 
-void Controller::initial_state(const Vector6& e0, const FunnelState& funnel0, StateVector& s) const {
+void Controller::initial_state(const Vector6& e0, const FunnelState& funnel0,
+                               StateVector& s) const {
   Vector6 l1 = e0;
   if (kind_ == ControllerKind::nfrlc || kind_ == ControllerKind::ppc_mnn) {
     TransformState tr;
@@ -129,8 +134,8 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
   CriticWeightsMap F_dot(ds.data() + layout::F);
 
   if (kind_ == ControllerKind::pd) {
-    const Vector6 command = -gains_.pd.pd_kp.cwiseProduct(out.e) -
-                            gains_.pd.pd_kd.cwiseProduct(out.epsilon_dot_hat);
+    const Vector6 command =
+        -gains_.pd.pd_kp.cwiseProduct(out.e) - gains_.pd.pd_kd.cwiseProduct(out.epsilon_dot_hat);
     out.tau = kin.apply_transpose(command);
     out.tau_applied = vehicle.saturate(out.tau);
     out.x_hat.setZero();
@@ -146,8 +151,10 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
     out.H.setZero();
     out.hbar.setZero();
     W_dot.setZero();
-    if (stage_weights) input_signal->setZero();
-    else V_dot.setZero();
+    if (stage_weights)
+      input_signal->setZero();
+    else
+      V_dot.setZero();
     F_dot.setZero();
     ds.segment<6>(layout::p_hat).setZero();
     return true;
@@ -188,8 +195,8 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
   const double a = out.actor.sigma_prime_xi.norm() + out.actor.sigma.norm();
   const double x_norm2 = x.squaredNorm();
   // ||W^T sigma'||_F^2 = sum_j sigma'_j^2 ||W(j+1, :)||^2
-  const double w_sigma_prime2 =
-      out.actor.sigma_prime_diagonal.cwiseAbs2().dot(W.bottomRows<kHidden>().rowwise().squaredNorm());
+  const double w_sigma_prime2 = out.actor.sigma_prime_diagonal.cwiseAbs2().dot(
+      W.bottomRows<kHidden>().rowwise().squaredNorm());
   out.rho(3) = a * a + x_norm2 * w_sigma_prime2;
   if (critic_on) {
     const Vector6 f_sigma = 2.0 * out.critic.output;  // F^T sigma_f
@@ -206,8 +213,7 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
   for (int i = 0; i < 6; ++i) out.H(i) = std::tanh(out.filtered_error_hat(i) / g.c_r(i));
   const double robust_gain = g.k_robust.dot(out.rho);
   out.hbar = -robust_gain * out.filtered_error_hat - out.H.cwiseProduct(p_hat);
-  const Vector6 inner =
-      -g.k_p.cwiseProduct(out.filtered_error_hat) - out.actor.output + out.hbar;
+  const Vector6 inner = -g.k_p.cwiseProduct(out.filtered_error_hat) - out.actor.output + out.hbar;
   out.tau = kin.apply_transpose(tr.T.cwiseProduct(inner));  // D^T inner = J^T (T o inner)
   out.tau_applied = vehicle.saturate(out.tau);
 
@@ -222,9 +228,8 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
     critic_.weight_derivative(out.critic, filtered_norm, out.actor.output, F, F_dot);
   else
     F_dot.setZero();
-  ds.segment<6>(layout::p_hat) =
-      g.q_gain.cwiseProduct(out.H.cwiseProduct(out.filtered_error_hat) -
-                            g.theta.cwiseProduct(p_hat - g.p0));
+  ds.segment<6>(layout::p_hat) = g.q_gain.cwiseProduct(out.H.cwiseProduct(out.filtered_error_hat) -
+                                                       g.theta.cwiseProduct(p_hat - g.p0));
   return true;
 }
 

@@ -8,9 +8,8 @@ void FunnelParameters::validate() const {
   require_finite("eta_0", eta_0);
   for (int i = 0; i < 6; ++i)
     if (!(eta_0(i) > eta_inf(i)))
-      fail(element("eta_0", i), "must be > eta_inf[" + std::to_string(i) + "] = " +
-                                    format_number(eta_inf(i)),
-           eta_0(i));
+      fail(element("eta_0", i),
+           "must be > eta_inf[" + std::to_string(i) + "] = " + format_number(eta_inf(i)), eta_0(i));
   require_positive("a", a);
   require_positive("alpha", alpha);
   require_positive("beta", beta);
@@ -61,7 +60,8 @@ int ErrorTransform::evaluate(const Vector6& e, const FunnelState& f, TransformSt
 Vector6 ErrorTransform::inverse(const Vector6& epsilon, const FunnelState& f) {
   Vector6 e;
   for (int i = 0; i < 6; ++i)
-    e(i) = (f.upper(i) - f.lower(i)) / kPi * std::atan(epsilon(i)) + 0.5 * (f.upper(i) + f.lower(i));
+    e(i) =
+        (f.upper(i) - f.lower(i)) / kPi * std::atan(epsilon(i)) + 0.5 * (f.upper(i) + f.lower(i));
   return e;
 }
 

@@ -3,11 +3,26 @@
 namespace auvfunnel {
 
 const char* channel_name(Channel c) {
-  static const char* names[] = {"t",          "q",          "q_desired",         "e",
-                                "eta_lower",  "eta_upper",  "epsilon",           "nu",
-                                "nu_hat",     "observer_error", "filtered_error_hat", "tau",
-                                "tau_applied", "p_hat",     "W_norm",            "V_norm",
-                                "F_norm",     "reinforcement", "rho",            "disturbance"};
+  static const char* names[] = {"t",
+                                "q",
+                                "q_desired",
+                                "e",
+                                "eta_lower",
+                                "eta_upper",
+                                "epsilon",
+                                "nu",
+                                "nu_hat",
+                                "observer_error",
+                                "filtered_error_hat",
+                                "tau",
+                                "tau_applied",
+                                "p_hat",
+                                "W_norm",
+                                "V_norm",
+                                "F_norm",
+                                "reinforcement",
+                                "rho",
+                                "disturbance"};
   return names[int(c)];
 }
 
@@ -16,9 +31,12 @@ int channel_width(Channel c) {
     case Channel::t:
     case Channel::W_norm:
     case Channel::V_norm:
-    case Channel::F_norm: return 1;
-    case Channel::rho: return 4;
-    default: return 6;
+    case Channel::F_norm:
+      return 1;
+    case Channel::rho:
+      return 4;
+    default:
+      return 6;
   }
 }
 

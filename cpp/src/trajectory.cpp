@@ -89,16 +89,16 @@ void TableTrajectory::validate() const {
   if (times_.size() < 2)
     fail("times", "must hold at least 2 samples (number of samples shown)", double(times_.size()));
   if (poses_.size() != times_.size())
-    fail("poses", "must have one row per entry of times (" + std::to_string(times_.size()) +
-                      "; number of rows shown)",
+    fail("poses",
+         "must have one row per entry of times (" + std::to_string(times_.size()) +
+             "; number of rows shown)",
          double(poses_.size()));
   for (std::size_t k = 0; k < times_.size(); ++k) {
     require_finite(element("times", int(k)), times_[k]);
     require_finite("poses[" + std::to_string(k) + "]", poses_[k]);
     if (k > 0 && !(times_[k] > times_[k - 1]))
-      fail(element("times", int(k)), "must be strictly increasing (> " +
-                                         format_number(times_[k - 1]) + ")",
-           times_[k]);
+      fail(element("times", int(k)),
+           "must be strictly increasing (> " + format_number(times_[k - 1]) + ")", times_[k]);
   }
 }
 
@@ -109,10 +109,11 @@ void TableTrajectory::evaluate(double t, DesiredState& out) const {
     const bool front = t <= times_.front();
     const std::size_t k = front ? 0 : n - 2;
     const double h = times_[k + 1] - times_[k];
-    const Vector6 slope = (poses_[k + 1] - poses_[k]) / h -
-                          h / 6.0 * (2.0 * second_derivatives_[k] + second_derivatives_[k + 1]) +
-                          (front ? Vector6::Zero()
-                                 : Vector6(h / 2.0 * (second_derivatives_[k] + second_derivatives_[k + 1])));
+    const Vector6 slope =
+        (poses_[k + 1] - poses_[k]) / h -
+        h / 6.0 * (2.0 * second_derivatives_[k] + second_derivatives_[k + 1]) +
+        (front ? Vector6::Zero()
+               : Vector6(h / 2.0 * (second_derivatives_[k] + second_derivatives_[k + 1])));
     const std::size_t anchor = front ? 0 : n - 1;
     out.pose = poses_[anchor] + slope * (t - times_[anchor]);
     out.velocity = slope;

@@ -10,10 +10,12 @@ void VehicleParameters::validate() const {
   require_finite("inertia", inertia);
   for (int i = 0; i < 6; ++i)
     for (int j = i + 1; j < 6; ++j) {
-      const double scale = std::max(1.0, std::max(std::abs(inertia(i, j)), std::abs(inertia(j, i))));
+      const double scale =
+          std::max(1.0, std::max(std::abs(inertia(i, j)), std::abs(inertia(j, i))));
       if (std::abs(inertia(i, j) - inertia(j, i)) > 1e-12 * scale)
-        fail(element("inertia", i, j), "must equal inertia[" + std::to_string(j) + "," +
-                                           std::to_string(i) + "] (M must be symmetric)",
+        fail(element("inertia", i, j),
+             "must equal inertia[" + std::to_string(j) + "," + std::to_string(i) +
+                 "] (M must be symmetric)",
              inertia(i, j));
     }
   {
@@ -29,8 +31,9 @@ void VehicleParameters::validate() const {
     const double smallest = eig.eigenvalues().minCoeff();
     const double tol = 1e-12 * std::max(1.0, sym.cwiseAbs().maxCoeff());
     if (smallest < -tol)
-      fail("linear_damping", "must be positive semidefinite, no negative damping (smallest "
-                             "eigenvalue of its symmetric part shown)",
+      fail("linear_damping",
+           "must be positive semidefinite, no negative damping (smallest "
+           "eigenvalue of its symmetric part shown)",
            smallest);
   }
   require_nonnegative("quadratic_drag", quadratic_drag);
@@ -52,10 +55,10 @@ void Attitude::set(const Vector6& q) {
 }
 
 bool Kinematics::set(const Attitude& a) {
-  const double sf = a.sin_phi, cf = a.cos_phi, st = a.sin_theta, ct = a.cos_theta,
-               sp = a.sin_psi, cp = a.cos_psi;
+  const double sf = a.sin_phi, cf = a.cos_phi, st = a.sin_theta, ct = a.cos_theta, sp = a.sin_psi,
+               cp = a.cos_psi;
   rotation << cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st,  //
-      sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf,         //
+      sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf,          //
       -st, ct * sf, ct * cf;
   euler_rate_inverse << 1.0, 0.0, -st, 0.0, cf, ct * sf, 0.0, -sf, ct * cf;
   if (a.singular()) return false;
@@ -121,7 +124,8 @@ Matrix6 kinematics_matrix(const Vector6& q) {
 }
 
 Matrix6 coriolis_matrix(const Matrix6& m, const Vector6& nu) {
-  const Vector3 a1 = m.topLeftCorner<3, 3>() * nu.head<3>() + m.topRightCorner<3, 3>() * nu.tail<3>();
+  const Vector3 a1 =
+      m.topLeftCorner<3, 3>() * nu.head<3>() + m.topRightCorner<3, 3>() * nu.tail<3>();
   const Vector3 a2 =
       m.bottomLeftCorner<3, 3>() * nu.head<3>() + m.bottomRightCorner<3, 3>() * nu.tail<3>();
   Matrix6 c = Matrix6::Zero();
@@ -181,8 +185,8 @@ Vector6 Vehicle::coriolis_times(const Vector6& nu) const {
 
 Vector6 Vehicle::acceleration(const Attitude& attitude, const Vector6& nu_r,
                               const Vector6& tau_applied, const Vector6& disturbance) const {
-  Vector6 rhs = tau_applied + disturbance - coriolis_times(nu_r) - restoring(attitude) -
-                unmodeled(nu_r);
+  Vector6 rhs =
+      tau_applied + disturbance - coriolis_times(nu_r) - restoring(attitude) - unmodeled(nu_r);
   rhs.noalias() -= parameters_.linear_damping * nu_r;
   Vector6 out;
   out.noalias() = inertia_inverse_ * rhs;

@@ -58,7 +58,7 @@ inline int run_all() {
 }  // namespace check
 
 #define CHECK(cond) ::check::expect((cond), #cond, __FILE__, __LINE__)
-#define TEST_CASE(name)                                          \
-  static void name();                                            \
-  static ::check::Register register_##name(#name, &name);        \
+#define TEST_CASE(name)                                   \
+  static void name();                                     \
+  static ::check::Register register_##name(#name, &name); \
   static void name()

@@ -44,7 +44,9 @@ static void run_without_allocation(ControllerKind kind, bool stochastic) {
 }
 
 TEST_CASE(nfrlc_loop_allocates_nothing) { run_without_allocation(ControllerKind::nfrlc, false); }
-TEST_CASE(ppc_mnn_loop_allocates_nothing) { run_without_allocation(ControllerKind::ppc_mnn, false); }
+TEST_CASE(ppc_mnn_loop_allocates_nothing) {
+  run_without_allocation(ControllerKind::ppc_mnn, false);
+}
 TEST_CASE(nppofc_loop_allocates_nothing) { run_without_allocation(ControllerKind::nppofc, false); }
 TEST_CASE(pd_loop_allocates_nothing) { run_without_allocation(ControllerKind::pd, false); }
 TEST_CASE(noisy_loop_allocates_nothing) { run_without_allocation(ControllerKind::nfrlc, true); }

@@ -1,9 +1,9 @@
 """The ``auvfunnel`` command line: run a scenario, compare controllers, write the report.
 
-    auvfunnel run paper1 --controller nfrlc --out results/
-    auvfunnel run my_scenario.toml --controller ppc_mnn --duration 20 --out out/
-    auvfunnel compare paper2 --controllers nfrlc ppc_mnn nppofc pd --out cmp/
-    auvfunnel report --out report/
+auvfunnel run paper1 --controller nfrlc --out results/
+auvfunnel run my_scenario.toml --controller ppc_mnn --duration 20 --out out/
+auvfunnel compare paper2 --controllers nfrlc ppc_mnn nppofc pd --out cmp/
+auvfunnel report --out report/
 """
 
 from __future__ import annotations
@@ -67,9 +67,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     figure_path = os.path.join(args.out, "figure_sheet.png")
     figure.savefig(figure_path, dpi=args.dpi)
     with pd.option_context("display.width", 160, "display.max_columns", 20):
-        print(f"status: {result.status_name} at t = {result.status.time:g} s ({result.status.message})")
+        print(
+            f"status: {result.status_name} at t = {result.status.time:g} s ({result.status.message})"
+        )
         print(table.to_string(float_format=lambda v: f"{v:.4g}"))
-    print(f"wrote {args.out}/result.npz, signals.csv, scenario.toml, metrics.csv, metrics.md, figure_sheet.png")
+    print(
+        f"wrote {args.out}/result.npz, signals.csv, scenario.toml, metrics.csv, metrics.md, figure_sheet.png"
+    )
     return 0 if result.finished else 2
 
 
@@ -90,7 +94,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     figure = plotting.figure_sheet(list(results.values()), title=args.scenario)
     figure.savefig(os.path.join(args.out, "figure_sheet.png"), dpi=args.dpi)
     print(table.to_string(float_format=lambda v: f"{v:.4g}"))
-    print(f"wrote {args.out}/comparison.csv, comparison.md, figure_sheet.png and one .npz per controller")
+    print(
+        f"wrote {args.out}/comparison.csv, comparison.md, figure_sheet.png and one .npz per controller"
+    )
     return 0
 
 

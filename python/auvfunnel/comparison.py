@@ -58,8 +58,14 @@ CONVERGENCE_FRACTION = 0.02
 
 _COLORS = {"nfrlc": "C0", "ppc_mnn": "C1", "nppofc": "C2", "pd": "C3"}
 _AXIS_LABELS = ("x_e [m]", "y_e [m]", "z_e [m]", "phi_e [rad]", "theta_e [rad]", "psi_e [rad]")
-_TAU_LABELS = ("tau_x [N]", "tau_y [N]", "tau_z [N]",
-               "tau_phi [N m]", "tau_theta [N m]", "tau_psi [N m]")
+_TAU_LABELS = (
+    "tau_x [N]",
+    "tau_y [N]",
+    "tau_z [N]",
+    "tau_phi [N m]",
+    "tau_theta [N m]",
+    "tau_psi [N m]",
+)
 
 SettlingLike = Optional[Union[float, Sequence[float]]]
 
@@ -107,9 +113,17 @@ def _table(results: dict[str, Result], settling_time: SettlingLike):
     table.attrs["units"] = units
     if results:
         first = metrics(next(iter(results.values())), settling_time)
-        for key in ("overall", "integration", "rms_and_fractions", "settling_rule",
-                    "saturation_test", "record_every", "dt", "sample_period",
-                    "total_variation_note"):
+        for key in (
+            "overall",
+            "integration",
+            "rms_and_fractions",
+            "settling_rule",
+            "saturation_test",
+            "record_every",
+            "dt",
+            "sample_period",
+            "total_variation_note",
+        ):
             table.attrs[key] = first.attrs[key]
     return table
 
@@ -190,8 +204,9 @@ def gain_study(
             row[f"min_margin_{axis}"] = float(df.loc[axis, "min_margin"])
         rows[key] = row
     table = pd.DataFrame.from_dict(rows, orient="index")
-    table.index = pd.MultiIndex.from_tuples(table.index,
-                                            names=["controller", "kp_factor", "lambda_factor"])
+    table.index = pd.MultiIndex.from_tuples(
+        table.index, names=["controller", "kp_factor", "lambda_factor"]
+    )
     return table
 
 
@@ -215,8 +230,11 @@ def time_controllers(
             statuses[c] = r.status_name
     rows = {
         c: {
-            "median": float(np.median(v)), "min": float(np.min(v)), "max": float(np.max(v)),
-            "repeats": len(v), "status": statuses[c],
+            "median": float(np.median(v)),
+            "min": float(np.min(v)),
+            "max": float(np.max(v)),
+            "repeats": len(v),
+            "status": statuses[c],
         }
         for c, v in times.items()
     }
@@ -288,11 +306,18 @@ def _plot_errors(path: Path, results: dict[str, Result], title: str) -> None:
     fig, axes = _figure(3, 2, 2.4)
     ref = _longest(results)
     for i, ax in enumerate(axes[[0, 2, 4, 1, 3, 5]]):
-        ax.fill_between(ref.t, ref.eta_lower[:, i], ref.eta_upper[:, i], color="0.85",
-                        label="funnel", linewidth=0)
+        ax.fill_between(
+            ref.t,
+            ref.eta_lower[:, i],
+            ref.eta_upper[:, i],
+            color="0.85",
+            label="funnel",
+            linewidth=0,
+        )
         for name, r in results.items():
-            ax.plot(r.t, r.e[:, i], color=_COLORS.get(name), linewidth=0.9,
-                    label=LABELS.get(name, name))
+            ax.plot(
+                r.t, r.e[:, i], color=_COLORS.get(name), linewidth=0.9, label=LABELS.get(name, name)
+            )
         ax.axhline(0.0, color="0.5", linewidth=0.5)
         ax.set_ylabel(_AXIS_LABELS[i])
         ax.grid(True, linewidth=0.3)
@@ -308,8 +333,14 @@ def _plot_tau(path: Path, results: dict[str, Result], first: int, title: str) ->
     for k, ax in enumerate(axes):
         i = first + k
         for name, r in results.items():
-            ax.plot(r.t, r.tau_applied[:, i], color=_COLORS.get(name), linewidth=0.6,
-                    label=LABELS.get(name, name), alpha=0.85)
+            ax.plot(
+                r.t,
+                r.tau_applied[:, i],
+                color=_COLORS.get(name),
+                linewidth=0.6,
+                label=LABELS.get(name, name),
+                alpha=0.85,
+            )
         tmax = float(np.asarray(_longest(results).scenario.vehicle.tau_max)[i])
         for sign in (1.0, -1.0):
             ax.axhline(sign * tmax, color="k", linestyle="--", linewidth=0.8)
@@ -351,9 +382,20 @@ def _md(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     return "\n".join(lines)
 
 
-_OVERALL_COLS = ("min_margin", "breached", "breach_time", "rms_error", "max_abs_error", "iae",
-                 "control_energy", "saturation_fraction", "total_variation", "final_abs_error",
-                 "wall_time", "status")
+_OVERALL_COLS = (
+    "min_margin",
+    "breached",
+    "breach_time",
+    "rms_error",
+    "max_abs_error",
+    "iae",
+    "control_energy",
+    "saturation_fraction",
+    "total_variation",
+    "final_abs_error",
+    "wall_time",
+    "status",
+)
 
 
 def _overall_md(table) -> str:
@@ -364,14 +406,24 @@ def _overall_md(table) -> str:
 
 def _margins_md(table) -> str:
     header = ["controller"] + [f"min_margin_{a}" for a in AXES]
-    rows = [[LABELS.get(c, c)] + [table.loc[c, f"min_margin_{a}"] for a in AXES]
-            for c in table.index]
+    rows = [
+        [LABELS.get(c, c)] + [table.loc[c, f"min_margin_{a}"] for a in AXES] for c in table.index
+    ]
     return _md(header, rows)
 
 
 def _axes_md(df) -> str:
-    cols = ("min_margin", "breached", "rms_error", "max_abs_error", "iae", "control_energy",
-            "saturation_fraction", "total_variation", "final_abs_error")
+    cols = (
+        "min_margin",
+        "breached",
+        "rms_error",
+        "max_abs_error",
+        "iae",
+        "control_energy",
+        "saturation_fraction",
+        "total_variation",
+        "final_abs_error",
+    )
     header = ["axis"] + list(cols)
     rows = [[a] + [df.loc[a, k] for k in cols] for a in df.index]
     return _md(header, rows)
@@ -459,9 +511,18 @@ def report(
         axes_csv = out / f"scenario{n}_metrics_axes.csv"
         axes_tables[n].to_csv(axes_csv)
         md = out / f"scenario{n}_metrics.md"
-        parts = [f"# Scenario {n}: metrics ({s.duration:g} s)", "", "## Overall", "",
-                 _overall_md(table), "", "## Minimum funnel margin per axis", "",
-                 _margins_md(table), ""]
+        parts = [
+            f"# Scenario {n}: metrics ({s.duration:g} s)",
+            "",
+            "## Overall",
+            "",
+            _overall_md(table),
+            "",
+            "## Minimum funnel margin per axis",
+            "",
+            _margins_md(table),
+            "",
+        ]
         for c, df in per_axis.items():
             parts += [f"## {LABELS.get(c, c)} per axis", "", _axes_md(df), ""]
         parts += ["## Units and aggregation", "", _units_md(table), ""]
@@ -483,12 +544,23 @@ def report(
         timing[n] = time_controllers(s, controllers, timing_repeats)
         timing[n].attrs["load_average"] = load
         if "nfrlc" in results:
-            sens[n] = sensitivity(s, "nfrlc", base=results["nfrlc"],
-                                  settling_time=settling_time)
+            sens[n] = sensitivity(s, "nfrlc", base=results["nfrlc"], settling_time=settling_time)
 
     claims = _claims(scenarios, controllers, tables, gains, timing, conv, sens)
-    text = _reproduction_md(scenarios, controllers, duration, tables, axes_tables, gains,
-                            timing, conv, sens, claims, gain_factors, timing_repeats)
+    text = _reproduction_md(
+        scenarios,
+        controllers,
+        duration,
+        tables,
+        axes_tables,
+        gains,
+        timing,
+        conv,
+        sens,
+        claims,
+        gain_factors,
+        timing_repeats,
+    )
     rpath = out / "reproduction.md"
     rpath.write_text(text)
     files.append(rpath)
@@ -516,9 +588,11 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens) -> list[d
             if c in tables[n].index:
                 row = tables[n].loc[c]
                 flags.append(not bool(row["breached"]))
-                lines.append(f"Scenario {n}, {LABELS[c]}: min margin {_fmt(row['min_margin'])}"
-                             f" ({'breach' if row['breached'] else 'inside'}, "
-                             f"status {row['status']})")
+                lines.append(
+                    f"Scenario {n}, {LABELS[c]}: min margin {_fmt(row['min_margin'])}"
+                    f" ({'breach' if row['breached'] else 'inside'}, "
+                    f"status {row['status']})"
+                )
     robust = []
     for n in scenarios:
         g = gains.get(n)
@@ -527,15 +601,23 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens) -> list[d
         for c in ("nfrlc", "ppc_mnn"):
             if c in g.index.get_level_values(0):
                 sub = g.loc[c]
-                robust.append(f"Scenario {n}, {LABELS[c]}: {int((~sub['breached']).sum())} of "
-                              f"{len(sub)} perturbed gain sets stay inside (min margin over the "
-                              f"grid {_fmt(sub['min_margin'].min())})")
-    claims.append({
-        "claim": "(1) The errors of NFRLC and of [6] (PPC-MNN) stay inside the funnels.",
-        "verdict": _verdict(flags),
-        "detail": lines + (["Same gain grid as claim (2) (\"without any concern about gain "
-                            "tuning\"):"] + robust if robust else []),
-    })
+                robust.append(
+                    f"Scenario {n}, {LABELS[c]}: {int((~sub['breached']).sum())} of "
+                    f"{len(sub)} perturbed gain sets stay inside (min margin over the "
+                    f"grid {_fmt(sub['min_margin'].min())})"
+                )
+    claims.append(
+        {
+            "claim": "(1) The errors of NFRLC and of [6] (PPC-MNN) stay inside the funnels.",
+            "verdict": _verdict(flags),
+            "detail": lines
+            + (
+                ['Same gain grid as claim (2) ("without any concern about gain tuning"):'] + robust
+                if robust
+                else []
+            ),
+        }
+    )
 
     # (2) NPPOFC depends on the gain choice.
     flags, lines = [], []
@@ -547,25 +629,33 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens) -> list[d
         inside = int((~sub["breached"]).sum())
         lo, hi = float(sub["min_margin"].min()), float(sub["min_margin"].max())
         flags.append(0 < inside < len(sub))
-        lines.append(f"Scenario {n}: NPPOFC stays inside its funnels for {inside} of {len(sub)} "
-                     f"gain sets; its min margin ranges from {_fmt(lo)} to {_fmt(hi)}.")
+        lines.append(
+            f"Scenario {n}: NPPOFC stays inside its funnels for {inside} of {len(sub)} "
+            f"gain sets; its min margin ranges from {_fmt(lo)} to {_fmt(hi)}."
+        )
     verdict = _verdict(flags)
     if flags and not any(flags):
         all_breach = all(
             int((~gains[n].loc["nppofc"]["breached"]).sum()) == 0
-            for n in scenarios if n in gains and "nppofc" in gains[n].index.get_level_values(0)
+            for n in scenarios
+            if n in gains and "nppofc" in gains[n].index.get_level_values(0)
         )
         if all_breach:
             verdict = "Partly reproduced"
-            lines.append("NPPOFC breaches the funnel for every tested gain set: \"a random "
-                         "choice cannot ensure good tracking\" holds, but no tested choice gives "
-                         "good tracking either, so the dependence on the *exact* gains shows "
-                         "only in the size of the breach, not as a breach/no-breach switch.")
-    claims.append({
-        "claim": "(2) NPPOFC's tracking depends on the exact gains; a random choice of gains "
-                 "cannot ensure good tracking.",
-        "verdict": verdict, "detail": lines,
-    })
+            lines.append(
+                'NPPOFC breaches the funnel for every tested gain set: "a random '
+                'choice cannot ensure good tracking" holds, but no tested choice gives '
+                "good tracking either, so the dependence on the *exact* gains shows "
+                "only in the size of the breach, not as a breach/no-breach switch."
+            )
+    claims.append(
+        {
+            "claim": "(2) NPPOFC's tracking depends on the exact gains; a random choice of gains "
+            "cannot ensure good tracking.",
+            "verdict": verdict,
+            "detail": lines,
+        }
+    )
 
     # (3) NFRLC signals smoother and less saturated.
     flags_tv, flags_sat, lines = [], [], []
@@ -585,16 +675,21 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens) -> list[d
                 f"{_fmt(tv_c)} ({_cmp(tv_n, tv_c)}, ratio {_fmt(_ratio(tv_n, tv_c), 3)}); "
                 f"saturation fraction {_fmt(sat_n)} vs {_fmt(sat_c)} ({_cmp(sat_n, sat_c)}); "
                 f"control energy {_fmt(t.loc['nfrlc', 'control_energy'])} vs "
-                f"{_fmt(t.loc[c, 'control_energy'])}.")
+                f"{_fmt(t.loc[c, 'control_energy'])}."
+            )
         if "ppc_mnn" in t.index:
             lines.append(
                 f"Scenario {n}: PPC-MNN is the NFRLC with the critic removed (SPEC 4), so the "
-                "difference between these two rows is the critic's contribution.")
-    claims.append({
-        "claim": "(3) NFRLC's control signals are smoother and less saturated than those of "
-                 "[6] and NPPOFC.",
-        "verdict": _verdict(flags_tv + flags_sat), "detail": lines,
-    })
+                "difference between these two rows is the critic's contribution."
+            )
+    claims.append(
+        {
+            "claim": "(3) NFRLC's control signals are smoother and less saturated than those of "
+            "[6] and NPPOFC.",
+            "verdict": _verdict(flags_tv + flags_sat),
+            "detail": lines,
+        }
+    )
 
     # (4) Scenario 2 converges faster and needs more control effort.
     flags, lines = [], []
@@ -617,7 +712,8 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens) -> list[d
                 f"{_fmt(p1)} s -> {_fmt(p2)} s, all six axes {_fmt(t1)} s -> {_fmt(t2)} s; "
                 f"IAE {_fmt(i1)} -> {_fmt(i2)}; control energy {_fmt(e1)} -> {_fmt(e2)} "
                 f"({'more' if more else 'less'} effort in Scenario 2)."
-                + ("" if c == "nfrlc" else " (context only)"))
+                + ("" if c == "nfrlc" else " (context only)")
+            )
         if 2 in conv and "nfrlc" in conv[2]:
             pn = np.max(conv[2]["nfrlc"][:3])
             for c in ("ppc_mnn", "nppofc"):
@@ -626,13 +722,18 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens) -> list[d
                     ok = bool(np.isfinite(pn) and (not np.isfinite(pc) or pn < pc))
                     if np.isfinite(pn) or np.isfinite(pc):
                         flags.append(ok)
-                    lines.append(f"Scenario 2, NFRLC converges {'faster' if ok else 'not faster'}"
-                                 f" than {LABELS[c]} (position: {_fmt(pn)} s vs {_fmt(pc)} s).")
-    claims.append({
-        "claim": "(4) With Scenario 2's gains NFRLC converges faster (and faster than the other "
-                 "controllers) but needs more control action than in Scenario 1.",
-        "verdict": _verdict(flags), "detail": lines,
-    })
+                    lines.append(
+                        f"Scenario 2, NFRLC converges {'faster' if ok else 'not faster'}"
+                        f" than {LABELS[c]} (position: {_fmt(pn)} s vs {_fmt(pc)} s)."
+                    )
+    claims.append(
+        {
+            "claim": "(4) With Scenario 2's gains NFRLC converges faster (and faster than the other "
+            "controllers) but needs more control action than in Scenario 1.",
+            "verdict": _verdict(flags),
+            "detail": lines,
+        }
+    )
 
     # (5) CPU time ordering.
     flags, lines = [], []
@@ -641,11 +742,13 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens) -> list[d
         have = [c for c in ("nfrlc", "ppc_mnn", "nppofc") if c in tt.index]
         med = {c: float(tt.loc[c, "median"]) for c in tt.index}
         load = tt.attrs.get("load_average", math.nan)
-        lines.append(f"Scenario {n}, median C++ wall time of {int(tt['repeats'].iloc[0])} serial "
-                     "runs: " + ", ".join(f"{LABELS.get(c, c)} {1e3 * med[c]:.0f} ms"
-                                          for c in tt.index)
-                     + f" (1-min load average before timing: {_fmt(load, 3)} on "
-                     f"{os.cpu_count()} CPUs).")
+        lines.append(
+            f"Scenario {n}, median C++ wall time of {int(tt['repeats'].iloc[0])} serial "
+            "runs: "
+            + ", ".join(f"{LABELS.get(c, c)} {1e3 * med[c]:.0f} ms" for c in tt.index)
+            + f" (1-min load average before timing: {_fmt(load, 3)} on "
+            f"{os.cpu_count()} CPUs)."
+        )
         if len(have) == 3:
             ok = med["nfrlc"] > med["ppc_mnn"] > med["nppofc"]
             lo = {c: float(tt.loc[c, "min"]) for c in have}
@@ -657,27 +760,38 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens) -> list[d
             if ok and distinct:
                 how = "holds, beyond the spread of the repeats"
             elif ok:
-                how = ("holds for the medians, but the repeats' min-max ranges overlap: the "
-                       "differences are within timing noise")
+                how = (
+                    "holds for the medians, but the repeats' min-max ranges overlap: the "
+                    "differences are within timing noise"
+                )
             else:
                 how = "does not hold"
-            lines.append(f"Ratios to NPPOFC: NFRLC {med['nfrlc'] / med['nppofc']:.2f}, [6] "
-                         f"{med['ppc_mnn'] / med['nppofc']:.2f} (paper: "
-                         f"{62 / 15:.2f}, {46 / 15:.2f}); ordering NFRLC > [6] > NPPOFC {how}.")
-    lines.append("Paper (Scenario 1 only, 2.4 GHz Core i5): NFRLC 62 ms, [6] 46 ms, NPPOFC 15 "
-                 "ms. Absolute times are not comparable (different machine, language, "
-                 "integrator and step, unknown in the paper); only the ordering is tested, and "
-                 "the verdict uses Scenario 1 (other scenarios: context). Timings on a shared "
-                 "machine vary by some 10 % between repeats.")
-    claims.append({
-        "claim": "(5) CPU time: NFRLC costs a little more than [6], which costs more than "
-                 "NPPOFC (62 / 46 / 15 ms).",
-        "verdict": _verdict(flags), "detail": lines,
-    })
+            lines.append(
+                f"Ratios to NPPOFC: NFRLC {med['nfrlc'] / med['nppofc']:.2f}, [6] "
+                f"{med['ppc_mnn'] / med['nppofc']:.2f} (paper: "
+                f"{62 / 15:.2f}, {46 / 15:.2f}); ordering NFRLC > [6] > NPPOFC {how}."
+            )
+    lines.append(
+        "Paper (Scenario 1 only, 2.4 GHz Core i5): NFRLC 62 ms, [6] 46 ms, NPPOFC 15 "
+        "ms. Absolute times are not comparable (different machine, language, "
+        "integrator and step, unknown in the paper); only the ordering is tested, and "
+        "the verdict uses Scenario 1 (other scenarios: context). Timings on a shared "
+        "machine vary by some 10 % between repeats."
+    )
+    claims.append(
+        {
+            "claim": "(5) CPU time: NFRLC costs a little more than [6], which costs more than "
+            "NPPOFC (62 / 46 / 15 ms).",
+            "verdict": _verdict(flags),
+            "detail": lines,
+        }
+    )
 
     # (6) SPEC 7 sensitivity (not a paper claim).
-    lines = ["SPEC 7 (an independent implementation): round-off level up to t = 5 s, about "
-             "1e-7 of the funnel width by t = 10 s, about 2 % by t = 20 s, similar margins."]
+    lines = [
+        "SPEC 7 (an independent implementation): round-off level up to t = 5 s, about "
+        "1e-7 of the funnel width by t = 10 s, about 2 % by t = 20 s, similar margins."
+    ]
     for n, sv in sens.items():
         drift = ", ".join(f"t = {t:g} s: {_fmt(d, 2)}" for t, d in zip(sv["times"], sv["drift"]))
         b, p = sv["base"], sv["perturbed"]
@@ -687,25 +801,43 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens) -> list[d
             f"min margin {_fmt(b['min_margin'])} / {_fmt(p['min_margin'])}, RMS error "
             f"{_fmt(b['rms_error'])} / {_fmt(p['rms_error'])}, control energy "
             f"{_fmt(b['control_energy'])} / {_fmt(p['control_energy'])}, total variation "
-            f"{_fmt(b['total_variation'])} / {_fmt(p['total_variation'])}.")
-        rel = {k: abs(p[k] - b[k]) / abs(b[k]) if b[k] else math.nan
-               for k in ("rms_error", "control_energy", "total_variation")}
+            f"{_fmt(b['total_variation'])} / {_fmt(p['total_variation'])}."
+        )
+        rel = {
+            k: abs(p[k] - b[k]) / abs(b[k]) if b[k] else math.nan
+            for k in ("rms_error", "control_energy", "total_variation")
+        }
         lines.append(
             f"Scenario {n}: relative change of the statistics between the two runs: RMS error "
             f"{100 * rel['rms_error']:.2g} %, control energy {100 * rel['control_energy']:.2g} "
             f"%, total variation {100 * rel['total_variation']:.2g} %; differences between "
-            "controllers smaller than this are not meaningful.")
-    claims.append({
-        "claim": "(6) SPEC 7: with the paper's gains the loop is not smooth; round-off-sized "
-                 "changes grow, so runs are compared by statistics, not point by point.",
-        "verdict": "Observed" if sens else "Not evaluated",
-        "detail": lines,
-    })
+            "controllers smaller than this are not meaningful."
+        )
+    claims.append(
+        {
+            "claim": "(6) SPEC 7: with the paper's gains the loop is not smooth; round-off-sized "
+            "changes grow, so runs are compared by statistics, not point by point.",
+            "verdict": "Observed" if sens else "Not evaluated",
+            "detail": lines,
+        }
+    )
     return claims
 
 
-def _reproduction_md(scenarios, controllers, duration, tables, axes_tables, gains, timing, conv,
-                     sens, claims, gain_factors, timing_repeats) -> str:
+def _reproduction_md(
+    scenarios,
+    controllers,
+    duration,
+    tables,
+    axes_tables,
+    gains,
+    timing,
+    conv,
+    sens,
+    claims,
+    gain_factors,
+    timing_repeats,
+) -> str:
     from . import __version__
 
     dur = "the paper's 100 s" if duration is None else f"{duration:g} s (shortened)"
@@ -739,13 +871,13 @@ def _reproduction_md(scenarios, controllers, duration, tables, axes_tables, gain
         "Λ = diag(12, 12, 12, 1, 1, 1)), the initial pose q(0) = (10, 10, 10, π/4, π/4, π/4), "
         "the claims checked below and the CPU times 62 / 46 / 15 ms.",
         "* **The SPEC's substitute benchmark (SPEC §1),** because the paper takes them from its "
-        "reference [6], whose numbers are not available: the vehicle \"pe1999\" (Pettersen & "
+        'reference [6], whose numbers are not available: the vehicle "pe1999" (Pettersen & '
         "Egeland 1999 diagonal M, D, W = B = 1813 N, r_g = (0, 0, 0.02) m, quadratic "
         "unmodeled drag), the actuator limits τ_max = (300, 300, 300) N, (100, 100, 100) N m and "
         "r = 1, the disturbance δ(t), the helix x_d = 5cos 0.1t, y_d = 5 + 5 sin 0.1t, "
         "z_d = 5 + 0.1t, ψ_d = 0.05t, ν(0) = 0, RK4 with h = 1 ms over 100 s.",
         "* **Reconstructed baselines (SPEC §4):** the paper does not print [6] or NPPOFC. "
-        "\"PPC-MNN\" stands for [6] (NFRLC without the critic); \"NPPOFC\" is PPC-MNN without the "
+        '"PPC-MNN" stands for [6] (NFRLC without the critic); "NPPOFC" is PPC-MNN without the '
         "performance transformation (funnels checked, not enforced). The PD controller is ours "
         "(a floor), not in the paper. A verdict on a baseline is therefore a verdict on these "
         "reconstructions, not on the authors' code.",
@@ -776,21 +908,34 @@ def _reproduction_md(scenarios, controllers, duration, tables, axes_tables, gain
 
     for n in scenarios:
         t = tables[n]
-        L += [f"## Scenario {n} tables", "",
-              "Overall metrics per controller (the wall_time column comes from the parallel "
-              "runs of compare(); the timing table below is serial):", "",
-              _overall_md(t), "", "Minimum funnel margin per axis:", "", _margins_md(t), ""]
+        L += [
+            f"## Scenario {n} tables",
+            "",
+            "Overall metrics per controller (the wall_time column comes from the parallel "
+            "runs of compare(); the timing table below is serial):",
+            "",
+            _overall_md(t),
+            "",
+            "Minimum funnel margin per axis:",
+            "",
+            _margins_md(t),
+            "",
+        ]
         L += ["Convergence time per axis (s, 2 % of |e_i(0)|):", ""]
-        L += _md(["controller"] + list(AXES),
-                 [[LABELS.get(c, c)] + list(conv[n][c]) for c in conv[n]]).splitlines()
+        L += _md(
+            ["controller"] + list(AXES), [[LABELS.get(c, c)] + list(conv[n][c]) for c in conv[n]]
+        ).splitlines()
         L.append("")
         if "nfrlc" in axes_tables[n].index.get_level_values(0):
             L += ["NFRLC per axis:", "", _axes_md(axes_tables[n].loc["nfrlc"]), ""]
         if n in gains:
             g = gains[n]
             ctrls = list(dict.fromkeys(g.index.get_level_values(0)))
-            L += [f"Gain study (K_p and Λ scaled by {', '.join(map(str, gain_factors))}; "
-                  "min margin, * = breach / run stopped):", ""]
+            L += [
+                f"Gain study (K_p and Λ scaled by {', '.join(map(str, gain_factors))}; "
+                "min margin, * = breach / run stopped):",
+                "",
+            ]
             rows = []
             for kf in gain_factors:
                 for lf in gain_factors:
@@ -804,9 +949,18 @@ def _reproduction_md(scenarios, controllers, duration, tables, axes_tables, gain
             L.append("")
         tt = timing[n]
         L += [f"Wall time of the C++ loop, {timing_repeats} serial runs (ms):", ""]
-        L += _md(["controller", "median", "min", "max"],
-                 [[LABELS.get(c, c), 1e3 * tt.loc[c, "median"], 1e3 * tt.loc[c, "min"],
-                   1e3 * tt.loc[c, "max"]] for c in tt.index]).splitlines()
+        L += _md(
+            ["controller", "median", "min", "max"],
+            [
+                [
+                    LABELS.get(c, c),
+                    1e3 * tt.loc[c, "median"],
+                    1e3 * tt.loc[c, "min"],
+                    1e3 * tt.loc[c, "max"],
+                ]
+                for c in tt.index
+            ],
+        ).splitlines()
         L.append("")
     units = tables[scenarios[0]] if scenarios else None
     if units is not None:

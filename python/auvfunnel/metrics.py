@@ -393,8 +393,9 @@ def metrics(result: Any, settling_time: float | Sequence[float] | None = None):
             "integration": "trapezoidal rule on the recorded samples",
             "rms_and_fractions": "means over the recorded (uniform) samples",
             "settling_rule": (
-                "given by the caller" if settling_time is not None else
-                "per axis ln(1/0.05)/a_i: funnel's decaying part at 5 % of its initial size"
+                "given by the caller"
+                if settling_time is not None
+                else "per axis ln(1/0.05)/a_i: funnel's decaying part at 5 % of its initial size"
             ),
             "settling_time": [float(x) for x in ts],
             "saturation_test": f"|tau_s,i| >= tau_max,i * (1 - {SATURATION_RTOL:g})",

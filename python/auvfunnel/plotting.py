@@ -193,31 +193,61 @@ def _plot_components(
         y = np.asarray(y, dtype=float).reshape(len(t), -1)
         for j in range(y.shape[1]):
             if not several:
-                kw = _line_kwargs(style, color=_result_color(j), linewidth=1.2,
-                                  label=component_labels[j])
+                kw = _line_kwargs(
+                    style, color=_result_color(j), linewidth=1.2, label=component_labels[j]
+                )
             elif color_by == "component":
-                kw = _line_kwargs(style, color=_result_color(j), linewidth=1.2,
-                                  linestyle=_RESULT_LINESTYLES[i % len(_RESULT_LINESTYLES)])
+                kw = _line_kwargs(
+                    style,
+                    color=_result_color(j),
+                    linewidth=1.2,
+                    linestyle=_RESULT_LINESTYLES[i % len(_RESULT_LINESTYLES)],
+                )
             else:
-                kw = _line_kwargs(style, color=_result_color(i), linewidth=1.2,
-                                  linestyle=_RESULT_LINESTYLES[j % len(_RESULT_LINESTYLES)])
+                kw = _line_kwargs(
+                    style,
+                    color=_result_color(i),
+                    linewidth=1.2,
+                    linestyle=_RESULT_LINESTYLES[j % len(_RESULT_LINESTYLES)],
+                )
             ax.plot(t, y[:, j], **kw)
     if several and _legend_loc(legend):
         handles = []
         if color_by == "component":
-            handles += [Line2D([], [], color=_result_color(j), label=component_labels[j])
-                        for j in range(k)]
-            handles += [Line2D([], [], color="0.3", label=lab,
-                               linestyle=_RESULT_LINESTYLES[i % len(_RESULT_LINESTYLES)])
-                        for i, lab in enumerate(labels)]
+            handles += [
+                Line2D([], [], color=_result_color(j), label=component_labels[j]) for j in range(k)
+            ]
+            handles += [
+                Line2D(
+                    [],
+                    [],
+                    color="0.3",
+                    label=lab,
+                    linestyle=_RESULT_LINESTYLES[i % len(_RESULT_LINESTYLES)],
+                )
+                for i, lab in enumerate(labels)
+            ]
         else:
-            handles += [Line2D([], [], color=_result_color(i), label=lab)
-                        for i, lab in enumerate(labels)]
-            handles += [Line2D([], [], color="0.3", label=component_labels[j],
-                               linestyle=_RESULT_LINESTYLES[j % len(_RESULT_LINESTYLES)])
-                        for j in range(k)]
-        ax.legend(handles=handles, fontsize=_LEGEND_FONTSIZE, loc=_legend_loc(legend),
-                  ncol=2 if len(handles) > 5 else 1, framealpha=0.7)
+            handles += [
+                Line2D([], [], color=_result_color(i), label=lab) for i, lab in enumerate(labels)
+            ]
+            handles += [
+                Line2D(
+                    [],
+                    [],
+                    color="0.3",
+                    label=component_labels[j],
+                    linestyle=_RESULT_LINESTYLES[j % len(_RESULT_LINESTYLES)],
+                )
+                for j in range(k)
+            ]
+        ax.legend(
+            handles=handles,
+            fontsize=_LEGEND_FONTSIZE,
+            loc=_legend_loc(legend),
+            ncol=2 if len(handles) > 5 else 1,
+            framealpha=0.7,
+        )
     return ax
 
 
@@ -247,8 +277,15 @@ def plot_trajectory_3d(
             qd = np.asarray(r.q_desired)[:, :3]
             if any(d.shape == qd.shape and np.allclose(d, qd) for d in drawn):
                 continue
-            ax.plot(qd[:, 0], qd[:, 1], qd[:, 2], color="k", linestyle="--", linewidth=1.0,
-                    label="desired" if not drawn else None)
+            ax.plot(
+                qd[:, 0],
+                qd[:, 1],
+                qd[:, 2],
+                color="k",
+                linestyle="--",
+                linewidth=1.0,
+                label="desired" if not drawn else None,
+            )
             drawn.append(qd)
     for i, (r, lab) in enumerate(zip(items, labels)):
         p = np.asarray(r.q)[:, :3]
@@ -264,8 +301,9 @@ def plot_trajectory_3d(
     if title:
         ax.set_title(title)
     if legend:
-        ax.legend(fontsize=_LEGEND_FONTSIZE,
-                  loc="upper left" if legend is True else _legend_loc(legend))
+        ax.legend(
+            fontsize=_LEGEND_FONTSIZE, loc="upper left" if legend is True else _legend_loc(legend)
+        )
     return ax
 
 
@@ -325,8 +363,13 @@ def plot_error(
             t = np.asarray(r.t)
             lo = np.asarray(r.eta_lower)[:, axis]
             hi = np.asarray(r.eta_upper)[:, axis]
-            if any(b[1].shape == t.shape and np.allclose(b[1], t) and np.allclose(b[2], lo)
-                   and np.allclose(b[3], hi) for b in bands):
+            if any(
+                b[1].shape == t.shape
+                and np.allclose(b[1], t)
+                and np.allclose(b[2], lo)
+                and np.allclose(b[3], hi)
+                for b in bands
+            ):
                 continue
             bands.append((i, t, lo, hi))
         for i, t, lo, hi in bands:
@@ -371,13 +414,22 @@ def plot_errors(
 
 
 # --------------------------------------------------------------------------- panels (i)-(j)
-def _plot_inputs(ax, results, labels, cols, comp_labels, unit, commanded, limits, color_by,
-                 title, legend, style):
+def _plot_inputs(
+    ax, results, labels, cols, comp_labels, unit, commanded, limits, color_by, title, legend, style
+):
     items, labels = _as_results(results, labels)
     ax = _new_axes(ax)
     k = len(cols)
-    _plot_components(ax, items, labels, lambda r: (r.t, np.asarray(r.tau_applied)[:, cols]),
-                     comp_labels, style, color_by, legend)
+    _plot_components(
+        ax,
+        items,
+        labels,
+        lambda r: (r.t, np.asarray(r.tau_applied)[:, cols]),
+        comp_labels,
+        style,
+        color_by,
+        legend,
+    )
     if commanded:
         for i, r in enumerate(items):
             tau = np.asarray(r.tau)[:, cols]
@@ -390,8 +442,13 @@ def _plot_inputs(ax, results, labels, cols, comp_labels, unit, commanded, limits
         first = True
         for v in values:
             for sign in (1.0, -1.0):
-                ax.axhline(sign * v, color="k", linestyle="--", linewidth=1.0,
-                           label=r"$\pm\tau_{\max}$" if first else None)
+                ax.axhline(
+                    sign * v,
+                    color="k",
+                    linestyle="--",
+                    linewidth=1.0,
+                    label=r"$\pm\tau_{\max}$" if first else None,
+                )
                 first = False
     loc = _legend_loc(legend)
     if loc:
@@ -403,12 +460,16 @@ def _plot_inputs(ax, results, labels, cols, comp_labels, unit, commanded, limits
             leg = ax.get_legend()
             handles = list(getattr(leg, "legend_handles", None) or leg.legendHandles)
             if limits:
-                handles.append(Line2D([], [], color="k", linestyle="--",
-                                      label=r"$\pm\tau_{\max}$"))
+                handles.append(Line2D([], [], color="k", linestyle="--", label=r"$\pm\tau_{\max}$"))
         if commanded:
             handles.append(Line2D([], [], color="0.3", linestyle=":", label="commanded"))
-        ax.legend(handles=handles, fontsize=_LEGEND_FONTSIZE, loc=loc,
-                  ncol=2 if len(handles) > 5 else 1, framealpha=0.7)
+        ax.legend(
+            handles=handles,
+            fontsize=_LEGEND_FONTSIZE,
+            loc=loc,
+            ncol=2 if len(handles) > 5 else 1,
+            framealpha=0.7,
+        )
     return _finish(ax, f"applied input [{unit}]", title, False)
 
 
@@ -432,8 +493,20 @@ def plot_forces(
     (``color_by="component"`` swaps that).
     """
     comps = [r"$\tau_1$ (surge)", r"$\tau_2$ (sway)", r"$\tau_3$ (heave)"]
-    return _plot_inputs(ax, results, labels, [0, 1, 2], comps, "N", commanded, limits,
-                        color_by, title, legend, style)
+    return _plot_inputs(
+        ax,
+        results,
+        labels,
+        [0, 1, 2],
+        comps,
+        "N",
+        commanded,
+        limits,
+        color_by,
+        title,
+        legend,
+        style,
+    )
 
 
 def plot_torques(
@@ -456,8 +529,20 @@ def plot_torques(
     (``color_by="component"`` swaps that).
     """
     comps = [r"$\tau_4$ (roll)", r"$\tau_5$ (pitch)", r"$\tau_6$ (yaw)"]
-    return _plot_inputs(ax, results, labels, [3, 4, 5], comps, "N m", commanded, limits,
-                        color_by, title, legend, style)
+    return _plot_inputs(
+        ax,
+        results,
+        labels,
+        [3, 4, 5],
+        comps,
+        "N m",
+        commanded,
+        limits,
+        color_by,
+        title,
+        legend,
+        style,
+    )
 
 
 # ------------------------------------------------------------------------------ panel (k)
@@ -507,8 +592,16 @@ def plot_reinforcement_linear(
     items, labels = _as_results(results, labels)
     ax = _new_axes(ax)
     comps = [rf"$\hat S_{{x,{j + 1}}}$" for j in range(3)]
-    _plot_components(ax, items, labels, lambda r: (r.t, np.asarray(r.reinforcement)[:, :3]),
-                     comps, style, color_by, legend)
+    _plot_components(
+        ax,
+        items,
+        labels,
+        lambda r: (r.t, np.asarray(r.reinforcement)[:, :3]),
+        comps,
+        style,
+        color_by,
+        legend,
+    )
     return _finish(ax, "linear reinforcement [-]", title, legend if len(items) == 1 else False)
 
 
@@ -526,8 +619,16 @@ def plot_reinforcement_angular(
     items, labels = _as_results(results, labels)
     ax = _new_axes(ax)
     comps = [rf"$\hat S_{{x,{j + 1}}}$" for j in range(3, 6)]
-    _plot_components(ax, items, labels, lambda r: (r.t, np.asarray(r.reinforcement)[:, 3:]),
-                     comps, style, color_by, legend)
+    _plot_components(
+        ax,
+        items,
+        labels,
+        lambda r: (r.t, np.asarray(r.reinforcement)[:, 3:]),
+        comps,
+        style,
+        color_by,
+        legend,
+    )
     return _finish(ax, "angular reinforcement [-]", title, legend if len(items) == 1 else False)
 
 
@@ -613,8 +714,9 @@ def plot_observer_error(
     items, labels = _as_results(results, labels)
     ax = _new_axes(ax)
     comps = [f"{name} axis" for name in ("x", "y", "z", r"$\phi$", r"$\theta$", r"$\psi$")]
-    _plot_components(ax, items, labels, lambda r: (r.t, r.observer_error), comps, style,
-                     color_by, legend)
+    _plot_components(
+        ax, items, labels, lambda r: (r.t, r.observer_error), comps, style, color_by, legend
+    )
     return _finish(ax, "HGO estimation error [1/s]", title, legend if len(items) == 1 else False)
 
 
@@ -674,10 +776,22 @@ _SHEET_TITLES = {
 
 # Legend corners of the sheet's panels: where the paper's curves usually leave room.
 _SHEET_LEGEND_LOC = {
-    "a": "upper left", "b": "upper right", "c": "upper right", "d": "upper right",
-    "e": "upper right", "f": "upper right", "g": "upper right", "h": "upper right",
-    "i": "upper right", "j": "upper right", "k": "center right", "l": "upper right",
-    "m": "upper right", "n": "upper left", "o": "upper left", "p": "lower left",
+    "a": "upper left",
+    "b": "upper right",
+    "c": "upper right",
+    "d": "upper right",
+    "e": "upper right",
+    "f": "upper right",
+    "g": "upper right",
+    "h": "upper right",
+    "i": "upper right",
+    "j": "upper right",
+    "k": "center right",
+    "l": "upper right",
+    "m": "upper right",
+    "n": "upper left",
+    "o": "upper left",
+    "p": "lower left",
 }
 
 
@@ -725,18 +839,29 @@ def _rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
     cf, sf = np.cos(phi), np.sin(phi)
     ct, st = np.cos(theta), np.sin(theta)
     cp, sp = np.cos(psi), np.sin(psi)
-    return np.array([
-        [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
-        [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
-        [-st, ct * sf, ct * cf],
-    ])
+    return np.array(
+        [
+            [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
+            [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
+            [-st, ct * sf, ct * cf],
+        ]
+    )
 
 
 # Box corner order and a single polyline that runs over all 12 edges.
-_BOX_CORNERS = np.array([
-    [1, 1, 1], [1, -1, 1], [-1, -1, 1], [-1, 1, 1],
-    [1, 1, -1], [1, -1, -1], [-1, -1, -1], [-1, 1, -1],
-], dtype=float)
+_BOX_CORNERS = np.array(
+    [
+        [1, 1, 1],
+        [1, -1, 1],
+        [-1, -1, 1],
+        [-1, 1, 1],
+        [1, 1, -1],
+        [1, -1, -1],
+        [-1, -1, -1],
+        [-1, 1, -1],
+    ],
+    dtype=float,
+)
 _BOX_PATH = [0, 1, 2, 3, 0, 4, 5, 1, 5, 6, 2, 6, 7, 3, 7, 4]
 
 
@@ -801,8 +926,7 @@ def animate_vehicle(
     for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), center):
         setter(c - 0.5 * extent - pad, c + 0.5 * extent + pad)
     ax.set_box_aspect((1, 1, 1))
-    ax.plot(qd[:, 0], qd[:, 1], qd[:, 2], color="k", linestyle="--", linewidth=1.0,
-            label="desired")
+    ax.plot(qd[:, 0], qd[:, 1], qd[:, 2], color="k", linestyle="--", linewidth=1.0, label="desired")
     trail_line = ax.plot([], [], [], color="C0", linewidth=1.3, label=labels[0])[0]
     hull_line = ax.plot([], [], [], color="0.2", linewidth=1.2)[0]
     triad = [ax.plot([], [], [], color=c, linewidth=2.0)[0] for c in ("r", "g", "b")]

@@ -38,9 +38,9 @@ import numpy as np
 
 N_AXES = 6
 N_HIDDEN = 6
-N_INPUT = 79          # length of x_hat (including the leading 1)
+N_INPUT = 79  # length of x_hat (including the leading 1)
 N_RULES = 6
-STATE_SIZE = 6 + 6 + 6 + 6 + 7 * 6 + 79 * 6 + 12 * 6 + 6   # = 618
+STATE_SIZE = 6 + 6 + 6 + 6 + 7 * 6 + 79 * 6 + 12 * 6 + 6  # = 618
 CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
 COS_THETA_MIN = 1e-6
 
@@ -64,6 +64,7 @@ def _vec(a):
 # Plant (SPEC 1.1, paper Eq. 1-4)
 # ---------------------------------------------------------------------------
 
+
 def rotation_J1(q):
     """Body->inertial rotation J1(phi, theta, psi), zyx (roll-pitch-yaw) convention.
 
@@ -73,11 +74,13 @@ def rotation_J1(q):
     cf, sf = np.cos(phi), np.sin(phi)
     ct, st = np.cos(theta), np.sin(theta)
     cp, sp = np.cos(psi), np.sin(psi)
-    return np.array([
-        [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
-        [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
-        [-st, ct * sf, ct * cf],
-    ])
+    return np.array(
+        [
+            [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
+            [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
+            [-st, ct * sf, ct * cf],
+        ]
+    )
 
 
 def euler_rate_J2(q):
@@ -92,13 +95,16 @@ def euler_rate_J2(q):
     if abs(ct) < COS_THETA_MIN:
         raise ValueError(
             "singular attitude: |cos(theta)| = %.3e < %.0e (theta = %.17g rad)"
-            % (abs(ct), COS_THETA_MIN, theta))
+            % (abs(ct), COS_THETA_MIN, theta)
+        )
     tt = st / ct
-    return np.array([
-        [1.0, sf * tt, cf * tt],
-        [0.0, cf, -sf],
-        [0.0, sf / ct, cf / ct],
-    ])
+    return np.array(
+        [
+            [1.0, sf * tt, cf * tt],
+            [0.0, cf, -sf],
+            [0.0, sf / ct, cf / ct],
+        ]
+    )
 
 
 def kinematics_J(q):
@@ -111,11 +117,13 @@ def kinematics_J(q):
 
 def skew(a):
     """Cross-product matrix S(a), S(a) b = a x b. SPEC 1.1."""
-    return np.array([
-        [0.0, -a[2], a[1]],
-        [a[2], 0.0, -a[0]],
-        [-a[1], a[0], 0.0],
-    ])
+    return np.array(
+        [
+            [0.0, -a[2], a[1]],
+            [a[2], 0.0, -a[0]],
+            [-a[1], a[0], 0.0],
+        ]
+    )
 
 
 def coriolis(M, nu):
@@ -157,14 +165,16 @@ def restoring(q, vehicle):
     mx = xg * W - xb * B
     my = yg * W - yb * B
     mz = zg * W - zb * B
-    return np.array([
-        wb * st,
-        -wb * ct * sf,
-        -wb * ct * cf,
-        -my * ct * cf + mz * ct * sf,
-        mz * st + mx * ct * cf,
-        -mx * ct * sf - my * st,
-    ])
+    return np.array(
+        [
+            wb * st,
+            -wb * ct * sf,
+            -wb * ct * cf,
+            -my * ct * cf + mz * ct * sf,
+            mz * st + mx * ct * cf,
+            -mx * ct * sf - my * st,
+        ]
+    )
 
 
 def unmodeled(nu, vehicle):
@@ -206,14 +216,21 @@ def plant_derivative(t, q, nu, tau_s, vehicle, environment):
     M = np.asarray(vehicle["inertia"], dtype=float)
     D = np.asarray(vehicle["linear_damping"], dtype=float)
     q_dot = kinematics_J(q) @ nu
-    rhs = (-coriolis(M, nu) @ nu - D @ nu - restoring(q, vehicle) - unmodeled(nu, vehicle)
-           + _vec(tau_s) + disturbance(t, environment))
+    rhs = (
+        -coriolis(M, nu) @ nu
+        - D @ nu
+        - restoring(q, vehicle)
+        - unmodeled(nu, vehicle)
+        + _vec(tau_s)
+        + disturbance(t, environment)
+    )
     nu_dot = np.linalg.solve(M, rhs)
     return q_dot, nu_dot
 
 
-def simulate_open_loop(vehicle, environment, q0, nu0, duration, dt, tau=None,
-                       tau_times=None, tau_values=None):
+def simulate_open_loop(
+    vehicle, environment, q0, nu0, duration, dt, tau=None, tau_times=None, tau_values=None
+):
     """Open-loop plant simulation with classical RK4 at fixed step dt (SPEC 1.4).
 
     n = round(duration / dt) steps, n + 1 samples including t = 0. The input is either a
@@ -308,9 +325,10 @@ def _table_desired(t, trajectory):
         B = (tau - times[k]) / hk
         y0, y1 = poses[k], poses[k + 1]
         m0, m1 = m[k], m[k + 1]
-        val = A * y0 + B * y1 + ((A ** 3 - A) * m0 + (B ** 3 - B) * m1) * hk ** 2 / 6.0
-        der = (y1 - y0) / hk - (3.0 * A ** 2 - 1.0) * hk * m0 / 6.0 \
-            + (3.0 * B ** 2 - 1.0) * hk * m1 / 6.0
+        val = A * y0 + B * y1 + ((A**3 - A) * m0 + (B**3 - B) * m1) * hk**2 / 6.0
+        der = (
+            (y1 - y0) / hk - (3.0 * A**2 - 1.0) * hk * m0 / 6.0 + (3.0 * B**2 - 1.0) * hk * m1 / 6.0
+        )
         acc = A * m0 + B * m1
         return val, der, acc
 
@@ -341,9 +359,16 @@ def desired(t, trajectory):
         climb = float(trajectory["climb_rate"])
         yr = float(trajectory["yaw_rate"])
         cw, sw = np.cos(w * t), np.sin(w * t)
-        qd = np.array([c[0] + R * cw, c[1] + R * sw, c[2] + climb * t,
-                       float(trajectory["roll"]), float(trajectory["pitch"]),
-                       float(trajectory["yaw_0"]) + yr * t])
+        qd = np.array(
+            [
+                c[0] + R * cw,
+                c[1] + R * sw,
+                c[2] + climb * t,
+                float(trajectory["roll"]),
+                float(trajectory["pitch"]),
+                float(trajectory["yaw_0"]) + yr * t,
+            ]
+        )
         qd1 = np.array([-R * w * sw, R * w * cw, climb, 0.0, 0.0, yr])
         qd2 = np.array([-R * w * w * cw, -R * w * w * sw, 0.0, 0.0, 0.0, 0.0])
         return qd, qd1, qd2
@@ -365,6 +390,7 @@ def desired(t, trajectory):
 # Funnel and performance transformation (SPEC 2, paper Eq. 5-12)
 # ---------------------------------------------------------------------------
 
+
 def funnel(t, gains):
     """Prescribed-performance funnel, SPEC 2 "Funnel", paper Eq. (5)-(7).
 
@@ -381,10 +407,14 @@ def funnel(t, gains):
     eta_dot = -a * ex
     eta_ddot = a * a * ex
     return {
-        "eta": eta, "eta_dot": eta_dot, "eta_ddot": eta_ddot,
-        "eta_lower": -alpha * eta, "eta_lower_dot": -alpha * eta_dot,
+        "eta": eta,
+        "eta_dot": eta_dot,
+        "eta_ddot": eta_ddot,
+        "eta_lower": -alpha * eta,
+        "eta_lower_dot": -alpha * eta_dot,
         "eta_lower_ddot": -alpha * eta_ddot,
-        "eta_upper": beta * eta, "eta_upper_dot": beta * eta_dot,
+        "eta_upper": beta * eta,
+        "eta_upper_dot": beta * eta_dot,
         "eta_upper_ddot": beta * eta_ddot,
     }
 
@@ -406,38 +436,51 @@ def error_transform(e, f):
     eps = np.tan(z)
     sec2 = 1.0 / np.cos(z) ** 2
     T = np.pi * sec2 / width
-    d_up = np.pi * sec2 * (el - e) / width ** 2
-    d_lo = np.pi * sec2 * (e - eu) / width ** 2
+    d_up = np.pi * sec2 * (el - e) / width**2
+    d_lo = np.pi * sec2 * (e - eu) / width**2
     Psi = d_up * f["eta_upper_dot"] + d_lo * f["eta_lower_dot"]
-    return {"z": z, "epsilon": eps, "T": T, "d_eps_d_eta_upper": d_up,
-            "d_eps_d_eta_lower": d_lo, "Psi": Psi}
+    return {
+        "z": z,
+        "epsilon": eps,
+        "T": T,
+        "d_eps_d_eta_upper": d_up,
+        "d_eps_d_eta_lower": d_lo,
+        "Psi": Psi,
+    }
 
 
 # ---------------------------------------------------------------------------
 # Closed-loop state (SPEC 3)
 # ---------------------------------------------------------------------------
 
+
 def pack_state(q, nu, l1, l2, W, V, F, p_hat):
     """s = [q, nu, l1, l2, vec(W), vec(V), vec(F), p_hat] (618,), vec column-major
     (order='F'); W (7,6), V (79,6), F (12,6). SPEC 3."""
-    return np.concatenate([
-        _vec(q), _vec(nu), _vec(l1), _vec(l2),
-        np.asarray(W, dtype=float).reshape(7, 6).ravel(order="F"),
-        np.asarray(V, dtype=float).reshape(79, 6).ravel(order="F"),
-        np.asarray(F, dtype=float).reshape(12, 6).ravel(order="F"),
-        _vec(p_hat),
-    ])
+    return np.concatenate(
+        [
+            _vec(q),
+            _vec(nu),
+            _vec(l1),
+            _vec(l2),
+            np.asarray(W, dtype=float).reshape(7, 6).ravel(order="F"),
+            np.asarray(V, dtype=float).reshape(79, 6).ravel(order="F"),
+            np.asarray(F, dtype=float).reshape(12, 6).ravel(order="F"),
+            _vec(p_hat),
+        ]
+    )
 
 
 def unpack_state(s):
     """Inverse of ``pack_state``: dict(q, nu, l1, l2, W, V, F, p_hat). SPEC 3."""
     s = np.asarray(s, dtype=float)
     if s.shape != (STATE_SIZE,):
-        raise ValueError("closed-loop state must have shape (%d,), got %s"
-                         % (STATE_SIZE, s.shape))
+        raise ValueError("closed-loop state must have shape (%d,), got %s" % (STATE_SIZE, s.shape))
     return {
-        "q": s[_SL_Q].copy(), "nu": s[_SL_NU].copy(),
-        "l1": s[_SL_L1].copy(), "l2": s[_SL_L2].copy(),
+        "q": s[_SL_Q].copy(),
+        "nu": s[_SL_NU].copy(),
+        "l1": s[_SL_L1].copy(),
+        "l2": s[_SL_L2].copy(),
         "W": s[_SL_W].reshape(7, 6, order="F").copy(),
         "V": s[_SL_V].reshape(79, 6, order="F").copy(),
         "F": s[_SL_F].reshape(12, 6, order="F").copy(),
@@ -447,8 +490,9 @@ def unpack_state(s):
 
 def _check_controller(controller):
     if controller not in CONTROLLERS:
-        raise ValueError("unknown controller %r (expected one of %s)"
-                         % (controller, ", ".join(CONTROLLERS)))
+        raise ValueError(
+            "unknown controller %r (expected one of %s)" % (controller, ", ".join(CONTROLLERS))
+        )
 
 
 def initial_state(params, controller="nfrlc"):
@@ -472,18 +516,28 @@ def initial_state(params, controller="nfrlc"):
             raise ValueError(
                 "initial error outside the funnel (Assumption 1) on axis %d: "
                 "e = %.17g, bounds (eta_lower, eta_upper) = (%.17g, %.17g)"
-                % (i + 1, e0[i], el[i], eu[i]))
+                % (i + 1, e0[i], el[i], eu[i])
+            )
     if controller in ("nfrlc", "ppc_mnn"):
         l1 = error_transform(e0, f0)["epsilon"]
     else:
         l1 = e0.copy()
-    return pack_state(q0, nu0, l1, np.zeros(6), np.zeros((7, 6)), np.zeros((79, 6)),
-                      np.zeros((12, 6)), _vec(gains["p0"]))
+    return pack_state(
+        q0,
+        nu0,
+        l1,
+        np.zeros(6),
+        np.zeros((7, 6)),
+        np.zeros((79, 6)),
+        np.zeros((12, 6)),
+        _vec(gains["p0"]),
+    )
 
 
 # ---------------------------------------------------------------------------
 # Controller (SPEC 2 and 4, paper Eq. 13-35)
 # ---------------------------------------------------------------------------
+
 
 def _sigmoid(xi):
     """Overflow-free logistic 1/(1 + exp(-xi)) (SPEC 2 "Actor MNN")."""
@@ -542,7 +596,7 @@ def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
         eps = e.copy()
         T = np.ones(6)
         Psi = np.zeros(6)
-    D_frak = T[:, None] * J                      # diag(T) J(q)
+    D_frak = T[:, None] * J  # diag(T) J(q)
     kappa = Psi - T * qd1
 
     # high-gain observer, order 2 (Eq. 21-22)
@@ -553,12 +607,24 @@ def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
     l2_dot = (-lam1 * l2 - l1 + eps) / k_o
 
     # actor MNN (Eq. 18-20, 23)
-    x_hat = np.concatenate([
-        [1.0], eps, eps_dot_hat, nu_hat, tau_prev,
-        f["eta_lower"], f["eta_lower_dot"], f["eta_lower_ddot"],
-        f["eta_upper"], f["eta_upper_dot"], f["eta_upper_ddot"],
-        q, qd1, qd2,
-    ])
+    x_hat = np.concatenate(
+        [
+            [1.0],
+            eps,
+            eps_dot_hat,
+            nu_hat,
+            tau_prev,
+            f["eta_lower"],
+            f["eta_lower_dot"],
+            f["eta_lower_ddot"],
+            f["eta_upper"],
+            f["eta_upper_dot"],
+            f["eta_upper_ddot"],
+            q,
+            qd1,
+            qd2,
+        ]
+    )
     xi = V.T @ x_hat
     sb = _sigmoid(xi)
     sigma = np.concatenate([[1.0], sb])
@@ -568,29 +634,31 @@ def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
 
     # critic IT2FNN (Eq. 25-29)
     means = _vec(gains["critic_means"])
-    sig_f = np.concatenate([
-        _critic_firing(x_hat, means, float(gains["sigma_lower"])),
-        _critic_firing(x_hat, means, float(gains["sigma_upper"])),
-    ])
+    sig_f = np.concatenate(
+        [
+            _critic_firing(x_hat, means, float(gains["sigma_lower"])),
+            _critic_firing(x_hat, means, float(gains["sigma_upper"])),
+        ]
+    )
     critic_output = 0.5 * (F.T @ sig_f)
     norm_eps_f = np.linalg.norm(eps_f)
     if controller == "nfrlc":
-        S_x = eps_f + norm_eps_f * critic_output     # eps_f + 0.5 ||eps_f|| F^T sigma_f
+        S_x = eps_f + norm_eps_f * critic_output  # eps_f + 0.5 ||eps_f|| F^T sigma_f
     else:
         S_x = eps_f.copy()
 
     # robust terms (Eq. 31)
-    sp_xi = sigma_prime @ xi                         # sigma' V^T x_hat (7,)
+    sp_xi = sigma_prime @ xi  # sigma' V^T x_hat (7,)
     a_term = np.linalg.norm(sp_xi) + np.linalg.norm(sigma)
     xx = x_hat @ x_hat
-    Wt_sp = W.T @ sigma_prime                        # (6,6)
-    sfF = sig_f @ F                                  # sigma_f^T F (6,)
-    rho4 = a_term ** 2 + xx * np.sum(Wt_sp * Wt_sp)
+    Wt_sp = W.T @ sigma_prime  # (6,6)
+    sfF = sig_f @ F  # sigma_f^T F (6,)
+    rho4 = a_term**2 + xx * np.sum(Wt_sp * Wt_sp)
     if controller == "nfrlc":
-        rho1 = a_term ** 2 * (sfF @ sfF)
+        rho1 = a_term**2 * (sfF @ sfF)
         v2 = sfF @ Wt_sp
         rho2 = xx * (v2 @ v2)
-        M3 = np.outer(sig_f, sigma) @ W              # sigma_f sigma^T W (12,6)
+        M3 = np.outer(sig_f, sigma) @ W  # sigma_f sigma^T W (12,6)
         rho3 = np.sum(M3 * M3)
     else:
         rho1 = rho2 = rho3 = 0.0
@@ -623,7 +691,8 @@ def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
         else:
             F_dot = np.zeros((12, 6))
         p_dot = _vec(gains["q_gain"]) * (
-            H * eps_f - _vec(gains["theta"]) * (p_hat - _vec(gains["p0"])))
+            H * eps_f - _vec(gains["theta"]) * (p_hat - _vec(gains["p0"]))
+        )
 
     # plant (Eq. 1-3)
     q_dot, nu_dot = plant_derivative(t, q, nu, tau_s, vehicle, environment)
@@ -632,15 +701,41 @@ def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
     derivative = pack_state(q_dot, nu_dot, l1_dot, l2_dot, W_dot, V_dot, F_dot, p_dot)
 
     return {
-        "q_d": qd, "q_d_dot": qd1, "q_d_ddot": qd2, "e": e, "funnel": f,
-        "z": z, "epsilon": eps, "T": T, "Psi": Psi, "D_frak": D_frak, "kappa": kappa,
-        "epsilon_dot_hat": eps_dot_hat, "filtered_error_hat": eps_f, "nu_hat": nu_hat,
-        "x_hat": x_hat, "xi": xi, "sigma": sigma, "sigma_prime": sigma_prime,
-        "actor_output": actor_output, "sigma_f": sig_f, "critic_output": critic_output,
-        "reinforcement": S_x, "rho": rho, "H": H, "hbar": hbar,
-        "tau": tau, "tau_s": tau_s,
-        "W_dot": W_dot, "V_dot": V_dot, "F_dot": F_dot, "p_dot": p_dot,
-        "l1_dot": l1_dot, "l2_dot": l2_dot, "q_dot": q_dot, "nu_dot": nu_dot,
+        "q_d": qd,
+        "q_d_dot": qd1,
+        "q_d_ddot": qd2,
+        "e": e,
+        "funnel": f,
+        "z": z,
+        "epsilon": eps,
+        "T": T,
+        "Psi": Psi,
+        "D_frak": D_frak,
+        "kappa": kappa,
+        "epsilon_dot_hat": eps_dot_hat,
+        "filtered_error_hat": eps_f,
+        "nu_hat": nu_hat,
+        "x_hat": x_hat,
+        "xi": xi,
+        "sigma": sigma,
+        "sigma_prime": sigma_prime,
+        "actor_output": actor_output,
+        "sigma_f": sig_f,
+        "critic_output": critic_output,
+        "reinforcement": S_x,
+        "rho": rho,
+        "H": H,
+        "hbar": hbar,
+        "tau": tau,
+        "tau_s": tau_s,
+        "W_dot": W_dot,
+        "V_dot": V_dot,
+        "F_dot": F_dot,
+        "p_dot": p_dot,
+        "l1_dot": l1_dot,
+        "l2_dot": l2_dot,
+        "q_dot": q_dot,
+        "nu_dot": nu_dot,
         "epsilon_dot_true": eps_dot_true,
         "observer_error": eps_dot_hat - eps_dot_true,
         "breach": breach,
@@ -652,25 +747,56 @@ def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
 # Closed-loop simulation (SPEC 3, 5)
 # ---------------------------------------------------------------------------
 
-_RECORD_KEYS = ("t", "q", "q_desired", "e", "eta_lower", "eta_upper", "epsilon", "nu",
-                "nu_hat", "observer_error", "filtered_error_hat", "tau", "tau_applied",
-                "p_hat", "W_norm", "V_norm", "F_norm", "reinforcement", "rho", "W", "V")
+_RECORD_KEYS = (
+    "t",
+    "q",
+    "q_desired",
+    "e",
+    "eta_lower",
+    "eta_upper",
+    "epsilon",
+    "nu",
+    "nu_hat",
+    "observer_error",
+    "filtered_error_hat",
+    "tau",
+    "tau_applied",
+    "p_hat",
+    "W_norm",
+    "V_norm",
+    "F_norm",
+    "reinforcement",
+    "rho",
+    "W",
+    "V",
+)
 
 
 def _record_row(t, s, ev):
     """One recorded sample (SPEC 5) from a step-start state and its evaluation."""
     st = unpack_state(s)
     return {
-        "t": t, "q": st["q"], "q_desired": ev["q_d"], "e": ev["e"],
-        "eta_lower": ev["funnel"]["eta_lower"], "eta_upper": ev["funnel"]["eta_upper"],
-        "epsilon": ev["epsilon"], "nu": st["nu"], "nu_hat": ev["nu_hat"],
+        "t": t,
+        "q": st["q"],
+        "q_desired": ev["q_d"],
+        "e": ev["e"],
+        "eta_lower": ev["funnel"]["eta_lower"],
+        "eta_upper": ev["funnel"]["eta_upper"],
+        "epsilon": ev["epsilon"],
+        "nu": st["nu"],
+        "nu_hat": ev["nu_hat"],
         "observer_error": ev["observer_error"],
         "filtered_error_hat": ev["filtered_error_hat"],
-        "tau": ev["tau"], "tau_applied": ev["tau_s"], "p_hat": st["p_hat"],
-        "W_norm": np.linalg.norm(st["W"]), "V_norm": np.linalg.norm(st["V"]),
+        "tau": ev["tau"],
+        "tau_applied": ev["tau_s"],
+        "p_hat": st["p_hat"],
+        "W_norm": np.linalg.norm(st["W"]),
+        "V_norm": np.linalg.norm(st["V"]),
         "F_norm": np.linalg.norm(st["F"]),
-        "reinforcement": ev["reinforcement"], "rho": ev["rho"],
-        "W": s[_SL_W].copy(), "V": s[_SL_V].copy(),
+        "reinforcement": ev["reinforcement"],
+        "rho": ev["rho"],
+        "W": s[_SL_W].copy(),
+        "V": s[_SL_V].copy(),
     }
 
 
@@ -705,16 +831,25 @@ def simulate_closed_loop(params, controller="nfrlc", duration=None, record_every
         if not np.all(np.isfinite(x)):
             return None, ("diverged", "non-finite closed-loop state")
         if abs(np.cos(x[4])) < COS_THETA_MIN:
-            return None, ("singular_attitude",
-                          "|cos(theta)| < %.0e, theta = %.17g" % (COS_THETA_MIN, x[4]))
+            return None, (
+                "singular_attitude",
+                "|cos(theta)| < %.0e, theta = %.17g" % (COS_THETA_MIN, x[4]),
+            )
         ev = controller_evaluate(t, x, tau_hold, params, controller)
         if enforce_funnel and ev["breach"]:
             z = ev["z"]
             i = int(np.argmax(np.abs(z)))
-            return None, ("funnel_breach",
-                          "axis %d: e = %.17g, bounds (%.17g, %.17g), z = %.17g"
-                          % (i + 1, ev["e"][i], ev["funnel"]["eta_lower"][i],
-                             ev["funnel"]["eta_upper"][i], z[i]))
+            return None, (
+                "funnel_breach",
+                "axis %d: e = %.17g, bounds (%.17g, %.17g), z = %.17g"
+                % (
+                    i + 1,
+                    ev["e"][i],
+                    ev["funnel"]["eta_lower"][i],
+                    ev["funnel"]["eta_upper"][i],
+                    z[i],
+                ),
+            )
         if not (np.all(np.isfinite(ev["derivative"])) and np.all(np.isfinite(ev["tau"]))):
             return None, ("diverged", "non-finite controller / plant evaluation")
         return ev, None
@@ -764,6 +899,7 @@ def simulate_closed_loop(params, controller="nfrlc", duration=None, record_every
 # Scenarios (SPEC 1.1-1.4, 2)
 # ---------------------------------------------------------------------------
 
+
 def default_params(scenario=1):
     """Benchmark parameters: vehicle "pe1999" (SPEC 1.1), environment (SPEC 1.2), helix
     (SPEC 1.3), initial state and run (SPEC 1.4), NFRLC gains of Scenario 1 or 2 (SPEC 2,
@@ -788,9 +924,15 @@ def default_params(scenario=1):
         "disturbance_phase": np.array([0.0, 0.5 * np.pi, 0.0, 0.0, 0.5 * np.pi, 0.0]),
     }
     trajectory = {
-        "kind": "helix", "radius": 5.0, "angular_rate": 0.1,
-        "center": np.array([0.0, 5.0, 5.0]), "climb_rate": 0.1,
-        "yaw_rate": 0.05, "yaw_0": 0.0, "roll": 0.0, "pitch": 0.0,
+        "kind": "helix",
+        "radius": 5.0,
+        "angular_rate": 0.1,
+        "center": np.array([0.0, 5.0, 5.0]),
+        "climb_rate": 0.1,
+        "yaw_rate": 0.05,
+        "yaw_0": 0.0,
+        "roll": 0.0,
+        "pitch": 0.0,
     }
     gains = {
         "eta_0": np.array([2.0, 2.0, 2.0, 1.0, 1.0, 1.0]),
@@ -804,9 +946,12 @@ def default_params(scenario=1):
         "sigma_upper": 1.0,
         "sigma_lower": 0.1,
         "critic_means": np.array([-10.0, -6.0, -2.0, 2.0, 6.0, 10.0]),
-        "gamma_w": 0.01, "delta_w": 1.0,
-        "gamma_v": 2.0, "delta_v": 0.1,
-        "gamma_f": 1.0, "delta_f": 0.01,
+        "gamma_w": 0.01,
+        "delta_w": 1.0,
+        "gamma_v": 2.0,
+        "delta_v": 0.1,
+        "gamma_f": 1.0,
+        "delta_f": 0.01,
         "q_gain": 2.0 * np.array([0.1, 0.1, 0.1, 1.0, 1.0, 1.0]),
         "theta": 0.1 * np.array([3.0, 1.5, 10.0, 1.0, 1.0, 1.0]),
         "p0": 1.7 * np.ones(6),
@@ -835,6 +980,7 @@ def default_params(scenario=1):
 # Self-checks and demo
 # ---------------------------------------------------------------------------
 
+
 def _self_check(verbose=True):
     """Consistency checks of the oracle against itself (finite differences etc.)."""
     rng = np.random.default_rng(0)
@@ -854,15 +1000,18 @@ def _self_check(verbose=True):
         for base in ("eta", "eta_lower", "eta_upper"):
             d1 = (fp[base] - fm[base]) / (2 * hh)
             d2 = (fp[base + "_dot"] - fm[base + "_dot"]) / (2 * hh)
-            report("funnel d/dt %s, t=%g" % (base, t),
-                   np.max(np.abs(d1 - f0[base + "_dot"])), 1e-8)
-            report("funnel d/dt %s_dot, t=%g" % (base, t),
-                   np.max(np.abs(d2 - f0[base + "_ddot"])), 1e-8)
+            report("funnel d/dt %s, t=%g" % (base, t), np.max(np.abs(d1 - f0[base + "_dot"])), 1e-8)
+            report(
+                "funnel d/dt %s_dot, t=%g" % (base, t),
+                np.max(np.abs(d2 - f0[base + "_ddot"])),
+                1e-8,
+            )
 
     # transformation partial derivatives by central differences
     f = funnel(2.0, g)
-    e = 0.5 * (f["eta_lower"] + f["eta_upper"]) + 0.3 * (f["eta_upper"] - f["eta_lower"]) \
-        * rng.uniform(-1, 1, 6)
+    e = 0.5 * (f["eta_lower"] + f["eta_upper"]) + 0.3 * (
+        f["eta_upper"] - f["eta_lower"]
+    ) * rng.uniform(-1, 1, 6)
     tr = error_transform(e, f)
     he = 1e-7
     dT = (error_transform(e + he, f)["epsilon"] - error_transform(e - he, f)["epsilon"]) / (2 * he)
@@ -874,36 +1023,58 @@ def _self_check(verbose=True):
         fm["eta_" + side] = f["eta_" + side] - he
         d = (error_transform(e, fp)["epsilon"] - error_transform(e, fm)["epsilon"]) / (2 * he)
         ref = tr["d_eps_d_eta_" + side]
-        report("transform d eps/d eta_%s" % side,
-               np.max(np.abs(d - ref)) / np.max(np.abs(ref)), 1e-6)
+        report(
+            "transform d eps/d eta_%s" % side, np.max(np.abs(d - ref)) / np.max(np.abs(ref)), 1e-6
+        )
 
     # trajectory derivatives for every kind
     tab_t = np.array([0.0, 1.0, 2.5, 4.0, 6.0])
     tab_q = rng.normal(size=(5, 6))
-    trajs = [p["trajectory"],
-             {"kind": "constant", "pose": np.arange(6.0)},
-             {"kind": "sinusoid", "offset": rng.normal(size=6),
-              "amplitude": rng.normal(size=6), "frequency": rng.uniform(0.1, 1, 6),
-              "phase": rng.normal(size=6)},
-             {"kind": "table", "times": tab_t, "poses": tab_q}]
+    trajs = [
+        p["trajectory"],
+        {"kind": "constant", "pose": np.arange(6.0)},
+        {
+            "kind": "sinusoid",
+            "offset": rng.normal(size=6),
+            "amplitude": rng.normal(size=6),
+            "frequency": rng.uniform(0.1, 1, 6),
+            "phase": rng.normal(size=6),
+        },
+        {"kind": "table", "times": tab_t, "poses": tab_q},
+    ]
     ht = 1e-6
     for tj in trajs:
         for t in (-1.0, 0.3, 1.7, 3.1, 5.2, 7.0):
             q0_, q1_, q2_ = desired(t, tj)
             qp, qp1, _ = desired(t + ht, tj)
             qm, qm1, _ = desired(t - ht, tj)
-            report("desired %s d/dt, t=%g" % (tj["kind"], t),
-                   np.max(np.abs((qp - qm) / (2 * ht) - q1_)), 1e-7)
-            report("desired %s d2/dt2, t=%g" % (tj["kind"], t),
-                   np.max(np.abs((qp1 - qm1) / (2 * ht) - q2_)), 1e-6)
+            report(
+                "desired %s d/dt, t=%g" % (tj["kind"], t),
+                np.max(np.abs((qp - qm) / (2 * ht) - q1_)),
+                1e-7,
+            )
+            report(
+                "desired %s d2/dt2, t=%g" % (tj["kind"], t),
+                np.max(np.abs((qp1 - qm1) / (2 * ht) - q2_)),
+                1e-6,
+            )
     # spline: interpolates the knots, natural ends, C2 at interior knots
-    knot_err = max(np.max(np.abs(desired(tk, trajs[3])[0] - tab_q[i]))
-                   for i, tk in enumerate(tab_t))
+    knot_err = max(
+        np.max(np.abs(desired(tk, trajs[3])[0] - tab_q[i])) for i, tk in enumerate(tab_t)
+    )
     report("table spline interpolates knots", knot_err, 1e-13)
-    report("table spline natural ends", max(np.max(np.abs(desired(tab_t[0], trajs[3])[2])),
-                                            np.max(np.abs(desired(tab_t[-1], trajs[3])[2]))), 1e-12)
-    c2 = max(np.max(np.abs(desired(tk - 1e-9, trajs[3])[2] - desired(tk + 1e-9, trajs[3])[2]))
-             for tk in tab_t[1:-1])
+    report(
+        "table spline natural ends",
+        max(
+            np.max(np.abs(desired(tab_t[0], trajs[3])[2])),
+            np.max(np.abs(desired(tab_t[-1], trajs[3])[2])),
+        ),
+        1e-12,
+    )
+    c2 = max(
+        np.max(np.abs(desired(tk - 1e-9, trajs[3])[2] - desired(tk + 1e-9, trajs[3])[2]))
+        for tk in tab_t[1:-1]
+    )
     report("table spline C2 at interior knots", c2, 1e-6)
 
     # plant: Coriolis does no work, restoring reduces to SPEC form
@@ -914,9 +1085,12 @@ def _self_check(verbose=True):
     report("nu^T C(nu) nu = 0 (full symmetric M)", abs(nu @ coriolis(Mfull, nu) @ nu), 1e-10)
     qq = rng.normal(size=6)
     Wb = p["vehicle"]["weight"]
-    spec_g = np.array([0, 0, 0, Wb * 0.02 * np.cos(qq[4]) * np.sin(qq[3]),
-                       Wb * 0.02 * np.sin(qq[4]), 0])
-    report("restoring reduces to SPEC 1.1", np.max(np.abs(restoring(qq, p["vehicle"]) - spec_g)), 1e-12)
+    spec_g = np.array(
+        [0, 0, 0, Wb * 0.02 * np.cos(qq[4]) * np.sin(qq[3]), Wb * 0.02 * np.sin(qq[4]), 0]
+    )
+    report(
+        "restoring reduces to SPEC 1.1", np.max(np.abs(restoring(qq, p["vehicle"]) - spec_g)), 1e-12
+    )
     J1 = rotation_J1(qq)
     report("J1 orthonormal", np.max(np.abs(J1 @ J1.T - np.eye(3))), 1e-14)
 
@@ -926,8 +1100,16 @@ def _self_check(verbose=True):
     W = 0.1 * rng.normal(size=(7, 6))
     V = 0.01 * rng.normal(size=(79, 6))
     Fm = 0.1 * rng.normal(size=(12, 6))
-    s_rand = pack_state(st["q"], 0.1 * rng.normal(size=6), st["l1"], 0.1 * rng.normal(size=6),
-                        W, V, Fm, st["p_hat"] + 0.1)
+    s_rand = pack_state(
+        st["q"],
+        0.1 * rng.normal(size=6),
+        st["l1"],
+        0.1 * rng.normal(size=6),
+        W,
+        V,
+        Fm,
+        st["p_hat"] + 0.1,
+    )
     u = unpack_state(s_rand)
     report("pack/unpack round trip", np.max(np.abs(pack_state(**u) - s_rand)), 0.0)
     tau_prev = 10 * rng.normal(size=6)
@@ -937,14 +1119,27 @@ def _self_check(verbose=True):
     hs = 1e-6
     qf = u["q"] + hs * ev["q_dot"]
     qb = u["q"] - hs * ev["q_dot"]
-    epsf = error_transform(qf - desired(0.5 + hs, p["trajectory"])[0], funnel(0.5 + hs, g))["epsilon"]
-    epsb = error_transform(qb - desired(0.5 - hs, p["trajectory"])[0], funnel(0.5 - hs, g))["epsilon"]
-    report("epsilon_dot_true vs finite difference",
-           np.max(np.abs((epsf - epsb) / (2 * hs) - ev["epsilon_dot_true"])), 1e-6)
-    report("nu_hat consistent with D_frak", np.max(np.abs(
-        ev["D_frak"] @ ev["nu_hat"] + ev["kappa"] - ev["epsilon_dot_hat"])), 1e-12)
-    report("softmax firing strengths sum to 1 (each width)",
-           max(abs(np.sum(ev["sigma_f"][:6]) - 1), abs(np.sum(ev["sigma_f"][6:]) - 1)), 1e-14)
+    epsf = error_transform(qf - desired(0.5 + hs, p["trajectory"])[0], funnel(0.5 + hs, g))[
+        "epsilon"
+    ]
+    epsb = error_transform(qb - desired(0.5 - hs, p["trajectory"])[0], funnel(0.5 - hs, g))[
+        "epsilon"
+    ]
+    report(
+        "epsilon_dot_true vs finite difference",
+        np.max(np.abs((epsf - epsb) / (2 * hs) - ev["epsilon_dot_true"])),
+        1e-6,
+    )
+    report(
+        "nu_hat consistent with D_frak",
+        np.max(np.abs(ev["D_frak"] @ ev["nu_hat"] + ev["kappa"] - ev["epsilon_dot_hat"])),
+        1e-12,
+    )
+    report(
+        "softmax firing strengths sum to 1 (each width)",
+        max(abs(np.sum(ev["sigma_f"][:6]) - 1), abs(np.sum(ev["sigma_f"][6:]) - 1)),
+        1e-14,
+    )
 
     # with F = 0 and k1 = k2 = k3 = 0, nfrlc and ppc_mnn coincide
     p0 = default_params(1)
@@ -953,8 +1148,7 @@ def _self_check(verbose=True):
     ea = controller_evaluate(0.5, s_F0, tau_prev, p0, "nfrlc")
     eb = controller_evaluate(0.5, s_F0, tau_prev, p0, "ppc_mnn")
     for key in ("tau", "W_dot", "V_dot", "p_dot", "reinforcement"):
-        report("F=0, k1..3=0: nfrlc == ppc_mnn (%s)" % key,
-               np.max(np.abs(ea[key] - eb[key])), 0.0)
+        report("F=0, k1..3=0: nfrlc == ppc_mnn (%s)" % key, np.max(np.abs(ea[key] - eb[key])), 0.0)
     report("ppc_mnn F_dot == 0", np.max(np.abs(eb["F_dot"])), 0.0)
 
     # Assumption 1 check
@@ -982,10 +1176,15 @@ if __name__ == "__main__":
         t0 = time.perf_counter()
         res = simulate_closed_loop(params, ctrl, duration=5.0, record_every=100)
         wall = time.perf_counter() - t0
-        margin = np.min(np.minimum(res["eta_upper"] - res["e"], res["e"] - res["eta_lower"])
-                        / (res["eta_upper"] - res["eta_lower"]), axis=0)
-        print("\n%s, Scenario 1, 5 s: status=%s at t=%.3f s (%s), wall %.1f s"
-              % (ctrl, res["status"], res["status_time"], res["status_detail"] or "-", wall))
+        margin = np.min(
+            np.minimum(res["eta_upper"] - res["e"], res["e"] - res["eta_lower"])
+            / (res["eta_upper"] - res["eta_lower"]),
+            axis=0,
+        )
+        print(
+            "\n%s, Scenario 1, 5 s: status=%s at t=%.3f s (%s), wall %.1f s"
+            % (ctrl, res["status"], res["status_time"], res["status_detail"] or "-", wall)
+        )
         print("  final t       =", res["t"][-1])
         print("  final e       =", np.array2string(res["e"][-1], precision=5))
         print("  final tau     =", np.array2string(res["tau"][-1], precision=3))

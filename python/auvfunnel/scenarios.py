@@ -63,7 +63,11 @@ def _trajectory_dict(trajectory: Any) -> dict[str, Any]:
             "phase": np.array(trajectory.phase),
         }
     if isinstance(trajectory, _core.TableTrajectory):
-        return {"kind": "table", "times": np.array(trajectory.times), "poses": np.array(trajectory.poses)}
+        return {
+            "kind": "table",
+            "times": np.array(trajectory.times),
+            "poses": np.array(trajectory.poses),
+        }
     raise TypeError(f"trajectory: unsupported type {type(trajectory).__name__}")
 
 
@@ -76,8 +80,15 @@ def _fields(obj: Any, names: list[str]) -> dict[str, Any]:
 
 
 VEHICLE_FIELDS = [
-    "inertia", "linear_damping", "quadratic_drag", "weight", "buoyancy",
-    "center_of_gravity", "center_of_buoyancy", "tau_max", "saturation_ratio",
+    "inertia",
+    "linear_damping",
+    "quadratic_drag",
+    "weight",
+    "buoyancy",
+    "center_of_gravity",
+    "center_of_buoyancy",
+    "tau_max",
+    "saturation_ratio",
 ]
 DISTURBANCE_FIELDS = ["disturbance_amplitude", "disturbance_frequency", "disturbance_phase"]
 GAIN_GROUPS = {
@@ -108,10 +119,23 @@ def reference_params(scenario: _core.Scenario) -> dict[str, Any]:
 
 
 ENVIRONMENT_FIELDS = DISTURBANCE_FIELDS + [
-    "current_mean", "current_std", "current_time_constant", "measurement_noise_std", "seed",
+    "current_mean",
+    "current_std",
+    "current_time_constant",
+    "measurement_noise_std",
+    "seed",
 ]
 TRAJECTORY_FIELDS = {
-    "helix": ["radius", "angular_rate", "center", "climb_rate", "yaw_rate", "yaw_0", "roll", "pitch"],
+    "helix": [
+        "radius",
+        "angular_rate",
+        "center",
+        "climb_rate",
+        "yaw_rate",
+        "yaw_0",
+        "roll",
+        "pitch",
+    ],
     "constant": ["pose"],
     "sinusoid": ["offset", "amplitude", "frequency", "phase"],
     "table": ["times", "poses"],
@@ -192,7 +216,9 @@ def scenario_from_dict(data: dict[str, Any], base: _core.Scenario | None = None)
     _check_keys(data, ["format_version", *TOP_FIELDS, *sections], "")
     version = data.get("format_version", FORMAT_VERSION)
     if version != FORMAT_VERSION:
-        raise ValueError(f"format_version: this auvfunnel reads version {FORMAT_VERSION}, got {version!r}")
+        raise ValueError(
+            f"format_version: this auvfunnel reads version {FORMAT_VERSION}, got {version!r}"
+        )
     scenario = base.copy() if base is not None else _core.Scenario()
     for name in TOP_FIELDS:
         if name in data:
@@ -211,10 +237,18 @@ def scenario_from_dict(data: dict[str, Any], base: _core.Scenario | None = None)
         for name, value in _check_keys(values, GAIN_GROUPS[group], f"gains.{group}").items():
             _assign(target, f"gains.{group}.{name}", name, value)
     if "trajectory" in data:
-        spec = dict(_check_keys(data["trajectory"], ["kind", *sorted({f for v in TRAJECTORY_FIELDS.values() for f in v})], "trajectory"))
+        spec = dict(
+            _check_keys(
+                data["trajectory"],
+                ["kind", *sorted({f for v in TRAJECTORY_FIELDS.values() for f in v})],
+                "trajectory",
+            )
+        )
         kind = spec.pop("kind", None)
         if kind not in TRAJECTORY_TYPES:
-            raise ValueError(f"trajectory.kind: expected one of {', '.join(TRAJECTORY_TYPES)}, got {kind!r}")
+            raise ValueError(
+                f"trajectory.kind: expected one of {', '.join(TRAJECTORY_TYPES)}, got {kind!r}"
+            )
         _check_keys(spec, TRAJECTORY_FIELDS[kind], f"trajectory ({kind})")
         if kind == "table":
             try:
@@ -270,4 +304,3 @@ def load_scenario(path: Any) -> _core.Scenario:
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"{path}: not a valid scenario TOML file ({error})") from None
     return scenario_from_dict(data)
-

@@ -17,9 +17,26 @@ AXES = ("x", "y", "z", "phi", "theta", "psi")
 
 #: Recorded signals (SPEC 5); rows are samples, columns axes.
 SIGNALS = (
-    "t", "q", "q_desired", "e", "eta_lower", "eta_upper", "epsilon", "nu", "nu_hat",
-    "observer_error", "filtered_error_hat", "tau", "tau_applied", "p_hat", "W_norm", "V_norm",
-    "F_norm", "reinforcement", "rho", "disturbance",
+    "t",
+    "q",
+    "q_desired",
+    "e",
+    "eta_lower",
+    "eta_upper",
+    "epsilon",
+    "nu",
+    "nu_hat",
+    "observer_error",
+    "filtered_error_hat",
+    "tau",
+    "tau_applied",
+    "p_hat",
+    "W_norm",
+    "V_norm",
+    "F_norm",
+    "reinforcement",
+    "rho",
+    "disturbance",
 )
 
 ControllerLike = Union[str, _core.ControllerKind]
@@ -105,7 +122,9 @@ class Result:
             if values.ndim == 1:
                 columns[name] = values
             else:
-                labels = AXES if values.shape[1] == 6 else [str(i + 1) for i in range(values.shape[1])]
+                labels = (
+                    AXES if values.shape[1] == 6 else [str(i + 1) for i in range(values.shape[1])]
+                )
                 for k, label in enumerate(labels):
                     columns[f"{name}_{label}"] = values[:, k]
         frame = pd.DataFrame(columns, index=pd.Index(self.t, name="t"))

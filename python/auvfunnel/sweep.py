@@ -21,7 +21,7 @@ import os
 import re
 from collections.abc import Iterable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -49,7 +49,9 @@ class Uncertainty:
     random_disturbance_phase: bool = False  #: draw the disturbance phases uniformly in [0, 2 pi)
     current_std: float = 0.0  #: Gauss-Markov current std [m/s] (0 = no current)
     measurement_noise_std: float = 0.0  #: pose noise std [m, rad] (0 = none)
-    initial_pose: float = 0.0  #: q(0) drawn in this fraction of the funnel around q_d(0) (0 = paper q0)
+    initial_pose: float = (
+        0.0  #: q(0) drawn in this fraction of the funnel around q_d(0) (0 = paper q0)
+    )
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
@@ -57,7 +59,10 @@ class Uncertainty:
                 continue
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"Uncertainty.{name}: must be a finite number >= 0, got {value!r}")
-            if name in ("inertia", "linear_damping", "restoring", "tau_max", "initial_pose") and value >= 1:
+            if (
+                name in ("inertia", "linear_damping", "restoring", "tau_max", "initial_pose")
+                and value >= 1
+            ):
                 raise ValueError(f"Uncertainty.{name}: must be < 1, got {value!r}")
 
 
@@ -86,7 +91,9 @@ def perturb(base: _core.Scenario, uncertainty: Uncertainty, seed: Any) -> _core.
     v.center_of_gravity = np.array(v.center_of_gravity) * restoring[2]
     v.tau_max = np.array(v.tau_max) * _factor(rng, u.tau_max, 6)
     env = s.environment
-    env.disturbance_amplitude = np.array(env.disturbance_amplitude) * _factor(rng, u.disturbance_amplitude, 6)
+    env.disturbance_amplitude = np.array(env.disturbance_amplitude) * _factor(
+        rng, u.disturbance_amplitude, 6
+    )
     phases = rng.uniform(0.0, 2.0 * np.pi, 6)
     if u.random_disturbance_phase:
         env.disturbance_phase = phases
@@ -198,8 +205,11 @@ def run_case(case: Mapping[str, Any], trace_every: int = 0) -> dict[str, Any]:
     from .simulation import simulate
 
     row: dict[str, Any] = {
-        "case": case["case"], "point": case["point"], "sample": case["sample"],
-        "controller": case["controller"], **case["inputs"],
+        "case": case["case"],
+        "point": case["point"],
+        "sample": case["sample"],
+        "controller": case["controller"],
+        **case["inputs"],
     }
     try:
         scenario = scenario_from_dict(case["scenario"])
@@ -217,7 +227,9 @@ def run_case(case: Mapping[str, Any], trace_every: int = 0) -> dict[str, Any]:
         row[f"min_margin_{axis}"] = float(value)
     row["wall_time"] = result.wall_time
     if trace_every > 0:
-        row["trace"] = {name: np.asarray(getattr(result, name))[::trace_every].copy() for name in TRACE_SIGNALS}
+        row["trace"] = {
+            name: np.asarray(getattr(result, name))[::trace_every].copy() for name in TRACE_SIGNALS
+        }
     return row
 
 
@@ -302,13 +314,17 @@ def collect_dask(cases, client, workers, batch_size, traces, collect) -> None:
     own = client is None
     cluster = None
     if own:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
         client = Client(cluster)
     try:
         n_workers = max(1, len(client.scheduler_info().get("workers", {})) or workers)
         size = batch_size or max(1, math.ceil(len(cases) / (4 * n_workers)))
-        futures = [client.submit(_run_batch, list(batch), traces, pure=False) for batch in _batches(cases, size)]
+        futures = [
+            client.submit(_run_batch, list(batch), traces, pure=False)
+            for batch in _batches(cases, size)
+        ]
         for future in as_completed(futures):
             collect(future.result())
             future.release()

@@ -18,11 +18,11 @@ struct ActorParameters {
 
 //! Quantities of the MNN (18) at one input.
 struct ActorState {
-  Vector6 xi;                      //!< V_hat^T x_hat
-  HiddenVector sigma;              //!< sigma = [1, sigma_bar(xi_1..6)]
-  Vector6 sigma_prime_diagonal;    //!< sigma_bar_j (1 - sigma_bar_j); sigma' = [0; diag(.)]
-  HiddenVector sigma_prime_xi;     //!< sigma' V_hat^T x_hat = [0; sigma'_j xi_j]
-  Vector6 output;                  //!< W_hat^T sigma, the actor's estimate of varsigma
+  Vector6 xi;                    //!< V_hat^T x_hat
+  HiddenVector sigma;            //!< sigma = [1, sigma_bar(xi_1..6)]
+  Vector6 sigma_prime_diagonal;  //!< sigma_bar_j (1 - sigma_bar_j); sigma' = [0; diag(.)]
+  HiddenVector sigma_prime_xi;   //!< sigma' V_hat^T x_hat = [0; sigma'_j xi_j]
+  Vector6 output;                //!< W_hat^T sigma, the actor's estimate of varsigma
 };
 
 //! The multilayer NN (18): varsigma_hat = W_hat^T sigma(V_hat^T x_hat).
@@ -34,8 +34,8 @@ class ActorNetwork {
   //! Overflow-free logistic sigma_bar(xi) = 1/(1 + exp(-xi)).
   static double logistic(double xi);
   //! Evaluates (18) and sigma' at x_hat for the weights (W, V).
-  static void evaluate(const NetworkInput& x_hat, const ConstOutputWeightsMap& W, const ConstInputWeightsMap& V,
-                       ActorState& out);
+  static void evaluate(const NetworkInput& x_hat, const ConstOutputWeightsMap& W,
+                       const ConstInputWeightsMap& V, ActorState& out);
   //! Evaluates (18) from out.xi = V^T x_hat already set.
   static void evaluate_hidden(const ConstOutputWeightsMap& W, ActorState& out);
   //! gamma_v sigma'^T W S_x: V_dot = x_hat h^T - delta_v gamma_v V, Eq. (33), with this h.
@@ -50,7 +50,8 @@ class ActorNetwork {
   //! V_dot = Gamma_v x (S_x^T W^T sigma') - delta_v Gamma_v V.
   void weight_derivatives(const NetworkInput& x_hat, const ActorState& state,
                           const Vector6& reinforcement, const ConstOutputWeightsMap& W,
-                          const ConstInputWeightsMap& V, OutputWeightsMap W_dot, InputWeightsMap V_dot) const;
+                          const ConstInputWeightsMap& V, OutputWeightsMap W_dot,
+                          InputWeightsMap V_dot) const;
   //! W_dot of (32) alone.
   void output_weight_derivative(const ActorState& state, const Vector6& reinforcement,
                                 const ConstOutputWeightsMap& W, OutputWeightsMap W_dot) const;

@@ -17,11 +17,11 @@ namespace auvfunnel {
 
 //! How a run ended (or that it is still running).
 enum class Status {
-  running,            //!< not finished yet (step-by-step use)
-  finished,           //!< reached the scenario's duration
-  funnel_breach,      //!< an error reached its enforced funnel (|z| >= pi/2)
-  diverged,           //!< a non-finite state, weights or observer above their bounds
-  singular_attitude   //!< |cos theta| < 1e-6, J2 singular
+  running,           //!< not finished yet (step-by-step use)
+  finished,          //!< reached the scenario's duration
+  funnel_breach,     //!< an error reached its enforced funnel (|z| >= pi/2)
+  diverged,          //!< a non-finite state, weights or observer above their bounds
+  singular_attitude  //!< |cos theta| < 1e-6, J2 singular
 };
 const char* status_name(Status s);
 
@@ -44,8 +44,8 @@ struct MonitorSettings {
 
 //! Weight recording options (signals are recorded every Scenario::record_every steps).
 struct WeightRecording {
-  bool enabled = true;      //!< record W_hat and V_hat at all
-  int every = 100;          //!< steps between weight samples (>= 1)
+  bool enabled = true;         //!< record W_hat and V_hat at all
+  int every = 100;             //!< steps between weight samples (>= 1)
   std::vector<int> w_entries;  //!< entries of vec(W) (column-major, 0..41); empty = all
   std::vector<int> v_entries;  //!< entries of vec(V) (column-major, 0..473); empty = all
   void validate() const;
@@ -58,10 +58,10 @@ struct Scenario {
   TrajectoryVariant trajectory = HelixTrajectory{};
   ControllerGains gains;
   Vector6 q0 = vector6(10.0, 10.0, 10.0, kPi / 4, kPi / 4, kPi / 4);  //!< q(0) [m, rad]
-  Vector6 nu0 = Vector6::Zero();  //!< nu(0) [m/s, rad/s]
-  double duration = 100.0;        //!< [s]
-  double dt = 1e-3;               //!< RK4 step h [s]
-  int record_every = 10;          //!< steps between recorded samples (>= 1)
+  Vector6 nu0 = Vector6::Zero();                                      //!< nu(0) [m/s, rad/s]
+  double duration = 100.0;                                            //!< [s]
+  double dt = 1e-3;                                                   //!< RK4 step h [s]
+  int record_every = 10;  //!< steps between recorded samples (>= 1)
   WeightRecording weights;
   MonitorSettings monitors;
   //! Throws std::invalid_argument naming the first invalid field and its value.
@@ -77,8 +77,8 @@ Scenario paper_scenario(int number);
 //! (the step is then not applied and `failed_stage` tells which stage, 1..4, failed). The last
 //! stage is evaluated at t_next exactly, so that callers may reuse time-only signals of it.
 template <typename State, typename F>
-bool rk4_step(F&& f, double t, double t_next, State& s, State& k1, State& k2, State& k3,
-              State& k4, State& tmp, int& failed_stage) {
+bool rk4_step(F&& f, double t, double t_next, State& s, State& k1, State& k2, State& k3, State& k4,
+              State& tmp, int& failed_stage) {
   const double h = t_next - t, t_half = t + 0.5 * h;
   if (!f(1, t, s, k1)) return failed_stage = 1, false;
   tmp = s + (0.5 * h) * k1;
@@ -174,8 +174,8 @@ class ClosedLoop {
 
 //! Open-loop run of the plant alone under a constant or tabulated input.
 struct OpenLoopResult {
-  std::vector<double> t;       //!< n + 1 times
-  std::vector<double> q, nu;   //!< (n + 1) x 6 row-major
+  std::vector<double> t;      //!< n + 1 times
+  std::vector<double> q, nu;  //!< (n + 1) x 6 row-major
   StatusInfo status;
 };
 //! Integrates the plant by RK4 at dt for duration under tau (constant, saturated by (3)), or

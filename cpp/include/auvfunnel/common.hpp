@@ -3,7 +3,6 @@
 #pragma once
 
 #include <Eigen/Core>
-
 #include <cmath>
 #include <cstdint>
 #include <sstream>
@@ -29,12 +28,12 @@ constexpr int kRules = 6;
 //! N_i + 1, length of the network input x_hat (SPEC 2).
 constexpr int kInputs = 79;
 
-using NetworkInput = Eigen::Matrix<double, kInputs, 1>;          //!< x_hat
-using HiddenVector = Eigen::Matrix<double, kHidden + 1, 1>;      //!< sigma(V^T x)
-using OutputWeights = Eigen::Matrix<double, kHidden + 1, kAxes>; //!< W_hat (7x6)
-using InputWeights = Eigen::Matrix<double, kInputs, kHidden>;    //!< V_hat (79x6)
-using FiringVector = Eigen::Matrix<double, 2 * kRules, 1>;       //!< sigma_f (12)
-using CriticWeights = Eigen::Matrix<double, 2 * kRules, kAxes>;  //!< F_hat (12x6)
+using NetworkInput = Eigen::Matrix<double, kInputs, 1>;           //!< x_hat
+using HiddenVector = Eigen::Matrix<double, kHidden + 1, 1>;       //!< sigma(V^T x)
+using OutputWeights = Eigen::Matrix<double, kHidden + 1, kAxes>;  //!< W_hat (7x6)
+using InputWeights = Eigen::Matrix<double, kInputs, kHidden>;     //!< V_hat (79x6)
+using FiringVector = Eigen::Matrix<double, 2 * kRules, 1>;        //!< sigma_f (12)
+using CriticWeights = Eigen::Matrix<double, 2 * kRules, kAxes>;   //!< F_hat (12x6)
 using OutputWeightsMap = Eigen::Map<OutputWeights>;  //!< W_hat block of the closed-loop state
 using InputWeightsMap = Eigen::Map<InputWeights>;    //!< V_hat block of the closed-loop state
 using CriticWeightsMap = Eigen::Map<CriticWeights>;  //!< F_hat block of the closed-loop state

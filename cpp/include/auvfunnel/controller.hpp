@@ -30,13 +30,13 @@ ControllerKind controller_from_name(const std::string& name);
 //! Gains of the control law (30)-(31) and of the robust bound (35). Diagonal matrices are given
 //! by their diagonals. Defaults: the paper's Scenario 1.
 struct NfrlcParameters {
-  Vector6 lambda_epsilon = Vector6::Ones();       //!< diag(Lambda) > 0 of (15) [-]
-  Vector6 k_p = 8.0 * Vector6::Ones();            //!< diag(K_p) > 0 of (30) [-]
-  Vector4 k_robust = 1.5 * Vector4::Ones();       //!< k_1..k_4 >= 0 of (30) [-]
-  Vector6 c_r = 0.5 * Vector6::Ones();            //!< c_ir > 0 of H = diag(tanh(eps_f/c_r)) [-]
-  Vector6 q_gain = vector6(0.2, 0.2, 0.2, 2.0, 2.0, 2.0);      //!< diag(Q) > 0 of (35) [-]
-  Vector6 theta = vector6(0.3, 0.15, 1.0, 0.1, 0.1, 0.1);      //!< diag(Theta) >= 0 of (35) [-]
-  Vector6 p0 = 1.7 * Vector6::Ones();             //!< p^0 = p_hat(0) of (35) [-]
+  Vector6 lambda_epsilon = Vector6::Ones();  //!< diag(Lambda) > 0 of (15) [-]
+  Vector6 k_p = 8.0 * Vector6::Ones();       //!< diag(K_p) > 0 of (30) [-]
+  Vector4 k_robust = 1.5 * Vector4::Ones();  //!< k_1..k_4 >= 0 of (30) [-]
+  Vector6 c_r = 0.5 * Vector6::Ones();       //!< c_ir > 0 of H = diag(tanh(eps_f/c_r)) [-]
+  Vector6 q_gain = vector6(0.2, 0.2, 0.2, 2.0, 2.0, 2.0);  //!< diag(Q) > 0 of (35) [-]
+  Vector6 theta = vector6(0.3, 0.15, 1.0, 0.1, 0.1, 0.1);  //!< diag(Theta) >= 0 of (35) [-]
+  Vector6 p0 = 1.7 * Vector6::Ones();                      //!< p^0 = p_hat(0) of (35) [-]
   //! Throws std::invalid_argument naming the first invalid field and its value.
   void validate() const;
 };
@@ -73,28 +73,28 @@ using StateVector = Eigen::Matrix<double, layout::size, 1>;
 //! Every quantity of one evaluation of the controller at one RK4 stage.
 struct StageSignals {
   double t = 0.0;
-  DesiredState desired;      //!< q_d, q_d_dot, q_d_ddot
-  FunnelState funnel;        //!< eta, eta_l, eta_u and derivatives
-  Vector6 q_measured;        //!< q seen by the controller (with measurement noise)
-  Vector6 e;                 //!< e = q - q_d
-  TransformState transform;  //!< z, epsilon, T, Psi of (8)-(12) (identity for nppofc/pd)
-  int breach_axis = -1;      //!< first axis with |z| >= pi/2, or -1
-  Vector6 kappa;             //!< varkappa = Psi - T o q_d_dot, Eq. (12)
-  Vector6 epsilon_dot_hat;   //!< l2 / k_o
+  DesiredState desired;        //!< q_d, q_d_dot, q_d_ddot
+  FunnelState funnel;          //!< eta, eta_l, eta_u and derivatives
+  Vector6 q_measured;          //!< q seen by the controller (with measurement noise)
+  Vector6 e;                   //!< e = q - q_d
+  TransformState transform;    //!< z, epsilon, T, Psi of (8)-(12) (identity for nppofc/pd)
+  int breach_axis = -1;        //!< first axis with |z| >= pi/2, or -1
+  Vector6 kappa;               //!< varkappa = Psi - T o q_d_dot, Eq. (12)
+  Vector6 epsilon_dot_hat;     //!< l2 / k_o
   Vector6 filtered_error_hat;  //!< eps_f_hat = l2/k_o + Lambda eps / sqrt(1 + |eps|^2)
-  Vector6 nu_hat;            //!< D^{-1}(l2/k_o - varkappa)
-  NetworkInput x_hat;        //!< the 79 inputs of SPEC 2
-  ActorState actor;          //!< xi, sigma, sigma', W^T sigma
-  CriticState critic;        //!< sigma_f, 0.5 F^T sigma_f
-  Vector6 reinforcement;     //!< S_x, Eq. (29)
-  Vector4 rho;               //!< rho_1..rho_4, Eq. (31)
-  Vector6 H;                 //!< diag of H = tanh(eps_f_hat / c_r)
-  Vector6 hbar;              //!< hbar of (30)
-  Vector6 tau;               //!< commanded tau of (30)
-  Vector6 tau_applied;       //!< tau_s, Eq. (3)
-  Vector6 disturbance;       //!< delta(t)
-  Vector6 epsilon_dot_true;  //!< D nu + varkappa from the true velocity
-  Vector6 observer_error;    //!< l2/k_o - epsilon_dot_true
+  Vector6 nu_hat;              //!< D^{-1}(l2/k_o - varkappa)
+  NetworkInput x_hat;          //!< the 79 inputs of SPEC 2
+  ActorState actor;            //!< xi, sigma, sigma', W^T sigma
+  CriticState critic;          //!< sigma_f, 0.5 F^T sigma_f
+  Vector6 reinforcement;       //!< S_x, Eq. (29)
+  Vector4 rho;                 //!< rho_1..rho_4, Eq. (31)
+  Vector6 H;                   //!< diag of H = tanh(eps_f_hat / c_r)
+  Vector6 hbar;                //!< hbar of (30)
+  Vector6 tau;                 //!< commanded tau of (30)
+  Vector6 tau_applied;         //!< tau_s, Eq. (3)
+  Vector6 disturbance;         //!< delta(t)
+  Vector6 epsilon_dot_true;    //!< D nu + varkappa from the true velocity
+  Vector6 observer_error;      //!< l2/k_o - epsilon_dot_true
 };
 
 //! V_hat of one RK4 stage without forming it: V_i = alpha V + sum_j x_j g_j^T, where V is
@@ -102,9 +102,9 @@ struct StageSignals {
 //! stepper advances V_hat once per step instead of through every stage (same RK4, fewer passes
 //! over its 474 entries).
 struct InputWeightsStage {
-  const double* V = nullptr;                //!< V_hat at the step's start (column-major 79x6)
+  const double* V = nullptr;  //!< V_hat at the step's start (column-major 79x6)
   double alpha = 1.0;
-  int terms = 0;                            //!< number of rank-one terms (0..3)
+  int terms = 0;  //!< number of rank-one terms (0..3)
   const NetworkInput* x[3] = {nullptr, nullptr, nullptr};
   Vector6 g[3];
 };
@@ -121,7 +121,9 @@ class Controller {
   const ActorNetwork& actor() const { return actor_; }
   const CriticNetwork& critic() const { return critic_; }
   //! True when the funnel is enforced (a breach stops the run): nfrlc and ppc_mnn.
-  bool enforces_funnel() const { return kind_ == ControllerKind::nfrlc || kind_ == ControllerKind::ppc_mnn; }
+  bool enforces_funnel() const {
+    return kind_ == ControllerKind::nfrlc || kind_ == ControllerKind::ppc_mnn;
+  }
 
   //! Writes the controller block (l1, l2, W, V, F, p_hat) of the initial state for the
   //! initial error e0 (l1 = eps(0) or e(0), l2 = 0, W = V = F = 0, p_hat = p0).

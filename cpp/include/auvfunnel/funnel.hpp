@@ -43,12 +43,12 @@ class Funnel {
 
 //! Quantities of the transformation (8)-(12) at one state.
 struct TransformState {
-  Vector6 z;                 //!< (pi/2)(2e - eta_u - eta_l)/(eta_u - eta_l), |z| < pi/2 inside
-  Vector6 epsilon;           //!< epsilon_e = tan z, Eq. (8)
-  Vector6 T;                 //!< d eps / d e = pi sec^2 z / (eta_u - eta_l), Eq. (10)
-  Vector6 d_eps_d_upper;     //!< d eps / d eta_u
-  Vector6 d_eps_d_lower;     //!< d eps / d eta_l
-  Vector6 Psi;               //!< Psi of Eq. (9)
+  Vector6 z;              //!< (pi/2)(2e - eta_u - eta_l)/(eta_u - eta_l), |z| < pi/2 inside
+  Vector6 epsilon;        //!< epsilon_e = tan z, Eq. (8)
+  Vector6 T;              //!< d eps / d e = pi sec^2 z / (eta_u - eta_l), Eq. (10)
+  Vector6 d_eps_d_upper;  //!< d eps / d eta_u
+  Vector6 d_eps_d_lower;  //!< d eps / d eta_l
+  Vector6 Psi;            //!< Psi of Eq. (9)
 };
 
 //! The error transformation epsilon = rho^{-1}(e) of (7)-(8) and its derivatives (9)-(12).

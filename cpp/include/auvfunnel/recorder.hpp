@@ -11,9 +11,27 @@ namespace auvfunnel {
 
 //! The recorded channels: name and width of each.
 enum class Channel : int {
-  t, q, q_desired, e, eta_lower, eta_upper, epsilon, nu, nu_hat, observer_error,
-  filtered_error_hat, tau, tau_applied, p_hat, W_norm, V_norm, F_norm, reinforcement, rho,
-  disturbance, count
+  t,
+  q,
+  q_desired,
+  e,
+  eta_lower,
+  eta_upper,
+  epsilon,
+  nu,
+  nu_hat,
+  observer_error,
+  filtered_error_hat,
+  tau,
+  tau_applied,
+  p_hat,
+  W_norm,
+  V_norm,
+  F_norm,
+  reinforcement,
+  rho,
+  disturbance,
+  count
 };
 constexpr int kChannelCount = int(Channel::count);
 const char* channel_name(Channel c);
@@ -26,7 +44,9 @@ class Recorder {
   //! Reserves room for `capacity` signal samples and `weight_capacity` weight samples.
   Recorder(int capacity, int weight_capacity, int w_width, int v_width);
   //! Pointer to the row of channel c for the next sample (call begin_sample() first).
-  double* row(Channel c) { return channels_[int(c)].data() + std::size_t(rows_) * channel_width(c); }
+  double* row(Channel c) {
+    return channels_[int(c)].data() + std::size_t(rows_) * channel_width(c);
+  }
   //! Starts a new signal sample; returns false when the capacity is exhausted.
   bool begin_sample() {
     if (rows_ >= capacity_) return false;

@@ -20,14 +20,14 @@ struct DesiredState {
 //! Helix of SPEC 1.3: x = c_x + R cos(w t), y = c_y + R sin(w t), z = c_z + v_z t,
 //! phi = roll, theta = pitch, psi = yaw_0 + yaw_rate t.
 struct HelixTrajectory {
-  double radius = 5.0;                         //!< R [m]
-  double angular_rate = 0.1;                   //!< w [rad/s]
-  Vector3 center = vector3(0.0, 5.0, 5.0);     //!< (c_x, c_y, c_z) [m]
-  double climb_rate = 0.1;                     //!< v_z [m/s]
-  double yaw_rate = 0.05;                      //!< [rad/s]
-  double yaw_0 = 0.0;                          //!< psi at t = 0 [rad]
-  double roll = 0.0;                           //!< constant phi_d [rad]
-  double pitch = 0.0;                          //!< constant theta_d [rad]
+  double radius = 5.0;                      //!< R [m]
+  double angular_rate = 0.1;                //!< w [rad/s]
+  Vector3 center = vector3(0.0, 5.0, 5.0);  //!< (c_x, c_y, c_z) [m]
+  double climb_rate = 0.1;                  //!< v_z [m/s]
+  double yaw_rate = 0.05;                   //!< [rad/s]
+  double yaw_0 = 0.0;                       //!< psi at t = 0 [rad]
+  double roll = 0.0;                        //!< constant phi_d [rad]
+  double pitch = 0.0;                       //!< constant theta_d [rad]
   void validate() const;
   void evaluate(double t, DesiredState& out) const;
 };

@@ -46,9 +46,9 @@ struct Attitude {
 
 //! J(q) = blkdiag(J1, J2) of Eq. (2) and its inverse, from one set of trig values.
 struct Kinematics {
-  Matrix3 rotation;                //!< J1: zyx rotation body -> inertial.
-  Matrix3 euler_rate;              //!< J2: body rates -> Euler-angle rates.
-  Matrix3 euler_rate_inverse;      //!< J2^{-1} (analytic).
+  Matrix3 rotation;            //!< J1: zyx rotation body -> inertial.
+  Matrix3 euler_rate;          //!< J2: body rates -> Euler-angle rates.
+  Matrix3 euler_rate_inverse;  //!< J2^{-1} (analytic).
   //! Fills J1, J2, J2^{-1}; returns false (leaving J2 unset) when the attitude is singular.
   bool set(const Attitude& attitude);
   //! J(q) nu.
@@ -91,7 +91,8 @@ class Vehicle {
   //! C(nu) nu without forming C.
   Vector6 coriolis_times(const Vector6& nu) const;
   //! nu_dot from M nu_dot = -C(nu_r)nu_r - D nu_r - g(q) - u_d(nu_r) + tau_s + delta, Eq. (2),
-  //! where nu_r = nu - nu_current is the velocity relative to the water (nu_current = 0 by default).
+  //! where nu_r = nu - nu_current is the velocity relative to the water (nu_current = 0 by
+  //! default).
   Vector6 acceleration(const Attitude& attitude, const Vector6& nu_relative,
                        const Vector6& tau_applied, const Vector6& disturbance) const;
   //! Convenience overload computing the attitude from q (no current).
@@ -103,7 +104,7 @@ class Vehicle {
  private:
   VehicleParameters parameters_;
   Matrix6 inertia_inverse_;
-  Vector3 moment_gravity_;   //!< W r_g - B r_b
+  Vector3 moment_gravity_;  //!< W r_g - B r_b
 };
 
 }  // namespace auvfunnel
