@@ -274,6 +274,9 @@ def _atomic_write_bytes(path: Any, payload: bytes) -> None:
     directory = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=directory)
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # the permissions of an ordinary new file
         with os.fdopen(fd, "wb") as handle:
             handle.write(payload)
             handle.flush()
