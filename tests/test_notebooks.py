@@ -23,6 +23,7 @@ EXPECTED = [
     "03_compare_controllers.ipynb",
     "04_tuning.ipynb",
     "05_your_own_vehicle.ipynb",
+    "06_monte_carlo.ipynb",
 ]
 CELL_TIMEOUT = 300
 

@@ -19,7 +19,8 @@ void HelixTrajectory::validate() const {
 }
 
 void HelixTrajectory::evaluate(double t, DesiredState& out) const {
-  const double c = std::cos(angular_rate * t), s = std::sin(angular_rate * t);
+  double s, c;
+  sin_cos(angular_rate * t, s, c);
   const double w = angular_rate;
   out.pose << center.x() + radius * c, center.y() + radius * s, center.z() + climb_rate * t, roll,
       pitch, yaw_0 + yaw_rate * t;

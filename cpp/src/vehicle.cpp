@@ -46,12 +46,9 @@ void VehicleParameters::validate() const {
 }
 
 void Attitude::set(const Vector6& q) {
-  sin_phi = std::sin(q(3));
-  cos_phi = std::cos(q(3));
-  sin_theta = std::sin(q(4));
-  cos_theta = std::cos(q(4));
-  sin_psi = std::sin(q(5));
-  cos_psi = std::cos(q(5));
+  sin_cos(q(3), sin_phi, cos_phi);
+  sin_cos(q(4), sin_theta, cos_theta);
+  sin_cos(q(5), sin_psi, cos_psi);
 }
 
 bool Kinematics::set(const Attitude& a) {

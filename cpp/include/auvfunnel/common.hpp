@@ -44,6 +44,16 @@ using ConstCriticWeightsMap = Eigen::Map<const CriticWeights>;  //!< read-only F
 //! |cos(theta)| below which the Euler-rate matrix J2 is treated as singular (SPEC 1.1).
 constexpr double kSingularCosine = 1e-6;
 
+//! sin(x) and cos(x) in one call where the C library offers it (glibc's sincos).
+inline void sin_cos(double x, double& s, double& c) {
+#if defined(__GLIBC__)
+  ::sincos(x, &s, &c);
+#else
+  s = std::sin(x);
+  c = std::cos(x);
+#endif
+}
+
 //! Returns diag(a, ..., f) as a 6x6 matrix.
 inline Matrix6 diagonal6(double a, double b, double c, double d, double e, double f) {
   Vector6 v;
