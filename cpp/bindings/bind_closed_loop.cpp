@@ -187,16 +187,25 @@ void bind_closed_loop(py::module_& m) {
       "to_dict", [scenarios](py::object self) { return scenarios("scenario_to_dict")(self); },
       "The scenario as a nested dict of plain numbers and lists (exact round trip).");
   sc.def_static(
-      "from_dict", [scenarios](py::object data) { return scenarios("scenario_from_dict")(data); },
-      py::arg("data"),
-      "Build a Scenario from a dict; unknown keys and bad values raise ValueError naming the key.");
+      "from_dict",
+      [scenarios](py::object data, bool partial) {
+        return scenarios("scenario_from_dict")(data, py::none(), partial);
+      },
+      py::arg("data"), py::arg("partial") = true,
+      "Build a Scenario from a dict; unknown keys and bad values raise ValueError naming the key "
+      "(partial=False also refuses missing keys).");
   sc.def(
       "to_toml",
       [scenarios](py::object self, py::object path) { scenarios("save_scenario")(self, path); },
       py::arg("path"), "Write the scenario to a TOML file atomically (exact round trip).");
   sc.def_static(
-      "from_toml", [scenarios](py::object path) { return scenarios("load_scenario")(path); },
-      py::arg("path"), "Read a scenario TOML file (ValueError naming a bad or unknown key).");
+      "from_toml",
+      [scenarios](py::object path, bool partial) {
+        return scenarios("load_scenario")(path, partial);
+      },
+      py::arg("path"), py::arg("partial") = false,
+      "Read a scenario TOML file (ValueError naming a bad, unknown or missing key; partial=True "
+      "accepts files listing only what differs from Scenario 1).");
   m.def("_paper_scenario", &paper_scenario, py::arg("number"),
         "The paper's Scenario 1 or 2 (SPEC 1-2).");
 

@@ -69,6 +69,25 @@ void Scenario::validate() const {
   if (record_every < 1) fail("record_every", "must be >= 1", record_every);
   weights.validate();
   monitors.validate();
+  // The recorder preallocates the whole run: refuse what cannot fit instead of failing later.
+  {
+    const double samples = double(steps()) / record_every + 2.0;
+    double doubles = samples * doubles_per_sample();
+    if (weights.enabled) {
+      const double entries = double(weights.w_entries.empty() ? 42 : weights.w_entries.size()) +
+                             double(weights.v_entries.empty() ? 474 : weights.v_entries.size()) +
+                             1.0;
+      doubles += (double(steps()) / weights.every + 2.0) * entries;
+    }
+    const double gib = doubles * 8.0 / double(1ull << 30);
+    if (gib > kMaxRecordingGiB)
+      fail("record_every",
+           "with duration " + format_number(duration) + " s and dt " + format_number(dt) +
+               " s the recording would take " + format_number(gib) + " GiB (limit " +
+               format_number(kMaxRecordingGiB) +
+               "): raise record_every or weights.every, disable weights, or shorten the run",
+           record_every);
+  }
   if (std::abs(std::cos(q0(4))) < kSingularCosine)
     fail("q0[4]", "theta must keep |cos(theta)| >= 1e-6 (J2 is singular at +-90 deg)", q0(4));
   // RK4's stability interval on the negative real axis is |lambda h| <= 2.785.
@@ -161,6 +180,13 @@ const ClosedLoop::TimeSignals& ClosedLoop::time_signals(double t) {
 bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& ds,
                        const InputWeightsStage* stage_weights, Vector6* input_signal) {
   StageSignals& sig = signals_;
+  // A non-finite stage state (an overflowing intermediate stage) is a divergence, not a breach.
+  if (!s.head<layout::W>().allFinite()) {
+    finish(Status::diverged, t, -1, 0.0,
+           "diverged: a non-finite pose, velocity or observer state at RK4 stage " +
+               std::to_string(index) + " (t = " + detail::format_number(t) + " s)");
+    return false;
+  }
   const Vector6 q = s.segment<6>(layout::q);
   const Vector6 nu = s.segment<6>(layout::nu);
   Attitude attitude;
@@ -229,16 +255,34 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
   ds.segment<6>(layout::nu) =
       vehicle_.acceleration(attitude, nu_relative, sig.tau_applied, sig.disturbance);
   if (index == 1) {
+    // Signals of a finite state can still overflow (huge gains): never record them.
+    // (in the stage form the V block of ds is not written: its signal h stands for it)
+    const bool derivative_finite =
+        ds.head<layout::V>().allFinite() && ds.tail<layout::size - layout::F>().allFinite() &&
+        (stage_weights ? input_signal->allFinite()
+                       : ds.segment<layout::F - layout::V>(layout::V).allFinite());
+    if (!derivative_finite || !sig.tau.allFinite()) {
+      finish(Status::diverged, t, -1, 0.0,
+             "diverged: the control law or the closed-loop derivative is not finite at t = " +
+                 detail::format_number(t) + " s (overflowing gains or weights?)");
+      return false;
+    }
     tau_stage1_ = sig.tau;
-    if (record_now_) record(s, sig);
+    if (record_now_ && !record(s, sig)) {
+      finish(Status::diverged, t, -1, 0.0,
+             "diverged: a recorded signal is not finite at t = " + detail::format_number(t) + " s");
+      return false;
+    }
     if (weights_now_) record_weights(s, t);
   }
   return true;
 }
 
-void ClosedLoop::record(const StateVector& s, const StageSignals& sig) {
-  if (!recorder_.begin_sample()) return;
+bool ClosedLoop::record(const StateVector& s, const StageSignals& sig) {
+  if (!recorder_.begin_sample()) return true;
+  bool finite = std::isfinite(sig.t);
   auto put = [&](Channel c, const auto& v) {
+    finite = finite && v.allFinite();
     double* row = recorder_.row(c);
     for (int i = 0; i < v.size(); ++i) row[i] = v(i);
   };
@@ -256,13 +300,20 @@ void ClosedLoop::record(const StateVector& s, const StageSignals& sig) {
   put(Channel::tau, sig.tau);
   put(Channel::tau_applied, sig.tau_applied);
   put(Channel::p_hat, s.segment<6>(layout::p_hat));
-  *recorder_.row(Channel::W_norm) = s.segment<layout::V - layout::W>(layout::W).norm();
-  *recorder_.row(Channel::V_norm) = s.segment<layout::F - layout::V>(layout::V).norm();
-  *recorder_.row(Channel::F_norm) = s.segment<layout::p_hat - layout::F>(layout::F).norm();
+  const Vector3 norms(s.segment<layout::V - layout::W>(layout::W).norm(),
+                      s.segment<layout::F - layout::V>(layout::V).norm(),
+                      s.segment<layout::p_hat - layout::F>(layout::F).norm());
+  finite = finite && norms.allFinite();
+  *recorder_.row(Channel::W_norm) = norms(0);
+  *recorder_.row(Channel::V_norm) = norms(1);
+  *recorder_.row(Channel::F_norm) = norms(2);
   put(Channel::reinforcement, sig.reinforcement);
   put(Channel::rho, sig.rho);
   put(Channel::disturbance, sig.disturbance);
+  // A row with a non-finite number is not kept (the run then ends as diverged).
+  if (!finite) return false;
   recorder_.end_sample();
+  return true;
 }
 
 void ClosedLoop::record_weights(const StateVector& s, double t) {

@@ -40,6 +40,12 @@ int channel_width(Channel c) {
   }
 }
 
+int doubles_per_sample() {
+  int total = 0;
+  for (int c = 0; c < kChannelCount; ++c) total += channel_width(Channel(c));
+  return total;
+}
+
 Recorder::Recorder(int capacity, int weight_capacity, int w_width, int v_width)
     : capacity_(capacity), weight_capacity_(weight_capacity), w_width_(w_width), v_width_(v_width) {
   for (int c = 0; c < kChannelCount; ++c)

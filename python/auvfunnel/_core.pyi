@@ -1383,14 +1383,14 @@ class Scenario:
     Everything that defines one run. Defaults: the paper's Scenario 1 on the SPEC 1 benchmark (vehicle pe1999, helix, SPEC 1.2 disturbance).
     """
     @staticmethod
-    def from_dict(data: typing.Any) -> typing.Any:
+    def from_dict(data: typing.Any, partial: bool = True) -> typing.Any:
         """
-        Build a Scenario from a dict; unknown keys and bad values raise ValueError naming the key.
+        Build a Scenario from a dict; unknown keys and bad values raise ValueError naming the key (partial=False also refuses missing keys).
         """
     @staticmethod
-    def from_toml(path: typing.Any) -> typing.Any:
+    def from_toml(path: typing.Any, partial: bool = False) -> typing.Any:
         """
-        Read a scenario TOML file (ValueError naming a bad or unknown key).
+        Read a scenario TOML file (ValueError naming a bad, unknown or missing key; partial=True accepts files listing only what differs from Scenario 1).
         """
     def __copy__(self) -> Scenario:
         """

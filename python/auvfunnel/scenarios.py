@@ -206,14 +206,50 @@ def _check_keys(data: Any, allowed: list[str], where: str) -> dict[str, Any]:
     return data
 
 
-def scenario_from_dict(data: dict[str, Any], base: _core.Scenario | None = None) -> _core.Scenario:
+def _missing_keys(data: dict[str, Any]) -> list[str]:
+    """Keys of a complete scenario dict that ``data`` lacks (dotted paths)."""
+    expected = scenario_to_dict(_core.Scenario())
+    missing = []
+    for key, value in expected.items():
+        if key not in data:
+            missing.append(key)
+        elif isinstance(value, dict) and isinstance(data[key], dict):
+            if key == "trajectory":
+                kind = data[key].get("kind")
+                names = ["kind", *TRAJECTORY_FIELDS.get(kind, [])]
+                missing += [f"trajectory.{n}" for n in names if n not in data[key]]
+            elif key == "gains":
+                for group, names in GAIN_GROUPS.items():
+                    values = data[key].get(group)
+                    if not isinstance(values, dict):
+                        missing.append(f"gains.{group}")
+                        continue
+                    missing += [f"gains.{group}.{n}" for n in names if n not in values]
+            else:
+                missing += [f"{key}.{n}" for n in value if n not in data[key]]
+    return missing
+
+
+def scenario_from_dict(
+    data: dict[str, Any], base: _core.Scenario | None = None, partial: bool = True
+) -> _core.Scenario:
     """Build a :class:`Scenario` from a dict of :func:`scenario_to_dict`'s shape.
 
-    Keys may be omitted (the value of ``base``, default Scenario 1, is kept); unknown keys and
-    bad values raise ``ValueError`` naming the key. The result is validated.
+    With ``partial=True`` keys may be omitted (the value of ``base``, default Scenario 1, is
+    kept); with ``partial=False`` every key must be present (what :func:`save_scenario` writes).
+    Unknown keys, missing keys and bad values raise ``ValueError`` naming the key. The result is
+    validated.
     """
     sections = ["vehicle", "environment", "trajectory", "gains", "weights", "monitors"]
     _check_keys(data, ["format_version", *TOP_FIELDS, *sections], "")
+    if not partial:
+        missing = _missing_keys(data)
+        if missing:
+            raise ValueError(
+                f"missing key '{missing[0]}' ({len(missing)} missing in all): a complete scenario "
+                "lists every key (a truncated file?); pass partial=True to take missing keys "
+                "from Scenario 1"
+            )
     version = data.get("format_version", FORMAT_VERSION)
     if version != FORMAT_VERSION:
         raise ValueError(
@@ -295,8 +331,13 @@ def save_scenario(scenario: _core.Scenario, path: Any) -> None:
     _atomic_write_bytes(path, tomli_w.dumps(scenario_to_dict(scenario)).encode())
 
 
-def load_scenario(path: Any) -> _core.Scenario:
-    """Read a scenario TOML file; unknown keys, bad values and broken files raise ValueError."""
+def load_scenario(path: Any, partial: bool = False) -> _core.Scenario:
+    """Read a scenario TOML file; unknown keys, bad values and broken files raise ValueError.
+
+    A file must hold every key (as :func:`save_scenario` writes them), so that a truncated file
+    is refused; ``partial=True`` accepts hand-written files that list only what differs from
+    Scenario 1.
+    """
     try:
         import tomllib
     except ModuleNotFoundError:  # Python < 3.11
@@ -306,4 +347,9 @@ def load_scenario(path: Any) -> _core.Scenario:
             data = tomllib.load(handle)
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"{path}: not a valid scenario TOML file ({error})") from None
-    return scenario_from_dict(data)
+    except UnicodeDecodeError as error:
+        raise ValueError(f"{path}: not a valid scenario TOML file ({error})") from None
+    try:
+        return scenario_from_dict(data, partial=partial)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from None

@@ -227,9 +227,11 @@ def load(path) -> Result:
     """Read a result written by :meth:`Result.save`; a truncated, corrupted or foreign file
     raises ``ValueError`` saying so."""
     import json
-    import zipfile
 
     from .scenarios import scenario_from_dict
+
+    def broken(why: str) -> ValueError:
+        return ValueError(f"{path}: not a readable auvfunnel result file ({why})")
 
     try:
         with np.load(path, allow_pickle=False) as data:
@@ -237,29 +239,44 @@ def load(path) -> Result:
             arrays = {name: np.array(data[name]) for name in data.files if name != "meta"}
     except FileNotFoundError:
         raise
-    except (zipfile.BadZipFile, KeyError, ValueError, OSError, EOFError) as error:
-        raise ValueError(
-            f"{path}: not a readable auvfunnel result file (truncated or corrupted?): {error}"
-        ) from None
+    except Exception as error:  # a damaged archive fails in many ways (zlib, zipfile, numpy)
+        raise broken(f"truncated or corrupted? {type(error).__name__}: {error}") from None
+    if not isinstance(meta, dict):
+        raise broken("its metadata is not a table")
     if meta.get("format_version") != RESULT_FORMAT_VERSION:
         raise ValueError(
             f"{path}: result format_version {meta.get('format_version')!r}, this auvfunnel "
             f"reads {RESULT_FORMAT_VERSION}"
         )
-    status = _core.StatusInfo()
-    status.status = getattr(_core.Status, meta["status"]["status"])
-    status.time = meta["status"]["time"]
-    status.axis = meta["status"]["axis"]
-    status.value = meta["status"]["value"]
-    status.message = meta["status"]["message"]
+    try:
+        info = meta["status"]
+        status = _core.StatusInfo()
+        status.status = _core.Status.__members__[info["status"]]
+        status.time = float(info["time"])
+        status.axis = int(info["axis"])
+        status.value = float(info["value"])
+        status.message = str(info["message"])
+        controller = meta["controller"]
+        _core.controller_from_name(controller)
+        first_breach_time = float(meta["first_breach_time"])
+        wall_time = float(meta["wall_time"])
+        scenario = scenario_from_dict(meta["scenario"], partial=False)
+    except (KeyError, TypeError, AttributeError, ValueError) as error:
+        raise broken(f"bad metadata: {type(error).__name__}: {error}") from None
     missing = [n for n in (*SIGNALS, "t_weights", "W", "V", "min_margin") if n not in arrays]
     if missing:
-        raise ValueError(f"{path}: result file lacks the arrays {missing}")
+        raise broken(f"it lacks the arrays {missing}")
+    rows = len(arrays["t"])
+    for name in SIGNALS:
+        if arrays[name].dtype.kind != "f" or arrays[name].shape[:1] != (rows,):
+            raise broken(
+                f"array {name!r} has dtype {arrays[name].dtype} and shape {arrays[name].shape}"
+            )
     return Result(
-        controller=meta["controller"],
+        controller=controller,
         status=status,
-        scenario=scenario_from_dict(meta["scenario"]),
-        first_breach_time=meta["first_breach_time"],
-        wall_time=meta["wall_time"],
+        scenario=scenario,
+        first_breach_time=first_breach_time,
+        wall_time=wall_time,
         **arrays,
     )

@@ -51,6 +51,9 @@ struct WeightRecording {
   void validate() const;
 };
 
+//! Largest preallocated recording a scenario may ask for [GiB].
+constexpr double kMaxRecordingGiB = 4.0;
+
 //! Everything that defines one run. Defaults: Scenario 1 of the paper (SPEC 1-2).
 struct Scenario {
   VehicleParameters vehicle;
@@ -144,7 +147,7 @@ class ClosedLoop {
   //! Classical RK4 from time_ to t_next over the whole state, with V_hat advanced once per
   //! step through its stage representation (InputWeightsStage). False when a stage failed.
   bool rk4_step_closed_loop(double t, double t_next);
-  void record(const StateVector& s, const StageSignals& sig);
+  bool record(const StateVector& s, const StageSignals& sig);
   void record_weights(const StateVector& s, double t);
   void finish(Status status, double t, int axis, double value, std::string message);
   bool check_state(double t);
@@ -153,7 +156,9 @@ class ClosedLoop {
   Vehicle vehicle_;
   Environment environment_;
   Controller controller_;
-  StateVector state_, k1_, k2_, k3_, k4_, tmp_;
+  StateVector state_, k1_ = StateVector::Zero(), k2_ = StateVector::Zero(),
+                      k3_ = StateVector::Zero(), k4_ = StateVector::Zero(),
+                      tmp_ = StateVector::Zero();
   NetworkInput stage_inputs_[4];
   StageSignals signals_;
   Vector6 tau_prev_ = Vector6::Zero(), tau_stage1_ = Vector6::Zero();

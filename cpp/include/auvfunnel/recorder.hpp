@@ -36,6 +36,8 @@ enum class Channel : int {
 constexpr int kChannelCount = int(Channel::count);
 const char* channel_name(Channel c);
 int channel_width(Channel c);
+//! Numbers stored per signal sample (the widths of all channels).
+int doubles_per_sample();
 
 //! A fixed-capacity table of rows per channel; appending never allocates.
 class Recorder {
