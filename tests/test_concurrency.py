@@ -86,7 +86,7 @@ def test_parallel_loops_are_bit_identical_to_serial_runs(chunk):
 
     with ThreadPoolExecutor(max_workers=8) as pool:
         done = list(pool.map(drive, loops))
-    for (s, c), a, b in zip(jobs, done, serial):
+    for (_s, c), a, b in zip(jobs, done, serial):
         assert a.status.status != af.Status.running, c
         _assert_identical(a, b)
 
@@ -99,7 +99,9 @@ def test_parallel_simulate_calls_are_bit_identical():
     for a, b in zip(parallel, serial):
         assert a.status_name == b.status_name
         for name in ARRAYS:
-            assert np.asarray(getattr(a, name)).tobytes() == np.asarray(getattr(b, name)).tobytes(), name
+            assert (
+                np.asarray(getattr(a, name)).tobytes() == np.asarray(getattr(b, name)).tobytes()
+            ), name
 
 
 def _long_scenario():
@@ -112,7 +114,7 @@ def _long_scenario():
 
 def test_shared_loop_second_thread_is_refused():
     reference = _serial(_long_scenario(), "nfrlc")
-    for attempt in range(10):
+    for _attempt in range(10):
         loop = af.ClosedLoop(_long_scenario(), "nfrlc")
         outcome = {}
         started = threading.Event()
@@ -264,7 +266,9 @@ def test_write_onto_a_directory_leaves_no_temp_file(tmp_path, result):
     assert _listing(tmp_path) == ["adir"] and _listing(target) == []
 
 
-@pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0, reason="root ignores directory permissions")
+@pytest.mark.skipif(
+    hasattr(os, "geteuid") and os.geteuid() == 0, reason="root ignores directory permissions"
+)
 def test_read_only_directory_keeps_the_old_file(tmp_path, result):
     path = tmp_path / "run.npz"
     result.save(path)
@@ -339,19 +343,13 @@ def _flipped(raw: bytes, positions):
         yield i, bytes(b)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG (python/auvfunnel/simulation.py load): a corrupted deflate stream inside the .npz "
-    "raises zlib.error, which load() does not catch (it catches BadZipFile, KeyError, ValueError, "
-    "OSError, EOFError), instead of the documented ValueError",
-)
 def test_corrupted_result_files_are_refused(tmp_path, result):
     path = tmp_path / "run.npz"
     result.save(path)
     raw = path.read_bytes()
     broken = tmp_path / "broken.npz"
     # flip bytes across the whole file (headers, compressed data, central directory)
-    for i, payload in _flipped(raw, range(40, len(raw) - 1, max(1, len(raw) // 200))):
+    for _i, payload in _flipped(raw, range(40, len(raw) - 1, max(1, len(raw) // 200))):
         broken.write_bytes(payload)
         try:
             af.load(broken)
@@ -372,13 +370,9 @@ def _valid_parts(path):
     return meta, arrays
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG (python/auvfunnel/simulation.py load): the JSON meta of a result file is not "
-    "validated: missing keys give KeyError, an unknown status AttributeError, a non-dict meta "
-    "AttributeError, a wrong-typed status field TypeError, instead of ValueError",
+@pytest.mark.parametrize(
+    "case", ["no_status", "no_controller", "bogus_status", "meta_list", "time_str"]
 )
-@pytest.mark.parametrize("case", ["no_status", "no_controller", "bogus_status", "meta_list", "time_str"])
 def test_malformed_result_meta_is_refused(tmp_path, result, case):
     path = tmp_path / "run.npz"
     result.save(path)
@@ -420,7 +414,7 @@ def test_corrupted_scenario_files_only_raise_value_errors(tmp_path):
     raw = path.read_bytes()
     broken = tmp_path / "broken.toml"
     accepted = 0
-    for i, payload in _flipped(raw, range(0, len(raw), 7)):
+    for _i, payload in _flipped(raw, range(0, len(raw), 7)):
         broken.write_bytes(payload)
         try:
             af.load_scenario(broken)
@@ -430,14 +424,8 @@ def test_corrupted_scenario_files_only_raise_value_errors(tmp_path):
     assert accepted < len(raw) // 7
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="MISSING VALIDATION (python/auvfunnel/scenarios.py load_scenario/scenario_from_dict): "
-    "a scenario file cut at a line boundary, or inside a number, is valid TOML with fewer keys "
-    "or a shorter number, and loads silently (missing keys take Scenario 1's values): a "
-    "truncated file is not told from a partial one",
-)
 def test_truncated_scenario_files_are_refused(tmp_path):
+    """load_scenario needs every key (partial=False by default): a cut file is refused."""
     path = tmp_path / "s.toml"
     s = af.paper_scenario(2)
     s.duration = 12.5
@@ -450,4 +438,19 @@ def test_truncated_scenario_files_are_refused(tmp_path):
             loaded = af.load_scenario(broken)
         except ValueError:
             continue
-        assert loaded.to_dict() == s.to_dict(), f"truncated at byte {n} of {len(raw)} loads silently"
+        assert loaded.to_dict() == s.to_dict(), (
+            f"truncated at byte {n} of {len(raw)} loads silently"
+        )
+
+
+def test_scenario_file_cut_inside_its_last_number_is_refused(tmp_path):
+    path = tmp_path / "s.toml"
+    s = af.paper_scenario(1)
+    s.monitors.max_observer_rate = 1000.0
+    s.to_toml(path)
+    raw = path.read_bytes().rstrip(b"\n")
+    assert raw.endswith(b"max_observer_rate = 1000.0")
+    broken = tmp_path / "broken.toml"
+    broken.write_bytes(raw[: -len(b"00.0")])  # '... = 10'
+    with pytest.raises(ValueError):
+        af.load_scenario(broken)

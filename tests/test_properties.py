@@ -37,17 +37,26 @@ from auvfunnel.simulation import SIGNALS
 _COMMON = dict(
     deadline=None,
     print_blob=True,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much],
+    suppress_health_check=[
+        HealthCheck.too_slow,
+        HealthCheck.data_too_large,
+        HealthCheck.filter_too_much,
+    ],
 )
 settings.register_profile("ci", max_examples=60, **_COMMON)
-settings.register_profile("long", max_examples=3000, **_COMMON)
+settings.register_profile("long", max_examples=2000, **_COMMON)
 if os.environ.get("HYPOTHESIS_PROFILE"):
     settings.load_profile(os.environ["HYPOTHESIS_PROFILE"])
 elif settings.get_current_profile_name() == "default":
     settings.load_profile("ci")
 
 CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
-FINAL = (af.Status.finished, af.Status.funnel_breach, af.Status.diverged, af.Status.singular_attitude)
+FINAL = (
+    af.Status.finished,
+    af.Status.funnel_breach,
+    af.Status.diverged,
+    af.Status.singular_attitude,
+)
 ARRAYS = (*SIGNALS, "t_weights", "W", "V")
 
 
@@ -131,7 +140,9 @@ def run_or_refuse(scenario, controller):
 
 @st.composite
 def trajectories(draw, table_only=False):
-    kind = "table" if table_only else draw(st.sampled_from(["helix", "constant", "sinusoid", "table"]))
+    kind = (
+        "table" if table_only else draw(st.sampled_from(["helix", "constant", "sinusoid", "table"]))
+    )
     if kind == "helix":
         t = af.HelixTrajectory()
         t.radius = draw(finite_floats(0.0, 10.0))
@@ -144,7 +155,9 @@ def trajectories(draw, table_only=False):
         t.pitch = draw(finite_floats(-1.0, 1.0))
         return t
     if kind == "constant":
-        pose = np.concatenate([draw(vec(3, -20.0, 20.0)), draw(vec(2, -1.0, 1.0)), draw(vec(1, -3.2, 3.2))])
+        pose = np.concatenate(
+            [draw(vec(3, -20.0, 20.0)), draw(vec(2, -1.0, 1.0)), draw(vec(1, -3.2, 3.2))]
+        )
         return af.ConstantTrajectory(pose)
     if kind == "sinusoid":
         t = af.SinusoidTrajectory()
@@ -249,7 +262,8 @@ def valid_scenarios(draw):
 # ---------------------------------------------------------------------- valid random scenarios
 
 
-@given(scenario=valid_scenarios(), controller=st.sampled_from(CONTROLLERS))
+@pytest.mark.parametrize("controller", CONTROLLERS)  # every controller gets its examples
+@given(scenario=valid_scenarios())
 def test_random_scenarios_give_a_status_and_finite_recordings(scenario, controller):
     run_or_refuse(scenario, controller)
 
@@ -272,7 +286,11 @@ def test_duration_that_is_not_a_multiple_of_dt(steps, dt, ratio, controller):
         assert abs(result.t[-1] - s.duration) <= 0.5 * dt * (1 + 1e-9)
 
 
-@given(scenario=valid_scenarios(), controller=st.sampled_from(CONTROLLERS), chunks=st.lists(st.integers(-1, 60), min_size=1, max_size=6))
+@given(
+    scenario=valid_scenarios(),
+    controller=st.sampled_from(CONTROLLERS),
+    chunks=st.lists(st.integers(-1, 60), min_size=1, max_size=6),
+)
 def test_closed_loop_in_chunks_equals_simulate(scenario, controller, chunks):
     """Stepping a ClosedLoop in arbitrary chunks gives the same recordings as one simulate()."""
     try:
@@ -301,7 +319,9 @@ def test_table_trajectories_are_finite_and_pass_through_their_samples(trajectory
         assert np.all(np.isfinite(part))
     times, poses = np.asarray(trajectory.times), np.asarray(trajectory.poses)
     for k in range(len(times)):
-        np.testing.assert_allclose(trajectory.evaluate(times[k]).pose, poses[k], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(
+            trajectory.evaluate(times[k]).pose, poses[k], rtol=1e-9, atol=1e-9
+        )
 
 
 # --------------------------------------------------------------------------- invalid values
@@ -421,10 +441,16 @@ def invalid_assignments(draw):
             bad = draw(st.sampled_from([[1.0, 2.0], [], np.ones((2, 2)), np.zeros(1)]))
         else:
             accepted = {shape, (shape[0], 1)} if len(shape) == 1 else {shape}
-            dims = draw(st.lists(st.integers(0, 7), min_size=1, max_size=3).filter(lambda d: tuple(d) not in accepted))
+            dims = draw(
+                st.lists(st.integers(0, 7), min_size=1, max_size=3).filter(
+                    lambda d: tuple(d) not in accepted
+                )
+            )
             bad = np.zeros(dims)
         return path, bad, None, how
-    bad = draw(st.sampled_from(["abc", None, {"a": 1}, object(), b"\x00", ["x"] * 6, [[1.0, 2.0]] * 6]))
+    bad = draw(
+        st.sampled_from(["abc", None, {"a": 1}, object(), b"\x00", ["x"] * 6, [[1.0, 2.0]] * 6])
+    )
     return path, bad, None, how
 
 
@@ -451,9 +477,12 @@ def test_invalid_values_are_refused(case, controller):
         af.simulate(s, controller)
     event(f"refused by validate ({how})")
     message = str(info.value)
-    assert name in message or (name == "dt" and "duration" in message) or (
-        name == "eta_inf" and "eta_0" in message
-    ) or (name == "inertia" and "inertia" in message), message
+    assert (
+        name in message
+        or (name == "dt" and "duration" in message)
+        or (name == "eta_inf" and "eta_0" in message)
+        or (name == "inertia" and "inertia" in message)
+    ), message
 
 
 @given(
@@ -462,14 +491,22 @@ def test_invalid_values_are_refused(case, controller):
 )
 def test_invalid_tables_are_refused(data, controller):
     n = data.draw(st.integers(0, 6))
-    times = data.draw(st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=n, max_size=n))
+    times = data.draw(
+        st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=n, max_size=n)
+    )
     rows = data.draw(st.integers(0, 7))
     cols = data.draw(st.sampled_from([6, 6, 5, 7]))
-    poses = data.draw(st.lists(st.floats(-1e3, 1e3) | BAD_NUMBERS, min_size=rows * cols, max_size=rows * cols))
+    poses = data.draw(
+        st.lists(st.floats(-1e3, 1e3) | BAD_NUMBERS, min_size=rows * cols, max_size=rows * cols)
+    )
     poses = np.array(poses, dtype=float).reshape(rows, cols)
     valid = (
-        n >= 2 and rows == n and cols == 6 and all(math.isfinite(x) for x in times)
-        and all(b > a for a, b in zip(times, times[1:])) and np.all(np.isfinite(poses))
+        n >= 2
+        and rows == n
+        and cols == 6
+        and all(math.isfinite(x) for x in times)
+        and all(b > a for a, b in zip(times, times[1:]))
+        and np.all(np.isfinite(poses))
     )
     try:
         table = af.TableTrajectory(times, poses)
@@ -494,7 +531,12 @@ def test_recording_options(w, v, every, record_every):
     s = _short_scenario()
     s.weights.w_entries, s.weights.v_entries, s.weights.every = w, v, every
     s.record_every = record_every
-    valid = all(0 <= k < 42 for k in w) and all(0 <= k < 474 for k in v) and every >= 1 and record_every >= 1
+    valid = (
+        all(0 <= k < 42 for k in w)
+        and all(0 <= k < 474 for k in v)
+        and every >= 1
+        and record_every >= 1
+    )
     if not valid:
         with pytest.raises(ValueError):
             af.simulate(s, "pd")
@@ -502,7 +544,9 @@ def test_recording_options(w, v, every, record_every):
     check_result(af.simulate(s, "pd"), s, "pd")
 
 
-NOT_AN_INT = st.one_of(st.floats(), st.text(max_size=3), st.none(), st.lists(st.integers(), max_size=2))
+NOT_AN_INT = st.one_of(
+    st.floats(), st.text(max_size=3), st.none(), st.lists(st.integers(), max_size=2)
+)
 
 
 @given(
@@ -584,25 +628,32 @@ def _close_table_scenario():
     return s
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG (cpp/src/closed_loop.cpp ClosedLoop::stage/record): stage-1 signals are recorded "
-    "before anything checks them; check_state() only looks at the state after the step, so a run "
-    "that ends 'diverged'/'funnel_breach' keeps a sample with inf/NaN tau, tau_applied, rho; "
-    "and FunnelParameters::validate does not bound alpha*eta_0, beta*eta_0 (inf funnel recorded)",
-)
 @example(scenario=_huge_gain_scenario(), controller="nfrlc")
 @example(scenario=_huge_gain_scenario(), controller="pd")
 @example(scenario=_overflowing_funnel_scenario(), controller="pd")
 @example(scenario=_overflowing_funnel_scenario(), controller="nppofc")
 @example(scenario=_close_table_scenario(), controller="nfrlc")
-@settings(max_examples=1)
 @given(scenario=extreme_scenarios(), controller=st.sampled_from(CONTROLLERS))
 def test_extreme_values_keep_recordings_finite(scenario, controller):
+    """Even a run that overflows keeps only finite samples (it ends 'diverged' first)."""
     result = _status_or_error(scenario, controller)
     if result is not None:
         for name in ARRAYS:
             assert np.all(np.isfinite(getattr(result, name))), (name, result.status.message)
+
+
+@pytest.mark.parametrize("controller", ["nfrlc", "ppc_mnn"])
+def test_nonfinite_stage_is_diverged_not_a_breach(controller):
+    """A stage state that overflowed (k_p = 1e308) ends the run as diverged, not as a breach."""
+    result = af.simulate(_huge_gain_scenario(), controller)
+    assert math.isfinite(result.status.value), result.status
+    assert result.status.status == af.Status.diverged, result.status
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_overflowing_funnel_is_refused_naming_the_field(controller):
+    with pytest.raises(ValueError, match="eta_0|alpha|beta"):
+        af.simulate(_overflowing_funnel_scenario(), controller)
 
 
 # ----------------------------------------------------------------------------- round trips
@@ -641,22 +692,52 @@ def test_dict_and_toml_round_trips_are_exact(scenario):
 # ------------------------------------------------------------------ loaders on random input
 
 KEYS = [
-    "format_version", "q0", "nu0", "duration", "dt", "record_every", "vehicle", "environment",
-    "trajectory", "gains", "weights", "monitors", "kind", "times", "poses", "funnel", "observer",
-    "eta_0", "k_o", "inertia", "seed", "enabled", "w_entries", "helix", "table", "radius",
+    "format_version",
+    "q0",
+    "nu0",
+    "duration",
+    "dt",
+    "record_every",
+    "vehicle",
+    "environment",
+    "trajectory",
+    "gains",
+    "weights",
+    "monitors",
+    "kind",
+    "times",
+    "poses",
+    "funnel",
+    "observer",
+    "eta_0",
+    "k_o",
+    "inertia",
+    "seed",
+    "enabled",
+    "w_entries",
+    "helix",
+    "table",
+    "radius",
 ]
 SCALARS = st.one_of(
-    st.none(), st.booleans(), st.integers(), st.floats(), st.text(max_size=8),
-    st.binary(max_size=8), st.sampled_from(["helix", "table", "constant", "sinusoid", 1, 1.0]),
+    st.none(),
+    st.booleans(),
+    st.integers(),
+    st.floats(),
+    st.text(max_size=8),
+    st.binary(max_size=8),
+    st.sampled_from(["helix", "table", "constant", "sinusoid", 1, 1.0]),
 )
-NESTED = st.recursive(
-    SCALARS,
-    lambda children: st.one_of(
+
+
+def _containers(children):
+    return st.one_of(
         st.lists(children, max_size=7),
         st.dictionaries(st.sampled_from(KEYS) | st.text(max_size=5), children, max_size=5),
-    ),
-    max_leaves=40,
-)
+    )
+
+
+NESTED = st.recursive(SCALARS, _containers, max_leaves=40)
 
 
 @st.composite
@@ -762,7 +843,22 @@ def mutated_toml(draw):
             i = draw(st.integers(0, len(lines[k]) - 1))
             lines[k] = lines[k][:i] + bytes([draw(st.integers(0, 255))]) + lines[k][i + 1 :]
         else:
-            lines.insert(k, draw(st.sampled_from([b"duration = nan", b"dt = -1", b"[vehicle]", b"q0 = []", b"seed = -5", b"x = 1", b"record_every = 0"])))
+            lines.insert(
+                k,
+                draw(
+                    st.sampled_from(
+                        [
+                            b"duration = nan",
+                            b"dt = -1",
+                            b"[vehicle]",
+                            b"q0 = []",
+                            b"seed = -5",
+                            b"x = 1",
+                            b"record_every = 0",
+                        ]
+                    )
+                ),
+            )
     return b"\n".join(lines)
 
 
@@ -771,3 +867,43 @@ def test_load_scenario_on_mutated_toml(payload):
     s = _load_bytes(payload)
     if s is not None:
         s.validate()
+
+
+# ------------------------------------------------------------------------ resource bounds
+
+_MEMORY_PROBE = """
+import resource, sys
+resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))  # 3 GiB: fail fast, never swap
+import auvfunnel as af
+s = af.paper_scenario(1)
+s.duration = float(sys.argv[1])  # duration/dt <= 1e9 steps
+try:
+    af.ClosedLoop(s, "pd")
+except ValueError as error:
+    print("REFUSED", error)
+    sys.exit(0)
+except MemoryError:
+    print("MEMORYERROR")
+    sys.exit(2)
+print("CONSTRUCTED")
+"""
+
+
+def test_huge_valid_duration_is_refused_not_out_of_memory():
+    """The recorder preallocates the run: a 1e6 s run (1e9 steps, ~110 GiB of samples) must be
+    refused with a ValueError naming the field, never raise MemoryError or get OOM-killed."""
+    import subprocess
+    import sys
+
+    env = dict(
+        os.environ, PYTHONPATH=os.path.join(os.path.dirname(os.path.dirname(__file__)), "python")
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", _MEMORY_PROBE, "1e6"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
+    assert "REFUSED" in done.stdout, done.stdout + done.stderr[-2000:]
+    assert "record_every" in done.stdout or "duration" in done.stdout

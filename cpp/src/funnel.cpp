@@ -13,6 +13,16 @@ void FunnelParameters::validate() const {
   require_positive("a", a);
   require_positive("alpha", alpha);
   require_positive("beta", beta);
+  // The bounds and their derivatives must stay finite (no overflow of huge products).
+  for (int i = 0; i < 6; ++i) {
+    const double decay = eta_0(i) - eta_inf(i);
+    if (!std::isfinite(alpha(i) * eta_0(i)) || !std::isfinite(alpha(i) * a(i) * a(i) * decay))
+      fail(element("alpha", i), "makes alpha*eta_0 or its derivatives overflow", alpha(i));
+    if (!std::isfinite(beta(i) * eta_0(i)) || !std::isfinite(beta(i) * a(i) * a(i) * decay))
+      fail(element("beta", i), "makes beta*eta_0 or its derivatives overflow", beta(i));
+    if (!std::isfinite((alpha(i) + beta(i)) * eta_0(i)))
+      fail(element("eta_0", i), "makes the funnel width (alpha + beta) eta_0 overflow", eta_0(i));
+  }
 }
 
 Funnel::Funnel(const FunnelParameters& parameters) : parameters_(parameters) {

@@ -16,13 +16,13 @@ from collections.abc import Sequence
 CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
 
 
-def _scenario(name: str, duration: float | None):
+def _scenario(name: str, duration: float | None, partial: bool = False):
     from .scenarios import load_scenario, paper_scenario
 
     if name in ("paper1", "paper2", "1", "2"):
         scenario = paper_scenario(int(name[-1]))
     elif os.path.exists(name):
-        scenario = load_scenario(name)
+        scenario = load_scenario(name, partial=partial)
     else:
         raise ValueError(f"scenario '{name}' is neither paper1, paper2 nor an existing TOML file")
     if duration is not None:
@@ -55,7 +55,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .metrics import metrics
     from .simulation import simulate
 
-    scenario = _scenario(args.scenario, args.duration)
+    scenario = _scenario(args.scenario, args.duration, args.partial)
     os.makedirs(args.out, exist_ok=True)
     result = simulate(scenario, args.controller, progress=None)
     result.save(os.path.join(args.out, "result.npz"))
@@ -85,7 +85,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from . import plotting
     from .comparison import compare
 
-    scenario = _scenario(args.scenario, args.duration)
+    scenario = _scenario(args.scenario, args.duration, args.partial)
     os.makedirs(args.out, exist_ok=True)
     table, results = compare(scenario, controllers=args.controllers)
     _write_metrics(table, args.out, "comparison")
@@ -121,6 +121,11 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run one scenario with one controller")
     run.add_argument("scenario", help="paper1, paper2 or a scenario TOML file")
     run.add_argument("--controller", default="nfrlc", choices=CONTROLLERS)
+    run.add_argument(
+        "--partial",
+        action="store_true",
+        help="accept a hand-written TOML file listing only what differs from Scenario 1",
+    )
     run.add_argument("--duration", type=float, default=None, help="override the duration [s]")
     run.add_argument("--out", default="results", help="output folder (created)")
     run.add_argument("--dpi", type=int, default=110)
@@ -128,6 +133,11 @@ def build_parser() -> argparse.ArgumentParser:
     cmp = sub.add_parser("compare", help="run several controllers on one scenario")
     cmp.add_argument("scenario", help="paper1, paper2 or a scenario TOML file")
     cmp.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
+    cmp.add_argument(
+        "--partial",
+        action="store_true",
+        help="accept a hand-written TOML file listing only what differs from Scenario 1",
+    )
     cmp.add_argument("--duration", type=float, default=None)
     cmp.add_argument("--out", default="comparison")
     cmp.add_argument("--dpi", type=int, default=110)

@@ -324,19 +324,33 @@ def _atomic_write_bytes(path: Any, payload: bytes) -> None:
         raise
 
 
+def _digest(data: dict[str, Any]) -> str:
+    """SHA-256 of a scenario dict's canonical JSON (written into files to detect truncation)."""
+    import hashlib
+    import json
+
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+
+
 def save_scenario(scenario: _core.Scenario, path: Any) -> None:
-    """Write the scenario to a TOML file atomically (temp file + rename), exact round trip."""
+    """Write the scenario to a TOML file atomically (temp file + rename), exact round trip.
+
+    The file carries ``sha256``, the digest of its content, so that a truncated or damaged
+    file is refused by :func:`load_scenario`.
+    """
     import tomli_w
 
-    _atomic_write_bytes(path, tomli_w.dumps(scenario_to_dict(scenario)).encode())
+    data = scenario_to_dict(scenario)
+    data = {"sha256": _digest(data), **data}
+    _atomic_write_bytes(path, tomli_w.dumps(data).encode())
 
 
 def load_scenario(path: Any, partial: bool = False) -> _core.Scenario:
     """Read a scenario TOML file; unknown keys, bad values and broken files raise ValueError.
 
-    A file must hold every key (as :func:`save_scenario` writes them), so that a truncated file
-    is refused; ``partial=True`` accepts hand-written files that list only what differs from
-    Scenario 1.
+    A file must hold every key and the ``sha256`` digest that :func:`save_scenario` writes, so
+    that a truncated or damaged file is refused; ``partial=True`` accepts hand-written or
+    hand-edited files (listing only what differs from Scenario 1, no digest needed).
     """
     try:
         import tomllib
@@ -349,6 +363,18 @@ def load_scenario(path: Any, partial: bool = False) -> _core.Scenario:
         raise ValueError(f"{path}: not a valid scenario TOML file ({error})") from None
     except UnicodeDecodeError as error:
         raise ValueError(f"{path}: not a valid scenario TOML file ({error})") from None
+    digest = data.pop("sha256", None)
+    if not partial:
+        if digest is None:
+            raise ValueError(
+                f"{path}: no sha256 digest (not written by save_scenario); pass partial=True to "
+                "load a hand-written scenario file"
+            )
+        if digest != _digest(data):
+            raise ValueError(
+                f"{path}: sha256 digest does not match the content (truncated or damaged? pass "
+                "partial=True to load a hand-edited file)"
+            )
     try:
         return scenario_from_dict(data, partial=partial)
     except ValueError as error:

@@ -1,0 +1,332 @@
+"""AddressSanitizer + UndefinedBehaviorSanitizer builds of the C++ core, its tests and the Python
+extension.
+
+A build with ``-DAUVFUNNEL_SANITIZE=ON`` (``-fsanitize=address,undefined`` on the core and
+everything linked to it) of the targets ``auvfunnel_tests``, ``auvfunnel_nomalloc_tests`` and
+``_core`` is made once per session in a temp dir (``-j2``; it takes several minutes on 2 cores).
+Then:
+
+* both C++ test executables run under ASan+UBSan (leak checking on);
+* a Python subprocess with the sanitizer runtimes in ``LD_PRELOAD`` (CPython itself is not
+  instrumented, so ASan's runtime must come first) imports a temp copy of
+  ``python/auvfunnel/*.py`` plus the sanitized ``_core``, runs ``tests/test_validation.py`` and a
+  workload of short runs of every controller: finished, funnel breach, singular attitude,
+  diverged, refused scenarios, the stepping API, parallel threads, a shared loop refused to a
+  second thread, and the file round trips. ``ASAN_OPTIONS=detect_leaks=0`` there: CPython
+  keeps its interned objects alive at exit by design.
+
+Any sanitizer report fails the test (``halt_on_error``; the output is also scanned).
+The optimisation is -O1 (the level ASan recommends; it also keeps the build short) with
+``-g`` for line numbers in reports, and without ``-DNDEBUG`` so that Eigen's own bounds
+assertions are armed too.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+REPORT_MARKERS = (
+    "ERROR: AddressSanitizer",
+    "ERROR: LeakSanitizer",
+    "runtime error:",
+    "SUMMARY: AddressSanitizer",
+    "SUMMARY: UndefinedBehaviorSanitizer",
+)
+BUILD_TIMEOUT = 2400
+
+
+def _compiler_library(name: str) -> str | None:
+    cxx = shutil.which(os.environ.get("CXX", "g++")) or shutil.which("g++")
+    if cxx is None:
+        return None
+    done = subprocess.run([cxx, f"-print-file-name={name}"], capture_output=True, text=True)
+    path = done.stdout.strip()
+    return path if os.path.isabs(path) and os.path.exists(path) else None
+
+
+def _reports(text: str) -> list[str]:
+    return [line for line in text.splitlines() if any(m in line for m in REPORT_MARKERS)]
+
+
+@pytest.fixture(scope="session")
+def sanitized_build(tmp_path_factory):
+    cmake = shutil.which("cmake")
+    if cmake is None:
+        pytest.fail("cmake is needed for the sanitizer build (pip install '.[test]' brings it)")
+    if _compiler_library("libasan.so") is None:
+        pytest.fail("the C++ compiler has no libasan (apt-get install g++ brings it)")
+    import pybind11
+
+    build = tmp_path_factory.mktemp("sanitize-build")
+    configure = [
+        cmake,
+        "-S",
+        str(ROOT),
+        "-B",
+        str(build),
+        "-DAUVFUNNEL_SANITIZE=ON",
+        "-DAUVFUNNEL_BUILD_TESTS=ON",
+        "-DAUVFUNNEL_BUILD_PYTHON=ON",
+        "-DCMAKE_BUILD_TYPE=RelWithDebInfo",
+        "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g",
+        f"-Dpybind11_DIR={pybind11.get_cmake_dir()}",
+        f"-DPython_EXECUTABLE={sys.executable}",
+    ]
+    if shutil.which("ninja"):
+        configure += ["-G", "Ninja"]
+    done = subprocess.run(configure, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-4000:]
+    targets = ["auvfunnel_tests", "auvfunnel_nomalloc_tests", "_core"]
+    done = subprocess.run(
+        [cmake, "--build", str(build), "-j", "2", "--target", *targets],
+        capture_output=True,
+        text=True,
+        timeout=BUILD_TIMEOUT,
+    )
+    assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-4000:]
+    return build
+
+
+def _sanitizer_env(**extra) -> dict[str, str]:
+    env = dict(os.environ)
+    env.update(
+        ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:halt_on_error=1:detect_stack_use_after_return=1"
+        ":check_initialization_order=1:strict_init_order=1",
+        UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1",
+    )
+    env.update(extra)
+    return env
+
+
+@pytest.mark.parametrize("executable", ["auvfunnel_tests", "auvfunnel_nomalloc_tests"])
+def test_cpp_tests_under_asan_and_ubsan(sanitized_build, executable):
+    # The no-malloc test replaces the global operator new/delete by malloc/free: ASan intercepts
+    # malloc/free underneath, so the replacement and the sanitizer coexist (both run here).
+    done = subprocess.run(
+        [str(sanitized_build / executable)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        env=_sanitizer_env(),
+    )
+    output = done.stdout + done.stderr
+    print(output[-3000:])
+    assert not _reports(output), "\n".join(_reports(output)) + "\n" + output[-6000:]
+    assert done.returncode == 0, output[-6000:]
+    assert " 0 failed" in done.stdout.splitlines()[-1]
+
+
+WORKLOAD = textwrap.dedent(
+    '''
+    """Short runs of every controller and every way a run can end, under ASan+UBSan."""
+    import io, os, sys, tempfile, threading
+    import numpy as np
+    import auvfunnel as af
+
+    assert "sanitized" in af._core.__file__, af._core.__file__
+    CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
+    seen = set()
+
+    def short(number=1, duration=0.3):
+        s = af.paper_scenario(number)
+        s.duration = duration
+        s.record_every = 3
+        s.weights.every = 11
+        return s
+
+    def run(s, c):
+        r = af.simulate(s, c)
+        seen.add((c, r.status_name))
+        for name in ("t", "q", "e", "tau", "tau_applied", "nu_hat", "W", "V"):
+            np.asarray(getattr(r, name)).copy()
+        return r
+
+    for c in CONTROLLERS:
+        # finished, both scenarios, with noise and current, and a table / sinusoid / constant
+        run(short(1), c)
+        s = short(2)
+        s.environment.measurement_noise_std[:] = 1e-4
+        s.environment.current_std[:] = 0.1
+        s.environment.seed = 7
+        run(s, c)
+        s = short(1)
+        s.trajectory = af.TableTrajectory([0.0, 0.5, 1.0, 2.0], np.tile([9.0, 9.0, 9.5, 0.7, 0.7, 0.7], (4, 1)))
+        run(s, c)
+        s = short(1)
+        t = af.SinusoidTrajectory(); t.offset = [10, 10, 10, 0.7, 0.7, 0.7]; t.amplitude[:] = 0.2; t.frequency[:] = 1.0
+        s.trajectory = t
+        run(s, c)
+        s = short(1); s.trajectory = af.ConstantTrajectory([9, 9, 9, 0.5, 0.5, 0.5]); s.weights.w_entries = [0, 41]; s.weights.v_entries = [473]
+        run(s, c)
+        # funnel breach: a fast funnel on yaw
+        s = short(1, 3.0); s.gains.funnel.a[5] = 5.0
+        run(s, c)
+        # singular attitude: a wide pitch funnel and a large initial pitch rate
+        s = short(1, 1.0); s.gains.funnel.eta_0[4] = 3.0; s.gains.funnel.eta_inf[4] = 2.9
+        s.q0[3] = 0.0; s.q0[5] = 0.0; s.q0[4] = 1.4; s.nu0[4] = 5.0; s.vehicle.tau_max[:] = 1e-3
+        run(s, c)
+        # diverged: a tiny weight bound, observer peaking bound, a non-finite blow-up
+        s = short(1); s.monitors.max_weight_norm = 1e-9
+        run(s, c)
+        s = short(1); s.monitors.max_observer_rate = 1e-9
+        run(s, c)
+        s = short(1); s.gains.nfrlc.k_p[:] = 1e308; s.gains.pd.pd_kp[:] = 1e308
+        run(s, c)
+        s = short(1); s.environment.disturbance_amplitude[:] = 1e308
+        run(s, c)
+        # refused scenarios
+        for mutate in (
+            lambda s: setattr(s, "dt", float("nan")),
+            lambda s: s.q0.__setitem__(2, 100.0),
+            lambda s: s.q0.__setitem__(4, np.pi / 2),
+            lambda s: setattr(s.gains.observer, "k_o", 1e-6),
+            lambda s: setattr(s.weights, "v_entries", [474]),
+        ):
+            s = short(1); mutate(s)
+            try:
+                af.simulate(s, c)
+            except ValueError:
+                seen.add((c, "refused"))
+        # the stepping API, evaluate() and the state
+        loop = af.ClosedLoop(short(1, 0.05), c)
+        loop.step(); loop.run(7); loop.run(-1); loop.run(3)
+        st = loop.state
+        d = loop.evaluate(0.01, st, np.zeros(6))
+        d = loop.evaluate(0.01, np.full(618, 1e6), np.zeros(6))
+        try:
+            loop.evaluate(0.0, np.zeros(5), np.zeros(6))
+        except ValueError:
+            pass
+        af.Result.from_loop(loop)
+
+    # parallel loops and a shared loop
+    loops = [af.ClosedLoop(short(1 + k % 2, 0.5), CONTROLLERS[k % 4]) for k in range(8)]
+    threads = [threading.Thread(target=l.run) for l in loops]
+    [t.start() for t in threads]; [t.join() for t in threads]
+    s = short(1, 1.0); s.dt = 2.5e-4
+    shared = af.ClosedLoop(s, "nfrlc"); errors = []
+    def go():
+        try:
+            shared.run()
+        except RuntimeError as e:
+            errors.append(e)
+    threads = [threading.Thread(target=go) for _ in range(2)]
+    [t.start() for t in threads]; [t.join() for t in threads]
+    assert shared.status.status == af.Status.finished
+
+    # open loop and helpers
+    af.simulate_open_loop(af.VehicleParameters(), af.EnvironmentParameters(), np.zeros(6), np.zeros(6), 0.2, 1e-3, tau=np.ones(6))
+    af.simulate_open_loop(af.VehicleParameters(), af.EnvironmentParameters(), np.zeros(6), np.zeros(6), 0.2, 1e-3,
+                          tau_times=[0.0, 0.1], tau_values=np.ones((2, 6)))
+    for q in (np.zeros(6), np.array([0, 0, 0, 0, np.pi / 2, 0])):
+        try:
+            af.kinematics_matrix(q)
+        except ValueError:
+            pass
+
+    # files
+    tmp = tempfile.mkdtemp()
+    r = af.simulate(short(1), "nfrlc")
+    r.save(os.path.join(tmp, "r.npz")); af.load(os.path.join(tmp, "r.npz"))
+    short(2).to_toml(os.path.join(tmp, "s.toml")); af.load_scenario(os.path.join(tmp, "s.toml"))
+    af.Scenario.from_dict(short(2).to_dict())
+    for bad in ({"q0": [1, 2]}, {"vehicle": {"inertia": [[1]]}}, {"trajectory": {"kind": "table", "times": [0, 0], "poses": [[0] * 6] * 2}}):
+        try:
+            af.Scenario.from_dict(bad)
+        except (ValueError, TypeError):
+            pass
+    print("statuses seen:", sorted({name for _, name in seen}))
+    print("WORKLOAD OK", len(seen))
+    '''
+)
+
+
+@pytest.fixture(scope="module")
+def sanitized_package(sanitized_build, tmp_path_factory):
+    """A temp copy of python/auvfunnel/*.py next to the sanitized extension."""
+    root = tmp_path_factory.mktemp("sanitized-python")
+    package = root / "auvfunnel"
+    package.mkdir()
+    for source in (ROOT / "python" / "auvfunnel").iterdir():
+        if source.suffix in (".py", ".pyi") or source.name == "py.typed":
+            shutil.copy2(source, package / source.name)
+    (extension,) = sanitized_build.glob("_core*.so")
+    # the workload checks that this copy (a name with 'sanitized' in its path) is the one used
+    shutil.copy2(extension, package / extension.name)
+    return root
+
+
+def _python_env(package_root: pathlib.Path) -> dict[str, str]:
+    preload = [p for p in (_compiler_library("libasan.so"), _compiler_library("libubsan.so")) if p]
+    return _sanitizer_env(
+        LD_PRELOAD=":".join(preload),
+        ASAN_OPTIONS="detect_leaks=0:halt_on_error=1:abort_on_error=0",
+        PYTHONPATH=str(package_root),
+        PYTHONDONTWRITEBYTECODE="1",
+        PYTHONMALLOC="malloc",  # every Python allocation through the intercepted malloc
+    )
+
+
+def _run_python(args, package_root, timeout):
+    done = subprocess.run(
+        [sys.executable, *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=_python_env(package_root),
+        cwd=str(ROOT),
+    )
+    output = done.stdout + done.stderr
+    print(output[-3000:])
+    reports = _reports(output)
+    assert not reports, "\n".join(reports) + "\n" + output[-8000:]
+    assert done.returncode == 0, output[-8000:]
+    return output
+
+
+def test_python_workload_under_asan_and_ubsan(sanitized_package, tmp_path):
+    script = tmp_path / "workload.py"
+    script.write_text(WORKLOAD)
+    output = _run_python([str(script)], sanitized_package, timeout=900)
+    assert "WORKLOAD OK" in output
+    for status in ("finished", "funnel_breach", "singular_attitude", "diverged", "refused"):
+        assert status in output.split("statuses seen:")[1].splitlines()[0], status
+
+
+def test_validation_tests_under_asan_and_ubsan(sanitized_package):
+    output = _run_python(
+        ["-m", "pytest", "-q", "-p", "no:cacheprovider", "tests/test_validation.py"],
+        sanitized_package,
+        timeout=900,
+    )
+    assert " passed" in output and " failed" not in output
+
+
+def test_property_and_concurrency_tests_under_asan_and_ubsan(sanitized_package):
+    """The hypothesis properties (CI profile) and the thread/file tests on the sanitized core.
+    The memory-limit probe is left out: ASan reserves terabytes of address space, which the
+    probe's RLIMIT_AS forbids."""
+    output = _run_python(
+        [
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "tests/test_properties.py",
+            "tests/test_concurrency.py",
+            "-k",
+            "not huge_valid_duration",
+        ],
+        sanitized_package,
+        timeout=1800,
+    )
+    assert " passed" in output and " failed" not in output
