@@ -299,7 +299,8 @@ def test_crash_during_write_keeps_the_old_file(tmp_path, result):
         r.save({str(path)!r})
         """
     )
-    env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "python"))
+    # the auvfunnel this test imported (installed, or the source tree in development)
+    env = dict(os.environ, PYTHONPATH=os.path.dirname(os.path.dirname(af.__file__)))
     done = subprocess.run([sys.executable, "-c", script], env=env, timeout=120)
     assert done.returncode == 3
     assert path.read_bytes() == before

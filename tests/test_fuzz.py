@@ -12,6 +12,8 @@ import sys
 
 import pytest
 
+import auvfunnel as af
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 HARNESS = ROOT / "tests" / "fuzz_scenario.py"
 FUZZ_SECONDS = int(os.environ.get("AUVFUNNEL_FUZZ_SECONDS", "30"))
@@ -36,7 +38,8 @@ def test_fuzz_scenario_parser(tmp_path):
         sys.path.remove(str(HARNESS.parent))
     corpus = tmp_path / "corpus"
     seeds = write_seed_corpus(corpus)
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "python"))
+    # the auvfunnel this test imported (installed, or the source tree in development)
+    env = dict(os.environ, PYTHONPATH=os.path.dirname(os.path.dirname(af.__file__)))
     command = [
         sys.executable,
         str(HARNESS),

@@ -895,9 +895,7 @@ def test_huge_valid_duration_is_refused_not_out_of_memory():
     import subprocess
     import sys
 
-    env = dict(
-        os.environ, PYTHONPATH=os.path.join(os.path.dirname(os.path.dirname(__file__)), "python")
-    )
+    env = dict(os.environ, PYTHONPATH=os.path.dirname(os.path.dirname(af.__file__)))
     done = subprocess.run(
         [sys.executable, "-c", _MEMORY_PROBE, "1e6"],
         capture_output=True,

@@ -325,6 +325,8 @@ def test_property_and_concurrency_tests_under_asan_and_ubsan(sanitized_package):
             "tests/test_concurrency.py",
             "-k",
             "not huge_valid_duration",
+            "-W",
+            "ignore::DeprecationWarning",
         ],
         sanitized_package,
         timeout=1800,
