@@ -398,7 +398,6 @@ def test_vehicle_geometry_uses_J1():
     q = np.array([1.0, -2.0, 3.0, 0.3, -0.4, 1.1])
     hull, tips = plotting.vehicle_geometry(q, size=2.0)
     R = af.rotation_matrix(q)
-    np.testing.assert_allclose(plotting._rotation_zyx(*q[3:]), R, atol=1e-12)
     np.testing.assert_allclose(tips - q[:3], 1.6 * 2.0 * R.T, atol=1e-12)
     # The hull's centre is the position; its long axis is the body x axis.
     corners = np.unique(np.round(hull, 9), axis=0)

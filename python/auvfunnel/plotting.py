@@ -40,6 +40,8 @@ from typing import TYPE_CHECKING, Any, Callable, NamedTuple, Union
 
 import numpy as np
 
+from . import _core
+
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.animation import FuncAnimation
     from matplotlib.axes import Axes
@@ -834,20 +836,6 @@ def figure_sheet(
 
 
 # ------------------------------------------------------------------------------ animation
-def _rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
-    """J1 of Eq. (2): the zyx rotation Rz(psi) Ry(theta) Rx(phi), body -> inertial."""
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cp, sp = np.cos(psi), np.sin(psi)
-    return np.array(
-        [
-            [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
-            [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
-            [-st, ct * sf, ct * cf],
-        ]
-    )
-
-
 # Box corner order and a single polyline that runs over all 12 edges.
 _BOX_CORNERS = np.array(
     [
@@ -873,7 +861,7 @@ def vehicle_geometry(q: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray
     Used by :func:`animate_vehicle`.
     """
     q = np.asarray(q, dtype=float)
-    R = _rotation_zyx(q[3], q[4], q[5])
+    R = _core.rotation_matrix(np.asarray(q, dtype=float))  # J1 of Eq. (2), from the core
     half = size * np.array([1.0, 0.3, 0.3])
     hull = (_BOX_CORNERS[_BOX_PATH] * half) @ R.T + q[:3]
     tips = q[:3] + 1.6 * size * R.T  # row k = tip of body axis k
