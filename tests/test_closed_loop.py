@@ -259,7 +259,7 @@ def test_step_interface_equals_one_run():
     assert stepped.finished and loop.step_index == loop.total_steps == 2000
     for key in ("t", "q", "tau", "W", "V", "F_norm"):
         assert np.array_equal(getattr(stepped, key), getattr(whole, key)), key
-    assert np.array_equal(loop.state, af.ClosedLoop(s, "nfrlc").state) is False
+    assert not np.array_equal(loop.state, af.ClosedLoop(s, "nfrlc").state)  # it moved
 
 
 def test_breach_is_a_status_with_time_axis_and_message():
@@ -275,8 +275,8 @@ def test_breach_is_a_status_with_time_axis_and_message():
         assert np.all(np.isfinite(getattr(r, name)))
     # NPPOFC does not enforce the funnel: the same funnel is only monitored
     n = af.simulate(s, "nppofc")
-    assert n.status.status in (af.Status.finished, af.Status.funnel_breach) or n.finished
-    assert n.status.status != af.Status.funnel_breach
+    assert n.finished, n.status
+    assert n.first_breach_time > 0 and np.min(n.min_margin) <= 0.0
 
 
 def test_recording_memory_follows_the_stride():
@@ -289,5 +289,6 @@ def test_recording_memory_follows_the_stride():
     assert len(r.t) == 1000 // 7 + 1 + 1  # every 7th step plus the final sample
     assert np.allclose(np.diff(r.t[:-1]), 7e-3)
     assert r.V.shape == (1000 // 70 + 1 + 1, 3) and r.W.shape[1] == 42
-    full = af.simulate(af.paper_scenario(1).copy() if False else s)
-    assert np.array_equal(full.V, r.V)
+    s.weights.v_entries = []  # all 474 entries: the chosen subset is their columns
+    full = af.simulate(s)
+    assert np.array_equal(full.V[:, [0, 5, 473]], r.V)
