@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
 
 import auvfunnel as af
 from auvfunnel import reference as ref
@@ -17,6 +20,23 @@ def relative_error(a, b) -> float:
     scale = np.linalg.norm(b)
     diff = np.linalg.norm(a - b)
     return float(diff / scale) if scale > 0 else float(diff)
+
+
+_COMMON = dict(
+    deadline=None,
+    print_blob=True,
+    suppress_health_check=[
+        HealthCheck.too_slow,
+        HealthCheck.data_too_large,
+        HealthCheck.filter_too_much,
+    ],
+)
+settings.register_profile("ci", max_examples=60, **_COMMON)
+settings.register_profile("long", max_examples=2000, **_COMMON)
+if os.environ.get("HYPOTHESIS_PROFILE"):
+    settings.load_profile(os.environ["HYPOTHESIS_PROFILE"])
+elif settings.get_current_profile_name() == "default":
+    settings.load_profile("ci")
 
 
 @pytest.fixture

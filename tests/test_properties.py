@@ -11,10 +11,10 @@ Profiles (registered here, at import time):
 * ``ci`` (default): a modest number of examples, the whole file well under 2 minutes on 2 cores;
 * ``long``: thousands of examples per property.
 
-Select one with ``HYPOTHESIS_PROFILE=long`` or, since hypothesis' own ``--hypothesis-profile``
-option is read before test modules are imported, with this module loaded as a plugin first::
+Select one with ``--hypothesis-profile=long`` or ``HYPOTHESIS_PROFILE=long`` (the profiles are
+registered in tests/conftest.py)::
 
-    python3 -m pytest -p tests.test_properties --hypothesis-profile=long tests/test_properties.py
+    python3 -m pytest --hypothesis-profile=long tests/test_properties.py
 
 ``--hypothesis-show-statistics`` prints how many examples each property tried and the outcome
 ``event``s recorded below (finished / funnel_breach / ... / refused).
@@ -28,27 +28,14 @@ import tempfile
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, event, example, given, settings
+from hypothesis import assume, event, example, given
 from hypothesis import strategies as st
 
 import auvfunnel as af
 from auvfunnel.simulation import SIGNALS
 
-_COMMON = dict(
-    deadline=None,
-    print_blob=True,
-    suppress_health_check=[
-        HealthCheck.too_slow,
-        HealthCheck.data_too_large,
-        HealthCheck.filter_too_much,
-    ],
-)
-settings.register_profile("ci", max_examples=60, **_COMMON)
-settings.register_profile("long", max_examples=2000, **_COMMON)
-if os.environ.get("HYPOTHESIS_PROFILE"):
-    settings.load_profile(os.environ["HYPOTHESIS_PROFILE"])
-elif settings.get_current_profile_name() == "default":
-    settings.load_profile("ci")
+# The hypothesis profiles ('ci', the default, and 'long') are registered in conftest.py so that
+# pytest's --hypothesis-profile=long option finds them.
 
 CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
 FINAL = (
