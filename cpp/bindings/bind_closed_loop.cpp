@@ -99,6 +99,15 @@ void bind_closed_loop(py::module_& m) {
       .value("diverged", Status::diverged, "Non-finite state, or weights/observer above bounds.")
       .value("singular_attitude", Status::singular_attitude, "|cos theta| < 1e-6.");
 
+  m.def(
+      "signal_names",
+      [] {
+        py::tuple names(kChannelCount);
+        for (int c = 0; c < kChannelCount; ++c) names[c] = channel_name(Channel(c));
+        return names;
+      },
+      "Names of the recorded signals (SPEC 5), in the recorder's order.");
+
   py::class_<StatusInfo>(m, "StatusInfo", "The status of a run with where and why.")
       .def(py::init<>(), "A running status.")
       .def_readwrite("status", &StatusInfo::status, "The Status.")

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'ClosedLoop', 'ConstantTrajectory', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'Funnel', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'MonitorSettings', 'NfrlcParameters', 'ObserverParameters', 'PdParameters', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'reinforcement_signal', 'rotation_matrix', 'simulate_open_loop', 'skew']
+__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'ClosedLoop', 'ConstantTrajectory', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'Funnel', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'MonitorSettings', 'NfrlcParameters', 'ObserverParameters', 'PdParameters', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'reinforcement_signal', 'rotation_matrix', 'signal_names', 'simulate_open_loop', 'skew']
 class VehicleParameters:
     """
     Physical parameters of the vehicle, Eq. (1)-(4). Defaults: the 'pe1999' set of SPEC 1.1 (Pettersen & Egeland 1999).
@@ -1626,6 +1626,10 @@ def reinforcement_signal(filtered_error: typing.Annotated[numpy.typing.ArrayLike
 def rotation_matrix(q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
     """
     J1(phi, theta, psi): zyx rotation body -> inertial (SPEC 1.1).
+    """
+def signal_names() -> tuple:
+    """
+    Names of the recorded signals (SPEC 5), in the recorder's order.
     """
 def simulate_open_loop(vehicle: VehicleParameters, environment: EnvironmentParameters, q0: typing.Any, nu0: typing.Any, duration: typing.SupportsFloat | typing.SupportsIndex, dt: typing.SupportsFloat | typing.SupportsIndex, tau: typing.Any = None, tau_times: typing.Any = None, tau_values: typing.Any = None) -> dict:
     """

@@ -16,28 +16,7 @@ RESULT_FORMAT_VERSION = 1
 AXES = ("x", "y", "z", "phi", "theta", "psi")
 
 #: Recorded signals (SPEC 5); rows are samples, columns axes.
-SIGNALS = (
-    "t",
-    "q",
-    "q_desired",
-    "e",
-    "eta_lower",
-    "eta_upper",
-    "epsilon",
-    "nu",
-    "nu_hat",
-    "observer_error",
-    "filtered_error_hat",
-    "tau",
-    "tau_applied",
-    "p_hat",
-    "W_norm",
-    "V_norm",
-    "F_norm",
-    "reinforcement",
-    "rho",
-    "disturbance",
-)
+SIGNALS = _core.signal_names()  # the recorder's channels: one list, kept in C++
 
 ControllerLike = Union[str, _core.ControllerKind]
 
