@@ -43,8 +43,11 @@ function(auvfunnel_library name)
   target_link_libraries(${name} PUBLIC Eigen3::Eigen)
   target_compile_options(${name} PRIVATE ${AUVFUNNEL_WARNINGS})
   if(NOT MSVC)
-    # errno of libm is never read: let sqrt and friends compile to instructions.
-    target_compile_options(${name} PRIVATE -fno-math-errno)
+    # errno of libm is never read: let sqrt and friends compile to instructions. Floating-point
+    # exception flags are never read either: let the branch-free selects of vector_math.hpp
+    # vectorise (values are unchanged, only traps would be). No contraction into FMA: every
+    # target (the portable build, the AVX2 clones, -march=native) rounds the same way.
+    target_compile_options(${name} PRIVATE -fno-math-errno -fno-trapping-math -ffp-contract=off)
   endif()
   find_package(Threads REQUIRED)
   target_link_libraries(${name} PUBLIC Threads::Threads)

@@ -5,6 +5,10 @@
 namespace auvfunnel::bindings {
 
 void bind_networks(py::module_& m) {
+  m.def("simd_target", &input_layer::simd_target,
+        "'avx2' or 'portable': the code path of the input-layer kernels (V_hat^T x_hat and the "
+        "RK4 update of V_hat) on this machine. AUVFUNNEL_SIMD=portable, set before import, forces "
+        "the portable one; both give the same bits.");
   py::class_<ActorParameters> ap(m, "ActorParameters",
                                  "Actor adaptation gains (32)-(33): Gamma_w = gamma_w I_7, "
                                  "Gamma_v = gamma_v I_79.");

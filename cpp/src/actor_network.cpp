@@ -1,6 +1,195 @@
 #include "auvfunnel/actor_network.hpp"
 
+#include <cstdlib>
+#include <cstring>
+
+#include "vector_math.hpp"
+
+// x86-64 with GCC or clang: the two input-layer kernels are also compiled for AVX2 and chosen
+// once at run time (cpu check, or AUVFUNNEL_SIMD=portable to force the portable code).
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && !defined(__AVX2__) && \
+    !defined(AUVFUNNEL_NO_AVX2_KERNELS)
+#define AUVFUNNEL_AVX2_KERNELS 1
+#pragma GCC diagnostic ignored "-Wpsabi"  // 32-byte lane vectors in always-inline helpers only
+#endif
+#if defined(__GNUC__) || defined(__clang__)
+#define AUVFUNNEL_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define AUVFUNNEL_ALWAYS_INLINE inline
+#endif
+
 namespace auvfunnel {
+
+namespace input_layer {
+namespace {
+// Four summation lanes (one AVX2 register, two SSE2 ones): lane k sums the terms i = k mod 4,
+// then the lanes are added as (l0 + l1) + (l2 + l3), the same on every target.
+#if defined(__GNUC__)
+typedef double Lanes __attribute__((vector_size(32)));
+#else
+struct Lanes {
+  double v[4];
+  double& operator[](int k) { return v[k]; }
+  double operator[](int k) const { return v[k]; }
+  Lanes& operator+=(const Lanes& o) {
+    for (int k = 0; k < 4; ++k) v[k] += o.v[k];
+    return *this;
+  }
+  friend Lanes operator*(const Lanes& a, const Lanes& b) {
+    Lanes r;
+    for (int k = 0; k < 4; ++k) r.v[k] = a.v[k] * b.v[k];
+    return r;
+  }
+  friend Lanes operator*(double a, const Lanes& b) {
+    Lanes r;
+    for (int k = 0; k < 4; ++k) r.v[k] = a * b.v[k];
+    return r;
+  }
+  friend Lanes operator+(const Lanes& a, const Lanes& b) {
+    Lanes r = a;
+    return r += b;
+  }
+};
+#endif
+constexpr int kLanes = 4;
+constexpr int kBlocks = kInputs / kLanes;        // 19 full blocks of inputs
+constexpr int kTail = kInputs - kBlocks * kLanes;  // and 3 more
+
+AUVFUNNEL_ALWAYS_INLINE Lanes load(const double* p) {
+  Lanes v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+AUVFUNNEL_ALWAYS_INLINE void store(double* p, const Lanes& v) { std::memcpy(p, &v, sizeof v); }
+AUVFUNNEL_ALWAYS_INLINE Lanes broadcast(double a) {
+  Lanes v;
+  for (int k = 0; k < kLanes; ++k) v[k] = a;
+  return v;
+}
+AUVFUNNEL_ALWAYS_INLINE double total(const Lanes& v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+
+// The kernels' bodies, inlined into one function per target (Target only tells them apart).
+template <int Target>
+AUVFUNNEL_ALWAYS_INLINE void stage_product_body(const double* V, double alpha, int terms,
+                                                const double* const* x_terms,
+                                                const double* const* g_terms, const double* x,
+                                                double* xi) {
+  // One pass over the inputs for the six columns of V and the x_k: nine dot products.
+  Lanes column_sum[kHidden], term_sum[3];
+  for (int j = 0; j < kHidden; ++j) column_sum[j] = broadcast(0.0);
+  for (int k = 0; k < 3; ++k) term_sum[k] = broadcast(0.0);
+  for (int b = 0; b < kBlocks; ++b) {
+    const int i = b * kLanes;
+    const Lanes xv = load(x + i);
+    for (int j = 0; j < kHidden; ++j) column_sum[j] += load(V + j * kInputs + i) * xv;
+    for (int k = 0; k < terms; ++k) term_sum[k] += load(x_terms[k] + i) * xv;
+  }
+  for (int r = 0; r < kTail; ++r) {
+    const int i = kBlocks * kLanes + r;
+    for (int j = 0; j < kHidden; ++j) column_sum[j][r] += V[j * kInputs + i] * x[i];
+    for (int k = 0; k < terms; ++k) term_sum[k][r] += x_terms[k][i] * x[i];
+  }
+  double d[3] = {0.0, 0.0, 0.0};
+  for (int k = 0; k < terms; ++k) d[k] = total(term_sum[k]);
+  for (int j = 0; j < kHidden; ++j) {
+    double value = alpha * total(column_sum[j]);
+    for (int k = 0; k < terms; ++k) value += d[k] * g_terms[k][j];
+    xi[j] = value;
+  }
+}
+
+template <int Target>
+AUVFUNNEL_ALWAYS_INLINE double rank4_update_body(double* V, double alpha,
+                                                 const double* const* x_terms,
+                                                 const double* const* c_terms) {
+  const double *x1 = x_terms[0], *x2 = x_terms[1], *x3 = x_terms[2], *x4 = x_terms[3];
+  Lanes norm = broadcast(0.0);
+  for (int j = 0; j < kHidden; ++j) {
+    double* column = V + j * kInputs;
+    const double c1 = c_terms[0][j], c2 = c_terms[1][j], c3 = c_terms[2][j], c4 = c_terms[3][j];
+    const Lanes a = broadcast(alpha), b1 = broadcast(c1), b2 = broadcast(c2), b3 = broadcast(c3),
+                b4 = broadcast(c4);
+    for (int b = 0; b < kBlocks; ++b) {
+      const int i = b * kLanes;
+      const Lanes v = a * load(column + i) + b1 * load(x1 + i) + b2 * load(x2 + i) +
+                      b3 * load(x3 + i) + b4 * load(x4 + i);
+      store(column + i, v);
+      norm += v * v;
+    }
+    for (int r = 0; r < kTail; ++r) {
+      const int i = kBlocks * kLanes + r;
+      const double v = alpha * column[i] + c1 * x1[i] + c2 * x2[i] + c3 * x3[i] + c4 * x4[i];
+      column[i] = v;
+      norm[r] += v * v;
+    }
+  }
+  return total(norm);
+}
+}  // namespace
+
+void stage_product_portable(const double* V, double alpha, int terms, const double* const* x_terms,
+                            const double* const* g_terms, const double* x, double* xi) {
+  stage_product_body<0>(V, alpha, terms, x_terms, g_terms, x, xi);
+}
+double rank4_update_portable(double* V, double alpha, const double* const* x_terms,
+                             const double* const* c_terms) {
+  return rank4_update_body<0>(V, alpha, x_terms, c_terms);
+}
+
+#if AUVFUNNEL_AVX2_KERNELS
+__attribute__((target("avx2"))) void stage_product_avx2(const double* V, double alpha, int terms,
+                                                        const double* const* x_terms,
+                                                        const double* const* g_terms,
+                                                        const double* x, double* xi) {
+  stage_product_body<1>(V, alpha, terms, x_terms, g_terms, x, xi);
+}
+__attribute__((target("avx2"))) double rank4_update_avx2(double* V, double alpha,
+                                                         const double* const* x_terms,
+                                                         const double* const* c_terms) {
+  return rank4_update_body<1>(V, alpha, x_terms, c_terms);
+}
+bool avx2_available() { return __builtin_cpu_supports("avx2"); }
+#else
+void stage_product_avx2(const double* V, double alpha, int terms, const double* const* x_terms,
+                        const double* const* g_terms, const double* x, double* xi) {
+  stage_product_portable(V, alpha, terms, x_terms, g_terms, x, xi);
+}
+double rank4_update_avx2(double* V, double alpha, const double* const* x_terms,
+                         const double* const* c_terms) {
+  return rank4_update_portable(V, alpha, x_terms, c_terms);
+}
+bool avx2_available() { return false; }
+#endif
+
+namespace {
+struct Kernels {
+  decltype(&stage_product_portable) stage;
+  decltype(&rank4_update_portable) update;
+  const char* name;
+};
+const Kernels& kernels() {
+  static const Kernels chosen = [] {
+    const char* forced = std::getenv("AUVFUNNEL_SIMD");
+    const bool portable = forced != nullptr && std::strcmp(forced, "portable") == 0;
+    if (!portable && avx2_available())
+      return Kernels{&stage_product_avx2, &rank4_update_avx2, "avx2"};
+    return Kernels{&stage_product_portable, &rank4_update_portable, "portable"};
+  }();
+  return chosen;
+}
+}  // namespace
+
+const char* simd_target() { return kernels().name; }
+
+void stage_product(const double* V, double alpha, int terms, const double* const* x_terms,
+                   const double* const* g_terms, const double* x, double* xi) {
+  kernels().stage(V, alpha, terms, x_terms, g_terms, x, xi);
+}
+double rank4_update(double* V, double alpha, const double* const* x_terms,
+                    const double* const* c_terms) {
+  return kernels().update(V, alpha, x_terms, c_terms);
+}
+}  // namespace input_layer
 
 void ActorParameters::validate() const {
   detail::require_nonnegative("gamma_w", gamma_w);
@@ -13,23 +202,21 @@ ActorNetwork::ActorNetwork(const ActorParameters& parameters) : parameters_(para
   parameters_.validate();
 }
 
-double ActorNetwork::logistic(double xi) {
-  if (xi >= 0.0) return 1.0 / (1.0 + std::exp(-xi));
-  const double e = std::exp(xi);
-  return e / (1.0 + e);
-}
+double ActorNetwork::logistic(double xi) { return vmath::logistic(xi); }
 
 void ActorNetwork::evaluate(const NetworkInput& x_hat, const ConstOutputWeightsMap& W,
                             const ConstInputWeightsMap& V, ActorState& out) {
-  out.xi.noalias() = V.transpose() * x_hat;
+  input_layer::stage_product(V.data(), 1.0, 0, nullptr, nullptr, x_hat.data(), out.xi.data());
   evaluate_hidden(W, out);
 }
 
 void ActorNetwork::evaluate_hidden(const ConstOutputWeightsMap& W, ActorState& out) {
   out.sigma(0) = 1.0;
   out.sigma_prime_xi(0) = 0.0;
+  double hidden[kHidden];
+  vmath::logistic<kHidden>(out.xi.data(), hidden);
   for (int j = 0; j < kHidden; ++j) {
-    const double s = logistic(out.xi(j));
+    const double s = hidden[j];
     out.sigma(j + 1) = s;
     out.sigma_prime_diagonal(j) = s * (1.0 - s);
     out.sigma_prime_xi(j + 1) = out.sigma_prime_diagonal(j) * out.xi(j);

@@ -337,7 +337,7 @@ void ClosedLoop::finish(Status status, double t, int axis, double value, std::st
 
 bool ClosedLoop::check_state(double t) {
   const double w2 = state_.segment<layout::V - layout::W>(layout::W).squaredNorm();
-  const double v2 = state_.segment<layout::F - layout::V>(layout::V).squaredNorm();
+  const double v2 = input_weights_norm2_;  // ||V_hat||^2, from the update of this step
   const double f2 = state_.segment<layout::p_hat - layout::F>(layout::F).squaredNorm();
   const double rest2 = state_.head<layout::W>().squaredNorm() + state_.tail<6>().squaredNorm();
   const double bound2 = scenario_.monitors.max_weight_norm * scenario_.monitors.max_weight_norm;
@@ -482,10 +482,11 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   const Vector6 c2 = sixth * (2.0 * signal[1] - lambda * (2.0 * g32 + g42));
   const Vector6 c3 = sixth * (2.0 * signal[2] - lambda * g43);
   const Vector6 c4 = sixth * signal[3];
-  InputWeightsMap V(state_.data() + layout::V);
-  for (int j = 0; j < kHidden; ++j)
-    V.col(j) = alpha * V.col(j) + c1(j) * stage_inputs_[0] + c2(j) * stage_inputs_[1] +
-               c3(j) * stage_inputs_[2] + c4(j) * stage_inputs_[3];
+  const double* x_terms[4] = {stage_inputs_[0].data(), stage_inputs_[1].data(),
+                              stage_inputs_[2].data(), stage_inputs_[3].data()};
+  const double* c_terms[4] = {c1.data(), c2.data(), c3.data(), c4.data()};
+  input_weights_norm2_ =
+      input_layer::rank4_update(state_.data() + layout::V, alpha, x_terms, c_terms);
   return true;
 }
 

@@ -1,5 +1,7 @@
 #include "auvfunnel/controller.hpp"
 
+#include "vector_math.hpp"
+
 namespace auvfunnel {
 
 const char* controller_name(ControllerKind kind) {
@@ -179,9 +181,14 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
 
   // Actor (18) and critic (25)-(26), reinforcement signal (29).
   if (stage_weights) {
-    out.actor.xi.noalias() = stage_weights->alpha * (V.transpose() * x);
-    for (int j = 0; j < stage_weights->terms; ++j)
-      out.actor.xi += stage_weights->x[j]->dot(x) * stage_weights->g[j];
+    const double* x_terms[3];
+    const double* g_terms[3];
+    for (int k = 0; k < stage_weights->terms; ++k) {
+      x_terms[k] = stage_weights->x[k]->data();
+      g_terms[k] = stage_weights->g[k].data();
+    }
+    input_layer::stage_product(stage_weights->V, stage_weights->alpha, stage_weights->terms,
+                               x_terms, g_terms, x.data(), out.actor.xi.data());
     ActorNetwork::evaluate_hidden(W, out.actor);
   } else {
     ActorNetwork::evaluate(x, W, V, out.actor);
@@ -210,7 +217,10 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
   }
 
   // Control law (30).
-  for (int i = 0; i < 6; ++i) out.H(i) = std::tanh(out.filtered_error_hat(i) / g.c_r(i));
+  {
+    const Vector6 scaled = out.filtered_error_hat.cwiseQuotient(g.c_r);
+    vmath::tanh<6>(scaled.data(), out.H.data());
+  }
   const double robust_gain = g.k_robust.dot(out.rho);
   out.hbar = -robust_gain * out.filtered_error_hat - out.H.cwiseProduct(p_hat);
   const Vector6 inner = -g.k_p.cwiseProduct(out.filtered_error_hat) - out.actor.output + out.hbar;

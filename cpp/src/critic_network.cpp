@@ -1,5 +1,7 @@
 #include "auvfunnel/critic_network.hpp"
 
+#include "vector_math.hpp"
+
 namespace auvfunnel {
 
 void CriticParameters::validate() const {
@@ -26,15 +28,13 @@ namespace {
 template <typename Out>
 void softmax(const Vector6& logits, Out&& out) {
   const double top = logits.maxCoeff();
+  double shifted[kRules], v[kRules];
+  for (int j = 0; j < kRules; ++j) shifted[j] = logits(j) - top;
+  vmath::exp_nonpositive<kRules>(shifted, v);  // the top entry is exp(0) = 1: total >= 1
   double total = 0.0;
-  for (int j = 0; j < kRules; ++j) {
-    const double shifted = logits(j) - top;
-    // exp underflows to exactly 0 below -745.2: skip the call, the result is identical.
-    const double v = shifted < -746.0 ? 0.0 : std::exp(shifted);
-    out(j) = v;
-    total += v;
-  }
-  for (int j = 0; j < kRules; ++j) out(j) /= total;
+  for (int j = 0; j < kRules; ++j) total += v[j];
+  const double inverse = 1.0 / total;
+  for (int j = 0; j < kRules; ++j) out(j) = v[j] * inverse;
 }
 }  // namespace
 

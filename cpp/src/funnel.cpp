@@ -1,5 +1,7 @@
 #include "auvfunnel/funnel.hpp"
 
+#include "vector_math.hpp"
+
 namespace auvfunnel {
 
 void FunnelParameters::validate() const {
@@ -31,8 +33,14 @@ Funnel::Funnel(const FunnelParameters& parameters) : parameters_(parameters) {
 
 void Funnel::evaluate(double t, FunnelState& out) const {
   const auto& p = parameters_;
+  double argument[6], exponential[6];
+  for (int i = 0; i < 6; ++i) argument[i] = -p.a(i) * t;
+  if (t >= 0.0)
+    vmath::exp_nonpositive<6>(argument, exponential);
+  else
+    for (int i = 0; i < 6; ++i) exponential[i] = std::exp(argument[i]);
   for (int i = 0; i < 6; ++i) {
-    const double decay = (p.eta_0(i) - p.eta_inf(i)) * std::exp(-p.a(i) * t);
+    const double decay = (p.eta_0(i) - p.eta_inf(i)) * exponential[i];
     out.eta(i) = decay + p.eta_inf(i);
     out.eta_dot(i) = -p.a(i) * decay;
     out.eta_ddot(i) = p.a(i) * p.a(i) * decay;
@@ -47,16 +55,21 @@ void Funnel::evaluate(double t, FunnelState& out) const {
 
 int ErrorTransform::evaluate(const Vector6& e, const FunnelState& f, TransformState& out) {
   int breach = -1;
+  double tangent[6];
   for (int i = 0; i < 6; ++i) {
     const double width = f.upper(i) - f.lower(i);
-    const double z = 0.5 * kPi * (2.0 * e(i) - f.upper(i) - f.lower(i)) / width;
-    out.z(i) = z;
+    out.z(i) = 0.5 * kPi * (2.0 * e(i) - f.upper(i) - f.lower(i)) / width;
+  }
+  vmath::tan_half_period<6>(out.z.data(), tangent);
+  for (int i = 0; i < 6; ++i) {
+    const double width = f.upper(i) - f.lower(i);
+    const double z = out.z(i);
     if (!(std::abs(z) < 0.5 * kPi)) {
       // Outside the funnel tan would wrap: leave this axis' transform unset, keep every z.
       if (breach < 0) breach = i;
       continue;
     }
-    const double eps = std::tan(z);
+    const double eps = tangent[i];
     const double sec2 = 1.0 + eps * eps;
     out.epsilon(i) = eps;
     out.T(i) = kPi * sec2 / width;

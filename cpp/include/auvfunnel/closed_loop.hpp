@@ -162,6 +162,7 @@ class ClosedLoop {
   NetworkInput stage_inputs_[4];
   StageSignals signals_;
   Vector6 tau_prev_ = Vector6::Zero(), tau_stage1_ = Vector6::Zero();
+  double input_weights_norm2_ = 0.0;  //!< ||V_hat||_F^2 after the last step (for check_state)
   Vector6 min_margin_;
   double first_breach_time_ = -1.0;
   double cos_theta_start_ = 1.0;

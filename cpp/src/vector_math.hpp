@@ -1,0 +1,130 @@
+// Elementwise exp, expm1, tanh, logistic and tan over small fixed-size arrays, written as plain
+// branch-free loops that the compiler vectorises (SSE2 in the portable build): the RK4 step
+// evaluates six or twelve of each per stage, and libm's scalar calls were a fifth of its cost.
+//
+// Accuracy (tested against libm in cpp/tests/test_main.cpp and tests/test_vector_math.py): a few
+// ulp over the domains used here. Same lanes, same code: a value's result does not depend on N or
+// on its neighbours, so scalar and array calls agree bit for bit.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+namespace auvfunnel::vmath {
+
+namespace detail {
+constexpr double kLog2e = 1.4426950408889634074;
+constexpr double kLn2Hi = 6.93147180369123816490e-01;  // 32 significant bits: n * kLn2Hi exact
+constexpr double kLn2Lo = 1.90821492927058770002e-10;
+constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52: x + kShift - kShift rounds x
+constexpr std::int64_t kShiftBits = 0x4338000000000000;
+constexpr double kMinArgument = -708.0;  // 2^n stays normal
+
+inline std::int64_t bits(double x) {
+  std::int64_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+inline double from_bits(std::int64_t b) {
+  double x;
+  std::memcpy(&x, &b, sizeof x);
+  return x;
+}
+
+// x <= 0 (clamped to >= -708): x = n ln2 + r with |r| <= ln2/2; returns 2^n and e^r - 1.
+inline void reduce(double x, double& two_n, double& p) {
+  const double shifted = x * kLog2e + kShift;
+  const double n = shifted - kShift;
+  const std::int64_t n_int = bits(shifted) - kShiftBits;
+  two_n = from_bits((n_int + 1023) << 52);
+  const double r = (x - n * kLn2Hi) - n * kLn2Lo;
+  // e^r - 1 = r + r^2/2! + ... + r^13/13! (truncation < 2e-17 relative on |r| <= 0.347)
+  double q = 1.0 / 6227020800.0;
+  q = q * r + 1.0 / 479001600.0;
+  q = q * r + 1.0 / 39916800.0;
+  q = q * r + 1.0 / 3628800.0;
+  q = q * r + 1.0 / 362880.0;
+  q = q * r + 1.0 / 40320.0;
+  q = q * r + 1.0 / 5040.0;
+  q = q * r + 1.0 / 720.0;
+  q = q * r + 1.0 / 120.0;
+  q = q * r + 1.0 / 24.0;
+  q = q * r + 1.0 / 6.0;
+  q = q * r + 0.5;
+  p = r + (r * r) * q;
+}
+}  // namespace detail
+
+//! e^x for x <= 0 (0 below -708, where libm's result is subnormal; NaN propagates).
+inline double exp_nonpositive(double x) {
+  const double clamped = x < detail::kMinArgument ? detail::kMinArgument : x;
+  double two_n, p;
+  detail::reduce(clamped, two_n, p);
+  const double value = two_n + two_n * p;
+  return x < detail::kMinArgument ? 0.0 : value;
+}
+
+//! e^x - 1 for x <= 0 (NaN propagates).
+inline double expm1_nonpositive(double x) {
+  const double clamped = x < detail::kMinArgument ? detail::kMinArgument : x;
+  double two_n, p;
+  detail::reduce(clamped, two_n, p);
+  return two_n * p + (two_n - 1.0);
+}
+
+//! tanh(y) = sign(y) (-m) / (2 + m) with m = expm1(-2|y|): no cancellation near 0.
+inline double tanh(double y) {
+  const double m = expm1_nonpositive(-2.0 * std::fabs(y));
+  const double magnitude = -m / (2.0 + m);
+  return std::copysign(magnitude, y);
+}
+
+//! Overflow-free logistic 1 / (1 + e^-xi): with e = e^-|xi|, 1/(1+e) for xi >= 0, e/(1+e) else.
+inline double logistic(double xi) {
+  const double e = exp_nonpositive(-std::fabs(xi));
+  const double r = 1.0 / (1.0 + e);
+  return xi >= 0.0 ? r : e * r;
+}
+
+//! tan(z) for |z| < pi/2 (Cephes' rational approximation on |r| <= pi/4, r = z or z -+ pi/2
+//! with pi/2 split in three parts, then tan(z) = -1/tan(r)).
+inline double tan_half_period(double z) {
+  constexpr double kFourOverPi = 1.27323954473516268615;
+  constexpr double kDp1 = 7.853981554508209228515625e-1, kDp2 = 7.94662735614792836714e-9,
+                   kDp3 = 3.06161699786838294307e-17;  // pi/4 = kDp1 + kDp2 + kDp3
+  const double x = std::fabs(z);
+  const bool cotangent = x * kFourOverPi >= 1.0;
+  const double y = cotangent ? 2.0 : 0.0;
+  const double r = ((x - y * kDp1) - y * kDp2) - y * kDp3;
+  const double rr = r * r;
+  const double num = (-1.30936939181383777646e4 * rr + 1.15351664838587416140e6) * rr -
+                     1.79565251976484877988e7;
+  const double den = (((rr + 1.36812963470692954678e4) * rr - 1.32089234440210967447e6) * rr +
+                      2.50083801823357915839e7) *
+                         rr -
+                     5.38695755929454629881e7;
+  const double t = r + r * (rr * num / den);
+  const double magnitude = cotangent ? -1.0 / t : t;
+  return std::copysign(magnitude, z);
+}
+
+// Array forms: the same scalar code per lane (the loops are what the compiler vectorises).
+template <int N>
+inline void exp_nonpositive(const double* __restrict x, double* __restrict out) {
+  for (int i = 0; i < N; ++i) out[i] = exp_nonpositive(x[i]);
+}
+template <int N>
+inline void tanh(const double* __restrict y, double* __restrict out) {
+  for (int i = 0; i < N; ++i) out[i] = tanh(y[i]);
+}
+template <int N>
+inline void logistic(const double* __restrict xi, double* __restrict out) {
+  for (int i = 0; i < N; ++i) out[i] = logistic(xi[i]);
+}
+template <int N>
+inline void tan_half_period(const double* __restrict z, double* __restrict out) {
+  for (int i = 0; i < N; ++i) out[i] = tan_half_period(z[i]);
+}
+
+}  // namespace auvfunnel::vmath
