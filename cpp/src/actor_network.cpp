@@ -3,70 +3,16 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "lanes.hpp"
 #include "vector_math.hpp"
-
-// x86-64 with GCC or clang: the two input-layer kernels are also compiled for AVX2 and chosen
-// once at run time (cpu check, or AUVFUNNEL_SIMD=portable to force the portable code).
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && !defined(__AVX2__) && \
-    !defined(AUVFUNNEL_NO_AVX2_KERNELS)
-#define AUVFUNNEL_AVX2_KERNELS 1
-#pragma GCC diagnostic ignored "-Wpsabi"  // 32-byte lane vectors in always-inline helpers only
-#endif
-#if defined(__GNUC__) || defined(__clang__)
-#define AUVFUNNEL_ALWAYS_INLINE inline __attribute__((always_inline))
-#else
-#define AUVFUNNEL_ALWAYS_INLINE inline
-#endif
 
 namespace auvfunnel {
 
 namespace input_layer {
 namespace {
-// Four summation lanes (one AVX2 register, two SSE2 ones): lane k sums the terms i = k mod 4,
-// then the lanes are added as (l0 + l1) + (l2 + l3), the same on every target.
-#if defined(__GNUC__)
-typedef double Lanes __attribute__((vector_size(32)));
-#else
-struct Lanes {
-  double v[4];
-  double& operator[](int k) { return v[k]; }
-  double operator[](int k) const { return v[k]; }
-  Lanes& operator+=(const Lanes& o) {
-    for (int k = 0; k < 4; ++k) v[k] += o.v[k];
-    return *this;
-  }
-  friend Lanes operator*(const Lanes& a, const Lanes& b) {
-    Lanes r;
-    for (int k = 0; k < 4; ++k) r.v[k] = a.v[k] * b.v[k];
-    return r;
-  }
-  friend Lanes operator*(double a, const Lanes& b) {
-    Lanes r;
-    for (int k = 0; k < 4; ++k) r.v[k] = a * b.v[k];
-    return r;
-  }
-  friend Lanes operator+(const Lanes& a, const Lanes& b) {
-    Lanes r = a;
-    return r += b;
-  }
-};
-#endif
-constexpr int kLanes = 4;
+using namespace simd;
 constexpr int kBlocks = kInputs / kLanes;        // 19 full blocks of inputs
 constexpr int kTail = kInputs - kBlocks * kLanes;  // and 3 more
-
-AUVFUNNEL_ALWAYS_INLINE Lanes load(const double* p) {
-  Lanes v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-AUVFUNNEL_ALWAYS_INLINE void store(double* p, const Lanes& v) { std::memcpy(p, &v, sizeof v); }
-AUVFUNNEL_ALWAYS_INLINE Lanes broadcast(double a) {
-  Lanes v;
-  for (int k = 0; k < kLanes; ++k) v[k] = a;
-  return v;
-}
-AUVFUNNEL_ALWAYS_INLINE double total(const Lanes& v) { return (v[0] + v[1]) + (v[2] + v[3]); }
 
 // The kernels' bodies, inlined into one function per target (Target only tells them apart).
 template <int Target>
@@ -137,13 +83,13 @@ double rank4_update_portable(double* V, double alpha, const double* const* x_ter
 }
 
 #if AUVFUNNEL_AVX2_KERNELS
-__attribute__((target("avx2"))) void stage_product_avx2(const double* V, double alpha, int terms,
+AUVFUNNEL_AVX2 void stage_product_avx2(const double* V, double alpha, int terms,
                                                         const double* const* x_terms,
                                                         const double* const* g_terms,
                                                         const double* x, double* xi) {
   stage_product_body<1>(V, alpha, terms, x_terms, g_terms, x, xi);
 }
-__attribute__((target("avx2"))) double rank4_update_avx2(double* V, double alpha,
+AUVFUNNEL_AVX2 double rank4_update_avx2(double* V, double alpha,
                                                          const double* const* x_terms,
                                                          const double* const* c_terms) {
   return rank4_update_body<1>(V, alpha, x_terms, c_terms);
@@ -168,13 +114,9 @@ struct Kernels {
   const char* name;
 };
 const Kernels& kernels() {
-  static const Kernels chosen = [] {
-    const char* forced = std::getenv("AUVFUNNEL_SIMD");
-    const bool portable = forced != nullptr && std::strcmp(forced, "portable") == 0;
-    if (!portable && avx2_available())
-      return Kernels{&stage_product_avx2, &rank4_update_avx2, "avx2"};
-    return Kernels{&stage_product_portable, &rank4_update_portable, "portable"};
-  }();
+  static const Kernels chosen =
+      simd::use_avx2() ? Kernels{&stage_product_avx2, &rank4_update_avx2, "avx2"}
+                       : Kernels{&stage_product_portable, &rank4_update_portable, "portable"};
   return chosen;
 }
 }  // namespace
@@ -190,6 +132,15 @@ double rank4_update(double* V, double alpha, const double* const* x_terms,
   return kernels().update(V, alpha, x_terms, c_terms);
 }
 }  // namespace input_layer
+
+bool simd::use_avx2() {
+  static const bool chosen = [] {
+    const char* forced = std::getenv("AUVFUNNEL_SIMD");
+    const bool portable = forced != nullptr && std::strcmp(forced, "portable") == 0;
+    return !portable && input_layer::avx2_available();
+  }();
+  return chosen;
+}
 
 void ActorParameters::validate() const {
   detail::require_nonnegative("gamma_w", gamma_w);

@@ -2,7 +2,89 @@
 
 #include <algorithm>
 
+#include "lanes.hpp"
+
 namespace auvfunnel {
+
+// Elementwise kernels of the RK4 step on the state blocks (portable and AVX2, same bits).
+namespace {
+using simd::Lanes;
+using simd::kLanes;
+
+// dst = s + a k
+template <int Target>
+AUVFUNNEL_ALWAYS_INLINE void stage_state_body(double* dst, const double* s, const double* k,
+                                              double a, int n) {
+  const Lanes av = simd::broadcast(a);
+  int i = 0;
+  for (; i + kLanes <= n; i += kLanes)
+    simd::store(dst + i, simd::load(s + i) + av * simd::load(k + i));
+  for (; i < n; ++i) dst[i] = s[i] + a * k[i];
+}
+// s += sixth (((k1 + 2 k2) + 2 k3) + k4)
+template <int Target>
+AUVFUNNEL_ALWAYS_INLINE void combine_body(double* s, const double* k1, const double* k2,
+                                          const double* k3, const double* k4, double sixth,
+                                          int n) {
+  const Lanes two = simd::broadcast(2.0), w = simd::broadcast(sixth);
+  int i = 0;
+  for (; i + kLanes <= n; i += kLanes) {
+    const Lanes sum = ((simd::load(k1 + i) + two * simd::load(k2 + i)) +
+                       two * simd::load(k3 + i)) +
+                      simd::load(k4 + i);
+    simd::store(s + i, simd::load(s + i) + w * sum);
+  }
+  for (; i < n; ++i) s[i] = s[i] + sixth * (((k1[i] + 2.0 * k2[i]) + 2.0 * k3[i]) + k4[i]);
+}
+// every entry finite: x * 0 is 0 for finite x and NaN for inf/NaN
+template <int Target>
+AUVFUNNEL_ALWAYS_INLINE bool all_finite_body(const double* p, int n) {
+  Lanes acc = simd::broadcast(0.0);
+  const Lanes zero = simd::broadcast(0.0);
+  int i = 0;
+  for (; i + kLanes <= n; i += kLanes) acc += simd::load(p + i) * zero;
+  double rest = 0.0;
+  for (; i < n; ++i) rest += p[i] * 0.0;
+  return simd::total(acc) + rest == 0.0;
+}
+
+void stage_state_portable(double* dst, const double* s, const double* k, double a, int n) {
+  stage_state_body<0>(dst, s, k, a, n);
+}
+void combine_portable(double* s, const double* k1, const double* k2, const double* k3,
+                      const double* k4, double sixth, int n) {
+  combine_body<0>(s, k1, k2, k3, k4, sixth, n);
+}
+bool all_finite_portable(const double* p, int n) { return all_finite_body<0>(p, n); }
+#if AUVFUNNEL_AVX2_KERNELS
+AUVFUNNEL_AVX2 void stage_state_avx2(double* dst, const double* s, const double* k, double a,
+                                     int n) {
+  stage_state_body<1>(dst, s, k, a, n);
+}
+AUVFUNNEL_AVX2 void combine_avx2(double* s, const double* k1, const double* k2, const double* k3,
+                                 const double* k4, double sixth, int n) {
+  combine_body<1>(s, k1, k2, k3, k4, sixth, n);
+}
+AUVFUNNEL_AVX2 bool all_finite_avx2(const double* p, int n) { return all_finite_body<1>(p, n); }
+#endif
+
+struct StateKernels {
+  decltype(&stage_state_portable) stage_state;
+  decltype(&combine_portable) combine;
+  decltype(&all_finite_portable) all_finite;
+};
+const StateKernels& state_kernels() {
+#if AUVFUNNEL_AVX2_KERNELS
+  static const StateKernels chosen =
+      simd::use_avx2() ? StateKernels{&stage_state_avx2, &combine_avx2, &all_finite_avx2}
+                       : StateKernels{&stage_state_portable, &combine_portable, &all_finite_portable};
+#else
+  static const StateKernels chosen{&stage_state_portable, &combine_portable, &all_finite_portable};
+#endif
+  return chosen;
+}
+bool all_finite(const double* p, int n) { return state_kernels().all_finite(p, n); }
+}  // namespace
 
 const char* status_name(Status s) {
   switch (s) {
@@ -181,7 +263,7 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
                        const InputWeightsStage* stage_weights, Vector6* input_signal) {
   StageSignals& sig = signals_;
   // A non-finite stage state (an overflowing intermediate stage) is a divergence, not a breach.
-  if (!s.head<layout::W>().allFinite()) {
+  if (!all_finite(s.data(), layout::W)) {
     finish(Status::diverged, t, -1, 0.0,
            "diverged: a non-finite pose, velocity or observer state at RK4 stage " +
                std::to_string(index) + " (t = " + detail::format_number(t) + " s)");
@@ -258,9 +340,10 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
     // Signals of a finite state can still overflow (huge gains): never record them.
     // (in the stage form the V block of ds is not written: its signal h stands for it)
     const bool derivative_finite =
-        ds.head<layout::V>().allFinite() && ds.tail<layout::size - layout::F>().allFinite() &&
+        all_finite(ds.data(), layout::V) &&
+        all_finite(ds.data() + layout::F, layout::size - layout::F) &&
         (stage_weights ? input_signal->allFinite()
-                       : ds.segment<layout::F - layout::V>(layout::V).allFinite());
+                       : all_finite(ds.data() + layout::V, layout::F - layout::V));
     if (!derivative_finite || !sig.tau.allFinite()) {
       finish(Status::diverged, t, -1, 0.0,
              "diverged: the control law or the closed-loop derivative is not finite at t = " +
@@ -434,8 +517,13 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   // Stage 1: V_1 = V.
   if (!stage(1, t, state_, k1_, &view, &signal[0])) return false;
   stage_inputs_[0] = signals_.x_hat;
-  tmp_.head<head>() = state_.head<head>() + half * k1_.head<head>();
-  tmp_.tail<tail>() = state_.tail<tail>() + half * k1_.tail<tail>();
+  const StateKernels& kernels = state_kernels();
+  auto stage_state = [&](const StateVector& k, double a) {
+    kernels.stage_state(tmp_.data(), state_.data(), k.data(), a, head);
+    kernels.stage_state(tmp_.data() + layout::F, state_.data() + layout::F, k.data() + layout::F,
+                        a, tail);
+  };
+  stage_state(k1_, half);
   // Stage 2: V_2 = V + (h/2) D_1 = a2 V + x1 g21^T.
   const double a2 = 1.0 - half * lambda;
   const Vector6 g21 = half * signal[0];
@@ -445,8 +533,7 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   view.g[0] = g21;
   if (!stage(2, t_half, tmp_, k2_, &view, &signal[1])) return false;
   stage_inputs_[1] = signals_.x_hat;
-  tmp_.head<head>() = state_.head<head>() + half * k2_.head<head>();
-  tmp_.tail<tail>() = state_.tail<tail>() + half * k2_.tail<tail>();
+  stage_state(k2_, half);
   // Stage 3: V_3 = V + (h/2)(x2 h2^T - lambda V_2).
   const double a3 = 1.0 - half * lambda * a2;
   const Vector6 g31 = -half * lambda * g21, g32 = half * signal[1];
@@ -457,8 +544,7 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   view.g[1] = g32;
   if (!stage(3, t_half, tmp_, k3_, &view, &signal[2])) return false;
   stage_inputs_[2] = signals_.x_hat;
-  tmp_.head<head>() = state_.head<head>() + h * k3_.head<head>();
-  tmp_.tail<tail>() = state_.tail<tail>() + h * k3_.tail<tail>();
+  stage_state(k3_, h);
   // Stage 4: V_4 = V + h (x3 h3^T - lambda V_3).
   const double a4 = 1.0 - h * lambda * a3;
   const Vector6 g41 = -h * lambda * g31, g42 = -h * lambda * g32, g43 = h * signal[2];
@@ -472,10 +558,9 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   stage_inputs_[3] = signals_.x_hat;
   // Combination s += h/6 (k1 + 2 k2 + 2 k3 + k4).
   const double sixth = h / 6.0;
-  state_.head<head>() += sixth * (k1_.head<head>() + 2.0 * k2_.head<head>() +
-                                  2.0 * k3_.head<head>() + k4_.head<head>());
-  state_.tail<tail>() += sixth * (k1_.tail<tail>() + 2.0 * k2_.tail<tail>() +
-                                  2.0 * k3_.tail<tail>() + k4_.tail<tail>());
+  kernels.combine(state_.data(), k1_.data(), k2_.data(), k3_.data(), k4_.data(), sixth, head);
+  kernels.combine(state_.data() + layout::F, k1_.data() + layout::F, k2_.data() + layout::F,
+                  k3_.data() + layout::F, k4_.data() + layout::F, sixth, tail);
   // V_new = V + h/6 sum_i w_i (x_i h_i^T - lambda V_i) = alpha V + sum_j x_j c_j^T.
   const double alpha = 1.0 - sixth * lambda * (1.0 + 2.0 * a2 + 2.0 * a3 + a4);
   const Vector6 c1 = sixth * (signal[0] - lambda * (2.0 * g21 + 2.0 * g31 + g41));
