@@ -14,33 +14,57 @@ using namespace simd;
 constexpr int kBlocks = kInputs / kLanes;        // 19 full blocks of inputs
 constexpr int kTail = kInputs - kBlocks * kLanes;  // and 3 more
 
+// The last kTail inputs as a block padded with zeros (0 * 0 adds +0 to the unused lane).
+AUVFUNNEL_ALWAYS_INLINE Lanes tail_block(const double* p) {
+  Lanes v = broadcast(0.0);
+  for (int r = 0; r < kTail; ++r) v[r] = p[kBlocks * kLanes + r];
+  return v;
+}
+
 // The kernels' bodies, inlined into one function per target (Target only tells them apart).
+template <int Target, int Terms>
+AUVFUNNEL_ALWAYS_INLINE void stage_product_body(const double* V, double alpha,
+                                                const double* const* x_terms,
+                                                const double* const* g_terms, const double* x,
+                                                double* xi) {
+  // One pass over the inputs for the six columns of V and the x_k: 6 + Terms dot products.
+  Lanes column_sum[kHidden], term_sum[Terms > 0 ? Terms : 1];
+  for (int j = 0; j < kHidden; ++j) column_sum[j] = broadcast(0.0);
+  for (int k = 0; k < Terms; ++k) term_sum[k] = broadcast(0.0);
+  for (int b = 0; b < kBlocks; ++b) {
+    const int i = b * kLanes;
+    const Lanes xv = load(x + i);
+    for (int j = 0; j < kHidden; ++j) column_sum[j] += load(V + j * kInputs + i) * xv;
+    for (int k = 0; k < Terms; ++k) term_sum[k] += load(x_terms[k] + i) * xv;
+  }
+  {
+    const Lanes xv = tail_block(x);
+    for (int j = 0; j < kHidden; ++j) column_sum[j] += tail_block(V + j * kInputs) * xv;
+    for (int k = 0; k < Terms; ++k) term_sum[k] += tail_block(x_terms[k]) * xv;
+  }
+  double d[3] = {0.0, 0.0, 0.0};
+  for (int k = 0; k < Terms; ++k) d[k] = total(term_sum[k]);
+  for (int j = 0; j < kHidden; ++j) {
+    double value = alpha * total(column_sum[j]);
+    for (int k = 0; k < Terms; ++k) value += d[k] * g_terms[k][j];
+    xi[j] = value;
+  }
+}
+
 template <int Target>
 AUVFUNNEL_ALWAYS_INLINE void stage_product_body(const double* V, double alpha, int terms,
                                                 const double* const* x_terms,
                                                 const double* const* g_terms, const double* x,
                                                 double* xi) {
-  // One pass over the inputs for the six columns of V and the x_k: nine dot products.
-  Lanes column_sum[kHidden], term_sum[3];
-  for (int j = 0; j < kHidden; ++j) column_sum[j] = broadcast(0.0);
-  for (int k = 0; k < 3; ++k) term_sum[k] = broadcast(0.0);
-  for (int b = 0; b < kBlocks; ++b) {
-    const int i = b * kLanes;
-    const Lanes xv = load(x + i);
-    for (int j = 0; j < kHidden; ++j) column_sum[j] += load(V + j * kInputs + i) * xv;
-    for (int k = 0; k < terms; ++k) term_sum[k] += load(x_terms[k] + i) * xv;
-  }
-  for (int r = 0; r < kTail; ++r) {
-    const int i = kBlocks * kLanes + r;
-    for (int j = 0; j < kHidden; ++j) column_sum[j][r] += V[j * kInputs + i] * x[i];
-    for (int k = 0; k < terms; ++k) term_sum[k][r] += x_terms[k][i] * x[i];
-  }
-  double d[3] = {0.0, 0.0, 0.0};
-  for (int k = 0; k < terms; ++k) d[k] = total(term_sum[k]);
-  for (int j = 0; j < kHidden; ++j) {
-    double value = alpha * total(column_sum[j]);
-    for (int k = 0; k < terms; ++k) value += d[k] * g_terms[k][j];
-    xi[j] = value;
+  switch (terms) {
+    case 0:
+      return stage_product_body<Target, 0>(V, alpha, x_terms, g_terms, x, xi);
+    case 1:
+      return stage_product_body<Target, 1>(V, alpha, x_terms, g_terms, x, xi);
+    case 2:
+      return stage_product_body<Target, 2>(V, alpha, x_terms, g_terms, x, xi);
+    default:
+      return stage_product_body<Target, 3>(V, alpha, x_terms, g_terms, x, xi);
   }
 }
 

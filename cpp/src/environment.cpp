@@ -1,5 +1,7 @@
 #include "auvfunnel/environment.hpp"
 
+#include "vector_math.hpp"
+
 namespace auvfunnel {
 
 void EnvironmentParameters::validate() const {
@@ -49,10 +51,12 @@ void Environment::reset() {
 }
 
 Vector6 Environment::disturbance(double t) const {
-  Vector6 d;
+  double argument[6], sine[6], cosine[6];
   for (int i = 0; i < 6; ++i)
-    d(i) = parameters_.disturbance_amplitude(i) *
-           std::sin(parameters_.disturbance_frequency(i) * t + parameters_.disturbance_phase(i));
+    argument[i] = parameters_.disturbance_frequency(i) * t + parameters_.disturbance_phase(i);
+  vmath::sin_cos<6>(argument, sine, cosine);
+  Vector6 d;
+  for (int i = 0; i < 6; ++i) d(i) = parameters_.disturbance_amplitude(i) * sine[i];
   return d;
 }
 

@@ -109,6 +109,43 @@ inline double tan_half_period(double z) {
   return std::copysign(magnitude, z);
 }
 
+//! |x| below which sin_cos() reduces with a three-part pi/2 (k pi/2 parts exact for |k| < 2^29).
+constexpr double kSinCosLimit = 1e8;
+
+//! sin(x) and cos(x) for |x| <= kSinCosLimit: x = k pi/2 + r, |r| <= pi/4, Cephes' polynomials of
+//! sin r and cos r, then the quadrant k mod 4 picks and signs them. Non-finite x gives NaN.
+inline void sin_cos_reduced(double x, double& sine, double& cosine) {
+  constexpr double kTwoOverPi = 0.63661977236758134308;
+  constexpr double kP1 = 1.57079625129699707031, kP2 = 7.54978941586159635335e-8,
+                   kP3 = 5.39030285815811905290e-15;  // pi/2 = kP1 + kP2 + kP3
+  const double shifted = x * kTwoOverPi + detail::kShift;
+  const double k = shifted - detail::kShift;
+  const std::int64_t quadrant = (detail::bits(shifted) - detail::kShiftBits) & 3;
+  const double r = ((x - k * kP1) - k * kP2) - k * kP3;
+  const double rr = r * r;
+  double ps = 1.58962301576546568060e-10;
+  ps = ps * rr - 2.50507477628578072866e-8;
+  ps = ps * rr + 2.75573136213857245213e-6;
+  ps = ps * rr - 1.98412698295895385996e-4;
+  ps = ps * rr + 8.33333333332211858878e-3;
+  ps = ps * rr - 1.66666666666666307295e-1;
+  double pc = -1.13585365213876817300e-11;
+  pc = pc * rr + 2.08757008419747316778e-9;
+  pc = pc * rr - 2.75573141792967388112e-7;
+  pc = pc * rr + 2.48015872888517045348e-5;
+  pc = pc * rr - 1.38888888888730564116e-3;
+  pc = pc * rr + 4.16666666666665929218e-2;
+  const double sin_r = r + r * rr * ps;
+  const double cos_r = (1.0 - 0.5 * rr) + rr * rr * pc;
+  // Quadrant selects as bit operations on 64-bit lanes (SSE2 has no 64-bit compares):
+  // odd quadrants swap sin and cos, bit 1 of k (of k + 1) flips the sign of sin (of cos).
+  const std::int64_t swap = -(quadrant & 1);  // all ones or zero
+  const std::int64_t sb = detail::bits(sin_r), cb = detail::bits(cos_r);
+  const std::int64_t s = (sb & ~swap) | (cb & swap), c = (cb & ~swap) | (sb & swap);
+  sine = detail::from_bits(s ^ ((quadrant & 2) << 62));
+  cosine = detail::from_bits(c ^ (((quadrant + 1) & 2) << 62));
+}
+
 // Array forms: the same scalar code per lane (the loops are what the compiler vectorises).
 template <int N>
 inline void exp_nonpositive(const double* __restrict x, double* __restrict out) {
@@ -125,6 +162,22 @@ inline void logistic(const double* __restrict xi, double* __restrict out) {
 template <int N>
 inline void tan_half_period(const double* __restrict z, double* __restrict out) {
   for (int i = 0; i < N; ++i) out[i] = tan_half_period(z[i]);
+}
+
+//! sin and cos of N angles (libm's for all of them if one exceeds kSinCosLimit in magnitude).
+template <int N>
+inline void sin_cos(const double* __restrict x, double* __restrict sine,
+                    double* __restrict cosine) {
+  double largest = 0.0;
+  for (int i = 0; i < N; ++i) largest = std::fabs(x[i]) > largest ? std::fabs(x[i]) : largest;
+  if (largest <= kSinCosLimit) {  // false for NaN too: libm then gives its NaN
+    for (int i = 0; i < N; ++i) sin_cos_reduced(x[i], sine[i], cosine[i]);
+  } else {
+    for (int i = 0; i < N; ++i) {
+      sine[i] = std::sin(x[i]);
+      cosine[i] = std::cos(x[i]);
+    }
+  }
 }
 
 }  // namespace auvfunnel::vmath

@@ -1,5 +1,7 @@
 #include "auvfunnel/vehicle.hpp"
 
+#include "vector_math.hpp"
+
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
@@ -46,9 +48,14 @@ void VehicleParameters::validate() const {
 }
 
 void Attitude::set(const Vector6& q) {
-  sin_cos(q(3), sin_phi, cos_phi);
-  sin_cos(q(4), sin_theta, cos_theta);
-  sin_cos(q(5), sin_psi, cos_psi);
+  double sine[3], cosine[3];
+  vmath::sin_cos<3>(q.data() + 3, sine, cosine);
+  sin_phi = sine[0];
+  cos_phi = cosine[0];
+  sin_theta = sine[1];
+  cos_theta = cosine[1];
+  sin_psi = sine[2];
+  cos_psi = cosine[2];
 }
 
 bool Kinematics::set(const Attitude& a) {
