@@ -26,22 +26,29 @@ template <int Target, int Terms>
 AUVFUNNEL_ALWAYS_INLINE void stage_product_body(const double* V, double alpha,
                                                 const double* const* x_terms,
                                                 const double* const* g_terms, const double* x,
-                                                double* xi) {
+                                                double* xi, double* moments) {
   // One pass over the inputs for the six columns of V and the x_k: 6 + Terms dot products.
   Lanes column_sum[kHidden], term_sum[Terms > 0 ? Terms : 1];
+  Lanes x_sum = broadcast(0.0), x_square_sum = broadcast(0.0);
   for (int j = 0; j < kHidden; ++j) column_sum[j] = broadcast(0.0);
   for (int k = 0; k < Terms; ++k) term_sum[k] = broadcast(0.0);
   for (int b = 0; b < kBlocks; ++b) {
     const int i = b * kLanes;
     const Lanes xv = load(x + i);
+    x_sum += xv;
+    x_square_sum += xv * xv;
     for (int j = 0; j < kHidden; ++j) column_sum[j] += load(V + j * kInputs + i) * xv;
     for (int k = 0; k < Terms; ++k) term_sum[k] += load(x_terms[k] + i) * xv;
   }
   {
     const Lanes xv = tail_block(x);
+    x_sum += xv;
+    x_square_sum += xv * xv;
     for (int j = 0; j < kHidden; ++j) column_sum[j] += tail_block(V + j * kInputs) * xv;
     for (int k = 0; k < Terms; ++k) term_sum[k] += tail_block(x_terms[k]) * xv;
   }
+  moments[0] = total(x_sum);
+  moments[1] = total(x_square_sum);
   double d[3] = {0.0, 0.0, 0.0};
   for (int k = 0; k < Terms; ++k) d[k] = total(term_sum[k]);
   for (int j = 0; j < kHidden; ++j) {
@@ -55,16 +62,16 @@ template <int Target>
 AUVFUNNEL_ALWAYS_INLINE void stage_product_body(const double* V, double alpha, int terms,
                                                 const double* const* x_terms,
                                                 const double* const* g_terms, const double* x,
-                                                double* xi) {
+                                                double* xi, double* moments) {
   switch (terms) {
     case 0:
-      return stage_product_body<Target, 0>(V, alpha, x_terms, g_terms, x, xi);
+      return stage_product_body<Target, 0>(V, alpha, x_terms, g_terms, x, xi, moments);
     case 1:
-      return stage_product_body<Target, 1>(V, alpha, x_terms, g_terms, x, xi);
+      return stage_product_body<Target, 1>(V, alpha, x_terms, g_terms, x, xi, moments);
     case 2:
-      return stage_product_body<Target, 2>(V, alpha, x_terms, g_terms, x, xi);
+      return stage_product_body<Target, 2>(V, alpha, x_terms, g_terms, x, xi, moments);
     default:
-      return stage_product_body<Target, 3>(V, alpha, x_terms, g_terms, x, xi);
+      return stage_product_body<Target, 3>(V, alpha, x_terms, g_terms, x, xi, moments);
   }
 }
 
@@ -98,8 +105,9 @@ AUVFUNNEL_ALWAYS_INLINE double rank4_update_body(double* V, double alpha,
 }  // namespace
 
 void stage_product_portable(const double* V, double alpha, int terms, const double* const* x_terms,
-                            const double* const* g_terms, const double* x, double* xi) {
-  stage_product_body<0>(V, alpha, terms, x_terms, g_terms, x, xi);
+                            const double* const* g_terms, const double* x, double* xi,
+                            double* moments) {
+  stage_product_body<0>(V, alpha, terms, x_terms, g_terms, x, xi, moments);
 }
 double rank4_update_portable(double* V, double alpha, const double* const* x_terms,
                              const double* const* c_terms) {
@@ -108,10 +116,10 @@ double rank4_update_portable(double* V, double alpha, const double* const* x_ter
 
 #if AUVFUNNEL_AVX2_KERNELS
 AUVFUNNEL_AVX2 void stage_product_avx2(const double* V, double alpha, int terms,
-                                                        const double* const* x_terms,
-                                                        const double* const* g_terms,
-                                                        const double* x, double* xi) {
-  stage_product_body<1>(V, alpha, terms, x_terms, g_terms, x, xi);
+                                       const double* const* x_terms,
+                                       const double* const* g_terms, const double* x, double* xi,
+                                       double* moments) {
+  stage_product_body<1>(V, alpha, terms, x_terms, g_terms, x, xi, moments);
 }
 AUVFUNNEL_AVX2 double rank4_update_avx2(double* V, double alpha,
                                                          const double* const* x_terms,
@@ -121,8 +129,9 @@ AUVFUNNEL_AVX2 double rank4_update_avx2(double* V, double alpha,
 bool avx2_available() { return __builtin_cpu_supports("avx2"); }
 #else
 void stage_product_avx2(const double* V, double alpha, int terms, const double* const* x_terms,
-                        const double* const* g_terms, const double* x, double* xi) {
-  stage_product_portable(V, alpha, terms, x_terms, g_terms, x, xi);
+                        const double* const* g_terms, const double* x, double* xi,
+                        double* moments) {
+  stage_product_portable(V, alpha, terms, x_terms, g_terms, x, xi, moments);
 }
 double rank4_update_avx2(double* V, double alpha, const double* const* x_terms,
                          const double* const* c_terms) {
@@ -147,9 +156,23 @@ const Kernels& kernels() {
 
 const char* simd_target() { return kernels().name; }
 
+void input_moments(const double* x, double* moments) {
+  Lanes x_sum = broadcast(0.0), x_square_sum = broadcast(0.0);
+  for (int b = 0; b < kBlocks; ++b) {
+    const Lanes xv = load(x + b * kLanes);
+    x_sum += xv;
+    x_square_sum += xv * xv;
+  }
+  const Lanes xv = tail_block(x);
+  x_sum += xv;
+  x_square_sum += xv * xv;
+  moments[0] = total(x_sum);
+  moments[1] = total(x_square_sum);
+}
+
 void stage_product(const double* V, double alpha, int terms, const double* const* x_terms,
-                   const double* const* g_terms, const double* x, double* xi) {
-  kernels().stage(V, alpha, terms, x_terms, g_terms, x, xi);
+                   const double* const* g_terms, const double* x, double* xi, double* moments) {
+  kernels().stage(V, alpha, terms, x_terms, g_terms, x, xi, moments);
 }
 double rank4_update(double* V, double alpha, const double* const* x_terms,
                     const double* const* c_terms) {
@@ -181,7 +204,9 @@ double ActorNetwork::logistic(double xi) { return vmath::logistic(xi); }
 
 void ActorNetwork::evaluate(const NetworkInput& x_hat, const ConstOutputWeightsMap& W,
                             const ConstInputWeightsMap& V, ActorState& out) {
-  input_layer::stage_product(V.data(), 1.0, 0, nullptr, nullptr, x_hat.data(), out.xi.data());
+  double moments[2];
+  input_layer::stage_product(V.data(), 1.0, 0, nullptr, nullptr, x_hat.data(), out.xi.data(),
+                             moments);
   evaluate_hidden(W, out);
 }
 
@@ -189,7 +214,7 @@ void ActorNetwork::evaluate_hidden(const ConstOutputWeightsMap& W, ActorState& o
   out.sigma(0) = 1.0;
   out.sigma_prime_xi(0) = 0.0;
   double hidden[kHidden];
-  vmath::logistic<kHidden>(out.xi.data(), hidden);
+  vmath::logistic6(out.xi.data(), hidden);
   for (int j = 0; j < kHidden; ++j) {
     const double s = hidden[j];
     out.sigma(j + 1) = s;
@@ -219,7 +244,7 @@ void ActorNetwork::output_weight_derivative(const ActorState& state, const Vecto
   const double gw = parameters_.gamma_w;
   const HiddenVector w_direction = gw * (state.sigma - state.sigma_prime_xi);
   const double w_leak = parameters_.delta_w * gw;
-  for (int j = 0; j < kAxes; ++j) W_dot.col(j) = s_x(j) * w_direction - w_leak * W.col(j);
+  vmath::outer_minus_leak7(w_direction.data(), s_x.data(), w_leak, W.data(), W_dot.data());
 }
 
 void ActorNetwork::weight_derivatives(const NetworkInput& x_hat, const ActorState& state,

@@ -180,27 +180,28 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
   x.segment<6>(73) = out.desired.acceleration;
 
   // Actor (18) and critic (25)-(26), reinforcement signal (29).
-  if (stage_weights) {
-    const double* x_terms[3];
-    const double* g_terms[3];
-    for (int k = 0; k < stage_weights->terms; ++k) {
+  // V^T x (stage form: V_i^T x without forming V_i), sum x and |x|^2 in one pass.
+  double moments[2];
+  {
+    const double* x_terms[3] = {nullptr, nullptr, nullptr};
+    const double* g_terms[3] = {nullptr, nullptr, nullptr};
+    const int terms = stage_weights ? stage_weights->terms : 0;
+    for (int k = 0; k < terms; ++k) {
       x_terms[k] = stage_weights->x[k]->data();
       g_terms[k] = stage_weights->g[k].data();
     }
-    input_layer::stage_product(stage_weights->V, stage_weights->alpha, stage_weights->terms,
-                               x_terms, g_terms, x.data(), out.actor.xi.data());
-    ActorNetwork::evaluate_hidden(W, out.actor);
-  } else {
-    ActorNetwork::evaluate(x, W, V, out.actor);
+    input_layer::stage_product(V.data(), stage_weights ? stage_weights->alpha : 1.0, terms,
+                               x_terms, g_terms, x.data(), out.actor.xi.data(), moments);
   }
-  critic_.evaluate(x, F, out.critic);
+  ActorNetwork::evaluate_hidden(W, out.actor);
+  critic_.evaluate_from_sum(moments[0], F, out.critic);
   const double filtered_norm = out.filtered_error_hat.norm();
   out.reinforcement = critic_on ? reinforcement_signal(out.filtered_error_hat, out.critic.output)
                                 : out.filtered_error_hat;
 
   // Robust terms (31).
   const double a = out.actor.sigma_prime_xi.norm() + out.actor.sigma.norm();
-  const double x_norm2 = x.squaredNorm();
+  const double x_norm2 = moments[1];
   // ||W^T sigma'||_F^2 = sum_j sigma'_j^2 ||W(j+1, :)||^2
   const double w_sigma_prime2 = out.actor.sigma_prime_diagonal.cwiseAbs2().dot(
       W.bottomRows<kHidden>().rowwise().squaredNorm());
@@ -219,7 +220,7 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
   // Control law (30).
   {
     const Vector6 scaled = out.filtered_error_hat.cwiseQuotient(g.c_r);
-    vmath::tanh<6>(scaled.data(), out.H.data());
+    vmath::tanh6(scaled.data(), out.H.data());
   }
   const double robust_gain = g.k_robust.dot(out.rho);
   out.hbar = -robust_gain * out.filtered_error_hat - out.H.cwiseProduct(p_hat);

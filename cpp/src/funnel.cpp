@@ -36,7 +36,7 @@ void Funnel::evaluate(double t, FunnelState& out) const {
   double argument[6], exponential[6];
   for (int i = 0; i < 6; ++i) argument[i] = -p.a(i) * t;
   if (t >= 0.0)
-    vmath::exp_nonpositive<6>(argument, exponential);
+    vmath::exp_nonpositive6(argument, exponential);
   else
     for (int i = 0; i < 6; ++i) exponential[i] = std::exp(argument[i]);
   for (int i = 0; i < 6; ++i) {
@@ -60,7 +60,7 @@ int ErrorTransform::evaluate(const Vector6& e, const FunnelState& f, TransformSt
     const double width = f.upper(i) - f.lower(i);
     out.z(i) = 0.5 * kPi * (2.0 * e(i) - f.upper(i) - f.lower(i)) / width;
   }
-  vmath::tan_half_period<6>(out.z.data(), tangent);
+  vmath::tan_half_period6(out.z.data(), tangent);
   for (int i = 0; i < 6; ++i) {
     const double width = f.upper(i) - f.lower(i);
     const double z = out.z(i);

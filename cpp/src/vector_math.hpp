@@ -180,4 +180,22 @@ inline void sin_cos(const double* __restrict x, double* __restrict sine,
   }
 }
 
+// Dispatched array kernels (vector_math.cpp): the same per-lane code compiled for the portable
+// target and for AVX2, chosen once with the input-layer kernels (simd::use_avx2()).
+void exp_nonpositive6(const double* x, double* out);
+void exp_nonpositive12(const double* x, double* out);
+void tanh6(const double* y, double* out);
+void logistic6(const double* xi, double* out);
+void tan_half_period6(const double* z, double* out);
+void sin_cos3(const double* x, double* sine, double* cosine);
+void sin_cos6(const double* x, double* sine, double* cosine);
+// Small column-major matrices (n rows, 6 columns) of the adaptive laws, four-lane sums:
+//! dst(:, j) = a_j u - leak M(:, j), the form of the laws (32) (n = 7) and (34) (n = 12).
+void outer_minus_leak7(const double* u, const double* a, double leak, const double* M,
+                       double* dst);
+void outer_minus_leak12(const double* u, const double* a, double leak, const double* M,
+                        double* dst);
+//! out_j = scale (M(:, j) . v) for the 12x6 critic weights, the output of (26).
+void transpose_times12(const double* M, const double* v, double scale, double* out);
+
 }  // namespace auvfunnel::vmath

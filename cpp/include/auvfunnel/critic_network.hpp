@@ -35,8 +35,13 @@ class CriticNetwork {
   //! -0.5 sum_i ((x_i - m_j)/sigma)^2, computed from the two sums sum x_i and n m_j^2 (the
   //! common term sum x_i^2 cancels), separately for the lower and upper widths.
   void firing_strengths(const NetworkInput& x_hat, Eigen::Ref<FiringVector> sigma_f) const;
+  //! The same from input_sum = sum_i x_i (input_layer::input_moments' order of summation).
+  void firing_strengths_from_sum(double input_sum, Eigen::Ref<FiringVector> sigma_f) const;
   //! Evaluates sigma_f and the output 0.5 F^T sigma_f.
   void evaluate(const NetworkInput& x_hat, const ConstCriticWeightsMap& F, CriticState& out) const;
+  //! The same from input_sum = sum_i x_i.
+  void evaluate_from_sum(double input_sum, const ConstCriticWeightsMap& F,
+                         CriticState& out) const;
   //! Eq. (34): F_dot = Gamma_f ||eps_f_hat|| sigma_f (W^T sigma)^T - delta_f Gamma_f F.
   void weight_derivative(const CriticState& state, double filtered_error_norm,
                          const Vector6& actor_output, const ConstCriticWeightsMap& F,
