@@ -54,28 +54,34 @@ void Funnel::evaluate(double t, FunnelState& out) const {
 }
 
 int ErrorTransform::evaluate(const Vector6& e, const FunnelState& f, TransformState& out) {
-  int breach = -1;
-  double tangent[6];
+  // All six axes as lanes (the loops vectorise); an axis outside the funnel (|z| >= pi/2, where
+  // tan would wrap) keeps its previous transform values and only its z is written.
+  double inverse_width[6], epsilon[6], T[6], d_upper[6], d_lower[6], Psi[6];
   for (int i = 0; i < 6; ++i) {
+    // z by division: e on a funnel bound gives |z| = pi/2 exactly (a breach)
     const double width = f.upper(i) - f.lower(i);
+    inverse_width[i] = 1.0 / width;
     out.z(i) = 0.5 * kPi * (2.0 * e(i) - f.upper(i) - f.lower(i)) / width;
   }
-  vmath::tan_half_period6(out.z.data(), tangent);
+  vmath::tan_half_period6(out.z.data(), epsilon);
   for (int i = 0; i < 6; ++i) {
-    const double width = f.upper(i) - f.lower(i);
-    const double z = out.z(i);
-    if (!(std::abs(z) < 0.5 * kPi)) {
-      // Outside the funnel tan would wrap: leave this axis' transform unset, keep every z.
-      if (breach < 0) breach = i;
-      continue;
+    const double scale = kPi * (1.0 + epsilon[i] * epsilon[i]) * inverse_width[i];  // pi sec^2/w
+    T[i] = scale;
+    d_upper[i] = scale * (f.lower(i) - e(i)) * inverse_width[i];
+    d_lower[i] = scale * (e(i) - f.upper(i)) * inverse_width[i];
+    Psi[i] = d_upper[i] * f.upper_dot(i) + d_lower[i] * f.lower_dot(i);
+  }
+  int breach = -1;
+  for (int i = 0; i < 6; ++i) {
+    if (std::abs(out.z(i)) < 0.5 * kPi) {
+      out.epsilon(i) = epsilon[i];
+      out.T(i) = T[i];
+      out.d_eps_d_upper(i) = d_upper[i];
+      out.d_eps_d_lower(i) = d_lower[i];
+      out.Psi(i) = Psi[i];
+    } else if (breach < 0) {
+      breach = i;
     }
-    const double eps = tangent[i];
-    const double sec2 = 1.0 + eps * eps;
-    out.epsilon(i) = eps;
-    out.T(i) = kPi * sec2 / width;
-    out.d_eps_d_upper(i) = kPi * sec2 * (f.lower(i) - e(i)) / (width * width);
-    out.d_eps_d_lower(i) = kPi * sec2 * (e(i) - f.upper(i)) / (width * width);
-    out.Psi(i) = out.d_eps_d_upper(i) * f.upper_dot(i) + out.d_eps_d_lower(i) * f.lower_dot(i);
   }
   return breach;
 }

@@ -147,9 +147,15 @@ Vehicle::Vehicle(const VehicleParameters& parameters) : parameters_(parameters) 
 }
 
 Vector6 Vehicle::saturate(const Vector6& tau) const {
-  return (parameters_.saturation_ratio * tau)
-      .cwiseMin(parameters_.tau_max)
-      .cwiseMax(-parameters_.tau_max);
+  // min(max(r tau, -tau_max), tau_max) per axis, as branch-free selects
+  Vector6 out;
+  const double r = parameters_.saturation_ratio;
+  for (int i = 0; i < 6; ++i) {
+    const double v = r * tau(i), limit = parameters_.tau_max(i);
+    const double upper = limit < v ? limit : v;
+    out(i) = upper < -limit ? -limit : upper;
+  }
+  return out;
 }
 
 Vector6 Vehicle::saturation_nonlinearity(const Vector6& tau) const { return saturate(tau) - tau; }
