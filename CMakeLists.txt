@@ -79,6 +79,8 @@ if(AUVFUNNEL_BUILD_TESTS)
   enable_testing()
   add_executable(auvfunnel_tests cpp/tests/test_main.cpp)
   target_link_libraries(auvfunnel_tests PRIVATE auvfunnel_core)
+  # the tests also check the private kernels (cpp/src/vector_math.hpp) against libm
+  target_include_directories(auvfunnel_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
   add_test(NAME auvfunnel_tests COMMAND auvfunnel_tests)
   # The hot loop must not allocate: the same tests with Eigen's malloc guard armed.
   auvfunnel_library(auvfunnel_core_nomalloc)

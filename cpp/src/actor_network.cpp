@@ -11,7 +11,7 @@ namespace auvfunnel {
 namespace input_layer {
 namespace {
 using namespace simd;
-constexpr int kBlocks = kInputs / kLanes;        // 19 full blocks of inputs
+constexpr int kBlocks = kInputs / kLanes;          // 19 full blocks of inputs
 constexpr int kTail = kInputs - kBlocks * kLanes;  // and 3 more
 
 // The last kTail inputs as a block padded with zeros (0 * 0 adds +0 to the unused lane).
@@ -116,14 +116,12 @@ double rank4_update_portable(double* V, double alpha, const double* const* x_ter
 
 #if AUVFUNNEL_AVX2_KERNELS
 AUVFUNNEL_AVX2 void stage_product_avx2(const double* V, double alpha, int terms,
-                                       const double* const* x_terms,
-                                       const double* const* g_terms, const double* x, double* xi,
-                                       double* moments) {
+                                       const double* const* x_terms, const double* const* g_terms,
+                                       const double* x, double* xi, double* moments) {
   stage_product_body<1>(V, alpha, terms, x_terms, g_terms, x, xi, moments);
 }
-AUVFUNNEL_AVX2 double rank4_update_avx2(double* V, double alpha,
-                                                         const double* const* x_terms,
-                                                         const double* const* c_terms) {
+AUVFUNNEL_AVX2 double rank4_update_avx2(double* V, double alpha, const double* const* x_terms,
+                                        const double* const* c_terms) {
   return rank4_update_body<1>(V, alpha, x_terms, c_terms);
 }
 bool avx2_available() { return __builtin_cpu_supports("avx2"); }

@@ -8,8 +8,8 @@ namespace auvfunnel {
 
 // Elementwise kernels of the RK4 step on the state blocks (portable and AVX2, same bits).
 namespace {
-using simd::Lanes;
 using simd::kLanes;
+using simd::Lanes;
 
 // dst = s + a k
 template <int Target>
@@ -24,13 +24,11 @@ AUVFUNNEL_ALWAYS_INLINE void stage_state_body(double* dst, const double* s, cons
 // s += sixth (((k1 + 2 k2) + 2 k3) + k4)
 template <int Target>
 AUVFUNNEL_ALWAYS_INLINE void combine_body(double* s, const double* k1, const double* k2,
-                                          const double* k3, const double* k4, double sixth,
-                                          int n) {
+                                          const double* k3, const double* k4, double sixth, int n) {
   const Lanes two = simd::broadcast(2.0), w = simd::broadcast(sixth);
   int i = 0;
   for (; i + kLanes <= n; i += kLanes) {
-    const Lanes sum = ((simd::load(k1 + i) + two * simd::load(k2 + i)) +
-                       two * simd::load(k3 + i)) +
+    const Lanes sum = ((simd::load(k1 + i) + two * simd::load(k2 + i)) + two * simd::load(k3 + i)) +
                       simd::load(k4 + i);
     simd::store(s + i, simd::load(s + i) + w * sum);
   }
@@ -76,8 +74,9 @@ struct StateKernels {
 const StateKernels& state_kernels() {
 #if AUVFUNNEL_AVX2_KERNELS
   static const StateKernels chosen =
-      simd::use_avx2() ? StateKernels{&stage_state_avx2, &combine_avx2, &all_finite_avx2}
-                       : StateKernels{&stage_state_portable, &combine_portable, &all_finite_portable};
+      simd::use_avx2()
+          ? StateKernels{&stage_state_avx2, &combine_avx2, &all_finite_avx2}
+          : StateKernels{&stage_state_portable, &combine_portable, &all_finite_portable};
 #else
   static const StateKernels chosen{&stage_state_portable, &combine_portable, &all_finite_portable};
 #endif
@@ -520,8 +519,8 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   const StateKernels& kernels = state_kernels();
   auto stage_state = [&](const StateVector& k, double a) {
     kernels.stage_state(tmp_.data(), state_.data(), k.data(), a, head);
-    kernels.stage_state(tmp_.data() + layout::F, state_.data() + layout::F, k.data() + layout::F,
-                        a, tail);
+    kernels.stage_state(tmp_.data() + layout::F, state_.data() + layout::F, k.data() + layout::F, a,
+                        tail);
   };
   stage_state(k1_, half);
   // Stage 2: V_2 = V + (h/2) D_1 = a2 V + x1 g21^T.

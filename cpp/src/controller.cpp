@@ -190,8 +190,8 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
       x_terms[k] = stage_weights->x[k]->data();
       g_terms[k] = stage_weights->g[k].data();
     }
-    input_layer::stage_product(V.data(), stage_weights ? stage_weights->alpha : 1.0, terms,
-                               x_terms, g_terms, x.data(), out.actor.xi.data(), moments);
+    input_layer::stage_product(V.data(), stage_weights ? stage_weights->alpha : 1.0, terms, x_terms,
+                               g_terms, x.data(), out.actor.xi.data(), moments);
   }
   ActorNetwork::evaluate_hidden(W, out.actor);
   critic_.evaluate_from_sum(moments[0], F, out.critic);

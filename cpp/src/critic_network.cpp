@@ -1,7 +1,6 @@
 #include "auvfunnel/critic_network.hpp"
 
 #include "auvfunnel/actor_network.hpp"
-
 #include "vector_math.hpp"
 
 namespace auvfunnel {

@@ -8,11 +8,15 @@ namespace auvfunnel::vmath {
 namespace {
 // Arrays padded to whole vectors (P lanes, a multiple of 4) so that the loops have no
 // remainder: the padding lanes compute f(0) and are dropped.
-template <int N, int P, typename F>
-AUVFUNNEL_ALWAYS_INLINE void padded(const double* x, double* out, F f) {
+enum class Op { exp, tanh, logistic, tan };
+template <Op op, int N, int P>
+AUVFUNNEL_ALWAYS_INLINE void padded(const double* x, double* out) {
   double in[P], result[P];
   for (int i = 0; i < P; ++i) in[i] = i < N ? x[i] : 0.0;
-  f(in, result);
+  if constexpr (op == Op::exp) exp_nonpositive<P>(in, result);
+  if constexpr (op == Op::tanh) tanh<P>(in, result);
+  if constexpr (op == Op::logistic) logistic<P>(in, result);
+  if constexpr (op == Op::tan) tan_half_period<P>(in, result);
   for (int i = 0; i < N; ++i) out[i] = result[i];
 }
 template <int N, int P>
@@ -56,39 +60,31 @@ AUVFUNNEL_ALWAYS_INLINE void transpose_times(const double* M, const double* v, d
   }
 }
 
-#define AUVFUNNEL_VMATH_KERNELS(suffix, attribute)                                          \
-  attribute void exp6_##suffix(const double* x, double* out) {                             \
-    padded<6, 8>(x, out, [](const double* a, double* b) { exp_nonpositive<8>(a, b); });    \
-  }                                                                                        \
-  attribute void exp12_##suffix(const double* x, double* out) {                            \
-    exp_nonpositive<12>(x, out);                                                           \
-  }                                                                                        \
-  attribute void tanh6_##suffix(const double* y, double* out) {                            \
-    padded<6, 8>(y, out, [](const double* a, double* b) { tanh<8>(a, b); });               \
-  }                                                                                        \
-  attribute void logistic6_##suffix(const double* xi, double* out) {                       \
-    padded<6, 8>(xi, out, [](const double* a, double* b) { logistic<8>(a, b); });          \
-  }                                                                                        \
-  attribute void tan6_##suffix(const double* z, double* out) {                             \
-    padded<6, 8>(z, out, [](const double* a, double* b) { tan_half_period<8>(a, b); });    \
-  }                                                                                        \
-  attribute void sin_cos3_##suffix(const double* x, double* sine, double* cosine) {        \
-    padded_sin_cos<3, 4>(x, sine, cosine);                                                 \
-  }                                                                                        \
-  attribute void sin_cos6_##suffix(const double* x, double* sine, double* cosine) {        \
-    padded_sin_cos<6, 8>(x, sine, cosine);                                                 \
-  }                                                                                        \
-  attribute void outer7_##suffix(const double* u, const double* a, double leak,            \
-                                 const double* M, double* dst) {                           \
-    outer_minus_leak<7>(u, a, leak, M, dst);                                               \
-  }                                                                                        \
-  attribute void outer12_##suffix(const double* u, const double* a, double leak,           \
-                                  const double* M, double* dst) {                          \
-    outer_minus_leak<12>(u, a, leak, M, dst);                                              \
-  }                                                                                        \
-  attribute void transpose12_##suffix(const double* M, const double* v, double scale,      \
-                                      double* out) {                                       \
-    transpose_times<12>(M, v, scale, out);                                                 \
+#define AUVFUNNEL_VMATH_KERNELS(suffix, attribute)                                                \
+  attribute void exp6_##suffix(const double* x, double* out) { padded<Op::exp, 6, 8>(x, out); }   \
+  attribute void exp12_##suffix(const double* x, double* out) { exp_nonpositive<12>(x, out); }    \
+  attribute void tanh6_##suffix(const double* y, double* out) { padded<Op::tanh, 6, 8>(y, out); } \
+  attribute void logistic6_##suffix(const double* xi, double* out) {                              \
+    padded<Op::logistic, 6, 8>(xi, out);                                                          \
+  }                                                                                               \
+  attribute void tan6_##suffix(const double* z, double* out) { padded<Op::tan, 6, 8>(z, out); }   \
+  attribute void sin_cos3_##suffix(const double* x, double* sine, double* cosine) {               \
+    padded_sin_cos<3, 4>(x, sine, cosine);                                                        \
+  }                                                                                               \
+  attribute void sin_cos6_##suffix(const double* x, double* sine, double* cosine) {               \
+    padded_sin_cos<6, 8>(x, sine, cosine);                                                        \
+  }                                                                                               \
+  attribute void outer7_##suffix(const double* u, const double* a, double leak, const double* M,  \
+                                 double* dst) {                                                   \
+    outer_minus_leak<7>(u, a, leak, M, dst);                                                      \
+  }                                                                                               \
+  attribute void outer12_##suffix(const double* u, const double* a, double leak, const double* M, \
+                                  double* dst) {                                                  \
+    outer_minus_leak<12>(u, a, leak, M, dst);                                                     \
+  }                                                                                               \
+  attribute void transpose12_##suffix(const double* M, const double* v, double scale,             \
+                                      double* out) {                                              \
+    transpose_times<12>(M, v, scale, out);                                                        \
   }
 
 AUVFUNNEL_VMATH_KERNELS(portable, )
@@ -110,18 +106,17 @@ struct Kernels {
 const Kernels& kernels() {
 #if AUVFUNNEL_AVX2_KERNELS
   static const Kernels chosen =
-      simd::use_avx2()
-          ? Kernels{&exp6_avx2,     &exp12_avx2,    &tanh6_avx2,    &logistic6_avx2,
-                    &tan6_avx2,     &sin_cos3_avx2, &sin_cos6_avx2, &outer7_avx2,
-                    &outer12_avx2,  &transpose12_avx2}
-          : Kernels{&exp6_portable,     &exp12_portable,   &tanh6_portable,
-                    &logistic6_portable, &tan6_portable,   &sin_cos3_portable,
-                    &sin_cos6_portable, &outer7_portable,  &outer12_portable,
-                    &transpose12_portable};
+      simd::use_avx2() ? Kernels{&exp6_avx2,    &exp12_avx2,      &tanh6_avx2,    &logistic6_avx2,
+                                 &tan6_avx2,    &sin_cos3_avx2,   &sin_cos6_avx2, &outer7_avx2,
+                                 &outer12_avx2, &transpose12_avx2}
+                       : Kernels{&exp6_portable,       &exp12_portable,  &tanh6_portable,
+                                 &logistic6_portable,  &tan6_portable,   &sin_cos3_portable,
+                                 &sin_cos6_portable,   &outer7_portable, &outer12_portable,
+                                 &transpose12_portable};
 #else
-  static const Kernels chosen{&exp6_portable,     &exp12_portable,  &tanh6_portable,
-                              &logistic6_portable, &tan6_portable,   &sin_cos3_portable,
-                              &sin_cos6_portable,  &outer7_portable, &outer12_portable,
+  static const Kernels chosen{&exp6_portable,       &exp12_portable,  &tanh6_portable,
+                              &logistic6_portable,  &tan6_portable,   &sin_cos3_portable,
+                              &sin_cos6_portable,   &outer7_portable, &outer12_portable,
                               &transpose12_portable};
 #endif
   return chosen;

@@ -11,6 +11,13 @@
 #include <cstdint>
 #include <cstring>
 
+// Always inlined: the AVX2 kernels of vector_math.cpp must compile these bodies for their target.
+#if defined(__GNUC__) || defined(__clang__)
+#define AUVFUNNEL_VMATH_INLINE inline __attribute__((always_inline))
+#else
+#define AUVFUNNEL_VMATH_INLINE inline
+#endif
+
 namespace auvfunnel::vmath {
 
 namespace detail {
@@ -21,19 +28,19 @@ constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52: x + kShift - kShif
 constexpr std::int64_t kShiftBits = 0x4338000000000000;
 constexpr double kMinArgument = -708.0;  // 2^n stays normal
 
-inline std::int64_t bits(double x) {
+AUVFUNNEL_VMATH_INLINE std::int64_t bits(double x) {
   std::int64_t b;
   std::memcpy(&b, &x, sizeof b);
   return b;
 }
-inline double from_bits(std::int64_t b) {
+AUVFUNNEL_VMATH_INLINE double from_bits(std::int64_t b) {
   double x;
   std::memcpy(&x, &b, sizeof x);
   return x;
 }
 
 // x <= 0 (clamped to >= -708): x = n ln2 + r with |r| <= ln2/2; returns 2^n and e^r - 1.
-inline void reduce(double x, double& two_n, double& p) {
+AUVFUNNEL_VMATH_INLINE void reduce(double x, double& two_n, double& p) {
   const double shifted = x * kLog2e + kShift;
   const double n = shifted - kShift;
   const std::int64_t n_int = bits(shifted) - kShiftBits;
@@ -57,7 +64,7 @@ inline void reduce(double x, double& two_n, double& p) {
 }  // namespace detail
 
 //! e^x for x <= 0 (0 below -708, where libm's result is subnormal; NaN propagates).
-inline double exp_nonpositive(double x) {
+AUVFUNNEL_VMATH_INLINE double exp_nonpositive(double x) {
   const double clamped = x < detail::kMinArgument ? detail::kMinArgument : x;
   double two_n, p;
   detail::reduce(clamped, two_n, p);
@@ -66,7 +73,7 @@ inline double exp_nonpositive(double x) {
 }
 
 //! e^x - 1 for x <= 0 (NaN propagates).
-inline double expm1_nonpositive(double x) {
+AUVFUNNEL_VMATH_INLINE double expm1_nonpositive(double x) {
   const double clamped = x < detail::kMinArgument ? detail::kMinArgument : x;
   double two_n, p;
   detail::reduce(clamped, two_n, p);
@@ -74,14 +81,14 @@ inline double expm1_nonpositive(double x) {
 }
 
 //! tanh(y) = sign(y) (-m) / (2 + m) with m = expm1(-2|y|): no cancellation near 0.
-inline double tanh(double y) {
+AUVFUNNEL_VMATH_INLINE double tanh(double y) {
   const double m = expm1_nonpositive(-2.0 * std::fabs(y));
   const double magnitude = -m / (2.0 + m);
   return std::copysign(magnitude, y);
 }
 
 //! Overflow-free logistic 1 / (1 + e^-xi): with e = e^-|xi|, 1/(1+e) for xi >= 0, e/(1+e) else.
-inline double logistic(double xi) {
+AUVFUNNEL_VMATH_INLINE double logistic(double xi) {
   const double e = exp_nonpositive(-std::fabs(xi));
   const double r = 1.0 / (1.0 + e);
   return xi >= 0.0 ? r : e * r;
@@ -89,7 +96,7 @@ inline double logistic(double xi) {
 
 //! tan(z) for |z| < pi/2 (Cephes' rational approximation on |r| <= pi/4, r = z or z -+ pi/2
 //! with pi/2 split in three parts, then tan(z) = -1/tan(r)).
-inline double tan_half_period(double z) {
+AUVFUNNEL_VMATH_INLINE double tan_half_period(double z) {
   constexpr double kFourOverPi = 1.27323954473516268615;
   constexpr double kDp1 = 7.853981554508209228515625e-1, kDp2 = 7.94662735614792836714e-9,
                    kDp3 = 3.06161699786838294307e-17;  // pi/4 = kDp1 + kDp2 + kDp3
@@ -98,8 +105,8 @@ inline double tan_half_period(double z) {
   const double y = cotangent ? 2.0 : 0.0;
   const double r = ((x - y * kDp1) - y * kDp2) - y * kDp3;
   const double rr = r * r;
-  const double num = (-1.30936939181383777646e4 * rr + 1.15351664838587416140e6) * rr -
-                     1.79565251976484877988e7;
+  const double num =
+      (-1.30936939181383777646e4 * rr + 1.15351664838587416140e6) * rr - 1.79565251976484877988e7;
   const double den = (((rr + 1.36812963470692954678e4) * rr - 1.32089234440210967447e6) * rr +
                       2.50083801823357915839e7) *
                          rr -
@@ -114,7 +121,7 @@ constexpr double kSinCosLimit = 1e8;
 
 //! sin(x) and cos(x) for |x| <= kSinCosLimit: x = k pi/2 + r, |r| <= pi/4, Cephes' polynomials of
 //! sin r and cos r, then the quadrant k mod 4 picks and signs them. Non-finite x gives NaN.
-inline void sin_cos_reduced(double x, double& sine, double& cosine) {
+AUVFUNNEL_VMATH_INLINE void sin_cos_reduced(double x, double& sine, double& cosine) {
   constexpr double kTwoOverPi = 0.63661977236758134308;
   constexpr double kP1 = 1.57079625129699707031, kP2 = 7.54978941586159635335e-8,
                    kP3 = 5.39030285815811905290e-15;  // pi/2 = kP1 + kP2 + kP3
@@ -148,26 +155,26 @@ inline void sin_cos_reduced(double x, double& sine, double& cosine) {
 
 // Array forms: the same scalar code per lane (the loops are what the compiler vectorises).
 template <int N>
-inline void exp_nonpositive(const double* __restrict x, double* __restrict out) {
+AUVFUNNEL_VMATH_INLINE void exp_nonpositive(const double* __restrict x, double* __restrict out) {
   for (int i = 0; i < N; ++i) out[i] = exp_nonpositive(x[i]);
 }
 template <int N>
-inline void tanh(const double* __restrict y, double* __restrict out) {
+AUVFUNNEL_VMATH_INLINE void tanh(const double* __restrict y, double* __restrict out) {
   for (int i = 0; i < N; ++i) out[i] = tanh(y[i]);
 }
 template <int N>
-inline void logistic(const double* __restrict xi, double* __restrict out) {
+AUVFUNNEL_VMATH_INLINE void logistic(const double* __restrict xi, double* __restrict out) {
   for (int i = 0; i < N; ++i) out[i] = logistic(xi[i]);
 }
 template <int N>
-inline void tan_half_period(const double* __restrict z, double* __restrict out) {
+AUVFUNNEL_VMATH_INLINE void tan_half_period(const double* __restrict z, double* __restrict out) {
   for (int i = 0; i < N; ++i) out[i] = tan_half_period(z[i]);
 }
 
 //! sin and cos of N angles (libm's for all of them if one exceeds kSinCosLimit in magnitude).
 template <int N>
-inline void sin_cos(const double* __restrict x, double* __restrict sine,
-                    double* __restrict cosine) {
+AUVFUNNEL_VMATH_INLINE void sin_cos(const double* __restrict x, double* __restrict sine,
+                                    double* __restrict cosine) {
   double largest = 0.0;
   for (int i = 0; i < N; ++i) largest = std::fabs(x[i]) > largest ? std::fabs(x[i]) : largest;
   if (largest <= kSinCosLimit) {  // false for NaN too: libm then gives its NaN
@@ -191,8 +198,7 @@ void sin_cos3(const double* x, double* sine, double* cosine);
 void sin_cos6(const double* x, double* sine, double* cosine);
 // Small column-major matrices (n rows, 6 columns) of the adaptive laws, four-lane sums:
 //! dst(:, j) = a_j u - leak M(:, j), the form of the laws (32) (n = 7) and (34) (n = 12).
-void outer_minus_leak7(const double* u, const double* a, double leak, const double* M,
-                       double* dst);
+void outer_minus_leak7(const double* u, const double* a, double leak, const double* M, double* dst);
 void outer_minus_leak12(const double* u, const double* a, double leak, const double* M,
                         double* dst);
 //! out_j = scale (M(:, j) . v) for the 12x6 critic weights, the output of (26).

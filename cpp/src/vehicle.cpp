@@ -1,9 +1,9 @@
 #include "auvfunnel/vehicle.hpp"
 
-#include "vector_math.hpp"
-
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+
+#include "vector_math.hpp"
 
 namespace auvfunnel {
 

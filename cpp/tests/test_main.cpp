@@ -1,8 +1,11 @@
 // C++ unit tests of the core, mirroring the Python tests in tests/.
 #include <Eigen/LU>
+#include <cstring>
+#include <random>
 
 #include "auvfunnel/closed_loop.hpp"
 #include "check.hpp"
+#include "vector_math.hpp"
 
 using namespace auvfunnel;
 
@@ -112,6 +115,146 @@ TEST_CASE(parameters_name_the_bad_field) {
     named = std::string(e.what()).find("tau_max[3]") != std::string::npos;
   }
   CHECK(named);
+}
+
+namespace {
+// |a - b| in units of the spacing of doubles at b.
+double ulps(double a, double b) {
+  if (a == b) return 0.0;
+  const double spacing = std::nextafter(std::fabs(b), INFINITY) - std::fabs(b);
+  return std::fabs(a - b) / spacing;
+}
+}  // namespace
+
+TEST_CASE(vector_math_agrees_with_libm) {
+  std::mt19937_64 generator(7);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  double worst_exp = 0, worst_expm1 = 0, worst_tanh = 0, worst_logistic = 0, worst_tan = 0,
+         worst_sin = 0, worst_cos = 0;
+  for (int k = 0; k < 200000; ++k) {
+    const double sign = uniform(generator) < 0.5 ? -1.0 : 1.0;
+    const double x = -std::exp(-40.0 + uniform(generator) * (40.0 + std::log(707.0)));
+    worst_exp = std::max(worst_exp, ulps(vmath::exp_nonpositive(x), std::exp(x)));
+    worst_expm1 = std::max(worst_expm1, ulps(vmath::expm1_nonpositive(x), std::expm1(x)));
+    const double y = sign * std::exp(-40.0 + 46.0 * uniform(generator));
+    worst_tanh = std::max(worst_tanh, ulps(vmath::tanh(y), std::tanh(y)));
+    const double xi = sign * std::exp(-40.0 + 46.5 * uniform(generator));
+    const double logistic =
+        xi >= 0 ? 1.0 / (1.0 + std::exp(-xi)) : std::exp(xi) / (1.0 + std::exp(xi));
+    worst_logistic = std::max(worst_logistic, ulps(vmath::logistic(xi), logistic));
+    // tan near 0, anywhere, and near the funnel bounds +-pi/2
+    const double u = uniform(generator);
+    const double z = k % 3 == 0   ? sign * std::exp(-40.0 + 40.0 * u)
+                     : k % 3 == 1 ? sign * 1.5707963267948966 * u
+                                  : sign * (1.5707963267948966 - std::exp(-36.0 + 36.0 * u));
+    if (std::fabs(z) < 1.5707963267948966)
+      worst_tan = std::max(worst_tan, ulps(vmath::tan_half_period(z), std::tan(z)));
+    const double a = k % 2 ? sign * 1000.0 * u : sign * std::exp(-30.0 + 48.0 * u);
+    double s, c;
+    vmath::sin_cos_reduced(a, s, c);
+    // relative where the value is not tiny, else absolute in units of 2^-53
+    worst_sin = std::max(worst_sin, std::fabs(std::sin(a)) > 1e-3 || std::fabs(a) < 1
+                                        ? ulps(s, std::sin(a))
+                                        : std::fabs(s - std::sin(a)) / 1.1102230246251565e-16);
+    worst_cos = std::max(worst_cos, std::fabs(std::cos(a)) > 1e-3
+                                        ? ulps(c, std::cos(a))
+                                        : std::fabs(c - std::cos(a)) / 1.1102230246251565e-16);
+  }
+  std::printf("  max ulp: exp %.1f expm1 %.1f tanh %.1f logistic %.1f tan %.1f sin %.1f cos %.1f\n",
+              worst_exp, worst_expm1, worst_tanh, worst_logistic, worst_tan, worst_sin, worst_cos);
+  CHECK(worst_exp <= 2 && worst_expm1 <= 2 && worst_tanh <= 4 && worst_logistic <= 4);
+  CHECK(worst_tan <= 4 && worst_sin <= 4 && worst_cos <= 4);
+  // edges: underflow to 0, saturation, signed zeros, NaN propagation
+  CHECK(vmath::exp_nonpositive(-800.0) == 0.0 && vmath::exp_nonpositive(-INFINITY) == 0.0);
+  CHECK(vmath::expm1_nonpositive(-800.0) == -1.0 && vmath::tanh(1e6) == 1.0);
+  CHECK(vmath::tanh(-INFINITY) == -1.0 && vmath::logistic(-INFINITY) == 0.0);
+  CHECK(vmath::logistic(INFINITY) == 1.0 && vmath::logistic(0.0) == 0.5);
+  CHECK(std::isnan(vmath::exp_nonpositive(NAN)) && std::isnan(vmath::tanh(NAN)));
+  CHECK(std::isnan(vmath::tan_half_period(NAN)) && std::signbit(vmath::tanh(-0.0)));
+  // the dispatched array kernels give the scalar functions' bits
+  double in[12], out[12];
+  for (int i = 0; i < 12; ++i) in[i] = -3.7 * i - 0.01;
+  vmath::exp_nonpositive12(in, out);
+  for (int i = 0; i < 12; ++i) CHECK(out[i] == vmath::exp_nonpositive(in[i]));
+  vmath::tanh6(in, out);
+  for (int i = 0; i < 6; ++i) CHECK(out[i] == vmath::tanh(in[i]));
+  double sines[6], cosines[6];
+  vmath::sin_cos6(in, sines, cosines);
+  for (int i = 0; i < 6; ++i) {
+    double s, c;
+    vmath::sin_cos_reduced(in[i], s, c);
+    CHECK(sines[i] == s && cosines[i] == c);
+  }
+  const double huge[3] = {1e9, -2e10, 0.5};  // beyond the reduction's range: libm's values
+  vmath::sin_cos3(huge, sines, cosines);
+  CHECK(sines[0] == std::sin(1e9) && cosines[1] == std::cos(-2e10) && sines[2] == std::sin(0.5));
+}
+
+TEST_CASE(input_layer_kernels_agree_across_targets_and_with_plain_sums) {
+  std::printf("  input-layer kernels here: %s (avx2 available: %d)\n", input_layer::simd_target(),
+              int(input_layer::avx2_available()));
+  std::mt19937_64 generator(11);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<double> V(kInputs * kHidden), x(kInputs), xs[4], g[3], c[4];
+  for (double& v : V) v = normal(generator);
+  for (double& v : x) v = normal(generator) * 10.0;
+  for (auto& v : xs) {
+    v.resize(kInputs);
+    for (double& e : v) e = normal(generator);
+  }
+  for (auto& v : g) {
+    v.resize(kHidden);
+    for (double& e : v) e = normal(generator);
+  }
+  for (auto& v : c) {
+    v.resize(kHidden);
+    for (double& e : v) e = normal(generator);
+  }
+  const double* x_terms[4] = {xs[0].data(), xs[1].data(), xs[2].data(), xs[3].data()};
+  const double* g_terms[3] = {g[0].data(), g[1].data(), g[2].data()};
+  const double* c_terms[4] = {c[0].data(), c[1].data(), c[2].data(), c[3].data()};
+  for (int terms = 0; terms <= 3; ++terms) {
+    double xi_portable[kHidden], xi_avx2[kHidden], m_portable[2], m_avx2[2];
+    input_layer::stage_product_portable(V.data(), 0.9, terms, x_terms, g_terms, x.data(),
+                                        xi_portable, m_portable);
+    input_layer::stage_product_avx2(V.data(), 0.9, terms, x_terms, g_terms, x.data(), xi_avx2,
+                                    m_avx2);
+    CHECK(std::memcmp(xi_portable, xi_avx2, sizeof xi_portable) == 0);
+    CHECK(std::memcmp(m_portable, m_avx2, sizeof m_portable) == 0);
+    double sum = 0, square_sum = 0;
+    for (double v : x) {
+      sum += v;
+      square_sum += v * v;
+    }
+    CHECK(std::fabs(m_portable[0] - sum) < 1e-12 * square_sum);
+    CHECK(std::fabs(m_portable[1] - square_sum) < 1e-13 * square_sum);
+    for (int j = 0; j < kHidden; ++j) {
+      double plain = 0.0;
+      for (int i = 0; i < kInputs; ++i) plain += V[j * kInputs + i] * x[i];
+      plain *= 0.9;
+      for (int k = 0; k < terms; ++k) {
+        double d = 0.0;
+        for (int i = 0; i < kInputs; ++i) d += xs[k][i] * x[i];
+        plain += d * g[k][j];
+      }
+      CHECK(std::fabs(xi_portable[j] - plain) < 1e-12 * (1.0 + std::fabs(plain)) * 100.0);
+    }
+  }
+  std::vector<double> V_portable = V, V_avx2 = V;
+  const double n_portable =
+      input_layer::rank4_update_portable(V_portable.data(), 0.99, x_terms, c_terms);
+  const double n_avx2 = input_layer::rank4_update_avx2(V_avx2.data(), 0.99, x_terms, c_terms);
+  CHECK(std::memcmp(V_portable.data(), V_avx2.data(), V.size() * sizeof(double)) == 0);
+  CHECK(n_portable == n_avx2);
+  double norm2 = 0.0, worst = 0.0;
+  for (int j = 0; j < kHidden; ++j)
+    for (int i = 0; i < kInputs; ++i) {
+      const double plain = 0.99 * V[j * kInputs + i] + c[0][j] * xs[0][i] + c[1][j] * xs[1][i] +
+                           c[2][j] * xs[2][i] + c[3][j] * xs[3][i];
+      worst = std::max(worst, std::fabs(V_portable[j * kInputs + i] - plain));
+      norm2 += plain * plain;
+    }
+  CHECK(worst < 1e-14 && std::fabs(n_portable - norm2) < 1e-12 * norm2);
 }
 
 int main() { return check::run_all(); }

@@ -48,7 +48,8 @@ bool avx2_available();
 //! The two targets' kernels by name (for tests comparing them bit for bit; the avx2 ones fall
 //! back to the portable code where avx2_available() is false).
 void stage_product_portable(const double* V, double alpha, int terms, const double* const* x_terms,
-                            const double* const* g_terms, const double* x, double* xi, double* moments);
+                            const double* const* g_terms, const double* x, double* xi,
+                            double* moments);
 void stage_product_avx2(const double* V, double alpha, int terms, const double* const* x_terms,
                         const double* const* g_terms, const double* x, double* xi, double* moments);
 double rank4_update_portable(double* V, double alpha, const double* const* x_terms,

@@ -40,8 +40,7 @@ class CriticNetwork {
   //! Evaluates sigma_f and the output 0.5 F^T sigma_f.
   void evaluate(const NetworkInput& x_hat, const ConstCriticWeightsMap& F, CriticState& out) const;
   //! The same from input_sum = sum_i x_i.
-  void evaluate_from_sum(double input_sum, const ConstCriticWeightsMap& F,
-                         CriticState& out) const;
+  void evaluate_from_sum(double input_sum, const ConstCriticWeightsMap& F, CriticState& out) const;
   //! Eq. (34): F_dot = Gamma_f ||eps_f_hat|| sigma_f (W^T sigma)^T - delta_f Gamma_f F.
   void weight_derivative(const CriticState& state, double filtered_error_norm,
                          const Vector6& actor_output, const ConstCriticWeightsMap& F,
