@@ -107,6 +107,10 @@ def main() -> None:
     parser.add_argument("--controllers", nargs="+", default=["nfrlc"])
     parser.add_argument("--no-callgrind", action="store_true")
     args = parser.parse_args()
+    print(
+        f"SIMD kernels: {af._core.simd_target()} (AUVFUNNEL_SIMD=portable forces the portable "
+        "path; both give the same bits)"
+    )
     for controller in args.controllers:
         cpp_wall, cpp_steps = time_cpp(args.duration, controller, args.repeats)
         ref_wall, ref_steps = time_reference(args.reference_duration, controller)

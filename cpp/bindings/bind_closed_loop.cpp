@@ -123,9 +123,10 @@ void bind_closed_loop(py::module_& m) {
 
   py::class_<MonitorSettings> mo(m, "MonitorSettings",
                                  "Runtime monitors ending a run as diverged.");
-  mo.def(py::init<>(), "Defaults: weight norms <= 1e6, observer peaking unbounded.");
+  mo.def(py::init<>(),
+         "Defaults: both off (inf); a run then ends as diverged only on a non-finite state.");
   mo.def_readwrite("max_weight_norm", &MonitorSettings::max_weight_norm,
-                   "Bound on ||W||_F, ||V||_F, ||F||_F.");
+                   "Bound on ||W||_F, ||V||_F, ||F||_F (inf = off).");
   mo.def_readwrite("max_observer_rate", &MonitorSettings::max_observer_rate,
                    "Bound on |l2/k_o|_inf (inf = off).");
   mo.def("validate", &MonitorSettings::validate, "Raise ValueError naming the invalid field.");

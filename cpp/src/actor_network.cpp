@@ -15,10 +15,9 @@ constexpr int kBlocks = kInputs / kLanes;          // 19 full blocks of inputs
 constexpr int kTail = kInputs - kBlocks * kLanes;  // and 3 more
 
 // The last kTail inputs as a block padded with zeros (0 * 0 adds +0 to the unused lane).
-AUVFUNNEL_ALWAYS_INLINE Lanes tail_block(const double* p) {
-  Lanes v = broadcast(0.0);
-  for (int r = 0; r < kTail; ++r) v[r] = p[kBlocks * kLanes + r];
-  return v;
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE L tail_block(const double* p) {
+  return partial<L>(p + kBlocks * kLanes, kTail);
 }
 
 // The kernels' bodies, inlined into one function per target (Target only tells them apart).
@@ -28,24 +27,25 @@ AUVFUNNEL_ALWAYS_INLINE void stage_product_body(const double* V, double alpha,
                                                 const double* const* g_terms, const double* x,
                                                 double* xi, double* moments) {
   // One pass over the inputs for the six columns of V and the x_k: 6 + Terms dot products.
-  Lanes column_sum[kHidden], term_sum[Terms > 0 ? Terms : 1];
-  Lanes x_sum = broadcast(0.0), x_square_sum = broadcast(0.0);
-  for (int j = 0; j < kHidden; ++j) column_sum[j] = broadcast(0.0);
-  for (int k = 0; k < Terms; ++k) term_sum[k] = broadcast(0.0);
+  using L = Lanes<Target>;
+  L column_sum[kHidden], term_sum[Terms > 0 ? Terms : 1];
+  L x_sum = broadcast<L>(0.0), x_square_sum = broadcast<L>(0.0);
+  for (int j = 0; j < kHidden; ++j) column_sum[j] = broadcast<L>(0.0);
+  for (int k = 0; k < Terms; ++k) term_sum[k] = broadcast<L>(0.0);
   for (int b = 0; b < kBlocks; ++b) {
     const int i = b * kLanes;
-    const Lanes xv = load(x + i);
+    const L xv = load<L>(x + i);
     x_sum += xv;
     x_square_sum += xv * xv;
-    for (int j = 0; j < kHidden; ++j) column_sum[j] += load(V + j * kInputs + i) * xv;
-    for (int k = 0; k < Terms; ++k) term_sum[k] += load(x_terms[k] + i) * xv;
+    for (int j = 0; j < kHidden; ++j) column_sum[j] += load<L>(V + j * kInputs + i) * xv;
+    for (int k = 0; k < Terms; ++k) term_sum[k] += load<L>(x_terms[k] + i) * xv;
   }
   {
-    const Lanes xv = tail_block(x);
+    const L xv = tail_block<L>(x);
     x_sum += xv;
     x_square_sum += xv * xv;
-    for (int j = 0; j < kHidden; ++j) column_sum[j] += tail_block(V + j * kInputs) * xv;
-    for (int k = 0; k < Terms; ++k) term_sum[k] += tail_block(x_terms[k]) * xv;
+    for (int j = 0; j < kHidden; ++j) column_sum[j] += tail_block<L>(V + j * kInputs) * xv;
+    for (int k = 0; k < Terms; ++k) term_sum[k] += tail_block<L>(x_terms[k]) * xv;
   }
   moments[0] = total(x_sum);
   moments[1] = total(x_square_sum);
@@ -80,16 +80,17 @@ AUVFUNNEL_ALWAYS_INLINE double rank4_update_body(double* V, double alpha,
                                                  const double* const* x_terms,
                                                  const double* const* c_terms) {
   const double *x1 = x_terms[0], *x2 = x_terms[1], *x3 = x_terms[2], *x4 = x_terms[3];
-  Lanes norm = broadcast(0.0);
+  using L = Lanes<Target>;
+  L norm = broadcast<L>(0.0);
   for (int j = 0; j < kHidden; ++j) {
     double* column = V + j * kInputs;
     const double c1 = c_terms[0][j], c2 = c_terms[1][j], c3 = c_terms[2][j], c4 = c_terms[3][j];
-    const Lanes a = broadcast(alpha), b1 = broadcast(c1), b2 = broadcast(c2), b3 = broadcast(c3),
-                b4 = broadcast(c4);
+    const L a = broadcast<L>(alpha), b1 = broadcast<L>(c1), b2 = broadcast<L>(c2),
+            b3 = broadcast<L>(c3), b4 = broadcast<L>(c4);
     for (int b = 0; b < kBlocks; ++b) {
       const int i = b * kLanes;
-      const Lanes v = a * load(column + i) + b1 * load(x1 + i) + b2 * load(x2 + i) +
-                      b3 * load(x3 + i) + b4 * load(x4 + i);
+      const L v = a * load<L>(column + i) + b1 * load<L>(x1 + i) + b2 * load<L>(x2 + i) +
+                  b3 * load<L>(x3 + i) + b4 * load<L>(x4 + i);
       store(column + i, v);
       norm += v * v;
     }
@@ -97,7 +98,7 @@ AUVFUNNEL_ALWAYS_INLINE double rank4_update_body(double* V, double alpha,
       const int i = kBlocks * kLanes + r;
       const double v = alpha * column[i] + c1 * x1[i] + c2 * x2[i] + c3 * x3[i] + c4 * x4[i];
       column[i] = v;
-      norm[r] += v * v;
+      set(norm, r, get(norm, r) + v * v);
     }
   }
   return total(norm);
@@ -155,13 +156,14 @@ const Kernels& kernels() {
 const char* simd_target() { return kernels().name; }
 
 void input_moments(const double* x, double* moments) {
-  Lanes x_sum = broadcast(0.0), x_square_sum = broadcast(0.0);
+  using L = Lanes<0>;
+  L x_sum = broadcast<L>(0.0), x_square_sum = broadcast<L>(0.0);
   for (int b = 0; b < kBlocks; ++b) {
-    const Lanes xv = load(x + b * kLanes);
+    const L xv = load<L>(x + b * kLanes);
     x_sum += xv;
     x_square_sum += xv * xv;
   }
-  const Lanes xv = tail_block(x);
+  const L xv = tail_block<L>(x);
   x_sum += xv;
   x_square_sum += xv * xv;
   moments[0] = total(x_sum);

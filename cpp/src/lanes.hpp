@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstring>
+#include <type_traits>
 
 #include "auvfunnel/common.hpp"
 
@@ -31,48 +32,106 @@ namespace auvfunnel::simd {
 //! not "portable"); decided once.
 bool use_avx2();
 
-// Four summation lanes (one AVX2 register, two SSE2 ones): lane k sums the terms i = k mod 4,
-// then the lanes are added as (l0 + l1) + (l2 + l3), the same on every target.
-#if defined(__GNUC__)
-typedef double Lanes __attribute__((vector_size(32)));
-#else
-struct Lanes {
-  double v[4];
-  double& operator[](int k) { return v[k]; }
-  double operator[](int k) const { return v[k]; }
-  Lanes& operator+=(const Lanes& o) {
-    for (int k = 0; k < 4; ++k) v[k] += o.v[k];
-    return *this;
-  }
-  friend Lanes operator*(const Lanes& a, const Lanes& b) {
-    Lanes r;
-    for (int k = 0; k < 4; ++k) r.v[k] = a.v[k] * b.v[k];
-    return r;
-  }
-  friend Lanes operator*(double a, const Lanes& b) {
-    Lanes r;
-    for (int k = 0; k < 4; ++k) r.v[k] = a * b.v[k];
-    return r;
-  }
-  friend Lanes operator+(const Lanes& a, const Lanes& b) {
-    Lanes r = a;
-    return r += b;
-  }
-};
-#endif
+// Four summation lanes: lane k sums the terms i = k mod 4, then the lanes are added as
+// (l0 + l1) + (l2 + l3), the same on every target. Lanes<0> (portable) is a pair of two-double
+// vectors (SSE2 registers), Lanes<1> (AVX2) one four-double vector: the same arithmetic per lane.
 constexpr int kLanes = 4;
+#if defined(__GNUC__) || defined(__clang__)
+typedef double Half __attribute__((vector_size(16)));
+typedef double Wide __attribute__((vector_size(32)));
+struct Pair {
+  Half lo, hi;
+};
+AUVFUNNEL_ALWAYS_INLINE Pair operator+(const Pair& a, const Pair& b) {
+  return {a.lo + b.lo, a.hi + b.hi};
+}
+AUVFUNNEL_ALWAYS_INLINE Pair operator-(const Pair& a, const Pair& b) {
+  return {a.lo - b.lo, a.hi - b.hi};
+}
+AUVFUNNEL_ALWAYS_INLINE Pair operator*(const Pair& a, const Pair& b) {
+  return {a.lo * b.lo, a.hi * b.hi};
+}
+AUVFUNNEL_ALWAYS_INLINE Pair& operator+=(Pair& a, const Pair& b) { return a = a + b; }
+AUVFUNNEL_ALWAYS_INLINE double get(const Pair& v, int k) { return k < 2 ? v.lo[k] : v.hi[k - 2]; }
+AUVFUNNEL_ALWAYS_INLINE void set(Pair& v, int k, double x) {
+  if (k < 2)
+    v.lo[k] = x;
+  else
+    v.hi[k - 2] = x;
+}
+AUVFUNNEL_ALWAYS_INLINE double get(const Wide& v, int k) { return v[k]; }
+AUVFUNNEL_ALWAYS_INLINE void set(Wide& v, int k, double x) { v[k] = x; }
+template <int Target>
+using Lanes = std::conditional_t<Target == 1, Wide, Pair>;
+#else
+struct Quad {
+  double v[4];
+};
+inline Quad operator+(const Quad& a, const Quad& b) {
+  return {{a.v[0] + b.v[0], a.v[1] + b.v[1], a.v[2] + b.v[2], a.v[3] + b.v[3]}};
+}
+inline Quad operator-(const Quad& a, const Quad& b) {
+  return {{a.v[0] - b.v[0], a.v[1] - b.v[1], a.v[2] - b.v[2], a.v[3] - b.v[3]}};
+}
+inline Quad operator*(const Quad& a, const Quad& b) {
+  return {{a.v[0] * b.v[0], a.v[1] * b.v[1], a.v[2] * b.v[2], a.v[3] * b.v[3]}};
+}
+inline Quad& operator+=(Quad& a, const Quad& b) { return a = a + b; }
+inline double get(const Quad& v, int k) { return v.v[k]; }
+inline void set(Quad& v, int k, double x) { v.v[k] = x; }
+template <int Target>
+using Lanes = Quad;
+#endif
 
-AUVFUNNEL_ALWAYS_INLINE Lanes load(const double* p) {
-  Lanes v;
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE L load(const double* p) {
+  L v;
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-AUVFUNNEL_ALWAYS_INLINE void store(double* p, const Lanes& v) { std::memcpy(p, &v, sizeof v); }
-AUVFUNNEL_ALWAYS_INLINE Lanes broadcast(double a) {
-  Lanes v;
-  for (int k = 0; k < kLanes; ++k) v[k] = a;
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE void store(double* p, const L& v) {
+  std::memcpy(p, &v, sizeof v);
+}
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE L broadcast(double a) {
+  L v;
+  for (int k = 0; k < kLanes; ++k) set(v, k, a);
   return v;
 }
-AUVFUNNEL_ALWAYS_INLINE double total(const Lanes& v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+#if defined(__GNUC__) || defined(__clang__)
+// The pair field by field (a memcpy of the whole struct leaves stack copies behind).
+template <>
+AUVFUNNEL_ALWAYS_INLINE Pair load<Pair>(const double* p) {
+  Pair v;
+  std::memcpy(&v.lo, p, sizeof v.lo);
+  std::memcpy(&v.hi, p + 2, sizeof v.hi);
+  return v;
+}
+template <>
+AUVFUNNEL_ALWAYS_INLINE void store<Pair>(double* p, const Pair& v) {
+  std::memcpy(p, &v.lo, sizeof v.lo);
+  std::memcpy(p + 2, &v.hi, sizeof v.hi);
+}
+template <>
+AUVFUNNEL_ALWAYS_INLINE Pair broadcast<Pair>(double a) {
+  return {Half{a, a}, Half{a, a}};
+}
+template <>
+AUVFUNNEL_ALWAYS_INLINE Wide broadcast<Wide>(double a) {
+  return Wide{a, a, a, a};
+}
+#endif
+//! The first n (< 4) entries of p as lanes, the others 0.
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE L partial(const double* p, int n) {
+  L v = broadcast<L>(0.0);
+  for (int k = 0; k < n; ++k) set(v, k, p[k]);
+  return v;
+}
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE double total(const L& v) {
+  return (get(v, 0) + get(v, 1)) + (get(v, 2) + get(v, 3));
+}
 
 }  // namespace auvfunnel::simd

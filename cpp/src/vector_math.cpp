@@ -30,17 +30,18 @@ AUVFUNNEL_ALWAYS_INLINE void padded_sin_cos(const double* x, double* sine, doubl
   }
 }
 
-template <int N>
+template <int Target, int N>
 AUVFUNNEL_ALWAYS_INLINE void outer_minus_leak(const double* u, const double* a, double leak,
                                               const double* M, double* dst) {
-  using simd::Lanes;
+  using L = simd::Lanes<Target>;
   constexpr int blocks = N / simd::kLanes, tail = N - blocks * simd::kLanes;
-  const Lanes leak_v = simd::broadcast(leak);
+  const L leak_v = simd::broadcast<L>(leak);
   for (int j = 0; j < 6; ++j) {
-    const Lanes a_v = simd::broadcast(a[j]);
+    const L a_v = simd::broadcast<L>(a[j]);
     for (int b = 0; b < blocks; ++b) {
       const int i = b * simd::kLanes;
-      simd::store(dst + j * N + i, a_v * simd::load(u + i) - leak_v * simd::load(M + j * N + i));
+      simd::store(dst + j * N + i,
+                  a_v * simd::load<L>(u + i) - leak_v * simd::load<L>(M + j * N + i));
     }
     for (int r = 0; r < tail; ++r) {
       const int i = blocks * simd::kLanes + r;
@@ -48,19 +49,20 @@ AUVFUNNEL_ALWAYS_INLINE void outer_minus_leak(const double* u, const double* a, 
     }
   }
 }
-template <int N>
+template <int Target, int N>
 AUVFUNNEL_ALWAYS_INLINE void transpose_times(const double* M, const double* v, double scale,
                                              double* out) {
   static_assert(N % simd::kLanes == 0, "whole blocks only");
-  using simd::Lanes;
+  using L = simd::Lanes<Target>;
   for (int j = 0; j < 6; ++j) {
-    Lanes sum = simd::broadcast(0.0);
-    for (int i = 0; i < N; i += simd::kLanes) sum += simd::load(M + j * N + i) * simd::load(v + i);
+    L sum = simd::broadcast<L>(0.0);
+    for (int i = 0; i < N; i += simd::kLanes)
+      sum += simd::load<L>(M + j * N + i) * simd::load<L>(v + i);
     out[j] = scale * simd::total(sum);
   }
 }
 
-#define AUVFUNNEL_VMATH_KERNELS(suffix, attribute)                                                \
+#define AUVFUNNEL_VMATH_KERNELS(suffix, attribute, target)                                        \
   attribute void exp6_##suffix(const double* x, double* out) { padded<Op::exp, 6, 8>(x, out); }   \
   attribute void exp12_##suffix(const double* x, double* out) { exp_nonpositive<12>(x, out); }    \
   attribute void tanh6_##suffix(const double* y, double* out) { padded<Op::tanh, 6, 8>(y, out); } \
@@ -76,20 +78,20 @@ AUVFUNNEL_ALWAYS_INLINE void transpose_times(const double* M, const double* v, d
   }                                                                                               \
   attribute void outer7_##suffix(const double* u, const double* a, double leak, const double* M,  \
                                  double* dst) {                                                   \
-    outer_minus_leak<7>(u, a, leak, M, dst);                                                      \
+    outer_minus_leak<target, 7>(u, a, leak, M, dst);                                              \
   }                                                                                               \
   attribute void outer12_##suffix(const double* u, const double* a, double leak, const double* M, \
                                   double* dst) {                                                  \
-    outer_minus_leak<12>(u, a, leak, M, dst);                                                     \
+    outer_minus_leak<target, 12>(u, a, leak, M, dst);                                             \
   }                                                                                               \
   attribute void transpose12_##suffix(const double* M, const double* v, double scale,             \
                                       double* out) {                                              \
-    transpose_times<12>(M, v, scale, out);                                                        \
+    transpose_times<target, 12>(M, v, scale, out);                                                \
   }
 
-AUVFUNNEL_VMATH_KERNELS(portable, )
+AUVFUNNEL_VMATH_KERNELS(portable, , 0)
 #if AUVFUNNEL_AVX2_KERNELS
-AUVFUNNEL_VMATH_KERNELS(avx2, AUVFUNNEL_AVX2)
+AUVFUNNEL_VMATH_KERNELS(avx2, AUVFUNNEL_AVX2, 1)
 #endif
 #undef AUVFUNNEL_VMATH_KERNELS
 

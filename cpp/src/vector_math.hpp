@@ -46,20 +46,16 @@ AUVFUNNEL_VMATH_INLINE void reduce(double x, double& two_n, double& p) {
   const std::int64_t n_int = bits(shifted) - kShiftBits;
   two_n = from_bits((n_int + 1023) << 52);
   const double r = (x - n * kLn2Hi) - n * kLn2Lo;
-  // e^r - 1 = r + r^2/2! + ... + r^13/13! (truncation < 2e-17 relative on |r| <= 0.347)
-  double q = 1.0 / 6227020800.0;
-  q = q * r + 1.0 / 479001600.0;
-  q = q * r + 1.0 / 39916800.0;
-  q = q * r + 1.0 / 3628800.0;
-  q = q * r + 1.0 / 362880.0;
-  q = q * r + 1.0 / 40320.0;
-  q = q * r + 1.0 / 5040.0;
-  q = q * r + 1.0 / 720.0;
-  q = q * r + 1.0 / 120.0;
-  q = q * r + 1.0 / 24.0;
-  q = q * r + 1.0 / 6.0;
-  q = q * r + 0.5;
-  p = r + (r * r) * q;
+  // e^r - 1 = r + r^2 q(r), q = 1/2! + r/3! + ... + r^11/13! (truncation < 2e-17 relative on
+  // |r| <= 0.347), q by Estrin's scheme: a third of Horner's dependent steps (latency).
+  const double r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
+  const double a0 = 1.0 / 2.0 + r * (1.0 / 6.0), a1 = 1.0 / 24.0 + r * (1.0 / 120.0),
+               a2 = 1.0 / 720.0 + r * (1.0 / 5040.0), a3 = 1.0 / 40320.0 + r * (1.0 / 362880.0),
+               a4 = 1.0 / 3628800.0 + r * (1.0 / 39916800.0),
+               a5 = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0);
+  const double b0 = a0 + r2 * a1, b1 = a2 + r2 * a3, b2 = a4 + r2 * a5;
+  const double q = (b0 + r4 * b1) + r8 * b2;
+  p = r + r2 * q;
 }
 }  // namespace detail
 
@@ -111,8 +107,9 @@ AUVFUNNEL_VMATH_INLINE double tan_half_period(double z) {
                       2.50083801823357915839e7) *
                          rr -
                      5.38695755929454629881e7;
-  const double t = r + r * (rr * num / den);
-  const double magnitude = cotangent ? -1.0 / t : t;
+  // tan r = n / d with n = r (den + rr num), d = den; -1 / tan r = -d / n: one division
+  const double n = r * den + r * (rr * num), d = den;
+  const double magnitude = (cotangent ? -d : n) / (cotangent ? n : d);
   return std::copysign(magnitude, z);
 }
 
@@ -130,18 +127,14 @@ AUVFUNNEL_VMATH_INLINE void sin_cos_reduced(double x, double& sine, double& cosi
   const std::int64_t quadrant = (detail::bits(shifted) - detail::kShiftBits) & 3;
   const double r = ((x - k * kP1) - k * kP2) - k * kP3;
   const double rr = r * r;
-  double ps = 1.58962301576546568060e-10;
-  ps = ps * rr - 2.50507477628578072866e-8;
-  ps = ps * rr + 2.75573136213857245213e-6;
-  ps = ps * rr - 1.98412698295895385996e-4;
-  ps = ps * rr + 8.33333333332211858878e-3;
-  ps = ps * rr - 1.66666666666666307295e-1;
-  double pc = -1.13585365213876817300e-11;
-  pc = pc * rr + 2.08757008419747316778e-9;
-  pc = pc * rr - 2.75573141792967388112e-7;
-  pc = pc * rr + 2.48015872888517045348e-5;
-  pc = pc * rr - 1.38888888888730564116e-3;
-  pc = pc * rr + 4.16666666666665929218e-2;
+  // Cephes' polynomials in rr by Estrin's scheme (fewer dependent steps than Horner)
+  const double r4 = rr * rr;
+  const double ps = ((-1.66666666666666307295e-1 + rr * 8.33333333332211858878e-3) +
+                     r4 * (-1.98412698295895385996e-4 + rr * 2.75573136213857245213e-6)) +
+                    (r4 * r4) * (-2.50507477628578072866e-8 + rr * 1.58962301576546568060e-10);
+  const double pc = ((4.16666666666665929218e-2 + rr * -1.38888888888730564116e-3) +
+                     r4 * (2.48015872888517045348e-5 + rr * -2.75573141792967388112e-7)) +
+                    (r4 * r4) * (2.08757008419747316778e-9 + rr * -1.13585365213876817300e-11);
   const double sin_r = r + r * rr * ps;
   const double cos_r = (1.0 - 0.5 * rr) + rr * rr * pc;
   // Quadrant selects as bit operations on 64-bit lanes (SSE2 has no 64-bit compares):

@@ -66,8 +66,8 @@ bool Kinematics::set(const Attitude& a) {
       -st, ct * sf, ct * cf;
   euler_rate_inverse << 1.0, 0.0, -st, 0.0, cf, ct * sf, 0.0, -sf, ct * cf;
   if (a.singular()) return false;
-  const double tt = st / ct;
-  euler_rate << 1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf / ct, cf / ct;
+  const double inverse_ct = 1.0 / ct, tt = st * inverse_ct;  // one division
+  euler_rate << 1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * inverse_ct, cf * inverse_ct;
   return true;
 }
 

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'ClosedLoop', 'ConstantTrajectory', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'Funnel', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'MonitorSettings', 'NfrlcParameters', 'ObserverParameters', 'PdParameters', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'reinforcement_signal', 'rotation_matrix', 'signal_names', 'simulate_open_loop', 'skew']
+__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'ClosedLoop', 'ConstantTrajectory', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'Funnel', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'MonitorSettings', 'NfrlcParameters', 'ObserverParameters', 'PdParameters', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'reinforcement_signal', 'rotation_matrix', 'signal_names', 'simd_target', 'simulate_open_loop', 'skew']
 class VehicleParameters:
     """
     Physical parameters of the vehicle, Eq. (1)-(4). Defaults: the 'pe1999' set of SPEC 1.1 (Pettersen & Egeland 1999).
@@ -1308,7 +1308,7 @@ class MonitorSettings:
     """
     def __init__(self) -> None:
         """
-        Defaults: weight norms <= 1e6, observer peaking unbounded.
+        Defaults: both off (inf); a run then ends as diverged only on a non-finite state.
         """
     def __repr__(self) -> str:
         ...
@@ -1327,7 +1327,7 @@ class MonitorSettings:
     @property
     def max_weight_norm(self) -> float:
         """
-        Bound on ||W||_F, ||V||_F, ||F||_F.
+        Bound on ||W||_F, ||V||_F, ||F||_F (inf = off).
         """
     @max_weight_norm.setter
     def max_weight_norm(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -1630,6 +1630,10 @@ def rotation_matrix(q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "
 def signal_names() -> tuple:
     """
     Names of the recorded signals (SPEC 5), in the recorder's order.
+    """
+def simd_target() -> str:
+    """
+    'avx2' or 'portable': the code path of the input-layer kernels (V_hat^T x_hat and the RK4 update of V_hat) on this machine. AUVFUNNEL_SIMD=portable, set before import, forces the portable one; both give the same bits.
     """
 def simulate_open_loop(vehicle: VehicleParameters, environment: EnvironmentParameters, q0: typing.Any, nu0: typing.Any, duration: typing.SupportsFloat | typing.SupportsIndex, dt: typing.SupportsFloat | typing.SupportsIndex, tau: typing.Any = None, tau_times: typing.Any = None, tau_values: typing.Any = None) -> dict:
     """

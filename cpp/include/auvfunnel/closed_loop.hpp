@@ -36,7 +36,10 @@ struct StatusInfo {
 
 //! Runtime monitors that end a run with Status::diverged (SPEC 7 of the reliability issue).
 struct MonitorSettings {
-  double max_weight_norm = 1e6;  //!< bound on ||W||_F, ||V||_F, ||F||_F [-]
+  //! bound on ||W||_F, ||V||_F, ||F||_F (infinite = off: the SPEC stops only on breach or a
+  //! non-finite state; Scenario 2's NFRLC has transient ||V_hat|| spikes of 1e6..1e9 that
+  //! recover) [-]
+  double max_weight_norm = std::numeric_limits<double>::infinity();
   //! bound on |l2/k_o|_inf, observer peaking (infinite = off) [1/s]
   double max_observer_rate = std::numeric_limits<double>::infinity();
   void validate() const;
