@@ -29,7 +29,8 @@ from auvfunnel.scenarios import reference_params
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def time_cpp(duration: float, controller: str, repeats: int) -> tuple[float, int]:
+def time_cpp(duration: float, controller: str, repeats: int) -> tuple[float, float, int]:
+    """Median and best wall time of `repeats` runs (simulate(): construction, loop, arrays)."""
     s = af.paper_scenario(1)
     s.duration = duration
     walls = []
@@ -38,7 +39,7 @@ def time_cpp(duration: float, controller: str, repeats: int) -> tuple[float, int
         r = af.simulate(s, controller)
         walls.append(time.perf_counter() - start)
         assert r.finished, r.status
-    return statistics.median(walls), s.steps()
+    return statistics.median(walls), min(walls), s.steps()
 
 
 def time_reference(duration: float, controller: str) -> tuple[float, int]:
@@ -103,7 +104,7 @@ def main() -> None:
     parser.add_argument(
         "--reference-duration", type=float, default=10.0, help="NumPy run length [s]"
     )
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=9)
     parser.add_argument("--controllers", nargs="+", default=["nfrlc"])
     parser.add_argument("--no-callgrind", action="store_true")
     args = parser.parse_args()
@@ -112,13 +113,14 @@ def main() -> None:
         "path; both give the same bits)"
     )
     for controller in args.controllers:
-        cpp_wall, cpp_steps = time_cpp(args.duration, controller, args.repeats)
+        cpp_wall, cpp_best, cpp_steps = time_cpp(args.duration, controller, args.repeats)
         ref_wall, ref_steps = time_reference(args.reference_duration, controller)
         cpp_us = 1e6 * cpp_wall / cpp_steps
         ref_us = 1e6 * ref_wall / ref_steps
         print(
             f"[{controller}] C++ : {args.duration:g} s run in {cpp_wall:.3f} s "
-            f"(median of {args.repeats}), {cpp_us:.2f} us per RK4 step"
+            f"(median of {args.repeats}; best {cpp_best:.3f} s), {cpp_us:.2f} us per RK4 step "
+            f"(best {1e6 * cpp_best / cpp_steps:.2f}; target <= 3 us, issue 6)"
         )
         print(
             f"[{controller}] NumPy reference: {args.reference_duration:g} s run in {ref_wall:.2f} s, "

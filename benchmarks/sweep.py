@@ -1,6 +1,9 @@
 """Benchmark: a 200-case Scenario 1 robustness sweep (+-20 % on M and D, random disturbance
 phases) on 1 and 2 threads and on a 2-worker Dask LocalCluster; prints cases per second, the
 thread scaling ratio (target >= 1.8x from 1 to 2 cores) and checks that all backends agree.
+On a shared machine the speed of a core drifts over minutes: the thread runs alternate
+(1, 2, 1, 2, ...) for --rounds rounds, and the ratio is taken from the best run of each and
+from each adjacent pair.
 
     python benchmarks/sweep.py                 # 200 cases of the full 100 s scenario
     python benchmarks/sweep.py --duration 20   # quicker
@@ -20,13 +23,17 @@ def main() -> None:
     parser.add_argument("--cases", type=int, default=200)
     parser.add_argument("--duration", type=float, default=100.0)
     parser.add_argument("--no-dask", action="store_true")
+    parser.add_argument("--rounds", type=int, default=2, help="alternating 1/2-thread rounds")
     args = parser.parse_args()
     base = af.paper_scenario(1)
     base.duration = args.duration
     uncertainty = Uncertainty(inertia=0.2, linear_damping=0.2, random_disturbance_phase=True)
     kwargs = dict(samples=args.cases, seed=2021, uncertainty=uncertainty, progress=False)
     frames, rates = {}, {}
-    runs = [("threads", 1), ("threads", 2)] + ([] if args.no_dask else [("dask", 2)])
+    pairs: list[float] = []
+    last_single = float("nan")
+    runs = [("threads", 1), ("threads", 2)] * max(1, args.rounds)
+    runs += [] if args.no_dask else [("dask", 2)]
     for backend, workers in runs:
         if backend == "dask":
             from dask.distributed import Client, LocalCluster
@@ -46,13 +53,20 @@ def main() -> None:
             frame = sweep(base, backend=backend, workers=workers, **kwargs)
             wall = time.perf_counter() - start
         key = f"{backend}x{workers}"
-        frames[key], rates[key] = frame, args.cases / wall
+        rate = args.cases / wall
+        frames[key] = frame
+        rates[key] = max(rates.get(key, 0.0), rate)
+        if backend == "threads" and workers == 2:
+            pairs.append(rate / last_single)
+        if backend == "threads" and workers == 1:
+            last_single = rate
         print(
             f"{key:10s}: {args.cases} cases of {args.duration:g} s in {wall:7.2f} s = "
-            f"{rates[key]:6.2f} cases/s  (statuses: {dict(frame['status'].value_counts())})"
+            f"{rate:6.2f} cases/s  (statuses: {dict(frame['status'].value_counts())})"
         )
     print(
-        f"thread scaling 1 -> 2 cores: {rates['threadsx2'] / rates['threadsx1']:.2f}x (target >= 1.8x)"
+        f"thread scaling 1 -> 2 cores: {rates['threadsx2'] / rates['threadsx1']:.2f}x best vs best, "
+        f"adjacent pairs {', '.join(f'{r:.2f}x' for r in pairs)} (target >= 1.8x)"
     )
     cols = [c for c in frames["threadsx1"].columns if c != "wall_time"]
     for key, frame in frames.items():

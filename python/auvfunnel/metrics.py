@@ -273,21 +273,9 @@ def _nanmin(x: np.ndarray) -> float:
     return float(np.nanmin(x)) if np.any(~np.isnan(x)) else math.nan
 
 
-def metrics(result: Any, settling_time: float | Sequence[float] | None = None):
-    """All SPEC 6 metrics of one run: a DataFrame with rows x..psi and ``overall``.
-
-    ``result`` is an :class:`auvfunnel.Result` or any object with its attributes ``t``, ``e``,
-    ``eta_lower``, ``eta_upper``, ``tau_applied``, ``min_margin``, ``first_breach_time``,
-    ``wall_time``, ``status`` (or ``status_name``) and ``scenario`` (``vehicle.tau_max``,
-    ``gains.funnel``, ``dt``, ``record_every``). ``settling_time``: None for the funnel-based
-    default (module docstring), one number, or six. Columns are :data:`COLUMNS`; units in
-    ``df.attrs["units"]``, the overall-row rules in ``df.attrs["overall"]``, the conventions
-    (trapezoidal integrals, recording stride of the total variation, settling rule) in
-    ``df.attrs``. Works for runs that ended early and for a single sample (integrals and total
-    variation 0, after-settling errors NaN when no sample lies after the settling time).
-    """
-    import pandas as pd
-
+def _metric_rows(result: Any, settling_time: float | Sequence[float] | None):
+    """The rows of :func:`metrics` as plain dicts (NumPy only: :func:`summary` and sweeps use
+    them without building a DataFrame)."""
     t = np.asarray(result.t, dtype=float).reshape(-1)
     n = t.shape[0]
 
@@ -379,6 +367,26 @@ def metrics(result: Any, settling_time: float | Sequence[float] | None = None):
         "end_time": end_time,
         "status": status,
     }
+    return rows, ts, scenario, status
+
+
+def metrics(result: Any, settling_time: float | Sequence[float] | None = None):
+    """All SPEC 6 metrics of one run: a DataFrame with rows x..psi and ``overall``.
+
+    ``result`` is an :class:`auvfunnel.Result` or any object with its attributes ``t``, ``e``,
+    ``eta_lower``, ``eta_upper``, ``tau_applied``, ``min_margin``, ``first_breach_time``,
+    ``wall_time``, ``status`` (or ``status_name``) and ``scenario`` (``vehicle.tau_max``,
+    ``gains.funnel``, ``dt``, ``record_every``). ``settling_time``: None for the funnel-based
+    default (module docstring), one number, or six. Columns are :data:`COLUMNS`; units in
+    ``df.attrs["units"]``, the overall-row rules in ``df.attrs["overall"]``, the conventions
+    (trapezoidal integrals, recording stride of the total variation, settling rule) in
+    ``df.attrs``. Works for runs that ended early and for a single sample (integrals and total
+    variation 0, after-settling errors NaN when no sample lies after the settling time).
+    """
+    import pandas as pd
+
+    rows, ts, scenario, status = _metric_rows(result, settling_time)
+    n = int(np.asarray(result.t).size)
     df = pd.DataFrame.from_dict(rows, orient="index")[list(COLUMNS)]
     df.index.name = "axis"
 
@@ -418,9 +426,11 @@ def summary(result: Any, settling_time: float | Sequence[float] | None = None) -
     Numbers are Python floats (NaN where undefined), ``breached`` a bool, ``status`` a str; the
     key ``controller`` names the run's controller.
     """
-    row = metrics(result, settling_time).loc["overall"]
+    rows, _, _, _ = _metric_rows(result, settling_time)
+    row = rows["overall"]
     out: dict[str, Any] = {"controller": str(getattr(result, "controller", ""))}
-    for key, value in row.items():
+    for key in COLUMNS:
+        value = row[key]
         if key == "status":
             out[key] = str(value)
         elif key == "breached":
