@@ -127,6 +127,11 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
   out.filtered_error_hat =
       out.epsilon_dot_hat + g.lambda_epsilon.cwiseProduct(tr.epsilon) * saturation;
   // nu_hat = D^{-1}(l2/k_o - varkappa), D = diag(T) J.
+  // H of the control law (30), early: its tanh then overlaps the network evaluations below.
+  if (kind_ != ControllerKind::pd) {
+    const Vector6 scaled = out.filtered_error_hat.cwiseQuotient(g.c_r);
+    vmath::tanh6(scaled.data(), out.H.data());
+  }
   out.nu_hat = kin.apply_inverse((out.epsilon_dot_hat - out.kappa).cwiseQuotient(tr.T));
   out.epsilon_dot_true = tr.T.cwiseProduct(kin.apply(nu)) + out.kappa;
   out.observer_error = out.epsilon_dot_hat - out.epsilon_dot_true;
@@ -218,10 +223,6 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
   }
 
   // Control law (30).
-  {
-    const Vector6 scaled = out.filtered_error_hat.cwiseQuotient(g.c_r);
-    vmath::tanh6(scaled.data(), out.H.data());
-  }
   const double robust_gain = g.k_robust.dot(out.rho);
   out.hbar = -robust_gain * out.filtered_error_hat - out.H.cwiseProduct(p_hat);
   const Vector6 inner = -g.k_p.cwiseProduct(out.filtered_error_hat) - out.actor.output + out.hbar;
