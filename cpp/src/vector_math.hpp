@@ -25,15 +25,16 @@ constexpr double kLog2e = 1.4426950408889634074;
 constexpr double kLn2Hi = 6.93147180369123816490e-01;  // 32 significant bits: n * kLn2Hi exact
 constexpr double kLn2Lo = 1.90821492927058770002e-10;
 constexpr double kShift = 6755399441055744.0;  // 1.5 * 2^52: x + kShift - kShift rounds x
-constexpr std::int64_t kShiftBits = 0x4338000000000000;
+constexpr std::uint64_t kShiftBits = 0x4338000000000000;  // bits of kShift
+// (bit operations in unsigned 64-bit: wrap-around is defined, also for NaN inputs' garbage)
 constexpr double kMinArgument = -708.0;  // 2^n stays normal
 
-AUVFUNNEL_VMATH_INLINE std::int64_t bits(double x) {
-  std::int64_t b;
+AUVFUNNEL_VMATH_INLINE std::uint64_t bits(double x) {
+  std::uint64_t b;
   std::memcpy(&b, &x, sizeof b);
   return b;
 }
-AUVFUNNEL_VMATH_INLINE double from_bits(std::int64_t b) {
+AUVFUNNEL_VMATH_INLINE double from_bits(std::uint64_t b) {
   double x;
   std::memcpy(&x, &b, sizeof x);
   return x;
@@ -43,7 +44,7 @@ AUVFUNNEL_VMATH_INLINE double from_bits(std::int64_t b) {
 AUVFUNNEL_VMATH_INLINE void reduce(double x, double& two_n, double& p) {
   const double shifted = x * kLog2e + kShift;
   const double n = shifted - kShift;
-  const std::int64_t n_int = bits(shifted) - kShiftBits;
+  const std::uint64_t n_int = bits(shifted) - kShiftBits;
   two_n = from_bits((n_int + 1023) << 52);
   const double r = (x - n * kLn2Hi) - n * kLn2Lo;
   // e^r - 1 = r + r^2 q(r), q = 1/2! + r/3! + ... + r^11/13! (truncation < 2e-17 relative on
@@ -124,7 +125,7 @@ AUVFUNNEL_VMATH_INLINE void sin_cos_reduced(double x, double& sine, double& cosi
                    kP3 = 5.39030285815811905290e-15;  // pi/2 = kP1 + kP2 + kP3
   const double shifted = x * kTwoOverPi + detail::kShift;
   const double k = shifted - detail::kShift;
-  const std::int64_t quadrant = (detail::bits(shifted) - detail::kShiftBits) & 3;
+  const std::uint64_t quadrant = (detail::bits(shifted) - detail::kShiftBits) & 3;
   const double r = ((x - k * kP1) - k * kP2) - k * kP3;
   const double rr = r * r;
   // Cephes' polynomials in rr by Estrin's scheme (fewer dependent steps than Horner)
@@ -139,9 +140,9 @@ AUVFUNNEL_VMATH_INLINE void sin_cos_reduced(double x, double& sine, double& cosi
   const double cos_r = (1.0 - 0.5 * rr) + rr * rr * pc;
   // Quadrant selects as bit operations on 64-bit lanes (SSE2 has no 64-bit compares):
   // odd quadrants swap sin and cos, bit 1 of k (of k + 1) flips the sign of sin (of cos).
-  const std::int64_t swap = -(quadrant & 1);  // all ones or zero
-  const std::int64_t sb = detail::bits(sin_r), cb = detail::bits(cos_r);
-  const std::int64_t s = (sb & ~swap) | (cb & swap), c = (cb & ~swap) | (sb & swap);
+  const std::uint64_t swap = std::uint64_t(0) - (quadrant & 1);  // all ones or zero
+  const std::uint64_t sb = detail::bits(sin_r), cb = detail::bits(cos_r);
+  const std::uint64_t s = (sb & ~swap) | (cb & swap), c = (cb & ~swap) | (sb & swap);
   sine = detail::from_bits(s ^ ((quadrant & 2) << 62));
   cosine = detail::from_bits(c ^ (((quadrant + 1) & 2) << 62));
 }
