@@ -32,6 +32,8 @@ def test_simd_target_is_named():
 
 @pytest.mark.parametrize("scenario", [1, 2])
 def test_portable_path_gives_the_same_bits(tmp_path, scenario):
+    if af._core.simd_target() != "avx2":
+        pytest.skip("this CPU runs the portable path already: nothing to compare it with")
     path = tmp_path / "portable.npz"
     env = dict(
         os.environ,

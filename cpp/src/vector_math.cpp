@@ -8,15 +8,11 @@ namespace auvfunnel::vmath {
 namespace {
 // Arrays padded to whole vectors (P lanes, a multiple of 4) so that the loops have no
 // remainder: the padding lanes compute f(0) and are dropped.
-enum class Op { exp, tanh, logistic, tan };
-template <Op op, int N, int P>
+template <Function f, int N, int P>
 AUVFUNNEL_ALWAYS_INLINE void padded(const double* x, double* out) {
   double in[P], result[P];
   for (int i = 0; i < P; ++i) in[i] = i < N ? x[i] : 0.0;
-  if constexpr (op == Op::exp) exp_nonpositive<P>(in, result);
-  if constexpr (op == Op::tanh) tanh<P>(in, result);
-  if constexpr (op == Op::logistic) logistic<P>(in, result);
-  if constexpr (op == Op::tan) tan_half_period<P>(in, result);
+  map<f, P>(in, result);
   for (int i = 0; i < N; ++i) out[i] = result[i];
 }
 template <int N, int P>
@@ -63,13 +59,21 @@ AUVFUNNEL_ALWAYS_INLINE void transpose_times(const double* M, const double* v, d
 }
 
 #define AUVFUNNEL_VMATH_KERNELS(suffix, attribute, target)                                        \
-  attribute void exp6_##suffix(const double* x, double* out) { padded<Op::exp, 6, 8>(x, out); }   \
-  attribute void exp12_##suffix(const double* x, double* out) { exp_nonpositive<12>(x, out); }    \
-  attribute void tanh6_##suffix(const double* y, double* out) { padded<Op::tanh, 6, 8>(y, out); } \
-  attribute void logistic6_##suffix(const double* xi, double* out) {                              \
-    padded<Op::logistic, 6, 8>(xi, out);                                                          \
+  attribute void exp6_##suffix(const double* x, double* out) {                                    \
+    padded<Function::exp_nonpositive, 6, 8>(x, out);                                              \
   }                                                                                               \
-  attribute void tan6_##suffix(const double* z, double* out) { padded<Op::tan, 6, 8>(z, out); }   \
+  attribute void exp12_##suffix(const double* x, double* out) {                                   \
+    map<Function::exp_nonpositive, 12>(x, out);                                                   \
+  }                                                                                               \
+  attribute void tanh6_##suffix(const double* y, double* out) {                                   \
+    padded<Function::tanh, 6, 8>(y, out);                                                         \
+  }                                                                                               \
+  attribute void logistic6_##suffix(const double* xi, double* out) {                              \
+    padded<Function::logistic, 6, 8>(xi, out);                                                    \
+  }                                                                                               \
+  attribute void tan6_##suffix(const double* z, double* out) {                                    \
+    padded<Function::tan_half_period, 6, 8>(z, out);                                              \
+  }                                                                                               \
   attribute void sin_cos3_##suffix(const double* x, double* sine, double* cosine) {               \
     padded_sin_cos<3, 4>(x, sine, cosine);                                                        \
   }                                                                                               \

@@ -147,22 +147,19 @@ AUVFUNNEL_VMATH_INLINE void sin_cos_reduced(double x, double& sine, double& cosi
   cosine = detail::from_bits(c ^ (((quadrant + 1) & 2) << 62));
 }
 
-// Array forms: the same scalar code per lane (the loops are what the compiler vectorises).
-template <int N>
-AUVFUNNEL_VMATH_INLINE void exp_nonpositive(const double* __restrict x, double* __restrict out) {
-  for (int i = 0; i < N; ++i) out[i] = exp_nonpositive(x[i]);
-}
-template <int N>
-AUVFUNNEL_VMATH_INLINE void tanh(const double* __restrict y, double* __restrict out) {
-  for (int i = 0; i < N; ++i) out[i] = tanh(y[i]);
-}
-template <int N>
-AUVFUNNEL_VMATH_INLINE void logistic(const double* __restrict xi, double* __restrict out) {
-  for (int i = 0; i < N; ++i) out[i] = logistic(xi[i]);
-}
-template <int N>
-AUVFUNNEL_VMATH_INLINE void tan_half_period(const double* __restrict z, double* __restrict out) {
-  for (int i = 0; i < N; ++i) out[i] = tan_half_period(z[i]);
+//! The elementwise functions above, named for the array form below.
+enum class Function { exp_nonpositive, tanh, logistic, tan_half_period };
+
+//! out[i] = f(x[i]) for N values: the same scalar code per lane (the loop is what the compiler
+//! vectorises), so a value's result does not depend on N or on its neighbours.
+template <Function f, int N>
+AUVFUNNEL_VMATH_INLINE void map(const double* __restrict x, double* __restrict out) {
+  for (int i = 0; i < N; ++i) {
+    if constexpr (f == Function::exp_nonpositive) out[i] = exp_nonpositive(x[i]);
+    if constexpr (f == Function::tanh) out[i] = tanh(x[i]);
+    if constexpr (f == Function::logistic) out[i] = logistic(x[i]);
+    if constexpr (f == Function::tan_half_period) out[i] = tan_half_period(x[i]);
+  }
 }
 
 //! sin and cos of N angles (libm's for all of them if one exceeds kSinCosLimit in magnitude).
