@@ -34,7 +34,9 @@ AUVFUNNEL_ALWAYS_INLINE void stage_product_body(const double* V, double alpha,
   for (int k = 0; k < Terms; ++k) term_sum[k] = broadcast<L>(0.0);
   for (int b = 0; b < kBlocks; ++b) {
     const int i = b * kLanes;
-    const L xv = load<L>(x + i);
+    // x entry by entry: it was just written by narrower stores, which a vector load could not
+    // take forwarded (it would wait until they reach the cache)
+    const L xv = gather<L>(x + i);
     x_sum += xv;
     x_square_sum += xv * xv;
     for (int j = 0; j < kHidden; ++j) column_sum[j] += load<L>(V + j * kInputs + i) * xv;
@@ -214,7 +216,7 @@ void ActorNetwork::evaluate_hidden(const ConstOutputWeightsMap& W, ActorState& o
   out.sigma(0) = 1.0;
   out.sigma_prime_xi(0) = 0.0;
   double hidden[kHidden];
-  vmath::logistic6(out.xi.data(), hidden);
+  vmath::map<vmath::Function::logistic, 6>(out.xi.data(), hidden);
   for (int j = 0; j < kHidden; ++j) {
     const double s = hidden[j];
     out.sigma(j + 1) = s;

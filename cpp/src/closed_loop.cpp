@@ -4,6 +4,12 @@
 
 #include "lanes.hpp"
 
+#if defined(__GNUC__) || defined(__clang__)
+#define AUVFUNNEL_COLD __attribute__((cold, noinline))
+#else
+#define AUVFUNNEL_COLD
+#endif
+
 namespace auvfunnel {
 
 // Elementwise kernels of the RK4 step on the state blocks (portable and AVX2, same bits).
@@ -250,28 +256,51 @@ bool ClosedLoop::evaluate(double t, const StateVector& s, const Vector6& tau_pre
   return true;
 }
 
-const ClosedLoop::TimeSignals& ClosedLoop::time_signals(double t) {
-  for (const TimeSignals& slot : time_cache_)
-    if (slot.t == t) return slot;
-  TimeSignals& slot = time_cache_[cache_slot_];
-  cache_slot_ ^= 1;
-  slot.t = t;
-  evaluate_trajectory(scenario_.trajectory, t, slot.desired);
-  controller_.funnel().evaluate(t, slot.funnel);
-  slot.disturbance = environment_.disturbance(t);
-  return slot;
+// The failure paths of a stage, out of line: the step's code stays small (instruction cache).
+AUVFUNNEL_COLD bool ClosedLoop::fail_nonfinite_stage(int index, double t) {
+  finish(Status::diverged, t, -1, 0.0,
+         "diverged: a non-finite pose, velocity or observer state at RK4 stage " +
+             std::to_string(index) + " (t = " + detail::format_number(t) + " s)");
+  return false;
+}
+
+AUVFUNNEL_COLD bool ClosedLoop::fail_singular(double t, double theta, double cos_theta,
+                                              bool crossed) {
+  finish(Status::singular_attitude, t, 4, cos_theta,
+         "attitude singularity: theta = " + detail::format_number(theta) +
+             " rad reached +-90 deg (|cos(theta)| = " + detail::format_number(std::abs(cos_theta)) +
+             (crossed ? ", crossed within the step" : " < 1e-6") + "), J2 is singular");
+  return false;
+}
+
+AUVFUNNEL_COLD bool ClosedLoop::fail_singular_measured(double t, double cos_theta) {
+  finish(Status::singular_attitude, t, 4, cos_theta,
+         "attitude singularity in the measured pose: |cos(theta)| < 1e-6");
+  return false;
+}
+
+AUVFUNNEL_COLD bool ClosedLoop::fail_breach(double t, const StageSignals& sig) {
+  const int i = sig.breach_axis;
+  finish(Status::funnel_breach, t, i, sig.e(i),
+         "funnel breach on " + axis_label(i) + " at t = " + detail::format_number(t) +
+             " s: e = " + detail::format_number(sig.e(i)) + " outside (" +
+             detail::format_number(sig.funnel.lower(i)) + ", " +
+             detail::format_number(sig.funnel.upper(i)) +
+             "), z = " + detail::format_number(sig.transform.z(i)));
+  return false;
+}
+
+AUVFUNNEL_COLD bool ClosedLoop::fail_diverged(double t, const char* what, const char* hint) {
+  finish(Status::diverged, t, -1, 0.0,
+         std::string("diverged: ") + what + " at t = " + detail::format_number(t) + " s" + hint);
+  return false;
 }
 
 bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& ds,
                        const InputWeightsStage* stage_weights, Vector6* input_signal) {
   StageSignals& sig = signals_;
   // A non-finite stage state (an overflowing intermediate stage) is a divergence, not a breach.
-  if (!all_finite(s.data(), layout::W)) {
-    finish(Status::diverged, t, -1, 0.0,
-           "diverged: a non-finite pose, velocity or observer state at RK4 stage " +
-               std::to_string(index) + " (t = " + detail::format_number(t) + " s)");
-    return false;
-  }
+  if (!all_finite(s.data(), layout::W)) return fail_nonfinite_stage(index, t);
   const Vector6 q = s.segment<6>(layout::q);
   const Vector6 nu = s.segment<6>(layout::nu);
   Attitude attitude;
@@ -281,20 +310,16 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
   // deg between two evaluations: as singular as landing on it.
   if (index == 1) cos_theta_start_ = attitude.cos_theta;
   const bool crossed = attitude.cos_theta * cos_theta_start_ < 0.0;
-  if (!kin.set(attitude) || crossed) {
-    finish(Status::singular_attitude, t, 4, attitude.cos_theta,
-           "attitude singularity: theta = " + detail::format_number(q(4)) +
-               " rad reached +-90 deg (|cos(theta)| = " +
-               detail::format_number(std::abs(attitude.cos_theta)) +
-               (crossed ? ", crossed within the step" : " < 1e-6") + "), J2 is singular");
-    return false;
-  }
+  if (!kin.set(attitude) || crossed) return fail_singular(t, q(4), attitude.cos_theta, crossed);
   sig.t = t;
-  {
-    const TimeSignals& cached = time_signals(t);
-    sig.desired = cached.desired;
-    sig.funnel = cached.funnel;
-    sig.disturbance = cached.disturbance;
+  // The signals of time alone (q_d, funnel, delta) stay in signals_ until the time changes: a
+  // step evaluates them twice (t + h/2 for stages 2 and 3, t + h for stage 4 and the next
+  // step's stage 1), never copied.
+  if (!(time_signals_at_ == t)) {
+    evaluate_trajectory(scenario_.trajectory, t, sig.desired);
+    controller_.funnel().evaluate(t, sig.funnel);
+    sig.disturbance = environment_.disturbance(t);
+    time_signals_at_ = t;
   }
   bool ok;
   if (noisy_) {
@@ -302,11 +327,7 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
     Attitude measured;
     measured.set(sig.q_measured);
     Kinematics kin_measured;
-    if (!kin_measured.set(measured)) {
-      finish(Status::singular_attitude, t, 4, measured.cos_theta,
-             "attitude singularity in the measured pose: |cos(theta)| < 1e-6");
-      return false;
-    }
+    if (!kin_measured.set(measured)) return fail_singular_measured(t, measured.cos_theta);
     ok = controller_.evaluate(s, kin_measured, tau_prev_, vehicle_, sig, ds, stage_weights,
                               input_signal);
   } else {
@@ -324,16 +345,7 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
       if (margin <= 0.0 && first_breach_time_ < 0.0) first_breach_time_ = t;
     }
   }
-  if (!ok) {
-    const int i = sig.breach_axis;
-    finish(Status::funnel_breach, t, i, sig.e(i),
-           "funnel breach on " + axis_label(i) + " at t = " + detail::format_number(t) +
-               " s: e = " + detail::format_number(sig.e(i)) + " outside (" +
-               detail::format_number(sig.funnel.lower(i)) + ", " +
-               detail::format_number(sig.funnel.upper(i)) +
-               "), z = " + detail::format_number(sig.transform.z(i)));
-    return false;
-  }
+  if (!ok) return fail_breach(t, sig);
   ds.segment<6>(layout::q) = kin.apply(nu);
   Vector6 nu_relative = nu;
   if (current_) nu_relative.head<3>() -= kin.rotation.transpose() * environment_.current();
@@ -347,18 +359,12 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
         all_finite(ds.data() + layout::F, layout::size - layout::F) &&
         (stage_weights ? input_signal->allFinite()
                        : all_finite(ds.data() + layout::V, layout::F - layout::V));
-    if (!derivative_finite || !sig.tau.allFinite()) {
-      finish(Status::diverged, t, -1, 0.0,
-             "diverged: the control law or the closed-loop derivative is not finite at t = " +
-                 detail::format_number(t) + " s (overflowing gains or weights?)");
-      return false;
-    }
+    if (!derivative_finite || !sig.tau.allFinite())
+      return fail_diverged(t, "the control law or the closed-loop derivative is not finite",
+                           " (overflowing gains or weights?)");
     tau_stage1_ = sig.tau;
-    if (record_now_ && !record(s, sig)) {
-      finish(Status::diverged, t, -1, 0.0,
-             "diverged: a recorded signal is not finite at t = " + detail::format_number(t) + " s");
-      return false;
-    }
+    if (record_now_ && !record(s, sig))
+      return fail_diverged(t, "a recorded signal is not finite", "");
     if (weights_now_) record_weights(s, t);
   }
   return true;
@@ -433,6 +439,10 @@ bool ClosedLoop::check_state(double t) {
   if (std::isfinite(rest2) && w2 <= bound2 && v2 <= bound2 && f2 <= bound2 &&
       rate <= scenario_.monitors.max_observer_rate)
     return true;
+  return check_state_failed(t, rate);
+}
+
+AUVFUNNEL_COLD bool ClosedLoop::check_state_failed(double t, double rate) {
   if (!state_.allFinite()) {
     int index = 0;
     for (; index < layout::size; ++index)
@@ -516,10 +526,10 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   const double t_half = t + half;
   InputWeightsStage view;
   view.V = state_.data() + layout::V;
+  view.x_out = &stage_inputs_[0];
   Vector6 signal[4];
   // Stage 1: V_1 = V.
   if (!stage(1, t, state_, k1_, &view, &signal[0])) return false;
-  stage_inputs_[0] = signals_.x_hat;
   const StateKernels& kernels = state_kernels();
   auto stage_state = [&](const StateVector& k, double a) {
     kernels.stage_state(tmp_.data(), state_.data(), k.data(), a, head);
@@ -534,8 +544,8 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   view.terms = 1;
   view.x[0] = &stage_inputs_[0];
   view.g[0] = g21;
+  view.x_out = &stage_inputs_[1];
   if (!stage(2, t_half, tmp_, k2_, &view, &signal[1])) return false;
-  stage_inputs_[1] = signals_.x_hat;
   stage_state(k2_, half);
   // Stage 3: V_3 = V + (h/2)(x2 h2^T - lambda V_2).
   const double a3 = 1.0 - half * lambda * a2;
@@ -545,8 +555,8 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   view.x[1] = &stage_inputs_[1];
   view.g[0] = g31;
   view.g[1] = g32;
+  view.x_out = &stage_inputs_[2];
   if (!stage(3, t_half, tmp_, k3_, &view, &signal[2])) return false;
-  stage_inputs_[2] = signals_.x_hat;
   stage_state(k3_, h);
   // Stage 4: V_4 = V + h (x3 h3^T - lambda V_3).
   const double a4 = 1.0 - h * lambda * a3;
@@ -557,8 +567,8 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   view.g[0] = g41;
   view.g[1] = g42;
   view.g[2] = g43;
+  view.x_out = &stage_inputs_[3];
   if (!stage(4, t_next, tmp_, k4_, &view, &signal[3])) return false;
-  stage_inputs_[3] = signals_.x_hat;
   // Combination s += h/6 (k1 + 2 k2 + 2 k3 + k4).
   const double sixth = h / 6.0;
   kernels.combine(state_.data(), k1_.data(), k2_.data(), k3_.data(), k4_.data(), sixth, head);

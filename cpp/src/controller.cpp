@@ -130,7 +130,7 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
   // H of the control law (30), early: its tanh then overlaps the network evaluations below.
   if (kind_ != ControllerKind::pd) {
     const Vector6 scaled = out.filtered_error_hat.cwiseQuotient(g.c_r);
-    vmath::tanh6(scaled.data(), out.H.data());
+    vmath::map<vmath::Function::tanh, 6>(scaled.data(), out.H.data());
   }
   out.nu_hat = kin.apply_inverse((out.epsilon_dot_hat - out.kappa).cwiseQuotient(tr.T));
   out.epsilon_dot_true = tr.T.cwiseProduct(kin.apply(nu)) + out.kappa;
@@ -140,12 +140,14 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
   InputWeightsMap V_dot(ds.data() + layout::V);
   CriticWeightsMap F_dot(ds.data() + layout::F);
 
+  // Network input x_hat (SPEC 2), in the RK4 stage form straight where the V update needs it.
+  NetworkInput& x = stage_weights && stage_weights->x_out ? *stage_weights->x_out : out.x_hat;
   if (kind_ == ControllerKind::pd) {
     const Vector6 command =
         -gains_.pd.pd_kp.cwiseProduct(out.e) - gains_.pd.pd_kd.cwiseProduct(out.epsilon_dot_hat);
     out.tau = kin.apply_transpose(command);
     out.tau_applied = vehicle.saturate(out.tau);
-    out.x_hat.setZero();
+    x.setZero();
     out.actor.xi.setZero();
     out.actor.sigma.setZero();
     out.actor.sigma_prime_diagonal.setZero();
@@ -167,8 +169,6 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
     return true;
   }
 
-  // Network input x_hat (SPEC 2).
-  NetworkInput& x = out.x_hat;
   x(0) = 1.0;
   x.segment<6>(1) = tr.epsilon;
   x.segment<6>(7) = out.epsilon_dot_hat;

@@ -43,7 +43,8 @@ void CriticNetwork::firing_strengths_from_sum(double sum, Eigen::Ref<FiringVecto
     shifted[j] = lower(j) - top_lower;
     shifted[kRules + j] = upper(j) - top_upper;
   }
-  vmath::exp_nonpositive12(shifted, v);  // each top entry is exp(0) = 1: totals >= 1
+  vmath::map<vmath::Function::exp_nonpositive, 12>(shifted,
+                                                   v);  // each top entry is exp(0) = 1: totals >= 1
   double total_lower = 0.0, total_upper = 0.0;
   for (int j = 0; j < kRules; ++j) {
     total_lower += v[j];

@@ -36,7 +36,7 @@ void Funnel::evaluate(double t, FunnelState& out) const {
   double argument[6], exponential[6];
   for (int i = 0; i < 6; ++i) argument[i] = -p.a(i) * t;
   if (t >= 0.0)
-    vmath::exp_nonpositive6(argument, exponential);
+    vmath::map<vmath::Function::exp_nonpositive, 6>(argument, exponential);
   else
     for (int i = 0; i < 6; ++i) exponential[i] = std::exp(argument[i]);
   for (int i = 0; i < 6; ++i) {
@@ -63,7 +63,7 @@ int ErrorTransform::evaluate(const Vector6& e, const FunnelState& f, TransformSt
     inverse_width[i] = 1.0 / width;
     out.z(i) = 0.5 * kPi * (2.0 * e(i) - f.upper(i) - f.lower(i)) / width;
   }
-  vmath::tan_half_period6(out.z.data(), epsilon);
+  vmath::map<vmath::Function::tan_half_period, 6>(out.z.data(), epsilon);
   for (int i = 0; i < 6; ++i) {
     const double scale = kPi * (1.0 + epsilon[i] * epsilon[i]) * inverse_width[i];  // pi sec^2/w
     T[i] = scale;

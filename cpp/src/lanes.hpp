@@ -129,6 +129,18 @@ AUVFUNNEL_ALWAYS_INLINE L partial(const double* p, int n) {
   for (int k = 0; k < n; ++k) set(v, k, p[k]);
   return v;
 }
+//! Four entries read one by one into lanes (a load per entry: forwarded from any recent store).
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE L gather(const double* p) {
+#if defined(__GNUC__) || defined(__clang__)
+  if constexpr (std::is_same_v<L, Wide>)
+    return Wide{p[0], p[1], p[2], p[3]};
+  else if constexpr (std::is_same_v<L, Pair>)
+    return Pair{Half{p[0], p[1]}, Half{p[2], p[3]}};
+  else
+#endif
+    return partial<L>(p, 4);
+}
 template <typename L>
 AUVFUNNEL_ALWAYS_INLINE double total(const L& v) {
   return (get(v, 0) + get(v, 1)) + (get(v, 2) + get(v, 3));

@@ -178,15 +178,13 @@ AUVFUNNEL_VMATH_INLINE void sin_cos(const double* __restrict x, double* __restri
   }
 }
 
-// Dispatched array kernels (vector_math.cpp): the same per-lane code compiled for the portable
-// target and for AVX2, chosen once with the input-layer kernels (simd::use_avx2()).
-void exp_nonpositive6(const double* x, double* out);
-void exp_nonpositive12(const double* x, double* out);
-void tanh6(const double* y, double* out);
-void logistic6(const double* xi, double* out);
-void tan_half_period6(const double* z, double* out);
-void sin_cos3(const double* x, double* sine, double* cosine);
-void sin_cos6(const double* x, double* sine, double* cosine);
+// The elementwise functions are called inline (map, sin_cos) in the portable code that uses them,
+// not through dispatched kernels: they sit on the serial chain of an RK4 stage, where a call
+// through a pointer with its arrays in memory (whose vector loads cannot be forwarded from the
+// caller's narrower stores) cost more latency than the wider registers saved.
+//
+// Dispatched kernels (vector_math.cpp): the same per-lane code compiled for the portable target
+// and for AVX2, chosen once with the input-layer kernels (simd::use_avx2()).
 // Small column-major matrices (n rows, 6 columns) of the adaptive laws, four-lane sums:
 //! dst(:, j) = a_j u - leak M(:, j), the form of the laws (32) (n = 7) and (34) (n = 12).
 void outer_minus_leak7(const double* u, const double* a, double leak, const double* M, double* dst);

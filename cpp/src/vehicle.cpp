@@ -49,7 +49,7 @@ void VehicleParameters::validate() const {
 
 void Attitude::set(const Vector6& q) {
   double sine[3], cosine[3];
-  vmath::sin_cos3(q.data() + 3, sine, cosine);
+  vmath::sin_cos<3>(q.data() + 3, sine, cosine);
   sin_phi = sine[0];
   cos_phi = cosine[0];
   sin_theta = sine[1];

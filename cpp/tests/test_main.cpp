@@ -171,22 +171,27 @@ TEST_CASE(vector_math_agrees_with_libm) {
   CHECK(vmath::logistic(INFINITY) == 1.0 && vmath::logistic(0.0) == 0.5);
   CHECK(std::isnan(vmath::exp_nonpositive(NAN)) && std::isnan(vmath::tanh(NAN)));
   CHECK(std::isnan(vmath::tan_half_period(NAN)) && std::signbit(vmath::tanh(-0.0)));
-  // the dispatched array kernels give the scalar functions' bits
+  // the array forms (vectorised loops) give the scalar functions' bits
   double in[12], out[12];
   for (int i = 0; i < 12; ++i) in[i] = -3.7 * i - 0.01;
-  vmath::exp_nonpositive12(in, out);
+  vmath::map<vmath::Function::exp_nonpositive, 12>(in, out);
   for (int i = 0; i < 12; ++i) CHECK(out[i] == vmath::exp_nonpositive(in[i]));
-  vmath::tanh6(in, out);
+  vmath::map<vmath::Function::tanh, 6>(in, out);
   for (int i = 0; i < 6; ++i) CHECK(out[i] == vmath::tanh(in[i]));
+  vmath::map<vmath::Function::logistic, 6>(in, out);
+  for (int i = 0; i < 6; ++i) CHECK(out[i] == vmath::logistic(in[i]));
+  for (int i = 0; i < 6; ++i) in[i] = 0.26 * i - 0.7;
+  vmath::map<vmath::Function::tan_half_period, 6>(in, out);
+  for (int i = 0; i < 6; ++i) CHECK(out[i] == vmath::tan_half_period(in[i]));
   double sines[6], cosines[6];
-  vmath::sin_cos6(in, sines, cosines);
+  vmath::sin_cos<6>(in, sines, cosines);
   for (int i = 0; i < 6; ++i) {
     double s, c;
     vmath::sin_cos_reduced(in[i], s, c);
     CHECK(sines[i] == s && cosines[i] == c);
   }
   const double huge[3] = {1e9, -2e10, 0.5};  // beyond the reduction's range: libm's values
-  vmath::sin_cos3(huge, sines, cosines);
+  vmath::sin_cos<3>(huge, sines, cosines);
   CHECK(sines[0] == std::sin(1e9) && cosines[1] == std::cos(-2e10) && sines[2] == std::sin(0.5));
 }
 

@@ -136,15 +136,6 @@ class ClosedLoop {
                 StateVector& ds) const;
 
  private:
-  //! Signals that depend on time only (q_d, funnel, delta), cached for the two distinct times
-  //! a step needs after the first (t + h/2 twice, t + h shared with the next step).
-  struct TimeSignals {
-    double t = std::numeric_limits<double>::quiet_NaN();
-    DesiredState desired;
-    FunnelState funnel;
-    Vector6 disturbance;
-  };
-  const TimeSignals& time_signals(double t);
   bool stage(int index, double t, const StateVector& s, StateVector& ds,
              const InputWeightsStage* stage_weights, Vector6* input_signal);
   //! Classical RK4 from time_ to t_next over the whole state, with V_hat advanced once per
@@ -154,6 +145,13 @@ class ClosedLoop {
   void record_weights(const StateVector& s, double t);
   void finish(Status status, double t, int axis, double value, std::string message);
   bool check_state(double t);
+  // Failure paths (cold, out of line): set the status and return false.
+  bool check_state_failed(double t, double rate);
+  bool fail_nonfinite_stage(int index, double t);
+  bool fail_singular(double t, double theta, double cos_theta, bool crossed);
+  bool fail_singular_measured(double t, double cos_theta);
+  bool fail_breach(double t, const StageSignals& sig);
+  bool fail_diverged(double t, const char* what, const char* hint);
 
   Scenario scenario_;
   Vehicle vehicle_;
@@ -173,8 +171,8 @@ class ClosedLoop {
   long step_ = 0, total_steps_ = 0;
   bool record_now_ = false, weights_now_ = false, noisy_ = false, current_ = false;
   StatusInfo status_;
-  TimeSignals time_cache_[2];
-  int cache_slot_ = 0;
+  //! The time of the time-only signals (q_d, funnel, delta) now in signals_ (NaN: none yet).
+  double time_signals_at_ = std::numeric_limits<double>::quiet_NaN();
   Recorder recorder_;
   std::vector<int> w_entries_, v_entries_;
   double wall_time_ = 0.0;

@@ -107,6 +107,7 @@ struct InputWeightsStage {
   int terms = 0;  //!< number of rank-one terms (0..3)
   const NetworkInput* x[3] = {nullptr, nullptr, nullptr};
   Vector6 g[3];
+  NetworkInput* x_out = nullptr;  //!< where evaluate() writes x_hat (nullptr: StageSignals::x_hat)
 };
 
 //! One controller of the closed loop: constant parameters, no allocation in evaluate().
