@@ -531,8 +531,14 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   // Stage 1: V_1 = V.
   if (!stage(1, t, state_, k1_, &view, &signal[0])) return false;
   const StateKernels& kernels = state_kernels();
+  // The pose, velocity and observer entries (the next stage's serial chain starts there) in
+  // two-double lanes: their derivatives were just stored in pairs, which four-double loads could
+  // not take forwarded. The weights in the chosen kernel. (Same for the combination below.)
+  constexpr int chain = layout::W;
   auto stage_state = [&](const StateVector& k, double a) {
-    kernels.stage_state(tmp_.data(), state_.data(), k.data(), a, head);
+    stage_state_portable(tmp_.data(), state_.data(), k.data(), a, chain);
+    kernels.stage_state(tmp_.data() + chain, state_.data() + chain, k.data() + chain, a,
+                        head - chain);
     kernels.stage_state(tmp_.data() + layout::F, state_.data() + layout::F, k.data() + layout::F, a,
                         tail);
   };
@@ -571,7 +577,9 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   if (!stage(4, t_next, tmp_, k4_, &view, &signal[3])) return false;
   // Combination s += h/6 (k1 + 2 k2 + 2 k3 + k4).
   const double sixth = h / 6.0;
-  kernels.combine(state_.data(), k1_.data(), k2_.data(), k3_.data(), k4_.data(), sixth, head);
+  combine_portable(state_.data(), k1_.data(), k2_.data(), k3_.data(), k4_.data(), sixth, chain);
+  kernels.combine(state_.data() + chain, k1_.data() + chain, k2_.data() + chain, k3_.data() + chain,
+                  k4_.data() + chain, sixth, head - chain);
   kernels.combine(state_.data() + layout::F, k1_.data() + layout::F, k2_.data() + layout::F,
                   k3_.data() + layout::F, k4_.data() + layout::F, sixth, tail);
   // V_new = V + h/6 sum_i w_i (x_i h_i^T - lambda V_i) = alpha V + sum_j x_j c_j^T.

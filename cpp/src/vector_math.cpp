@@ -13,12 +13,14 @@ AUVFUNNEL_ALWAYS_INLINE void outer_minus_leak(const double* u, const double* a, 
   using L = simd::Lanes<Target>;
   constexpr int blocks = N / simd::kLanes, tail = N - blocks * simd::kLanes;
   const L leak_v = simd::broadcast<L>(leak);
+  // u was just computed (stored in pairs): read entry by entry, which store forwarding serves
+  L u_v[blocks > 0 ? blocks : 1];
+  for (int b = 0; b < blocks; ++b) u_v[b] = simd::gather<L>(u + b * simd::kLanes);
   for (int j = 0; j < 6; ++j) {
     const L a_v = simd::broadcast<L>(a[j]);
     for (int b = 0; b < blocks; ++b) {
       const int i = b * simd::kLanes;
-      simd::store(dst + j * N + i,
-                  a_v * simd::load<L>(u + i) - leak_v * simd::load<L>(M + j * N + i));
+      simd::store(dst + j * N + i, a_v * u_v[b] - leak_v * simd::load<L>(M + j * N + i));
     }
     for (int r = 0; r < tail; ++r) {
       const int i = blocks * simd::kLanes + r;
@@ -31,10 +33,12 @@ AUVFUNNEL_ALWAYS_INLINE void transpose_times(const double* M, const double* v, d
                                              double* out) {
   static_assert(N % simd::kLanes == 0, "whole blocks only");
   using L = simd::Lanes<Target>;
+  L v_v[N / simd::kLanes];  // (v just computed: entry by entry, as above)
+  for (int b = 0; b < N / simd::kLanes; ++b) v_v[b] = simd::gather<L>(v + b * simd::kLanes);
   for (int j = 0; j < 6; ++j) {
     L sum = simd::broadcast<L>(0.0);
-    for (int i = 0; i < N; i += simd::kLanes)
-      sum += simd::load<L>(M + j * N + i) * simd::load<L>(v + i);
+    for (int b = 0; b < N / simd::kLanes; ++b)
+      sum += simd::load<L>(M + j * N + b * simd::kLanes) * v_v[b];
     out[j] = scale * simd::total(sum);
   }
 }
