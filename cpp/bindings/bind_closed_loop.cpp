@@ -80,11 +80,29 @@ py::dict stage_dict(const ClosedLoop& loop, const StageSignals& s, const StateVe
   return d;
 }
 
+// Arrays are allocated with the GIL, filled without it (sweeps copy results on many threads).
+py::array_t<double> empty_array(py::ssize_t rows, py::ssize_t width) {
+  return width == 1 ? py::array_t<double>(rows) : py::array_t<double>({rows, width});
+}
+
 py::dict signals_dict(const Recorder& r) {
   py::dict d;
+  std::vector<py::array_t<double>> arrays;
+  arrays.reserve(kChannelCount);
   for (int c = 0; c < kChannelCount; ++c) {
     const Channel ch = Channel(c);
-    d[channel_name(ch)] = to_numpy(r.channel(ch).data(), r.rows(), channel_width(ch));
+    arrays.push_back(empty_array(r.rows(), channel_width(ch)));
+    d[channel_name(ch)] = arrays.back();
+  }
+  std::vector<double*> targets;
+  for (auto& a : arrays) targets.push_back(a.mutable_data());
+  {
+    py::gil_scoped_release release;
+    for (int c = 0; c < kChannelCount; ++c) {
+      const std::vector<double>& source = r.channel(Channel(c));
+      std::copy(source.data(), source.data() + std::ptrdiff_t(r.rows()) * channel_width(Channel(c)),
+                targets[std::size_t(c)]);
+    }
   }
   return d;
 }
@@ -224,7 +242,10 @@ void bind_closed_loop(py::module_& m) {
                          "signal of SPEC 5. One object must not be stepped from two threads at "
                          "once (RuntimeError); distinct objects run in parallel.")
       .def(py::init([](const Scenario& s, const py::object& controller) {
-             return std::make_unique<ClosedLoop>(s, to_kind(controller));
+             const ControllerKind kind = to_kind(controller);
+             // validation and the preallocated recorder need no Python: without the GIL
+             py::gil_scoped_release release;
+             return std::make_unique<ClosedLoop>(s, kind);
            }),
            py::arg("scenario"), py::arg("controller") = "nfrlc",
            "Validate the scenario and refuse initial errors outside the funnel (ValueError).")
@@ -260,13 +281,17 @@ void bind_closed_loop(py::module_& m) {
             py::dict d;
             d["t"] = to_numpy(r.weight_times().data(), r.weight_rows(), 1);
             py::array_t<double> w({py::ssize_t(r.weight_rows()), py::ssize_t(r.w_width())});
-            std::copy(r.weights_W().begin(),
-                      r.weights_W().begin() + std::ptrdiff_t(r.weight_rows()) * r.w_width(),
-                      w.mutable_data());
             py::array_t<double> v({py::ssize_t(r.weight_rows()), py::ssize_t(r.v_width())});
-            std::copy(r.weights_V().begin(),
-                      r.weights_V().begin() + std::ptrdiff_t(r.weight_rows()) * r.v_width(),
-                      v.mutable_data());
+            double *w_out = w.mutable_data(), *v_out = v.mutable_data();
+            {
+              py::gil_scoped_release release;
+              std::copy(r.weights_W().begin(),
+                        r.weights_W().begin() + std::ptrdiff_t(r.weight_rows()) * r.w_width(),
+                        w_out);
+              std::copy(r.weights_V().begin(),
+                        r.weights_V().begin() + std::ptrdiff_t(r.weight_rows()) * r.v_width(),
+                        v_out);
+            }
             d["W"] = w;
             d["V"] = v;
             return d;

@@ -213,6 +213,8 @@ def run_case(case: Mapping[str, Any], trace_every: int = 0) -> dict[str, Any]:
     }
     try:
         scenario = scenario_from_dict(case["scenario"])
+        # rows hold metrics and signal traces only: no weight samples to record and copy
+        scenario.weights.enabled = False
         result = simulate(scenario, case["controller"])
     except ValueError as error:
         row.update(status="invalid", message=str(error))
