@@ -146,3 +146,31 @@ def test_result_to_dataframe():
     assert np.array_equal(frame["e_z"].to_numpy(), r.e[:, 2])
     assert np.array_equal(frame["rho_4"].to_numpy(), r.rho[:, 3])
     assert frame.attrs["controller"] == "nfrlc"
+
+
+def test_recorded_views_equal_copies_outlive_the_loop_and_never_change():
+    s = af.paper_scenario(1)
+    s.duration = 0.5
+    loop = _core.ClosedLoop(s, "nfrlc")
+    loop.run(200)
+    copies, views = loop.signals(), loop.signals(copy=False)
+    w_copies, w_views = loop.weights(), loop.weights(copy=False)
+    assert copies.keys() == views.keys()
+    for name in copies:
+        assert views[name].shape == copies[name].shape
+        assert np.array_equal(views[name], copies[name]), name
+        assert copies[name].flags.owndata and not views[name].flags.owndata
+    for name in ("t", "W", "V"):
+        assert np.array_equal(w_views[name], w_copies[name]), name
+    before = {name: views[name].copy() for name in views}
+    loop.run()  # more rows are appended; the viewed ones stay as they were
+    assert loop.status.status == _core.Status.finished
+    assert all(np.array_equal(views[name], before[name]) for name in views)
+    assert len(loop.signals()["t"]) > len(views["t"])
+    result = af.Result.from_loop(loop)
+    del loop  # the result's arrays keep the recorder alive
+    import gc
+
+    gc.collect()
+    assert result.t[-1] == pytest.approx(0.5) and np.all(np.isfinite(result.e))
+    assert result.V.shape[1] == 474 and np.isfinite(result.V).all()

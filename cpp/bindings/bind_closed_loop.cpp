@@ -80,30 +80,57 @@ py::dict stage_dict(const ClosedLoop& loop, const StageSignals& s, const StateVe
   return d;
 }
 
-// Arrays are allocated with the GIL, filled without it (sweeps copy results on many threads).
-py::array_t<double> empty_array(py::ssize_t rows, py::ssize_t width) {
-  return width == 1 ? py::array_t<double>(rows) : py::array_t<double>({rows, width});
-}
-
-py::dict signals_dict(const Recorder& r) {
-  py::dict d;
+// The recorded rows as numpy arrays (rows x width, 1-D for width 1): views of the recorder kept
+// alive by `owner` (rows once written never change), or copies when owner is None. Copies are
+// allocated with the GIL and filled without it (sweeps run many loops on threads).
+struct RecordedArrays {
+  py::object owner;
   std::vector<py::array_t<double>> arrays;
-  arrays.reserve(kChannelCount);
-  for (int c = 0; c < kChannelCount; ++c) {
-    const Channel ch = Channel(c);
-    arrays.push_back(empty_array(r.rows(), channel_width(ch)));
-    d[channel_name(ch)] = arrays.back();
-  }
-  std::vector<double*> targets;
-  for (auto& a : arrays) targets.push_back(a.mutable_data());
-  {
-    py::gil_scoped_release release;
-    for (int c = 0; c < kChannelCount; ++c) {
-      const std::vector<double>& source = r.channel(Channel(c));
-      std::copy(source.data(), source.data() + std::ptrdiff_t(r.rows()) * channel_width(Channel(c)),
-                targets[std::size_t(c)]);
+  std::vector<std::pair<const double*, py::ssize_t>> sources;  // (data, number of doubles)
+
+  void add(const double* data, py::ssize_t rows, py::ssize_t width) {
+    std::vector<py::ssize_t> shape{rows};
+    if (width != 1) shape.push_back(width);
+    if (owner.is_none()) {
+      arrays.emplace_back(shape);
+      sources.emplace_back(data, rows * width);
+    } else {
+      std::vector<py::ssize_t> strides{py::ssize_t(sizeof(double)) * width};
+      if (width != 1) strides.push_back(py::ssize_t(sizeof(double)));
+      arrays.emplace_back(shape, strides, data, owner);
     }
   }
+  void fill() {
+    if (sources.empty()) return;
+    std::vector<double*> targets;
+    for (auto& a : arrays) targets.push_back(a.mutable_data());
+    py::gil_scoped_release release;
+    for (std::size_t k = 0; k < sources.size(); ++k)
+      std::copy(sources[k].first, sources[k].first + sources[k].second, targets[k]);
+  }
+};
+
+py::dict signals_dict(const Recorder& r, py::object owner) {
+  RecordedArrays recorded{std::move(owner), {}, {}};
+  for (int c = 0; c < kChannelCount; ++c)
+    recorded.add(r.channel(Channel(c)), r.rows(), channel_width(Channel(c)));
+  recorded.fill();
+  py::dict d;
+  for (int c = 0; c < kChannelCount; ++c)
+    d[channel_name(Channel(c))] = recorded.arrays[std::size_t(c)];
+  return d;
+}
+
+py::dict weights_dict(const Recorder& r, py::object owner) {
+  RecordedArrays recorded{std::move(owner), {}, {}};
+  recorded.add(r.weight_times(), r.weight_rows(), 1);
+  recorded.add(r.weights_W(), r.weight_rows(), r.w_width());
+  recorded.add(r.weights_V(), r.weight_rows(), r.v_width());
+  recorded.fill();
+  py::dict d;
+  d["t"] = recorded.arrays[0];
+  d["W"] = recorded.arrays[1];
+  d["V"] = recorded.arrays[2];
   return d;
 }
 
@@ -272,31 +299,24 @@ void bind_closed_loop(py::module_& m) {
           "The ControllerKind.")
       .def_property_readonly("scenario", &ClosedLoop::scenario, "A copy of the scenario.")
       .def(
-          "signals", [](const ClosedLoop& l) { return signals_dict(l.recorder()); },
-          "Recorded signals: dict name -> array (samples x width, 1-D for scalars).")
+          "signals",
+          [](const py::object& self, bool copy) {
+            return signals_dict(self.cast<const ClosedLoop&>().recorder(),
+                                copy ? py::object(py::none()) : self);
+          },
+          py::arg("copy") = true,
+          "Recorded signals: dict name -> array (samples x width, 1-D for scalars); copies, or "
+          "with copy=False views of the loop's recorder that keep the loop alive (rows already "
+          "recorded never change).")
       .def(
           "weights",
-          [](const ClosedLoop& l) {
-            const Recorder& r = l.recorder();
-            py::dict d;
-            d["t"] = to_numpy(r.weight_times().data(), r.weight_rows(), 1);
-            py::array_t<double> w({py::ssize_t(r.weight_rows()), py::ssize_t(r.w_width())});
-            py::array_t<double> v({py::ssize_t(r.weight_rows()), py::ssize_t(r.v_width())});
-            double *w_out = w.mutable_data(), *v_out = v.mutable_data();
-            {
-              py::gil_scoped_release release;
-              std::copy(r.weights_W().begin(),
-                        r.weights_W().begin() + std::ptrdiff_t(r.weight_rows()) * r.w_width(),
-                        w_out);
-              std::copy(r.weights_V().begin(),
-                        r.weights_V().begin() + std::ptrdiff_t(r.weight_rows()) * r.v_width(),
-                        v_out);
-            }
-            d["W"] = w;
-            d["V"] = v;
-            return d;
+          [](const py::object& self, bool copy) {
+            return weights_dict(self.cast<const ClosedLoop&>().recorder(),
+                                copy ? py::object(py::none()) : self);
           },
-          "Recorded weights: dict t, W (samples x entries), V (samples x entries).")
+          py::arg("copy") = true,
+          "Recorded weights: dict t, W (samples x entries), V (samples x entries); copies, or "
+          "views with copy=False (as signals()).")
       .def(
           "evaluate",
           [](const ClosedLoop& l, double t, const py::object& state, const py::object& tau_prev) {

@@ -48,18 +48,20 @@ int doubles_per_sample() {
 
 Recorder::Recorder(int capacity, int weight_capacity, int w_width, int v_width)
     : capacity_(capacity), weight_capacity_(weight_capacity), w_width_(w_width), v_width_(v_width) {
+  // new double[n] (not new double[n]()): uninitialised, see the class comment
+  auto storage = [](long n) { return std::unique_ptr<double[]>(new double[std::size_t(n)]); };
   for (int c = 0; c < kChannelCount; ++c)
-    channels_[c].assign(std::size_t(capacity) * channel_width(Channel(c)), 0.0);
-  weight_t_.assign(std::size_t(weight_capacity), 0.0);
-  weight_W_.assign(std::size_t(weight_capacity) * w_width, 0.0);
-  weight_V_.assign(std::size_t(weight_capacity) * v_width, 0.0);
+    channels_[c] = storage(long(capacity) * channel_width(Channel(c)));
+  weight_t_ = storage(weight_capacity);
+  weight_W_ = storage(long(weight_capacity) * w_width);
+  weight_V_ = storage(long(weight_capacity) * v_width);
 }
 
 bool Recorder::begin_weight_sample(double t, double*& w_row, double*& v_row) {
   if (weight_rows_ >= weight_capacity_) return false;
   weight_t_[weight_rows_] = t;
-  w_row = weight_W_.data() + std::size_t(weight_rows_) * w_width_;
-  v_row = weight_V_.data() + std::size_t(weight_rows_) * v_width_;
+  w_row = weight_W_.get() + std::size_t(weight_rows_) * w_width_;
+  v_row = weight_V_.get() + std::size_t(weight_rows_) * v_width_;
   return true;
 }
 

@@ -1528,17 +1528,17 @@ class ClosedLoop:
         """
         Up to `steps` steps (all when negative) or until the run ends; GIL released.
         """
-    def signals(self) -> dict:
+    def signals(self, copy: bool = True) -> dict:
         """
-        Recorded signals: dict name -> array (samples x width, 1-D for scalars).
+        Recorded signals: dict name -> array (samples x width, 1-D for scalars); copies, or with copy=False views of the loop's recorder that keep the loop alive (rows already recorded never change).
         """
     def step(self) -> Status:
         """
         One RK4 step; returns the Status afterwards.
         """
-    def weights(self) -> dict:
+    def weights(self, copy: bool = True) -> dict:
         """
-        Recorded weights: dict t, W (samples x entries), V (samples x entries).
+        Recorded weights: dict t, W (samples x entries), V (samples x entries); copies, or views with copy=False (as signals()).
         """
     @property
     def controller(self) -> ControllerKind:

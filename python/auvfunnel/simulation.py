@@ -75,9 +75,10 @@ class Result:
 
     @classmethod
     def from_loop(cls, loop: _core.ClosedLoop) -> Result:
-        """Collect the recorded arrays of a :class:`ClosedLoop`."""
-        signals = loop.signals()
-        weights = loop.weights()
+        """Collect the recorded arrays of a :class:`ClosedLoop` (views of its recorder, which
+        they keep alive: recorded rows never change, and a long run is not copied again)."""
+        signals = loop.signals(copy=False)
+        weights = loop.weights(copy=False)
         return cls(
             controller=_core.controller_name(loop.controller),
             status=loop.status,

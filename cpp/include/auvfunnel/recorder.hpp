@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <vector>
 
 #include "auvfunnel/common.hpp"
@@ -39,16 +40,16 @@ int channel_width(Channel c);
 //! Numbers stored per signal sample (the widths of all channels).
 int doubles_per_sample();
 
-//! A fixed-capacity table of rows per channel; appending never allocates.
+//! A fixed-capacity table of rows per channel; appending never allocates. The storage is left
+//! uninitialised until a row is written (only written rows are ever read): a long run does not
+//! pay for clearing memory it fills anyway.
 class Recorder {
  public:
   Recorder() = default;
   //! Reserves room for `capacity` signal samples and `weight_capacity` weight samples.
   Recorder(int capacity, int weight_capacity, int w_width, int v_width);
   //! Pointer to the row of channel c for the next sample (call begin_sample() first).
-  double* row(Channel c) {
-    return channels_[int(c)].data() + std::size_t(rows_) * channel_width(c);
-  }
+  double* row(Channel c) { return channels_[int(c)].get() + std::size_t(rows_) * channel_width(c); }
   //! Starts a new signal sample; returns false when the capacity is exhausted.
   bool begin_sample() {
     if (rows_ >= capacity_) return false;
@@ -63,15 +64,15 @@ class Recorder {
   int weight_rows() const { return weight_rows_; }
   int w_width() const { return w_width_; }
   int v_width() const { return v_width_; }
-  //! Row-major data of channel c (rows() x width).
-  const std::vector<double>& channel(Channel c) const { return channels_[int(c)]; }
-  const std::vector<double>& weight_times() const { return weight_t_; }
-  const std::vector<double>& weights_W() const { return weight_W_; }
-  const std::vector<double>& weights_V() const { return weight_V_; }
+  //! Row-major data of channel c (rows() x width; rows once written never change).
+  const double* channel(Channel c) const { return channels_[int(c)].get(); }
+  const double* weight_times() const { return weight_t_.get(); }
+  const double* weights_W() const { return weight_W_.get(); }  //!< weight_rows() x w_width()
+  const double* weights_V() const { return weight_V_.get(); }  //!< weight_rows() x v_width()
 
  private:
-  std::array<std::vector<double>, kChannelCount> channels_;
-  std::vector<double> weight_t_, weight_W_, weight_V_;
+  std::array<std::unique_ptr<double[]>, kChannelCount> channels_;
+  std::unique_ptr<double[]> weight_t_, weight_W_, weight_V_;
   int capacity_ = 0, weight_capacity_ = 0, rows_ = 0, weight_rows_ = 0, w_width_ = 0, v_width_ = 0;
 };
 
