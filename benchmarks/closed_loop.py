@@ -29,8 +29,8 @@ from auvfunnel.scenarios import reference_params
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def time_cpp(duration: float, controller: str, repeats: int) -> tuple[float, float, int]:
-    """Median and best wall time of `repeats` runs (simulate(): construction, loop, arrays)."""
+def time_cpp(duration: float, controller: str, repeats: int) -> tuple[list[float], int]:
+    """Wall times of `repeats` runs (simulate(): construction, loop, arrays)."""
     s = af.paper_scenario(1)
     s.duration = duration
     walls = []
@@ -39,7 +39,7 @@ def time_cpp(duration: float, controller: str, repeats: int) -> tuple[float, flo
         r = af.simulate(s, controller)
         walls.append(time.perf_counter() - start)
         assert r.finished, r.status
-    return statistics.median(walls), min(walls), s.steps()
+    return walls, s.steps()
 
 
 def time_reference(duration: float, controller: str) -> tuple[float, int]:
@@ -113,8 +113,12 @@ def main() -> None:
         "path; both give the same bits)"
     )
     for controller in args.controllers:
-        cpp_wall, cpp_best, cpp_steps = time_cpp(args.duration, controller, args.repeats)
+        # C++ runs before and after the reference: the machine's speed drifts over minutes,
+        # and the ratio should compare the same stretch of time
+        before, cpp_steps = time_cpp(args.duration, controller, (args.repeats + 1) // 2)
         ref_wall, ref_steps = time_reference(args.reference_duration, controller)
+        after, _ = time_cpp(args.duration, controller, args.repeats // 2)
+        cpp_wall, cpp_best = statistics.median(before + after), min(before + after)
         cpp_us = 1e6 * cpp_wall / cpp_steps
         ref_us = 1e6 * ref_wall / ref_steps
         print(
@@ -127,7 +131,8 @@ def main() -> None:
             f"{ref_us:.1f} us per RK4 step"
         )
         print(
-            f"[{controller}] ratio (per step) NumPy / C++ = {ref_us / cpp_us:.0f}x "
+            f"[{controller}] ratio (per step) NumPy / C++ = {ref_us / cpp_us:.0f}x with the C++ "
+            f"median, {ref_us / (1e6 * cpp_best / cpp_steps):.0f}x with its best "
             f"(targets: >= 200x issue 3, >= 300x issue 6)"
         )
         print(
