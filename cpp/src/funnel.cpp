@@ -71,19 +71,19 @@ int ErrorTransform::evaluate(const Vector6& e, const FunnelState& f, TransformSt
     d_lower[i] = scale * (e(i) - f.upper(i)) * inverse_width[i];
     Psi[i] = d_upper[i] * f.upper_dot(i) + d_lower[i] * f.lower_dot(i);
   }
-  int breach = -1;
+  // Selects, not branches: the loop vectorises and the results are stored in whole vectors,
+  // which the readers' vector loads take forwarded (scalar stores would make them wait).
   for (int i = 0; i < 6; ++i) {
-    if (std::abs(out.z(i)) < 0.5 * kPi) {
-      out.epsilon(i) = epsilon[i];
-      out.T(i) = T[i];
-      out.d_eps_d_upper(i) = d_upper[i];
-      out.d_eps_d_lower(i) = d_lower[i];
-      out.Psi(i) = Psi[i];
-    } else if (breach < 0) {
-      breach = i;
-    }
+    const bool inside = std::abs(out.z(i)) < 0.5 * kPi;
+    out.epsilon(i) = inside ? epsilon[i] : out.epsilon(i);
+    out.T(i) = inside ? T[i] : out.T(i);
+    out.d_eps_d_upper(i) = inside ? d_upper[i] : out.d_eps_d_upper(i);
+    out.d_eps_d_lower(i) = inside ? d_lower[i] : out.d_eps_d_lower(i);
+    out.Psi(i) = inside ? Psi[i] : out.Psi(i);
   }
-  return breach;
+  for (int i = 0; i < 6; ++i)
+    if (!(std::abs(out.z(i)) < 0.5 * kPi)) return i;
+  return -1;
 }
 
 Vector6 ErrorTransform::inverse(const Vector6& epsilon, const FunnelState& f) {

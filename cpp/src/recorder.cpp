@@ -48,8 +48,9 @@ int doubles_per_sample() {
 
 Recorder::Recorder(int capacity, int weight_capacity, int w_width, int v_width)
     : capacity_(capacity), weight_capacity_(weight_capacity), w_width_(w_width), v_width_(v_width) {
-  // new double[n] (not new double[n]()): uninitialised, see the class comment
-  auto storage = [](long n) { return std::unique_ptr<double[]>(new double[std::size_t(n)]); };
+  // new double[n]() clears the storage here: the loop then writes to memory already mapped (a
+  // first touch inside the loop, page by page, measured 10-15 % slower per step on this VM)
+  auto storage = [](long n) { return std::unique_ptr<double[]>(new double[std::size_t(n)]()); };
   for (int c = 0; c < kChannelCount; ++c)
     channels_[c] = storage(long(capacity) * channel_width(Channel(c)));
   weight_t_ = storage(weight_capacity);

@@ -40,9 +40,7 @@ int channel_width(Channel c);
 //! Numbers stored per signal sample (the widths of all channels).
 int doubles_per_sample();
 
-//! A fixed-capacity table of rows per channel; appending never allocates. The storage is left
-//! uninitialised until a row is written (only written rows are ever read): a long run does not
-//! pay for clearing memory it fills anyway.
+//! A fixed-capacity table of rows per channel, cleared when made; appending never allocates.
 class Recorder {
  public:
   Recorder() = default;
