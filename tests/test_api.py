@@ -174,3 +174,15 @@ def test_recorded_views_equal_copies_outlive_the_loop_and_never_change():
     gc.collect()
     assert result.t[-1] == pytest.approx(0.5) and np.all(np.isfinite(result.e))
     assert result.V.shape[1] == 474 and np.isfinite(result.V).all()
+
+
+def test_one_recorded_weight_entry_is_still_a_column():
+    s = af.paper_scenario(1)
+    s.duration = 0.5
+    s.weights.w_entries = [3]
+    s.weights.v_entries = [5]
+    loop = _core.ClosedLoop(s, "nfrlc")
+    loop.run()
+    for copy in (True, False):
+        weights = loop.weights(copy=copy)
+        assert weights["W"].shape == weights["V"].shape == (len(weights["t"]), 1)

@@ -88,15 +88,17 @@ struct RecordedArrays {
   std::vector<py::array_t<double>> arrays;
   std::vector<std::pair<const double*, py::ssize_t>> sources;  // (data, number of doubles)
 
-  void add(const double* data, py::ssize_t rows, py::ssize_t width) {
+  // (matrix: rows x width even for width 1)
+  void add(const double* data, py::ssize_t rows, py::ssize_t width, bool matrix = false) {
+    const bool two_dimensional = matrix || width != 1;
     std::vector<py::ssize_t> shape{rows};
-    if (width != 1) shape.push_back(width);
+    if (two_dimensional) shape.push_back(width);
     if (owner.is_none()) {
       arrays.emplace_back(shape);
       sources.emplace_back(data, rows * width);
     } else {
       std::vector<py::ssize_t> strides{py::ssize_t(sizeof(double)) * width};
-      if (width != 1) strides.push_back(py::ssize_t(sizeof(double)));
+      if (two_dimensional) strides.push_back(py::ssize_t(sizeof(double)));
       arrays.emplace_back(shape, strides, data, owner);
     }
   }
@@ -124,8 +126,8 @@ py::dict signals_dict(const Recorder& r, py::object owner) {
 py::dict weights_dict(const Recorder& r, py::object owner) {
   RecordedArrays recorded{std::move(owner), {}, {}};
   recorded.add(r.weight_times(), r.weight_rows(), 1);
-  recorded.add(r.weights_W(), r.weight_rows(), r.w_width());
-  recorded.add(r.weights_V(), r.weight_rows(), r.v_width());
+  recorded.add(r.weights_W(), r.weight_rows(), r.w_width(), true);
+  recorded.add(r.weights_V(), r.weight_rows(), r.v_width(), true);
   recorded.fill();
   py::dict d;
   d["t"] = recorded.arrays[0];
