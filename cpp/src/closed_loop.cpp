@@ -256,7 +256,8 @@ bool ClosedLoop::evaluate(double t, const StateVector& s, const Vector6& tau_pre
   return true;
 }
 
-// The failure paths of a stage, out of line: the step's code stays small (instruction cache).
+// The failure paths of a stage (message building), out of line and cold: the hot path of the
+// step stays compact.
 AUVFUNNEL_COLD bool ClosedLoop::fail_nonfinite_stage(int index, double t) {
   finish(Status::diverged, t, -1, 0.0,
          "diverged: a non-finite pose, velocity or observer state at RK4 stage " +

@@ -73,16 +73,17 @@ int ErrorTransform::evaluate(const Vector6& e, const FunnelState& f, TransformSt
   }
   // Selects, not branches: the loop vectorises and the results are stored in whole vectors,
   // which the readers' vector loads take forwarded (scalar stores would make them wait).
+  bool inside[6];
   for (int i = 0; i < 6; ++i) {
-    const bool inside = std::abs(out.z(i)) < 0.5 * kPi;
-    out.epsilon(i) = inside ? epsilon[i] : out.epsilon(i);
-    out.T(i) = inside ? T[i] : out.T(i);
-    out.d_eps_d_upper(i) = inside ? d_upper[i] : out.d_eps_d_upper(i);
-    out.d_eps_d_lower(i) = inside ? d_lower[i] : out.d_eps_d_lower(i);
-    out.Psi(i) = inside ? Psi[i] : out.Psi(i);
+    inside[i] = std::abs(out.z(i)) < 0.5 * kPi;
+    out.epsilon(i) = inside[i] ? epsilon[i] : out.epsilon(i);
+    out.T(i) = inside[i] ? T[i] : out.T(i);
+    out.d_eps_d_upper(i) = inside[i] ? d_upper[i] : out.d_eps_d_upper(i);
+    out.d_eps_d_lower(i) = inside[i] ? d_lower[i] : out.d_eps_d_lower(i);
+    out.Psi(i) = inside[i] ? Psi[i] : out.Psi(i);
   }
   for (int i = 0; i < 6; ++i)
-    if (!(std::abs(out.z(i)) < 0.5 * kPi)) return i;
+    if (!inside[i]) return i;
   return -1;
 }
 

@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <cstring>
 
-// Always inlined: the AVX2 kernels of vector_math.cpp must compile these bodies for their target.
+// Always inlined: the RK4 stage calls them on its serial chain, where a call costs latency.
 #if defined(__GNUC__) || defined(__clang__)
 #define AUVFUNNEL_VMATH_INLINE inline __attribute__((always_inline))
 #else
