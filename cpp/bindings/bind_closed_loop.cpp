@@ -80,11 +80,16 @@ py::dict stage_dict(const ClosedLoop& loop, const StageSignals& s, const StateVe
   return d;
 }
 
-// The recorded rows as numpy arrays (rows x width, 1-D for width 1): views of the recorder kept
-// alive by `owner` (rows once written never change), or copies when owner is None. Copies are
-// allocated with the GIL and filled without it (sweeps run many loops on threads).
+// The recorded rows of a ClosedLoop `loop` as numpy arrays (rows x width, 1-D for width 1):
+// copies, or (copy = false) views of its recorder that keep the loop alive (rows once written
+// never change). Copies are allocated with the GIL and filled without it (sweeps run many loops
+// on threads).
 struct RecordedArrays {
-  py::object owner;
+  RecordedArrays(const py::object& loop, bool copy)
+      : recorder(loop.cast<const ClosedLoop&>().recorder()),
+        owner(copy ? py::object(py::none()) : loop) {}
+  const Recorder& recorder;
+  py::object owner;  // None: copies
   std::vector<py::array_t<double>> arrays;
   std::vector<std::pair<const double*, py::ssize_t>> sources;  // (data, number of doubles)
 
@@ -112,8 +117,9 @@ struct RecordedArrays {
   }
 };
 
-py::dict signals_dict(const Recorder& r, py::object owner) {
-  RecordedArrays recorded{std::move(owner), {}, {}};
+py::dict signals_dict(const py::object& loop, bool copy) {
+  RecordedArrays recorded(loop, copy);
+  const Recorder& r = recorded.recorder;
   for (int c = 0; c < kChannelCount; ++c)
     recorded.add(r.channel(Channel(c)), r.rows(), channel_width(Channel(c)));
   recorded.fill();
@@ -123,8 +129,9 @@ py::dict signals_dict(const Recorder& r, py::object owner) {
   return d;
 }
 
-py::dict weights_dict(const Recorder& r, py::object owner) {
-  RecordedArrays recorded{std::move(owner), {}, {}};
+py::dict weights_dict(const py::object& loop, bool copy) {
+  RecordedArrays recorded(loop, copy);
+  const Recorder& r = recorded.recorder;
   recorded.add(r.weight_times(), r.weight_rows(), 1);
   recorded.add(r.weights_W(), r.weight_rows(), r.w_width(), true);
   recorded.add(r.weights_V(), r.weight_rows(), r.v_width(), true);
@@ -300,25 +307,13 @@ void bind_closed_loop(py::module_& m) {
           "controller", [](const ClosedLoop& l) { return l.controller().kind(); },
           "The ControllerKind.")
       .def_property_readonly("scenario", &ClosedLoop::scenario, "A copy of the scenario.")
-      .def(
-          "signals",
-          [](const py::object& self, bool copy) {
-            return signals_dict(self.cast<const ClosedLoop&>().recorder(),
-                                copy ? py::object(py::none()) : self);
-          },
-          py::arg("copy") = true,
-          "Recorded signals: dict name -> array (samples x width, 1-D for scalars); copies, or "
-          "with copy=False views of the loop's recorder that keep the loop alive (rows already "
-          "recorded never change).")
-      .def(
-          "weights",
-          [](const py::object& self, bool copy) {
-            return weights_dict(self.cast<const ClosedLoop&>().recorder(),
-                                copy ? py::object(py::none()) : self);
-          },
-          py::arg("copy") = true,
-          "Recorded weights: dict t, W (samples x entries), V (samples x entries); copies, or "
-          "views with copy=False (as signals()).")
+      .def("signals", &signals_dict, py::arg("copy") = true,
+           "Recorded signals: dict name -> array (samples x width, 1-D for scalars); copies, or "
+           "with copy=False views of the loop's recorder that keep the loop alive (rows already "
+           "recorded never change).")
+      .def("weights", &weights_dict, py::arg("copy") = true,
+           "Recorded weights: dict t, W (samples x entries), V (samples x entries); copies, or "
+           "views with copy=False (as signals()).")
       .def(
           "evaluate",
           [](const ClosedLoop& l, double t, const py::object& state, const py::object& tau_prev) {
