@@ -1,24 +1,50 @@
-// Times the NFRLC closed loop of Scenario 1 in C++ alone: prints microseconds per RK4 step.
+// Times the NFRLC closed loop of Scenario 1 in C++ alone: prints microseconds per RK4 step, the
+// core clock measured just before and after the run, and their product, cycles per step (the
+// figure to compare across machines and across the clock changes of a shared host).
 // Built by CMake with -DAUVFUNNEL_BUILD_BENCHMARKS=ON; also the target of the callgrind count
-// in benchmarks/closed_loop.py (pass a duration in seconds as argv[1]).
+// in benchmarks/closed_loop.py. Arguments: [duration in seconds (100)] [controller (nfrlc)].
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 
 #include "auvfunnel/closed_loop.hpp"
 
+namespace {
+// Core clock [GHz] from a chain of dependent register additions, one cycle each on x86-64 cores
+// (a register operand: some cores fold chains of immediate additions). 0 where not measured.
+double core_clock_ghz() {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  constexpr long kIterations = 10'000'000;  // 40 M cycles, ~15 ms
+  long x = 0;
+  const auto start = std::chrono::steady_clock::now();
+  for (long i = 0; i < kIterations; ++i)
+    __asm__ volatile("add %1, %0\n\tadd %1, %0\n\tadd %1, %0\n\tadd %1, %0" : "+r"(x) : "r"(i));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return 4.0 * double(kIterations) / seconds * 1e-9;
+#else
+  return 0.0;
+#endif
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace auvfunnel;
   Scenario s = paper_scenario(1);
   s.duration = argc > 1 ? std::atof(argv[1]) : 100.0;
   const char* controller = argc > 2 ? argv[2] : "nfrlc";
+  const double clock_before = core_clock_ghz();
   const auto start = std::chrono::steady_clock::now();
   ClosedLoop loop(s, controller_from_name(controller));
   loop.run();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("controller=%s status=%s steps=%ld wall=%.6f s us_per_step=%.4f\n", controller,
-              status_name(loop.status().status), loop.step_index(), seconds,
-              1e6 * loop.wall_time() / double(loop.step_index()));
+  const double clock = 0.5 * (clock_before + core_clock_ghz());
+  const double us_per_step = 1e6 * loop.wall_time() / double(loop.step_index());
+  std::printf(
+      "controller=%s status=%s steps=%ld wall=%.6f s us_per_step=%.4f core_ghz=%.3f "
+      "cycles_per_step=%.0f\n",
+      controller, status_name(loop.status().status), loop.step_index(), seconds, us_per_step,
+      clock, us_per_step * 1e3 * clock);
   return loop.status().status == Status::finished ? 0 : 1;
 }

@@ -1,6 +1,8 @@
 """Benchmark: Scenario 1 closed loop, C++ core against the NumPy reference in the same run.
 
 Prints the wall time of each, their ratio per RK4 step, microseconds per step of the C++ loop,
+the core clock measured before each run and the cycles per step it gives (a shared host moves
+its clock by 20 % within minutes; cycles are what compares across machines and moments),
 and (when valgrind is available) the instructions per step counted by callgrind, which are
 stable across noisy machines. Targets: C++ >= 200x (issue 3) / 300x (issue 6) faster than the
 reference; a 100 s run in <= 0.5 s / 0.3 s on one core.
@@ -29,17 +31,22 @@ from auvfunnel.scenarios import reference_params
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def time_cpp(duration: float, controller: str, repeats: int) -> tuple[list[float], int]:
-    """Wall times of `repeats` runs (simulate(): construction, loop, arrays)."""
+def time_cpp(
+    duration: float, controller: str, repeats: int, bench: pathlib.Path | None
+) -> tuple[list[float], list[float], int]:
+    """Wall times of `repeats` runs (simulate(): construction, loop, arrays), and the core clock
+    [GHz] measured just before each (empty when bench_step could not be built)."""
     s = af.paper_scenario(1)
     s.duration = duration
-    walls = []
+    walls, clocks = [], []
     for _ in range(repeats):
+        if bench is not None:
+            clocks.append(core_clock_ghz(bench))
         start = time.perf_counter()
         r = af.simulate(s, controller)
         walls.append(time.perf_counter() - start)
         assert r.finished, r.status
-    return walls, s.steps()
+    return walls, clocks, s.steps()
 
 
 def time_reference(duration: float, controller: str) -> tuple[float, int]:
@@ -53,10 +60,9 @@ def time_reference(duration: float, controller: str) -> tuple[float, int]:
     return wall, s.steps()
 
 
-def callgrind_instructions(controller: str, seconds: float = 2.0) -> float | None:
-    """Instructions per RK4 step of the C++ loop alone (bench_step under callgrind), with the
-    fixed cost of construction removed by differencing two durations."""
-    if shutil.which("valgrind") is None or shutil.which("cmake") is None:
+def build_bench_step() -> pathlib.Path | None:
+    """benchmarks/bench_step.cpp built in a temporary directory (None without cmake)."""
+    if shutil.which("cmake") is None:
         return None
     build = pathlib.Path(tempfile.gettempdir()) / "auvfunnel-bench-build"
     cmd = [
@@ -70,12 +76,40 @@ def callgrind_instructions(controller: str, seconds: float = 2.0) -> float | Non
         "-DAUVFUNNEL_BUILD_BENCHMARKS=ON",
         f"-DPython_EXECUTABLE={sys.executable}",
     ]
-    subprocess.run(cmd, check=True, capture_output=True)
-    subprocess.run(
-        ["cmake", "--build", str(build), "--target", "bench_step", "-j", str(os.cpu_count() or 2)],
-        check=True,
-        capture_output=True,
-    )
+    try:
+        subprocess.run(cmd, check=True, capture_output=True)
+        subprocess.run(
+            [
+                "cmake",
+                "--build",
+                str(build),
+                "--target",
+                "bench_step",
+                "-j",
+                str(os.cpu_count() or 2),
+            ],
+            check=True,
+            capture_output=True,
+        )
+    except subprocess.CalledProcessError:
+        return None
+    return build / "bench_step"
+
+
+def core_clock_ghz(bench: pathlib.Path) -> float:
+    """The core clock now: bench_step measures it with a chain of dependent additions before and
+    after its (here 1 ms, i.e. one-step) run; a shared host changes it by 20 % within minutes."""
+    done = subprocess.run([str(bench), "0.001"], capture_output=True, text=True, check=True)
+    return float(re.search(r"core_ghz=([0-9.]+)", done.stdout).group(1))
+
+
+def callgrind_instructions(
+    bench: pathlib.Path | None, controller: str, seconds: float = 2.0
+) -> float | None:
+    """Instructions per RK4 step of the C++ loop alone (bench_step under callgrind), with the
+    fixed cost of construction removed by differencing two durations."""
+    if bench is None or shutil.which("valgrind") is None:
+        return None
     counts = []
     for duration in (seconds, 2 * seconds):
         done = subprocess.run(
@@ -83,7 +117,7 @@ def callgrind_instructions(controller: str, seconds: float = 2.0) -> float | Non
                 "valgrind",
                 "--tool=callgrind",
                 "--callgrind-out-file=/dev/null",
-                str(build / "bench_step"),
+                str(bench),
                 str(duration),
                 controller,
             ],
@@ -96,6 +130,18 @@ def callgrind_instructions(controller: str, seconds: float = 2.0) -> float | Non
         counts.append(int(match.group(1)))
     steps = round(seconds / 1e-3)
     return (counts[1] - counts[0]) / steps
+
+
+def loop_alone(bench: pathlib.Path, controller: str, repeats: int) -> list[tuple[float, float]]:
+    """(us per step, core clock GHz) of `repeats` 20 s runs of the C++ loop alone (bench_step)."""
+    runs = []
+    for _ in range(repeats):
+        out = subprocess.run(
+            [str(bench), "20", controller], capture_output=True, text=True, check=True
+        ).stdout
+        us = float(re.search(r"us_per_step=([0-9.]+)", out).group(1))
+        runs.append((us, float(re.search(r"core_ghz=([0-9.]+)", out).group(1))))
+    return runs
 
 
 def main() -> None:
@@ -112,13 +158,19 @@ def main() -> None:
         f"SIMD kernels: {af._core.simd_target()} (AUVFUNNEL_SIMD=portable forces the portable "
         "path; both give the same bits)"
     )
+    bench = build_bench_step()
+    if bench is None:
+        print("bench_step: not built (no cmake or the build failed): no clock, no callgrind")
     for controller in args.controllers:
         # C++ runs before and after the reference: the machine's speed drifts over minutes,
         # and the ratio should compare the same stretch of time
-        before, cpp_steps = time_cpp(args.duration, controller, (args.repeats + 1) // 2)
+        before, clocks, cpp_steps = time_cpp(
+            args.duration, controller, (args.repeats + 1) // 2, bench
+        )
         ref_wall, ref_steps = time_reference(args.reference_duration, controller)
-        after, _ = time_cpp(args.duration, controller, args.repeats // 2)
-        cpp_wall, cpp_best = statistics.median(before + after), min(before + after)
+        after, clocks_after, _ = time_cpp(args.duration, controller, args.repeats // 2, bench)
+        walls, clocks = before + after, clocks + clocks_after
+        cpp_wall, cpp_best = statistics.median(walls), min(walls)
         cpp_us = 1e6 * cpp_wall / cpp_steps
         ref_us = 1e6 * ref_wall / ref_steps
         print(
@@ -126,6 +178,16 @@ def main() -> None:
             f"(median of {args.repeats}; best {cpp_best:.3f} s), {cpp_us:.2f} us per RK4 step "
             f"(best {1e6 * cpp_best / cpp_steps:.2f}; target <= 3 us, issue 6)"
         )
+        if clocks:
+            # cycles of each run at the clock measured just before it: comparable across
+            # machines and across the clock changes of a shared host
+            cycles = [1e9 * w / cpp_steps * c for w, c in zip(walls, clocks)]
+            print(
+                f"[{controller}] core clock before the runs {min(clocks):.2f}-{max(clocks):.2f} "
+                f"GHz: {statistics.median(cycles):,.0f} cycles per RK4 step (median; best "
+                f"{min(cycles):,.0f}); 3 us is {3e3 * statistics.median(clocks):,.0f} cycles "
+                "at the median clock"
+            )
         print(
             f"[{controller}] NumPy reference: {args.reference_duration:g} s run in {ref_wall:.2f} s, "
             f"{ref_us:.1f} us per RK4 step"
@@ -139,8 +201,18 @@ def main() -> None:
             f"[{controller}] 100 s Scenario 1 run: {cpp_us * 1e5 / 1e6:.3f} s "
             f"(targets: <= 0.5 s issue 3, <= 0.3 s issue 6)"
         )
+        if bench is not None:
+            runs = loop_alone(bench, controller, args.repeats)
+            us = [u for u, _ in runs]
+            cycles = [1e3 * u * c for u, c in runs]
+            print(
+                f"[{controller}] C++ loop alone (bench_step, {args.repeats} runs of 20 s): "
+                f"{statistics.median(us):.2f} us per step (best {min(us):.2f}), "
+                f"{statistics.median(cycles):,.0f} cycles (best {min(cycles):,.0f}) at "
+                f"{min(c for _, c in runs):.2f}-{max(c for _, c in runs):.2f} GHz"
+            )
         if not args.no_callgrind:
-            instructions = callgrind_instructions(controller)
+            instructions = callgrind_instructions(bench, controller)
             if instructions is None:
                 print(f"[{controller}] callgrind: not available")
             else:
