@@ -3,7 +3,9 @@ phases) on 1 and 2 threads and on a 2-worker Dask LocalCluster; prints cases per
 thread scaling ratio (target >= 1.8x from 1 to 2 cores) and checks that all backends agree.
 On a shared machine the speed of a core drifts over minutes: the thread runs alternate
 (1, 2, 1, 2, ...) for --rounds rounds, and the ratio is taken from the best run of each and
-from each adjacent pair.
+from each adjacent pair. Each run also prints the C++ loop's own time per case and the share of
+the workers' time spent in it: a pool that keeps its workers in the loop scales as the
+machine's cores do (two loops at once run slower per core on a shared host).
 
     python benchmarks/sweep.py                 # 200 cases of the full 100 s scenario
     python benchmarks/sweep.py --duration 20   # quicker
@@ -60,9 +62,14 @@ def main() -> None:
             pairs.append(rate / last_single)
         if backend == "threads" and workers == 1:
             last_single = rate
+        # the C++ loop's own time per case, and the share of the workers' time spent in it:
+        # what tells a slower machine (both cores busy) from a pool that waits (GIL, Python)
+        loop_ms = 1e3 * frame["wall_time"].mean()
+        busy = frame["wall_time"].sum() / (workers * wall)
         print(
             f"{key:10s}: {args.cases} cases of {args.duration:g} s in {wall:7.2f} s = "
-            f"{rate:6.2f} cases/s  (statuses: {dict(frame['status'].value_counts())})"
+            f"{rate:6.2f} cases/s, C++ loop {loop_ms:6.1f} ms per case, workers {100 * busy:3.0f} % "
+            f"in it  (statuses: {dict(frame['status'].value_counts())})"
         )
     print(
         f"thread scaling 1 -> 2 cores: {rates['threadsx2'] / rates['threadsx1']:.2f}x best vs best, "
