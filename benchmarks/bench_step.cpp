@@ -44,7 +44,7 @@ int main(int argc, char** argv) {
   std::printf(
       "controller=%s status=%s steps=%ld wall=%.6f s us_per_step=%.4f core_ghz=%.3f "
       "cycles_per_step=%.0f\n",
-      controller, status_name(loop.status().status), loop.step_index(), seconds, us_per_step,
-      clock, us_per_step * 1e3 * clock);
+      controller, status_name(loop.status().status), loop.step_index(), seconds, us_per_step, clock,
+      us_per_step * 1e3 * clock);
   return loop.status().status == Status::finished ? 0 : 1;
 }
