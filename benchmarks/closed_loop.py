@@ -178,7 +178,7 @@ def main() -> None:
             f"(median of {args.repeats}; best {cpp_best:.3f} s), {cpp_us:.2f} us per RK4 step "
             f"(best {1e6 * cpp_best / cpp_steps:.2f}; target <= 3 us, issue 6)"
         )
-        if clocks:
+        if clocks and min(clocks) > 0.0:  # bench_step gives 0 where it cannot measure
             # cycles of each run at the clock measured just before it: comparable across
             # machines and across the clock changes of a shared host
             cycles = [1e9 * w / cpp_steps * c for w, c in zip(walls, clocks)]
@@ -205,11 +205,15 @@ def main() -> None:
             runs = loop_alone(bench, controller, args.repeats)
             us = [u for u, _ in runs]
             cycles = [1e3 * u * c for u, c in runs]
-            print(
-                f"[{controller}] C++ loop alone (bench_step, {args.repeats} runs of 20 s): "
-                f"{statistics.median(us):.2f} us per step (best {min(us):.2f}), "
+            clock_text = (
                 f"{statistics.median(cycles):,.0f} cycles (best {min(cycles):,.0f}) at "
                 f"{min(c for _, c in runs):.2f}-{max(c for _, c in runs):.2f} GHz"
+                if min(c for _, c in runs) > 0.0
+                else "core clock not measured on this CPU"
+            )
+            print(
+                f"[{controller}] C++ loop alone (bench_step, {args.repeats} runs of 20 s): "
+                f"{statistics.median(us):.2f} us per step (best {min(us):.2f}), {clock_text}"
             )
         if not args.no_callgrind:
             instructions = callgrind_instructions(bench, controller)
