@@ -96,11 +96,18 @@ def build_bench_step() -> pathlib.Path | None:
     return build / "bench_step"
 
 
+def run_bench_step(bench: pathlib.Path, duration: str, controller: str) -> dict[str, float]:
+    """The numbers bench_step prints (us_per_step, core_ghz, cycles_per_step, ...) by name."""
+    out = subprocess.run(
+        [str(bench), duration, controller], capture_output=True, text=True, check=True
+    ).stdout
+    return {key: float(value) for key, value in re.findall(r"(\w+)=([0-9.]+)", out)}
+
+
 def core_clock_ghz(bench: pathlib.Path) -> float:
     """The core clock now: bench_step measures it with a chain of dependent additions before and
     after its (here 1 ms, i.e. one-step) run; a shared host changes it by 20 % within minutes."""
-    done = subprocess.run([str(bench), "0.001"], capture_output=True, text=True, check=True)
-    return float(re.search(r"core_ghz=([0-9.]+)", done.stdout).group(1))
+    return run_bench_step(bench, "0.001", "nfrlc")["core_ghz"]
 
 
 def callgrind_instructions(
@@ -134,14 +141,8 @@ def callgrind_instructions(
 
 def loop_alone(bench: pathlib.Path, controller: str, repeats: int) -> list[tuple[float, float]]:
     """(us per step, core clock GHz) of `repeats` 20 s runs of the C++ loop alone (bench_step)."""
-    runs = []
-    for _ in range(repeats):
-        out = subprocess.run(
-            [str(bench), "20", controller], capture_output=True, text=True, check=True
-        ).stdout
-        us = float(re.search(r"us_per_step=([0-9.]+)", out).group(1))
-        runs.append((us, float(re.search(r"core_ghz=([0-9.]+)", out).group(1))))
-    return runs
+    runs = [run_bench_step(bench, "20", controller) for _ in range(repeats)]
+    return [(run["us_per_step"], run["core_ghz"]) for run in runs]
 
 
 def main() -> None:
