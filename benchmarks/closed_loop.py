@@ -2,8 +2,8 @@
 
 Prints the wall time of each, their ratio per RK4 step, microseconds per step of the C++ loop,
 the core clock measured before each run and the cycles per step it gives (a shared host moves
-its clock by up to a quarter within minutes; cycles are what compares across machines and moments),
-and (when valgrind is available) the instructions per step counted by callgrind, which are
+its clock by up to a quarter within minutes; cycles are what compares across machines and
+moments), and (when valgrind is available) the instructions per step counted by callgrind, which are
 stable across noisy machines. Targets: C++ >= 200x (issue 3) / 300x (issue 6) faster than the
 reference; a 100 s run in <= 0.5 s / 0.3 s on one core.
 
@@ -106,7 +106,8 @@ def run_bench_step(bench: pathlib.Path, duration: str, controller: str) -> dict[
 
 def core_clock_ghz(bench: pathlib.Path) -> float:
     """The core clock now: bench_step measures it with a chain of dependent additions before and
-    after its (here 1 ms, i.e. one-step) run; a shared host changes it by up to a quarter within minutes."""
+    after its (here 1 ms, i.e. one-step) run; a shared host changes it by up to a quarter within
+    minutes."""
     return run_bench_step(bench, "0.001", "nfrlc")["core_ghz"]
 
 
