@@ -5,15 +5,17 @@ namespace auvfunnel::bindings {
 
 namespace {
 
-ControllerKind to_kind(const py::object& controller) {
+std::shared_ptr<Controller> to_controller(const py::object& controller) {
   if (py::isinstance<py::str>(controller))
-    return controller_from_name(controller.cast<std::string>());
-  try {
-    return controller.cast<ControllerKind>();
-  } catch (const py::cast_error&) {
-    throw py::type_error(
-        "controller: expected a name ('nfrlc', 'ppc_mnn', 'nppofc', 'pd') or a ControllerKind");
-  }
+    return make_controller(controller_from_name(controller.cast<std::string>()));
+  if (py::isinstance<ControllerKind>(controller))
+    return make_controller(controller.cast<ControllerKind>());
+  if (py::isinstance<Controller>(controller))
+    return controller.cast<std::shared_ptr<Controller>>();
+  throw py::type_error(
+      "controller: expected a name ('nfrlc', 'ppc_mnn', 'nppofc', 'pd'), a ControllerKind or an "
+      "auvfunnel.Controller instance, got " +
+      std::string(py::str(py::type::of(controller).attr("__name__"))));
 }
 
 py::dict funnel_dict(const FunnelState& f) {
@@ -151,7 +153,9 @@ void bind_closed_loop(py::module_& m) {
       .value("finished", Status::finished, "Reached the duration.")
       .value("funnel_breach", Status::funnel_breach, "An error reached its enforced funnel.")
       .value("diverged", Status::diverged, "Non-finite state, or weights/observer above bounds.")
-      .value("singular_attitude", Status::singular_attitude, "|cos theta| < 1e-6.");
+      .value("singular_attitude", Status::singular_attitude, "|cos theta| < 1e-6.")
+      .value("controller_error", Status::controller_error,
+             "A user controller raised, or returned a non-finite tau or a wrong shape.");
 
   m.def(
       "signal_names",
@@ -234,6 +238,14 @@ void bind_closed_loop(py::module_& m) {
   sc.def_readwrite("duration", &Scenario::duration, "Run length [s].");
   sc.def_readwrite("dt", &Scenario::dt, "RK4 step h [s].");
   sc.def_readwrite("record_every", &Scenario::record_every, "Steps between recorded samples.");
+  sc.def_readwrite("control_period", &Scenario::control_period,
+                   "T_c of the digital loop, a whole multiple of dt [s]; 0 = continuous (built-in "
+                   "laws at every RK4 stage; user controllers every dt).");
+  sc.def_readwrite("measurement_delay", &Scenario::measurement_delay,
+                   "Age of the measurement at t_k (pose of t_k - delay), a whole multiple of dt "
+                   "[s]; needs control_period > 0 with a built-in controller.");
+  sc.def_readwrite("measure_velocity", &Scenario::measure_velocity,
+                   "Give controllers the body velocity (Measurement.nu); off = output feedback.");
   sc.def_readwrite("weights", &Scenario::weights, "WeightRecording.");
   sc.def_readwrite("monitors", &Scenario::monitors, "MonitorSettings.");
   sc.def("validate", &Scenario::validate, "Raise ValueError naming the invalid field.");
@@ -278,13 +290,17 @@ void bind_closed_loop(py::module_& m) {
                          "signal of SPEC 5. One object must not be stepped from two threads at "
                          "once (RuntimeError); distinct objects run in parallel.")
       .def(py::init([](const Scenario& s, const py::object& controller) {
-             const ControllerKind kind = to_kind(controller);
-             // validation and the preallocated recorder need no Python: without the GIL
+             std::shared_ptr<Controller> c = to_controller(controller);
+             // validation and the preallocated recorder need no Python: without the GIL (a
+             // Python controller's reset() takes it back)
              py::gil_scoped_release release;
-             return std::make_unique<ClosedLoop>(s, kind);
+             return std::make_unique<ClosedLoop>(s, std::move(c));
            }),
            py::arg("scenario"), py::arg("controller") = "nfrlc",
-           "Validate the scenario and refuse initial errors outside the funnel (ValueError).")
+           py::keep_alive<1, 3>(),
+           "Validate the scenario and refuse initial errors outside the funnel (ValueError); "
+           "controller: a name, a ControllerKind or a Controller instance (reset() is called "
+           "here; the loop keeps it alive).")
       .def("step", &ClosedLoop::step, py::call_guard<py::gil_scoped_release>(),
            "One RK4 step; returns the Status afterwards.")
       .def("run", &ClosedLoop::run, py::arg("steps") = -1, py::call_guard<py::gil_scoped_release>(),
@@ -304,8 +320,17 @@ void bind_closed_loop(py::module_& m) {
                              "First time a funnel was left, or -1.")
       .def_property_readonly("wall_time", &ClosedLoop::wall_time, "Seconds spent running.")
       .def_property_readonly(
-          "controller", [](const ClosedLoop& l) { return l.controller().kind(); },
-          "The ControllerKind.")
+          "controller", [](const ClosedLoop& l) { return l.controller_ptr(); },
+          "The Controller object of the loop.")
+      .def_property_readonly(
+          "controller_name", [](const ClosedLoop& l) { return l.controller().name(); },
+          "The controller's name ('nfrlc', ... or a user controller's name()).")
+      .def_property_readonly("digital", &ClosedLoop::digital,
+                             "True when the digital loop runs (user controller or control_period > "
+                             "0).")
+      .def_property_readonly("control_period", &ClosedLoop::control_period,
+                             "T_c of the digital loop (dt for a user controller with "
+                             "control_period 0; 0 when continuous) [s].")
       .def_property_readonly("scenario", &ClosedLoop::scenario, "A copy of the scenario.")
       .def("signals", &signals_dict, py::arg("copy") = true,
            "Recorded signals: dict name -> array (samples x width, 1-D for scalars); copies, or "

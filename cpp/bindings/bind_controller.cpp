@@ -1,7 +1,63 @@
+#include "auvfunnel/closed_loop.hpp"
 #include "auvfunnel/controller.hpp"
 #include "bind_helpers.hpp"
 
 namespace auvfunnel::bindings {
+
+namespace {
+
+// Python subclasses of Controller: reset() and update() overridden in Python. update() runs
+// inside the C++ loop (GIL released there): it takes the GIL for the call and turns whatever
+// goes wrong (an exception, a wrong shape, a non-number) into a std::runtime_error with the
+// message, so that the loop ends the run with Status.controller_error.
+class PyController : public Controller {
+ public:
+  using Controller::Controller;
+
+  std::string name() const override {
+    py::gil_scoped_acquire gil;
+    py::function override = py::get_override(static_cast<const Controller*>(this), "name");
+    if (override) return override().cast<std::string>();
+    return py::str(py::type::of(py::cast(this)).attr("__name__"));
+  }
+  void reset(const Scenario& scenario) override {
+    PYBIND11_OVERRIDE_PURE(void, Controller, reset, scenario);
+  }
+  bool enforces_funnel() const override {
+    PYBIND11_OVERRIDE(bool, Controller, enforces_funnel, );
+  }
+  Vector6 update(double t, const Measurement& measurement) override {
+    py::gil_scoped_acquire gil;
+    py::function override = py::get_override(static_cast<const Controller*>(this), "update");
+    if (!override) throw std::runtime_error("update() is not implemented by the subclass");
+    Vector6 tau;
+    std::string problem;
+    try {
+      const py::object result =
+          override(t, py::cast(measurement, py::return_value_policy::copy));
+      const py::array_t<double, py::array::forcecast> values =
+          py::array_t<double, py::array::forcecast>::ensure(result);
+      if (!values)
+        problem = "update() returned " + std::string(py::str(py::type::of(result).attr(
+                                             "__name__"))) +
+                  ", expected 6 numbers (tau in N, N m)";
+      else if (values.ndim() != 1 || values.shape(0) != 6)
+        problem = "update() returned an array of shape " +
+                  std::string(py::str(py::tuple(py::cast(std::vector<py::ssize_t>(
+                      values.shape(), values.shape() + values.ndim()))))) +
+                  ", expected (6,) (tau in N, N m)";
+      else
+        for (int i = 0; i < 6; ++i) tau(i) = values.at(i);
+    } catch (py::error_already_set& error) {
+      problem = "update() raised " + std::string(py::str(error.type().attr("__name__"))) + ": " +
+                std::string(py::str(error.value()));
+    }
+    if (!problem.empty()) throw std::runtime_error(problem);
+    return tau;
+  }
+};
+
+}  // namespace
 
 void bind_controller(py::module_& m) {
   py::enum_<ControllerKind>(m, "ControllerKind", "Which controller closes the loop (SPEC 2, 4).")
@@ -50,6 +106,135 @@ void bind_controller(py::module_& m) {
   g.def_static("paper", &ControllerGains::paper, py::arg("scenario"),
                "The paper's gains of Scenario 1 or 2.");
   add_repr(g, "ControllerGains", {"funnel", "observer", "actor", "critic", "nfrlc", "pd"});
+}
+
+// After bind_closed_loop: the signatures name Scenario.
+void bind_controller_interface(py::module_& m) {
+  py::class_<Measurement> me(m, "Measurement",
+                             "What a controller sees at a sample time t_k: the measured pose (the "
+                             "plant's at t_k - measurement_delay, with noise), the reference and "
+                             "the funnel at t_k, the previous applied tau; the velocity only where "
+                             "the scenario measures it. Arrays are copies.");
+  me.def(py::init<>(), "An empty measurement (zeros).");
+  me.def_readwrite("t", &Measurement::t, "Sample time t_k [s].");
+  me.def_readwrite("period", &Measurement::period, "Control period T_c of the loop [s].");
+  eigen_field(me, "q", &Measurement::q, "Measured pose [m, rad] (delayed, noisy).");
+  me.def_readwrite("has_velocity", &Measurement::has_velocity,
+                   "True when the scenario measures the body velocity.");
+  me.def_property(
+      "nu",
+      [](const Measurement& x) -> py::object {
+        if (!x.has_velocity) return py::none();
+        return py::cast(Vector6(x.nu));
+      },
+      [](Measurement& x, const py::object& value) {
+        x.has_velocity = !value.is_none();
+        x.nu = x.has_velocity ? to_eigen<Vector6>(value, "nu") : Vector6::Zero();
+      },
+      "Measured body velocity [m/s, rad/s], or None where the scenario does not measure it "
+      "(Scenario.measure_velocity).");
+  me.def_property(
+      "q_desired", [](const Measurement& x) { return Vector6(x.desired.pose); },
+      [](Measurement& x, const py::object& v) { x.desired.pose = to_eigen<Vector6>(v, "q_desired"); },
+      "q_d(t_k) [m, rad].");
+  me.def_property(
+      "q_desired_dot", [](const Measurement& x) { return Vector6(x.desired.velocity); },
+      [](Measurement& x, const py::object& v) {
+        x.desired.velocity = to_eigen<Vector6>(v, "q_desired_dot");
+      },
+      "dq_d/dt(t_k) [m/s, rad/s].");
+  me.def_property(
+      "q_desired_ddot", [](const Measurement& x) { return Vector6(x.desired.acceleration); },
+      [](Measurement& x, const py::object& v) {
+        x.desired.acceleration = to_eigen<Vector6>(v, "q_desired_ddot");
+      },
+      "d^2q_d/dt^2(t_k) [m/s^2, rad/s^2].");
+  me.def_property(
+      "eta_lower", [](const Measurement& x) { return Vector6(x.funnel.lower); },
+      [](Measurement& x, const py::object& v) { x.funnel.lower = to_eigen<Vector6>(v, "eta_lower"); },
+      "Lower funnel bound eta_l(t_k) of the error e = q - q_d [m, rad].");
+  me.def_property(
+      "eta_upper", [](const Measurement& x) { return Vector6(x.funnel.upper); },
+      [](Measurement& x, const py::object& v) { x.funnel.upper = to_eigen<Vector6>(v, "eta_upper"); },
+      "Upper funnel bound eta_u(t_k) [m, rad].");
+  me.def_readwrite("funnel", &Measurement::funnel,
+                   "The whole FunnelState at t_k (bounds and their derivatives).");
+  eigen_field(me, "tau_applied_previous", &Measurement::tau_applied_previous,
+              "tau_s applied over the previous period (zeros at first) [N, N m].");
+  me.def(
+      "__repr__",
+      [](const Measurement& x) {
+        return "Measurement(t=" + detail::format_number(x.t) +
+               ", period=" + detail::format_number(x.period) + ")";
+      },
+      "t and period.");
+
+  py::class_<Controller, PyController, std::shared_ptr<Controller>> c(
+      m, "Controller",
+      "Base of every controller: subclass it and implement reset(self, scenario) and "
+      "update(self, t, measurement) -> tau (6 floats, N and N m, before the saturation (3)); "
+      "call super().__init__() in __init__. update() is called once per control period "
+      "(Scenario.control_period, or every dt where it is 0); tau is held in between. An "
+      "exception, a non-finite tau or a wrong shape ends the run with Status.controller_error. "
+      "Override enforces_funnel() to return True to stop the run at a funnel breach.");
+  c.def(py::init<>(), "A controller (for subclasses).");
+  c.def("name", &Controller::name,
+        "A name for results and tables (default: the class name for Python subclasses).");
+  c.def("reset", &Controller::reset, py::arg("scenario"),
+        "Called once before a run with its Scenario: set the internal states.");
+  c.def("update", &Controller::update, py::arg("t"), py::arg("measurement"),
+        "tau_k (6 floats) from the Measurement at the sample time t.");
+  c.def("enforces_funnel", &Controller::enforces_funnel,
+        "True when a funnel breach must stop the run (default False: reported in the metrics).");
+
+  py::class_<BuiltinController, Controller, std::shared_ptr<BuiltinController>> b(
+      m, "BuiltinController",
+      "A built-in law (NFRLC family or PD): its states are blocks of the closed-loop state in the "
+      "continuous mode (SPEC 3); in the digital mode one RK4 step of T_c of the controller's ODE "
+      "per update with the measurement held.");
+  b.def_property_readonly("kind", &BuiltinController::kind, "The ControllerKind.");
+  b.def_property_readonly("gains", &BuiltinController::gains,
+                          "The gains in use (the scenario's after reset()).");
+  b.def("controller_state",
+        [](const BuiltinController& x) {
+          return to_numpy(x.controller_state().data() + layout::l1, layout::size - layout::l1, 1);
+        },
+        "Digital mode: the controller's states [l1, l2, vec W, vec V, vec F, p_hat] (copy).");
+  b.def("__copy__", [](const BuiltinController& x) { return make_controller(x.kind()); },
+        "A fresh controller of the same kind.");
+  b.def(
+      "__deepcopy__",
+      [](const BuiltinController& x, py::dict) { return make_controller(x.kind()); },
+      py::arg("memo"), "A fresh controller of the same kind (states are set by reset()).");
+  b.def(
+      "__reduce__",
+      [](const BuiltinController& x) {
+        return py::make_tuple(py::module_::import("auvfunnel.controllers").attr("_builtin"),
+                              py::make_tuple(controller_name(x.kind())));
+      },
+      "Pickles as a fresh controller of the same kind.");
+  py::class_<FunnelController, BuiltinController, std::shared_ptr<FunnelController>>(
+      m, "FunnelController",
+      "The NFRLC family (nfrlc, ppc_mnn, nppofc): funnel, transformation (8)-(12), HGO "
+      "(21)-(22), actor (18), critic (25)-(29), control law (30)-(31), adaptive laws (32)-(35).")
+      .def(py::init<ControllerKind>(), py::arg("kind"),
+           "kind: nfrlc, ppc_mnn or nppofc (ValueError for pd).");
+  py::class_<NfrlcController, FunnelController, std::shared_ptr<NfrlcController>>(
+      m, "NfrlcController", "The paper's NFRLC, Eq. (30)-(35).")
+      .def(py::init<>(), "Gains from the scenario at reset().");
+  py::class_<PpcMnnController, FunnelController, std::shared_ptr<PpcMnnController>>(
+      m, "PpcMnnController", "PPC-MNN (SPEC 4, the paper's [6]): the NFRLC without critic.")
+      .def(py::init<>(), "Gains from the scenario at reset().");
+  py::class_<NppofcController, FunnelController, std::shared_ptr<NppofcController>>(
+      m, "NppofcController", "NPPOFC (SPEC 4): PPC-MNN with epsilon := e; funnel not enforced.")
+      .def(py::init<>(), "Gains from the scenario at reset().");
+  py::class_<PdController, BuiltinController, std::shared_ptr<PdController>>(
+      m, "PdController",
+      "The saturated PD floor tau = J^T(-K_P e - K_D l2/k_o) on the HGO rate estimate.")
+      .def(py::init<>(), "Gains from the scenario at reset().");
+  m.def("make_controller", &make_controller, py::arg("kind"),
+        "A new built-in controller of that ControllerKind.");
+
 }
 
 }  // namespace auvfunnel::bindings

@@ -16,4 +16,5 @@ PYBIND11_MODULE(_core, m) {
   bind_networks(m);
   bind_controller(m);
   bind_closed_loop(m);
+  bind_controller_interface(m);
 }

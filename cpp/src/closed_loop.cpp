@@ -107,6 +107,8 @@ const char* status_name(Status s) {
       return "diverged";
     case Status::singular_attitude:
       return "singular_attitude";
+    case Status::controller_error:
+      return "controller_error";
   }
   return "unknown";
 }
@@ -158,6 +160,18 @@ void Scenario::validate() const {
   if (!(duration >= dt)) fail("duration", "must be >= dt = " + format_number(dt), duration);
   if (double(steps()) > 1e9) fail("duration", "gives more than 1e9 steps of dt", duration);
   if (record_every < 1) fail("record_every", "must be >= 1", record_every);
+  // The digital loop's period and delay: whole numbers of RK4 steps.
+  auto whole_steps = [&](const char* field, double value) {
+    require_nonnegative(field, value);
+    const double n = std::round(value / dt);
+    if (std::abs(value - n * dt) > 1e-9 * std::max(value, dt))
+      fail(field,
+           "must be a whole multiple of dt = " + format_number(dt) + " s (nearest: " +
+               format_number(n * dt) + " s)",
+           value);
+  };
+  whole_steps("control_period", control_period);
+  whole_steps("measurement_delay", measurement_delay);
   weights.validate();
   monitors.validate();
   // The recorder preallocates the whole run: refuse what cannot fit instead of failing later.
@@ -197,20 +211,46 @@ Scenario paper_scenario(int number) {
 }
 
 ClosedLoop::ClosedLoop(const Scenario& scenario, ControllerKind kind)
+    : ClosedLoop(scenario, make_controller(kind)) {}
+
+ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<Controller> controller)
     : scenario_(scenario),
       vehicle_((scenario.validate(), scenario.vehicle)),
       environment_(scenario.environment),
-      controller_(scenario.gains, kind) {
+      funnel_(scenario.gains.funnel),
+      controller_(std::move(controller)) {
+  if (!controller_) throw std::invalid_argument("controller: must not be null");
+  builtin_ = dynamic_cast<BuiltinController*>(controller_.get());
   total_steps_ = scenario_.steps();
   noisy_ = (scenario_.environment.measurement_noise_std.array() > 0.0).any();
   current_ = scenario_.environment.current_mean.squaredNorm() > 0.0 ||
              (scenario_.environment.current_std.array() > 0.0).any();
+  const double h = scenario_.dt;
+  digital_ = !builtin_ || scenario_.control_period > 0.0;
+  control_steps_ = scenario_.control_period > 0.0 ? std::lround(scenario_.control_period / h) : 1;
+  delay_steps_ = std::lround(scenario_.measurement_delay / h);
+  if (builtin_ && !digital_ && delay_steps_ > 0)
+    detail::fail("measurement_delay",
+                 "needs control_period > 0 with a built-in controller (the continuous mode "
+                 "evaluates the law on the present pose at every RK4 stage)",
+                 scenario_.measurement_delay);
+  if (builtin_ && digital_) {
+    // One RK4 step of T_c per update: the dt rule of Scenario::validate applies to T_c.
+    const double pole = scenario_.gains.observer.fastest_pole();
+    const double period = double(control_steps_) * h;
+    if (pole * period > 2.5)
+      detail::fail("control_period",
+                   "is too large for the observer's fastest pole " + detail::format_number(pole) +
+                       " rad/s under the built-in laws' RK4 step of T_c (need control_period <= " +
+                       detail::format_number(2.5 / pole) + " s)",
+                   scenario_.control_period);
+  }
 
   // Assumption 1: the initial error lies strictly inside the funnel.
   DesiredState d0;
   evaluate_trajectory(scenario_.trajectory, 0.0, d0);
   FunnelState f0;
-  controller_.funnel().evaluate(0.0, f0);
+  funnel_.evaluate(0.0, f0);
   const Vector6 e0 = scenario_.q0 - d0.pose;
   for (int i = 0; i < 6; ++i)
     if (!(e0(i) > f0.lower(i) && e0(i) < f0.upper(i)))
@@ -220,11 +260,25 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, ControllerKind kind)
           ", eta_upper = " + detail::format_number(f0.upper(i)) +
           ") at t = 0; Assumption 1 needs eta_lower < e(0) < eta_upper: move q0 or widen "
           "eta_0/alpha/beta");
+  controller_->reset(scenario_);
+  enforces_funnel_ = controller_->enforces_funnel();
   state_.setZero();
   state_.segment<6>(layout::q) = scenario_.q0;
   state_.segment<6>(layout::nu) = scenario_.nu0;
-  controller_.initial_state(e0, f0, state_);
+  if (builtin_) builtin_->initial_state(e0, f0, state_);
   min_margin_.setConstant(std::numeric_limits<double>::infinity());
+  if (digital_) {
+    history_q_.assign(std::size_t(delay_steps_ + 1), Vector6::Zero());
+    history_nu_.assign(std::size_t(delay_steps_ + 1), Vector6::Zero());
+    measurement_.period = double(control_steps_) * h;
+    measurement_.has_velocity = scenario_.measure_velocity;
+    control_signals_.transform.epsilon.setZero();
+    control_signals_.nu_hat.setZero();
+    control_signals_.observer_error.setZero();
+    control_signals_.filtered_error_hat.setZero();
+    control_signals_.reinforcement.setZero();
+    control_signals_.rho.setZero();
+  }
 
   w_entries_ = all_or(scenario_.weights.w_entries, 42);
   v_entries_ = all_or(scenario_.weights.v_entries, 474);
@@ -239,6 +293,10 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, ControllerKind kind)
 
 bool ClosedLoop::evaluate(double t, const StateVector& s, const Vector6& tau_prev,
                           StageSignals& out, StateVector& ds) const {
+  if (!builtin_)
+    throw std::logic_error(
+        "ClosedLoop.evaluate: needs a built-in controller (the law of a user controller is not a "
+        "function of the closed-loop state)");
   const Vector6 q = s.segment<6>(layout::q);
   Attitude attitude;
   attitude.set(q);
@@ -246,10 +304,10 @@ bool ClosedLoop::evaluate(double t, const StateVector& s, const Vector6& tau_pre
   if (!kin.set(attitude)) return false;
   out.t = t;
   evaluate_trajectory(scenario_.trajectory, t, out.desired);
-  controller_.funnel().evaluate(t, out.funnel);
+  funnel_.evaluate(t, out.funnel);
   out.q_measured = q;
   out.disturbance = environment_.disturbance(t);
-  if (!controller_.evaluate(s, kin, tau_prev, vehicle_, out, ds)) return false;
+  if (!builtin_->evaluate(s, kin, tau_prev, vehicle_, out, ds)) return false;
   const Vector6 nu = s.segment<6>(layout::nu);
   ds.segment<6>(layout::q) = kin.apply(nu);
   ds.segment<6>(layout::nu) = vehicle_.acceleration(attitude, nu, out.tau_applied, out.disturbance);
@@ -318,7 +376,7 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
   // step's stage 1), never copied.
   if (!(time_signals_at_ == t)) {
     evaluate_trajectory(scenario_.trajectory, t, sig.desired);
-    controller_.funnel().evaluate(t, sig.funnel);
+    funnel_.evaluate(t, sig.funnel);
     sig.disturbance = environment_.disturbance(t);
     time_signals_at_ = t;
   }
@@ -329,11 +387,11 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
     measured.set(sig.q_measured);
     Kinematics kin_measured;
     if (!kin_measured.set(measured)) return fail_singular_measured(t, measured.cos_theta);
-    ok = controller_.evaluate(s, kin_measured, tau_prev_, vehicle_, sig, ds, stage_weights,
-                              input_signal);
+    ok = builtin_->evaluate(s, kin_measured, tau_prev_, vehicle_, sig, ds, stage_weights,
+                            input_signal);
   } else {
     sig.q_measured = q;
-    ok = controller_.evaluate(s, kin, tau_prev_, vehicle_, sig, ds, stage_weights, input_signal);
+    ok = builtin_->evaluate(s, kin, tau_prev_, vehicle_, sig, ds, stage_weights, input_signal);
   }
   if (index == 1 || !ok) {
     // Funnel margin of this step (every step, so that metrics see what samples miss), and of
@@ -498,7 +556,10 @@ Status ClosedLoop::run(long steps) {
       // Final sample at t_n with the tau_prev of the last step (SPEC 3).
       record_now_ = true;
       weights_now_ = scenario_.weights.enabled;
-      stage(1, time_, state_, k1_, nullptr, nullptr);
+      if (digital_)
+        digital_step(true);
+      else
+        stage(1, time_, state_, k1_, nullptr, nullptr);
       if (status_.status == Status::running) finish(Status::finished, time_, -1, 0.0, "finished");
       break;
     }
@@ -506,8 +567,12 @@ Status ClosedLoop::run(long steps) {
     record_now_ = step_ % every == 0;
     weights_now_ = scenario_.weights.enabled && step_ % scenario_.weights.every == 0;
     const double t_next = double(step_ + 1) * h;
-    if (!rk4_step_closed_loop(time_, t_next)) break;
-    tau_prev_ = tau_stage1_;
+    if (digital_) {
+      if (!digital_step(false)) break;
+    } else {
+      if (!rk4_step_closed_loop(time_, t_next)) break;
+      tau_prev_ = tau_stage1_;
+    }
     ++step_;
     time_ = t_next;
     ++done;
@@ -523,7 +588,7 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   // Plain RK4 on [q, nu, l1, l2, W] and [F, p_hat]; V_hat through V_i = a_i V + sum x_j g_ij^T
   // (law (33) is V_dot = x h^T - lambda V), which is the same RK4, never forming V_i or V_dot.
   constexpr int head = layout::V, tail = layout::size - layout::F;
-  const double h = t_next - t, half = 0.5 * h, lambda = controller_.input_weight_leak();
+  const double h = t_next - t, half = 0.5 * h, lambda = builtin_->input_weight_leak();
   const double t_half = t + half;
   InputWeightsStage view;
   view.V = state_.data() + layout::V;
@@ -594,6 +659,156 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   const double* c_terms[4] = {c1.data(), c2.data(), c3.data(), c4.data()};
   input_weights_norm2_ =
       input_layer::rank4_update(state_.data() + layout::V, alpha, x_terms, c_terms);
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The digital loop: tau_k from the measurement of t_k - delay at t_k = k T_c, held (ZOH) over
+// [t_k, t_k+1) while the plant alone is integrated by RK4 at dt.
+
+AUVFUNNEL_COLD bool ClosedLoop::fail_controller(double t, const std::string& what) {
+  finish(Status::controller_error, t, -1, 0.0,
+         "controller_error: " + controller_->name() + " at t = " + detail::format_number(t) +
+             " s: " + what);
+  return false;
+}
+
+bool ClosedLoop::control_update(double t) {
+  // The measurement of t - delay (the first one before that).
+  const long back = std::min(step_, delay_steps_);
+  const std::size_t slot = std::size_t((step_ - back) % (delay_steps_ + 1));
+  measurement_.t = t;
+  measurement_.q = history_q_[slot];
+  if (measurement_.has_velocity) measurement_.nu = history_nu_[slot];
+  measurement_.desired = signals_.desired;
+  measurement_.funnel = signals_.funnel;
+  measurement_.tau_applied_previous = tau_applied_held_;
+  Vector6 tau;
+  if (builtin_) {
+    Attitude measured;
+    measured.set(measurement_.q);
+    if (measured.singular()) return fail_singular_measured(t, measured.cos_theta);
+    // The recorded controller states over [t_k, t_k+1) are those tau_k was computed from.
+    state_.segment<layout::size - layout::l1>(layout::l1) =
+        builtin_->controller_state().segment<layout::size - layout::l1>(layout::l1);
+    input_weights_norm2_ = state_.segment<layout::F - layout::V>(layout::V).squaredNorm();
+    if (!builtin_->advance(measurement_, state_.segment<6>(layout::nu), control_signals_))
+      return fail_breach(t, control_signals_);
+    tau = control_signals_.tau;
+  } else {
+    try {
+      tau = controller_->update(t, measurement_);
+    } catch (const std::exception& error) {
+      return fail_controller(t, error.what());
+    }
+  }
+  if (!tau.allFinite()) {
+    std::string values;
+    for (int i = 0; i < 6; ++i) values += (i ? ", " : "") + detail::format_number(tau(i));
+    return fail_controller(t, "update() returned a non-finite tau (" + values + ")");
+  }
+  tau_command_ = tau;
+  tau_applied_held_ = vehicle_.saturate(tau);
+  return true;
+}
+
+bool ClosedLoop::digital_step(bool final) {
+  const double h = scenario_.dt, t = time_;
+  if (!all_finite(state_.data(), layout::l1)) return fail_nonfinite_stage(1, t);
+  using PlantState = Eigen::Matrix<double, 12, 1>;
+  PlantState x = state_.head<12>();
+  Attitude attitude;
+  attitude.set(x.head<6>());
+  Kinematics kin;
+  if (!kin.set(attitude)) return fail_singular(t, x(4), attitude.cos_theta, false);
+  StageSignals& sig = signals_;
+  sig.t = t;
+  evaluate_trajectory(scenario_.trajectory, t, sig.desired);
+  funnel_.evaluate(t, sig.funnel);
+  sig.disturbance = disturbance_next_at_ == t ? disturbance_next_ : environment_.disturbance(t);
+  sig.q_measured = x.head<6>();
+  if (noisy_) sig.q_measured += environment_.measurement_noise();
+  {
+    const std::size_t slot = std::size_t(step_ % (delay_steps_ + 1));
+    history_q_[slot] = sig.q_measured;
+    history_nu_[slot] = x.tail<6>();
+    if (step_ == 0)
+      for (std::size_t k = 1; k < history_q_.size(); ++k) {
+        history_q_[k] = sig.q_measured;
+        history_nu_[k] = x.tail<6>();
+      }
+  }
+  // The funnel at every step, on the measured pose of now (as the continuous mode's stage 1).
+  sig.e = sig.q_measured - sig.desired.pose;
+  sig.breach_axis = ErrorTransform::evaluate(sig.e, sig.funnel, sig.transform);
+  for (int i = 0; i < 6; ++i) {
+    const double width = sig.funnel.upper(i) - sig.funnel.lower(i);
+    const double margin =
+        std::min(sig.funnel.upper(i) - sig.e(i), sig.e(i) - sig.funnel.lower(i)) / width;
+    min_margin_(i) = std::min(min_margin_(i), margin);
+    if (margin <= 0.0 && first_breach_time_ < 0.0) first_breach_time_ = t;
+  }
+  if (enforces_funnel_ && sig.breach_axis >= 0) return fail_breach(t, sig);
+  if (step_ % control_steps_ == 0 && !control_update(t)) return false;
+  if (record_now_) {
+    // Controller signals as of the last update (held); a user controller's: epsilon := e (as
+    // NPPOFC), nu_hat := the measured nu (or 0), the built-in laws' internals 0.
+    if (builtin_) {
+      sig.transform.epsilon = control_signals_.transform.epsilon;
+      sig.nu_hat = control_signals_.nu_hat;
+      sig.observer_error = control_signals_.observer_error;
+      sig.filtered_error_hat = control_signals_.filtered_error_hat;
+      sig.reinforcement = control_signals_.reinforcement;
+      sig.rho = control_signals_.rho;
+    } else {
+      sig.transform.epsilon = sig.e;
+      sig.nu_hat = measurement_.nu;
+      sig.observer_error.setZero();
+      sig.filtered_error_hat.setZero();
+      sig.reinforcement.setZero();
+      sig.rho.setZero();
+    }
+    sig.tau = tau_command_;
+    sig.tau_applied = tau_applied_held_;
+    if (!record(state_, sig)) return fail_diverged(t, "a recorded signal is not finite", "");
+  }
+  if (weights_now_) record_weights(state_, t);
+  if (final) return true;
+
+  // The plant alone by RK4 at dt under the held tau_s.
+  const double t_next = double(step_ + 1) * h, t_half = t + 0.5 * h;
+  const Vector6 disturbance_half = environment_.disturbance(t_half);
+  disturbance_next_ = environment_.disturbance(t_next);
+  disturbance_next_at_ = t_next;
+  const double cos_theta_start = attitude.cos_theta;
+  double failed_theta = 0.0, failed_cos = 0.0;
+  auto plant = [&](int index, double ts, const PlantState& xs, PlantState& dx) {
+    Attitude a = attitude;
+    Kinematics k = kin;
+    if (index > 1) {
+      a.set(xs.head<6>());
+      if (!k.set(a) || a.cos_theta * cos_theta_start < 0.0) {
+        failed_theta = xs(4);
+        failed_cos = a.cos_theta;
+        return false;
+      }
+    }
+    Vector6 nu_relative = xs.tail<6>();
+    if (current_) nu_relative.head<3>() -= k.rotation.transpose() * environment_.current();
+    dx.head<6>() = k.apply(xs.tail<6>());
+    const Vector6& d = index == 1 ? sig.disturbance : index == 4 ? disturbance_next_
+                                                                 : disturbance_half;
+    dx.tail<6>() = vehicle_.acceleration(a, nu_relative, tau_applied_held_, d);
+    (void)ts;
+    return true;
+  };
+  PlantState k1, k2, k3, k4, tmp;
+  int failed_stage = 0;
+  if (!rk4_step(plant, t, t_next, x, k1, k2, k3, k4, tmp, failed_stage))
+    return fail_singular(failed_stage == 4 ? t_next : t_half, failed_theta, failed_cos,
+                         failed_cos * cos_theta_start < 0.0);
+  state_.head<12>() = x;
+  tau_prev_ = tau_command_;
   return true;
 }
 

@@ -1,5 +1,7 @@
 #include "auvfunnel/controller.hpp"
 
+#include "auvfunnel/closed_loop.hpp"
+
 #include "vector_math.hpp"
 
 namespace auvfunnel {
@@ -62,46 +64,95 @@ ControllerGains ControllerGains::paper(int scenario) {
   return g;
 }
 
-Controller::Controller(const ControllerGains& gains, ControllerKind kind)
-    : gains_(gains),
-      kind_(kind),
-      funnel_(gains.funnel),
-      observer_(gains.observer),
-      actor_(gains.actor),
-      critic_(gains.critic) {
-  gains_.validate();
+// ---------------------------------------------------------------------------------------------
+// BuiltinController: the digital mode over the continuous-mode law.
+
+BuiltinController::BuiltinController(ControllerKind kind) : kind_(kind) {
+  state_.setZero();
+  k1_.setZero();
+  k2_.setZero();
+  k3_.setZero();
+  k4_.setZero();
+  tmp_.setZero();
 }
 
-void Controller::initial_state(const Vector6& e0, const FunnelState& funnel0,
-                               StateVector& s) const {
-  Vector6 l1 = e0;
-  if (kind_ == ControllerKind::nfrlc || kind_ == ControllerKind::ppc_mnn) {
-    TransformState tr;
-    if (ErrorTransform::evaluate(e0, funnel0, tr) >= 0)
-      throw std::invalid_argument("initial error outside the funnel");
-    l1 = tr.epsilon;
+void BuiltinController::configure(const ControllerGains& gains) {
+  gains.validate();
+  gains_ = gains;
+}
+
+void BuiltinController::reset(const Scenario& scenario) {
+  configure(scenario.gains);
+  vehicle_ = Vehicle(scenario.vehicle);
+  DesiredState d0;
+  evaluate_trajectory(scenario.trajectory, 0.0, d0);
+  FunnelState f0;
+  Funnel(scenario.gains.funnel).evaluate(0.0, f0);
+  state_.setZero();
+  state_.segment<6>(layout::q) = scenario.q0;
+  state_.segment<6>(layout::nu) = scenario.nu0;
+  initial_state(scenario.q0 - d0.pose, f0, state_);
+  k1_.setZero();
+  k2_.setZero();
+  k3_.setZero();
+  k4_.setZero();
+  tmp_.setZero();
+  tau_prev_.setZero();
+}
+
+bool BuiltinController::advance(const Measurement& m, const Vector6& nu_true, StageSignals& out) {
+  Attitude attitude;
+  attitude.set(m.q);
+  Kinematics kin;
+  if (!kin.set(attitude))
+    throw std::runtime_error("the measured pose is at the attitude singularity (|cos theta| < "
+                             "1e-6): J2 is singular");
+  // The plant blocks of the controller's ODE: the measured pose (held) and the true velocity
+  // (read only by the diagnostic epsilon_dot_true). Their derivatives are never written (0).
+  state_.segment<6>(layout::q) = m.q;
+  state_.segment<6>(layout::nu) = nu_true;
+  out.t = m.t;
+  out.desired = m.desired;
+  out.funnel = m.funnel;
+  out.q_measured = m.q;
+  out.disturbance.setZero();
+  if (!evaluate(state_, kin, tau_prev_, vehicle_, out, k1_)) return false;
+  // Stages 2-4 see the same held measurement (the transformation cannot breach there).
+  const double h = m.period, half = 0.5 * h;
+  scratch_ = out;
+  tmp_ = state_ + half * k1_;
+  evaluate(tmp_, kin, tau_prev_, vehicle_, scratch_, k2_);
+  tmp_ = state_ + half * k2_;
+  evaluate(tmp_, kin, tau_prev_, vehicle_, scratch_, k3_);
+  tmp_ = state_ + h * k3_;
+  evaluate(tmp_, kin, tau_prev_, vehicle_, scratch_, k4_);
+  state_ += (h / 6.0) * (k1_ + 2.0 * k2_ + 2.0 * k3_ + k4_);
+  tau_prev_ = out.tau;
+  return true;
+}
+
+Vector6 BuiltinController::update(double t, const Measurement& measurement) {
+  if (!(measurement.period > 0.0))
+    detail::fail("measurement.period", "must be > 0 (one RK4 step of the period per update)",
+                 measurement.period);
+  Measurement m = measurement;
+  m.t = t;
+  if (!advance(m, m.has_velocity ? m.nu : Vector6::Zero(), scratch_out_)) {
+    const int i = scratch_out_.breach_axis;
+    throw std::runtime_error(std::string(controller_name(kind_)) + ": funnel breach on axis " +
+                             std::to_string(i) + " at t = " + detail::format_number(t) +
+                             " s (e = " + detail::format_number(scratch_out_.e(i)) + ")");
   }
-  s.segment<6>(layout::l1) = l1;
-  s.segment<6>(layout::l2).setZero();
-  s.segment<layout::V - layout::W>(layout::W).setZero();
-  s.segment<layout::F - layout::V>(layout::V).setZero();
-  s.segment<layout::p_hat - layout::F>(layout::F).setZero();
-  s.segment<6>(layout::p_hat) = gains_.nfrlc.p0;
+  return scratch_out_.tau;
 }
 
-bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vector6& tau_prev,
-                          const Vehicle& vehicle, StageSignals& out, StateVector& ds,
-                          const InputWeightsStage* stage_weights, Vector6* input_signal) const {
-  const ConstOutputWeightsMap W(s.data() + layout::W);
-  const ConstInputWeightsMap V(stage_weights ? stage_weights->V : s.data() + layout::V);
-  const ConstCriticWeightsMap F(s.data() + layout::F);
+bool BuiltinController::estimate(const HighGainObserver& observer, bool transformed, bool with_h,
+                                 const StateVector& s, const Kinematics& kin, StageSignals& out,
+                                 StateVector& ds) const {
   const Vector6 l1 = s.segment<6>(layout::l1);
   const Vector6 l2 = s.segment<6>(layout::l2);
-  const Vector6 p_hat = s.segment<6>(layout::p_hat);
   const Vector6 nu = s.segment<6>(layout::nu);
   const NfrlcParameters& g = gains_.nfrlc;
-  const bool transformed = enforces_funnel();
-  const bool critic_on = kind_ == ControllerKind::nfrlc;
 
   // Error and transformation (8)-(12).
   out.e = out.q_measured - out.desired.pose;
@@ -119,22 +170,86 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
 
   // Observer (21)-(22) and the estimates built on it.
   Vector6 l1_dot, l2_dot;
-  observer_.derivative(l1, l2, tr.epsilon, l1_dot, l2_dot);
+  observer.derivative(l1, l2, tr.epsilon, l1_dot, l2_dot);
   ds.segment<6>(layout::l1) = l1_dot;
   ds.segment<6>(layout::l2) = l2_dot;
-  out.epsilon_dot_hat = observer_.rate_estimate(l2);
+  out.epsilon_dot_hat = observer.rate_estimate(l2);
   const double saturation = 1.0 / std::sqrt(1.0 + tr.epsilon.squaredNorm());
   out.filtered_error_hat =
       out.epsilon_dot_hat + g.lambda_epsilon.cwiseProduct(tr.epsilon) * saturation;
   // nu_hat = D^{-1}(l2/k_o - varkappa), D = diag(T) J.
   // H of the control law (30), early: its tanh then overlaps the network evaluations below.
-  if (kind_ != ControllerKind::pd) {
+  if (with_h) {
     const Vector6 scaled = out.filtered_error_hat.cwiseQuotient(g.c_r);
     vmath::map<vmath::Function::tanh, 6>(scaled.data(), out.H.data());
   }
   out.nu_hat = kin.apply_inverse((out.epsilon_dot_hat - out.kappa).cwiseQuotient(tr.T));
   out.epsilon_dot_true = tr.T.cwiseProduct(kin.apply(nu)) + out.kappa;
   out.observer_error = out.epsilon_dot_hat - out.epsilon_dot_true;
+  return true;
+}
+
+std::shared_ptr<BuiltinController> make_controller(ControllerKind kind) {
+  switch (kind) {
+    case ControllerKind::nfrlc:
+      return std::make_shared<NfrlcController>();
+    case ControllerKind::ppc_mnn:
+      return std::make_shared<PpcMnnController>();
+    case ControllerKind::nppofc:
+      return std::make_shared<NppofcController>();
+    case ControllerKind::pd:
+      return std::make_shared<PdController>();
+  }
+  throw std::invalid_argument("controller: unknown kind");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The NFRLC family.
+
+FunnelController::FunnelController(ControllerKind kind) : BuiltinController(kind) {
+  if (kind == ControllerKind::pd)
+    throw std::invalid_argument("FunnelController: kind must be nfrlc, ppc_mnn or nppofc; the PD "
+                                "is PdController");
+  FunnelController::configure(gains_);
+}
+
+void FunnelController::configure(const ControllerGains& gains) {
+  BuiltinController::configure(gains);
+  observer_ = HighGainObserver(gains.observer);
+  actor_ = ActorNetwork(gains.actor);
+  critic_ = CriticNetwork(gains.critic);
+}
+
+void FunnelController::initial_state(const Vector6& e0, const FunnelState& funnel0,
+                                     StateVector& s) const {
+  Vector6 l1 = e0;
+  if (enforces_funnel()) {
+    TransformState tr;
+    if (ErrorTransform::evaluate(e0, funnel0, tr) >= 0)
+      throw std::invalid_argument("initial error outside the funnel");
+    l1 = tr.epsilon;
+  }
+  s.segment<6>(layout::l1) = l1;
+  s.segment<6>(layout::l2).setZero();
+  s.segment<layout::V - layout::W>(layout::W).setZero();
+  s.segment<layout::F - layout::V>(layout::V).setZero();
+  s.segment<layout::p_hat - layout::F>(layout::F).setZero();
+  s.segment<6>(layout::p_hat) = gains_.nfrlc.p0;
+}
+
+bool FunnelController::evaluate(const StateVector& s, const Kinematics& kin,
+                                const Vector6& tau_prev, const Vehicle& vehicle, StageSignals& out,
+                                StateVector& ds, const InputWeightsStage* stage_weights,
+                                Vector6* input_signal) const {
+  const ConstOutputWeightsMap W(s.data() + layout::W);
+  const ConstInputWeightsMap V(stage_weights ? stage_weights->V : s.data() + layout::V);
+  const ConstCriticWeightsMap F(s.data() + layout::F);
+  const Vector6 p_hat = s.segment<6>(layout::p_hat);
+  const NfrlcParameters& g = gains_.nfrlc;
+  const bool critic_on = kind_ == ControllerKind::nfrlc;
+
+  if (!estimate(observer_, enforces_funnel(), true, s, kin, out, ds)) return false;
+  const TransformState& tr = out.transform;
 
   OutputWeightsMap W_dot(ds.data() + layout::W);
   InputWeightsMap V_dot(ds.data() + layout::V);
@@ -142,32 +257,6 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
 
   // Network input x_hat (SPEC 2), in the RK4 stage form straight where the V update needs it.
   NetworkInput& x = stage_weights && stage_weights->x_out ? *stage_weights->x_out : out.x_hat;
-  if (kind_ == ControllerKind::pd) {
-    const Vector6 command =
-        -gains_.pd.pd_kp.cwiseProduct(out.e) - gains_.pd.pd_kd.cwiseProduct(out.epsilon_dot_hat);
-    out.tau = kin.apply_transpose(command);
-    out.tau_applied = vehicle.saturate(out.tau);
-    x.setZero();
-    out.actor.xi.setZero();
-    out.actor.sigma.setZero();
-    out.actor.sigma_prime_diagonal.setZero();
-    out.actor.sigma_prime_xi.setZero();
-    out.actor.output.setZero();
-    out.critic.sigma_f.setZero();
-    out.critic.output.setZero();
-    out.reinforcement = out.filtered_error_hat;
-    out.rho.setZero();
-    out.H.setZero();
-    out.hbar.setZero();
-    W_dot.setZero();
-    if (stage_weights)
-      input_signal->setZero();
-    else
-      V_dot.setZero();
-    F_dot.setZero();
-    ds.segment<6>(layout::p_hat).setZero();
-    return true;
-  }
 
   x(0) = 1.0;
   x.segment<6>(1) = tr.epsilon;
@@ -242,6 +331,58 @@ bool Controller::evaluate(const StateVector& s, const Kinematics& kin, const Vec
     F_dot.setZero();
   ds.segment<6>(layout::p_hat) = g.q_gain.cwiseProduct(out.H.cwiseProduct(out.filtered_error_hat) -
                                                        g.theta.cwiseProduct(p_hat - g.p0));
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The PD floor.
+
+PdController::PdController() : BuiltinController(ControllerKind::pd) {
+  PdController::configure(gains_);
+}
+
+void PdController::configure(const ControllerGains& gains) {
+  BuiltinController::configure(gains);
+  observer_ = HighGainObserver(gains.observer);
+}
+
+void PdController::initial_state(const Vector6& e0, const FunnelState&, StateVector& s) const {
+  s.segment<6>(layout::l1) = e0;
+  s.segment<6>(layout::l2).setZero();
+  s.segment<layout::V - layout::W>(layout::W).setZero();
+  s.segment<layout::F - layout::V>(layout::V).setZero();
+  s.segment<layout::p_hat - layout::F>(layout::F).setZero();
+  s.segment<6>(layout::p_hat) = gains_.nfrlc.p0;
+}
+
+bool PdController::evaluate(const StateVector& s, const Kinematics& kin, const Vector6&,
+                            const Vehicle& vehicle, StageSignals& out, StateVector& ds,
+                            const InputWeightsStage* stage_weights, Vector6* input_signal) const {
+  estimate(observer_, false, false, s, kin, out, ds);
+  NetworkInput& x = stage_weights && stage_weights->x_out ? *stage_weights->x_out : out.x_hat;
+  const Vector6 command =
+      -gains_.pd.pd_kp.cwiseProduct(out.e) - gains_.pd.pd_kd.cwiseProduct(out.epsilon_dot_hat);
+  out.tau = kin.apply_transpose(command);
+  out.tau_applied = vehicle.saturate(out.tau);
+  x.setZero();
+  out.actor.xi.setZero();
+  out.actor.sigma.setZero();
+  out.actor.sigma_prime_diagonal.setZero();
+  out.actor.sigma_prime_xi.setZero();
+  out.actor.output.setZero();
+  out.critic.sigma_f.setZero();
+  out.critic.output.setZero();
+  out.reinforcement = out.filtered_error_hat;
+  out.rho.setZero();
+  out.H.setZero();
+  out.hbar.setZero();
+  OutputWeightsMap(ds.data() + layout::W).setZero();
+  if (stage_weights)
+    input_signal->setZero();
+  else
+    InputWeightsMap(ds.data() + layout::V).setZero();
+  CriticWeightsMap(ds.data() + layout::F).setZero();
+  ds.segment<6>(layout::p_hat).setZero();
   return true;
 }
 

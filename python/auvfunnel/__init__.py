@@ -9,10 +9,16 @@ from ._core import *  # noqa: F401,F403
 from ._core import (
     ClosedLoop,
     ControllerKind,
+    Measurement,
+    NfrlcController,
+    NppofcController,
+    PdController,
+    PpcMnnController,
     Scenario,
     Status,
     StatusInfo,
 )
+from .controllers import Controller
 from .comparison import compare, report
 from .metrics import metrics, summary
 from .scenarios import load_scenario, paper_scenario, save_scenario
@@ -23,6 +29,12 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ClosedLoop",
+    "Controller",
+    "Measurement",
+    "NfrlcController",
+    "PpcMnnController",
+    "NppofcController",
+    "PdController",
     "Uncertainty",
     "compare",
     "metrics",

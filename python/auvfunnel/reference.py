@@ -14,7 +14,8 @@ Contents
 * Desired trajectories (SPEC 1.3): ``desired`` (helix / constant / sinusoid / table).
 * Controller (SPEC 2, Eq. 5-35) and baselines (SPEC 4): ``funnel``, ``error_transform``,
   ``pack_state``, ``unpack_state``, ``initial_state``, ``controller_evaluate``.
-* Closed loop (SPEC 3, 5): ``simulate_closed_loop``.
+* Closed loop (SPEC 3, 5): ``simulate_closed_loop``; the sampled-data (digital) loop with
+  zero-order hold and measurement delay: ``simulate_sampled``.
 * Scenarios (SPEC 1.1-1.4, 2): ``default_params``.
 
 Parameters are plain dicts of floats / NumPy arrays (see ``default_params`` for the keys).
@@ -892,6 +893,155 @@ def simulate_closed_loop(params, controller="nfrlc", duration=None, record_every
     out["status"] = status
     out["status_time"] = float(status_time)
     out["status_detail"] = status_detail
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Sampled-data (digital) loop
+# ---------------------------------------------------------------------------
+
+
+class SampledMeasurement:
+    """What a controller reads at a sample time t_k of :func:`simulate_sampled` (the same
+    attribute names as ``auvfunnel.Measurement``)."""
+
+    def __init__(self, t, period, q, nu, q_desired, q_desired_dot, q_desired_ddot, f, tau_prev):
+        self.t = t
+        self.period = period
+        self.q = q.copy()
+        self.nu = None if nu is None else nu.copy()
+        self.has_velocity = nu is not None
+        self.q_desired = q_desired.copy()
+        self.q_desired_dot = q_desired_dot.copy()
+        self.q_desired_ddot = q_desired_ddot.copy()
+        self.eta_lower = f["eta_lower"].copy()
+        self.eta_upper = f["eta_upper"].copy()
+        self.tau_applied_previous = tau_prev.copy()
+
+
+def simulate_sampled(
+    params,
+    controller,
+    control_period,
+    measurement_delay=0.0,
+    duration=None,
+    measure_velocity=False,
+):
+    """Sampled-data closed loop: the plant by RK4 at h = params['dt'] under a zero-order hold.
+
+    Sample times t_k = k T_c (T_c = ``control_period``, a whole number m of steps h). At t_k
+    the controller reads the plant's pose (and, with ``measure_velocity``, its velocity) of
+    t_k - ``measurement_delay`` (d whole steps; the pose at t = 0 before that), q_d and the
+    funnel of t_k and the tau_s held over the previous period, and returns tau_k; tau_s,k =
+    saturate(tau_k) is held over [t_k, t_k+1) while the plant is integrated (disturbance at the
+    RK4 stage times). ``controller`` is an object with ``update(t, measurement) -> tau`` (and
+    ``reset(params)``, called first) or a built-in name: then the law's own states advance once
+    per period by one classical RK4 step of T_c of its ODE, every stage evaluated at t_k with
+    the held measurement and tau_prev = tau_k-1 (the true velocity only feeds the diagnostic
+    observer error). Samples are taken at every step start, with the controller's signals of
+    the last update. The funnel is monitored at every step on the pose of now (enforced, i.e.
+    the run stops, for "nfrlc" / "ppc_mnn"). Returns dict(t, q, nu, tau, tau_applied, e,
+    status, status_time).
+    """
+    h = float(params["dt"])
+    if duration is None:
+        duration = params["duration"]
+    n = int(round(float(duration) / h))
+    m = int(round(float(control_period) / h))
+    d = int(round(float(measurement_delay) / h))
+    if m < 1 or abs(m * h - control_period) > 1e-9 * max(control_period, h):
+        raise ValueError("control_period must be a whole multiple (>= 1) of dt")
+    builtin = isinstance(controller, str)
+    if builtin:
+        _check_controller(controller)
+        enforce = controller in ("nfrlc", "ppc_mnn")
+        c = initial_state(params, controller)
+    else:
+        enforce = False
+        controller.reset(params)
+    vehicle, environment = params["vehicle"], params["environment"]
+    x = np.concatenate([_vec(params["q0"]), _vec(params["nu0"])])
+    history = []
+    tau_prev = np.zeros(6)
+    tau_s = np.zeros(6)
+    rows = {k: [] for k in ("t", "q", "nu", "tau", "tau_applied", "e")}
+    status, status_time = "finished", n * h
+    tau = np.zeros(6)
+
+    def f(t, y):
+        qd, nd = plant_derivative(t, y[:6], y[6:], tau_s, vehicle, environment)
+        return np.concatenate([qd, nd])
+
+    for k in range(n + 1):
+        t = k * h
+        if not np.all(np.isfinite(x)) or abs(np.cos(x[4])) < COS_THETA_MIN:
+            status, status_time = "diverged_or_singular", t
+            break
+        history.append(x.copy())
+        q_d, q_d_dot, q_d_ddot = desired(t, params["trajectory"])
+        fu = funnel(t, params["gains"])
+        e = x[:6] - q_d
+        if enforce and not np.all((e > fu["eta_lower"]) & (e < fu["eta_upper"])):
+            status, status_time = "funnel_breach", t
+            break
+        if k % m == 0:
+            seen = history[max(k - d, 0)]
+            meas = SampledMeasurement(
+                t,
+                m * h,
+                seen[:6],
+                seen[6:] if measure_velocity else None,
+                q_d,
+                q_d_dot,
+                q_d_ddot,
+                fu,
+                tau_s,
+            )
+            if builtin:
+                s = c.copy()
+                s[_SL_Q] = seen[:6]
+                s[_SL_NU] = x[6:]
+                ev = controller_evaluate(t, s, tau_prev, params, controller)
+                if enforce and ev["breach"]:
+                    status, status_time = "funnel_breach", t
+                    break
+                def held(derivative):
+                    out = derivative.copy()
+                    out[:12] = 0.0  # the plant blocks of the controller's ODE are held
+                    return out
+
+                slopes = [held(ev["derivative"])]
+                for a in (0.5, 0.5, 1.0):
+                    ev_a = controller_evaluate(
+                        t, s + a * m * h * slopes[-1], tau_prev, params, controller
+                    )
+                    slopes.append(held(ev_a["derivative"]))
+                k1, k2, k3, k4 = slopes
+                c = s + (m * h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                tau = ev["tau"]
+                tau_prev = tau
+            else:
+                tau = np.asarray(controller.update(t, meas), dtype=float).reshape(6)
+            tau_s = saturate(tau, vehicle)
+        for key, value in (
+            ("t", t),
+            ("q", x[:6].copy()),
+            ("nu", x[6:].copy()),
+            ("tau", tau.copy()),
+            ("tau_applied", tau_s.copy()),
+            ("e", e),
+        ):
+            rows[key].append(value)
+        if k == n:
+            break
+        k1 = f(t, x)
+        k2 = f(t + 0.5 * h, x + 0.5 * h * k1)
+        k3 = f(t + 0.5 * h, x + 0.5 * h * k2)
+        k4 = f(t + h, x + h * k3)
+        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    out = {key: np.array(value) for key, value in rows.items()}
+    out["status"] = status
+    out["status_time"] = float(status_time)
     return out
 
 

@@ -148,7 +148,19 @@ TRAJECTORY_TYPES = {
 }
 WEIGHT_FIELDS = ["enabled", "every", "w_entries", "v_entries"]
 MONITOR_FIELDS = ["max_weight_norm", "max_observer_rate"]
-TOP_FIELDS = ["q0", "nu0", "duration", "dt", "record_every"]
+TOP_FIELDS = [
+    "q0",
+    "nu0",
+    "duration",
+    "dt",
+    "record_every",
+    "control_period",
+    "measurement_delay",
+    "measure_velocity",
+]
+#: Keys added to format version 1 later: a complete file written before them may omit them
+#: (their defaults, the continuous loop, are what such a file meant).
+OPTIONAL_FIELDS = ("control_period", "measurement_delay", "measure_velocity")
 
 
 def _plain(value: Any) -> Any:
@@ -212,7 +224,8 @@ def _missing_keys(data: dict[str, Any]) -> list[str]:
     missing = []
     for key, value in expected.items():
         if key not in data:
-            missing.append(key)
+            if key not in OPTIONAL_FIELDS:
+                missing.append(key)
         elif isinstance(value, dict) and isinstance(data[key], dict):
             if key == "trajectory":
                 kind = data[key].get("kind")

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 
 from . import _core
+from .controllers import ControllerLike, fresh_controller
 
 __all__ = ["Result", "simulate", "load", "SIGNALS", "RESULT_FORMAT_VERSION"]
 
@@ -18,7 +19,6 @@ AXES = ("x", "y", "z", "phi", "theta", "psi")
 #: Recorded signals (SPEC 5); rows are samples, columns axes.
 SIGNALS = _core.signal_names()  # the recorder's channels: one list, kept in C++
 
-ControllerLike = Union[str, _core.ControllerKind]
 
 
 @dataclass
@@ -30,6 +30,8 @@ class Result:
     that point. Signals are sampled every ``scenario.record_every`` steps at the start of a step
     (SPEC 3); the weights ``W``, ``V`` every ``scenario.weights.every`` steps at ``t_weights``.
     ``min_margin`` is the minimum normalised funnel margin per axis over *every* step (SPEC 6).
+    ``mode`` is ``"continuous"`` (the built-in law evaluated at every RK4 stage, SPEC 3) or
+    ``"digital"`` (the controller sampled every ``control_period`` s, tau held in between).
     """
 
     controller: str
@@ -61,6 +63,8 @@ class Result:
     min_margin: np.ndarray
     first_breach_time: float
     wall_time: float
+    mode: str = "continuous"
+    control_period: float = 0.0
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -80,7 +84,7 @@ class Result:
         signals = loop.signals(copy=False)
         weights = loop.weights(copy=False)
         return cls(
-            controller=_core.controller_name(loop.controller),
+            controller=loop.controller_name,
             status=loop.status,
             scenario=loop.scenario,
             **{name: signals[name] for name in SIGNALS},
@@ -90,6 +94,8 @@ class Result:
             min_margin=np.array(loop.min_margin),
             first_breach_time=float(loop.first_breach_time),
             wall_time=float(loop.wall_time),
+            mode="digital" if loop.digital else "continuous",
+            control_period=float(loop.control_period),
         )
 
     def to_dataframe(self):
@@ -132,6 +138,8 @@ class Result:
             },
             "first_breach_time": self.first_breach_time,
             "wall_time": self.wall_time,
+            "mode": self.mode,
+            "control_period": self.control_period,
             "scenario": scenario_to_dict(self.scenario),
         }
         arrays = {name: getattr(self, name) for name in SIGNALS}
@@ -148,18 +156,6 @@ class Result:
         )
 
 
-def _controller_name(controller: ControllerLike) -> str:
-    if isinstance(controller, _core.ControllerKind):
-        return _core.controller_name(controller)
-    if not isinstance(controller, str):
-        raise TypeError(
-            "controller: expected a name ('nfrlc', 'ppc_mnn', 'nppofc', 'pd') or a "
-            f"ControllerKind, got {type(controller).__name__}"
-        )
-    _core.controller_from_name(controller)  # ValueError listing the valid names
-    return controller
-
-
 def _want_progress(progress: bool | None) -> bool:
     if progress is not None:
         return bool(progress)
@@ -173,14 +169,19 @@ def simulate(
 ) -> Result:
     """Run ``scenario`` in closed loop with ``controller`` and return its :class:`Result`.
 
-    The C++ core runs the whole RK4 loop with the GIL released. Invalid scenarios raise
+    ``controller``: a built-in name (``"nfrlc"``, ``"ppc_mnn"``, ``"nppofc"``, ``"pd"``), a
+    :class:`ControllerKind`, a :class:`~auvfunnel.Controller` object (used as given: its states
+    after the run are the run's) or a factory of one. The C++ core runs the whole RK4 loop with
+    the GIL released (a Python controller takes it back once per control period). Invalid scenarios raise
     ``ValueError`` naming the field; expected outcomes (funnel breach, divergence, singular
     attitude) are reported in ``result.status``, never as NaN. ``progress=True`` (or ``None``:
     only on a terminal) shows a tqdm bar for runs longer than a second.
     """
     if not isinstance(scenario, _core.Scenario):
         raise TypeError(f"scenario: expected an auvfunnel.Scenario, got {type(scenario).__name__}")
-    loop = _core.ClosedLoop(scenario, _controller_name(controller))
+    if not isinstance(controller, _core.Controller):
+        controller = fresh_controller(controller)
+    loop = _core.ClosedLoop(scenario, controller)
     if not _want_progress(progress):
         loop.run()
         return Result.from_loop(loop)
@@ -193,7 +194,7 @@ def simulate(
     bar = None
     while loop.run(chunk) == _core.Status.running:
         if bar is None and time.perf_counter() - started > 1.0:
-            bar = tqdm(total=loop.total_steps, unit="step", desc=_controller_name(controller))
+            bar = tqdm(total=loop.total_steps, unit="step", desc=loop.controller_name)
             bar.update(loop.step_index)
         elif bar is not None:
             bar.update(loop.step_index - bar.n)
@@ -237,7 +238,12 @@ def load(path) -> Result:
         status.value = float(info["value"])
         status.message = str(info["message"])
         controller = meta["controller"]
-        _core.controller_from_name(controller)
+        if not isinstance(controller, str) or not controller:
+            raise ValueError(f"controller: expected a name, got {controller!r}")
+        mode = str(meta.get("mode", "continuous"))
+        if mode not in ("continuous", "digital"):
+            raise ValueError(f"mode: expected 'continuous' or 'digital', got {mode!r}")
+        control_period = float(meta.get("control_period", 0.0))
         first_breach_time = float(meta["first_breach_time"])
         wall_time = float(meta["wall_time"])
         scenario = scenario_from_dict(meta["scenario"], partial=False)
@@ -258,5 +264,7 @@ def load(path) -> Result:
         scenario=scenario,
         first_breach_time=first_breach_time,
         wall_time=wall_time,
+        mode=mode,
+        control_period=control_period,
         **arrays,
     )

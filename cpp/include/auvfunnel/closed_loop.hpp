@@ -7,6 +7,7 @@
 #include <chrono>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <string>
 
 #include "auvfunnel/controller.hpp"
@@ -21,7 +22,8 @@ enum class Status {
   finished,          //!< reached the scenario's duration
   funnel_breach,     //!< an error reached its enforced funnel (|z| >= pi/2)
   diverged,          //!< a non-finite state, weights or observer above their bounds
-  singular_attitude  //!< |cos theta| < 1e-6, J2 singular
+  singular_attitude,  //!< |cos theta| < 1e-6, J2 singular
+  controller_error    //!< a user controller threw or returned a non-finite tau
 };
 const char* status_name(Status s);
 
@@ -68,6 +70,16 @@ struct Scenario {
   double duration = 100.0;                                            //!< [s]
   double dt = 1e-3;                                                   //!< RK4 step h [s]
   int record_every = 10;  //!< steps between recorded samples (>= 1)
+  //! T_c, control period of the digital loop (a whole multiple of dt); 0 = continuous: the
+  //! built-in laws evaluated at every RK4 stage (SPEC 3), user controllers sampled every dt [s].
+  double control_period = 0.0;
+  //! Age of the measurement the controller reads at t_k: the pose at t_k - delay (a whole
+  //! multiple of dt; the pose at t = 0 before that). Needs control_period > 0 for the built-in
+  //! laws [s].
+  double measurement_delay = 0.0;
+  //! Whether the controller is given the body velocity nu (Measurement::nu). Off: output
+  //! feedback, as the paper (the built-in laws never read it).
+  bool measure_velocity = false;
   WeightRecording weights;
   MonitorSettings monitors;
   //! Throws std::invalid_argument naming the first invalid field and its value.
@@ -106,6 +118,11 @@ class ClosedLoop {
   //! Validates the scenario and refuses (std::invalid_argument) initial errors outside the
   //! funnel (Assumption 1), naming the axis, the error and the bounds.
   ClosedLoop(const Scenario& scenario, ControllerKind kind);
+  //! The same with any controller: a built-in one (continuous mode unless the scenario sets a
+  //! control_period) or a user's (always the digital loop, every control_period or every dt).
+  //! Calls controller->reset(scenario). The loop shares the controller: do not run one
+  //! controller object in two loops at once.
+  ClosedLoop(const Scenario& scenario, std::shared_ptr<Controller> controller);
 
   //! One RK4 step; returns the status afterwards (running while not done).
   Status step();
@@ -113,7 +130,14 @@ class ClosedLoop {
   Status run(long steps = -1);
 
   const Scenario& scenario() const { return scenario_; }
-  const Controller& controller() const { return controller_; }
+  const Controller& controller() const { return *controller_; }
+  //! The controller object (shared with the caller that gave it).
+  const std::shared_ptr<Controller>& controller_ptr() const { return controller_; }
+  //! True when the digital loop runs (a user controller, or control_period > 0).
+  bool digital() const { return digital_; }
+  //! T_c of the digital loop (dt for a user controller with control_period 0; 0 when
+  //! continuous) [s].
+  double control_period() const { return digital_ ? double(control_steps_) * scenario_.dt : 0.0; }
   const Vehicle& vehicle() const { return vehicle_; }
   const StatusInfo& status() const { return status_; }
   const Recorder& recorder() const { return recorder_; }
@@ -152,11 +176,19 @@ class ClosedLoop {
   bool fail_singular_measured(double t, double cos_theta);
   bool fail_breach(double t, const StageSignals& sig);
   bool fail_diverged(double t, const char* what, const char* hint);
+  bool fail_controller(double t, const std::string& what);
+  //! Digital loop: the step from time_ (monitor, control update at sample instants, record,
+  //! plant RK4 under the held tau_s); with `final`, only the sample at the end of the run.
+  bool digital_step(bool final);
+  bool control_update(double t);
 
   Scenario scenario_;
   Vehicle vehicle_;
   Environment environment_;
-  Controller controller_;
+  Funnel funnel_;
+  std::shared_ptr<Controller> controller_;
+  BuiltinController* builtin_ = nullptr;  //!< controller_ when built in
+  bool enforces_funnel_ = false;
   StateVector state_, k1_ = StateVector::Zero(), k2_ = StateVector::Zero(),
                       k3_ = StateVector::Zero(), k4_ = StateVector::Zero(),
                       tmp_ = StateVector::Zero();
@@ -177,6 +209,15 @@ class ClosedLoop {
   std::vector<int> w_entries_, v_entries_;
   double wall_time_ = 0.0;
   std::atomic<bool> busy_{false};
+  // Digital loop.
+  bool digital_ = false;
+  long control_steps_ = 1, delay_steps_ = 0;
+  std::vector<Vector6> history_q_, history_nu_;  //!< measured poses of the last delay+1 steps
+  Measurement measurement_;
+  StageSignals control_signals_;  //!< stage-1 signals of the last update of a built-in law
+  Vector6 tau_command_ = Vector6::Zero(), tau_applied_held_ = Vector6::Zero();
+  Vector6 disturbance_next_ = Vector6::Zero();
+  double disturbance_next_at_ = std::numeric_limits<double>::quiet_NaN();
 };
 
 //! Open-loop run of the plant alone under a constant or tabulated input.
