@@ -10,8 +10,7 @@ std::shared_ptr<Controller> to_controller(const py::object& controller) {
     return make_controller(controller_from_name(controller.cast<std::string>()));
   if (py::isinstance<ControllerKind>(controller))
     return make_controller(controller.cast<ControllerKind>());
-  if (py::isinstance<Controller>(controller))
-    return controller.cast<std::shared_ptr<Controller>>();
+  if (py::isinstance<Controller>(controller)) return controller.cast<std::shared_ptr<Controller>>();
   throw py::type_error(
       "controller: expected a name ('nfrlc', 'ppc_mnn', 'nppofc', 'pd'), a ControllerKind or an "
       "auvfunnel.Controller instance, got " +
@@ -296,8 +295,7 @@ void bind_closed_loop(py::module_& m) {
              py::gil_scoped_release release;
              return std::make_unique<ClosedLoop>(s, std::move(c));
            }),
-           py::arg("scenario"), py::arg("controller") = "nfrlc",
-           py::keep_alive<1, 3>(),
+           py::arg("scenario"), py::arg("controller") = "nfrlc", py::keep_alive<1, 3>(),
            "Validate the scenario and refuse initial errors outside the funnel (ValueError); "
            "controller: a name, a ControllerKind or a Controller instance (reset() is called "
            "here; the loop keeps it alive).")

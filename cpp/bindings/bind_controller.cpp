@@ -23,9 +23,7 @@ class PyController : public Controller {
   void reset(const Scenario& scenario) override {
     PYBIND11_OVERRIDE_PURE(void, Controller, reset, scenario);
   }
-  bool enforces_funnel() const override {
-    PYBIND11_OVERRIDE(bool, Controller, enforces_funnel, );
-  }
+  bool enforces_funnel() const override { PYBIND11_OVERRIDE(bool, Controller, enforces_funnel, ); }
   Vector6 update(double t, const Measurement& measurement) override {
     py::gil_scoped_acquire gil;
     py::function override = py::get_override(static_cast<const Controller*>(this), "update");
@@ -33,18 +31,17 @@ class PyController : public Controller {
     Vector6 tau;
     std::string problem;
     try {
-      const py::object result =
-          override(t, py::cast(measurement, py::return_value_policy::copy));
+      const py::object result = override(t, py::cast(measurement, py::return_value_policy::copy));
       const py::array_t<double, py::array::forcecast> values =
           py::array_t<double, py::array::forcecast>::ensure(result);
       if (!values)
-        problem = "update() returned " + std::string(py::str(py::type::of(result).attr(
-                                             "__name__"))) +
+        problem = "update() returned " +
+                  std::string(py::str(py::type::of(result).attr("__name__"))) +
                   ", expected 6 numbers (tau in N, N m)";
       else if (values.ndim() != 1 || values.shape(0) != 6)
         problem = "update() returned an array of shape " +
-                  std::string(py::str(py::tuple(py::cast(std::vector<py::ssize_t>(
-                      values.shape(), values.shape() + values.ndim()))))) +
+                  std::string(py::str(py::tuple(py::cast(
+                      std::vector<py::ssize_t>(values.shape(), values.shape() + values.ndim()))))) +
                   ", expected (6,) (tau in N, N m)";
       else
         for (int i = 0; i < 6; ++i) tau(i) = values.at(i);
@@ -106,10 +103,6 @@ void bind_controller(py::module_& m) {
   g.def_static("paper", &ControllerGains::paper, py::arg("scenario"),
                "The paper's gains of Scenario 1 or 2.");
   add_repr(g, "ControllerGains", {"funnel", "observer", "actor", "critic", "nfrlc", "pd"});
-}
-
-// After bind_closed_loop: the signatures name Scenario.
-void bind_controller_interface(py::module_& m) {
   py::class_<Measurement> me(m, "Measurement",
                              "What a controller sees at a sample time t_k: the measured pose (the "
                              "plant's at t_k - measurement_delay, with noise), the reference and "
@@ -135,7 +128,9 @@ void bind_controller_interface(py::module_& m) {
       "(Scenario.measure_velocity).");
   me.def_property(
       "q_desired", [](const Measurement& x) { return Vector6(x.desired.pose); },
-      [](Measurement& x, const py::object& v) { x.desired.pose = to_eigen<Vector6>(v, "q_desired"); },
+      [](Measurement& x, const py::object& v) {
+        x.desired.pose = to_eigen<Vector6>(v, "q_desired");
+      },
       "q_d(t_k) [m, rad].");
   me.def_property(
       "q_desired_dot", [](const Measurement& x) { return Vector6(x.desired.velocity); },
@@ -151,11 +146,15 @@ void bind_controller_interface(py::module_& m) {
       "d^2q_d/dt^2(t_k) [m/s^2, rad/s^2].");
   me.def_property(
       "eta_lower", [](const Measurement& x) { return Vector6(x.funnel.lower); },
-      [](Measurement& x, const py::object& v) { x.funnel.lower = to_eigen<Vector6>(v, "eta_lower"); },
+      [](Measurement& x, const py::object& v) {
+        x.funnel.lower = to_eigen<Vector6>(v, "eta_lower");
+      },
       "Lower funnel bound eta_l(t_k) of the error e = q - q_d [m, rad].");
   me.def_property(
       "eta_upper", [](const Measurement& x) { return Vector6(x.funnel.upper); },
-      [](Measurement& x, const py::object& v) { x.funnel.upper = to_eigen<Vector6>(v, "eta_upper"); },
+      [](Measurement& x, const py::object& v) {
+        x.funnel.upper = to_eigen<Vector6>(v, "eta_upper");
+      },
       "Upper funnel bound eta_u(t_k) [m, rad].");
   me.def_readwrite("funnel", &Measurement::funnel,
                    "The whole FunnelState at t_k (bounds and their derivatives).");
@@ -180,8 +179,6 @@ void bind_controller_interface(py::module_& m) {
   c.def(py::init<>(), "A controller (for subclasses).");
   c.def("name", &Controller::name,
         "A name for results and tables (default: the class name for Python subclasses).");
-  c.def("reset", &Controller::reset, py::arg("scenario"),
-        "Called once before a run with its Scenario: set the internal states.");
   c.def("update", &Controller::update, py::arg("t"), py::arg("measurement"),
         "tau_k (6 floats) from the Measurement at the sample time t.");
   c.def("enforces_funnel", &Controller::enforces_funnel,
@@ -195,20 +192,22 @@ void bind_controller_interface(py::module_& m) {
   b.def_property_readonly("kind", &BuiltinController::kind, "The ControllerKind.");
   b.def_property_readonly("gains", &BuiltinController::gains,
                           "The gains in use (the scenario's after reset()).");
-  b.def("controller_state",
-        [](const BuiltinController& x) {
-          return to_numpy(x.controller_state().data() + layout::l1, layout::size - layout::l1, 1);
-        },
-        "Digital mode: the controller's states [l1, l2, vec W, vec V, vec F, p_hat] (copy).");
-  b.def("__copy__", [](const BuiltinController& x) { return make_controller(x.kind()); },
-        "A fresh controller of the same kind.");
+  b.def(
+      "controller_state",
+      [](const BuiltinController& x) {
+        return to_numpy(x.controller_state().data() + layout::l1, layout::size - layout::l1, 1);
+      },
+      "Digital mode: the controller's states [l1, l2, vec W, vec V, vec F, p_hat] (copy).");
+  b.def(
+      "__copy__", [](const BuiltinController& x) { return make_controller(x.kind()); },
+      "A fresh controller of the same kind.");
   b.def(
       "__deepcopy__",
       [](const BuiltinController& x, py::dict) { return make_controller(x.kind()); },
       py::arg("memo"), "A fresh controller of the same kind (states are set by reset()).");
   b.def(
       "__reduce__",
-      [](const BuiltinController& x) {
+      [](const BuiltinController& x) -> py::tuple {
         return py::make_tuple(py::module_::import("auvfunnel.controllers").attr("_builtin"),
                               py::make_tuple(controller_name(x.kind())));
       },
@@ -234,7 +233,15 @@ void bind_controller_interface(py::module_& m) {
       .def(py::init<>(), "Gains from the scenario at reset().");
   m.def("make_controller", &make_controller, py::arg("kind"),
         "A new built-in controller of that ControllerKind.");
+}
 
+// After bind_closed_loop: the signatures name Scenario.
+void bind_controller_interface(py::module_& m) {
+  auto c =
+      py::reinterpret_borrow<py::class_<Controller, PyController, std::shared_ptr<Controller>>>(
+          m.attr("Controller"));
+  c.def("reset", &Controller::reset, py::arg("scenario"),
+        "Called once before a run with its Scenario: set the internal states.");
 }
 
 }  // namespace auvfunnel::bindings

@@ -166,8 +166,8 @@ void Scenario::validate() const {
     const double n = std::round(value / dt);
     if (std::abs(value - n * dt) > 1e-9 * std::max(value, dt))
       fail(field,
-           "must be a whole multiple of dt = " + format_number(dt) + " s (nearest: " +
-               format_number(n * dt) + " s)",
+           "must be a whole multiple of dt = " + format_number(dt) +
+               " s (nearest: " + format_number(n * dt) + " s)",
            value);
   };
   whole_steps("control_period", control_period);
@@ -796,8 +796,9 @@ bool ClosedLoop::digital_step(bool final) {
     Vector6 nu_relative = xs.tail<6>();
     if (current_) nu_relative.head<3>() -= k.rotation.transpose() * environment_.current();
     dx.head<6>() = k.apply(xs.tail<6>());
-    const Vector6& d = index == 1 ? sig.disturbance : index == 4 ? disturbance_next_
-                                                                 : disturbance_half;
+    const Vector6& d = index == 1   ? sig.disturbance
+                       : index == 4 ? disturbance_next_
+                                    : disturbance_half;
     dx.tail<6>() = vehicle_.acceleration(a, nu_relative, tau_applied_held_, d);
     (void)ts;
     return true;

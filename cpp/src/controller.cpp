@@ -1,7 +1,6 @@
 #include "auvfunnel/controller.hpp"
 
 #include "auvfunnel/closed_loop.hpp"
-
 #include "vector_math.hpp"
 
 namespace auvfunnel {
@@ -105,8 +104,9 @@ bool BuiltinController::advance(const Measurement& m, const Vector6& nu_true, St
   attitude.set(m.q);
   Kinematics kin;
   if (!kin.set(attitude))
-    throw std::runtime_error("the measured pose is at the attitude singularity (|cos theta| < "
-                             "1e-6): J2 is singular");
+    throw std::runtime_error(
+        "the measured pose is at the attitude singularity (|cos theta| < "
+        "1e-6): J2 is singular");
   // The plant blocks of the controller's ODE: the measured pose (held) and the true velocity
   // (read only by the diagnostic epsilon_dot_true). Their derivatives are never written (0).
   state_.segment<6>(layout::q) = m.q;
@@ -208,8 +208,9 @@ std::shared_ptr<BuiltinController> make_controller(ControllerKind kind) {
 
 FunnelController::FunnelController(ControllerKind kind) : BuiltinController(kind) {
   if (kind == ControllerKind::pd)
-    throw std::invalid_argument("FunnelController: kind must be nfrlc, ppc_mnn or nppofc; the PD "
-                                "is PdController");
+    throw std::invalid_argument(
+        "FunnelController: kind must be nfrlc, ppc_mnn or nppofc; the PD "
+        "is PdController");
   FunnelController::configure(gains_);
 }
 

@@ -18,8 +18,8 @@ from ._core import (
     Status,
     StatusInfo,
 )
-from .controllers import Controller
 from .comparison import compare, report
+from .controllers import Controller
 from .metrics import metrics, summary
 from .scenarios import load_scenario, paper_scenario, save_scenario
 from .simulation import Result, load, simulate

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'ClosedLoop', 'ConstantTrajectory', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'Funnel', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'MonitorSettings', 'NfrlcParameters', 'ObserverParameters', 'PdParameters', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'reinforcement_signal', 'rotation_matrix', 'signal_names', 'simd_target', 'simulate_open_loop', 'skew']
+__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'BuiltinController', 'ClosedLoop', 'ConstantTrajectory', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'Measurement', 'MonitorSettings', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'reinforcement_signal', 'rotation_matrix', 'signal_names', 'simd_target', 'simulate_open_loop', 'skew']
 class VehicleParameters:
     """
     Physical parameters of the vehicle, Eq. (1)-(4). Defaults: the 'pe1999' set of SPEC 1.1 (Pettersen & Egeland 1999).
@@ -1196,6 +1196,208 @@ class ControllerGains:
     @pd.setter
     def pd(self, arg0: PdParameters) -> None:
         ...
+class Measurement:
+    """
+    What a controller sees at a sample time t_k: the measured pose (the plant's at t_k - measurement_delay, with noise), the reference and the funnel at t_k, the previous applied tau; the velocity only where the scenario measures it. Arrays are copies.
+    """
+    def __init__(self) -> None:
+        """
+        An empty measurement (zeros).
+        """
+    def __repr__(self) -> str:
+        """
+        t and period.
+        """
+    @property
+    def eta_lower(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        Lower funnel bound eta_l(t_k) of the error e = q - q_d [m, rad].
+        """
+    @eta_lower.setter
+    def eta_lower(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def eta_upper(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        Upper funnel bound eta_u(t_k) [m, rad].
+        """
+    @eta_upper.setter
+    def eta_upper(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def funnel(self) -> FunnelState:
+        """
+        The whole FunnelState at t_k (bounds and their derivatives).
+        """
+    @funnel.setter
+    def funnel(self, arg0: FunnelState) -> None:
+        ...
+    @property
+    def has_velocity(self) -> bool:
+        """
+        True when the scenario measures the body velocity.
+        """
+    @has_velocity.setter
+    def has_velocity(self, arg0: bool) -> None:
+        ...
+    @property
+    def nu(self) -> typing.Any:
+        """
+        Measured body velocity [m/s, rad/s], or None where the scenario does not measure it (Scenario.measure_velocity).
+        """
+    @nu.setter
+    def nu(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def period(self) -> float:
+        """
+        Control period T_c of the loop [s].
+        """
+    @period.setter
+    def period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def q(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        Measured pose [m, rad] (delayed, noisy).
+        """
+    @q.setter
+    def q(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def q_desired(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        q_d(t_k) [m, rad].
+        """
+    @q_desired.setter
+    def q_desired(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def q_desired_ddot(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        d^2q_d/dt^2(t_k) [m/s^2, rad/s^2].
+        """
+    @q_desired_ddot.setter
+    def q_desired_ddot(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def q_desired_dot(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        dq_d/dt(t_k) [m/s, rad/s].
+        """
+    @q_desired_dot.setter
+    def q_desired_dot(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def t(self) -> float:
+        """
+        Sample time t_k [s].
+        """
+    @t.setter
+    def t(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tau_applied_previous(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        tau_s applied over the previous period (zeros at first) [N, N m].
+        """
+    @tau_applied_previous.setter
+    def tau_applied_previous(self, arg1: typing.Any) -> None:
+        ...
+class Controller:
+    """
+    Base of every controller: subclass it and implement reset(self, scenario) and update(self, t, measurement) -> tau (6 floats, N and N m, before the saturation (3)); call super().__init__() in __init__. update() is called once per control period (Scenario.control_period, or every dt where it is 0); tau is held in between. An exception, a non-finite tau or a wrong shape ends the run with Status.controller_error. Override enforces_funnel() to return True to stop the run at a funnel breach.
+    """
+    def __init__(self) -> None:
+        """
+        A controller (for subclasses).
+        """
+    def enforces_funnel(self) -> bool:
+        """
+        True when a funnel breach must stop the run (default False: reported in the metrics).
+        """
+    def name(self) -> str:
+        """
+        A name for results and tables (default: the class name for Python subclasses).
+        """
+    def reset(self, scenario: Scenario) -> None:
+        """
+        Called once before a run with its Scenario: set the internal states.
+        """
+    def update(self, t: typing.SupportsFloat | typing.SupportsIndex, measurement: Measurement) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        tau_k (6 floats) from the Measurement at the sample time t.
+        """
+class BuiltinController(Controller):
+    """
+    A built-in law (NFRLC family or PD): its states are blocks of the closed-loop state in the continuous mode (SPEC 3); in the digital mode one RK4 step of T_c of the controller's ODE per update with the measurement held.
+    """
+    def __copy__(self) -> BuiltinController:
+        """
+        A fresh controller of the same kind.
+        """
+    def __deepcopy__(self, memo: dict) -> BuiltinController:
+        """
+        A fresh controller of the same kind (states are set by reset()).
+        """
+    def __reduce__(self) -> tuple:
+        """
+        Pickles as a fresh controller of the same kind.
+        """
+    def controller_state(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Digital mode: the controller's states [l1, l2, vec W, vec V, vec F, p_hat] (copy).
+        """
+    @property
+    def gains(self) -> ControllerGains:
+        """
+        The gains in use (the scenario's after reset()).
+        """
+    @property
+    def kind(self) -> ControllerKind:
+        """
+        The ControllerKind.
+        """
+class FunnelController(BuiltinController):
+    """
+    The NFRLC family (nfrlc, ppc_mnn, nppofc): funnel, transformation (8)-(12), HGO (21)-(22), actor (18), critic (25)-(29), control law (30)-(31), adaptive laws (32)-(35).
+    """
+    def __init__(self, kind: ControllerKind) -> None:
+        """
+        kind: nfrlc, ppc_mnn or nppofc (ValueError for pd).
+        """
+class NfrlcController(FunnelController):
+    """
+    The paper's NFRLC, Eq. (30)-(35).
+    """
+    def __init__(self) -> None:
+        """
+        Gains from the scenario at reset().
+        """
+class PpcMnnController(FunnelController):
+    """
+    PPC-MNN (SPEC 4, the paper's [6]): the NFRLC without critic.
+    """
+    def __init__(self) -> None:
+        """
+        Gains from the scenario at reset().
+        """
+class NppofcController(FunnelController):
+    """
+    NPPOFC (SPEC 4): PPC-MNN with epsilon := e; funnel not enforced.
+    """
+    def __init__(self) -> None:
+        """
+        Gains from the scenario at reset().
+        """
+class PdController(BuiltinController):
+    """
+    The saturated PD floor tau = J^T(-K_P e - K_D l2/k_o) on the HGO rate estimate.
+    """
+    def __init__(self) -> None:
+        """
+        Gains from the scenario at reset().
+        """
 class Status:
     """
     How a run ended.
@@ -1211,8 +1413,11 @@ class Status:
       diverged : Non-finite state, or weights/observer above bounds.
     
       singular_attitude : |cos theta| < 1e-6.
+    
+      controller_error : A user controller raised, or returned a non-finite tau or a wrong shape.
     """
     __members__: typing.ClassVar[dict[str, Status]]
+    controller_error: typing.ClassVar[Status]
     diverged: typing.ClassVar[Status]
     finished: typing.ClassVar[Status]
     funnel_breach: typing.ClassVar[Status]
@@ -1425,6 +1630,14 @@ class Scenario:
         Raise ValueError naming the invalid field.
         """
     @property
+    def control_period(self) -> float:
+        """
+        T_c of the digital loop, a whole multiple of dt [s]; 0 = continuous (built-in laws at every RK4 stage; user controllers every dt).
+        """
+    @control_period.setter
+    def control_period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def dt(self) -> float:
         """
         RK4 step h [s].
@@ -1455,6 +1668,22 @@ class Scenario:
         """
     @gains.setter
     def gains(self, arg0: ControllerGains) -> None:
+        ...
+    @property
+    def measure_velocity(self) -> bool:
+        """
+        Give controllers the body velocity (Measurement.nu); off = output feedback.
+        """
+    @measure_velocity.setter
+    def measure_velocity(self, arg0: bool) -> None:
+        ...
+    @property
+    def measurement_delay(self) -> float:
+        """
+        Age of the measurement at t_k (pose of t_k - delay), a whole multiple of dt [s]; needs control_period > 0 with a built-in controller.
+        """
+    @measurement_delay.setter
+    def measurement_delay(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def monitors(self) -> MonitorSettings:
@@ -1518,7 +1747,7 @@ class ClosedLoop:
     """
     def __init__(self, scenario: Scenario, controller: typing.Any = 'nfrlc') -> None:
         """
-        Validate the scenario and refuse initial errors outside the funnel (ValueError).
+        Validate the scenario and refuse initial errors outside the funnel (ValueError); controller: a name, a ControllerKind or a Controller instance (reset() is called here; the loop keeps it alive).
         """
     def evaluate(self, t: typing.SupportsFloat | typing.SupportsIndex, state: typing.Any, tau_prev: typing.Any) -> dict:
         """
@@ -1541,9 +1770,24 @@ class ClosedLoop:
         Recorded weights: dict t, W (samples x entries), V (samples x entries); copies, or views with copy=False (as signals()).
         """
     @property
-    def controller(self) -> ControllerKind:
+    def control_period(self) -> float:
         """
-        The ControllerKind.
+        T_c of the digital loop (dt for a user controller with control_period 0; 0 when continuous) [s].
+        """
+    @property
+    def controller(self) -> Controller:
+        """
+        The Controller object of the loop.
+        """
+    @property
+    def controller_name(self) -> str:
+        """
+        The controller's name ('nfrlc', ... or a user controller's name()).
+        """
+    @property
+    def digital(self) -> bool:
+        """
+        True when the digital loop runs (user controller or control_period > 0).
         """
     @property
     def first_breach_time(self) -> float:
@@ -1618,6 +1862,10 @@ def euler_rate_matrix(q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64,
 def kinematics_matrix(q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 6]"]:
     """
     J(q) = blkdiag(J1, J2) of Eq. (2); ValueError when singular.
+    """
+def make_controller(kind: ControllerKind) -> BuiltinController:
+    """
+    A new built-in controller of that ControllerKind.
     """
 def reinforcement_signal(filtered_error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], critic_output: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
     """

@@ -1005,6 +1005,7 @@ def simulate_sampled(
                 if enforce and ev["breach"]:
                     status, status_time = "funnel_breach", t
                     break
+
                 def held(derivative):
                     out = derivative.copy()
                     out[:12] = 0.0  # the plant blocks of the controller's ODE are held

@@ -20,7 +20,6 @@ AXES = ("x", "y", "z", "phi", "theta", "psi")
 SIGNALS = _core.signal_names()  # the recorder's channels: one list, kept in C++
 
 
-
 @dataclass
 class Result:
     """The outcome of one closed-loop run.

@@ -18,10 +18,10 @@ namespace auvfunnel {
 
 //! How a run ended (or that it is still running).
 enum class Status {
-  running,           //!< not finished yet (step-by-step use)
-  finished,          //!< reached the scenario's duration
-  funnel_breach,     //!< an error reached its enforced funnel (|z| >= pi/2)
-  diverged,          //!< a non-finite state, weights or observer above their bounds
+  running,            //!< not finished yet (step-by-step use)
+  finished,           //!< reached the scenario's duration
+  funnel_breach,      //!< an error reached its enforced funnel (|z| >= pi/2)
+  diverged,           //!< a non-finite state, weights or observer above their bounds
   singular_attitude,  //!< |cos theta| < 1e-6, J2 singular
   controller_error    //!< a user controller threw or returned a non-finite tau
 };

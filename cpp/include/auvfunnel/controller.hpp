@@ -183,9 +183,9 @@ class BuiltinController : public Controller {
   //! the enforced funnel is breached (out.breach_axis >= 0; ds is then not written).
   //! With `stage_weights`, V_hat is taken from it instead of s, the V block of ds is not
   //! written, and `input_signal` receives h with V_dot = x_hat h^T - input_weight_leak() V.
-  virtual bool evaluate(const StateVector& s, const Kinematics& kinematics,
-                        const Vector6& tau_prev, const Vehicle& vehicle, StageSignals& out,
-                        StateVector& ds, const InputWeightsStage* stage_weights = nullptr,
+  virtual bool evaluate(const StateVector& s, const Kinematics& kinematics, const Vector6& tau_prev,
+                        const Vehicle& vehicle, StageSignals& out, StateVector& ds,
+                        const InputWeightsStage* stage_weights = nullptr,
                         Vector6* input_signal = nullptr) const = 0;
   //! The leakage rate lambda of V_dot = x h^T - lambda V (delta_v gamma_v; 0 for pd).
   virtual double input_weight_leak() const = 0;
@@ -233,8 +233,7 @@ class FunnelController : public BuiltinController {
     return kind_ == ControllerKind::nfrlc || kind_ == ControllerKind::ppc_mnn;
   }
   void configure(const ControllerGains& gains) override;
-  void initial_state(const Vector6& e0, const FunnelState& funnel0,
-                     StateVector& s) const override;
+  void initial_state(const Vector6& e0, const FunnelState& funnel0, StateVector& s) const override;
   bool evaluate(const StateVector& s, const Kinematics& kinematics, const Vector6& tau_prev,
                 const Vehicle& vehicle, StageSignals& out, StateVector& ds,
                 const InputWeightsStage* stage_weights = nullptr,
@@ -269,8 +268,7 @@ class PdController : public BuiltinController {
  public:
   PdController();
   void configure(const ControllerGains& gains) override;
-  void initial_state(const Vector6& e0, const FunnelState& funnel0,
-                     StateVector& s) const override;
+  void initial_state(const Vector6& e0, const FunnelState& funnel0, StateVector& s) const override;
   bool evaluate(const StateVector& s, const Kinematics& kinematics, const Vector6& tau_prev,
                 const Vehicle& vehicle, StageSignals& out, StateVector& ds,
                 const InputWeightsStage* stage_weights = nullptr,
