@@ -22,6 +22,7 @@ from typing import Any, Optional, Union
 import numpy as np
 
 from . import _core
+from .controllers import ControllerLike, controller_label, fresh_controller
 from .metrics import AXES, UNITS, convergence_time, metrics, summary
 from .scenarios import paper_scenario
 from .simulation import Result, simulate
@@ -75,17 +76,20 @@ SettlingLike = Optional[Union[float, Sequence[float]]]
 # --------------------------------------------------------------------------------------------
 
 
-def run_many(jobs: Sequence[tuple[Any, Any, str]], parallel: bool = True) -> dict[Any, Result]:
+def run_many(jobs: Sequence[tuple[Any, Any, Any]], parallel: bool = True) -> dict[Any, Result]:
     """Run ``(key, scenario, controller)`` jobs; returns {key: Result} in job order.
 
-    Every job runs on its own ``scenario.copy()``. With ``parallel`` the jobs run in a
+    Every job runs on its own ``scenario.copy()`` and its own controller (a name, or a fresh
+    copy of a controller object, or what a factory makes). With ``parallel`` the jobs run in a
     :class:`~concurrent.futures.ThreadPoolExecutor` (the core releases the GIL); the results do
     not depend on it.
     """
     keys = [job[0] for job in jobs]
     if len(set(keys)) != len(keys):
         raise ValueError(f"jobs: duplicate keys in {keys!r}")
-    copies = [(key, scenario.copy(), controller) for key, scenario, controller in jobs]
+    copies = [
+        (key, scenario.copy(), fresh_controller(controller)) for key, scenario, controller in jobs
+    ]
     if parallel and len(copies) > 1:
         workers = max(1, min(len(copies), os.cpu_count() or 1))
         with ThreadPoolExecutor(max_workers=workers) as pool:
@@ -130,7 +134,7 @@ def _table(results: dict[str, Result], settling_time: SettlingLike):
 
 def compare(
     scenario: _core.Scenario,
-    controllers: Sequence[str] = DEFAULT_CONTROLLERS,
+    controllers: Sequence[ControllerLike] = DEFAULT_CONTROLLERS,
     settling_time: SettlingLike = None,
     parallel: bool = True,
 ):
@@ -139,14 +143,23 @@ def compare(
     ``table`` is a DataFrame with one row per controller (index = controller name): every
     column of the ``overall`` row of :func:`auvfunnel.metrics.metrics` plus ``min_margin_x`` …
     ``min_margin_psi``; units in ``table.attrs["units"]``. ``results`` maps controller name to
-    its :class:`~auvfunnel.Result`. Parallel and serial runs give identical results.
+    its :class:`~auvfunnel.Result`. ``controllers`` holds names, controller objects (each run
+    gets a deep copy) or factories, named by their ``name()``. Parallel and serial runs give
+    identical results.
     """
-    if isinstance(controllers, str):
+    if isinstance(controllers, (str, _core.ControllerKind, _core.Controller)):
         controllers = (controllers,)
     controllers = tuple(controllers)
     if not controllers:
         raise ValueError("controllers: give at least one controller")
-    results = run_many([(c, scenario, c) for c in controllers], parallel=parallel)
+    labels = [controller_label(c) for c in controllers]
+    if len(set(labels)) != len(labels):
+        raise ValueError(
+            f"controllers: two controllers share a name in {labels!r}; give each a distinct name()"
+        )
+    results = run_many(
+        [(label, scenario, c) for label, c in zip(labels, controllers)], parallel=parallel
+    )
     return _table(results, settling_time), results
 
 

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .controllers import ControllerLike, check_picklable, controller_label, fresh_controller
 from .scenarios import scenario_from_dict, scenario_to_dict
 
 __all__ = ["Uncertainty", "perturb", "sweep", "make_cases", "run_case"]
@@ -148,18 +149,24 @@ def make_cases(
     grid: Mapping[str, Sequence[Any]] | None = None,
     samples: int = 1,
     seed: int = 0,
-    controllers: Sequence[str] = ("nfrlc",),
+    controllers: Sequence[ControllerLike] = ("nfrlc",),
     uncertainty: Uncertainty | None = None,
 ) -> list[dict[str, Any]]:
-    """The list of cases of a sweep, each a plain (picklable) dict with the scenario as a dict."""
+    """The list of cases of a sweep, each a plain dict with the scenario as a dict (picklable
+    where its controller is: a name always, a controller object or factory when it pickles)."""
     grid = dict(grid or {})
     for path, values in grid.items():
         if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
             raise ValueError(f"grid[{path!r}]: expected a sequence of values")
     if samples < 1:
         raise ValueError(f"samples: must be >= 1, got {samples}")
-    for controller in controllers:
-        _core.controller_from_name(controller)
+    if isinstance(controllers, (str, _core.ControllerKind, _core.Controller)):
+        controllers = (controllers,)
+    labels = [controller_label(controller) for controller in controllers]
+    if len(set(labels)) != len(labels):
+        raise ValueError(
+            f"controllers: two controllers share a name in {labels!r}; give each a distinct name()"
+        )
     points = list(itertools.product(*grid.values())) if grid else [()]
     seeds = np.random.SeedSequence(seed).spawn(len(points) * samples)
     cases = []
@@ -171,19 +178,20 @@ def make_cases(
                 _set_path(scenario, path, value)
             if uncertainty is not None:
                 scenario = perturb(scenario, uncertainty, sequence)
-            for controller in controllers:
-                cases.append(
-                    {
-                        "case": len(cases),
-                        "point": p,
-                        "sample": k,
-                        "seed_entropy": int(sequence.entropy),
-                        "seed_spawn_key": tuple(sequence.spawn_key),
-                        "controller": controller,
-                        "inputs": {path: _plain(value) for path, value in zip(grid, point)},
-                        "scenario": scenario_to_dict(scenario),
-                    }
-                )
+            for label, controller in zip(labels, controllers):
+                case = {
+                    "case": len(cases),
+                    "point": p,
+                    "sample": k,
+                    "seed_entropy": int(sequence.entropy),
+                    "seed_spawn_key": tuple(sequence.spawn_key),
+                    "controller": label,
+                    "inputs": {path: _plain(value) for path, value in zip(grid, point)},
+                    "scenario": scenario_to_dict(scenario),
+                }
+                if not isinstance(controller, (str, _core.ControllerKind)):
+                    case["controller_object"] = controller  # a fresh copy per run (run_case)
+                cases.append(case)
     return cases
 
 
@@ -215,7 +223,9 @@ def run_case(case: Mapping[str, Any], trace_every: int = 0) -> dict[str, Any]:
         scenario = scenario_from_dict(case["scenario"])
         # rows hold metrics and signal traces only: no weight samples to record and copy
         scenario.weights.enabled = False
-        result = simulate(scenario, case["controller"])
+        result = simulate(
+            scenario, fresh_controller(case.get("controller_object", case["controller"]))
+        )
     except ValueError as error:
         row.update(status="invalid", message=str(error))
         return row
@@ -248,7 +258,7 @@ def sweep(
     grid: Mapping[str, Sequence[Any]] | None = None,
     samples: int = 1,
     seed: int = 0,
-    controllers: Sequence[str] = ("nfrlc",),
+    controllers: Sequence[ControllerLike] = ("nfrlc",),
     uncertainty: Uncertainty | None = None,
     backend: str = "threads",
     workers: int | None = None,
@@ -268,9 +278,18 @@ def sweep(
     ``traces=k`` each row also keeps e, the funnel and tau_s decimated by k (column ``trace``).
     ``backend``: "threads" (default, ``workers`` = CPU count), "processes" or "dask" (``client``
     a ``dask.distributed.Client``; a 2-worker ``LocalCluster`` is started when None).
+    ``controllers``: names, controller objects (each case runs its own deep copy) or factories;
+    for "processes" and "dask" they must pickle (checked before any case runs: TypeError).
     """
     import pandas as pd
 
+    if backend not in ("threads", "processes", "dask"):
+        raise ValueError(f"backend: expected 'threads', 'processes' or 'dask', got {backend!r}")
+    if isinstance(controllers, (str, _core.ControllerKind, _core.Controller)):
+        controllers = (controllers,)
+    if backend != "threads":
+        for controller in controllers:
+            check_picklable(controller, backend)
     cases = make_cases(base_scenario, grid, samples, seed, controllers, uncertainty)
     workers = workers or os.cpu_count() or 1
     rows: list[dict[str, Any]] = []
