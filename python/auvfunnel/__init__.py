@@ -27,8 +27,34 @@ from .sweep import Uncertainty, perturb, sweep
 
 __version__ = "0.1.0"
 
+
+def cmake_dir() -> str:
+    """The folder of auvfunnel's CMake package (``find_package(auvfunnel CONFIG)``: pass it as
+    ``-Dauvfunnel_DIR=...``); the headers and the static C++ library are installed beside it.
+    Eigen is needed too: PyPI's cmeel-eigen (``pip install cmeel-eigen``) or libeigen3-dev."""
+    from pathlib import Path
+
+    from . import _core as core
+
+    folder = Path(core.__file__).resolve().parent / "lib" / "cmake" / "auvfunnel"
+    if not (folder / "auvfunnelConfig.cmake").is_file():
+        raise FileNotFoundError(
+            f"{folder}: no auvfunnelConfig.cmake (this auvfunnel was not installed from a wheel "
+            "or `pip install .`)"
+        )
+    return str(folder)
+
+
+def get_include() -> str:
+    """The folder holding the ``auvfunnel/*.hpp`` headers of the installed C++ library."""
+    from pathlib import Path
+
+    return str(Path(cmake_dir()).parents[2] / "include")
+
 __all__ = [
     "ClosedLoop",
+    "cmake_dir",
+    "get_include",
     "Controller",
     "Measurement",
     "NfrlcController",
