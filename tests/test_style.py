@@ -13,7 +13,7 @@ PYTHON_DIRS = ["python", "tests", "benchmarks"]
 
 
 def _cpp_files():
-    for pattern in ("cpp/**/*.hpp", "cpp/**/*.cpp", "benchmarks/*.cpp"):
+    for pattern in ("cpp/**/*.hpp", "cpp/**/*.cpp", "benchmarks/*.cpp", "examples/**/*.cpp"):
         yield from sorted(ROOT.glob(pattern))
 
 

@@ -51,6 +51,7 @@ def get_include() -> str:
 
     return str(Path(cmake_dir()).parents[2] / "include")
 
+
 __all__ = [
     "ClosedLoop",
     "cmake_dir",
