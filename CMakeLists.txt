@@ -42,7 +42,7 @@ function(auvfunnel_library name)
   add_library(${name} STATIC ${AUVFUNNEL_SOURCES})
   target_include_directories(
     ${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
-                   $<INSTALL_INTERFACE:${AUVFUNNEL_INSTALL_DIR}/include>)
+                   $<INSTALL_INTERFACE:${AUVFUNNEL_INSTALL_DIR}include>)
   target_link_libraries(${name} PUBLIC Eigen3::Eigen)
   target_compile_options(${name} PRIVATE ${AUVFUNNEL_WARNINGS})
   if(NOT MSVC)
@@ -64,9 +64,9 @@ endfunction()
 # Where the C++ package goes: inside the Python package in a wheel (site-packages/auvfunnel),
 # at the prefix's top otherwise.
 if(SKBUILD)
-  set(AUVFUNNEL_INSTALL_DIR auvfunnel)
+  set(AUVFUNNEL_INSTALL_DIR auvfunnel/)
 else()
-  set(AUVFUNNEL_INSTALL_DIR .)
+  set(AUVFUNNEL_INSTALL_DIR "")
 endif()
 
 auvfunnel_library(auvfunnel_core)
@@ -74,9 +74,9 @@ auvfunnel_library(auvfunnel_core)
 # The C++ library for users' own CMake projects: headers, the static library and a package
 # config (find_package(auvfunnel CONFIG) -> auvfunnel::auvfunnel_core).
 include(CMakePackageConfigHelpers)
-install(TARGETS auvfunnel_core EXPORT auvfunnelTargets ARCHIVE DESTINATION ${AUVFUNNEL_INSTALL_DIR}/lib)
-install(DIRECTORY cpp/include/auvfunnel DESTINATION ${AUVFUNNEL_INSTALL_DIR}/include)
-set(AUVFUNNEL_CMAKE_DIR ${AUVFUNNEL_INSTALL_DIR}/lib/cmake/auvfunnel)
+install(TARGETS auvfunnel_core EXPORT auvfunnelTargets ARCHIVE DESTINATION ${AUVFUNNEL_INSTALL_DIR}lib)
+install(DIRECTORY cpp/include/auvfunnel DESTINATION ${AUVFUNNEL_INSTALL_DIR}include)
+set(AUVFUNNEL_CMAKE_DIR ${AUVFUNNEL_INSTALL_DIR}lib/cmake/auvfunnel)
 install(EXPORT auvfunnelTargets NAMESPACE auvfunnel:: DESTINATION ${AUVFUNNEL_CMAKE_DIR})
 configure_package_config_file(cmake/auvfunnelConfig.cmake.in
                               ${CMAKE_CURRENT_BINARY_DIR}/auvfunnelConfig.cmake

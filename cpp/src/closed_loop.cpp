@@ -740,15 +740,26 @@ bool ClosedLoop::digital_step(bool final) {
   }
   // The funnel at every step, on the measured pose of now (as the continuous mode's stage 1).
   sig.e = sig.q_measured - sig.desired.pose;
-  sig.breach_axis = ErrorTransform::evaluate(sig.e, sig.funnel, sig.transform);
+  bool inside = true;
   for (int i = 0; i < 6; ++i) {
     const double width = sig.funnel.upper(i) - sig.funnel.lower(i);
     const double margin =
         std::min(sig.funnel.upper(i) - sig.e(i), sig.e(i) - sig.funnel.lower(i)) / width;
     min_margin_(i) = std::min(min_margin_(i), margin);
-    if (margin <= 0.0 && first_breach_time_ < 0.0) first_breach_time_ = t;
+    inside = inside && margin > 0.0;
   }
-  if (enforces_funnel_ && sig.breach_axis >= 0) return fail_breach(t, sig);
+  if (!inside) {
+    if (first_breach_time_ < 0.0) first_breach_time_ = t;
+    // (z of the transformation for the message; |z| >= pi/2 is margin <= 0)
+    sig.breach_axis = ErrorTransform::evaluate(sig.e, sig.funnel, sig.transform);
+    if (enforces_funnel_) {
+      if (sig.breach_axis < 0)
+        for (int i = 0; i < 6 && sig.breach_axis < 0; ++i)
+          if (!(sig.e(i) > sig.funnel.lower(i) && sig.e(i) < sig.funnel.upper(i)))
+            sig.breach_axis = i;
+      return fail_breach(t, sig);
+    }
+  }
   if (step_ % control_steps_ == 0 && !control_update(t)) return false;
   if (record_now_) {
     // Controller signals as of the last update (held); a user controller's: epsilon := e (as
