@@ -309,3 +309,67 @@ def test_result_of_a_user_controller_saves_and_loads(tmp_path):
     assert back.controller == "FiniteDifferencePD" and back.mode == "digital"
     assert back.control_period == pytest.approx(0.01)
     np.testing.assert_array_equal(back.q, result.q)
+
+
+def test_cli_runs_a_user_controller_class_at_a_control_rate(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "my_controllers.py").write_text(
+        "import numpy as np\n"
+        "import auvfunnel as af\n\n"
+        "class Gentle(af.Controller):\n"
+        "    def update(self, t, m):\n"
+        "        return -50.0 * (m.q - m.q_desired)\n"
+    )
+    env = dict(os.environ, PYTHONPATH=str(tmp_path), MPLBACKEND="Agg")
+    out = tmp_path / "out"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "auvfunnel",
+            "run",
+            "paper1",
+            "--controller",
+            "my_controllers:Gentle",
+            "--control-period",
+            "0.02",
+            "--delay",
+            "0.02",
+            "--duration",
+            "1",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    result = af.load(out / "result.npz")
+    assert result.controller == "Gentle" and result.mode == "digital"
+    assert result.scenario.measurement_delay == pytest.approx(0.02)
+    assert result.control_period == pytest.approx(0.02)
+    bad = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "auvfunnel",
+            "run",
+            "paper1",
+            "--controller",
+            "nfrlc",
+            "--control-period",
+            "0.0015",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
+    assert bad.returncode == 1 and "control_period" in bad.stderr

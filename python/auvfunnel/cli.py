@@ -4,6 +4,9 @@ auvfunnel run paper1 --controller nfrlc --out results/
 auvfunnel run my_scenario.toml --controller ppc_mnn --duration 20 --out out/
 auvfunnel compare paper2 --controllers nfrlc ppc_mnn nppofc pd --out cmp/
 auvfunnel report --out report/
+auvfunnel run paper1 --controller nfrlc --control-period 0.01 --delay 0.01 --out digital/
+auvfunnel run paper1 --controller mypackage.controllers:MyController --control-period 0.01
+auvfunnel digital-study --out digital_study/
 """
 
 from __future__ import annotations
@@ -16,7 +19,31 @@ from collections.abc import Sequence
 CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
 
 
-def _scenario(name: str, duration: float | None, partial: bool = False):
+def _controller(spec: str):
+    """A built-in name, or ``module:Class`` (a user controller class, made with no arguments)."""
+    if spec in CONTROLLERS:
+        return spec
+    if ":" not in spec:
+        raise ValueError(
+            f"controller: '{spec}' is neither one of {', '.join(CONTROLLERS)} nor module:Class"
+        )
+    import importlib
+
+    module, _, name = spec.partition(":")
+    try:
+        factory = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as error:
+        raise ValueError(f"controller: cannot import '{spec}' ({error})") from None
+    return factory
+
+
+def _scenario(
+    name: str,
+    duration: float | None,
+    partial: bool = False,
+    control_period: float | None = None,
+    delay: float | None = None,
+):
     from .scenarios import load_scenario, paper_scenario
 
     if name in ("paper1", "paper2", "1", "2"):
@@ -27,6 +54,11 @@ def _scenario(name: str, duration: float | None, partial: bool = False):
         raise ValueError(f"scenario '{name}' is neither paper1, paper2 nor an existing TOML file")
     if duration is not None:
         scenario.duration = duration
+    if control_period is not None:
+        scenario.control_period = control_period
+    if delay is not None:
+        scenario.measurement_delay = delay
+    scenario.validate()
     return scenario
 
 
@@ -55,15 +87,17 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .metrics import metrics
     from .simulation import simulate
 
-    scenario = _scenario(args.scenario, args.duration, args.partial)
+    scenario = _scenario(
+        args.scenario, args.duration, args.partial, args.control_period, args.delay
+    )
     os.makedirs(args.out, exist_ok=True)
-    result = simulate(scenario, args.controller, progress=None)
+    result = simulate(scenario, _controller(args.controller), progress=None)
     result.save(os.path.join(args.out, "result.npz"))
     result.to_dataframe().to_csv(os.path.join(args.out, "signals.csv"))
     scenario.to_toml(os.path.join(args.out, "scenario.toml"))
     table = metrics(result)
     _write_metrics(table, args.out, "metrics")
-    figure = plotting.figure_sheet(result, title=f"{args.scenario}: {args.controller}")
+    figure = plotting.figure_sheet(result, title=f"{args.scenario}: {result.controller}")
     figure_path = os.path.join(args.out, "figure_sheet.png")
     figure.savefig(figure_path, dpi=args.dpi)
     with pd.option_context("display.width", 160, "display.max_columns", 20):
@@ -85,9 +119,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from . import plotting
     from .comparison import compare
 
-    scenario = _scenario(args.scenario, args.duration, args.partial)
+    scenario = _scenario(
+        args.scenario, args.duration, args.partial, args.control_period, args.delay
+    )
     os.makedirs(args.out, exist_ok=True)
-    table, results = compare(scenario, controllers=args.controllers)
+    table, results = compare(scenario, controllers=[_controller(c) for c in args.controllers])
     _write_metrics(table, args.out, "comparison")
     for name, result in results.items():
         result.save(os.path.join(args.out, f"{name}.npz"))
@@ -112,6 +148,26 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_digital_study(args: argparse.Namespace) -> int:
+    from .studies import main as study
+
+    return study(
+        ["--out", args.out] + ([] if args.duration is None else ["--duration", str(args.duration)])
+    )
+
+
+def _digital_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--control-period",
+        type=float,
+        default=None,
+        help="T_c of the digital loop [s] (a multiple of dt; 0 = continuous)",
+    )
+    parser.add_argument(
+        "--delay", type=float, default=None, help="measurement delay [s] (a multiple of dt)"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="auvfunnel",
@@ -120,7 +176,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run one scenario with one controller")
     run.add_argument("scenario", help="paper1, paper2 or a scenario TOML file")
-    run.add_argument("--controller", default="nfrlc", choices=CONTROLLERS)
+    run.add_argument(
+        "--controller",
+        default="nfrlc",
+        help=f"one of {', '.join(CONTROLLERS)}, or module:Class of your own controller",
+    )
+    _digital_options(run)
     run.add_argument(
         "--partial",
         action="store_true",
@@ -132,7 +193,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=cmd_run)
     cmp = sub.add_parser("compare", help="run several controllers on one scenario")
     cmp.add_argument("scenario", help="paper1, paper2 or a scenario TOML file")
-    cmp.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
+    cmp.add_argument(
+        "--controllers",
+        nargs="+",
+        default=list(CONTROLLERS),
+        help="built-in names and/or module:Class of your own controllers",
+    )
+    _digital_options(cmp)
     cmp.add_argument(
         "--partial",
         action="store_true",
@@ -147,6 +214,13 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
     rep.add_argument("--duration", type=float, default=None)
     rep.set_defaults(func=cmd_report)
+    dig = sub.add_parser(
+        "digital-study",
+        help="NFRLC, PPC-MNN and PD at control periods 0-50 ms and delays 0-2 periods",
+    )
+    dig.add_argument("--out", default="digital_study")
+    dig.add_argument("--duration", type=float, default=None)
+    dig.set_defaults(func=cmd_digital_study)
     return parser
 
 
