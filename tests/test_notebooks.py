@@ -24,6 +24,8 @@ EXPECTED = [
     "04_tuning.ipynb",
     "05_your_own_vehicle.ipynb",
     "06_monte_carlo.ipynb",
+    "07_digital_control.ipynb",
+    "08_your_own_controller.ipynb",
 ]
 CELL_TIMEOUT = 300
 

@@ -5,6 +5,7 @@ The C++ core (``auvfunnel._core``) implements the plant of SPEC 1 and the NFRLC 
 Python-side parts: scenarios, results, metrics and comparisons.
 """
 
+from . import studies
 from ._core import *  # noqa: F401,F403
 from ._core import (
     ClosedLoop,
@@ -79,4 +80,5 @@ __all__ = [
     "paper_scenario",
     "save_scenario",
     "simulate",
+    "studies",
 ]
