@@ -373,3 +373,14 @@ def test_cli_runs_a_user_controller_class_at_a_control_rate(tmp_path):
         timeout=300,
     )
     assert bad.returncode == 1 and "control_period" in bad.stderr
+
+
+def test_a_picklable_controller_runs_on_the_processes_backend_like_on_threads():
+    scenario = digital(period=0.01, duration=1.0, record_every=10)
+    kwargs = dict(
+        controllers=[FiniteDifferencePD(kp=80.0)], samples=2, uncertainty=af.Uncertainty()
+    )
+    threads = af.sweep(scenario, backend="threads", **kwargs)
+    processes = af.sweep(scenario, backend="processes", workers=2, **kwargs)
+    columns = ["controller", "status", "min_margin", "rms_error", "control_energy"]
+    assert threads[columns].equals(processes[columns])

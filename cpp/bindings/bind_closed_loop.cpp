@@ -330,6 +330,25 @@ void bind_closed_loop(py::module_& m) {
                              "T_c of the digital loop (dt for a user controller with "
                              "control_period 0; 0 when continuous) [s].")
       .def_property_readonly("scenario", &ClosedLoop::scenario, "A copy of the scenario.")
+      .def("start_external", &ClosedLoop::start_external, py::call_guard<py::gil_scoped_release>(),
+           "External driving (an agent in place of the controller): run the first step's start "
+           "and wait at t = 0 with measurement ready; returns the Status.")
+      .def(
+          "apply",
+          [](ClosedLoop& l, const py::object& tau) {
+            const Vector6 command = to_eigen<Vector6>(tau, "tau");
+            py::gil_scoped_release release;
+            return l.apply(command);
+          },
+          py::arg("tau"),
+          "Hold tau (N, N m, before the saturation) over one control period, integrate to the "
+          "next sample and wait there; returns the Status (RuntimeError when not waiting).")
+      .def_property_readonly("waiting", &ClosedLoop::waiting,
+                             "True while the loop waits at a sample for apply().")
+      .def_property_readonly(
+          "measurement", [](const ClosedLoop& l) { return l.measurement(); },
+          "The Measurement of the present sample (external driving) or of the last update "
+          "(a copy).")
       .def("signals", &signals_dict, py::arg("copy") = true,
            "Recorded signals: dict name -> array (samples x width, 1-D for scalars); copies, or "
            "with copy=False views of the loop's recorder that keep the loop alive (rows already "

@@ -231,6 +231,11 @@ void bind_controller(py::module_& m) {
       m, "PdController",
       "The saturated PD floor tau = J^T(-K_P e - K_D l2/k_o) on the HGO rate estimate.")
       .def(py::init<>(), "Gains from the scenario at reset().");
+  py::class_<ExternalController, Controller, std::shared_ptr<ExternalController>>(
+      m, "ExternalController",
+      "The controller of a loop driven from outside (ClosedLoop.start_external() and apply(), "
+      "e.g. a learning agent): never updated by such a loop.")
+      .def(py::init<std::string>(), py::arg("name") = "external", "A name for results.");
   m.def("make_controller", &make_controller, py::arg("kind"),
         "A new built-in controller of that ControllerKind.");
 }

@@ -117,6 +117,7 @@ void bind_observer(py::module_& m);
 void bind_networks(py::module_& m);
 void bind_controller(py::module_& m);
 void bind_controller_interface(py::module_& m);
+void bind_vector_env(py::module_& m);
 void bind_closed_loop(py::module_& m);
 
 }  // namespace auvfunnel::bindings

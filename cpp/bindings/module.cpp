@@ -17,4 +17,5 @@ PYBIND11_MODULE(_core, m) {
   bind_controller(m);
   bind_closed_loop(m);
   bind_controller_interface(m);
+  bind_vector_env(m);
 }

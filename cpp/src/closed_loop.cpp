@@ -673,7 +673,7 @@ AUVFUNNEL_COLD bool ClosedLoop::fail_controller(double t, const std::string& wha
   return false;
 }
 
-bool ClosedLoop::control_update(double t) {
+void ClosedLoop::build_measurement(double t) {
   // The measurement of t - delay (the first one before that).
   const long back = std::min(step_, delay_steps_);
   const std::size_t slot = std::size_t((step_ - back) % (delay_steps_ + 1));
@@ -683,6 +683,20 @@ bool ClosedLoop::control_update(double t) {
   measurement_.desired = signals_.desired;
   measurement_.funnel = signals_.funnel;
   measurement_.tau_applied_previous = tau_applied_held_;
+}
+
+bool ClosedLoop::hold_command(double t, const Vector6& tau) {
+  if (!tau.allFinite()) {
+    std::string values;
+    for (int i = 0; i < 6; ++i) values += (i ? ", " : "") + detail::format_number(tau(i));
+    return fail_controller(t, "update() returned a non-finite tau (" + values + ")");
+  }
+  tau_command_ = tau;
+  tau_applied_held_ = vehicle_.saturate(tau);
+  return true;
+}
+
+bool ClosedLoop::control_update(double t) {
   Vector6 tau;
   if (builtin_) {
     Attitude measured;
@@ -702,40 +716,30 @@ bool ClosedLoop::control_update(double t) {
       return fail_controller(t, error.what());
     }
   }
-  if (!tau.allFinite()) {
-    std::string values;
-    for (int i = 0; i < 6; ++i) values += (i ? ", " : "") + detail::format_number(tau(i));
-    return fail_controller(t, "update() returned a non-finite tau (" + values + ")");
-  }
-  tau_command_ = tau;
-  tau_applied_held_ = vehicle_.saturate(tau);
-  return true;
+  return hold_command(t, tau);
 }
 
-bool ClosedLoop::digital_step(bool final) {
-  const double h = scenario_.dt, t = time_;
+bool ClosedLoop::sample_step() {
+  const double t = time_;
   if (!all_finite(state_.data(), layout::l1)) return fail_nonfinite_stage(1, t);
-  using PlantState = Eigen::Matrix<double, 12, 1>;
-  PlantState x = state_.head<12>();
-  Attitude attitude;
-  attitude.set(x.head<6>());
-  Kinematics kin;
-  if (!kin.set(attitude)) return fail_singular(t, x(4), attitude.cos_theta, false);
+  step_attitude_.set(state_.head<6>());
+  if (!step_kinematics_.set(step_attitude_))
+    return fail_singular(t, state_(4), step_attitude_.cos_theta, false);
   StageSignals& sig = signals_;
   sig.t = t;
   evaluate_trajectory(scenario_.trajectory, t, sig.desired);
   funnel_.evaluate(t, sig.funnel);
   sig.disturbance = disturbance_next_at_ == t ? disturbance_next_ : environment_.disturbance(t);
-  sig.q_measured = x.head<6>();
+  sig.q_measured = state_.head<6>();
   if (noisy_) sig.q_measured += environment_.measurement_noise();
   {
     const std::size_t slot = std::size_t(step_ % (delay_steps_ + 1));
     history_q_[slot] = sig.q_measured;
-    history_nu_[slot] = x.tail<6>();
+    history_nu_[slot] = state_.segment<6>(layout::nu);
     if (step_ == 0)
       for (std::size_t k = 1; k < history_q_.size(); ++k) {
-        history_q_[k] = sig.q_measured;
-        history_nu_[k] = x.tail<6>();
+        history_q_[k] = history_q_[0];
+        history_nu_[k] = history_nu_[0];
       }
   }
   // The funnel at every step, on the measured pose of now (as the continuous mode's stage 1).
@@ -760,7 +764,13 @@ bool ClosedLoop::digital_step(bool final) {
       return fail_breach(t, sig);
     }
   }
-  if (step_ % control_steps_ == 0 && !control_update(t)) return false;
+  if (step_ % control_steps_ == 0) build_measurement(t);
+  return true;
+}
+
+bool ClosedLoop::plant_step(bool final) {
+  const double h = scenario_.dt, t = time_;
+  StageSignals& sig = signals_;
   if (record_now_) {
     // Controller signals as of the last update (held); a user controller's: epsilon := e (as
     // NPPOFC), nu_hat := the measured nu (or 0), the built-in laws' internals 0.
@@ -787,15 +797,17 @@ bool ClosedLoop::digital_step(bool final) {
   if (final) return true;
 
   // The plant alone by RK4 at dt under the held tau_s.
+  using PlantState = Eigen::Matrix<double, 12, 1>;
+  PlantState x = state_.head<12>();
   const double t_next = double(step_ + 1) * h, t_half = t + 0.5 * h;
   const Vector6 disturbance_half = environment_.disturbance(t_half);
   disturbance_next_ = environment_.disturbance(t_next);
   disturbance_next_at_ = t_next;
-  const double cos_theta_start = attitude.cos_theta;
+  const double cos_theta_start = step_attitude_.cos_theta;
   double failed_theta = 0.0, failed_cos = 0.0;
-  auto plant = [&](int index, double ts, const PlantState& xs, PlantState& dx) {
-    Attitude a = attitude;
-    Kinematics k = kin;
+  auto plant = [&](int index, double, const PlantState& xs, PlantState& dx) {
+    Attitude a = step_attitude_;
+    Kinematics k = step_kinematics_;
     if (index > 1) {
       a.set(xs.head<6>());
       if (!k.set(a) || a.cos_theta * cos_theta_start < 0.0) {
@@ -811,7 +823,6 @@ bool ClosedLoop::digital_step(bool final) {
                        : index == 4 ? disturbance_next_
                                     : disturbance_half;
     dx.tail<6>() = vehicle_.acceleration(a, nu_relative, tau_applied_held_, d);
-    (void)ts;
     return true;
   };
   PlantState k1, k2, k3, k4, tmp;
@@ -822,6 +833,66 @@ bool ClosedLoop::digital_step(bool final) {
   state_.head<12>() = x;
   tau_prev_ = tau_command_;
   return true;
+}
+
+bool ClosedLoop::digital_step(bool final) {
+  if (!sample_step()) return false;
+  if (step_ % control_steps_ == 0 && !control_update(time_)) return false;
+  return plant_step(final);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Driving the digital loop from outside (a learning agent): the loop waits at each sample.
+
+Status ClosedLoop::start_external() {
+  BusyGuard guard(busy_);
+  if (!digital_)
+    throw std::logic_error(
+        "ClosedLoop: external driving needs the digital loop (a control_period "
+        "> 0 or a user controller)");
+  if (waiting_ || step_ != 0 || status_.status != Status::running)
+    throw std::logic_error("ClosedLoop: start_external() must be the first call of a fresh loop");
+  if (current_ || noisy_) environment_.advance(scenario_.dt);
+  record_now_ = true;
+  weights_now_ = scenario_.weights.enabled;
+  waiting_ = sample_step();
+  return status_.status;
+}
+
+Status ClosedLoop::apply(const Vector6& tau) {
+  BusyGuard guard(busy_);
+  if (!waiting_)
+    throw std::logic_error(status_.status == Status::running
+                               ? "ClosedLoop: call start_external() before apply()"
+                               : "ClosedLoop: the run has ended (" +
+                                     std::string(status_name(status_.status)) + ")");
+  const auto start = std::chrono::steady_clock::now();
+  waiting_ = false;
+  const double h = scenario_.dt;
+  const int every = scenario_.record_every;
+  bool ok = hold_command(time_, tau);
+  while (ok) {
+    if (!plant_step(false)) break;
+    ++step_;
+    time_ = double(step_) * h;
+    if (!check_state(time_)) break;
+    const bool final = step_ >= total_steps_;
+    if (!final && (current_ || noisy_)) environment_.advance(h);
+    record_now_ = final || step_ % every == 0;
+    weights_now_ = scenario_.weights.enabled && (final || step_ % scenario_.weights.every == 0);
+    if (!sample_step()) break;
+    if (final) {
+      // The last sample at t_n, with the command held.
+      if (plant_step(true)) finish(Status::finished, time_, -1, 0.0, "finished");
+      break;
+    }
+    if (step_ % control_steps_ == 0) {
+      waiting_ = true;
+      break;
+    }
+  }
+  wall_time_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return status_.status;
 }
 
 OpenLoopResult simulate_open_loop(const VehicleParameters& vehicle_parameters,

@@ -154,6 +154,21 @@ class ClosedLoop {
   //! Wall-clock seconds spent in step()/run().
   double wall_time() const { return wall_time_; }
 
+  //! External driving of the digital loop (an agent in place of the controller): runs the
+  //! start of the first step and waits at t = 0 with measurement() ready. The controller given
+  //! at construction is reset but never updated.
+  Status start_external();
+  //! Holds tau (before the saturation (3)) over one control period, integrates to the next
+  //! sample and waits there (or runs to the end: the last sample is recorded with tau held).
+  //! std::logic_error when the loop is not waiting at a sample.
+  Status apply(const Vector6& tau);
+  //! True while the loop waits at a sample for apply().
+  bool waiting() const { return waiting_; }
+  //! The measurement of the present sample (external driving) or of the last update.
+  const Measurement& measurement() const { return measurement_; }
+  //! The signals of the present step's start (q_d, funnel, e of the measured pose now).
+  const StageSignals& signals() const { return signals_; }
+
   //! Evaluates every signal and the derivative at (t, s) with tau_prev, without noise or
   //! current. Returns false when the evaluation fails (breach or singular attitude).
   bool evaluate(double t, const StateVector& s, const Vector6& tau_prev, StageSignals& out,
@@ -180,7 +195,16 @@ class ClosedLoop {
   //! Digital loop: the step from time_ (monitor, control update at sample instants, record,
   //! plant RK4 under the held tau_s); with `final`, only the sample at the end of the run.
   bool digital_step(bool final);
+  //! Its parts: the step's start (attitude, time signals, measured pose into the history,
+  //! funnel monitor, the measurement at a sample instant) ...
+  bool sample_step();
+  //! ... the controller's update from that measurement ...
   bool control_update(double t);
+  //! ... and the record and the plant's RK4 step under the held command.
+  bool plant_step(bool final);
+  void build_measurement(double t);
+  //! Holds tau (and its saturation) from now on; controller_error when not finite.
+  bool hold_command(double t, const Vector6& tau);
 
   Scenario scenario_;
   Vehicle vehicle_;
@@ -218,6 +242,9 @@ class ClosedLoop {
   Vector6 tau_command_ = Vector6::Zero(), tau_applied_held_ = Vector6::Zero();
   Vector6 disturbance_next_ = Vector6::Zero();
   double disturbance_next_at_ = std::numeric_limits<double>::quiet_NaN();
+  Attitude step_attitude_;
+  Kinematics step_kinematics_;
+  bool waiting_ = false;  //!< external driving: at a sample, waiting for apply()
 };
 
 //! Open-loop run of the plant alone under a constant or tabulated input.

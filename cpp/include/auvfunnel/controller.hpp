@@ -153,6 +153,21 @@ class Controller {
   virtual bool enforces_funnel() const { return false; }
 };
 
+//! The controller of a loop driven from outside, e.g. by a learning agent through
+//! ClosedLoop::start_external() and apply(): its update() is never called by such a loop.
+class ExternalController : public Controller {
+ public:
+  explicit ExternalController(std::string name = "external") : name_(std::move(name)) {}
+  std::string name() const override { return name_; }
+  void reset(const Scenario&) override {}
+  Vector6 update(double, const Measurement&) override {
+    throw std::logic_error("ExternalController: the loop is driven by ClosedLoop::apply()");
+  }
+
+ private:
+  std::string name_;
+};
+
 //! A built-in law: its states (l1, l2, W, V, F, p_hat) are blocks of the closed-loop state, so
 //! that the continuous mode (SPEC 3) integrates them with the plant in one ODE, evaluating the
 //! law at every RK4 stage. In the digital mode (Scenario::control_period > 0) the same law

@@ -1,0 +1,73 @@
+//! \file vector_env.hpp
+//! \brief Many closed loops driven from outside at once (reinforcement-learning environments):
+//! the observation of an externally driven loop, and a thread pool that applies one command to
+//! each of N loops in parallel (ClosedLoop::apply), with no allocation per step.
+#pragma once
+
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "auvfunnel/closed_loop.hpp"
+
+namespace auvfunnel {
+
+//! Layout and scales of the funnel-tracking observation (float32, every entry bounded):
+//! [rho (6), funnel width ratio (6), measured pose (6), q_d_dot (6), previous action (6),
+//!  and the measured nu (6) where the scenario measures it].
+struct ObservationSettings {
+  //! rho_i = (e_i - (eta_u + eta_l)/2) / ((eta_u - eta_l)/2): -1..1 inside the funnel, clipped
+  //! to +-rho_limit [-]
+  double rho_limit = 1.5;
+  //! positions of the measured pose divided by this, clipped to +-10 [m]
+  double position_scale = 100.0;
+  //! q_d_dot and nu clipped to +-rate_limit [m/s, rad/s]
+  double rate_limit = 10.0;
+  void validate() const;
+  //! Number of entries: 30, or 36 with the velocity.
+  static int size(bool velocity) { return velocity ? 36 : 30; }
+};
+
+//! Writes the observation of `loop`'s present measurement (ClosedLoop::measurement()) into
+//! out[0..size): the error relative to its funnel, the funnel width over its initial width,
+//! the measured pose (positions scaled, angles wrapped to [-pi, pi]), q_d_dot, the previous
+//! action (in [-1, 1]) and nu where measured.
+void write_observation(const ClosedLoop& loop, const Vector6& previous_action,
+                       const ObservationSettings& settings, const Vector6& initial_width,
+                       float* out);
+
+//! A fixed set of worker threads that applies a command to each loop of a batch (the calling
+//! thread works too). Not re-entrant: one apply() at a time.
+class LoopPool {
+ public:
+  //! threads >= 1 (1: everything on the calling thread).
+  explicit LoopPool(int threads);
+  ~LoopPool();
+  LoopPool(const LoopPool&) = delete;
+  LoopPool& operator=(const LoopPool&) = delete;
+  int threads() const { return parts_; }
+  //! For every i with active[i]: status[i] = loops[i]->apply(tau of row i of `commands`, n x 6).
+  //! Exceptions of a loop are stored as its message (std::logic_error ones included).
+  void apply(ClosedLoop* const* loops, int n, const double* commands, const bool* active,
+             Status* status);
+
+ private:
+  void work(int part);
+  void run_share(int part);
+  int parts_ = 1;
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable start_, done_;
+  long generation_ = 0;
+  int pending_ = 0;
+  bool stop_ = false;
+  ClosedLoop* const* loops_ = nullptr;
+  const double* commands_ = nullptr;
+  const bool* active_ = nullptr;
+  Status* status_ = nullptr;
+  int n_ = 0;
+};
+
+}  // namespace auvfunnel
