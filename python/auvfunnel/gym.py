@@ -50,6 +50,7 @@ except ImportError as error:  # pragma: no cover - exercised without the extra
     raise ImportError("auvfunnel.gym needs gymnasium: pip install 'auvfunnel[rl]'") from error
 
 from . import _core
+from ._gym_plugin import ENV_ID, register_envs
 from .scenarios import paper_scenario
 from .sweep import Uncertainty, perturb
 
@@ -62,9 +63,6 @@ __all__ = [
     "reference_returns",
     "register_envs",
 ]
-
-ENV_ID = "auvfunnel/FunnelTracking-v0"
-_STATUS = {int(v): v for v in _core.Status.__members__.values()}
 
 
 @dataclass
@@ -392,17 +390,6 @@ def reference_returns(controllers=("nfrlc", "ppc_mnn", "pd"), seeds=(0, 1, 2), *
             returns.append(total)
         out[name] = returns
     return out
-
-
-def register_envs() -> None:
-    """Register ``auvfunnel/FunnelTracking-v0`` (single and vector entry points)."""
-    if ENV_ID in gymnasium.registry:
-        return
-    gymnasium.register(
-        id=ENV_ID,
-        entry_point="auvfunnel.gym:FunnelTrackingEnv",
-        vector_entry_point="auvfunnel.gym:FunnelTrackingVectorEnv",
-    )
 
 
 register_envs()

@@ -1,0 +1,193 @@
+"""auvfunnel.gym: the funnel-tracking env for learning agents (single and native vector)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium")  # in the test extra: a missing one fails below
+
+import auvfunnel as af  # noqa: E402
+import auvfunnel.gym as ag  # noqa: E402
+
+
+def test_gymnasium_is_installed_by_the_test_extra():
+    assert gymnasium.__version__ >= "1.0"
+
+
+def short(duration=3.0, **kwargs):
+    scenario = af.paper_scenario(1)
+    scenario.duration = duration
+    for key, value in kwargs.items():
+        setattr(scenario, key, value)
+    return scenario
+
+
+def test_make_and_check_env_with_no_warning():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gymnasium.make(ag.ENV_ID)
+    assert isinstance(env.unwrapped, ag.FunnelTrackingEnv)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    assert [str(w.message) for w in caught] == []
+    velocity = gymnasium.make(ag.ENV_ID, scenario=short(measure_velocity=True)).unwrapped
+    assert velocity.observation_space.shape == (36,)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(velocity)
+    assert [str(w.message) for w in caught] == []
+
+
+def run_episode(env, seed, policy, limit=None):
+    obs, _ = env.reset(seed=seed)
+    rows = [obs]
+    rewards = []
+    while True:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        rows.append(obs)
+        rewards.append(reward)
+        if terminated or truncated or (limit and len(rewards) >= limit):
+            return np.array(rows), np.array(rewards), terminated, truncated
+
+
+def test_seeded_episodes_are_equal_and_seeds_matter():
+    randomization = ag.Randomization(initial_pose_fraction=0.5, uncertainty=af.Uncertainty())
+    scenario = short(environment=af.paper_scenario(1).environment)
+    scenario.environment.measurement_noise_std = np.full(6, 1e-3)
+    env = ag.FunnelTrackingEnv(scenario, randomization=randomization)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-0.3, 0.3, (60, 6))
+    policy = iter(list(actions) * 10).__next__
+    a = run_episode(env, 7, lambda o: policy())
+    policy = iter(list(actions) * 10).__next__
+    b = run_episode(env, 7, lambda o: policy())
+    policy = iter(list(actions) * 10).__next__
+    c = run_episode(env, 8, lambda o: policy())
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+    assert not np.array_equal(a[0][0], c[0][0])  # another initial pose and plant
+
+
+def test_observation_is_the_error_in_its_funnel_and_bounded():
+    env = ag.FunnelTrackingEnv(short())
+    obs, _ = env.reset(seed=0)
+    m = env.loop.measurement
+    e = np.asarray(m.q) - np.asarray(m.q_desired)
+    lower, upper = np.asarray(m.eta_lower), np.asarray(m.eta_upper)
+    rho = (e - 0.5 * (upper + lower)) / (0.5 * (upper - lower))
+    np.testing.assert_allclose(obs[:6], rho, rtol=1e-6)
+    np.testing.assert_allclose(obs[6:12], 1.0)  # width over the width at t = 0
+    assert env.observation_space.contains(obs)
+    for _ in range(20):
+        obs, *_ = env.step(np.full(6, 0.2))
+        assert env.observation_space.contains(obs)
+    np.testing.assert_allclose(obs[24:30], 0.2)  # the previous action
+
+
+def test_termination_on_a_breach_with_the_penalty_and_truncation_at_the_end():
+    env = ag.FunnelTrackingEnv(short(20.0))
+    rows, rewards, terminated, truncated = run_episode(
+        env, 0, lambda o: np.array([1.0, 0, 0, 0, 0, 0])
+    )
+    assert terminated and not truncated and len(rewards) < 400
+    assert env.loop.first_breach_time >= 0.0
+    assert rewards[-1] < -5.0  # breach_penalty 10
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(6))
+    tracking = ag.FunnelTrackingEnv(short(2.0))
+    law = af.make_controller(af.ControllerKind.nfrlc)
+    obs, _ = tracking.reset(seed=0)
+    law.reset(tracking.loop.scenario)
+    steps = 0
+    while True:
+        m = tracking.loop.measurement
+        action = np.clip(
+            np.asarray(law.update(m.t, m)) / 300.0 * np.array([1, 1, 1, 3, 3, 3]), -1, 1
+        )
+        obs, reward, terminated, truncated, _ = tracking.step(action)
+        steps += 1
+        if terminated or truncated:
+            break
+    assert truncated and not terminated and steps == 40  # 2 s at 20 Hz
+
+
+def test_bad_actions():
+    env = ag.FunnelTrackingEnv(short())
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(5))
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([0, np.nan, 0, 0, 0, 0]))
+    clipped = ag.FunnelTrackingEnv(short())
+    clipped.reset(seed=0)
+    inside = ag.FunnelTrackingEnv(short())
+    inside.reset(seed=0)
+    big = clipped.step(np.full(6, 7.0))
+    one = inside.step(np.ones(6))
+    np.testing.assert_array_equal(big[0], one[0])  # clipped to the box (documented)
+    venv = ag.FunnelTrackingVectorEnv(3, short())
+    venv.reset(seed=0)
+    bad = np.zeros((3, 6))
+    bad[2, 1] = np.inf
+    with pytest.raises(ValueError, match=r"env 2"):
+        venv.step(bad)
+    with pytest.raises(ValueError, match="shape"):
+        venv.step(np.zeros((2, 6)))
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_vector_env_equals_separate_single_envs(threads):
+    n = 5
+    scenario = short(4.0)
+    venv = gymnasium.make_vec(
+        ag.ENV_ID,
+        num_envs=n,
+        vectorization_mode="vector_entry_point",
+        scenario=scenario,
+        threads=threads,
+    )
+    assert isinstance(venv, ag.FunnelTrackingVectorEnv)
+    assert venv.metadata["autoreset_mode"] == gymnasium.vector.AutoresetMode.NEXT_STEP
+    singles = [ag.FunnelTrackingEnv(scenario) for _ in range(n)]
+    obs, _ = venv.reset(seed=11)
+    expected = np.stack([e.reset(seed=11 + i)[0] for i, e in enumerate(singles)])
+    np.testing.assert_array_equal(obs, expected)
+    rng = np.random.default_rng(1)
+    done = np.zeros(n, bool)
+    ended = 0
+    for _ in range(150):  # 7.5 s: every env ends (breach or 4 s) and is autoreset
+        actions = rng.uniform(-1, 1, (n, 6))
+        actions[0] = 0.05  # one env tracks gently
+        obs, rewards, terminated, truncated, _ = venv.step(actions)
+        for i, env in enumerate(singles):
+            if done[i]:
+                o, r, te, tr = env.reset()[0], 0.0, False, False
+            else:
+                o, r, te, tr, _ = env.step(actions[i])
+            np.testing.assert_array_equal(obs[i], o)
+            assert rewards[i] == r and terminated[i] == te and truncated[i] == tr
+            done[i] = te or tr
+            ended += te or tr
+    assert ended >= n
+
+
+def test_reference_returns_are_reproducible_and_ordered():
+    kwargs = dict(scenario=short(10.0))
+    first = ag.reference_returns(("nfrlc", "pd"), seeds=(0, 1), **kwargs)
+    again = ag.reference_returns(("nfrlc", "pd"), seeds=(0, 1), **kwargs)
+    assert first == again
+    assert min(first["nfrlc"]) > max(first["pd"])  # the funnel law beats the PD floor
+
+
+def test_thruster_free_vehicle_limits_scale_the_action():
+    scenario = short()
+    scenario.vehicle.tau_max = np.array([100.0, 100.0, 100.0, 10.0, 10.0, 10.0])
+    env = ag.FunnelTrackingEnv(scenario)
+    env.reset(seed=0)
+    env.step(np.full(6, 0.5))
+    r = af.Result.from_loop(env.loop)
+    np.testing.assert_allclose(r.tau[-1], [50, 50, 50, 5, 5, 5])
