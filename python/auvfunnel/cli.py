@@ -156,6 +156,28 @@ def cmd_digital_study(args: argparse.Namespace) -> int:
     )
 
 
+def cmd_gym_baselines(args: argparse.Namespace) -> int:
+    from .gym import reference_returns
+
+    scenario = _scenario(args.scenario, args.duration)
+    returns = reference_returns(
+        tuple(args.controllers),
+        seeds=tuple(range(args.seeds)),
+        scenario=scenario,
+        control_period=args.control_period,
+    )
+    print(
+        f"reference returns on auvfunnel/FunnelTracking-v0 ({args.scenario}, "
+        f"{1.0 / args.control_period:g} Hz, seeds 0..{args.seeds - 1}):"
+    )
+    for name, values in returns.items():
+        print(
+            f"  {name:8s} mean {sum(values) / len(values):9.2f}   per seed "
+            + " ".join(f"{v:.2f}" for v in values)
+        )
+    return 0
+
+
 def _digital_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--control-period",
@@ -221,6 +243,16 @@ def build_parser() -> argparse.ArgumentParser:
     dig.add_argument("--out", default="digital_study")
     dig.add_argument("--duration", type=float, default=None)
     dig.set_defaults(func=cmd_digital_study)
+    gym = sub.add_parser(
+        "gym-baselines",
+        help="returns of the built-in controllers on the Gymnasium env (reference scores)",
+    )
+    gym.add_argument("scenario", nargs="?", default="paper1")
+    gym.add_argument("--controllers", nargs="+", default=["nfrlc", "ppc_mnn", "pd"])
+    gym.add_argument("--seeds", type=int, default=3)
+    gym.add_argument("--control-period", type=float, default=0.05)
+    gym.add_argument("--duration", type=float, default=None)
+    gym.set_defaults(func=cmd_gym_baselines)
     return parser
 
 

@@ -311,11 +311,15 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         self._previous = np.zeros((self.num_envs, 6))
         self._widths = np.ones((self.num_envs, 6))
         self._done = np.zeros(self.num_envs, dtype=bool)
+        self._loops: list = [None] * self.num_envs
+        self._tau_max = np.ones((self.num_envs, 6))
         self._started = False
 
     def _reset_one(self, i: int) -> None:
         episode = self._episodes[i]
         episode.reset(self._rngs[i])
+        self._loops[i] = episode.loop
+        self._tau_max[i] = episode.tau_max
         self._previous[i] = 0.0
         self._widths[i] = episode.width0
         self._done[i] = False
@@ -347,9 +351,7 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         for i in np.flatnonzero(resetting):
             self._reset_one(int(i))
         active = ~resetting
-        loops = [e.loop for e in self._episodes]
-        commands = a * np.stack([e.tau_max for e in self._episodes])
-        status, breached = self._pool.apply(loops, commands, active)
+        status, breached = self._pool.apply(self._loops, a * self._tau_max, active)
         obs = self._observe()
         rewards = _rewards(self.config, obs, a, self._previous, breached & active)
         running, finished = int(_core.Status.running), int(_core.Status.finished)
