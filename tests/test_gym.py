@@ -191,3 +191,19 @@ def test_thruster_free_vehicle_limits_scale_the_action():
     env.step(np.full(6, 0.5))
     r = af.Result.from_loop(env.loop)
     np.testing.assert_allclose(r.tau[-1], [50, 50, 50, 5, 5, 5])
+
+
+def test_same_step_autoreset_resets_within_the_step():
+    n = 3
+    venv = ag.FunnelTrackingVectorEnv(
+        n, short(1.0), autoreset_mode=gymnasium.vector.AutoresetMode.SAME_STEP
+    )
+    single = ag.FunnelTrackingEnv(short(1.0))
+    venv.reset(seed=4)
+    first, _ = single.reset(seed=4)
+    for k in range(20):  # 1 s at 20 Hz: every env truncates at step 20
+        obs, rewards, terminated, truncated, info = venv.step(np.zeros((n, 6)))
+        last, *_ = single.step(np.zeros(6))
+    assert truncated.all() and "final_obs" in info and info["_final_obs"].all()
+    np.testing.assert_array_equal(info["final_obs"][0], last)
+    np.testing.assert_array_equal(obs[0], first)  # the new episode's first observation

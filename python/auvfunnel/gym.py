@@ -279,8 +279,12 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
 
     Env i is seeded with ``seed + i`` at ``reset(seed=seed)`` (as gymnasium's SyncVectorEnv
     does), so it gives the numbers of a single :class:`FunnelTrackingEnv` reset with that seed.
-    Autoreset mode NEXT_STEP: the step after an env's episode ended resets it (its action
-    ignored, reward 0, terminated and truncated False). ``threads`` (default: the CPU count).
+    Autoreset mode NEXT_STEP (default): the step after an env's episode ended resets it (its
+    action ignored, reward 0, terminated and truncated False). With
+    ``autoreset_mode=AutoresetMode.SAME_STEP`` an ended env is reset within the same step: the
+    returned observation is the new episode's first, the last one is in
+    ``info["final_obs"]`` (``info["_final_obs"]`` marks which), as Stable-Baselines3 expects.
+    ``threads`` (default: the CPU count).
     """
 
     metadata = {"render_modes": [], "autoreset_mode": gymnasium.vector.AutoresetMode.NEXT_STEP}
@@ -294,10 +298,18 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         randomization=None,
         observation=None,
         threads: int | None = None,
+        autoreset_mode=gymnasium.vector.AutoresetMode.NEXT_STEP,
         render_mode=None,
     ):
         if int(num_envs) < 1:
             raise ValueError(f"num_envs: must be >= 1, got {num_envs!r}")
+        modes = (gymnasium.vector.AutoresetMode.NEXT_STEP, gymnasium.vector.AutoresetMode.SAME_STEP)
+        if autoreset_mode not in modes:
+            raise ValueError(
+                f"autoreset_mode: expected NEXT_STEP or SAME_STEP, got {autoreset_mode!r}"
+            )
+        self.metadata = {**self.metadata, "autoreset_mode": autoreset_mode}
+        self._same_step = autoreset_mode == gymnasium.vector.AutoresetMode.SAME_STEP
         self.num_envs = int(num_envs)
         self.config = _config(scenario, control_period, reward, randomization, observation)
         self.single_action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
@@ -360,7 +372,15 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         rewards[resetting] = 0.0
         self._previous[active] = a[active]
         self._done = terminated | truncated
-        return obs, rewards, terminated, truncated, {}
+        info: dict[str, Any] = {}
+        if self._same_step and self._done.any():
+            ended = self._done.copy()
+            final = obs.copy()
+            for i in np.flatnonzero(ended):
+                self._reset_one(int(i))
+            obs = self._observe()
+            info = {"final_obs": final, "_final_obs": ended}
+        return obs, rewards, terminated, truncated, info
 
     def close_extras(self, **kwargs):
         self._pool = None
