@@ -117,6 +117,7 @@ def main() -> None:
         vectorization_mode="vector_entry_point",
         scenario=scenario,
         randomization=randomization,
+        autoreset_mode=gymnasium.vector.AutoresetMode.SAME_STEP,
     )
     model = PPO(
         "MlpPolicy",
