@@ -201,7 +201,7 @@ def test_same_step_autoreset_resets_within_the_step():
     single = ag.FunnelTrackingEnv(short(1.0))
     venv.reset(seed=4)
     first, _ = single.reset(seed=4)
-    for k in range(20):  # 1 s at 20 Hz: every env truncates at step 20
+    for _ in range(20):  # 1 s at 20 Hz: every env truncates at step 20
         obs, rewards, terminated, truncated, info = venv.step(np.zeros((n, 6)))
         last, *_ = single.step(np.zeros(6))
     assert truncated.all() and "final_obs" in info and info["_final_obs"].all()

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'BuiltinController', 'ClosedLoop', 'ConstantTrajectory', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'Measurement', 'MonitorSettings', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'reinforcement_signal', 'rotation_matrix', 'signal_names', 'simd_target', 'simulate_open_loop', 'skew']
+__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'BuiltinController', 'ClosedLoop', 'ConstantTrajectory', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'LoopPool', 'Measurement', 'MonitorSettings', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'reinforcement_signal', 'rotation_matrix', 'signal_names', 'simd_target', 'simulate_open_loop', 'skew', 'write_observations']
 class VehicleParameters:
     """
     Physical parameters of the vehicle, Eq. (1)-(4). Defaults: the 'pe1999' set of SPEC 1.1 (Pettersen & Egeland 1999).
@@ -1398,6 +1398,14 @@ class PdController(BuiltinController):
         """
         Gains from the scenario at reset().
         """
+class ExternalController(Controller):
+    """
+    The controller of a loop driven from outside (ClosedLoop.start_external() and apply(), e.g. a learning agent): never updated by such a loop.
+    """
+    def __init__(self, name: str = 'external') -> None:
+        """
+        A name for results.
+        """
 class Status:
     """
     How a run ended.
@@ -1749,6 +1757,10 @@ class ClosedLoop:
         """
         Validate the scenario and refuse initial errors outside the funnel (ValueError); controller: a name, a ControllerKind or a Controller instance (reset() is called here; the loop keeps it alive).
         """
+    def apply(self, tau: typing.Any) -> Status:
+        """
+        Hold tau (N, N m, before the saturation) over one control period, integrate to the next sample and wait there; returns the Status (RuntimeError when not waiting).
+        """
     def evaluate(self, t: typing.SupportsFloat | typing.SupportsIndex, state: typing.Any, tau_prev: typing.Any) -> dict:
         """
         Every intermediate of one evaluation at (t, s) with tau_prev (no noise or current), as a dict; 'ok' is False on a breach or singular attitude.
@@ -1760,6 +1772,10 @@ class ClosedLoop:
     def signals(self, copy: bool = True) -> dict:
         """
         Recorded signals: dict name -> array (samples x width, 1-D for scalars); copies, or with copy=False views of the loop's recorder that keep the loop alive (rows already recorded never change).
+        """
+    def start_external(self) -> Status:
+        """
+        External driving (an agent in place of the controller): run the first step's start and wait at t = 0 with measurement ready; returns the Status.
         """
     def step(self) -> Status:
         """
@@ -1793,6 +1809,11 @@ class ClosedLoop:
     def first_breach_time(self) -> float:
         """
         First time a funnel was left, or -1.
+        """
+    @property
+    def measurement(self) -> Measurement:
+        """
+        The Measurement of the present sample (external driving) or of the last update (a copy).
         """
     @property
     def min_margin(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
@@ -1835,9 +1856,74 @@ class ClosedLoop:
         Steps of the whole run.
         """
     @property
+    def waiting(self) -> bool:
+        """
+        True while the loop waits at a sample for apply().
+        """
+    @property
     def wall_time(self) -> float:
         """
         Seconds spent running.
+        """
+class ObservationSettings:
+    """
+    Scales of the funnel-tracking observation (float32, every entry bounded): rho, the funnel width ratio, the measured pose, q_d_dot, the previous action (and nu where measured).
+    """
+    @staticmethod
+    def size(velocity: bool) -> int:
+        """
+        Entries of the observation: 30, or 36 with the velocity.
+        """
+    def __init__(self) -> None:
+        """
+        Defaults.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def position_scale(self) -> float:
+        """
+        Positions divided by this [m] (then clipped to +-10).
+        """
+    @position_scale.setter
+    def position_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rate_limit(self) -> float:
+        """
+        q_d_dot and nu clipped to +-rate_limit [m/s, rad/s].
+        """
+    @rate_limit.setter
+    def rate_limit(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rho_limit(self) -> float:
+        """
+        rho = (e - mid)/half-width, -1..1 inside the funnel, clipped to +-rho_limit.
+        """
+    @rho_limit.setter
+    def rho_limit(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class LoopPool:
+    """
+    Worker threads applying one command to each of many externally driven loops at once (GIL released).
+    """
+    def __init__(self, threads: typing.SupportsInt | typing.SupportsIndex) -> None:
+        """
+        threads >= 1 (the calling thread included).
+        """
+    def apply(self, loops: collections.abc.Sequence, commands: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], active: typing.Annotated[numpy.typing.ArrayLike, numpy.bool]) -> tuple[numpy.typing.NDArray[numpy.int32], numpy.typing.NDArray[numpy.bool]]:
+        """
+        For each active loop i: loops[i].apply(commands[i]) on the pool's threads; returns (statuses as ints (Status values), whether each loop has left its funnel so far).
+        """
+    @property
+    def threads(self) -> int:
+        """
+        Number of threads.
         """
 def _paper_scenario(number: typing.SupportsInt | typing.SupportsIndex) -> Scenario:
     """
@@ -1890,4 +1976,8 @@ def simulate_open_loop(vehicle: VehicleParameters, environment: EnvironmentParam
 def skew(a: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
     """
     S(a), the cross-product matrix: S(a) b = a x b.
+    """
+def write_observations(loops: collections.abc.Sequence, previous_actions: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], settings: ObservationSettings, initial_widths: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], out: typing.Annotated[numpy.typing.ArrayLike, numpy.float32]) -> None:
+    """
+    Write the observation of each externally driven loop into the rows of out (float32, n x 30 or 36), GIL released.
     """
