@@ -11,7 +11,8 @@ import pandas as pd
 import pytest
 
 import auvfunnel as af
-from auvfunnel.comparison import DEFAULT_CONTROLLERS, compare, convergence_times, report
+from auvfunnel.comparison import DEFAULT_CONTROLLERS, compare, convergence_times
+from auvfunnel.reproduction import report
 
 # The module, not the function: the package may export a function named `metrics` too.
 m = importlib.import_module("auvfunnel.metrics")
@@ -322,7 +323,7 @@ def compared(short_scenario):
 
 
 def test_compare_rows_and_columns(compared):
-    table, results = compared
+    table, results = compared.table, compared.results
     assert list(table.index) == list(DEFAULT_CONTROLLERS)
     assert set(results) == set(DEFAULT_CONTROLLERS)
     expected = set(m.COLUMNS) | {f"min_margin_{a}" for a in m.AXES}
@@ -337,7 +338,7 @@ def test_compare_rows_and_columns(compared):
 
 
 def test_compare_equals_serial_runs(compared, short_scenario):
-    table, results = compared
+    table, results = compared.table, compared.results
     for c in DEFAULT_CONTROLLERS:
         serial = af.simulate(short_scenario.copy(), c)
         par = results[c]
@@ -353,8 +354,22 @@ def test_compare_equals_serial_runs(compared, short_scenario):
             else:
                 assert got[key] == value, key
     # Serial compare gives the same table (up to wall times).
-    table2, _ = compare(short_scenario, DEFAULT_CONTROLLERS, parallel=False)
+    table2 = compare(short_scenario, DEFAULT_CONTROLLERS, parallel=False).table
     pd.testing.assert_frame_equal(table.drop(columns="wall_time"), table2.drop(columns="wall_time"))
+
+
+def test_compare_returns_a_comparison_and_the_tuple_form_warns(compared):
+    assert isinstance(compared, af.Comparison)
+    assert compared.controllers == list(DEFAULT_CONTROLLERS)
+    assert compared["pd"] is compared.results["pd"]
+    with pytest.warns(DeprecationWarning, match="Comparison"):
+        table, results = compared
+    assert table is compared.table and results is compared.results
+    with pytest.warns(DeprecationWarning, match="Comparison"):
+        assert compared[0] is compared.table and compared[1] is compared.results
+    with pytest.warns(DeprecationWarning, match="auvfunnel.reproduction.report"):
+        from auvfunnel.comparison import report as old_report
+    assert old_report is report
 
 
 def test_compare_does_not_modify_scenario(short_scenario):
@@ -365,8 +380,7 @@ def test_compare_does_not_modify_scenario(short_scenario):
 
 
 def test_metrics_of_real_run(compared):
-    _, results = compared
-    r = results["nfrlc"]
+    r = compared.results["nfrlc"]
     df = m.metrics(r)
     np.testing.assert_allclose(df["settling_time"].iloc[:6], np.log(20.0) / A)
     np.testing.assert_allclose(

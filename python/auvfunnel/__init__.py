@@ -13,8 +13,9 @@ from ._core import (
     Status,
     StatusInfo,
 )
-from .comparison import compare, report
+from .comparison import Comparison, compare
 from .metrics import metrics, summary
+from .reproduction import report
 from .scenarios import load_scenario, paper_scenario, save_scenario
 from .simulation import Result, load, simulate
 from .sweep import Uncertainty, perturb, sweep
@@ -23,6 +24,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ClosedLoop",
+    "Comparison",
     "Uncertainty",
     "compare",
     "metrics",

@@ -87,7 +87,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     scenario = _scenario(args.scenario, args.duration, args.partial)
     os.makedirs(args.out, exist_ok=True)
-    table, results = compare(scenario, controllers=args.controllers)
+    comparison = compare(scenario, controllers=args.controllers)
+    table, results = comparison.table, comparison.results
     _write_metrics(table, args.out, "comparison")
     for name, result in results.items():
         result.save(os.path.join(args.out, f"{name}.npz"))
@@ -104,7 +105,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    from .comparison import report
+    from .reproduction import report
 
     os.makedirs(args.out, exist_ok=True)
     report(args.out, controllers=tuple(args.controllers), duration=args.duration)
