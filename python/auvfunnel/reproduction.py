@@ -31,10 +31,13 @@ from .metrics import AXES, UNITS, metrics
 from .scenarios import paper_scenario
 from .simulation import Result
 
-__all__ = ["PAPER_CPU_MS", "report"]
+__all__ = ["PAPER_CPU_MS", "FIGURES", "report", "figures"]
 
 #: CPU times the paper reports for Scenario 1 (Section IV-A), ms.
 PAPER_CPU_MS = {"nfrlc": 62.0, "ppc_mnn": 46.0, "nppofc": 15.0}
+
+#: The figures :func:`report` and :func:`figures` write per scenario n: ``scenario{n}_{name}.png``.
+FIGURES = ("errors", "forces", "torques")
 
 _COLORS = {"nfrlc": "C0", "ppc_mnn": "C1", "nppofc": "C2", "pd": "C3"}
 _AXIS_LABELS = ("x_e [m]", "y_e [m]", "z_e [m]", "phi_e [rad]", "theta_e [rad]", "psi_e [rad]")
@@ -223,6 +226,41 @@ def _verdict(flags: Sequence[bool]) -> str:
     return "Not reproduced"
 
 
+def _write_figures(out: Path, n: int, results: dict[str, Result]) -> list[Path]:
+    paths = [out / f"scenario{n}_{name}.png" for name in FIGURES]
+    _plot_errors(paths[0], results, f"Scenario {n}: tracking errors and funnels")
+    _plot_tau(paths[1], results, 0, f"Scenario {n}: forces")
+    _plot_tau(paths[2], results, 3, f"Scenario {n}: torques")
+    return paths
+
+
+def figures(
+    out_dir: str | os.PathLike,
+    scenarios: Sequence[int] = (1, 2),
+    controllers: Sequence[str] = DEFAULT_CONTROLLERS,
+    duration: float | None = None,
+    parallel: bool = True,
+) -> list[Path]:
+    """Write only the figures of :func:`report` (``scenario{n}_errors/forces/torques.png``).
+
+    Runs :func:`~auvfunnel.comparison.compare` on the paper's scenarios (the same runs, so the
+    same figures, as :func:`report`, without its gain study, timing and sensitivity runs) and
+    returns the paths written. The documentation site uses it to draw the figures of
+    ``docs/reproduction.md`` at build time.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if isinstance(controllers, str):
+        controllers = (controllers,)
+    written: list[Path] = []
+    for n in tuple(int(k) for k in scenarios):
+        s = paper_scenario(n)
+        if duration is not None:
+            s.duration = float(duration)
+        written += _write_figures(out, n, compare(s, tuple(controllers), None, parallel).results)
+    return written
+
+
 def report(
     out_dir: str | os.PathLike,
     scenarios: Sequence[int] = (1, 2),
@@ -242,7 +280,8 @@ def report(
     (per controller and axis), ``scenario{n}_errors.png``, ``scenario{n}_forces.png`` and
     ``scenario{n}_torques.png``; then a gain study (K_p and Λ scaled by ``gain_factors``), serial
     timing repeats and the SPEC 7 sensitivity run, and ``reproduction.md`` with the verdict on
-    each claim of the paper's Section IV (tables inlined, no images referenced).
+    each claim of the paper's Section IV (tables inlined, the figures linked relatively: keep
+    them next to it).
 
     Returns ``{"out_dir", "files", "tables", "axes", "results", "gain_study", "timing",
     "convergence", "sensitivity", "claims"}`` (``claims``: a list of dicts with ``claim``,
@@ -291,11 +330,7 @@ def report(
             parts += [f"## {LABELS.get(c, c)} per axis", "", _axes_md(df), ""]
         parts += ["## Units and aggregation", "", _units_md(table), ""]
         md.write_text("\n".join(parts))
-        figs = [out / f"scenario{n}_{name}.png" for name in ("errors", "forces", "torques")]
-        _plot_errors(figs[0], results, f"Scenario {n}: tracking errors and funnels")
-        _plot_tau(figs[1], results, 0, f"Scenario {n}: forces")
-        _plot_tau(figs[2], results, 3, f"Scenario {n}: torques")
-        files += figs
+        files += _write_figures(out, n, results)
         files += [md, csv, axes_csv]
 
         study = tuple(c for c in ("nppofc", "nfrlc", "ppc_mnn") if c in controllers)
@@ -620,8 +655,8 @@ def _reproduction_md(
         "`python -m auvfunnel report --out DIR` calls it). The same call also "
         "writes per-scenario tables (`scenario{n}_metrics.md/.csv`, `*_axes.csv`, "
         "`*_gain_study.csv`) and figures (`scenario{n}_errors.png`, `_forces.png`, "
-        "`_torques.png`) into its output folder; this document is self-contained and needs "
-        "none of them.",
+        "`_torques.png`) into its output folder; the figures are shown below each scenario's "
+        "tables, every other number is inlined here.",
         "",
         "Paper: Elhaki, Shojaei, Shanahan, Montazeri, *Saturated Output-Feedback Hybrid "
         "Reinforcement Learning Controller for Submersible Vehicles Guaranteeing Output "
@@ -683,6 +718,14 @@ def _reproduction_md(
             "Minimum funnel margin per axis:",
             "",
             _margins_md(t),
+            "",
+        ]
+        L += [
+            f"![Scenario {n}: tracking errors in their funnels](scenario{n}_errors.png)",
+            "",
+            f"![Scenario {n}: forces](scenario{n}_forces.png)",
+            "",
+            f"![Scenario {n}: torques](scenario{n}_torques.png)",
             "",
         ]
         L += ["Convergence time per axis (s, 2 % of |e_i(0)|):", ""]
