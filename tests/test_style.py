@@ -9,7 +9,7 @@ import subprocess
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-PYTHON_DIRS = ["python", "tests", "benchmarks"]
+PYTHON_DIRS = ["python", "tests", "benchmarks", "tools"]
 
 
 def _cpp_files():

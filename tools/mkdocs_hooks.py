@@ -115,9 +115,7 @@ def on_files(files, config):
     start = time.perf_counter()
     drawn = figures(_scratch / "figures")
     for path in drawn:
-        files.append(
-            File(path.name, str(_scratch / "figures"), config["site_dir"], False)
-        )
+        files.append(File(path.name, str(_scratch / "figures"), config["site_dir"], False))
     _log(f"drew {len(drawn)} reproduction figures in {time.perf_counter() - start:.1f} s")
     return files
 

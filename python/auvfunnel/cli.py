@@ -14,6 +14,7 @@ import sys
 from collections.abc import Sequence
 
 CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
+"""The controller names the subcommands accept."""
 
 
 def _scenario(name: str, duration: float | None, partial: bool = False):
@@ -46,6 +47,10 @@ def _has_tabulate() -> bool:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """``auvfunnel run``: one scenario, one controller; writes the results folder ``--out``.
+
+    Returns 0 when the run finished, 2 when it ended early (breach, divergence, singularity).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -78,6 +83,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    """``auvfunnel compare``: several controllers on one scenario (:func:`~auvfunnel.compare`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -102,6 +108,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    """``auvfunnel report``: the paper-reproduction report (:func:`~auvfunnel.report`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -114,6 +121,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``auvfunnel`` command (subcommands run, compare, report)."""
     parser = argparse.ArgumentParser(
         prog="auvfunnel",
         description="Simulate the paper's NFRLC and its baselines on a 6-DOF AUV (SPEC scenarios).",
@@ -152,6 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``auvfunnel`` command; a ``ValueError`` prints its message, exit 1."""
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))

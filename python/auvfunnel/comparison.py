@@ -38,19 +38,19 @@ __all__ = [
     "sensitivity",
 ]
 
-#: The controllers compared by default: the paper's NFRLC, its two baselines and a PD floor.
 DEFAULT_CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
+"""The controllers compared by default: the paper's NFRLC, its two baselines and a PD floor."""
 
-#: Display names (the paper's) of the controllers.
 LABELS = {
     "nfrlc": "NFRLC",
     "ppc_mnn": "PPC-MNN ([6])",
     "nppofc": "NPPOFC",
     "pd": "PD (floor)",
 }
+"""Display names (the paper's) of the controllers."""
 
-#: Convergence criterion of :func:`convergence_times`: |e_i| ≤ 2 % of |e_i(0)| from then on.
 CONVERGENCE_FRACTION = 0.02
+"""Convergence criterion of :func:`convergence_times`: |e_i| ≤ 2 % of |e_i(0)| from then on."""
 
 SettlingLike = Optional[Union[float, Sequence[float]]]
 
@@ -127,7 +127,9 @@ class Comparison:
     """
 
     table: Any
+    """DataFrame, one row per controller: the overall metrics and ``min_margin_<axis>``."""
     results: dict[str, Result] = field(default_factory=dict)
+    """Controller name -> its :class:`~auvfunnel.Result`, in the order given."""
 
     def __getitem__(self, key: Any) -> Any:
         """A controller's :class:`~auvfunnel.Result` by name; 0 / 1 (deprecated): table / results."""

@@ -66,19 +66,18 @@ __all__ = [
     "summary",
 ]
 
-#: Row labels of the per-axis rows.
 AXES = ("x", "y", "z", "phi", "theta", "psi")
+"""Row labels of the per-axis rows."""
 
-#: Relative tolerance of the saturation test |τ_s,i| ≥ τ_max,i (1 − SATURATION_RTOL).
 SATURATION_RTOL = 1e-9
+"""Relative tolerance of the saturation test |τ_s,i| ≥ τ_max,i (1 − SATURATION_RTOL)."""
 
-#: Fraction of the funnel's initial decaying part left at the default settling time.
 SETTLING_FRACTION = 0.05
+"""Fraction of the funnel's initial decaying part left at the default settling time."""
 
 _AXIS_UNIT = "m (x, y, z); rad (phi, theta, psi)"
 _TAU_UNIT = "N (x, y, z); N m (phi, theta, psi)"
 
-#: Column -> unit (also ``df.attrs["units"]``).
 UNITS: dict[str, str] = {
     "settling_time": "s",
     "min_margin": "1 (fraction of funnel width; <= 0 is a breach)",
@@ -96,11 +95,11 @@ UNITS: dict[str, str] = {
     "end_time": "s",
     "status": "-",
 }
+"""Column -> unit (also ``df.attrs["units"]``)."""
 
-#: Column order of :func:`metrics`.
 COLUMNS = tuple(UNITS)
+"""Column order of :func:`metrics`."""
 
-#: How the ``overall`` row aggregates the axes (also ``df.attrs["overall"]``).
 OVERALL: dict[str, str] = {
     "settling_time": "max over axes",
     "min_margin": "min over axes",
@@ -118,6 +117,7 @@ OVERALL: dict[str, str] = {
     "end_time": "time the run ended (status.time; else the last sample's time)",
     "status": "the run's status",
 }
+"""How the ``overall`` row aggregates the axes (also ``df.attrs["overall"]``)."""
 
 
 # --------------------------------------------------------------------------------------------

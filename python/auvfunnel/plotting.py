@@ -70,8 +70,8 @@ __all__ = [
 
 ResultsLike = Union["Result", Sequence["Result"], Mapping[str, "Result"]]
 
-#: Axis names, error symbols and units of the six degrees of freedom (panels (c)-(h)).
 AXIS_NAMES = ("x", "y", "z", "phi", "theta", "psi")
+"""Axis names, error symbols and units of the six degrees of freedom (panels (c)-(h))."""
 ERROR_SYMBOLS = (r"$x_e$", r"$y_e$", r"$z_e$", r"$\phi_e$", r"$\theta_e$", r"$\psi_e$")
 AXIS_UNITS = ("m", "m", "m", "rad", "rad", "rad")
 
@@ -727,7 +727,9 @@ class Panel(NamedTuple):
     """One panel of Figures 4/5: ``function(results, ax=None, **style) -> Axes``, description."""
 
     function: Callable[..., Any]
+    """Draws the panel: ``function(results, ax=None, **style) -> Axes``."""
     description: str
+    """What the panel shows (the paper's caption)."""
 
 
 def _error_panel(axis: int) -> Callable[..., Any]:
@@ -736,7 +738,6 @@ def _error_panel(axis: int) -> Callable[..., Any]:
     return f
 
 
-#: The sixteen panels (a)-(p) of the paper's Figures 4 and 5, in order.
 PANELS: dict[str, Panel] = {
     "a": Panel(plot_trajectory_3d, "Trajectories of the AUVs in xyz space"),
     "b": Panel(plot_p_hat, "Upper-bound estimate p_hat of the unknown vector p"),
@@ -755,6 +756,7 @@ PANELS: dict[str, Panel] = {
     "o": Panel(plot_V_weights, "Growth of the V_hat weights"),
     "p": Panel(plot_observer_error, "HGO estimation errors"),
 }
+"""The sixteen panels (a)-(p) of the paper's Figures 4 and 5, in order."""
 
 _SHEET_TITLES = {
     "a": "trajectories in xyz space",

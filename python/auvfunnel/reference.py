@@ -37,12 +37,19 @@ Choices made where the SPEC is not explicit (also listed in the report of the au
 import numpy as np
 
 N_AXES = 6
+"""Degrees of freedom (x, y, z, phi, theta, psi)."""
 N_HIDDEN = 6
+"""N_h, sigmoids of the actor's hidden layer (18)."""
 N_INPUT = 79  # length of x_hat (including the leading 1)
+"""Length of the networks' input x_hat, the leading 1 included (SPEC 2)."""
 N_RULES = 6
+"""N, rules of the critic IT2FNN (25)."""
 STATE_SIZE = 6 + 6 + 6 + 6 + 7 * 6 + 79 * 6 + 12 * 6 + 6  # = 618
+"""Size of the closed-loop state s = [q, nu, l1, l2, vec W, vec V, vec F, p_hat] (SPEC 3)."""
 CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
+"""The controllers the reference implements."""
 COS_THETA_MIN = 1e-6
+"""A state with |cos theta| below this is singular (the run stops)."""
 
 # slices of the packed closed-loop state (SPEC 3)
 _SL_Q = slice(0, 6)
@@ -1165,7 +1172,7 @@ def _self_check(verbose=True):
     return True
 
 
-if __name__ == "__main__":
+def _main() -> None:
     import time
 
     print("self-checks:")
@@ -1190,3 +1197,7 @@ if __name__ == "__main__":
         print("  final tau     =", np.array2string(res["tau"][-1], precision=3))
         print("  min margin    =", np.array2string(margin, precision=4))
         print("  breached      =", bool(np.any(margin <= 0)) or res["status"] == "funnel_breach")
+
+
+if __name__ == "__main__":
+    _main()

@@ -33,11 +33,11 @@ from .simulation import Result
 
 __all__ = ["PAPER_CPU_MS", "FIGURES", "report", "figures"]
 
-#: CPU times the paper reports for Scenario 1 (Section IV-A), ms.
 PAPER_CPU_MS = {"nfrlc": 62.0, "ppc_mnn": 46.0, "nppofc": 15.0}
+"""CPU times the paper reports for Scenario 1 (Section IV-A), ms."""
 
-#: The figures :func:`report` and :func:`figures` write per scenario n: ``scenario{n}_{name}.png``.
 FIGURES = ("errors", "forces", "torques")
+"""The figures :func:`report` and :func:`figures` write per scenario n: ``scenario{n}_{name}.png``."""
 
 _COLORS = {"nfrlc": "C0", "ppc_mnn": "C1", "nppofc": "C2", "pd": "C3"}
 _AXIS_LABELS = ("x_e [m]", "y_e [m]", "z_e [m]", "phi_e [rad]", "theta_e [rad]", "psi_e [rad]")

@@ -24,8 +24,8 @@ __all__ = [
     "FORMAT_VERSION",
 ]
 
-#: Version of the scenario file format written by :func:`save_scenario`.
 FORMAT_VERSION = 1
+"""Version of the scenario file format written by :func:`save_scenario`."""
 
 
 def paper_scenario(number: int) -> _core.Scenario:

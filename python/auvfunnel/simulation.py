@@ -11,12 +11,12 @@ from . import _core
 
 __all__ = ["Result", "simulate", "load", "SIGNALS", "RESULT_FORMAT_VERSION"]
 
-#: Version of the result file format written by :meth:`Result.save`.
 RESULT_FORMAT_VERSION = 1
+"""Version of the result file format written by :meth:`Result.save`."""
 AXES = ("x", "y", "z", "phi", "theta", "psi")
 
-#: Recorded signals (SPEC 5); rows are samples, columns axes.
 SIGNALS = _core.signal_names()  # the recorder's channels: one list, kept in C++
+"""Recorded signals (SPEC 5); rows are samples, columns axes."""
 
 ControllerLike = Union[str, _core.ControllerKind]
 
@@ -33,35 +33,65 @@ class Result:
     """
 
     controller: str
+    """Name of the controller that ran (``nfrlc``, ``ppc_mnn``, ``nppofc``, ``pd``)."""
     status: _core.StatusInfo
+    """How the run ended: status, time, axis, value and message."""
     scenario: _core.Scenario
+    """A copy of the scenario that ran."""
     t: np.ndarray
+    """Sample times (n,) [s]."""
     q: np.ndarray
+    """Pose q = (x, y, z, φ, θ, ψ) (n, 6) [m, rad]."""
     q_desired: np.ndarray
+    """Desired pose q_d (n, 6) [m, rad]."""
     e: np.ndarray
+    """Tracking error e = q − q_d (n, 6) [m, rad]."""
     eta_lower: np.ndarray
+    """Lower funnel bound η_l (n, 6) [m, rad]."""
     eta_upper: np.ndarray
+    """Upper funnel bound η_u (n, 6) [m, rad]."""
     epsilon: np.ndarray
+    """Transformed error ε of Eq. (8)-(12) (n, 6) [-]."""
     nu: np.ndarray
+    """True body velocity ν (n, 6) [m/s, rad/s]."""
     nu_hat: np.ndarray
+    """Velocity estimate ν̂ of the observer (n, 6) [m/s, rad/s]."""
     observer_error: np.ndarray
+    """HGO estimation error ℓ2/k_o − ε̇ (n, 6) [1/s]."""
     filtered_error_hat: np.ndarray
+    """Filtered error estimate ε̂_f (n, 6) [-]."""
     tau: np.ndarray
+    """Commanded τ (n, 6) [N, N m]."""
     tau_applied: np.ndarray
+    """Applied (saturated) τ_s (n, 6) [N, N m]."""
     p_hat: np.ndarray
+    """Estimate p̂ of Eq. (35) (n, 6)."""
     W_norm: np.ndarray
+    """‖Ŵ‖_F (n,)."""
     V_norm: np.ndarray
+    """‖V̂‖_F (n,)."""
     F_norm: np.ndarray
+    """‖F̂‖_F (n,)."""
     reinforcement: np.ndarray
+    """Reinforcement signal Ŝ_x of Eq. (29) (n, 6)."""
     rho: np.ndarray
+    """ϱ1..ϱ4 of the control law (30) (n, 4)."""
     disturbance: np.ndarray
+    """Disturbance δ(t) acting on the plant (n, 6) [N, N m]."""
     t_weights: np.ndarray
+    """Times of the weight samples (m,) [s]."""
     W: np.ndarray
+    """Recorded entries of vec(Ŵ) (column-major) (m, k), every ``scenario.weights.every`` steps."""
     V: np.ndarray
+    """Recorded entries of vec(V̂) (column-major) (m, k)."""
     min_margin: np.ndarray
+    """Minimum normalised funnel margin per axis over every step (6,) [-]."""
     first_breach_time: float
+    """Time of the first funnel breach (NaN: none) [s]."""
     wall_time: float
+    """Wall time of the C++ loop [s]."""
     extra: dict[str, Any] = field(default_factory=dict)
+    """Free-form extra data a caller attaches (not saved by :meth:`save`)."""
 
     @property
     def finished(self) -> bool:

@@ -40,18 +40,26 @@ class Uncertainty:
     entries for the matrices, which keeps M symmetric positive definite for r < 1).
     """
 
-    inertia: float = 0.0  #: relative spread of the diagonal of M
-    linear_damping: float = 0.0  #: relative spread of the diagonal of D
-    quadratic_drag: float = 0.0  #: relative spread of the drag coefficients
-    restoring: float = 0.0  #: relative spread of W, B and r_g
-    tau_max: float = 0.0  #: relative spread of the actuator limits
-    disturbance_amplitude: float = 0.0  #: relative spread of the disturbance amplitudes
-    random_disturbance_phase: bool = False  #: draw the disturbance phases uniformly in [0, 2 pi)
-    current_std: float = 0.0  #: Gauss-Markov current std [m/s] (0 = no current)
-    measurement_noise_std: float = 0.0  #: pose noise std [m, rad] (0 = none)
-    initial_pose: float = (
-        0.0  #: q(0) drawn in this fraction of the funnel around q_d(0) (0 = paper q0)
-    )
+    inertia: float = 0.0
+    """Relative spread of the diagonal of M."""
+    linear_damping: float = 0.0
+    """Relative spread of the diagonal of D."""
+    quadratic_drag: float = 0.0
+    """Relative spread of the drag coefficients."""
+    restoring: float = 0.0
+    """Relative spread of W, B and r_g."""
+    tau_max: float = 0.0
+    """Relative spread of the actuator limits."""
+    disturbance_amplitude: float = 0.0
+    """Relative spread of the disturbance amplitudes."""
+    random_disturbance_phase: bool = False
+    """Draw the disturbance phases uniformly in [0, 2 pi)."""
+    current_std: float = 0.0
+    """Gauss-Markov current std [m/s] (0 = no current)."""
+    measurement_noise_std: float = 0.0
+    """Pose noise std [m, rad] (0 = none)."""
+    initial_pose: float = 0.0
+    """q(0) drawn in this fraction of the funnel around q_d(0) (0 = the scenario's q0)."""
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
