@@ -38,10 +38,13 @@ def _directives() -> set[str]:
     return found
 
 
+CORE_NAMES = sorted(name for name in vars(_core) if not name.startswith("_"))
+
+
 def _public_names() -> list[tuple[str, str]]:
     """(name, module that defines it) for every name of ``auvfunnel.__all__`` and ``_core``."""
     names = []
-    for name in sorted(set(af.__all__) | set(_core.__all__)):
+    for name in sorted(set(af.__all__) | set(CORE_NAMES)):
         obj = getattr(af, name)
         module = getattr(obj, "__module__", None) or "auvfunnel._core"
         names.append((name, module))
@@ -60,6 +63,11 @@ def test_every_public_name_is_on_an_api_page():
     assert not missing, f"not on any page under docs/api/: {missing}"
 
 
+def _is_enum_member(cls, name: str) -> bool:
+    enum = cls.is_class and "__members__" in cls.members and cls.docstring is not None
+    return enum and (name in ("name", "value") or "Members:" in cls.docstring.value)
+
+
 def test_every_public_name_has_a_docstring():
     # What the site shows: griffe reads python/auvfunnel statically and _core from its stub.
     griffe = _require("griffe")
@@ -70,14 +78,20 @@ def test_every_public_name_has_a_docstring():
         for name, member in obj.members.items():
             if member.is_alias or not member.is_public or re.fullmatch(r"__\w+__", name):
                 continue
-            if member.docstring is None or not member.docstring.value.strip():
+            doc = member.docstring.value if member.docstring is not None else ""
+            if not doc.strip() and _is_enum_member(obj, name):
+                # pybind11 enums document their members in the class docstring ("Members:");
+                # name and value are pybind11's own properties
+                listed = f"  {name} : " in obj.docstring.value
+                doc = name if listed or name in ("name", "value") else ""
+            if not doc.strip():
                 missing.append(member.path)
             if member.is_class or member.is_module:
                 walk(member)
 
     walk(package)
     walk(package["_core"])
-    assert len(package["_core"].members) >= len(_core.__all__)
+    assert set(CORE_NAMES) <= set(package["_core"].members)
     assert not missing, f"public names without a docstring: {missing}"
 
 
