@@ -168,9 +168,9 @@ def test_site_builds_strict_with_every_page(site):
 def test_site_renders_the_notebooks_executed(site):
     for path in NOTEBOOKS:
         html = (site / "notebooks" / path.stem / "index.html").read_text()
-        # executed: outputs are there (the stored notebooks have none), figures among them
-        assert "jp-OutputArea" in html, path.name
-        assert "data:image/png;base64," in html, f"{path.name}: no figure rendered"
+        # executed: the stored notebooks have no outputs; the rendered ones show their figures
+        figures = re.findall(r'<img[^>]*src="data:image/png;base64,', html)
+        assert figures, f"{path.name}: no figure rendered (not executed?)"
         assert "Traceback" not in html, path.name
 
 
