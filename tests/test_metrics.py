@@ -404,6 +404,9 @@ def test_report_smoke(tmp_path):
         for name in ("errors.png", "forces.png", "torques.png", "metrics.md", "metrics.csv"):
             assert (tmp_path / f"scenario{n}_{name}").stat().st_size > 0
     text = (tmp_path / "reproduction.md").read_text()
+    for n in (1, 2):  # the figures are linked relatively, next to the document
+        for name in ("errors", "forces", "torques"):
+            assert f"](scenario{n}_{name}.png)" in text
     for k in range(1, 7):
         assert f"### ({k})" in text
     assert "SPEC" in text and "62" in text
