@@ -74,6 +74,9 @@ plugins:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
+  # Pages of features not on this branch yet are added when they land: "Your own controller and
+  # the digital loop" (auvfunnel.Controller, Scenario.control_period / measurement_delay) and
+  # "The Gymnasium environment".
   - User guide:
       - Scenarios and TOML files: guide/scenarios.md
       - Controllers and their parameters: guide/controllers.md
