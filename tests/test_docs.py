@@ -24,6 +24,8 @@ BUILD_TIMEOUT = 900
 
 
 def _require(module: str):
+    if sys.version_info < (3, 10):
+        pytest.skip("the site needs Python >= 3.10 (mkdocstrings-python >= 1.19)")
     try:
         return importlib.import_module(module)
     except ImportError:
