@@ -264,7 +264,8 @@ def test_builtin_limits_of_the_digital_mode():
 
 def test_sweep_and_compare_take_controller_objects_and_factories():
     scenario = digital(period=0.01, duration=1.0, record_every=10)
-    table, results = af.compare(scenario, ["pd", FiniteDifferencePD(), ObserverPD])
+    comparison = af.compare(scenario, ["pd", FiniteDifferencePD(), ObserverPD])
+    table, results = comparison.table, comparison.results
     assert list(table.index) == ["pd", "FiniteDifferencePD", "ObserverPD"]
     assert relative(results["ObserverPD"].q, results["pd"].q) <= 1e-12
     rows = af.sweep(

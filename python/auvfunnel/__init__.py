@@ -19,9 +19,10 @@ from ._core import (
     Status,
     StatusInfo,
 )
-from .comparison import compare, report
+from .comparison import Comparison, compare
 from .controllers import Controller
 from .metrics import metrics, summary
+from .reproduction import report
 from .scenarios import load_scenario, paper_scenario, save_scenario
 from .simulation import Result, load, simulate
 from .sweep import Uncertainty, perturb, sweep
@@ -57,6 +58,7 @@ __all__ = [
     "ClosedLoop",
     "cmake_dir",
     "get_include",
+    "Comparison",
     "Controller",
     "Measurement",
     "NfrlcController",

@@ -17,6 +17,7 @@ import sys
 from collections.abc import Sequence
 
 CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
+"""The controller names the subcommands accept."""
 
 
 def _controller(spec: str):
@@ -78,6 +79,10 @@ def _has_tabulate() -> bool:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """``auvfunnel run``: one scenario, one controller; writes the results folder ``--out``.
+
+    Returns 0 when the run finished, 2 when it ended early (breach, divergence, singularity).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -112,6 +117,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    """``auvfunnel compare``: several controllers on one scenario (:func:`~auvfunnel.compare`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -123,7 +129,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
         args.scenario, args.duration, args.partial, args.control_period, args.delay
     )
     os.makedirs(args.out, exist_ok=True)
-    table, results = compare(scenario, controllers=[_controller(c) for c in args.controllers])
+    comparison = compare(scenario, controllers=[_controller(c) for c in args.controllers])
+    table, results = comparison.table, comparison.results
     _write_metrics(table, args.out, "comparison")
     for name, result in results.items():
         result.save(os.path.join(args.out, f"{name}.npz"))
@@ -137,10 +144,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    """``auvfunnel report``: the paper-reproduction report (:func:`~auvfunnel.report`)."""
     import matplotlib
 
     matplotlib.use("Agg")
-    from .comparison import report
+    from .reproduction import report
 
     os.makedirs(args.out, exist_ok=True)
     report(args.out, controllers=tuple(args.controllers), duration=args.duration)
@@ -191,6 +199,7 @@ def _digital_options(parser: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``auvfunnel`` command (subcommands run, compare, report)."""
     parser = argparse.ArgumentParser(
         prog="auvfunnel",
         description="Simulate the paper's NFRLC and its baselines on a 6-DOF AUV (SPEC scenarios).",
@@ -257,6 +266,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``auvfunnel`` command; a ``ValueError`` prints its message, exit 1."""
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
