@@ -74,12 +74,12 @@ plugins:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
-  # Pages of features not on this branch yet are added when they land: "Your own controller and
-  # the digital loop" (auvfunnel.Controller, Scenario.control_period / measurement_delay) and
-  # "The Gymnasium environment".
   - User guide:
       - Scenarios and TOML files: guide/scenarios.md
       - Controllers and their parameters: guide/controllers.md
+      - Your own controller: guide/own-controller.md
+      - The digital loop (control rate, delay): digital.md
+      - The Gymnasium environment: gym.md
       - Vehicle, environment and trajectories: guide/vehicles.md
       - Metrics: guide/metrics.md
       - Comparisons, sweeps, uncertainty, Dask: guide/comparisons.md
@@ -92,6 +92,9 @@ nav:
       - Tuning: notebooks/04_tuning.ipynb
       - Your own vehicle: notebooks/05_your_own_vehicle.ipynb
       - Monte Carlo: notebooks/06_monte_carlo.ipynb
+      - Digital control: notebooks/07_digital_control.ipynb
+      - Your own controller: notebooks/08_your_own_controller.ipynb
+      - Gymnasium: notebooks/10_gymnasium.ipynb
   - Reproduction of the paper: reproduction.md
   - Reliability: reliability.md
   - Performance: performance.md
@@ -101,6 +104,8 @@ nav:
       - Running and results: api/simulation.md
       - Scenarios: api/scenarios.md
       - Controller parameters and components: api/controllers.md
+      - Controllers (interface, built-in laws, your own): api/controller-interface.md
+      - Gymnasium envs and external driving: api/gym.md
       - Vehicle, environment, trajectories: api/plant.md
       - Metrics: api/metrics.md
       - Comparisons and the paper report: api/comparison.md

@@ -82,5 +82,4 @@ __all__ = [
     "paper_scenario",
     "save_scenario",
     "simulate",
-    "studies",
 ]

@@ -157,6 +157,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_digital_study(args: argparse.Namespace) -> int:
+    """``auvfunnel digital-study``: the control-rate and delay study (docs/digital.md)."""
     from .studies import main as study
 
     return study(
@@ -165,6 +166,7 @@ def cmd_digital_study(args: argparse.Namespace) -> int:
 
 
 def cmd_gym_baselines(args: argparse.Namespace) -> int:
+    """``auvfunnel gym-baselines``: the built-in controllers' returns on the Gymnasium env."""
     from .gym import reference_returns
 
     scenario = _scenario(args.scenario, args.duration)

@@ -85,6 +85,8 @@ class Controller(_core.Controller):
 
 
 ControllerLike = Union[str, _core.ControllerKind, _core.Controller, Callable[[], _core.Controller]]
+"""What a run takes as its controller: a built-in name, a ControllerKind, a controller object or a
+factory of one."""
 
 
 def _is_factory(controller: Any) -> bool:

@@ -69,10 +69,14 @@ __all__ = [
 class RewardWeights:
     """Weights of the per-step reward (all >= 0)."""
 
-    tracking: float = 1.0  #: weight of 1 - mean(rho^2), rho the error's place in its funnel
-    effort: float = 0.05  #: weight of mean(action^2)
-    smoothness: float = 0.05  #: weight of mean((action - previous action)^2)
-    breach_penalty: float = 10.0  #: subtracted on the step that leaves the funnel
+    tracking: float = 1.0
+    """Weight of 1 - mean(rho^2), rho the error's place in its funnel."""
+    effort: float = 0.05
+    """Weight of mean(action^2)."""
+    smoothness: float = 0.05
+    """Weight of mean((action - previous action)^2)."""
+    breach_penalty: float = 10.0
+    """Subtracted on the step that leaves the funnel."""
 
     def validate(self) -> None:
         """Raise ValueError naming a negative or non-finite weight."""
@@ -86,13 +90,13 @@ class RewardWeights:
 class Randomization:
     """Random parts of an episode drawn from the env's ``np_random`` at ``reset``."""
 
-    #: initial error as a fraction of the funnel's half-width at t = 0, drawn uniformly in
-    #: +-initial_pose_fraction around the funnel's middle per axis (None: the scenario's q0)
     initial_pose_fraction: float | None = None
-    #: perturbed plant per episode (None: the scenario's plant)
+    """Initial error as a fraction of the funnel's half-width at t = 0, drawn uniformly in
+    +-initial_pose_fraction around the funnel's middle per axis (None: the scenario's q0)."""
     uncertainty: Uncertainty | None = None
-    #: draw the scenario's noise/current seed per episode (their std comes from the scenario)
+    """A perturbed plant per episode (None: the scenario's plant)."""
     environment_seed: bool = True
+    """Draw the scenario's noise and current seed per episode (their std comes from the scenario)."""
 
 
 @dataclass
@@ -214,6 +218,7 @@ class FunnelTrackingEnv(gymnasium.Env):
     """
 
     metadata = {"render_modes": []}
+    """No rendering (plot a :class:`auvfunnel.Result` of :attr:`loop` instead)."""
 
     def __init__(
         self,
@@ -226,8 +231,11 @@ class FunnelTrackingEnv(gymnasium.Env):
     ):
         super().__init__()
         self.config = _config(scenario, control_period, reward, randomization, observation)
+        """The env's settings (scenario, control period, reward, randomization, observation)."""
         self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
+        """Box(-1, 1, (6,)): tau / tau_max."""
         self.observation_space = _observation_space(self.config)
+        """Box of the 30 (36 with nu) bounded float32 entries."""
         self._episode = _Episode(self.config)
         self._obs = np.zeros((1, self.observation_space.shape[0]), np.float32)
         self._done = True
@@ -249,12 +257,15 @@ class FunnelTrackingEnv(gymnasium.Env):
         return self._obs[0].copy()
 
     def reset(self, *, seed=None, options=None):
+        """Start an episode (``seed`` seeds ``np_random`` and every random part of it)."""
         super().reset(seed=seed)
         self._episode.reset(self.np_random)
         self._done = False
         return self._observe(), {"t": 0.0}
 
     def step(self, action):
+        """Hold tau = action * tau_max over one control period; (obs, reward, terminated,
+        truncated, info)."""
         if self._done:
             raise RuntimeError("step() after the episode ended: call reset() first")
         a = _check_actions(action, None)
@@ -288,6 +299,7 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
     """
 
     metadata = {"render_modes": [], "autoreset_mode": gymnasium.vector.AutoresetMode.NEXT_STEP}
+    """No rendering; autoreset mode NEXT_STEP unless SAME_STEP is asked for."""
 
     def __init__(
         self,
@@ -311,11 +323,17 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         self.metadata = {**self.metadata, "autoreset_mode": autoreset_mode}
         self._same_step = autoreset_mode == gymnasium.vector.AutoresetMode.SAME_STEP
         self.num_envs = int(num_envs)
+        """Number of envs."""
         self.config = _config(scenario, control_period, reward, randomization, observation)
+        """The envs' settings (shared)."""
         self.single_action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
+        """One env's action space."""
         self.single_observation_space = _observation_space(self.config)
+        """One env's observation space."""
         self.action_space = batch_space(self.single_action_space, self.num_envs)
+        """The batched action space (num_envs, 6)."""
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        """The batched observation space."""
         self._episodes = [_Episode(self.config) for _ in range(self.num_envs)]
         self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
         self._pool = _core.LoopPool(max(1, min(threads or os.cpu_count() or 1, self.num_envs)))
@@ -347,6 +365,7 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         return self._obs.copy()
 
     def reset(self, *, seed=None, options=None):
+        """Start every env's episode (env i seeded with seed + i)."""
         if seed is not None:
             seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else seed
             self._rngs = [np.random.default_rng(s) for s in seeds]
@@ -356,6 +375,7 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         return self._observe(), {}
 
     def step(self, actions):
+        """Step every env one control period (C++ threads, GIL released), with autoreset."""
         if not self._started:
             raise RuntimeError("step() before reset()")
         a = _check_actions(actions, self.num_envs)
@@ -383,6 +403,7 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         return obs, rewards, terminated, truncated, info
 
     def close_extras(self, **kwargs):
+        """Stop the pool's threads."""
         self._pool = None
 
 

@@ -914,16 +914,27 @@ class SampledMeasurement:
 
     def __init__(self, t, period, q, nu, q_desired, q_desired_dot, q_desired_ddot, f, tau_prev):
         self.t = t
+        """Sample time t_k [s]."""
         self.period = period
+        """Control period T_c [s]."""
         self.q = q.copy()
+        """Measured pose (delayed) [m, rad]."""
         self.nu = None if nu is None else nu.copy()
+        """Measured body velocity, or None."""
         self.has_velocity = nu is not None
+        """Whether nu is measured."""
         self.q_desired = q_desired.copy()
+        """Q_d(t_k)."""
         self.q_desired_dot = q_desired_dot.copy()
+        """Dq_d/dt(t_k)."""
         self.q_desired_ddot = q_desired_ddot.copy()
+        """D^2q_d/dt^2(t_k)."""
         self.eta_lower = f["eta_lower"].copy()
+        """Lower funnel bound at t_k."""
         self.eta_upper = f["eta_upper"].copy()
+        """Upper funnel bound at t_k."""
         self.tau_applied_previous = tau_prev.copy()
+        """Tau_s held over the previous period."""
 
 
 def simulate_sampled(

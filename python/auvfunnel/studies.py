@@ -30,10 +30,10 @@ __all__ = [
     "last_kept_period",
 ]
 
-#: Control periods of the study [s]; 0 = continuous.
 DIGITAL_PERIODS = (0.0, 0.001, 0.002, 0.005, 0.01, 0.02, 0.05)
-#: Measurement delays of the study, in control periods.
+"""Control periods of the study [s]; 0 = continuous."""
 DIGITAL_DELAYS = (0, 1, 2)
+"""Measurement delays of the study, in control periods."""
 
 
 def _case(number: int, controller: str, period: float, delay: int, duration: float | None):
