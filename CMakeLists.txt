@@ -82,11 +82,21 @@ if(AUVFUNNEL_BUILD_TESTS)
   # the tests also check the private kernels (cpp/src/vector_math.hpp) against libm
   target_include_directories(auvfunnel_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
   add_test(NAME auvfunnel_tests COMMAND auvfunnel_tests)
-  # The hot loop must not allocate: the same tests with Eigen's malloc guard armed.
+  # The hot loop must not allocate: the same tests with Eigen's malloc guard armed. The guard
+  # is an eigen_assert, which NDEBUG (Release, RelWithDebInfo) compiles away: -UNDEBUG keeps it
+  # (asserts only check, the numbers are the same). On Linux every malloc/calloc/realloc call
+  # of the core and the test is also routed through a counting wrapper (ld --wrap), which
+  # catches what Eigen allocates even where its assertion would not fire.
   auvfunnel_library(auvfunnel_core_nomalloc)
   target_compile_definitions(auvfunnel_core_nomalloc PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+  target_compile_options(auvfunnel_core_nomalloc PUBLIC -UNDEBUG)
   add_executable(auvfunnel_nomalloc_tests cpp/tests/test_no_malloc.cpp)
   target_link_libraries(auvfunnel_nomalloc_tests PRIVATE auvfunnel_core_nomalloc)
+  if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+    target_compile_definitions(auvfunnel_nomalloc_tests PRIVATE AUVFUNNEL_WRAP_MALLOC)
+    target_link_options(auvfunnel_nomalloc_tests PRIVATE
+                        "LINKER:--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=aligned_alloc,--wrap=posix_memalign")
+  endif()
   add_test(NAME auvfunnel_nomalloc_tests COMMAND auvfunnel_nomalloc_tests)
 endif()
 

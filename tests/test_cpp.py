@@ -1,5 +1,7 @@
 """Builds the C++ unit tests (ctest) and runs them: the mirrored C++ side of the test suite,
-including the no-allocation test of the hot loop (EIGEN_RUNTIME_NO_MALLOC build)."""
+including the no-allocation test of the hot loop. The build is Release, but CMakeLists.txt
+builds the no-malloc core and test with EIGEN_RUNTIME_NO_MALLOC and without NDEBUG (so Eigen's
+guard is armed) and, on Linux, counts every malloc of the core (ld --wrap)."""
 
 from __future__ import annotations
 
@@ -52,3 +54,7 @@ def test_cpp_unit_tests(cpp_build, executable):
     )
     assert done.returncode == 0, done.stdout
     assert " 0 failed" in done.stdout.splitlines()[-1]
+    if executable == "auvfunnel_nomalloc_tests":
+        # the guards' self-test ran: Eigen's assertion is compiled in (and, on Linux, the
+        # malloc counter sees an Eigen temporary)
+        assert "ok     guards_catch_an_eigen_temporary" in done.stdout

@@ -1,7 +1,18 @@
 // The hot loop allocates nothing: built against a core compiled with EIGEN_RUNTIME_NO_MALLOC
-// (Eigen aborts on any heap allocation while it is disallowed) and with a counting global
-// operator new (catches every other allocation, std::vector and std::string included).
+// and without NDEBUG (Eigen aborts on any heap allocation while it is disallowed; NDEBUG would
+// compile that check away), with a counting global operator new (catches every other
+// allocation, std::vector and std::string included) and, on Linux, with every malloc, calloc,
+// realloc, aligned_alloc and posix_memalign call of the core routed through a counting wrapper
+// (ld --wrap), so that an Eigen temporary is counted even where its assertion is off.
+#ifdef NDEBUG
+#error "the no-malloc test needs Eigen's assertions: build it without NDEBUG"
+#endif
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <atomic>
+#include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <new>
 
@@ -9,11 +20,45 @@
 #include "check.hpp"
 
 static std::atomic<long> g_allocations{0};
+static std::atomic<long> g_mallocs{0};
 static std::atomic<bool> g_counting{false};
+
+#ifdef AUVFUNNEL_WRAP_MALLOC
+extern "C" {
+void* __real_malloc(std::size_t size);
+void* __real_calloc(std::size_t n, std::size_t size);
+void* __real_realloc(void* p, std::size_t size);
+void* __real_aligned_alloc(std::size_t alignment, std::size_t size);
+int __real_posix_memalign(void** p, std::size_t alignment, std::size_t size);
+void* __wrap_malloc(std::size_t size) {
+  if (g_counting.load()) ++g_mallocs;
+  return __real_malloc(size);
+}
+void* __wrap_calloc(std::size_t n, std::size_t size) {
+  if (g_counting.load()) ++g_mallocs;
+  return __real_calloc(n, size);
+}
+void* __wrap_realloc(void* p, std::size_t size) {
+  if (g_counting.load()) ++g_mallocs;
+  return __real_realloc(p, size);
+}
+void* __wrap_aligned_alloc(std::size_t alignment, std::size_t size) {
+  if (g_counting.load()) ++g_mallocs;
+  return __real_aligned_alloc(alignment, size);
+}
+int __wrap_posix_memalign(void** p, std::size_t alignment, std::size_t size) {
+  if (g_counting.load()) ++g_mallocs;
+  return __real_posix_memalign(p, alignment, size);
+}
+}
+#define AUVFUNNEL_RAW_MALLOC __real_malloc
+#else
+#define AUVFUNNEL_RAW_MALLOC std::malloc
+#endif
 
 void* operator new(std::size_t size) {
   if (g_counting.load()) ++g_allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
+  if (void* p = AUVFUNNEL_RAW_MALLOC(size ? size : 1)) return p;
   throw std::bad_alloc();
 }
 void operator delete(void* p) noexcept { std::free(p); }
@@ -32,6 +77,7 @@ static void run_without_allocation(ControllerKind kind, bool stochastic) {
   }
   ClosedLoop loop(s, kind);
   g_allocations = 0;
+  g_mallocs = 0;
   g_counting = true;
   Eigen::internal::set_is_malloc_allowed(false);
   const Status status = loop.run(loop.total_steps() - 1);  // stop before the final message
@@ -39,7 +85,9 @@ static void run_without_allocation(ControllerKind kind, bool stochastic) {
   g_counting = false;
   CHECK(status == Status::running);
   CHECK(g_allocations.load() == 0);
-  if (g_allocations.load() != 0) std::printf("  %ld allocations\n", g_allocations.load());
+  CHECK(g_mallocs.load() == 0);
+  if (g_allocations.load() != 0 || g_mallocs.load() != 0)
+    std::printf("  %ld operator new, %ld malloc calls\n", g_allocations.load(), g_mallocs.load());
   CHECK(loop.run() == Status::finished);
 }
 
@@ -50,5 +98,33 @@ TEST_CASE(ppc_mnn_loop_allocates_nothing) {
 TEST_CASE(nppofc_loop_allocates_nothing) { run_without_allocation(ControllerKind::nppofc, false); }
 TEST_CASE(pd_loop_allocates_nothing) { run_without_allocation(ControllerKind::pd, false); }
 TEST_CASE(noisy_loop_allocates_nothing) { run_without_allocation(ControllerKind::nfrlc, true); }
+
+// The guards themselves: an Eigen heap temporary is seen by the malloc counter (where the
+// wrapper is linked) and, while malloc is disallowed, aborts (the assertion is compiled in).
+TEST_CASE(guards_catch_an_eigen_temporary) {
+  volatile double sink = 0.0;
+#ifdef AUVFUNNEL_WRAP_MALLOC
+  g_mallocs = 0;
+  g_counting = true;
+  {
+    Eigen::VectorXd v = Eigen::VectorXd::Constant(64, 1.0);
+    sink = sink + v.sum();
+  }
+  g_counting = false;
+  CHECK(g_mallocs.load() >= 1);
+#endif
+  std::fflush(stdout);
+  const pid_t child = fork();
+  if (child == 0) {
+    if (!std::freopen("/dev/null", "w", stderr)) std::_Exit(2);  // Eigen's expected message
+    Eigen::internal::set_is_malloc_allowed(false);
+    Eigen::VectorXd v = Eigen::VectorXd::Constant(64, 1.0);
+    sink = sink + v.sum();
+    std::_Exit(0);  // reached only if the guard is off
+  }
+  int status = 0;
+  CHECK(child > 0 && waitpid(child, &status, 0) == child);
+  CHECK(WIFSIGNALED(status) && WTERMSIG(status) == SIGABRT);
+}
 
 int main() { return check::run_all(); }
