@@ -162,8 +162,8 @@ TEST_CASE(vector_math_agrees_with_libm) {
   }
   std::printf("  max ulp: exp %.1f expm1 %.1f tanh %.1f logistic %.1f tan %.1f sin %.1f cos %.1f\n",
               worst_exp, worst_expm1, worst_tanh, worst_logistic, worst_tan, worst_sin, worst_cos);
-  CHECK(worst_exp <= 2 && worst_expm1 <= 2 && worst_tanh <= 4 && worst_logistic <= 4);
-  CHECK(worst_tan <= 4 && worst_sin <= 4 && worst_cos <= 4);
+  CHECK(worst_exp <= 2 && worst_expm1 <= 2 && worst_tanh <= 3 && worst_logistic <= 3);
+  CHECK(worst_tan <= 3 && worst_sin <= 3 && worst_cos <= 3);  // the promise: within 3 ulp
   // edges: underflow to 0, saturation, signed zeros, NaN propagation
   CHECK(vmath::exp_nonpositive(-800.0) == 0.0 && vmath::exp_nonpositive(-INFINITY) == 0.0);
   CHECK(vmath::expm1_nonpositive(-800.0) == -1.0 && vmath::tanh(1e6) == 1.0);
