@@ -59,4 +59,57 @@ def random_state(rng, params):
     return s
 
 
-__all__ = ["relative_error", "random_state", "reference_params", "ref"]
+# ------------------------------------------------ scenarios compared through bound attributes
+
+
+def _properties(obj) -> list[str]:
+    """The public data attributes of a bound object (pybind11 def_readwrite / def_property)."""
+    return sorted(
+        n
+        for n in dir(type(obj))
+        if not n.startswith("_") and isinstance(getattr(type(obj), n), property)
+    )
+
+
+def _is_struct(value) -> bool:
+    return type(value).__module__.startswith("auvfunnel") and bool(_properties(value))
+
+
+def _leaves(obj, prefix=()):
+    """(path, value) of every data attribute below ``obj``, recursing into bound structs."""
+    for name in _properties(obj):
+        value = getattr(obj, name)
+        if _is_struct(value):
+            yield from _leaves(value, (*prefix, name))
+        else:
+            yield (*prefix, name), value
+
+
+def _same(a, b) -> bool:
+    """Bit-identical values of the same kind (floats, ints, bools, arrays, lists)."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, float):
+        return np.float64(a).tobytes() == np.float64(b).tobytes()
+    return a == b
+
+
+def assert_same_scenario(a, b):
+    """Every bound field of ``a`` equals the one of ``b``, bit for bit (trajectory included)."""
+    assert type(a.trajectory) is type(b.trajectory)
+    la, lb = dict(_leaves(a)), dict(_leaves(b))
+    assert la.keys() == lb.keys()
+    different = [".".join(p) for p in la if not _same(la[p], lb[p])]
+    assert not different, different
+
+
+__all__ = [
+    "relative_error",
+    "random_state",
+    "reference_params",
+    "ref",
+    "assert_same_scenario",
+]

@@ -10,6 +10,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import assert_same_scenario
 
 import auvfunnel as af
 from auvfunnel import _core
@@ -67,6 +68,7 @@ def test_scenario_toml_round_trip_is_exact(tmp_path):
     s.to_toml(path)
     t = af.Scenario.from_toml(path)
     assert t.to_dict() == s.to_dict()
+    assert_same_scenario(t, s)  # through the bound attributes, not the same field lists
     for trajectory in (
         af.ConstantTrajectory(np.arange(6.0) / 7),
         af.TableTrajectory([0.0, 1.5, 3.0], np.random.default_rng(1).normal(size=(3, 6)) / 100),
@@ -75,6 +77,7 @@ def test_scenario_toml_round_trip_is_exact(tmp_path):
         s.q0 = np.array(trajectory.evaluate(0.0).pose) + 0.01
         s.to_toml(path)
         assert af.Scenario.from_toml(path).to_dict() == s.to_dict()
+        assert_same_scenario(af.Scenario.from_toml(path), s)
     # the simulation of a reloaded scenario is the same, bit for bit
     s = af.paper_scenario(1)
     s.duration = 1.0

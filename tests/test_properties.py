@@ -28,6 +28,7 @@ import tempfile
 
 import numpy as np
 import pytest
+from conftest import assert_same_scenario
 from hypothesis import assume, event, example, given
 from hypothesis import strategies as st
 
@@ -666,13 +667,16 @@ def test_dict_and_toml_round_trips_are_exact(scenario):
     d = scenario.to_dict()
     again = af.Scenario.from_dict(d)
     _assert_same_dict(again.to_dict(), d)
+    assert_same_scenario(again, scenario)  # bound attributes: sees a field the lists drop
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "s.toml")
         scenario.to_toml(path)
         loaded = af.Scenario.from_toml(path)
         _assert_same_dict(loaded.to_dict(), d)
+        assert_same_scenario(loaded, scenario)
         loaded_again = af.load_scenario(path)
         _assert_same_dict(loaded_again.to_dict(), d)
+        assert_same_scenario(loaded_again, scenario)
         assert sorted(os.listdir(tmp)) == ["s.toml"]  # no temp file left behind
 
 

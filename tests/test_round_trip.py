@@ -1,0 +1,138 @@
+"""Scenario round trips compared through the bound attributes, not through ``to_dict``.
+
+``to_dict``, ``from_dict``, ``save_scenario`` and ``load_scenario`` all use the field lists of
+``auvfunnel.scenarios``; comparing two ``to_dict`` outputs cannot see a field missing from
+those lists (it would be dropped on both sides and reload as its default). Here every field of
+the bound classes is found by introspection (``property`` objects of the pybind11 classes),
+changed one at a time to a valid non-default value, saved, reloaded and compared field by field
+with ``getattr``; and the field lists are checked against the bound classes' attributes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import _leaves, _properties, _same, assert_same_scenario
+
+import auvfunnel as af
+from auvfunnel import _core
+from auvfunnel import scenarios as sc
+
+SECTIONS = ["vehicle", "environment", "trajectory", "gains", "weights", "monitors"]
+
+
+def _get(obj, path):
+    for name in path:
+        obj = getattr(obj, name)
+    return obj
+
+
+def _set(scenario, path, value):
+    if path[0] == "trajectory":  # the property returns a copy
+        trajectory = scenario.trajectory
+        setattr(trajectory, path[1], value)
+        scenario.trajectory = trajectory
+        return
+    setattr(_get(scenario, path[:-1]), path[-1], value)
+
+
+def _candidates(value):
+    """Values unlike ``value``, for one of which the scenario should stay valid."""
+    if isinstance(value, bool):
+        return [not value]
+    if isinstance(value, int):
+        return [value + 1, value + 2, max(0, value - 1)]
+    if isinstance(value, float):
+        if not np.isfinite(value):  # a monitor switched off
+            return [1e6, 123.0]
+        return [value * 1.001 + 1e-3, value * 0.999 - 1e-3, value + 0.5, 2.0 * value + 1.0]
+    if isinstance(value, list):  # recorded weight entries
+        return [[0, 3], [1], [0]]
+    array = np.asarray(value, dtype=float)
+    return [array * 1.001 + 1e-3, array * 0.999 + 1e-3, array + 0.5]
+
+
+def _save_and_load(scenario, tmp_path):
+    path = tmp_path / "s.toml"
+    af.save_scenario(scenario, path)
+    return af.load_scenario(path)
+
+
+def test_field_lists_match_the_bound_classes():
+    s = af.paper_scenario(1)
+    assert sorted([*sc.TOP_FIELDS, *SECTIONS]) == _properties(s)
+    assert sorted(sc.VEHICLE_FIELDS) == _properties(s.vehicle)
+    assert sorted(sc.ENVIRONMENT_FIELDS) == _properties(s.environment)
+    assert sorted(sc.WEIGHT_FIELDS) == _properties(s.weights)
+    assert sorted(sc.MONITOR_FIELDS) == _properties(s.monitors)
+    assert sorted(sc.GAIN_GROUPS) == _properties(s.gains)
+    for group, names in sc.GAIN_GROUPS.items():
+        assert sorted(names) == _properties(getattr(s.gains, group)), group
+    assert set(sc.TRAJECTORY_FIELDS) == set(sc.TRAJECTORY_TYPES)
+    trajectories = {
+        "helix": _core.HelixTrajectory(),
+        "constant": _core.ConstantTrajectory(),
+        "sinusoid": _core.SinusoidTrajectory(),
+        "table": _core.TableTrajectory([0.0, 1.0], np.zeros((2, 6))),
+    }
+    for kind, names in sc.TRAJECTORY_FIELDS.items():
+        assert isinstance(trajectories[kind], sc.TRAJECTORY_TYPES[kind])
+        assert sorted(names) == _properties(trajectories[kind]), kind
+    # the reference's disturbance fields are environment fields
+    assert set(sc.DISTURBANCE_FIELDS) <= set(sc.ENVIRONMENT_FIELDS)
+
+
+def test_every_field_survives_the_toml_and_dict_round_trips(tmp_path):
+    """Each field, one at a time, set to a valid value unlike its default, is reloaded as that
+    value (and every other field is unchanged)."""
+    base = af.paper_scenario(2)
+    default = af.Scenario()
+    leaves = [p for p, _ in _leaves(base)]
+    assert len(leaves) > 50
+    untested = []
+    for path in leaves:
+        edited = None
+        for candidate in _candidates(_get(base, path)):
+            s = base.copy()
+            try:
+                _set(s, path, candidate)
+                s.validate()
+            except (ValueError, TypeError):
+                continue
+            if _same(_get(s, path), _get(default, path)):
+                continue  # equal to the default: a dropped field would not show
+            edited = s
+            break
+        if edited is None:
+            untested.append(".".join(path))
+            continue
+        assert not _same(_get(edited, path), _get(base, path)), path
+        assert_same_scenario(_save_and_load(edited, tmp_path), edited)
+        assert_same_scenario(af.Scenario.from_dict(edited.to_dict()), edited)
+        assert_same_scenario(af.Scenario.from_dict(edited.to_dict(), partial=False), edited)
+    assert not untested, untested
+
+
+@pytest.mark.parametrize("kind", ["helix", "constant", "sinusoid", "table"])
+def test_each_trajectory_kind_round_trips_field_by_field(kind, tmp_path):
+    rng = np.random.default_rng(19)
+    s = af.paper_scenario(1)
+    if kind == "helix":
+        t = _core.HelixTrajectory()
+        for name in _properties(t):
+            value = getattr(t, name)
+            setattr(t, name, np.asarray(value) + rng.uniform(0.1, 0.3, np.shape(value)))
+    elif kind == "constant":
+        t = _core.ConstantTrajectory(rng.normal(size=6) / 10)
+    elif kind == "sinusoid":
+        t = _core.SinusoidTrajectory()
+        for name in _properties(t):
+            setattr(t, name, rng.normal(size=6) / 10)
+    else:
+        t = _core.TableTrajectory([0.0, 0.7, 2.0], rng.normal(size=(3, 6)) / 10)
+    s.trajectory = t
+    for name in _properties(t):
+        value = getattr(t, name)
+        assert np.any(np.asarray(value) != 0), name  # not a default that a drop would give
+    assert_same_scenario(_save_and_load(s, tmp_path), s)
+    assert_same_scenario(af.Scenario.from_dict(s.to_dict()), s)
