@@ -90,6 +90,78 @@ def test_every_intermediate_matches_reference(rng, controller):
     assert not bad, bad
 
 
+def _random_gains(rng, s):
+    """Scenario ``s`` with every gain drawn at random (valid, and unlike Scenario 1's special
+    values Lambda = I, k_o = lambda_1, sigma_upper = gamma_f = 1)."""
+    g = s.gains
+    u = rng.uniform
+    g.funnel.eta_inf = u(0.005, 0.05, 6)
+    g.funnel.eta_0 = u(1.6, 3.0, 6)
+    g.funnel.a = u(0.03, 0.3, 6)
+    g.funnel.alpha = u(3.5, 8.0, 6)  # alpha eta_0 > |e(0)| = 5: Assumption 1
+    g.funnel.beta = u(3.5, 8.0, 6)
+    g.observer.k_o = u(2.0, 20.0)
+    g.observer.lambda_1 = u(2.0, 20.0)
+    g.actor.gamma_w, g.actor.delta_w = u(0.005, 0.05), u(0.2, 2.0)
+    g.actor.gamma_v, g.actor.delta_v = u(0.5, 3.0), u(0.05, 0.5)
+    g.critic.sigma_upper = u(0.5, 3.0)
+    g.critic.sigma_lower = u(0.05, 0.5)
+    g.critic.critic_means = np.sort(rng.uniform(-12.0, 12.0, 6))
+    g.critic.gamma_f, g.critic.delta_f = u(0.2, 3.0), u(0.005, 0.05)
+    g.nfrlc.lambda_epsilon = u(0.3, 15.0, 6)
+    g.nfrlc.k_p = u(2.0, 20.0, 6)
+    g.nfrlc.k_robust = u(0.2, 3.0, 4)
+    g.nfrlc.c_r = u(0.1, 2.0, 6)
+    g.nfrlc.q_gain = u(0.1, 3.0, 6)
+    g.nfrlc.theta = u(0.05, 1.5, 6)
+    g.nfrlc.p0 = u(0.5, 3.0, 6)
+    g.pd.pd_kp = u(10.0, 150.0, 6)
+    g.pd.pd_kd = u(10.0, 300.0, 6)
+    s.validate()
+    return s
+
+
+def _compare_intermediates(rng, s, controller, count):
+    params = reference_params(s)
+    loop = af.ClosedLoop(s, controller)
+    keys = PD_INTERMEDIATES if controller == "pd" else INTERMEDIATES
+    worst = dict.fromkeys(keys, 0.0)
+    compared = tries = 0
+    while compared < count:
+        tries += 1
+        assert tries < 20 * count, "almost every random state breaches the funnel"
+        state = random_state(rng, params)
+        t = rng.uniform(0.0, 30.0)
+        tau_prev = rng.normal(0.0, 150.0, 6)
+        ours = loop.evaluate(t, state, tau_prev)
+        theirs = ref.controller_evaluate(t, state, tau_prev, params, controller)
+        if controller in ("nfrlc", "ppc_mnn") and theirs["breach"]:
+            assert not ours["ok"] and ours["breach"]
+            continue
+        assert ours["ok"]
+        for key in keys:
+            worst[key] = max(worst[key], relative_error(ours[key], theirs[key]))
+        compared += 1
+    return {k: v for k, v in worst.items() if v > 1e-10}
+
+
+@pytest.mark.parametrize("controller", ["nfrlc", "ppc_mnn", "nppofc", "pd"])
+def test_every_intermediate_matches_reference_under_random_gains(controller):
+    """Scenario 1's gains hide whole classes of wrong formulas (Lambda = I, k_o = lambda_1,
+    sigma_upper = gamma_f = 1): five random gain sets, 40 random states each."""
+    rng = np.random.default_rng(1919)
+    for _ in range(5):
+        s = _random_gains(rng, af.paper_scenario(1))
+        bad = _compare_intermediates(rng, s, controller, 40)
+        assert not bad, bad
+
+
+@pytest.mark.parametrize("controller", ["nfrlc", "ppc_mnn", "nppofc", "pd"])
+def test_every_intermediate_matches_reference_in_scenario_2(rng, controller):
+    bad = _compare_intermediates(rng, af.paper_scenario(2), controller, 100)
+    assert not bad, bad
+
+
 @pytest.mark.parametrize("controller", ["nfrlc", "ppc_mnn", "nppofc", "pd"])
 def test_five_second_run_matches_reference(controller):
     s = af.paper_scenario(1)
