@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import os
@@ -266,22 +267,87 @@ def test_write_onto_a_directory_leaves_no_temp_file(tmp_path, result):
     assert _listing(tmp_path) == ["adir"] and _listing(target) == []
 
 
-@pytest.mark.skipif(
-    hasattr(os, "geteuid") and os.geteuid() == 0, reason="root ignores directory permissions"
-)
+_FS_IOC_GETFLAGS, _FS_IOC_SETFLAGS, _FS_IMMUTABLE_FL = 0x80086601, 0x40086602, 0x10
+
+
+def _set_immutable(directory, on: bool) -> None:
+    """chattr +i / -i: an immutable directory refuses new entries even to root (its existing
+    files stay writable, so a non-atomic writer would still clobber them)."""
+    import array
+    import fcntl
+
+    fd = os.open(directory, os.O_RDONLY)
+    try:
+        flags = array.array("i", [0])
+        fcntl.ioctl(fd, _FS_IOC_GETFLAGS, flags, True)
+        value = flags[0] | _FS_IMMUTABLE_FL if on else flags[0] & ~_FS_IMMUTABLE_FL
+        fcntl.ioctl(fd, _FS_IOC_SETFLAGS, array.array("i", [value]))
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def _read_only_directory(directory):
+    """chmod 500 for an ordinary user; as root (CI), who ignores permissions, the immutable
+    attribute. Where neither works the test fails: it must not skip silently."""
+    if hasattr(os, "geteuid") and os.geteuid() != 0:
+        os.chmod(directory, 0o500)
+        try:
+            yield
+        finally:
+            os.chmod(directory, 0o700)
+        return
+    try:
+        _set_immutable(directory, True)
+    except OSError as error:
+        pytest.fail(
+            f"running as root, a read-only directory needs the immutable attribute (chattr +i), "
+            f"which the file system of {directory} refuses ({error}); run as a non-root user"
+        )
+    try:
+        yield
+    finally:
+        _set_immutable(directory, False)
+
+
 def test_read_only_directory_keeps_the_old_file(tmp_path, result):
     path = tmp_path / "run.npz"
     result.save(path)
     before = path.read_bytes()
-    os.chmod(tmp_path, 0o500)
-    try:
+    with _read_only_directory(tmp_path):
+        with pytest.raises(OSError):  # truly read-only, even for root
+            (tmp_path / "probe").write_bytes(b"")
         with pytest.raises(OSError):
             result.save(path)
         with pytest.raises(OSError):
             af.paper_scenario(1).to_toml(tmp_path / "s.toml")
-    finally:
-        os.chmod(tmp_path, 0o700)
     assert path.read_bytes() == before and _listing(tmp_path) == ["run.npz"]
+
+
+def test_procfs_directory_refuses_the_write(result):
+    """A directory no one can create files in (procfs): an OSError, and the file there is left
+    as it was."""
+    target = "/proc/self/status"
+    assert os.path.isdir("/proc/self"), "this test needs Linux's procfs"
+    with open(target) as handle:
+        before = handle.readline()
+    with pytest.raises(OSError):
+        result.save(target)
+    with pytest.raises(OSError):
+        af.paper_scenario(1).to_toml(target)
+    with open(target) as handle:
+        assert handle.readline() == before  # still the kernel's file
+
+
+def test_file_in_place_of_a_directory_is_an_error_and_leaves_nothing(tmp_path, result):
+    """A path whose directory component is a regular file (no one can create files under it)."""
+    blocker = tmp_path / "not_a_dir"
+    blocker.write_bytes(b"keep me")
+    with pytest.raises(OSError):
+        result.save(blocker / "run.npz")
+    with pytest.raises(OSError):
+        af.paper_scenario(1).to_toml(blocker / "s.toml")
+    assert blocker.read_bytes() == b"keep me" and _listing(tmp_path) == ["not_a_dir"]
 
 
 def test_crash_during_write_keeps_the_old_file(tmp_path, result):
@@ -344,18 +410,122 @@ def _flipped(raw: bytes, positions):
         yield i, bytes(b)
 
 
+def _same_result(a, b) -> bool:
+    same_arrays = all(
+        np.asarray(getattr(a, n)).shape == np.asarray(getattr(b, n)).shape
+        and np.asarray(getattr(a, n)).tobytes() == np.asarray(getattr(b, n)).tobytes()
+        for n in ARRAYS
+    )
+    return (
+        same_arrays
+        and a.controller == b.controller
+        and a.status_name == b.status_name
+        and a.scenario.to_dict() == b.scenario.to_dict()
+    )
+
+
 def test_corrupted_result_files_are_refused(tmp_path, result):
     path = tmp_path / "run.npz"
     result.save(path)
+    original = af.load(path)
     raw = path.read_bytes()
     broken = tmp_path / "broken.npz"
-    # flip bytes across the whole file (headers, compressed data, central directory)
-    for _i, payload in _flipped(raw, range(40, len(raw) - 1, max(1, len(raw) // 200))):
+    # flip bytes across the whole file (headers, compressed data, central directory): each
+    # damaged file is refused, or (a flip in a field no layer checks: a timestamp, an unused
+    # header byte) loads the very same result. Silently different data is the failure.
+    refused = loaded = 0
+    for i, payload in _flipped(raw, range(40, len(raw) - 1, max(1, len(raw) // 200))):
         broken.write_bytes(payload)
         try:
-            af.load(broken)
-        except ValueError:
-            pass  # refused, as documented (a flip in an unchecked header field may also load)
+            again = af.load(broken)
+        except ValueError as error:
+            assert "broken.npz" in str(error)
+            refused += 1
+            continue
+        assert _same_result(again, original), f"byte {i} flipped: loaded different data"
+        loaded += 1
+    assert refused >= 0.9 * (refused + loaded), (refused, loaded)
+
+
+def test_corrupted_compressed_data_is_refused_by_the_crc(tmp_path, result):
+    """A flip inside a member's compressed data that zlib still inflates (a stored, i.e.
+    uncompressed, member) is caught only by the zip CRC."""
+    import zipfile
+
+    path = tmp_path / "stored.npz"
+    buffer = io.BytesIO()
+    result.save(path)
+    with zipfile.ZipFile(path) as source, zipfile.ZipFile(buffer, "w", zipfile.ZIP_STORED) as out:
+        for item in source.infolist():
+            out.writestr(item.filename, source.read(item.filename))
+    raw = bytearray(buffer.getvalue())
+    with zipfile.ZipFile(io.BytesIO(bytes(raw))) as z:
+        info = z.getinfo("q.npy")
+        start = info.header_offset + 30 + len(info.filename) + len(info.extra)
+    raw[start + info.file_size - 3] ^= 0x01  # the last bytes of q's data, not its npy header
+    path.write_bytes(bytes(raw))
+    with pytest.raises(ValueError, match="stored.npz"):
+        af.load(path)
+
+
+def _rewrite(path, meta=None, drop=(), **replace):
+    """Save a result file with ``meta`` changed, arrays dropped or replaced."""
+    old_meta, arrays = _valid_parts(path)
+    meta = old_meta if meta is None else meta
+    for name in drop:
+        del arrays[name]
+    arrays.update(replace)
+    path.write_bytes(_npz(meta=np.array(json.dumps(meta)), **arrays))
+
+
+@pytest.mark.parametrize("version", [0, 2, "1", None, "missing"])
+def test_result_file_with_another_format_version_is_refused(tmp_path, result, version):
+    path = tmp_path / "run.npz"
+    result.save(path)
+    meta, _ = _valid_parts(path)
+    assert meta["format_version"] == 1
+    if version == "missing":
+        del meta["format_version"]
+    else:
+        meta["format_version"] = version
+    _rewrite(path, meta)
+    with pytest.raises(ValueError, match="format_version"):
+        af.load(path)
+
+
+@pytest.mark.parametrize("name", ["t", "q", "tau", "t_weights", "W", "V", "min_margin"])
+def test_result_file_missing_an_array_is_refused(tmp_path, result, name):
+    path = tmp_path / "run.npz"
+    result.save(path)
+    _rewrite(path, drop=[name])
+    with pytest.raises(ValueError, match=f"lacks the arrays.*'{name}'"):
+        af.load(path)
+
+
+@pytest.mark.parametrize("name", ["t", "q", "e", "tau"])
+def test_result_file_with_a_non_float_array_is_refused(tmp_path, result, name):
+    path = tmp_path / "run.npz"
+    result.save(path)
+    _, arrays = _valid_parts(path)
+    for bad in (arrays[name].astype(np.int64), arrays[name].astype(str)):
+        _rewrite(path, **{name: bad})
+        with pytest.raises(ValueError, match=f"array '{name}' has dtype"):
+            af.load(path)
+
+
+@pytest.mark.parametrize("name", ["q", "e", "tau"])
+def test_result_file_with_mismatched_row_counts_is_refused(tmp_path, result, name):
+    path = tmp_path / "run.npz"
+    result.save(path)
+    _, arrays = _valid_parts(path)
+    _rewrite(path, **{name: arrays[name][:-1]})
+    with pytest.raises(ValueError, match=f"array '{name}' has dtype .* and shape"):
+        af.load(path)
+    # the time vector one row short: every signal disagrees with it
+    result.save(path)
+    _rewrite(path, t=arrays["t"][:-1])
+    with pytest.raises(ValueError, match="shape"):
+        af.load(path)
 
 
 def _npz(**arrays):
