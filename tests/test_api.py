@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import inspect
 import pathlib
+import re
 import shutil
 import subprocess
 import sys
@@ -32,13 +33,34 @@ def _bound_names():
                 yield f"{name}.{member}", value
 
 
+# pybind11 writes the signature into every function's __doc__ ("name(arg: type) -> type", one
+# per overload, numbered, after "Overloaded function."): it is no documentation.
+_SIGNATURE = re.compile(r"^\s*(\d+\.\s+)?[A-Za-z_]\w*\(.*\)(\s*->\s*.*)?\s*$")
+
+
+def _text_beyond_signatures(doc: str) -> str:
+    lines = [
+        line
+        for line in doc.splitlines()
+        if not _SIGNATURE.match(line) and line.strip() != "Overloaded function."
+    ]
+    return "\n".join(lines).strip()
+
+
+def test_text_beyond_signatures():
+    assert _text_beyond_signatures("f(x: float) -> float\n") == ""
+    assert _text_beyond_signatures("f(self: a.B) -> None\n\nDoes it.\n") == "Does it."
+    overloads = "f(*args, **kwargs)\nOverloaded function.\n\n1. f(x: int) -> int\n\n2. f() -> int\n"
+    assert _text_beyond_signatures(overloads) == ""
+
+
 def test_every_bound_name_has_a_docstring():
     missing = []
     for name, obj in _bound_names():
         if isinstance(obj, (int, float, str)) or type(obj).__name__ in ("ControllerKind", "Status"):
             continue
         doc = getattr(obj, "__doc__", None)
-        if not doc or not doc.strip():
+        if not doc or not _text_beyond_signatures(doc):
             missing.append(name)
     assert not missing, missing
 
