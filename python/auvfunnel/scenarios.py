@@ -184,7 +184,29 @@ def scenario_to_dict(scenario: _core.Scenario) -> dict[str, Any]:
     return out
 
 
+def _has_bool(value: Any) -> bool:
+    """True for a boolean, or a list/array holding one (Python's bool is an int, NumPy turns
+    it into 1.0: both would pass a number field silently)."""
+    if isinstance(value, (bool, np.bool_)):
+        return True
+    if isinstance(value, np.ndarray):
+        return value.dtype == np.bool_ or (
+            value.dtype == object and any(map(_has_bool, value.flat))
+        )
+    if isinstance(value, (list, tuple)):
+        return any(_has_bool(v) for v in value)
+    return False
+
+
+def _check_kind(key: str, value: Any, wants_bool: bool) -> None:
+    if wants_bool and not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{key}: expected true or false, got {value!r}")
+    if not wants_bool and _has_bool(value):
+        raise ValueError(f"{key}: expected a number, got a boolean ({value!r})")
+
+
 def _assign(target: Any, key: str, name: str, value: Any) -> None:
+    _check_kind(key, value, isinstance(getattr(target, name, None), bool))
     try:
         setattr(target, name, value)
     except ValueError as error:
@@ -287,6 +309,9 @@ def scenario_from_dict(
             )
         _check_keys(spec, TRAJECTORY_FIELDS[kind], f"trajectory ({kind})")
         if kind == "table":
+            for name in ("times", "poses"):
+                if name in spec:
+                    _check_kind(f"trajectory.{name}", spec[name], False)
             try:
                 scenario.trajectory = _core.TableTrajectory(spec["times"], spec["poses"])
             except KeyError as missing:
