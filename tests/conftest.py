@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 
 import numpy as np
 import pytest
@@ -59,6 +60,17 @@ def random_state(rng, params):
     return s
 
 
+def names_field(message: str, field: str) -> bool:
+    """``message`` names ``field`` (``a``, ``a[5]``, ``gains.funnel.a``) as the validators do,
+    "<field>[<index>]: ..." or the dotted key, not merely as a substring: "a[5]" is inside
+    "beta[5]", and a one-letter name is inside almost any message."""
+    if "." in field and field in message:
+        return True
+    name, _, index = field.rpartition(".")[2].partition("[")
+    index = re.escape("[" + index) if index else r"(?:\[[0-9, ]+\])?"
+    return re.search(rf"(?:^|[\s(.'\"]){re.escape(name)}{index}: ", message) is not None
+
+
 # ------------------------------------------------ scenarios compared through bound attributes
 
 
@@ -112,4 +124,5 @@ __all__ = [
     "reference_params",
     "ref",
     "assert_same_scenario",
+    "names_field",
 ]

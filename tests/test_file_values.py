@@ -9,12 +9,10 @@ otherwise load as 1 into ``record_every``, ``seed``, ``weights.every``, ...).
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 import pytest
 import tomli_w
-from conftest import _leaves, _same
+from conftest import _leaves, _same, names_field
 from hypothesis import event, given
 from hypothesis import strategies as st
 
@@ -45,11 +43,8 @@ def _write(tmp_path, d, digest=True):
 
 
 def _names_the_field(message: str, path) -> bool:
-    """The dotted key, or the field's own name in the validators' '<field>[<i>]: ' form (a
-    plain substring test is vacuous for short names such as the funnel's ``a``)."""
-    if ".".join(path) in message:
-        return True
-    return re.search(rf"(?:^|[\s(.]){re.escape(path[-1])}(?:\[\d+\])?: ", message) is not None
+    """The dotted key, or the field's own name in the validators' '<field>[<i>]: ' form."""
+    return names_field(message, ".".join(path))
 
 
 def _load(path, partial):

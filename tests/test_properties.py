@@ -24,12 +24,13 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import tempfile
 
 import numpy as np
 import pytest
-from conftest import assert_same_scenario
-from hypothesis import assume, event, example, given
+from conftest import assert_same_scenario, names_field
+from hypothesis import assume, event, example, given, settings
 from hypothesis import strategies as st
 
 import auvfunnel as af
@@ -250,10 +251,39 @@ def valid_scenarios(draw):
 # ---------------------------------------------------------------------- valid random scenarios
 
 
+# The only refusals a scenario of valid_scenarios() may meet: Assumption 1 (a q0 drawn
+# anywhere) and the dt/observer rule (a small k_o with a large dt).
+ALLOWED_REFUSALS = re.compile(r"^q0: the initial error .* outside the funnel|^dt: .*observer")
+
+
 @pytest.mark.parametrize("controller", CONTROLLERS)  # every controller gets its examples
 @given(scenario=valid_scenarios())
 def test_random_scenarios_give_a_status_and_finite_recordings(scenario, controller):
+    try:
+        af.ClosedLoop(scenario, controller)
+    except ValueError as error:
+        assert ALLOWED_REFUSALS.search(str(error)), str(error)
     run_or_refuse(scenario, controller)
+
+
+def test_random_scenarios_are_mostly_accepted():
+    """A validation that refuses too much (a bound too strict) would pass the property above,
+    which accepts the documented refusals: here at least 80 % of 100 draws must construct."""
+    outcomes = []
+
+    @settings(max_examples=100, database=None, derandomize=True)
+    @given(scenario=valid_scenarios(), controller=st.sampled_from(CONTROLLERS))
+    def construct(scenario, controller):
+        try:
+            af.ClosedLoop(scenario, controller)
+            outcomes.append(True)
+        except ValueError as error:
+            assert ALLOWED_REFUSALS.search(str(error)), str(error)
+            outcomes.append(False)
+
+    construct()
+    assert len(outcomes) >= 90
+    assert sum(outcomes) >= 0.8 * len(outcomes), f"{sum(outcomes)} of {len(outcomes)} accepted"
 
 
 @given(
@@ -459,17 +489,16 @@ def test_invalid_values_are_refused(case, controller):
     except (ValueError, TypeError) as error:
         event(f"refused at assignment ({how})")
         if isinstance(error, ValueError):
-            assert name in str(error)
+            assert names_field(str(error), name), str(error)
         return
     with pytest.raises((ValueError, TypeError)) as info:
         af.simulate(s, controller)
     event(f"refused by validate ({how})")
     message = str(info.value)
     assert (
-        name in message
-        or (name == "dt" and "duration" in message)
-        or (name == "eta_inf" and "eta_0" in message)
-        or (name == "inertia" and "inertia" in message)
+        names_field(message, name)
+        or (name == "dt" and names_field(message, "duration"))
+        or (name == "eta_inf" and names_field(message, "eta_0"))
     ), message
 
 

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
+from conftest import names_field
 
 import auvfunnel as af
+from auvfunnel.simulation import SIGNALS
 
 
 def _run_validate(obj):
@@ -42,9 +46,9 @@ def test_vehicle_fields_are_validated(field, mutate, what):
     mutate(v)
     with pytest.raises(ValueError) as info:
         v.validate()
-    assert field.split("[")[0] in str(info.value) and what in str(info.value)
+    assert names_field(str(info.value), field.split("[")[0]) and what in str(info.value)
     if "[" in field:
-        assert field in str(info.value)
+        assert names_field(str(info.value), field)
     with pytest.raises(ValueError):
         af.Vehicle(v)
     s = af.paper_scenario(1)
@@ -119,7 +123,7 @@ def test_scenario_fields_are_validated(field, mutate):
     mutate(s)
     with pytest.raises(ValueError) as info:
         af.simulate(s)
-    assert field in str(info.value)
+    assert names_field(str(info.value), field), str(info.value)
 
 
 def test_dt_too_large_for_the_observer_is_refused():
@@ -173,3 +177,73 @@ def test_singular_initial_pitch_is_refused():
     s.q0[4] = np.pi / 2
     with pytest.raises(ValueError, match=r"q0\[4\]"):
         af.simulate(s)
+
+
+# ------------------------------------------------------------------- the edges of the rules
+
+
+def _largest_allowed_dt(message: str) -> float:
+    match = re.search(r"need dt <= ([0-9.eE+-]+) s", message)
+    assert match, message
+    return float(match.group(1))
+
+
+@pytest.mark.parametrize("k_o,lambda_1", [(0.05, 3.0), (0.05, 1.0), (0.2, 2.0), (10.0, 10.0)])
+def test_dt_observer_rule_at_its_edge(k_o, lambda_1):
+    """dt * p_max <= 2.5, p_max the largest |root| of k_o^2 s^2 + lambda_1 k_o s + 1 (real and
+    complex roots): just inside is accepted, just outside refused, naming the largest dt."""
+    s = af.paper_scenario(1)
+    s.gains.observer.k_o = k_o
+    s.gains.observer.lambda_1 = lambda_1
+    p_max = max(abs(np.roots([k_o**2, lambda_1 * k_o, 1.0])))
+    dt_max = 2.5 / p_max
+    s.duration = 1000 * dt_max
+    s.dt = dt_max * (1 - 1e-9)
+    s.validate()
+    s.dt = dt_max * (1 + 1e-9)
+    with pytest.raises(ValueError, match=r"^dt: .*observer") as info:
+        s.validate()
+    assert _largest_allowed_dt(str(info.value)) == pytest.approx(dt_max, rel=1e-9)
+    # RK4's interval is 2.785: the 2.5 is a margin, not RK4's own limit
+    s.dt = dt_max * 2.785 / 2.5 * 0.999
+    with pytest.raises(ValueError, match="^dt: "):
+        s.validate()
+
+
+def _doubles_per_sample() -> int:
+    s = af.paper_scenario(1)
+    s.duration = 3 * s.dt
+    r = af.simulate(s, "pd")
+    return sum(int(np.prod(np.shape(getattr(r, n))[1:])) for n in SIGNALS)
+
+
+@pytest.mark.parametrize("record_every,weights_every", [(1, 0), (7, 0), (3, 50)])
+def test_recording_limit_of_4_gib_at_its_edge(record_every, weights_every):
+    """(steps/record_every + 2) rows of the samples (+ steps/weights.every + 2 rows of weights)
+    at 8 bytes a number: the longest run within 4 GiB is accepted, one more row refused."""
+    s = af.paper_scenario(1)
+    s.dt = 1e-3
+    s.record_every = record_every
+    s.weights.enabled = weights_every > 0
+    if weights_every:
+        s.weights.every = weights_every
+        s.weights.w_entries, s.weights.v_entries = [0, 1], [2]
+    dps, limit = _doubles_per_sample(), 4 * 2**30 / 8
+
+    def doubles(steps):
+        total = (steps / record_every + 2) * dps
+        if weights_every:
+            total += (steps / weights_every + 2) * (2 + 1 + 1)
+        return total
+
+    steps = int(limit / dps * record_every)  # a first guess, then the exact edge
+    while doubles(steps) > limit:
+        steps -= 1
+    while doubles(steps + 1) <= limit:
+        steps += 1
+    s.duration = steps * s.dt
+    assert s.steps() == steps
+    s.validate()  # only validated: constructing the loop would allocate the 4 GiB
+    s.duration = (steps + record_every) * s.dt
+    with pytest.raises(ValueError, match=r"^record_every: .*GiB \(limit 4\)"):
+        s.validate()
