@@ -60,6 +60,19 @@ def random_state(rng, params):
     return s
 
 
+def require(module: str):
+    """Import a module of the test extra, or fail (never skip): CI installs '.[test]', so a
+    missing one is a broken environment, not an optional feature."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as error:
+        pytest.fail(
+            f"{module} is part of the test extra: pip install '.[test]' ({error})", pytrace=False
+        )
+
+
 def names_field(message: str, field: str) -> bool:
     """``message`` names ``field`` (``a``, ``a[5]``, ``gains.funnel.a``) as the validators do,
     "<field>[<index>]: ..." or the dotted key, not merely as a substring: "a[5]" is inside
@@ -125,4 +138,5 @@ __all__ = [
     "ref",
     "assert_same_scenario",
     "names_field",
+    "require",
 ]

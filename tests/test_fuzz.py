@@ -11,6 +11,7 @@ import subprocess
 import sys
 
 import pytest
+from conftest import require
 
 import auvfunnel as af
 
@@ -19,7 +20,10 @@ HARNESS = ROOT / "tests" / "fuzz_scenario.py"
 FUZZ_SECONDS = int(os.environ.get("AUVFUNNEL_FUZZ_SECONDS", "30"))
 MIN_EXECUTIONS = 500
 
-pytest.importorskip("atheris", reason="pip install atheris (the fuzz extra) to run the fuzz target")
+if sys.platform.startswith("linux"):
+    require("atheris")  # in the test extra on Linux: fail, not skip, where it is missing
+else:
+    pytest.importorskip("atheris", reason="atheris is in the test extra on Linux only")
 
 
 def _executions(output: str) -> int:

@@ -7,11 +7,12 @@ import re
 from pathlib import Path
 
 import pytest
+from conftest import require
 
-nbformat = pytest.importorskip("nbformat")
-nbclient = pytest.importorskip("nbclient")
-pytest.importorskip("ipykernel")
-pytest.importorskip("matplotlib")
+nbformat = require("nbformat")  # the test extra: fail, never skip, where one is missing
+nbclient = require("nbclient")
+require("ipykernel")
+require("matplotlib")
 
 import auvfunnel  # noqa: E402
 

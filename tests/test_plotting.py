@@ -9,8 +9,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import require
 
-matplotlib = pytest.importorskip("matplotlib")
+matplotlib = require("matplotlib")  # the test extra: fail, never skip
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402

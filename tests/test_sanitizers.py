@@ -275,9 +275,40 @@ def _python_env(package_root: pathlib.Path) -> dict[str, str]:
     )
 
 
+def _bootstrap(package_root: pathlib.Path, then: str) -> str:
+    """Python code that makes the sanitized copy the auvfunnel imported, checks that it is
+    (auvfunnel and auvfunnel._core from ``package_root``), says so, then runs ``then``.
+
+    An editable install (scikit-build-core's ``_editable_*`` finder on sys.meta_path) would
+    otherwise win over PYTHONPATH and the runs would test the unsanitized build."""
+    return (
+        textwrap.dedent(
+            f"""
+        import sys
+        sys.meta_path[:] = [
+            f for f in sys.meta_path if not type(f).__module__.startswith("_editable")
+        ]
+        import auvfunnel, auvfunnel._core
+        root = {str(package_root)!r}
+        for module in (auvfunnel, auvfunnel._core):
+            assert module.__file__.startswith(root), ("not the sanitized copy", module.__file__)
+        print("SANITIZED CORE", auvfunnel._core.__file__, flush=True)
+        """
+        )
+        + then
+    )
+
+
 def _run_python(args, package_root, timeout):
+    """Runs ``python <script>`` (args = [script]) or ``python -m pytest ...`` (args = ["-m",
+    "pytest", ...]) on the sanitized copy."""
+    if args[:2] == ["-m", "pytest"]:
+        then = f"import pytest\nsys.exit(pytest.main({args[2:]!r}))\n"
+    else:
+        (script,) = args
+        then = f"import runpy\nrunpy.run_path({script!r}, run_name='__main__')\n"
     done = subprocess.run(
-        [sys.executable, *args],
+        [sys.executable, "-c", _bootstrap(package_root, then)],
         capture_output=True,
         text=True,
         timeout=timeout,
@@ -289,6 +320,8 @@ def _run_python(args, package_root, timeout):
     reports = _reports(output)
     assert not reports, "\n".join(reports) + "\n" + output[-8000:]
     assert done.returncode == 0, output[-8000:]
+    (extension,) = package_root.glob("auvfunnel/_core*.so")
+    assert f"SANITIZED CORE {extension}" in output, output[-3000:]
     return output
 
 
