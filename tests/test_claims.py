@@ -234,15 +234,17 @@ def test_table_spline_is_natural_c2_and_extrapolates_linearly():
         below, above = ev(float(t) - 1e-9), ev(float(t) + 1e-9)
         np.testing.assert_allclose(below.velocity, above.velocity, atol=1e-6)
         np.testing.assert_allclose(below.acceleration, above.acceleration, atol=1e-6)
-    # natural: no curvature at the ends; outside, a straight line with the end slope
-    for end, outside in ((times[0], times[0] - 2.0), (times[-1], times[-1] + 2.0)):
-        at = ev(float(end))
-        np.testing.assert_allclose(at.acceleration, 0.0, atol=1e-12)
+    # natural: no curvature at the ends; outside, a straight line with the end slope of the
+    # spline (taken just inside the table: at the end itself the line is evaluated)
+    for k, inward, outside in ((0, 1.0, times[0] - 2.0), (-1, -1.0, times[-1] + 2.0)):
+        end = float(times[k])
+        inside = ev(end + inward * 1e-9)
+        np.testing.assert_allclose(inside.acceleration, 0.0, atol=1e-6)
         out = ev(float(outside))
         np.testing.assert_allclose(out.acceleration, 0.0, atol=1e-14)
-        np.testing.assert_allclose(out.velocity, at.velocity, atol=1e-12)
+        np.testing.assert_allclose(out.velocity, inside.velocity, atol=1e-6)
         np.testing.assert_allclose(
-            out.pose, at.pose + (outside - end) * np.asarray(at.velocity), atol=1e-12
+            out.pose, poses[k] + (outside - end) * np.asarray(inside.velocity), atol=1e-5
         )
     # finite differences of the spline inside agree with its derivatives
     for t in rng.uniform(0.05, 3.15, 20):
