@@ -3,11 +3,10 @@ memory without traces."""
 
 from __future__ import annotations
 
-import resource
-
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import require
 
 import auvfunnel as af
 from auvfunnel.sweep import Uncertainty, make_cases, perturb, run_case, sweep
@@ -76,7 +75,7 @@ def test_same_numbers_whatever_backend_and_workers():
 
 
 def test_dask_local_cluster_gives_identical_numbers():
-    pytest.importorskip("dask.distributed")
+    require("dask.distributed")  # the test extra: fail, never skip
     from dask.distributed import Client, LocalCluster
 
     base = _base(1.0)
@@ -119,15 +118,66 @@ def test_bad_grid_paths_are_refused():
         Uncertainty(inertia=-0.1)
 
 
+_MEMORY_PROBE = """
+import gc, json, os, sys
+import auvfunnel as af
+from auvfunnel.sweep import sweep
+
+PAGE = os.sysconf("SC_PAGE_SIZE")
+
+
+def rss():  # the resident set now (not the high-water mark)
+    gc.collect()
+    with open("/proc/self/statm") as handle:
+        return int(handle.read().split()[1]) * PAGE
+
+
+def run(seed):
+    return sweep(base, samples=n, seed=seed, backend="threads", workers=2)
+
+
+n = int(sys.argv[1])
+base = af.paper_scenario(1)
+base.duration, base.record_every = 0.1, 1
+run(1)  # warm up: the worker threads' malloc arenas, caches, imports
+run(2)
+before = rss()
+frame = run(3)
+after = rss()  # what a sweep leaves behind in the resident set
+kept = [af.simulate(base, "nfrlc") for _ in range(100)]  # calibration: a leak of 100 cases
+case = (rss() - after) / 100
+print(json.dumps({"rows": len(frame), "finished": int((frame["status"] == "finished").sum()),
+                  "growth": after - before, "case": case}))
+"""
+
+
 def test_memory_of_a_long_sweep_without_traces_stays_flat():
-    base = _base(0.05)
-    base.record_every = 1
-    sweep(base, samples=200, seed=1, backend="threads", workers=2)
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    frame = sweep(base, samples=1000, seed=2, backend="threads", workers=2)
-    after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    assert len(frame) == 1000 and (frame["status"] == "finished").all()
-    assert (after - before) < 50_000, f"max RSS grew by {(after - before) / 1024:.1f} MiB"  # kB
+    """The resident set of a fresh process (the process-wide high-water mark is already set by
+    earlier tests), before and after a 600-case sweep without traces, after two warm-up sweeps:
+    it may grow by less than what keeping 150 of its cases' results takes (measured: about 50,
+    allocator slack of the rows and case dicts). Keeping every case's results (600) exceeds
+    the bound four times; the probe calibrates it by keeping 100 results."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONPATH=os.path.dirname(os.path.dirname(af.__file__)))
+    done = subprocess.run(
+        [sys.executable, "-c", _MEMORY_PROBE, "600"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    m = json.loads(done.stdout.strip().splitlines()[-1])
+    assert m["rows"] == m["finished"] == 600
+    assert m["case"] > 50_000, m  # the measure sees a kept result (about 130 KiB)
+    assert m["growth"] < 150 * m["case"], (
+        f"the sweep's resident memory grew by {m['growth'] / 2**20:.1f} MiB, "
+        f"{m['growth'] / m['case']:.0f} cases' results ({m['case'] / 1024:.0f} KiB each)"
+    )
 
 
 def test_run_case_reports_invalid_scenario():
