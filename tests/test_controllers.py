@@ -326,53 +326,32 @@ def test_cli_runs_a_user_controller_class_at_a_control_rate(tmp_path):
     )
     env = dict(os.environ, PYTHONPATH=str(tmp_path), MPLBACKEND="Agg")
     out = tmp_path / "out"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "auvfunnel",
-            "run",
-            "paper1",
-            "--controller",
-            "my_controllers:Gentle",
-            "--control-period",
-            "0.02",
-            "--delay",
-            "0.02",
-            "--duration",
-            "1",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=300,
+
+    def cli(*args):
+        return subprocess.run(
+            [sys.executable, "-m", "auvfunnel", "run", "paper1", *args, "--out", str(out)],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=300,
+        )
+
+    done = cli(
+        "--controller",
+        "my_controllers:Gentle",
+        "--control-period",
+        "0.02",
+        "--delay",
+        "0.02",
+        "--duration",
+        "1",
     )
     assert done.returncode == 0, done.stdout + done.stderr
     result = af.load(out / "result.npz")
     assert result.controller == "Gentle" and result.mode == "digital"
     assert result.scenario.measurement_delay == pytest.approx(0.02)
     assert result.control_period == pytest.approx(0.02)
-    bad = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "auvfunnel",
-            "run",
-            "paper1",
-            "--controller",
-            "nfrlc",
-            "--control-period",
-            "0.0015",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=300,
-    )
+    bad = cli("--controller", "nfrlc", "--control-period", "0.0015")
     assert bad.returncode == 1 and "control_period" in bad.stderr
 
 

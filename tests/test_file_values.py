@@ -9,6 +9,8 @@ otherwise load as 1 into ``record_every``, ``seed``, ``weights.every``, ...).
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 import tomli_w
@@ -150,11 +152,12 @@ def edited_dicts(draw):
     """A complete scenario dict with 1 to 3 fields given random parsed values (and, for the
     partial loader, other keys deleted)."""
     d = af.paper_scenario(draw(st.sampled_from([1, 2]))).to_dict()
+    original = copy.deepcopy(d)  # plausible values scale the unedited default
     edits = {}
     for _ in range(draw(st.integers(1, 3))):
         path = draw(st.sampled_from(LEAVES + TRAJECTORY_LEAVES))
         if draw(st.booleans()):  # a plausible value: the default scaled, ints nudged
-            default = _leaves_dict(d, path)
+            default = _leaves_dict(original, path)
             if isinstance(default, bool):
                 value = draw(st.booleans())
             elif isinstance(default, int):
