@@ -355,6 +355,19 @@ AUVFUNNEL_COLD bool ClosedLoop::fail_diverged(double t, const char* what, const 
   return false;
 }
 
+bool ClosedLoop::track_margins(double t, const StageSignals& sig) {
+  bool breached = false;
+  for (int i = 0; i < 6; ++i) {
+    const double width = sig.funnel.upper(i) - sig.funnel.lower(i);
+    const double margin =
+        std::min(sig.funnel.upper(i) - sig.e(i), sig.e(i) - sig.funnel.lower(i)) / width;
+    min_margin_(i) = std::min(min_margin_(i), margin);
+    breached = breached || margin <= 0.0;
+  }
+  if (breached && first_breach_time_ < 0.0) first_breach_time_ = t;
+  return !breached;
+}
+
 bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& ds,
                        const InputWeightsStage* stage_weights, Vector6* input_signal) {
   StageSignals& sig = signals_;
@@ -393,17 +406,9 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
     sig.q_measured = q;
     ok = builtin_->evaluate(s, kin, tau_prev_, vehicle_, sig, ds, stage_weights, input_signal);
   }
-  if (index == 1 || !ok) {
-    // Funnel margin of this step (every step, so that metrics see what samples miss), and of
-    // the stage that breached an enforced funnel.
-    for (int i = 0; i < 6; ++i) {
-      const double width = sig.funnel.upper(i) - sig.funnel.lower(i);
-      const double margin =
-          std::min(sig.funnel.upper(i) - sig.e(i), sig.e(i) - sig.funnel.lower(i)) / width;
-      min_margin_(i) = std::min(min_margin_(i), margin);
-      if (margin <= 0.0 && first_breach_time_ < 0.0) first_breach_time_ = t;
-    }
-  }
+  // Funnel margin of this step (every step, so that metrics see what samples miss), and of
+  // the stage that breached an enforced funnel.
+  if (index == 1 || !ok) track_margins(t, sig);
   if (!ok) return fail_breach(t, sig);
   ds.segment<6>(layout::q) = kin.apply(nu);
   Vector6 nu_relative = nu;
@@ -744,16 +749,7 @@ bool ClosedLoop::sample_step() {
   }
   // The funnel at every step, on the measured pose of now (as the continuous mode's stage 1).
   sig.e = sig.q_measured - sig.desired.pose;
-  bool inside = true;
-  for (int i = 0; i < 6; ++i) {
-    const double width = sig.funnel.upper(i) - sig.funnel.lower(i);
-    const double margin =
-        std::min(sig.funnel.upper(i) - sig.e(i), sig.e(i) - sig.funnel.lower(i)) / width;
-    min_margin_(i) = std::min(min_margin_(i), margin);
-    inside = inside && margin > 0.0;
-  }
-  if (!inside) {
-    if (first_breach_time_ < 0.0) first_breach_time_ = t;
+  if (!track_margins(t, sig)) {
     // (z of the transformation for the message; |z| >= pi/2 is margin <= 0)
     sig.breach_axis = ErrorTransform::evaluate(sig.e, sig.funnel, sig.transform);
     if (enforces_funnel_) {

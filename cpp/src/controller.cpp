@@ -146,6 +146,15 @@ Vector6 BuiltinController::update(double t, const Measurement& measurement) {
   return scratch_out_.tau;
 }
 
+void BuiltinController::write_initial_blocks(const Vector6& l1, StateVector& s) const {
+  s.segment<6>(layout::l1) = l1;
+  s.segment<6>(layout::l2).setZero();
+  s.segment<layout::V - layout::W>(layout::W).setZero();
+  s.segment<layout::F - layout::V>(layout::V).setZero();
+  s.segment<layout::p_hat - layout::F>(layout::F).setZero();
+  s.segment<6>(layout::p_hat) = gains_.nfrlc.p0;
+}
+
 bool BuiltinController::estimate(const HighGainObserver& observer, bool transformed, bool with_h,
                                  const StateVector& s, const Kinematics& kin, StageSignals& out,
                                  StateVector& ds) const {
@@ -230,12 +239,7 @@ void FunnelController::initial_state(const Vector6& e0, const FunnelState& funne
       throw std::invalid_argument("initial error outside the funnel");
     l1 = tr.epsilon;
   }
-  s.segment<6>(layout::l1) = l1;
-  s.segment<6>(layout::l2).setZero();
-  s.segment<layout::V - layout::W>(layout::W).setZero();
-  s.segment<layout::F - layout::V>(layout::V).setZero();
-  s.segment<layout::p_hat - layout::F>(layout::F).setZero();
-  s.segment<6>(layout::p_hat) = gains_.nfrlc.p0;
+  write_initial_blocks(l1, s);
 }
 
 bool FunnelController::evaluate(const StateVector& s, const Kinematics& kin,
@@ -348,12 +352,7 @@ void PdController::configure(const ControllerGains& gains) {
 }
 
 void PdController::initial_state(const Vector6& e0, const FunnelState&, StateVector& s) const {
-  s.segment<6>(layout::l1) = e0;
-  s.segment<6>(layout::l2).setZero();
-  s.segment<layout::V - layout::W>(layout::W).setZero();
-  s.segment<layout::F - layout::V>(layout::V).setZero();
-  s.segment<layout::p_hat - layout::F>(layout::F).setZero();
-  s.segment<6>(layout::p_hat) = gains_.nfrlc.p0;
+  write_initial_blocks(e0, s);
 }
 
 bool PdController::evaluate(const StateVector& s, const Kinematics& kin, const Vector6&,

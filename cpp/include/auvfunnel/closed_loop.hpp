@@ -181,6 +181,9 @@ class ClosedLoop {
   //! step through its stage representation (InputWeightsStage). False when a stage failed.
   bool rk4_step_closed_loop(double t, double t_next);
   bool record(const StateVector& s, const StageSignals& sig);
+  //! The funnel margins of sig.e (SPEC 6) into min_margin_ and first_breach_time_; false when
+  //! an error is on or outside its funnel.
+  bool track_margins(double t, const StageSignals& sig);
   void record_weights(const StateVector& s, double t);
   void finish(Status status, double t, int axis, double value, std::string message);
   bool check_state(double t);

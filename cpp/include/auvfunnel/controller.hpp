@@ -223,6 +223,8 @@ class BuiltinController : public Controller {
   bool estimate(const HighGainObserver& observer, bool transformed, bool with_h,
                 const StateVector& s, const Kinematics& kinematics, StageSignals& out,
                 StateVector& ds) const;
+  //! l1 (given), l2 = 0, W = V = F = 0, p_hat = p0: the initial controller blocks (SPEC 2).
+  void write_initial_blocks(const Vector6& l1, StateVector& s) const;
   ControllerGains gains_;
   ControllerKind kind_;
 
