@@ -67,26 +67,7 @@ PD_INTERMEDIATES = [
 
 @pytest.mark.parametrize("controller", ["nfrlc", "ppc_mnn", "nppofc", "pd"])
 def test_every_intermediate_matches_reference(rng, controller):
-    s = af.paper_scenario(1)
-    params = reference_params(s)
-    loop = af.ClosedLoop(s, controller)
-    keys = PD_INTERMEDIATES if controller == "pd" else INTERMEDIATES
-    worst = dict.fromkeys(keys, 0.0)
-    compared = 0
-    while compared < 200:
-        state = random_state(rng, params)
-        t = rng.uniform(0.0, 30.0)
-        tau_prev = rng.normal(0.0, 150.0, 6)
-        ours = loop.evaluate(t, state, tau_prev)
-        theirs = ref.controller_evaluate(t, state, tau_prev, params, controller)
-        if controller in ("nfrlc", "ppc_mnn") and theirs["breach"]:
-            assert not ours["ok"] and ours["breach"]
-            continue
-        assert ours["ok"]
-        for key in keys:
-            worst[key] = max(worst[key], relative_error(ours[key], theirs[key]))
-        compared += 1
-    bad = {k: v for k, v in worst.items() if v > 1e-10}
+    bad = _compare_intermediates(rng, af.paper_scenario(1), controller, 200)
     assert not bad, bad
 
 
