@@ -119,11 +119,9 @@ def test_delay_shifts_what_the_controller_sees():
 
 def test_tau_is_held_between_samples():
     result = af.simulate(digital(period=0.02, duration=1.0), FiniteDifferencePD())
-    held = result.tau.reshape(-1, 20, 6)[:, :, :] if len(result.t) % 20 == 0 else None
     tau = result.tau[:1000].reshape(50, 20, 6)
     assert np.all(tau == tau[:, :1, :])  # constant over each period
     assert not np.all(tau[1:, 0] == tau[:-1, 0])  # and changing between periods
-    del held
 
 
 @pytest.mark.parametrize("number", [1, 2])

@@ -207,3 +207,13 @@ def test_same_step_autoreset_resets_within_the_step():
     assert truncated.all() and "final_obs" in info and info["_final_obs"].all()
     np.testing.assert_array_equal(info["final_obs"][0], last)
     np.testing.assert_array_equal(obs[0], first)  # the new episode's first observation
+
+
+def test_loop_pool_reports_a_loop_that_is_not_waiting():
+    ready = af.ClosedLoop(short(1.0, control_period=0.05), af.ExternalController())
+    ready.start_external()
+    fresh = af.ClosedLoop(short(1.0, control_period=0.05), af.ExternalController())  # no start
+    pool = af.LoopPool(2)
+    with pytest.raises(RuntimeError, match=r"loop 1: .*start_external"):
+        pool.apply([ready, fresh], np.zeros((2, 6)), np.array([True, True]))
+    assert ready.time == pytest.approx(0.05)  # the other loop still ran its period

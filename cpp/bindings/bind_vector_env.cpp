@@ -91,7 +91,8 @@ void bind_vector_env(py::module_& m) {
           },
           py::arg("loops"), py::arg("commands"), py::arg("active"),
           "For each active loop i: loops[i].apply(commands[i]) on the pool's threads; returns "
-          "(statuses as ints (Status values), whether each loop has left its funnel so far).");
+          "(statuses as ints (Status values), whether each loop has left its funnel so far); "
+          "RuntimeError naming the first loop that was not waiting at a sample.");
 }
 
 }  // namespace auvfunnel::bindings

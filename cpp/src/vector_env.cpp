@@ -58,8 +58,11 @@ void LoopPool::run_share(int part) {
       Vector6 tau;
       for (int j = 0; j < 6; ++j) tau(j) = commands_[6 * i + j];
       status_[i] = loops_[i]->apply(tau);
-    } catch (const std::exception&) {
+    } catch (const std::exception& error) {
+      // a misuse (a loop not waiting at a sample): reported by apply() on the calling thread
       status_[i] = loops_[i]->status().status;
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (error_.empty()) error_ = "loop " + std::to_string(i) + ": " + error.what();
     }
   }
 }
@@ -90,6 +93,7 @@ void LoopPool::apply(ClosedLoop* const* loops, int n, const double* commands, co
     commands_ = commands;
     active_ = active;
     status_ = status;
+    error_.clear();
     pending_ = int(workers_.size());
     ++generation_;
   }
@@ -97,6 +101,7 @@ void LoopPool::apply(ClosedLoop* const* loops, int n, const double* commands, co
   run_share(0);
   std::unique_lock<std::mutex> lock(mutex_);
   done_.wait(lock, [&] { return pending_ == 0; });
+  if (!error_.empty()) throw std::runtime_error("LoopPool.apply: " + error_);
 }
 
 }  // namespace auvfunnel

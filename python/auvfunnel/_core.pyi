@@ -1918,7 +1918,7 @@ class LoopPool:
         """
     def apply(self, loops: collections.abc.Sequence, commands: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], active: typing.Annotated[numpy.typing.ArrayLike, numpy.bool]) -> tuple[numpy.typing.NDArray[numpy.int32], numpy.typing.NDArray[numpy.bool]]:
         """
-        For each active loop i: loops[i].apply(commands[i]) on the pool's threads; returns (statuses as ints (Status values), whether each loop has left its funnel so far).
+        For each active loop i: loops[i].apply(commands[i]) on the pool's threads; returns (statuses as ints (Status values), whether each loop has left its funnel so far); RuntimeError naming the first loop that was not waiting at a sample.
         """
     @property
     def threads(self) -> int:

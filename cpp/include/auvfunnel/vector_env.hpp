@@ -7,6 +7,7 @@
 #include <condition_variable>
 #include <functional>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -49,7 +50,8 @@ class LoopPool {
   LoopPool& operator=(const LoopPool&) = delete;
   int threads() const { return parts_; }
   //! For every i with active[i]: status[i] = loops[i]->apply(tau of row i of `commands`, n x 6).
-  //! Exceptions of a loop are stored as its message (std::logic_error ones included).
+  //! The loops run to their ends; then the first exception of a loop (e.g. std::logic_error for
+  //! a loop not waiting at a sample) is thrown here as std::runtime_error naming the loop.
   void apply(ClosedLoop* const* loops, int n, const double* commands, const bool* active,
              Status* status);
 
@@ -68,6 +70,7 @@ class LoopPool {
   const bool* active_ = nullptr;
   Status* status_ = nullptr;
   int n_ = 0;
+  std::string error_;
 };
 
 }  // namespace auvfunnel
