@@ -124,9 +124,16 @@ py::dict signals_dict(const py::object& loop, bool copy) {
   for (int c = 0; c < kChannelCount; ++c)
     recorded.add(r.channel(Channel(c)), r.rows(), channel_width(Channel(c)));
   recorded.fill();
+  const int thrusters = r.thrusters();
+  if (thrusters > 0)
+    for (int k = 0; k < 3; ++k) recorded.add(r.thruster_table(k), r.rows(), thrusters, true);
+  recorded.fill();
   py::dict d;
   for (int c = 0; c < kChannelCount; ++c)
     d[channel_name(Channel(c))] = recorded.arrays[std::size_t(c)];
+  if (thrusters > 0)
+    for (int k = 0; k < 3; ++k)
+      d[thruster_table_name(k)] = recorded.arrays[std::size_t(kChannelCount + k)];
   return d;
 }
 
@@ -245,6 +252,8 @@ void bind_closed_loop(py::module_& m) {
                    "[s]; needs control_period > 0 with a built-in controller.");
   sc.def_readwrite("measure_velocity", &Scenario::measure_velocity,
                    "Give controllers the body velocity (Measurement.nu); off = output feedback.");
+  sc.def_readwrite("allocation", &Scenario::allocation,
+                   "AllocationSettings: how tau is shared among the vehicle's thrusters.");
   sc.def_readwrite("weights", &Scenario::weights, "WeightRecording.");
   sc.def_readwrite("monitors", &Scenario::monitors, "MonitorSettings.");
   sc.def("validate", &Scenario::validate, "Raise ValueError naming the invalid field.");
@@ -343,6 +352,24 @@ void bind_closed_loop(py::module_& m) {
           py::arg("tau"),
           "Hold tau (N, N m, before the saturation) over one control period, integrate to the "
           "next sample and wait there; returns the Status (RuntimeError when not waiting).")
+      .def(
+          "apply_thrusters",
+          [](ClosedLoop& l, const Eigen::VectorXd& forces) {
+            const ThrusterVector f = thruster_vector_from(forces, "forces");
+            py::gil_scoped_release release;
+            return l.apply_thrusters(f);
+          },
+          py::arg("forces"),
+          "As apply() with thruster force demands (n,) [N] in place of tau (clipped to each "
+          "thruster's limits); ValueError without thrusters, for a wrong length or non-finite "
+          "entries.")
+      .def_property_readonly(
+          "thruster_allocation_matrix",
+          [](const ClosedLoop& l) {
+            return l.thrusters().size() ? Eigen::MatrixXd(l.thrusters().allocator().matrix())
+                                        : Eigen::MatrixXd(6, 0);
+          },
+          "B (6 x n) of the vehicle's thrusters ((6, 0) without).")
       .def_property_readonly("waiting", &ClosedLoop::waiting,
                              "True while the loop waits at a sample for apply().")
       .def_property_readonly(

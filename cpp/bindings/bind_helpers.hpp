@@ -11,6 +11,7 @@
 #include <string>
 
 #include "auvfunnel/common.hpp"
+#include "auvfunnel/thrusters.hpp"
 
 namespace py = pybind11;
 
@@ -109,6 +110,7 @@ void add_repr(Class& cls, const char* type_name, std::vector<const char*> fields
   });
 }
 
+void bind_thrusters(py::module_& m);
 void bind_vehicle(py::module_& m);
 void bind_environment(py::module_& m);
 void bind_trajectory(py::module_& m);
@@ -119,5 +121,8 @@ void bind_controller(py::module_& m);
 void bind_controller_interface(py::module_& m);
 void bind_vector_env(py::module_& m);
 void bind_closed_loop(py::module_& m);
+
+//! A numpy vector as a ThrusterVector (1..16 entries), ValueError naming field.
+ThrusterVector thruster_vector_from(const Eigen::VectorXd& v, const char* field);
 
 }  // namespace auvfunnel::bindings

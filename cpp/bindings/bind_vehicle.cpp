@@ -24,12 +24,25 @@ void bind_vehicle(py::module_& m) {
               "tau_max > 0, actuator limits of Eq. (3) [N, N m].");
   p.def_readwrite("saturation_ratio", &VehicleParameters::saturation_ratio,
                   "r > 0 of Eq. (3) [-].");
+  p.def_readwrite("thrusters", &VehicleParameters::thrusters,
+                  "List of ThrusterParameters (empty: tau applied directly through the box "
+                  "saturation (3)). Assign a whole list: the property returns a copy.");
   p.def("validate", &VehicleParameters::validate,
         "Raise ValueError naming the first invalid field and its value.");
   p.def_static("pe1999", &VehicleParameters::pe1999, "The parameter set of SPEC 1.1.");
+  p.def_static(
+      "bluerov2_heavy", &VehicleParameters::bluerov2_heavy,
+      "BlueROV2 Heavy of von Benzon et al., J. Mar. Sci. Eng. 10 (2022) 1898, Table A1 "
+      "(errata applied: signs of added mass and damping, beta_3 = 3 pi/2), NED body frame; "
+      "8 thrusters of +-30.4 N with the T200 force curve F(V) and K(s) = (6136 s + "
+      "108700)/(s^3 + 89 s^2 + 9258 s + 108700). See docs/vehicles.md.");
+  p.def_static("rexrov2", &VehicleParameters::rexrov2,
+               "RexROV2 of the UUV Simulator (uuvsimulator/rexrov2, after Berg 2012), converted "
+               "from ROS (x fwd, y left, z up) to NED by T = diag(1, -1, -1); 6 thrusters of "
+               "+-1540 N, first order T = 0.05 s. See docs/vehicles.md.");
   add_repr(p, "VehicleParameters",
            {"inertia", "linear_damping", "quadratic_drag", "weight", "buoyancy",
-            "center_of_gravity", "center_of_buoyancy", "tau_max", "saturation_ratio"});
+            "center_of_gravity", "center_of_buoyancy", "tau_max", "saturation_ratio", "thrusters"});
 
   py::class_<Vehicle>(m, "Vehicle", "The plant of Eq. (1)-(4) with validated parameters.")
       .def(py::init<const VehicleParameters&>(), py::arg("parameters") = VehicleParameters{},

@@ -8,6 +8,7 @@ PYBIND11_MODULE(_core, m) {
       "observer, actor MNN, critic IT2FNN, NFRLC and baselines, closed loop). Equation numbers "
       "refer to Elhaki et al., IEEE Access 9 (2021); SPEC sections to the project's SPEC.md.";
   using namespace auvfunnel::bindings;
+  bind_thrusters(m);
   bind_vehicle(m);
   bind_environment(m);
   bind_trajectory(m);

@@ -172,6 +172,7 @@ void Scenario::validate() const {
   };
   whole_steps("control_period", control_period);
   whole_steps("measurement_delay", measurement_delay);
+  allocation.validate();
   weights.validate();
   monitors.validate();
   // The recorder preallocates the whole run: refuse what cannot fit instead of failing later.
@@ -280,14 +281,19 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<Controller> con
     control_signals_.rho.setZero();
   }
 
+  if (!scenario_.vehicle.thrusters.empty()) {
+    actuator_ = ThrusterActuator(scenario_.vehicle.thrusters, scenario_.allocation, h);
+    thrusters_ = true;
+  }
+
   w_entries_ = all_or(scenario_.weights.w_entries, 42);
   v_entries_ = all_or(scenario_.weights.v_entries, 474);
   const int every = scenario_.record_every;
   const long samples = total_steps_ / every + 2;
   const long weight_samples =
       scenario_.weights.enabled ? total_steps_ / scenario_.weights.every + 2 : 0;
-  recorder_ =
-      Recorder(int(samples), int(weight_samples), int(w_entries_.size()), int(v_entries_.size()));
+  recorder_ = Recorder(int(samples), int(weight_samples), int(w_entries_.size()),
+                       int(v_entries_.size()), actuator_.size());
   status_.message = "running";
 }
 
@@ -410,6 +416,15 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
   // the stage that breached an enforced funnel.
   if (index == 1 || !ok) track_margins(t, sig);
   if (!ok) return fail_breach(t, sig);
+  if (thrusters_) {
+    // The thrusters are sampled at h: stage 1's tau is allocated and its wrench held over the
+    // step (the law itself never reads tau_applied).
+    if (index == 1 && sig.tau.allFinite()) {
+      actuator_.allocate(sig.tau);
+      actuator_.step();
+    }
+    sig.tau_applied = actuator_.wrench();
+  }
   ds.segment<6>(layout::q) = kin.apply(nu);
   Vector6 nu_relative = nu;
   if (current_) nu_relative.head<3>() -= kin.rotation.transpose() * environment_.current();
@@ -466,6 +481,15 @@ bool ClosedLoop::record(const StateVector& s, const StageSignals& sig) {
   put(Channel::reinforcement, sig.reinforcement);
   put(Channel::rho, sig.rho);
   put(Channel::disturbance, sig.disturbance);
+  if (thrusters_) {
+    const int n = actuator_.size();
+    const ThrusterVector* tables[3] = {&actuator_.demand(), &actuator_.command(),
+                                       &actuator_.force()};
+    for (int k = 0; k < 3; ++k) {
+      double* row = recorder_.thruster_row(k);
+      for (int i = 0; i < n; ++i) row[i] = (*tables[k])(i);
+    }
+  }
   // A row with a non-finite number is not kept (the run then ends as diverged).
   if (!finite) return false;
   recorder_.end_sample();
@@ -697,7 +721,10 @@ bool ClosedLoop::hold_command(double t, const Vector6& tau) {
     return fail_controller(t, "update() returned a non-finite tau (" + values + ")");
   }
   tau_command_ = tau;
-  tau_applied_held_ = vehicle_.saturate(tau);
+  if (thrusters_)
+    actuator_.allocate(tau);  // its wrench is taken at every plant step (dynamics)
+  else
+    tau_applied_held_ = vehicle_.saturate(tau);
   return true;
 }
 
@@ -767,6 +794,7 @@ bool ClosedLoop::sample_step() {
 bool ClosedLoop::plant_step(bool final) {
   const double h = scenario_.dt, t = time_;
   StageSignals& sig = signals_;
+  if (thrusters_) tau_applied_held_ = actuator_.step();
   if (record_now_) {
     // Controller signals as of the last update (held); a user controller's: epsilon := e (as
     // NPPOFC), nu_hat := the measured nu (or 0), the built-in laws' internals 0.
@@ -864,9 +892,36 @@ Status ClosedLoop::apply(const Vector6& tau) {
                                      std::string(status_name(status_.status)) + ")");
   const auto start = std::chrono::steady_clock::now();
   waiting_ = false;
+  return run_to_next_sample(hold_command(time_, tau), start);
+}
+
+Status ClosedLoop::apply_thrusters(const ThrusterVector& forces) {
+  BusyGuard guard(busy_);
+  if (!thrusters_)
+    throw std::invalid_argument(
+        "apply_thrusters: the vehicle has no thrusters (use apply(tau), or a vehicle with "
+        "thrusters such as VehicleParameters.bluerov2_heavy())");
+  if (forces.size() != actuator_.size())
+    throw std::invalid_argument("apply_thrusters: forces must have one entry per thruster (" +
+                                std::to_string(actuator_.size()) + "), got " +
+                                std::to_string(forces.size()));
+  if (!forces.allFinite())
+    throw std::invalid_argument("apply_thrusters: every force must be finite");
+  if (!waiting_)
+    throw std::logic_error(status_.status == Status::running
+                               ? "ClosedLoop: call start_external() before apply_thrusters()"
+                               : "ClosedLoop: the run has ended (" +
+                                     std::string(status_name(status_.status)) + ")");
+  const auto start = std::chrono::steady_clock::now();
+  waiting_ = false;
+  actuator_.set_demand(forces);
+  tau_command_.noalias() = actuator_.allocator().matrix() * actuator_.demand();
+  return run_to_next_sample(true, start);
+}
+
+Status ClosedLoop::run_to_next_sample(bool ok, std::chrono::steady_clock::time_point start) {
   const double h = scenario_.dt;
   const int every = scenario_.record_every;
-  bool ok = hold_command(time_, tau);
   while (ok) {
     if (!plant_step(false)) break;
     ++step_;

@@ -46,13 +46,23 @@ int doubles_per_sample() {
   return total;
 }
 
-Recorder::Recorder(int capacity, int weight_capacity, int w_width, int v_width)
-    : capacity_(capacity), weight_capacity_(weight_capacity), w_width_(w_width), v_width_(v_width) {
+const char* thruster_table_name(int k) {
+  static const char* names[] = {"thruster_demand", "thruster_command", "thruster_force"};
+  return names[k];
+}
+
+Recorder::Recorder(int capacity, int weight_capacity, int w_width, int v_width, int thrusters)
+    : thrusters_(thrusters),
+      capacity_(capacity),
+      weight_capacity_(weight_capacity),
+      w_width_(w_width),
+      v_width_(v_width) {
   // new double[n]() clears the storage here: the loop then writes to memory already mapped (a
   // first touch inside the loop, page by page, measured 10-15 % slower per step on this VM)
   auto storage = [](long n) { return std::unique_ptr<double[]>(new double[std::size_t(n)]()); };
   for (int c = 0; c < kChannelCount; ++c)
     channels_[c] = storage(long(capacity) * channel_width(Channel(c)));
+  for (auto& table : thruster_tables_) table = storage(long(capacity) * thrusters);
   weight_t_ = storage(weight_capacity);
   weight_W_ = storage(long(weight_capacity) * w_width);
   weight_V_ = storage(long(weight_capacity) * v_width);

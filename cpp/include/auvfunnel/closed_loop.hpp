@@ -80,6 +80,8 @@ struct Scenario {
   //! Whether the controller is given the body velocity nu (Measurement::nu). Off: output
   //! feedback, as the paper (the built-in laws never read it).
   bool measure_velocity = false;
+  //! How the commanded tau is shared among the vehicle's thrusters (unused without thrusters).
+  AllocationSettings allocation;
   WeightRecording weights;
   MonitorSettings monitors;
   //! Throws std::invalid_argument naming the first invalid field and its value.
@@ -162,6 +164,12 @@ class ClosedLoop {
   //! sample and waits there (or runs to the end: the last sample is recorded with tau held).
   //! std::logic_error when the loop is not waiting at a sample.
   Status apply(const Vector6& tau);
+  //! The same with thruster force demands in place of tau (a vehicle with thrusters): f is
+  //! clipped to each thruster's limits and held; tau (recorded) is B f. std::invalid_argument
+  //! for a wrong length or a non-finite entry.
+  Status apply_thrusters(const ThrusterVector& forces);
+  //! The thrusters of the run (size() == 0 without).
+  const ThrusterActuator& thrusters() const { return actuator_; }
   //! True while the loop waits at a sample for apply().
   bool waiting() const { return waiting_; }
   //! The measurement of the present sample (external driving) or of the last update.
@@ -208,6 +216,8 @@ class ClosedLoop {
   void build_measurement(double t);
   //! Holds tau (and its saturation) from now on; controller_error when not finite.
   bool hold_command(double t, const Vector6& tau);
+  //! apply()'s loop once the command is held.
+  Status run_to_next_sample(bool ok, std::chrono::steady_clock::time_point start);
 
   Scenario scenario_;
   Vehicle vehicle_;
@@ -245,6 +255,8 @@ class ClosedLoop {
   Vector6 tau_command_ = Vector6::Zero(), tau_applied_held_ = Vector6::Zero();
   Vector6 disturbance_next_ = Vector6::Zero();
   double disturbance_next_at_ = std::numeric_limits<double>::quiet_NaN();
+  ThrusterActuator actuator_;
+  bool thrusters_ = false;
   Attitude step_attitude_;
   Kinematics step_kinematics_;
   bool waiting_ = false;  //!< external driving: at a sample, waiting for apply()

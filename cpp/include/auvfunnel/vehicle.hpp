@@ -3,7 +3,10 @@
 //! actuator saturation (3)-(4) and the dynamics (1)-(2) of the paper.
 #pragma once
 
+#include <vector>
+
 #include "auvfunnel/common.hpp"
+#include "auvfunnel/thrusters.hpp"
 
 namespace auvfunnel {
 
@@ -27,11 +30,28 @@ struct VehicleParameters {
   Vector6 tau_max = vector6(300.0, 300.0, 300.0, 100.0, 100.0, 100.0);
   //! r > 0, ratio between commanded and applied input in (3) [-].
   double saturation_ratio = 1.0;
+  //! The thrusters (empty: tau is applied directly through the box saturation (3), as in the
+  //! paper). With thrusters the commanded tau is allocated to them (Scenario::allocation) and
+  //! the plant sees tau_applied = B f; tau_max then only scales normalised actions and PD gains.
+  std::vector<ThrusterParameters> thrusters;
 
   //! Throws std::invalid_argument naming the first invalid field and its value.
   void validate() const;
   //! The Pettersen & Egeland (1999) parameter set of SPEC 1.1 (the defaults).
   static VehicleParameters pe1999() { return VehicleParameters{}; }
+  //! BlueROV2 Heavy (8 T200 thrusters) of von Benzon et al., "An Open-Source Benchmark
+  //! Simulator: Control of a BlueROV2 Underwater Robot", J. Mar. Sci. Eng. 10 (2022) 1898,
+  //! Table A1, with its errata (added mass and damping entered with the signs that add mass and
+  //! dissipate; beta_3 = 3 pi / 2). Body frame x forward, y starboard, z down (NED, as Eq. (2)).
+  //! Thrusters: +-30.4 N, force curve F(V) of the normalised voltage, K(s) =
+  //! (6136 s + 108700) / (s^3 + 89 s^2 + 9258 s + 108700). tau_max: the largest pure wrench
+  //! per axis the thrusters can give (a linear program over their limits).
+  static VehicleParameters bluerov2_heavy();
+  //! RexROV2 of the UUV Simulator (uuvsimulator/rexrov2: urdf/rexrov2_base.xacro,
+  //! xacro/rexrov2.gazebo.xacro, urdf/rexrov2_actuators.xacro, after Berg 2012), converted from
+  //! the ROS body frame (x forward, y left, z up) to NED by T = diag(1, -1, -1) on every vector
+  //! (M -> T6 M T6, T6 = blkdiag(T, T)). Six thrusters, +-1540 N, first order T = 0.05 s.
+  static VehicleParameters rexrov2();
 };
 
 //! Trigonometric values of the attitude (phi, theta, psi), computed once per evaluation.
