@@ -75,9 +75,14 @@ class MeasuredPd : public Controller {
   }
 };
 
-static void run_without_allocation(ControllerKind kind, bool stochastic, double period = 0.0,
-                                   bool user = false) {
+static void run_without_allocation(
+    ControllerKind kind, bool stochastic, double period = 0.0, bool user = false, int vehicle = 0,
+    AllocationMethod method = AllocationMethod::constrained_least_squares) {
   Scenario s = paper_scenario(1);
+  // thruster-driven vehicles (1: BlueROV2 Heavy, rational thruster dynamics; 2: RexROV2)
+  if (vehicle == 1) s.vehicle = VehicleParameters::bluerov2_heavy();
+  if (vehicle == 2) s.vehicle = VehicleParameters::rexrov2();
+  s.allocation.method = method;
   s.duration = 3.0;
   s.record_every = 3;
   s.weights.every = 7;
@@ -124,6 +129,15 @@ TEST_CASE(digital_pd_loop_allocates_nothing) {
 }
 TEST_CASE(user_controller_loop_allocates_nothing) {
   run_without_allocation(ControllerKind::pd, true, 0.01, true);
+}
+TEST_CASE(thruster_loops_allocate_nothing) {
+  for (AllocationMethod method :
+       {AllocationMethod::constrained_least_squares, AllocationMethod::pseudo_inverse_clipped,
+        AllocationMethod::pseudo_inverse_scaled}) {
+    run_without_allocation(ControllerKind::nfrlc, false, 0.0, false, 1, method);
+    run_without_allocation(ControllerKind::pd, true, 0.01, false, 2, method);
+    run_without_allocation(ControllerKind::pd, false, 0.01, true, 1, method);
+  }
 }
 
 // The guards themselves: an Eigen heap temporary is seen by the malloc counter (where the

@@ -23,7 +23,15 @@ from .comparison import Comparison, compare
 from .controllers import Controller
 from .metrics import metrics, summary
 from .reproduction import report
-from .scenarios import load_scenario, paper_scenario, save_scenario
+from .scenarios import (
+    VEHICLE_PRESETS,
+    VEHICLE_SCENARIOS,
+    load_scenario,
+    paper_scenario,
+    save_scenario,
+    vehicle_preset,
+    vehicle_scenario,
+)
 from .simulation import Result, load, simulate
 from .sweep import Uncertainty, perturb, sweep
 
@@ -80,6 +88,10 @@ __all__ = [
     "load",
     "load_scenario",
     "paper_scenario",
+    "vehicle_preset",
+    "vehicle_scenario",
+    "VEHICLE_PRESETS",
+    "VEHICLE_SCENARIOS",
     "save_scenario",
     "simulate",
 ]

@@ -1,6 +1,7 @@
 """The ``auvfunnel`` command line: run a scenario, compare controllers, write the report.
 
 auvfunnel run paper1 --controller nfrlc --out results/
+auvfunnel run bluerov2_heavy --controller pd --out bluerov2/
 auvfunnel run my_scenario.toml --controller ppc_mnn --duration 20 --out out/
 auvfunnel compare paper2 --controllers nfrlc ppc_mnn nppofc pd --out cmp/
 auvfunnel report --out report/
@@ -45,14 +46,19 @@ def _scenario(
     control_period: float | None = None,
     delay: float | None = None,
 ):
-    from .scenarios import load_scenario, paper_scenario
+    from .scenarios import VEHICLE_SCENARIOS, load_scenario, paper_scenario, vehicle_scenario
 
     if name in ("paper1", "paper2", "1", "2"):
         scenario = paper_scenario(int(name[-1]))
+    elif name in VEHICLE_SCENARIOS:
+        scenario = vehicle_scenario(name)
     elif os.path.exists(name):
         scenario = load_scenario(name, partial=partial)
     else:
-        raise ValueError(f"scenario '{name}' is neither paper1, paper2 nor an existing TOML file")
+        raise ValueError(
+            f"scenario '{name}' is neither paper1, paper2, {', '.join(VEHICLE_SCENARIOS)} nor an "
+            "existing TOML file"
+        )
     if duration is not None:
         scenario.duration = duration
     if control_period is not None:
@@ -105,14 +111,21 @@ def cmd_run(args: argparse.Namespace) -> int:
     figure = plotting.figure_sheet(result, title=f"{args.scenario}: {result.controller}")
     figure_path = os.path.join(args.out, "figure_sheet.png")
     figure.savefig(figure_path, dpi=args.dpi)
+    written = "result.npz, signals.csv, scenario.toml, metrics.csv, metrics.md, figure_sheet.png"
+    if result.has_thrusters:
+        import matplotlib.pyplot as plt
+
+        thruster_figure, ax = plt.subplots(figsize=(9, 4.5), layout="constrained")
+        plotting.plot_thruster_forces(result, ax=ax, title=f"{args.scenario}: thruster forces")
+        thruster_figure.savefig(os.path.join(args.out, "thrusters.png"), dpi=args.dpi)
+        plt.close(thruster_figure)
+        written += ", thrusters.png"
     with pd.option_context("display.width", 160, "display.max_columns", 20):
         print(
             f"status: {result.status_name} at t = {result.status.time:g} s ({result.status.message})"
         )
         print(table.to_string(float_format=lambda v: f"{v:.4g}"))
-    print(
-        f"wrote {args.out}/result.npz, signals.csv, scenario.toml, metrics.csv, metrics.md, figure_sheet.png"
-    )
+    print(f"wrote {args.out}/{written}")
     return 0 if result.finished else 2
 
 

@@ -59,6 +59,8 @@ __all__ = [
     "total_variation",
     "total_variation_norm",
     "saturated",
+    "thruster_saturated",
+    "thruster_limits",
     "time_fraction",
     "funnel_settling_time",
     "convergence_time",
@@ -91,6 +93,7 @@ UNITS: dict[str, str] = {
     "control_energy": "N^2 s (x, y, z); N^2 m^2 s (phi, theta, psi)",
     "saturation_fraction": "1 (fraction of time)",
     "total_variation": _TAU_UNIT,
+    "thruster_saturation_fraction": "1 (fraction of time; NaN without thrusters)",
     "wall_time": "s",
     "end_time": "s",
     "status": "-",
@@ -113,6 +116,8 @@ OVERALL: dict[str, str] = {
     "control_energy": "sum over axes: integral of norm(tau_s)^2 dt",
     "saturation_fraction": "fraction of time any axis is saturated",
     "total_variation": "sum_k norm(tau_s,k+1 - tau_s,k) (Euclidean, over the 6 axes)",
+    "thruster_saturation_fraction": "fraction of time any thruster's allocated force is at its "
+    "limit (per-axis rows: NaN)",
     "wall_time": "the run's C++ loop time (per-axis rows: NaN)",
     "end_time": "time the run ended (status.time; else the last sample's time)",
     "status": "the run's status",
@@ -195,6 +200,26 @@ def saturated(tau_applied: Any, tau_max: Any, rtol: float = SATURATION_RTOL) -> 
     tau_applied = np.asarray(tau_applied, dtype=float)
     tau_max = np.asarray(tau_max, dtype=float)
     return np.abs(tau_applied) >= tau_max * (1.0 - rtol)
+
+
+def thruster_limits(vehicle: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(reverse limits, forward limits) of the vehicle's thrusters [N] (empty without)."""
+    thrusters = list(getattr(vehicle, "thrusters", []))
+    return (
+        np.array([t.max_reverse for t in thrusters], dtype=float),
+        np.array([t.max_forward for t in thrusters], dtype=float),
+    )
+
+
+def thruster_saturated(
+    demand: Any, lower: Any, upper: Any, rtol: float = SATURATION_RTOL
+) -> np.ndarray:
+    """Boolean (n, thrusters): the allocated force is at a limit, f_i >= upper_i (1 - rtol) or
+    f_i <= lower_i (1 - rtol)."""
+    f = np.asarray(demand, dtype=float)
+    lo = np.asarray(lower, dtype=float)
+    up = np.asarray(upper, dtype=float)
+    return (f >= up * (1.0 - rtol)) | (f <= lo * (1.0 - rtol))
 
 
 def time_fraction(mask: Any) -> float | np.ndarray:
@@ -323,6 +348,12 @@ def _metric_rows(result: Any, settling_time: float | Sequence[float] | None):
     sat = saturated(tau_s, tau_max)
     sat_frac = time_fraction(sat)
     tv = total_variation(tau_s)
+    demand = np.asarray(getattr(result, "thruster_demand", np.zeros((0, 0))), dtype=float)
+    if scenario is not None and demand.ndim == 2 and demand.shape[1] > 0 and n:
+        lower, upper = thruster_limits(scenario.vehicle)
+        thruster_fraction = time_fraction(np.any(thruster_saturated(demand, lower, upper), axis=1))
+    else:
+        thruster_fraction = math.nan
 
     status = _status_name(result)
     end_time = float(getattr(getattr(result, "status", None), "time", math.nan))
@@ -345,6 +376,7 @@ def _metric_rows(result: Any, settling_time: float | Sequence[float] | None):
             "control_energy": float(energy[i]),
             "saturation_fraction": float(sat_frac[i]),
             "total_variation": float(tv[i]),
+            "thruster_saturation_fraction": math.nan,
             "wall_time": math.nan,
             "end_time": end_time,
             "status": status,
@@ -363,6 +395,7 @@ def _metric_rows(result: Any, settling_time: float | Sequence[float] | None):
         "control_energy": float(np.sum(energy)),
         "saturation_fraction": time_fraction(np.any(sat, axis=1)) if n else math.nan,
         "total_variation": total_variation_norm(tau_s),
+        "thruster_saturation_fraction": float(thruster_fraction),
         "wall_time": wall,
         "end_time": end_time,
         "status": status,

@@ -63,6 +63,7 @@ __all__ = [
     "plot_p_hat",
     "plot_reinforcement_angular",
     "plot_reinforcement_linear",
+    "plot_thruster_forces",
     "plot_torques",
     "plot_trajectory_3d",
     "plot_weight_norms",
@@ -730,6 +731,59 @@ class Panel(NamedTuple):
     """Draws the panel: ``function(results, ax=None, **style) -> Axes``."""
     description: str
     """What the panel shows (the paper's caption)."""
+
+
+def plot_thruster_forces(
+    result: Result,
+    ax: Axes | None = None,
+    *,
+    thrusters: Sequence[int] | None = None,
+    demand: bool = True,
+    limits: bool = True,
+    title: str | None = None,
+    legend: bool | str = True,
+    **style: Any,
+) -> Axes:
+    """Forces of a thruster-driven vehicle's thrusters with their limits [N].
+
+    Solid: the force each thruster delivers (``result.thruster_force``: after dead band, force
+    curve and dynamics); dotted (``demand=True``): the force the allocation asked of it
+    (``result.thruster_demand``); dashed black: the forward and reverse limits. ``thrusters``:
+    the indices to draw (default all). ValueError for a result without thrusters.
+    """
+    if not getattr(result, "has_thrusters", False):
+        raise ValueError(
+            "plot_thruster_forces: the result has no thrusters (its vehicle has none: use "
+            "plot_forces / plot_torques)"
+        )
+    ax = _new_axes(ax)
+    vehicle = result.scenario.vehicle
+    chosen = list(range(result.thruster_force.shape[1])) if thrusters is None else list(thrusters)
+    names = [vehicle.thrusters[i].name or f"thruster {i}" for i in chosen]
+    for k, (i, name) in enumerate(zip(chosen, names)):
+        color = _result_color(k)
+        ax.plot(
+            result.t, result.thruster_force[:, i], **_line_kwargs(style, color=color, label=name)
+        )
+        if demand:
+            ax.plot(
+                result.t,
+                result.thruster_demand[:, i],
+                color=color,
+                linewidth=0.7,
+                alpha=0.5,
+                linestyle=":",
+            )
+    if limits:
+        values = sorted(
+            {round(vehicle.thrusters[i].max_forward, 12) for i in chosen}
+            | {round(vehicle.thrusters[i].max_reverse, 12) for i in chosen}
+        )
+        for j, v in enumerate(values):
+            ax.axhline(
+                v, color="k", linestyle="--", linewidth=1.0, label="limits" if j == 0 else None
+            )
+    return _finish(ax, "thruster force [N]", title, legend)
 
 
 def _error_panel(axis: int) -> Callable[..., Any]:

@@ -16,6 +16,10 @@ from . import _core
 
 __all__ = [
     "paper_scenario",
+    "vehicle_scenario",
+    "vehicle_preset",
+    "VEHICLE_PRESETS",
+    "VEHICLE_SCENARIOS",
     "reference_params",
     "scenario_to_dict",
     "scenario_from_dict",
@@ -69,6 +73,83 @@ def _trajectory_dict(trajectory: Any) -> dict[str, Any]:
             "poses": np.array(trajectory.poses),
         }
     raise TypeError(f"trajectory: unsupported type {type(trajectory).__name__}")
+
+
+#: The ready scenarios of the thruster-driven presets (:func:`vehicle_scenario`).
+VEHICLE_SCENARIOS = ("bluerov2_heavy", "rexrov2")
+
+# Path, funnel, disturbance and gains of each preset's scenario (docs/vehicles.md explains the
+# choices; the gains come from benchmarks/vehicle_gains.py, a random search keeping every funnel).
+_VEHICLE_SETUPS: dict[str, dict[str, Any]] = {
+    "bluerov2_heavy": {
+        "helix": {
+            "radius": 1.0,
+            "angular_rate": 0.2,
+            "center": [0.0, 1.0, 2.0],
+            "climb_rate": 0.02,
+            "yaw_rate": 0.05,
+        },
+        "initial_offset": [0.3, 0.3, 0.3, 0.1, 0.1, 0.1],
+        "disturbance_amplitude": [2.0, 2.0, 2.0, 0.2, 0.2, 0.2],
+        "eta_0": [1.0, 1.0, 1.0, 0.5, 0.5, 0.5],
+        "eta_inf": [0.2, 0.2, 0.2, 0.15, 0.15, 0.15],
+        "a": 0.1,
+        "gains": None,
+    },
+    "rexrov2": {
+        "helix": {
+            "radius": 5.0,
+            "angular_rate": 0.05,
+            "center": [0.0, 5.0, 10.0],
+            "climb_rate": 0.02,
+            "yaw_rate": 0.02,
+        },
+        "initial_offset": [0.5, 0.5, 0.5, 0.1, 0.1, 0.1],
+        "disturbance_amplitude": [100.0, 100.0, 100.0, 50.0, 50.0, 50.0],
+        "eta_0": [2.0, 2.0, 2.0, 1.0, 1.0, 1.0],
+        "eta_inf": [0.4, 0.4, 0.4, 0.3, 0.3, 0.3],
+        "a": 0.1,
+        "gains": None,
+    },
+}
+
+
+def vehicle_scenario(name: str) -> _core.Scenario:
+    """A ready closed-loop scenario for the thruster-driven preset ``name`` (one of
+    :data:`VEHICLE_SCENARIOS`): the preset vehicle with its thrusters (constrained
+    least-squares allocation), a helix sized for it (1 m radius at 0.2 m/s for the BlueROV2
+    Heavy, 5 m at 0.25 m/s for the RexROV2), the paper's disturbance shape scaled to the
+    vehicle, an initial pose off the path, symmetric funnels sized for it and gains for the
+    NFRLC / PPC-MNN / NPPOFC (one set) and the PD, all documented in ``docs/vehicles.md``
+    with what each controller achieves on it. 100 s at dt = 1 ms, continuous mode."""
+    if name not in _VEHICLE_SETUPS:
+        raise ValueError(
+            f"vehicle scenario: expected one of {', '.join(VEHICLE_SCENARIOS)}, got {name!r}"
+        )
+    setup = _VEHICLE_SETUPS[name]
+    scenario = _core._paper_scenario(1)
+    scenario.vehicle = vehicle_preset(name)
+    trajectory = _core.HelixTrajectory()
+    for key, value in setup["helix"].items():
+        setattr(trajectory, key, value)
+    scenario.trajectory = trajectory
+    scenario.environment.disturbance_amplitude = setup["disturbance_amplitude"]
+    scenario.q0 = trajectory.evaluate(0.0).pose + np.asarray(setup["initial_offset"])
+    funnel = scenario.gains.funnel
+    funnel.eta_0 = setup["eta_0"]
+    funnel.eta_inf = setup["eta_inf"]
+    funnel.a = np.full(6, setup["a"])
+    funnel.alpha = np.ones(6)
+    funnel.beta = np.ones(6)
+    gains = setup["gains"]
+    if gains is not None:
+        for group, values in gains.items():
+            target = getattr(scenario.gains, group)
+            for key, value in values.items():
+                setattr(target, key, value)
+    scenario.duration = 100.0
+    scenario.validate()
+    return scenario
 
 
 def _fields(obj: Any, names: list[str]) -> dict[str, Any]:
@@ -148,6 +229,22 @@ TRAJECTORY_TYPES = {
 }
 WEIGHT_FIELDS = ["enabled", "every", "w_entries", "v_entries"]
 MONITOR_FIELDS = ["max_weight_norm", "max_observer_rate"]
+THRUSTER_FIELDS = [
+    "name",
+    "position",
+    "direction",
+    "max_forward",
+    "max_reverse",
+    "force_curve",
+    "dynamics",
+    "time_constant",
+    "numerator",
+    "denominator",
+    "dead_band",
+]
+ALLOCATION_FIELDS = ["method", "regularization", "max_iterations"]
+#: Vehicle presets by name: the constructors of :class:`VehicleParameters`.
+VEHICLE_PRESETS = ("pe1999", "bluerov2_heavy", "rexrov2")
 TOP_FIELDS = [
     "q0",
     "nu0",
@@ -160,7 +257,46 @@ TOP_FIELDS = [
 ]
 #: Keys added to format version 1 later: a complete file written before them may omit them
 #: (their defaults, the continuous loop, are what such a file meant).
-OPTIONAL_FIELDS = ("control_period", "measurement_delay", "measure_velocity")
+OPTIONAL_FIELDS = ("control_period", "measurement_delay", "measure_velocity", "allocation")
+#: Vehicle keys added later (the default, no thrusters, is what an older file meant).
+OPTIONAL_VEHICLE_FIELDS = ("thrusters",)
+
+
+def vehicle_preset(name: str) -> _core.VehicleParameters:
+    """The vehicle preset ``name`` (one of :data:`VEHICLE_PRESETS`): ``"pe1999"`` (SPEC 1.1,
+    the paper scenarios' plant), ``"bluerov2_heavy"`` or ``"rexrov2"`` (thruster-driven; sources
+    and conventions in ``docs/vehicles.md``)."""
+    if name not in VEHICLE_PRESETS:
+        raise ValueError(
+            f"vehicle preset: expected one of {', '.join(VEHICLE_PRESETS)}, got {name!r}"
+        )
+    return getattr(_core.VehicleParameters, name)()
+
+
+def _thruster_to_dict(thruster: _core.ThrusterParameters) -> dict[str, Any]:
+    out = {n: _plain(getattr(thruster, n)) for n in THRUSTER_FIELDS}
+    out["dynamics"] = thruster.dynamics.name
+    return out
+
+
+def _thruster_from_dict(data: Any, where: str) -> _core.ThrusterParameters:
+    _check_keys(data, THRUSTER_FIELDS, where)
+    thruster = _core.ThrusterParameters()
+    for name, value in data.items():
+        if name == "dynamics":
+            if value not in _core.ThrusterDynamics.__members__:
+                raise ValueError(
+                    f"{where}.dynamics: expected one of "
+                    f"{', '.join(_core.ThrusterDynamics.__members__)}, got {value!r}"
+                )
+            thruster.dynamics = _core.ThrusterDynamics.__members__[value]
+        elif name == "name":
+            if not isinstance(value, str):
+                raise ValueError(f"{where}.name: expected a string, got {value!r}")
+            thruster.name = value
+        else:
+            _assign(thruster, f"{where}.{name}", name, value)
+    return thruster
 
 
 def _plain(value: Any) -> Any:
@@ -182,6 +318,9 @@ def scenario_to_dict(scenario: _core.Scenario) -> dict[str, Any]:
     for name in TOP_FIELDS:
         out[name] = _plain(getattr(scenario, name))
     out["vehicle"] = {n: _plain(getattr(scenario.vehicle, n)) for n in VEHICLE_FIELDS}
+    out["vehicle"]["thrusters"] = [_thruster_to_dict(t) for t in scenario.vehicle.thrusters]
+    out["allocation"] = {n: _plain(getattr(scenario.allocation, n)) for n in ALLOCATION_FIELDS}
+    out["allocation"]["method"] = scenario.allocation.method.name
     out["environment"] = {n: _plain(getattr(scenario.environment, n)) for n in ENVIRONMENT_FIELDS}
     trajectory = scenario.trajectory
     kind = next(k for k, t in TRAJECTORY_TYPES.items() if isinstance(trajectory, t))
@@ -261,7 +400,8 @@ def _missing_keys(data: dict[str, Any]) -> list[str]:
                         continue
                     missing += [f"gains.{group}.{n}" for n in names if n not in values]
             else:
-                missing += [f"{key}.{n}" for n in value if n not in data[key]]
+                optional = OPTIONAL_VEHICLE_FIELDS if key == "vehicle" else ()
+                missing += [f"{key}.{n}" for n in value if n not in data[key] and n not in optional]
     return missing
 
 
@@ -275,7 +415,15 @@ def scenario_from_dict(
     Unknown keys, missing keys and bad values raise ``ValueError`` naming the key. The result is
     validated.
     """
-    sections = ["vehicle", "environment", "trajectory", "gains", "weights", "monitors"]
+    sections = [
+        "vehicle",
+        "environment",
+        "trajectory",
+        "gains",
+        "allocation",
+        "weights",
+        "monitors",
+    ]
     _check_keys(data, ["format_version", *TOP_FIELDS, *sections], "")
     if not partial:
         missing = _missing_keys(data)
@@ -294,13 +442,48 @@ def scenario_from_dict(
     for name in TOP_FIELDS:
         if name in data:
             _assign(scenario, name, name, data[name])
+    vehicle_data = dict(
+        _check_keys(data.get("vehicle", {}), ["preset", *VEHICLE_FIELDS, "thrusters"], "vehicle")
+    )
+    if "preset" in vehicle_data:
+        preset = vehicle_data.pop("preset")
+        try:
+            scenario.vehicle = vehicle_preset(preset)
+        except ValueError as error:
+            raise ValueError(f"vehicle.preset: {error}") from None
+    if "thrusters" in vehicle_data:
+        thrusters = vehicle_data.pop("thrusters")
+        if not isinstance(thrusters, (list, tuple)):
+            raise ValueError(
+                f"vehicle.thrusters: expected a list of tables, got {type(thrusters).__name__}"
+            )
+        vehicle = scenario.vehicle
+        vehicle.thrusters = [
+            _thruster_from_dict(t, f"vehicle.thrusters[{i}]") for i, t in enumerate(thrusters)
+        ]
+        scenario.vehicle = vehicle
+    allocation = _check_keys(data.get("allocation", {}), ALLOCATION_FIELDS, "allocation")
+    if allocation:
+        settings = scenario.allocation
+        for name, value in allocation.items():
+            if name == "method":
+                if value not in _core.AllocationMethod.__members__:
+                    raise ValueError(
+                        "allocation.method: expected one of "
+                        f"{', '.join(_core.AllocationMethod.__members__)}, got {value!r}"
+                    )
+                settings.method = _core.AllocationMethod.__members__[value]
+            else:
+                _assign(settings, f"allocation.{name}", name, value)
+        scenario.allocation = settings
     for section, fields, target in (
         ("vehicle", VEHICLE_FIELDS, scenario.vehicle),
         ("environment", ENVIRONMENT_FIELDS, scenario.environment),
         ("weights", WEIGHT_FIELDS, scenario.weights),
         ("monitors", MONITOR_FIELDS, scenario.monitors),
     ):
-        for name, value in _check_keys(data.get(section, {}), fields, section).items():
+        values = vehicle_data if section == "vehicle" else data.get(section, {})
+        for name, value in _check_keys(values, fields, section).items():
             _assign(target, f"{section}.{name}", name, value)
     gains = _check_keys(data.get("gains", {}), list(GAIN_GROUPS), "gains")
     for group, values in gains.items():

@@ -10,13 +10,15 @@ import numpy as np
 from . import _core
 from .controllers import ControllerLike, fresh_controller
 
-__all__ = ["Result", "simulate", "load", "SIGNALS", "RESULT_FORMAT_VERSION"]
+__all__ = ["Result", "simulate", "load", "SIGNALS", "THRUSTER_SIGNALS", "RESULT_FORMAT_VERSION"]
 
 RESULT_FORMAT_VERSION = 1
 """Version of the result file format written by :meth:`Result.save`."""
 AXES = ("x", "y", "z", "phi", "theta", "psi")
 
 SIGNALS = _core.signal_names()  # the recorder's channels: one list, kept in C++
+#: The per-thruster tables recorded for a thruster-driven vehicle (samples x thrusters).
+THRUSTER_SIGNALS = ("thruster_demand", "thruster_command", "thruster_force")
 """Recorded signals (SPEC 5); rows are samples, columns axes."""
 
 
@@ -95,8 +97,22 @@ class Result:
     """``"continuous"`` (the law at every RK4 stage, SPEC 3) or ``"digital"`` (sampled)."""
     control_period: float = 0.0
     """T_c of the digital loop (0 when continuous) [s]."""
+    thruster_demand: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    """Allocated force of each thruster (n, thrusters) [N]; (n, 0)-like empty without
+    thrusters."""
+    thruster_command: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    """Command sent to each thruster (n, thrusters): normalised u where it has a force curve,
+    else N."""
+    thruster_force: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    """Force each thruster delivers, after dead band, force curve and dynamics (n, thrusters)
+    [N]; ``tau_applied`` is B times it."""
     extra: dict[str, Any] = field(default_factory=dict)
     """Free-form extra data a caller attaches (not saved by :meth:`save`)."""
+
+    @property
+    def has_thrusters(self) -> bool:
+        """True when the vehicle is driven by thrusters (the thruster arrays are filled)."""
+        return self.thruster_force.ndim == 2 and self.thruster_force.shape[1] > 0
 
     @property
     def finished(self) -> bool:
@@ -127,6 +143,7 @@ class Result:
             wall_time=float(loop.wall_time),
             mode="digital" if loop.digital else "continuous",
             control_period=float(loop.control_period),
+            **{name: signals[name] for name in THRUSTER_SIGNALS if name in signals},
         )
 
     def to_dataframe(self):
@@ -174,6 +191,8 @@ class Result:
             "scenario": scenario_to_dict(self.scenario),
         }
         arrays = {name: getattr(self, name) for name in SIGNALS}
+        if self.has_thrusters:
+            arrays.update({name: getattr(self, name) for name in THRUSTER_SIGNALS})
         arrays.update(t_weights=self.t_weights, W=self.W, V=self.V, min_margin=self.min_margin)
         buffer = io.BytesIO()
         np.savez_compressed(buffer, meta=np.array(json.dumps(meta)), **arrays)
