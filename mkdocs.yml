@@ -81,6 +81,7 @@ nav:
       - The digital loop (control rate, delay): digital.md
       - The Gymnasium environment: gym.md
       - Vehicle, environment and trajectories: guide/vehicles.md
+      - Real vehicles, thrusters and allocation: vehicles.md
       - Metrics: guide/metrics.md
       - Comparisons, sweeps, uncertainty, Dask: guide/comparisons.md
       - Command line: guide/cli.md
@@ -94,6 +95,7 @@ nav:
       - Monte Carlo: notebooks/06_monte_carlo.ipynb
       - Digital control: notebooks/07_digital_control.ipynb
       - Your own controller: notebooks/08_your_own_controller.ipynb
+      - Real vehicles (thrusters): notebooks/09_real_vehicles.ipynb
       - Gymnasium: notebooks/10_gymnasium.ipynb
   - Reproduction of the paper: reproduction.md
   - Reliability: reliability.md

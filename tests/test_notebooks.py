@@ -27,6 +27,7 @@ EXPECTED = [
     "06_monte_carlo.ipynb",
     "07_digital_control.ipynb",
     "08_your_own_controller.ipynb",
+    "09_real_vehicles.ipynb",
     "10_gymnasium.ipynb",
 ]
 CELL_TIMEOUT = 300
