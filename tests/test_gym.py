@@ -217,3 +217,64 @@ def test_loop_pool_reports_a_loop_that_is_not_waiting():
     with pytest.raises(RuntimeError, match=r"loop 1: .*start_external"):
         pool.apply([ready, fresh], np.zeros((2, 6)), np.array([True, True]))
     assert ready.time == pytest.approx(0.05)  # the other loop still ran its period
+
+
+def thruster_scenario(name="bluerov2_heavy", duration=3.0):
+    scenario = af.vehicle_scenario(name)
+    scenario.duration = duration
+    return scenario
+
+
+def test_check_env_on_a_thruster_driven_vehicle():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gymnasium.make(ag.ENV_ID, scenario=thruster_scenario()).unwrapped
+    assert env.action_space.shape == (8,)  # one entry per thruster (action="auto")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env)
+    assert [str(w.message) for w in caught] == []
+    wrench = ag.FunnelTrackingEnv(thruster_scenario(), action="wrench")
+    assert wrench.action_space.shape == (6,)
+    with pytest.raises(ValueError, match="needs a vehicle with thrusters"):
+        ag.FunnelTrackingEnv(short(), action="thrusters")
+    with pytest.raises(ValueError, match="action: expected one of"):
+        ag.FunnelTrackingEnv(short(), action="forces")
+
+
+def test_thruster_actions_scale_to_each_thrusters_limits():
+    scenario = thruster_scenario("rexrov2")
+    env = ag.FunnelTrackingEnv(scenario)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(5))
+    env.step(np.array([0.5, -0.25, 0.0, 2.0, 0.0, 0.0]))  # 2.0 is clipped to 1
+    r = af.Result.from_loop(env.loop)
+    np.testing.assert_allclose(r.thruster_demand[-1], [770.0, -385.0, 0.0, 1540.0, 0.0, 0.0])
+    matrix = af.allocation_matrix(scenario.vehicle.thrusters)
+    np.testing.assert_allclose(r.tau[-1], matrix @ r.thruster_demand[-1])
+    # the observation's previous-action block is that wrench over tau_max
+    obs = env.step(np.zeros(6))[0]
+    assert obs.shape == (30,)
+
+
+def test_thruster_vector_env_equals_single_envs():
+    n = 3
+    scenario = thruster_scenario(duration=2.0)
+    venv = ag.FunnelTrackingVectorEnv(n, scenario, threads=2)
+    singles = [ag.FunnelTrackingEnv(scenario) for _ in range(n)]
+    obs, _ = venv.reset(seed=5)
+    np.testing.assert_array_equal(
+        obs, np.stack([e.reset(seed=5 + i)[0] for i, e in enumerate(singles)])
+    )
+    rng = np.random.default_rng(2)
+    for _ in range(40):  # 2 s: to the end of the episodes
+        actions = rng.uniform(-0.05, 0.05, (n, 8))
+        obs, rewards, terminated, truncated, _ = venv.step(actions)
+        for i, env in enumerate(singles):
+            o, r, te, tr, _ = env.step(actions[i])
+            np.testing.assert_array_equal(obs[i], o)
+            assert rewards[i] == r and terminated[i] == te and truncated[i] == tr
+        if truncated.all():
+            break
+    assert truncated.all()

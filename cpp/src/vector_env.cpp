@@ -55,9 +55,15 @@ void LoopPool::run_share(int part) {
   for (int i = part; i < n_; i += parts) {
     if (!active_[i]) continue;
     try {
-      Vector6 tau;
-      for (int j = 0; j < 6; ++j) tau(j) = commands_[6 * i + j];
-      status_[i] = loops_[i]->apply(tau);
+      if (width_ == 0) {
+        Vector6 tau;
+        for (int j = 0; j < 6; ++j) tau(j) = commands_[6 * i + j];
+        status_[i] = loops_[i]->apply(tau);
+      } else {
+        ThrusterVector forces(width_);
+        for (int j = 0; j < width_; ++j) forces(j) = commands_[std::size_t(width_) * i + j];
+        status_[i] = loops_[i]->apply_thrusters(forces);
+      }
     } catch (const std::exception& error) {
       // a misuse (a loop not waiting at a sample): reported by apply() on the calling thread
       status_[i] = loops_[i]->status().status;
@@ -86,8 +92,22 @@ void LoopPool::work(int part) {
 
 void LoopPool::apply(ClosedLoop* const* loops, int n, const double* commands, const bool* active,
                      Status* status) {
+  dispatch(loops, n, 0, commands, active, status);
+}
+
+void LoopPool::apply_thrusters(ClosedLoop* const* loops, int n, int width, const double* commands,
+                               const bool* active, Status* status) {
+  if (width < 1 || width > kMaxThrusters)
+    throw std::invalid_argument("LoopPool.apply_thrusters: width must be 1..16, got " +
+                                std::to_string(width));
+  dispatch(loops, n, width, commands, active, status);
+}
+
+void LoopPool::dispatch(ClosedLoop* const* loops, int n, int width, const double* commands,
+                        const bool* active, Status* status) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    width_ = width;
     loops_ = loops;
     n_ = n;
     commands_ = commands;

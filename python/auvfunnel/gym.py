@@ -13,13 +13,17 @@ default 50 ms): the action is held over it while the plant is integrated by RK4 
 scenario's ``dt``.
 
 * **Action** ``Box(-1, 1, (6,), float32)``: tau = action * tau_max (the vehicle's
-  generalized-force limits, N and N m); actions outside the box are clipped, NaN/inf or a wrong
-  shape raise ``ValueError``.
+  generalized-force limits, N and N m; a thruster-driven vehicle allocates it to its thrusters);
+  or, with ``action="thrusters"`` (the default ``"auto"`` where the vehicle has thrusters),
+  ``Box(-1, 1, (n,), float32)``, one entry per thruster: f_i = a_i * max_forward_i for
+  a_i >= 0 and a_i * |max_reverse_i| below (no allocation). Actions outside the box are
+  clipped, NaN/inf or a wrong shape raise ``ValueError``.
 * **Observation** (float32, bounded; :class:`auvfunnel.ObservationSettings`): rho (6) = the
   error's place in its funnel, (e - (eta_u + eta_l)/2) / ((eta_u - eta_l)/2), -1..1 inside,
   clipped to +-1.5; the funnel width over its width at t = 0 (6); the measured pose (6:
   positions / 100 m, angles wrapped to [-pi, pi]); q_d_dot (6, clipped to +-10); the previous
-  action (6); and the measured nu (6) where the scenario measures it. The measurement has the
+  action (6; with thruster actions the previous wrench B f / tau_max, clipped to +-1); and the
+  measured nu (6) where the scenario measures it. The measurement has the
   scenario's noise and delay.
 * **Reward** (:class:`RewardWeights`): ``tracking * (1 - mean(rho^2)) - effort * mean(a^2) -
   smoothness * mean((a - a_prev)^2)``, and ``- breach_penalty`` on the step that leaves the
@@ -60,6 +64,7 @@ __all__ = [
     "Randomization",
     "FunnelTrackingEnv",
     "FunnelTrackingVectorEnv",
+    "ACTION_MODES",
     "reference_returns",
     "register_envs",
 ]
@@ -106,9 +111,22 @@ class _Config:
     reward: RewardWeights
     randomization: Randomization
     observation: Any = field(default_factory=_core.ObservationSettings)
+    thrusters: bool = False
+    """Actions are thruster forces (one per thruster) instead of tau / tau_max."""
+    forward: np.ndarray = field(default_factory=lambda: np.ones(0))
+    reverse: np.ndarray = field(default_factory=lambda: np.ones(0))
+
+    @property
+    def action_size(self) -> int:
+        return len(self.forward) if self.thrusters else 6
 
 
-def _config(scenario, control_period, reward, randomization, observation) -> _Config:
+ACTION_MODES = ("auto", "wrench", "thrusters")
+"""The env's action modes: ``"wrench"`` (tau / tau_max), ``"thrusters"`` (one entry per
+thruster), ``"auto"`` (thrusters where the vehicle has them)."""
+
+
+def _config(scenario, control_period, reward, randomization, observation, action="auto") -> _Config:
     base = paper_scenario(1) if scenario is None else scenario.copy()
     if not isinstance(base, _core.Scenario):
         raise TypeError(f"scenario: expected an auvfunnel.Scenario, got {type(base).__name__}")
@@ -123,7 +141,25 @@ def _config(scenario, control_period, reward, randomization, observation) -> _Co
     reward.validate()
     observation = observation or _core.ObservationSettings()
     observation.validate()
-    return _Config(base, period, reward, randomization or Randomization(), observation)
+    if action not in ACTION_MODES:
+        raise ValueError(f"action: expected one of {', '.join(ACTION_MODES)}, got {action!r}")
+    thrusters = list(base.vehicle.thrusters)
+    if action == "thrusters" and not thrusters:
+        raise ValueError(
+            "action: 'thrusters' needs a vehicle with thrusters (e.g. "
+            "af.vehicle_scenario('bluerov2_heavy')); this one is driven by tau directly"
+        )
+    config = _Config(base, period, reward, randomization or Randomization(), observation)
+    if thrusters and action != "wrench":
+        config.thrusters = True
+        config.forward = np.array([t.max_forward for t in thrusters])
+        config.reverse = np.array([t.max_reverse for t in thrusters])
+    return config
+
+
+def _forces(config: _Config, actions: np.ndarray) -> np.ndarray:
+    """Thruster forces of normalised thruster actions (rows)."""
+    return np.where(actions >= 0.0, actions * config.forward, -actions * config.reverse)
 
 
 class _Episode:
@@ -133,7 +169,8 @@ class _Episode:
         self.config = config
         self.loop = None
         self.scenario = None
-        self.previous = np.zeros(6)
+        self.previous = np.zeros(config.action_size)
+        self.previous_wrench = np.zeros(6)
         self.width0 = np.ones(6)
 
     def reset(self, rng: np.random.Generator) -> None:
@@ -155,13 +192,14 @@ class _Episode:
         self.loop.start_external()
         m = self.loop.measurement
         self.width0 = np.asarray(m.eta_upper) - np.asarray(m.eta_lower)
-        self.previous = np.zeros(6)
+        self.previous = np.zeros(c.action_size)
+        self.previous_wrench = np.zeros(6)
         self.tau_max = np.asarray(scenario.vehicle.tau_max)
 
 
-def _check_actions(actions: Any, n: int | None) -> np.ndarray:
+def _check_actions(actions: Any, n: int | None, width: int = 6) -> np.ndarray:
     a = np.asarray(actions, dtype=np.float64)
-    shape = (6,) if n is None else (n, 6)
+    shape = (width,) if n is None else (n, width)
     if a.shape != shape:
         raise ValueError(f"action: expected shape {shape}, got {a.shape}")
     bad = ~np.isfinite(a)
@@ -171,6 +209,15 @@ def _check_actions(actions: Any, n: int | None) -> np.ndarray:
         index = int(np.argwhere(bad)[0][0])
         raise ValueError(f"actions[{index}] (env {index}): must be finite, got {a[index].tolist()}")
     return np.clip(a, -1.0, 1.0)
+
+
+def _previous_wrench(config: _Config, loop, actions: np.ndarray, tau_max: np.ndarray) -> np.ndarray:
+    """The observation's "previous action": the action itself, or with thruster actions the
+    commanded wrench B f / tau_max (clipped to +-1)."""
+    if not config.thrusters:
+        return actions
+    matrix = loop.thruster_allocation_matrix
+    return np.clip((_forces(config, actions) @ matrix.T) / tau_max, -1.0, 1.0)
 
 
 def _observation_space(config: _Config) -> spaces.Box:
@@ -214,7 +261,7 @@ class FunnelTrackingEnv(gymnasium.Env):
     ``scenario`` (default the paper's Scenario 1; any vehicle, trajectory, disturbance, current
     and noise), ``control_period`` (s, a multiple of dt: one env step), ``reward``
     (:class:`RewardWeights`), ``randomization`` (:class:`Randomization`), ``observation``
-    (:class:`auvfunnel.ObservationSettings`).
+    (:class:`auvfunnel.ObservationSettings`), ``action`` (:data:`ACTION_MODES`).
     """
 
     metadata = {"render_modes": []}
@@ -228,12 +275,13 @@ class FunnelTrackingEnv(gymnasium.Env):
         randomization=None,
         observation=None,
         render_mode=None,
+        action: str = "auto",
     ):
         super().__init__()
-        self.config = _config(scenario, control_period, reward, randomization, observation)
+        self.config = _config(scenario, control_period, reward, randomization, observation, action)
         """The env's settings (scenario, control period, reward, randomization, observation)."""
-        self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
-        """Box(-1, 1, (6,)): tau / tau_max."""
+        self.action_space = spaces.Box(-1.0, 1.0, (self.config.action_size,), np.float32)
+        """Box(-1, 1, (6,)): tau / tau_max; or (n,): thruster forces over their limits."""
         self.observation_space = _observation_space(self.config)
         """Box of the 30 (36 with nu) bounded float32 entries."""
         self._episode = _Episode(self.config)
@@ -249,7 +297,7 @@ class FunnelTrackingEnv(gymnasium.Env):
         e = self._episode
         _core.write_observations(
             [e.loop],
-            e.previous.reshape(1, 6),
+            e.previous_wrench.reshape(1, 6),
             self.config.observation,
             e.width0.reshape(1, 6),
             self._obs,
@@ -268,10 +316,15 @@ class FunnelTrackingEnv(gymnasium.Env):
         truncated, info)."""
         if self._done:
             raise RuntimeError("step() after the episode ended: call reset() first")
-        a = _check_actions(action, None)
+        c = self.config
+        a = _check_actions(action, None, c.action_size)
         e = self._episode
-        status = e.loop.apply(a * e.tau_max)
+        if c.thrusters:
+            status = e.loop.apply_thrusters(_forces(c, a))
+        else:
+            status = e.loop.apply(a * e.tau_max)
         breached_now = e.loop.first_breach_time >= 0.0
+        e.previous_wrench = _previous_wrench(c, e.loop, a, e.tau_max)
         obs = self._observe()
         reward = float(
             _rewards(self.config, obs[None], a[None], e.previous[None], np.array([breached_now]))[0]
@@ -312,6 +365,7 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         threads: int | None = None,
         autoreset_mode=gymnasium.vector.AutoresetMode.NEXT_STEP,
         render_mode=None,
+        action: str = "auto",
     ):
         if int(num_envs) < 1:
             raise ValueError(f"num_envs: must be >= 1, got {num_envs!r}")
@@ -324,21 +378,22 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         self._same_step = autoreset_mode == gymnasium.vector.AutoresetMode.SAME_STEP
         self.num_envs = int(num_envs)
         """Number of envs."""
-        self.config = _config(scenario, control_period, reward, randomization, observation)
+        self.config = _config(scenario, control_period, reward, randomization, observation, action)
         """The envs' settings (shared)."""
-        self.single_action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, (self.config.action_size,), np.float32)
         """One env's action space."""
         self.single_observation_space = _observation_space(self.config)
         """One env's observation space."""
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        """The batched action space (num_envs, 6)."""
+        """The batched action space (num_envs, 6 or thrusters)."""
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         """The batched observation space."""
         self._episodes = [_Episode(self.config) for _ in range(self.num_envs)]
         self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
         self._pool = _core.LoopPool(max(1, min(threads or os.cpu_count() or 1, self.num_envs)))
         self._obs = np.zeros((self.num_envs, self.single_observation_space.shape[0]), np.float32)
-        self._previous = np.zeros((self.num_envs, 6))
+        self._previous = np.zeros((self.num_envs, self.config.action_size))
+        self._previous_wrench = np.zeros((self.num_envs, 6))
         self._widths = np.ones((self.num_envs, 6))
         self._done = np.zeros(self.num_envs, dtype=bool)
         self._loops: list = [None] * self.num_envs
@@ -351,13 +406,14 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         self._loops[i] = episode.loop
         self._tau_max[i] = episode.tau_max
         self._previous[i] = 0.0
+        self._previous_wrench[i] = 0.0
         self._widths[i] = episode.width0
         self._done[i] = False
 
     def _observe(self) -> np.ndarray:
         _core.write_observations(
             [e.loop for e in self._episodes],
-            self._previous,
+            self._previous_wrench,
             self.config.observation,
             self._widths,
             self._obs,
@@ -378,12 +434,20 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         """Step every env one control period (C++ threads, GIL released), with autoreset."""
         if not self._started:
             raise RuntimeError("step() before reset()")
-        a = _check_actions(actions, self.num_envs)
+        c = self.config
+        a = _check_actions(actions, self.num_envs, c.action_size)
         resetting = self._done.copy()
         for i in np.flatnonzero(resetting):
             self._reset_one(int(i))
         active = ~resetting
-        status, breached = self._pool.apply(self._loops, a * self._tau_max, active)
+        if c.thrusters:
+            status, breached = self._pool.apply_thrusters(self._loops, _forces(c, a), active)
+            wrench = _forces(c, a) @ self._loops[0].thruster_allocation_matrix.T
+            wrench = np.clip(wrench / self._tau_max, -1.0, 1.0)
+        else:
+            status, breached = self._pool.apply(self._loops, a * self._tau_max, active)
+            wrench = a
+        self._previous_wrench[active] = wrench[active]
         obs = self._observe()
         rewards = _rewards(self.config, obs, a, self._previous, breached & active)
         running, finished = int(_core.Status.running), int(_core.Status.finished)
@@ -409,14 +473,16 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
 
 def reference_returns(controllers=("nfrlc", "ppc_mnn", "pd"), seeds=(0, 1, 2), **env_kwargs):
     """The return of each built-in controller on the env, acting through the same action path
-    (its tau_k from the env's measurement, divided by tau_max and clipped to the box), per seed.
-    Returns {controller: [return per seed]}."""
+    (its tau_k from the env's measurement, divided by tau_max and clipped to the box; with
+    thruster actions allocated by the scenario's allocation and divided by the thrusters'
+    limits), per seed. Returns {controller: [return per seed]}."""
     out: dict[str, list[float]] = {}
     for name in controllers:
         returns = []
         for seed in seeds:
             env = FunnelTrackingEnv(**env_kwargs)
             env.reset(seed=int(seed))
+            allocator = None
             law = _core.make_controller(_core.controller_from_name(name))
             law.reset(env._episode.scenario)
             total, done = 0.0, False
@@ -426,7 +492,17 @@ def reference_returns(controllers=("nfrlc", "ppc_mnn", "pd"), seeds=(0, 1, 2), *
                     tau = np.asarray(law.update(m.t, m))
                 except RuntimeError:  # an enforced law's own funnel check on the measurement
                     tau = np.zeros(6)
-                action = np.clip(tau / env._episode.tau_max, -1.0, 1.0)
+                if env.config.thrusters:
+                    if allocator is None:
+                        vehicle = env._episode.scenario.vehicle
+                        allocator = _core.ControlAllocator(
+                            vehicle.thrusters, env._episode.scenario.allocation
+                        )
+                    f = allocator.allocate(tau)
+                    c = env.config
+                    action = np.clip(np.where(f >= 0, f / c.forward, -f / c.reverse), -1, 1)
+                else:
+                    action = np.clip(tau / env._episode.tau_max, -1.0, 1.0)
                 _, reward, terminated, truncated, _ = env.step(action)
                 total += reward
                 done = terminated or truncated

@@ -54,11 +54,18 @@ class LoopPool {
   //! a loop not waiting at a sample) is thrown here as std::runtime_error naming the loop.
   void apply(ClosedLoop* const* loops, int n, const double* commands, const bool* active,
              Status* status);
+  //! The same with thruster force demands: row i of `commands` (n x width, width = the loops'
+  //! thruster count) goes to loops[i]->apply_thrusters().
+  void apply_thrusters(ClosedLoop* const* loops, int n, int width, const double* commands,
+                       const bool* active, Status* status);
 
  private:
   void work(int part);
   void run_share(int part);
+  void dispatch(ClosedLoop* const* loops, int n, int width, const double* commands,
+                const bool* active, Status* status);
   int parts_ = 1;
+  int width_ = 0;  //!< 0: tau rows of 6; else thruster rows of width_
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable start_, done_;
