@@ -244,13 +244,17 @@ def test_check_env_on_a_thruster_driven_vehicle():
 
 def test_thruster_actions_scale_to_each_thrusters_limits():
     scenario = thruster_scenario("rexrov2")
+    thrusters = scenario.vehicle.thrusters
+    for t in thrusters:
+        t.max_reverse = -1000.0  # asymmetric: reverse actions scale to 1000 N
+    scenario.vehicle.thrusters = thrusters
     env = ag.FunnelTrackingEnv(scenario)
     env.reset(seed=0)
     with pytest.raises(ValueError, match="shape"):
         env.step(np.zeros(5))
     env.step(np.array([0.5, -0.25, 0.0, 2.0, 0.0, 0.0]))  # 2.0 is clipped to 1
     r = af.Result.from_loop(env.loop)
-    np.testing.assert_allclose(r.thruster_demand[-1], [770.0, -385.0, 0.0, 1540.0, 0.0, 0.0])
+    np.testing.assert_allclose(r.thruster_demand[-1], [770.0, -250.0, 0.0, 1540.0, 0.0, 0.0])
     matrix = af.allocation_matrix(scenario.vehicle.thrusters)
     np.testing.assert_allclose(r.tau[-1], matrix @ r.thruster_demand[-1])
     # the observation's previous-action block is that wrench over tau_max
