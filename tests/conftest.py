@@ -97,6 +97,8 @@ def _properties(obj) -> list[str]:
 
 
 def _is_struct(value) -> bool:
+    if hasattr(type(value), "__members__"):  # a bound enum (its name/value are not fields)
+        return False
     return type(value).__module__.startswith("auvfunnel") and bool(_properties(value))
 
 
@@ -106,6 +108,10 @@ def _leaves(obj, prefix=()):
         value = getattr(obj, name)
         if _is_struct(value):
             yield from _leaves(value, (*prefix, name))
+        elif isinstance(value, list) and value and all(_is_struct(v) for v in value):
+            yield (*prefix, name, "len"), len(value)  # a list of structs (thrusters)
+            for i, item in enumerate(value):
+                yield from _leaves(item, (*prefix, name, i))
         else:
             yield (*prefix, name), value
 

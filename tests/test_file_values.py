@@ -63,6 +63,8 @@ def _load(path, partial):
 
 
 def _nan_like(value):
+    if isinstance(value, str):  # an enum's name (allocation.method)
+        return float("nan")
     if isinstance(value, bool):
         return float("nan")
     if isinstance(value, (int, float)):

@@ -18,12 +18,12 @@ import auvfunnel as af
 from auvfunnel import _core
 from auvfunnel import scenarios as sc
 
-SECTIONS = ["vehicle", "environment", "trajectory", "gains", "weights", "monitors"]
+SECTIONS = ["vehicle", "environment", "trajectory", "gains", "allocation", "weights", "monitors"]
 
 
 def _get(obj, path):
     for name in path:
-        obj = getattr(obj, name)
+        obj = obj[name] if isinstance(name, int) else getattr(obj, name)
     return obj
 
 
@@ -33,11 +33,20 @@ def _set(scenario, path, value):
         setattr(trajectory, path[1], value)
         scenario.trajectory = trajectory
         return
+    if "thrusters" in path:  # a list property: a copy, edited and assigned back
+        k = path.index("thrusters")
+        owner = _get(scenario, path[:k])
+        thrusters = owner.thrusters
+        setattr(thrusters[path[k + 1]], path[-1], value)
+        owner.thrusters = thrusters
+        return
     setattr(_get(scenario, path[:-1]), path[-1], value)
 
 
 def _candidates(value):
     """Values unlike ``value``, for one of which the scenario should stay valid."""
+    if hasattr(type(value), "__members__"):  # a bound enum: its other members
+        return [m for m in type(value).__members__.values() if m != value]
     if isinstance(value, bool):
         return [not value]
     if isinstance(value, int):
@@ -61,7 +70,9 @@ def _save_and_load(scenario, tmp_path):
 def test_field_lists_match_the_bound_classes():
     s = af.paper_scenario(1)
     assert sorted([*sc.TOP_FIELDS, *SECTIONS]) == _properties(s)
-    assert sorted(sc.VEHICLE_FIELDS) == _properties(s.vehicle)
+    assert sorted([*sc.VEHICLE_FIELDS, "thrusters"]) == _properties(s.vehicle)
+    assert sorted(sc.ALLOCATION_FIELDS) == _properties(s.allocation)
+    assert sorted(sc.THRUSTER_FIELDS) == _properties(_core.ThrusterParameters())
     assert sorted(sc.ENVIRONMENT_FIELDS) == _properties(s.environment)
     assert sorted(sc.WEIGHT_FIELDS) == _properties(s.weights)
     assert sorted(sc.MONITOR_FIELDS) == _properties(s.monitors)
@@ -87,7 +98,8 @@ def test_every_field_survives_the_toml_and_dict_round_trips(tmp_path):
     value (and every other field is unchanged)."""
     base = af.paper_scenario(2)
     default = af.Scenario()
-    leaves = [p for p, _ in _leaves(base)]
+    # (the paper's vehicle has no thrusters: their fields are edited on the BlueROV2 below)
+    leaves = [p for p, _ in _leaves(base) if p != ("vehicle", "thrusters")]
     assert len(leaves) > 50
     untested = []
     for path in leaves:
@@ -111,6 +123,44 @@ def test_every_field_survives_the_toml_and_dict_round_trips(tmp_path):
         assert_same_scenario(af.Scenario.from_dict(edited.to_dict()), edited)
         assert_same_scenario(af.Scenario.from_dict(edited.to_dict(), partial=False), edited)
     assert not untested, untested
+
+
+def test_every_thruster_field_survives_the_round_trips(tmp_path):
+    base = af.vehicle_scenario("bluerov2_heavy")
+    leaves = [p for p, _ in _leaves(base) if "thrusters" in p and p[-1] not in ("len", "name")]
+    assert len(leaves) == 8 * 10
+    for path in leaves[:10] + leaves[-10:]:  # every field of the first and the last thruster
+        value = _get(base, path)
+        if path[-1] == "dynamics":
+            candidates = [_core.ThrusterDynamics.none]
+        elif path[-1] == "numerator":
+            candidates = [[6000.0, 108700.0]]
+        elif path[-1] == "denominator":
+            candidates = [[1.0, 90.0, 9258.0, 108700.0]]
+        elif path[-1] == "force_curve":
+            candidates = [[9.0, 176.0, -404.1, 389.9, -140.3]]
+        elif path[-1] == "direction":
+            candidates = [np.array([0.0, 0.6, -0.8])]
+        else:
+            candidates = _candidates(value)
+        for candidate in candidates:
+            s = base.copy()
+            try:
+                _set(s, path, candidate)
+                s.validate()
+            except (ValueError, TypeError):
+                continue
+            break
+        else:
+            raise AssertionError(f"no valid edit of {path}")
+        assert not _same(_get(s, path), value), path
+        assert_same_scenario(_save_and_load(s, tmp_path), s)
+        assert_same_scenario(af.Scenario.from_dict(s.to_dict(), partial=False), s)
+    s = base.copy()
+    thrusters = s.vehicle.thrusters
+    thrusters[2].name = "starboard aft"
+    s.vehicle.thrusters = thrusters
+    assert_same_scenario(_save_and_load(s, tmp_path), s)
 
 
 @pytest.mark.parametrize("kind", ["helix", "constant", "sinusoid", "table"])

@@ -93,7 +93,8 @@ void bind_thrusters(py::module_& m) {
                                "Allocation of tau to thruster forces (no allocation of memory "
                                "per call; the constrained method warm-starts from the last call).")
       .def(py::init<const std::vector<ThrusterParameters>&, const AllocationSettings&>(),
-           py::arg("thrusters"), py::arg("settings") = AllocationSettings{},
+           py::arg("thrusters"),
+           py::arg_v("settings", AllocationSettings{}, "AllocationSettings()"),
            "Validate the thrusters and settings (ValueError) and precompute B, B^+.")
       .def_property_readonly("size", &ControlAllocator::size, "Number of thrusters n.")
       .def_property_readonly(

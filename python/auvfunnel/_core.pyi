@@ -6,15 +6,367 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'BuiltinController', 'ClosedLoop', 'ConstantTrajectory', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'LoopPool', 'Measurement', 'MonitorSettings', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'reinforcement_signal', 'rotation_matrix', 'signal_names', 'simd_target', 'simulate_open_loop', 'skew', 'write_observations']
+__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AllocationMethod', 'AllocationSettings', 'BuiltinController', 'ClosedLoop', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'LoopPool', 'Measurement', 'MonitorSettings', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'allocation_matrix', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'reinforcement_signal', 'rotation_matrix', 'signal_names', 'simd_target', 'simulate_open_loop', 'skew', 'write_observations']
+class ThrusterDynamics:
+    """
+    Dynamics from a thruster's static force F(u) to the force it delivers.
+    
+    Members:
+    
+      none : The static force at once.
+    
+      first_order : T f_dot = F(u) - f.
+    
+      transfer_function : f = K(s) F(u), K a given rational function with K(0) = 1.
+    """
+    __members__: typing.ClassVar[dict[str, ThrusterDynamics]]
+    first_order: typing.ClassVar[ThrusterDynamics]
+    none: typing.ClassVar[ThrusterDynamics]
+    transfer_function: typing.ClassVar[ThrusterDynamics]
+    @typing.overload
+    def __eq__(self, other: ThrusterDynamics) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: ThrusterDynamics) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class ThrusterParameters:
+    """
+    One thruster in the body frame of Eq. (1)-(2) (x forward, y starboard, z down): its column of the allocation matrix is [d; r x d].
+    """
+    def __init__(self) -> None:
+        """
+        A unit thruster at the origin pointing forward (+-1 N).
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self, index: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
+        """
+        Raise ValueError naming the thruster and the invalid field.
+        """
+    @property
+    def dead_band(self) -> float:
+        """
+        Commands with |u| below it give no force (u with a force curve, else N).
+        """
+    @dead_band.setter
+    def dead_band(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def denominator(self) -> list[float]:
+        """
+        Denominator of K(s), highest power first (degree 1-4, K(0) = 1, stable).
+        """
+    @denominator.setter
+    def denominator(self, arg0: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> None:
+        ...
+    @property
+    def direction(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        d_i, unit direction of positive thrust, body frame (unit length within 1e-9).
+        """
+    @direction.setter
+    def direction(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def dynamics(self) -> ThrusterDynamics:
+        """
+        ThrusterDynamics from the static force to the delivered force.
+        """
+    @dynamics.setter
+    def dynamics(self, arg0: ThrusterDynamics) -> None:
+        ...
+    @property
+    def force_curve(self) -> list[float]:
+        """
+        Coefficients (c_1, c_3, c_5, ...) of the odd polynomial F(u) of the normalised command u in [-1, 1] [N]; empty: the command is the force.
+        """
+    @force_curve.setter
+    def force_curve(self, arg0: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> None:
+        ...
+    @property
+    def max_forward(self) -> float:
+        """
+        Largest forward force, > 0 [N].
+        """
+    @max_forward.setter
+    def max_forward(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_reverse(self) -> float:
+        """
+        Largest reverse force, < 0 [N].
+        """
+    @max_reverse.setter
+    def max_reverse(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def name(self) -> str:
+        """
+        Label used in messages and plots.
+        """
+    @name.setter
+    def name(self, arg0: str) -> None:
+        ...
+    @property
+    def numerator(self) -> list[float]:
+        """
+        Numerator of K(s), highest power first.
+        """
+    @numerator.setter
+    def numerator(self, arg0: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> None:
+        ...
+    @property
+    def position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        r_i, where the thrust acts, body frame [m].
+        """
+    @position.setter
+    def position(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def time_constant(self) -> float:
+        """
+        T of the first-order dynamics, > 0 [s].
+        """
+    @time_constant.setter
+    def time_constant(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class AllocationMethod:
+    """
+    How tau is shared among the thrusters.
+    
+    Members:
+    
+      pseudo_inverse_clipped : f = B^+ tau, each f_i clipped to its limits.
+    
+      pseudo_inverse_scaled : f = B^+ tau scaled down uniformly until no thruster exceeds its limit (the direction of tau kept).
+    
+      constrained_least_squares : min |B f - tau|^2 + lambda |f|^2 subject to the limits (active set).
+    """
+    __members__: typing.ClassVar[dict[str, AllocationMethod]]
+    constrained_least_squares: typing.ClassVar[AllocationMethod]
+    pseudo_inverse_clipped: typing.ClassVar[AllocationMethod]
+    pseudo_inverse_scaled: typing.ClassVar[AllocationMethod]
+    @typing.overload
+    def __eq__(self, other: AllocationMethod) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: AllocationMethod) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class AllocationSettings:
+    """
+    Settings of the control allocation (per scenario).
+    """
+    def __init__(self) -> None:
+        """
+        Constrained least squares, lambda = 1e-5, 64 iterations.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def max_iterations(self) -> int:
+        """
+        Most active-set iterations per allocation (>= 1).
+        """
+    @max_iterations.setter
+    def max_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def method(self) -> AllocationMethod:
+        """
+        The AllocationMethod.
+        """
+    @method.setter
+    def method(self, arg0: AllocationMethod) -> None:
+        ...
+    @property
+    def regularization(self) -> float:
+        """
+        lambda >= 0, weight of |f|^2 in the constrained least squares [-].
+        """
+    @regularization.setter
+    def regularization(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ControlAllocator:
+    """
+    Allocation of tau to thruster forces (no allocation of memory per call; the constrained method warm-starts from the last call).
+    """
+    def __init__(self, thrusters: collections.abc.Sequence[ThrusterParameters], settings: AllocationSettings = ...) -> None:
+        """
+        Validate the thrusters and settings (ValueError) and precompute B, B^+.
+        """
+    def allocate(self, tau: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Thruster forces f (n,) for tau [N] by the chosen method.
+        """
+    def allocate_with_iterations(self, tau: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], int]:
+        """
+        (f, active-set iterations used) for tau.
+        """
+    def reset(self) -> None:
+        """
+        Forget the warm start.
+        """
+    @property
+    def lower(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Reverse limits (n,) [N].
+        """
+    @property
+    def matrix(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        B (6 x n).
+        """
+    @property
+    def pseudo_inverse(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        B^+ = B^T (B B^T)^-1 (n x 6).
+        """
+    @property
+    def settings(self) -> AllocationSettings:
+        """
+        The AllocationSettings.
+        """
+    @property
+    def size(self) -> int:
+        """
+        Number of thrusters n.
+        """
+    @property
+    def upper(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Forward limits (n,) [N].
+        """
+class ThrusterActuator:
+    """
+    The thrusters of a run: allocation, force curve, dead band and dynamics, advanced once per RK4 step h with the command held.
+    """
+    def __init__(self, thrusters: collections.abc.Sequence[ThrusterParameters], settings: AllocationSettings, h: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Validate (ValueError) and discretise the dynamics exactly at h (ZOH).
+        """
+    def allocate(self, tau: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> None:
+        """
+        Demanded forces for tau by the allocation.
+        """
+    def command_for(self, index: typing.SupportsInt | typing.SupportsIndex, force: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        The command u with F(u) = force on the monotone branch through 0.
+        """
+    def reset(self) -> None:
+        """
+        Thrusters at rest.
+        """
+    def set_demand(self, forces: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> None:
+        """
+        Demanded forces set directly (clipped to the limits).
+        """
+    def static_force(self, index: typing.SupportsInt | typing.SupportsIndex, command: typing.SupportsFloat | typing.SupportsIndex) -> float:
+        """
+        F(u) of thruster `index` after the dead band [N].
+        """
+    def step(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        Command, delivered force and tau_applied = B f for the step starting now; advances the dynamics by h. Returns tau_applied.
+        """
+    @property
+    def command(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Commands u (n,) (normalised where there is a force curve, else N).
+        """
+    @property
+    def demand(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Demanded forces (n,) [N].
+        """
+    @property
+    def force(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        Delivered forces (n,) [N].
+        """
+    @property
+    def size(self) -> int:
+        """
+        Number of thrusters n.
+        """
 class VehicleParameters:
     """
     Physical parameters of the vehicle, Eq. (1)-(4). Defaults: the 'pe1999' set of SPEC 1.1 (Pettersen & Egeland 1999).
     """
     @staticmethod
+    def bluerov2_heavy() -> VehicleParameters:
+        """
+        BlueROV2 Heavy of von Benzon et al., J. Mar. Sci. Eng. 10 (2022) 1898, Table A1 (errata applied: signs of added mass and damping, beta_3 = 3 pi/2), NED body frame; 8 thrusters of +-30.4 N with the T200 force curve F(V) and K(s) = (6136 s + 108700)/(s^3 + 89 s^2 + 9258 s + 108700). See docs/vehicles.md.
+        """
+    @staticmethod
     def pe1999() -> VehicleParameters:
         """
         The parameter set of SPEC 1.1.
+        """
+    @staticmethod
+    def rexrov2() -> VehicleParameters:
+        """
+        RexROV2 of the UUV Simulator (uuvsimulator/rexrov2, after Berg 2012), converted from ROS (x fwd, y left, z up) to NED by T = diag(1, -1, -1); 6 thrusters of +-1540 N, first order T = 0.05 s. See docs/vehicles.md.
         """
     def __init__(self) -> None:
         """
@@ -89,6 +441,14 @@ class VehicleParameters:
         """
     @tau_max.setter
     def tau_max(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def thrusters(self) -> list[ThrusterParameters]:
+        """
+        List of ThrusterParameters (empty: tau applied directly through the box saturation (3)). Assign a whole list: the property returns a copy.
+        """
+    @thrusters.setter
+    def thrusters(self, arg0: collections.abc.Sequence[ThrusterParameters]) -> None:
         ...
     @property
     def weight(self) -> float:
@@ -1638,6 +1998,14 @@ class Scenario:
         Raise ValueError naming the invalid field.
         """
     @property
+    def allocation(self) -> AllocationSettings:
+        """
+        AllocationSettings: how tau is shared among the vehicle's thrusters.
+        """
+    @allocation.setter
+    def allocation(self, arg0: AllocationSettings) -> None:
+        ...
+    @property
     def control_period(self) -> float:
         """
         T_c of the digital loop, a whole multiple of dt [s]; 0 = continuous (built-in laws at every RK4 stage; user controllers every dt).
@@ -1761,6 +2129,10 @@ class ClosedLoop:
         """
         Hold tau (N, N m, before the saturation) over one control period, integrate to the next sample and wait there; returns the Status (RuntimeError when not waiting).
         """
+    def apply_thrusters(self, forces: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> Status:
+        """
+        As apply() with thruster force demands (n,) [N] in place of tau (clipped to each thruster's limits); ValueError without thrusters, for a wrong length or non-finite entries.
+        """
     def evaluate(self, t: typing.SupportsFloat | typing.SupportsIndex, state: typing.Any, tau_prev: typing.Any) -> dict:
         """
         Every intermediate of one evaluation at (t, s) with tau_prev (no noise or current), as a dict; 'ok' is False on a breach or singular attitude.
@@ -1846,6 +2218,11 @@ class ClosedLoop:
         Commanded tau of stage 1 of the last step.
         """
     @property
+    def thruster_allocation_matrix(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        B (6 x n) of the vehicle's thrusters ((6, 0) without).
+        """
+    @property
     def time(self) -> float:
         """
         Current time [s].
@@ -1920,6 +2297,10 @@ class LoopPool:
         """
         For each active loop i: loops[i].apply(commands[i]) on the pool's threads; returns (statuses as ints (Status values), whether each loop has left its funnel so far); RuntimeError naming the first loop that was not waiting at a sample.
         """
+    def apply_thrusters(self, loops: collections.abc.Sequence, commands: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], active: typing.Annotated[numpy.typing.ArrayLike, numpy.bool]) -> tuple[numpy.typing.NDArray[numpy.int32], numpy.typing.NDArray[numpy.bool]]:
+        """
+        For each active loop i: loops[i].apply_thrusters(commands[i]) (n x thrusters, N) on the pool's threads; returns (statuses as ints (Status values), whether each loop has left its funnel so far); RuntimeError naming the first loop that was not waiting at a sample.
+        """
     @property
     def threads(self) -> int:
         """
@@ -1928,6 +2309,10 @@ class LoopPool:
 def _paper_scenario(number: typing.SupportsInt | typing.SupportsIndex) -> Scenario:
     """
     The paper's Scenario 1 or 2 (SPEC 1-2).
+    """
+def allocation_matrix(thrusters: collections.abc.Sequence[ThrusterParameters]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+    """
+    B (6 x n), column i = [d_i; r_i x d_i]; ValueError naming a bad thruster or the degrees of freedom a rank-deficient set cannot actuate.
     """
 def controller_from_name(name: str) -> ControllerKind:
     """
