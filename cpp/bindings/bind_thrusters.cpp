@@ -43,7 +43,7 @@ void bind_thrusters(py::module_& m) {
                   "Largest reverse force, < 0 [N].");
   t.def_readwrite("force_curve", &ThrusterParameters::force_curve,
                   "Coefficients (c_1, c_3, c_5, ...) of the odd polynomial F(u) of the "
-                  "normalised command u in [-1, 1] [N]; empty: the command is the force.");
+                  "normalised command u in [-1, 1], in N; empty: the command is the force.");
   t.def_readwrite("dynamics", &ThrusterParameters::dynamics,
                   "ThrusterDynamics from the static force to the delivered force.");
   t.def_readwrite("time_constant", &ThrusterParameters::time_constant,

@@ -23,9 +23,9 @@ from .comparison import Comparison, compare
 from .controllers import Controller
 from .metrics import metrics, summary
 from .reproduction import report
-from .scenarios import (
-    VEHICLE_PRESETS,
-    VEHICLE_SCENARIOS,
+from .scenarios import (  # (the name tuples are documented with auvfunnel.scenarios)
+    VEHICLE_PRESETS,  # noqa: F401
+    VEHICLE_SCENARIOS,  # noqa: F401
     load_scenario,
     paper_scenario,
     save_scenario,
@@ -90,8 +90,6 @@ __all__ = [
     "paper_scenario",
     "vehicle_preset",
     "vehicle_scenario",
-    "VEHICLE_PRESETS",
-    "VEHICLE_SCENARIOS",
     "save_scenario",
     "simulate",
 ]

@@ -106,7 +106,7 @@ class ThrusterParameters:
     @property
     def force_curve(self) -> list[float]:
         """
-        Coefficients (c_1, c_3, c_5, ...) of the odd polynomial F(u) of the normalised command u in [-1, 1] [N]; empty: the command is the force.
+        Coefficients (c_1, c_3, c_5, ...) of the odd polynomial F(u) of the normalised command u in [-1, 1], in N; empty: the command is the force.
         """
     @force_curve.setter
     def force_curve(self, arg0: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> None:

@@ -75,8 +75,8 @@ def _trajectory_dict(trajectory: Any) -> dict[str, Any]:
     raise TypeError(f"trajectory: unsupported type {type(trajectory).__name__}")
 
 
-#: The ready scenarios of the thruster-driven presets (:func:`vehicle_scenario`).
 VEHICLE_SCENARIOS = ("bluerov2_heavy", "rexrov2")
+"""The ready scenarios of the thruster-driven presets (:func:`vehicle_scenario`)."""
 
 # Path, funnel, disturbance and gains of each preset's scenario (docs/vehicles.md explains the
 # choices; the gains come from benchmarks/vehicle_gains.py, a random search keeping every funnel).
@@ -271,8 +271,8 @@ THRUSTER_FIELDS = [
     "dead_band",
 ]
 ALLOCATION_FIELDS = ["method", "regularization", "max_iterations"]
-#: Vehicle presets by name: the constructors of :class:`VehicleParameters`.
 VEHICLE_PRESETS = ("pe1999", "bluerov2_heavy", "rexrov2")
+"""Vehicle presets by name: the constructors of :class:`VehicleParameters`."""
 TOP_FIELDS = [
     "q0",
     "nu0",

@@ -17,9 +17,9 @@ RESULT_FORMAT_VERSION = 1
 AXES = ("x", "y", "z", "phi", "theta", "psi")
 
 SIGNALS = _core.signal_names()  # the recorder's channels: one list, kept in C++
-#: The per-thruster tables recorded for a thruster-driven vehicle (samples x thrusters).
-THRUSTER_SIGNALS = ("thruster_demand", "thruster_command", "thruster_force")
 """Recorded signals (SPEC 5); rows are samples, columns axes."""
+THRUSTER_SIGNALS = ("thruster_demand", "thruster_command", "thruster_force")
+"""The per-thruster tables recorded for a thruster-driven vehicle (samples x thrusters)."""
 
 
 @dataclass
