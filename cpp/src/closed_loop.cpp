@@ -516,6 +516,13 @@ void ClosedLoop::finish(Status status, double t, int axis, double value, std::st
 }
 
 bool ClosedLoop::check_state(double t) {
+  // Digital loop between control updates: only the plant moved (the controller blocks were
+  // checked when the last update wrote them).
+  if (digital_ && !controller_state_changed_) {
+    if (std::isfinite(state_.head<12>().squaredNorm())) return true;
+    return check_state_failed(t, 0.0);
+  }
+  controller_state_changed_ = false;
   const double w2 = state_.segment<layout::V - layout::W>(layout::W).squaredNorm();
   const double v2 = input_weights_norm2_;  // ||V_hat||^2, from the update of this step
   const double f2 = state_.segment<layout::p_hat - layout::F>(layout::F).squaredNorm();
@@ -740,6 +747,7 @@ bool ClosedLoop::control_update(double t) {
     input_weights_norm2_ = state_.segment<layout::F - layout::V>(layout::V).squaredNorm();
     if (!builtin_->advance(measurement_, state_.segment<6>(layout::nu), control_signals_))
       return fail_breach(t, control_signals_);
+    controller_state_changed_ = true;
     tau = control_signals_.tau;
   } else {
     try {

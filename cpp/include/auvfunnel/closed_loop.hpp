@@ -260,6 +260,8 @@ class ClosedLoop {
   Attitude step_attitude_;
   Kinematics step_kinematics_;
   bool waiting_ = false;  //!< external driving: at a sample, waiting for apply()
+  //! Digital loop: a control update wrote the controller blocks since the last check_state.
+  bool controller_state_changed_ = true;
 };
 
 //! Open-loop run of the plant alone under a constant or tabulated input.
