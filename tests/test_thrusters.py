@@ -16,9 +16,9 @@ import pytest
 
 import auvfunnel as af
 
-quadprog = pytest.importorskip("quadprog")
-scipy_optimize = pytest.importorskip("scipy.optimize")
-scipy_signal = pytest.importorskip("scipy.signal")
+import quadprog  # noqa: E402  (the test extra installs the references: a missing one fails)
+import scipy.optimize as scipy_optimize  # noqa: E402
+import scipy.signal as scipy_signal  # noqa: E402
 
 
 def rz(angle):
