@@ -13,12 +13,11 @@ import math
 
 import numpy as np
 import pytest
-
-import auvfunnel as af
-
 import quadprog  # noqa: E402  (the test extra installs the references: a missing one fails)
 import scipy.optimize as scipy_optimize  # noqa: E402
 import scipy.signal as scipy_signal  # noqa: E402
+
+import auvfunnel as af
 
 
 def rz(angle):
