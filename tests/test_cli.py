@@ -33,6 +33,22 @@ def test_run_writes_results_metrics_and_figure(tmp_path, capsys):
     assert af.load_scenario(out / "scenario.toml").duration == 2.0
 
 
+def test_run_a_thruster_driven_preset_by_name(tmp_path, capsys):
+    out = tmp_path / "blue"
+    assert (
+        main(["run", "bluerov2_heavy", "--controller", "pd", "--duration", "1", "--out", str(out)])
+        == 0
+    )
+    assert (out / "thrusters.png").stat().st_size > 0
+    assert "thruster_saturation_fraction" in capsys.readouterr().out
+    result = af.load(out / "result.npz")
+    assert result.has_thrusters and result.thruster_force.shape[1] == 8
+    np.testing.assert_array_equal(
+        result.thruster_force, af.simulate(result.scenario, "pd").thruster_force
+    )
+    assert len(af.load_scenario(out / "scenario.toml").vehicle.thrusters) == 8
+
+
 def test_run_from_a_scenario_file_and_compare(tmp_path):
     s = af.paper_scenario(2)
     s.duration = 1.0
