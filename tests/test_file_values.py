@@ -162,6 +162,8 @@ def edited_dicts(draw):
             default = _leaves_dict(original, path)
             if isinstance(default, bool):
                 value = draw(st.booleans())
+            elif isinstance(default, str):  # an enum's name (allocation.method)
+                value = draw(st.sampled_from(list(af.AllocationMethod.__members__)))
             elif isinstance(default, int):
                 value = default + draw(st.integers(0, 5))
             elif isinstance(default, list) and (not default or isinstance(default[0], int)):
@@ -183,6 +185,9 @@ def _check_loaded(loaded, edits):
         got = loaded
         for name in path:
             got = getattr(got, name)
+        if hasattr(type(got), "__members__"):  # an enum, written as its name
+            assert got.name == value, (path, got, value)
+            continue
         assert not _has_bool_where_number(got, value), (path, value)
         if isinstance(got, bool):
             assert got is value
