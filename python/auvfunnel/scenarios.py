@@ -312,7 +312,7 @@ def _thruster_from_dict(data: Any, where: str) -> _core.ThrusterParameters:
     thruster = _core.ThrusterParameters()
     for name, value in data.items():
         if name == "dynamics":
-            if value not in _core.ThrusterDynamics.__members__:
+            if not isinstance(value, str) or value not in _core.ThrusterDynamics.__members__:
                 raise ValueError(
                     f"{where}.dynamics: expected one of "
                     f"{', '.join(_core.ThrusterDynamics.__members__)}, got {value!r}"
@@ -495,7 +495,7 @@ def scenario_from_dict(
         settings = scenario.allocation
         for name, value in allocation.items():
             if name == "method":
-                if value not in _core.AllocationMethod.__members__:
+                if not isinstance(value, str) or value not in _core.AllocationMethod.__members__:
                     raise ValueError(
                         "allocation.method: expected one of "
                         f"{', '.join(_core.AllocationMethod.__members__)}, got {value!r}"
