@@ -79,9 +79,26 @@ void bind_controller(py::module_& m) {
   eigen_field(n, "q_gain", &NfrlcParameters::q_gain, "diag(Q) > 0 of (35).");
   eigen_field(n, "theta", &NfrlcParameters::theta, "diag(Theta) >= 0 of (35).");
   eigen_field(n, "p0", &NfrlcParameters::p0, "p^0 = p_hat(0) of (35).");
+  n.def_readwrite("critic_in_reinforcement", &NfrlcParameters::critic_in_reinforcement,
+                  "Ablation (default True, the paper): the critic's term 0.5 ||eps_f|| F^T "
+                  "sigma_f of S_x (29) in the adaptive laws (32)-(33); False: S_x = eps_f.");
+  n.def_readwrite("critic_in_control", &NfrlcParameters::critic_in_control,
+                  "Ablation (default True, the paper): k_1 rho_1 + k_2 rho_2 + k_3 rho_3 (31) in "
+                  "hbar of (30); False: only k_4 rho_4 (rho_1..3 still recorded).");
+  n.def_readwrite("h_term", &NfrlcParameters::h_term,
+                  "Ablation (default True, the paper): -H p_hat in hbar of (30); False: dropped "
+                  "(p_hat still adapts by (35)).");
+  eigen_field(n, "input_scale", &NfrlcParameters::input_scale,
+              "Factor of each of the 79 entries of x_hat (SPEC 2 order; default 1, the paper); "
+              "auvfunnel.chatter.input_scale builds it by block.");
+  n.def_readwrite("tau_prev_applied", &NfrlcParameters::tau_prev_applied,
+                  "Ablation (default False, SPEC 2): tau_prev in x_hat is the commanded tau; "
+                  "True: its saturation tau_s of (3).");
   n.def("validate", &NfrlcParameters::validate, "Raise ValueError naming the invalid field.");
   add_repr(n, "NfrlcParameters",
-           {"lambda_epsilon", "k_p", "k_robust", "c_r", "q_gain", "theta", "p0"});
+           {"lambda_epsilon", "k_p", "k_robust", "c_r", "q_gain", "theta", "p0",
+            "critic_in_reinforcement", "critic_in_control", "h_term", "input_scale",
+            "tau_prev_applied"});
 
   py::class_<PdParameters> pd(m, "PdParameters",
                               "Gains of the PD floor tau = J^T(-K_P e - K_D l2/k_o).");

@@ -68,9 +68,13 @@ void bind_networks(py::module_& m) {
   eigen_field(cp, "critic_means", &CriticParameters::critic_means, "m_j per rule [-].");
   cp.def_readwrite("gamma_f", &CriticParameters::gamma_f, "gamma_f >= 0 [-].");
   cp.def_readwrite("delta_f", &CriticParameters::delta_f, "delta_f >= 0 [-].");
+  cp.def_readwrite("firing_error_only", &CriticParameters::firing_error_only,
+                   "Ablation (default False, the paper): the memberships (25) over all 79 inputs; "
+                   "True: over the error block epsilon (x_hat entries 1..6) only.");
   cp.def("validate", &CriticParameters::validate, "Raise ValueError naming the invalid field.");
-  add_repr(cp, "CriticParameters",
-           {"sigma_upper", "sigma_lower", "critic_means", "gamma_f", "delta_f"});
+  add_repr(
+      cp, "CriticParameters",
+      {"sigma_upper", "sigma_lower", "critic_means", "gamma_f", "delta_f", "firing_error_only"});
 
   py::class_<CriticState> cs(m, "CriticState", "Quantities of the IT2FNN at one input.");
   cs.def(py::init<>(), "Uninitialised values.");

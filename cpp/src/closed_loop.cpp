@@ -278,6 +278,9 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<Controller> con
     control_signals_.filtered_error_hat.setZero();
     control_signals_.reinforcement.setZero();
     control_signals_.rho.setZero();
+    control_signals_.critic.sigma_f.setZero();
+    control_signals_.critic.output.setZero();
+    control_signals_.critic_input_sum = 0.0;
   }
 
   w_entries_ = all_or(scenario_.weights.w_entries, 42);
@@ -466,6 +469,10 @@ bool ClosedLoop::record(const StateVector& s, const StageSignals& sig) {
   put(Channel::reinforcement, sig.reinforcement);
   put(Channel::rho, sig.rho);
   put(Channel::disturbance, sig.disturbance);
+  put(Channel::critic_firing, sig.critic.sigma_f);
+  put(Channel::critic_output, sig.critic.output);
+  *recorder_.row(Channel::critic_input_sum) = sig.critic_input_sum;
+  finite = finite && std::isfinite(sig.critic_input_sum);
   // A row with a non-finite number is not kept (the run then ends as diverged).
   if (!finite) return false;
   recorder_.end_sample();
@@ -777,6 +784,8 @@ bool ClosedLoop::plant_step(bool final) {
       sig.filtered_error_hat = control_signals_.filtered_error_hat;
       sig.reinforcement = control_signals_.reinforcement;
       sig.rho = control_signals_.rho;
+      sig.critic = control_signals_.critic;
+      sig.critic_input_sum = control_signals_.critic_input_sum;
     } else {
       sig.transform.epsilon = sig.e;
       sig.nu_hat = measurement_.nu;
@@ -784,6 +793,9 @@ bool ClosedLoop::plant_step(bool final) {
       sig.filtered_error_hat.setZero();
       sig.reinforcement.setZero();
       sig.rho.setZero();
+      sig.critic.sigma_f.setZero();
+      sig.critic.output.setZero();
+      sig.critic_input_sum = 0.0;
     }
     sig.tau = tau_command_;
     sig.tau_applied = tau_applied_held_;

@@ -36,6 +36,7 @@ void NfrlcParameters::validate() const {
   require_positive("q_gain", q_gain);
   require_nonnegative("theta", theta);
   require_finite("p0", p0);
+  require_finite("input_scale", input_scale);
 }
 
 void PdParameters::validate() const {
@@ -228,6 +229,7 @@ void FunnelController::configure(const ControllerGains& gains) {
   observer_ = HighGainObserver(gains.observer);
   actor_ = ActorNetwork(gains.actor);
   critic_ = CriticNetwork(gains.critic);
+  input_scaled_ = (gains.nfrlc.input_scale.array() != 1.0).any();
 }
 
 void FunnelController::initial_state(const Vector6& e0, const FunnelState& funnel0,
@@ -267,7 +269,7 @@ bool FunnelController::evaluate(const StateVector& s, const Kinematics& kin,
   x.segment<6>(1) = tr.epsilon;
   x.segment<6>(7) = out.epsilon_dot_hat;
   x.segment<6>(13) = out.nu_hat;
-  x.segment<6>(19) = tau_prev;
+  x.segment<6>(19) = g.tau_prev_applied ? vehicle.saturate(tau_prev) : tau_prev;
   x.segment<6>(25) = out.funnel.lower;
   x.segment<6>(31) = out.funnel.lower_dot;
   x.segment<6>(37) = out.funnel.lower_ddot;
@@ -277,6 +279,7 @@ bool FunnelController::evaluate(const StateVector& s, const Kinematics& kin,
   x.segment<6>(61) = out.q_measured;
   x.segment<6>(67) = out.desired.velocity;
   x.segment<6>(73) = out.desired.acceleration;
+  if (input_scaled_) x.array() *= g.input_scale.array();
 
   // Actor (18) and critic (25)-(26), reinforcement signal (29).
   // V^T x (stage form: V_i^T x without forming V_i), sum x and |x|^2 in one pass.
@@ -293,10 +296,12 @@ bool FunnelController::evaluate(const StateVector& s, const Kinematics& kin,
                                g_terms, x.data(), out.actor.xi.data(), moments);
   }
   ActorNetwork::evaluate_hidden(W, out.actor);
-  critic_.evaluate_from_sum(moments[0], F, out.critic);
+  out.critic_input_sum = critic_.firing_sum(x, moments[0]);
+  critic_.evaluate_from_sum(out.critic_input_sum, F, out.critic);
   const double filtered_norm = out.filtered_error_hat.norm();
-  out.reinforcement = critic_on ? reinforcement_signal(out.filtered_error_hat, out.critic.output)
-                                : out.filtered_error_hat;
+  out.reinforcement = critic_on && g.critic_in_reinforcement
+                          ? reinforcement_signal(out.filtered_error_hat, out.critic.output)
+                          : out.filtered_error_hat;
 
   // Robust terms (31).
   const double a = out.actor.sigma_prime_xi.norm() + out.actor.sigma.norm();
@@ -317,8 +322,10 @@ bool FunnelController::evaluate(const StateVector& s, const Kinematics& kin,
   }
 
   // Control law (30).
-  const double robust_gain = g.k_robust.dot(out.rho);
-  out.hbar = -robust_gain * out.filtered_error_hat - out.H.cwiseProduct(p_hat);
+  const double robust_gain =
+      g.critic_in_control ? g.k_robust.dot(out.rho) : g.k_robust(3) * out.rho(3);
+  out.hbar = g.h_term ? Vector6(-robust_gain * out.filtered_error_hat - out.H.cwiseProduct(p_hat))
+                      : Vector6(-robust_gain * out.filtered_error_hat);
   const Vector6 inner = -g.k_p.cwiseProduct(out.filtered_error_hat) - out.actor.output + out.hbar;
   out.tau = kin.apply_transpose(tr.T.cwiseProduct(inner));  // D^T inner = J^T (T o inner)
   out.tau_applied = vehicle.saturate(out.tau);
@@ -372,6 +379,7 @@ bool PdController::evaluate(const StateVector& s, const Kinematics& kin, const V
   out.actor.output.setZero();
   out.critic.sigma_f.setZero();
   out.critic.output.setZero();
+  out.critic_input_sum = 0.0;
   out.reinforcement = out.filtered_error_hat;
   out.rho.setZero();
   out.H.setZero();

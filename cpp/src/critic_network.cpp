@@ -20,15 +20,16 @@ CriticNetwork::CriticNetwork(const CriticParameters& parameters) : parameters_(p
   const Vector6& m = parameters_.critic_means;
   linear_coefficient_lower_ = m * il;
   linear_coefficient_upper_ = m * iu;
-  constant_lower_ = -0.5 * double(kInputs) * il * m.cwiseProduct(m);
-  constant_upper_ = -0.5 * double(kInputs) * iu * m.cwiseProduct(m);
+  const double n = double(input_count());
+  constant_lower_ = -0.5 * n * il * m.cwiseProduct(m);
+  constant_upper_ = -0.5 * n * iu * m.cwiseProduct(m);
 }
 
 void CriticNetwork::firing_strengths(const NetworkInput& x_hat,
                                      Eigen::Ref<FiringVector> sigma_f) const {
   double moments[2];
   input_layer::input_moments(x_hat.data(), moments);
-  firing_strengths_from_sum(moments[0], sigma_f);
+  firing_strengths_from_sum(firing_sum(x_hat, moments[0]), sigma_f);
 }
 
 void CriticNetwork::firing_strengths_from_sum(double sum, Eigen::Ref<FiringVector> sigma_f) const {

@@ -22,7 +22,10 @@ const char* channel_name(Channel c) {
                                 "F_norm",
                                 "reinforcement",
                                 "rho",
-                                "disturbance"};
+                                "disturbance",
+                                "critic_firing",
+                                "critic_output",
+                                "critic_input_sum"};
   return names[int(c)];
 }
 
@@ -32,7 +35,10 @@ int channel_width(Channel c) {
     case Channel::W_norm:
     case Channel::V_norm:
     case Channel::F_norm:
+    case Channel::critic_input_sum:
       return 1;
+    case Channel::critic_firing:
+      return 12;
     case Channel::rho:
       return 4;
     default:

@@ -559,8 +559,8 @@ def _sigmoid(xi):
 
 def _critic_firing(x_hat, means, width):
     """Normalised firing strengths of the critic's 6 rules for one width, in the log
-    domain: log f_j = -0.5 sum_i ((x_i - m_j)/width)^2 over all 79 inputs, then a
-    max-shifted softmax (SPEC 2 "Critic IT2FNN", paper Eq. 25-26)."""
+    domain: log f_j = -0.5 sum_i ((x_i - m_j)/width)^2 over the inputs given (all 79 of
+    x_hat in the paper), then a max-shifted softmax (SPEC 2 "Critic IT2FNN", Eq. 25-26)."""
     d = (x_hat[:, None] - means[None, :]) / width
     logf = -0.5 * np.sum(d * d, axis=0)
     w = np.exp(logf - np.max(logf))
@@ -621,7 +621,7 @@ def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
             eps,
             eps_dot_hat,
             nu_hat,
-            tau_prev,
+            saturate(tau_prev, vehicle) if gains.get("tau_prev_applied", False) else tau_prev,
             f["eta_lower"],
             f["eta_lower_dot"],
             f["eta_lower_ddot"],
@@ -633,6 +633,8 @@ def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
             qd2,
         ]
     )
+    # ablation (docs/chatter.md): x_hat scaled entry by entry (default 1, the paper)
+    x_hat = x_hat * _vec(gains.get("input_scale", np.ones(79)))
     xi = V.T @ x_hat
     sb = _sigmoid(xi)
     sigma = np.concatenate([[1.0], sb])
@@ -642,15 +644,17 @@ def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
 
     # critic IT2FNN (Eq. 25-29)
     means = _vec(gains["critic_means"])
+    # ablation: memberships over the error block epsilon only (default: all 79 inputs)
+    critic_x = x_hat[1:7] if gains.get("firing_error_only", False) else x_hat
     sig_f = np.concatenate(
         [
-            _critic_firing(x_hat, means, float(gains["sigma_lower"])),
-            _critic_firing(x_hat, means, float(gains["sigma_upper"])),
+            _critic_firing(critic_x, means, float(gains["sigma_lower"])),
+            _critic_firing(critic_x, means, float(gains["sigma_upper"])),
         ]
     )
     critic_output = 0.5 * (F.T @ sig_f)
     norm_eps_f = np.linalg.norm(eps_f)
-    if controller == "nfrlc":
+    if controller == "nfrlc" and gains.get("critic_in_reinforcement", True):
         S_x = eps_f + norm_eps_f * critic_output  # eps_f + 0.5 ||eps_f|| F^T sigma_f
     else:
         S_x = eps_f.copy()
@@ -675,7 +679,9 @@ def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
     # control law (Eq. 30)
     k_rob = _vec(gains["k_robust"])
     H = np.tanh(eps_f / _vec(gains["c_r"]))
-    hbar = -(k_rob @ rho) * eps_f - H * p_hat
+    # ablations: the critic's robust terms rho_1..3 and the -H p_hat term of (30)
+    robust = k_rob @ rho if gains.get("critic_in_control", True) else k_rob[3] * rho[3]
+    hbar = -robust * eps_f - (H * p_hat if gains.get("h_term", True) else 0.0)
     if controller == "pd":
         tau = J.T @ (-_vec(gains["pd_kp"]) * e - _vec(gains["pd_kd"]) * eps_dot_hat)
     else:

@@ -95,10 +95,34 @@ GAIN_GROUPS = {
     "funnel": ["eta_0", "eta_inf", "a", "alpha", "beta"],
     "observer": ["k_o", "lambda_1"],
     "actor": ["gamma_w", "delta_w", "gamma_v", "delta_v"],
-    "critic": ["sigma_upper", "sigma_lower", "critic_means", "gamma_f", "delta_f"],
-    "nfrlc": ["lambda_epsilon", "k_p", "k_robust", "c_r", "q_gain", "theta", "p0"],
+    "critic": ["sigma_upper", "sigma_lower", "critic_means", "gamma_f", "delta_f", "firing_error_only"],
+    "nfrlc": [
+        "lambda_epsilon",
+        "k_p",
+        "k_robust",
+        "c_r",
+        "q_gain",
+        "theta",
+        "p0",
+        "critic_in_reinforcement",
+        "critic_in_control",
+        "h_term",
+        "input_scale",
+        "tau_prev_applied",
+    ],
     "pd": ["pd_kp", "pd_kd"],
 }
+#: Gain fields added to format version 1 later (the ablation switches of docs/chatter.md): a
+#: complete file written before them may omit them (their defaults, the paper's law, are what
+#: such a file meant).
+OPTIONAL_GAIN_FIELDS = (
+    "critic.firing_error_only",
+    "nfrlc.critic_in_reinforcement",
+    "nfrlc.critic_in_control",
+    "nfrlc.h_term",
+    "nfrlc.input_scale",
+    "nfrlc.tau_prev_applied",
+)
 
 
 def reference_params(scenario: _core.Scenario) -> dict[str, Any]:
@@ -259,7 +283,11 @@ def _missing_keys(data: dict[str, Any]) -> list[str]:
                     if not isinstance(values, dict):
                         missing.append(f"gains.{group}")
                         continue
-                    missing += [f"gains.{group}.{n}" for n in names if n not in values]
+                    missing += [
+                        f"gains.{group}.{n}"
+                        for n in names
+                        if n not in values and f"{group}.{n}" not in OPTIONAL_GAIN_FIELDS
+                    ]
             else:
                 missing += [f"{key}.{n}" for n in value if n not in data[key]]
     return missing

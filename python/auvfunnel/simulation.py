@@ -79,6 +79,13 @@ class Result:
     """ϱ1..ϱ4 of the control law (30) (n, 4)."""
     disturbance: np.ndarray
     """Disturbance δ(t) acting on the plant (n, 6) [N, N m]."""
+    critic_firing: np.ndarray
+    """The critic's normalised firing strengths σ_f = [σ̲_f; σ̄_f] of Eq. (25)-(26) (n, 12)."""
+    critic_output: np.ndarray
+    """The critic's output 0.5 F̂ᵀσ_f of Eq. (26) (n, 6)."""
+    critic_input_sum: np.ndarray
+    """Σ_i x̂_i over the critic's inputs (n,): with one mean per rule for every input it alone
+    sets σ_f (the rule whose mean is nearest to the inputs' average wins)."""
     t_weights: np.ndarray
     """Times of the weight samples (m,) [s]."""
     W: np.ndarray

@@ -40,6 +40,22 @@ struct NfrlcParameters {
   Vector6 q_gain = vector6(0.2, 0.2, 0.2, 2.0, 2.0, 2.0);  //!< diag(Q) > 0 of (35) [-]
   Vector6 theta = vector6(0.3, 0.15, 1.0, 0.1, 0.1, 0.1);  //!< diag(Theta) >= 0 of (35) [-]
   Vector6 p0 = 1.7 * Vector6::Ones();                      //!< p^0 = p_hat(0) of (35) [-]
+  // Ablation switches (docs/chatter.md); every default is the paper's law.
+  //! true: S_x = eps_f_hat + 0.5 ||eps_f_hat|| F_hat^T sigma_f of (29) drives the adaptive laws
+  //! (32)-(33); false: S_x = eps_f_hat there (the critic leaves the actor's laws, as in PPC-MNN;
+  //! F_hat still adapts by (34)) [-]
+  bool critic_in_reinforcement = true;
+  //! true: hbar of (30) has k_1 rho_1 + k_2 rho_2 + k_3 rho_3 of (31) (the critic's terms);
+  //! false: only k_4 rho_4 (rho_1..3 still computed and recorded) [-]
+  bool critic_in_control = true;
+  //! true: hbar of (30) has -H p_hat; false: that term is dropped (p_hat still adapts by (35)) [-]
+  bool h_term = true;
+  //! Factor of each of the 79 entries of x_hat (SPEC 2 order, see auvfunnel.chatter.input_scale):
+  //! the actor (18), critic (25), robust terms (31) and law (33) see input_scale o x_hat [-]
+  NetworkInput input_scale = NetworkInput::Ones();
+  //! false: tau_prev in x_hat is the commanded tau (SPEC 2); true: its saturation tau_s of (3)
+  //! (the applied tau) [-]
+  bool tau_prev_applied = false;
   //! Throws std::invalid_argument naming the first invalid field and its value.
   void validate() const;
 };
@@ -76,28 +92,29 @@ using StateVector = Eigen::Matrix<double, layout::size, 1>;
 //! Every quantity of one evaluation of the controller at one RK4 stage.
 struct StageSignals {
   double t = 0.0;
-  DesiredState desired;        //!< q_d, q_d_dot, q_d_ddot
-  FunnelState funnel;          //!< eta, eta_l, eta_u and derivatives
-  Vector6 q_measured;          //!< q seen by the controller (with measurement noise)
-  Vector6 e;                   //!< e = q - q_d
-  TransformState transform;    //!< z, epsilon, T, Psi of (8)-(12) (identity for nppofc/pd)
-  int breach_axis = -1;        //!< first axis with |z| >= pi/2, or -1
-  Vector6 kappa;               //!< varkappa = Psi - T o q_d_dot, Eq. (12)
-  Vector6 epsilon_dot_hat;     //!< l2 / k_o
-  Vector6 filtered_error_hat;  //!< eps_f_hat = l2/k_o + Lambda eps / sqrt(1 + |eps|^2)
-  Vector6 nu_hat;              //!< D^{-1}(l2/k_o - varkappa)
-  NetworkInput x_hat;          //!< the 79 inputs of SPEC 2
-  ActorState actor;            //!< xi, sigma, sigma', W^T sigma
-  CriticState critic;          //!< sigma_f, 0.5 F^T sigma_f
-  Vector6 reinforcement;       //!< S_x, Eq. (29)
-  Vector4 rho;                 //!< rho_1..rho_4, Eq. (31)
-  Vector6 H;                   //!< diag of H = tanh(eps_f_hat / c_r)
-  Vector6 hbar;                //!< hbar of (30)
-  Vector6 tau;                 //!< commanded tau of (30)
-  Vector6 tau_applied;         //!< tau_s, Eq. (3)
-  Vector6 disturbance;         //!< delta(t)
-  Vector6 epsilon_dot_true;    //!< D nu + varkappa from the true velocity
-  Vector6 observer_error;      //!< l2/k_o - epsilon_dot_true
+  DesiredState desired;           //!< q_d, q_d_dot, q_d_ddot
+  FunnelState funnel;             //!< eta, eta_l, eta_u and derivatives
+  Vector6 q_measured;             //!< q seen by the controller (with measurement noise)
+  Vector6 e;                      //!< e = q - q_d
+  TransformState transform;       //!< z, epsilon, T, Psi of (8)-(12) (identity for nppofc/pd)
+  int breach_axis = -1;           //!< first axis with |z| >= pi/2, or -1
+  Vector6 kappa;                  //!< varkappa = Psi - T o q_d_dot, Eq. (12)
+  Vector6 epsilon_dot_hat;        //!< l2 / k_o
+  Vector6 filtered_error_hat;     //!< eps_f_hat = l2/k_o + Lambda eps / sqrt(1 + |eps|^2)
+  Vector6 nu_hat;                 //!< D^{-1}(l2/k_o - varkappa)
+  NetworkInput x_hat;             //!< the 79 inputs of SPEC 2
+  ActorState actor;               //!< xi, sigma, sigma', W^T sigma
+  CriticState critic;             //!< sigma_f, 0.5 F^T sigma_f
+  Vector6 reinforcement;          //!< S_x, Eq. (29)
+  Vector4 rho;                    //!< rho_1..rho_4, Eq. (31)
+  Vector6 H;                      //!< diag of H = tanh(eps_f_hat / c_r)
+  Vector6 hbar;                   //!< hbar of (30)
+  Vector6 tau;                    //!< commanded tau of (30)
+  Vector6 tau_applied;            //!< tau_s, Eq. (3)
+  Vector6 disturbance;            //!< delta(t)
+  Vector6 epsilon_dot_true;       //!< D nu + varkappa from the true velocity
+  Vector6 observer_error;         //!< l2/k_o - epsilon_dot_true
+  double critic_input_sum = 0.0;  //!< sum of the critic's inputs: it alone sets sigma_f (25)
 };
 
 //! V_hat of one RK4 stage without forming it: V_i = alpha V + sum_j x_j g_j^T, where V is
@@ -261,6 +278,7 @@ class FunnelController : public BuiltinController {
   HighGainObserver observer_;
   ActorNetwork actor_;
   CriticNetwork critic_;
+  bool input_scaled_ = false;  //!< some entry of gains_.nfrlc.input_scale is not 1
 };
 
 //! The paper's NFRLC, Eq. (30)-(35).

@@ -15,6 +15,9 @@ struct CriticParameters {
   Vector6 critic_means = vector6(-10.0, -6.0, -2.0, 2.0, 6.0, 10.0);
   double gamma_f = 1.0;   //!< gamma_f >= 0, learning rate of F_hat (34) [-]
   double delta_f = 0.01;  //!< delta_f >= 0, sigma-modification of F_hat (34) [-]
+  //! Ablation (docs/chatter.md). false (the paper, SPEC 2): the memberships (25) run over all 79
+  //! entries of x_hat; true: over the error block epsilon (entries 1..6) only [-]
+  bool firing_error_only = false;
   //! Throws std::invalid_argument naming the first invalid field and its value.
   void validate() const;
 };
@@ -35,7 +38,14 @@ class CriticNetwork {
   //! -0.5 sum_i ((x_i - m_j)/sigma)^2, computed from the two sums sum x_i and n m_j^2 (the
   //! common term sum x_i^2 cancels), separately for the lower and upper widths.
   void firing_strengths(const NetworkInput& x_hat, Eigen::Ref<FiringVector> sigma_f) const;
-  //! The same from input_sum = sum_i x_i (input_layer::input_moments' order of summation).
+  //! Number of inputs the memberships run over: 79, or 6 with firing_error_only.
+  int input_count() const { return parameters_.firing_error_only ? kAxes : kInputs; }
+  //! The sum of the inputs the firing strengths depend on: sum of all x_i (input_sum, in
+  //! input_layer::input_moments' order), or of epsilon = x_1..x_6 with firing_error_only.
+  double firing_sum(const NetworkInput& x_hat, double input_sum) const {
+    return parameters_.firing_error_only ? x_hat.segment<kAxes>(1).sum() : input_sum;
+  }
+  //! The same from input_sum, the sum of the inputs firing_sum() gives.
   void firing_strengths_from_sum(double input_sum, Eigen::Ref<FiringVector> sigma_f) const;
   //! Evaluates sigma_f and the output 0.5 F^T sigma_f.
   void evaluate(const NetworkInput& x_hat, const ConstCriticWeightsMap& F, CriticState& out) const;

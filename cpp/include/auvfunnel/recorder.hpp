@@ -32,6 +32,9 @@ enum class Channel : int {
   reinforcement,
   rho,
   disturbance,
+  critic_firing,     //!< sigma_f of (25)-(26): [lower (6); upper (6)]
+  critic_output,     //!< 0.5 F_hat^T sigma_f of (26)
+  critic_input_sum,  //!< the sum of the critic's inputs that alone sets sigma_f
   count
 };
 constexpr int kChannelCount = int(Channel::count);
