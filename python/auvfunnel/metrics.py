@@ -60,6 +60,9 @@ __all__ = [
     "total_variation_norm",
     "saturated",
     "time_fraction",
+    "sign_change_rate",
+    "high_frequency_fraction",
+    "HIGH_FREQUENCY_CUTOFF",
     "funnel_settling_time",
     "convergence_time",
     "metrics",
@@ -74,6 +77,9 @@ SATURATION_RTOL = 1e-9
 
 SETTLING_FRACTION = 0.05
 """Fraction of the funnel's initial decaying part left at the default settling time."""
+
+HIGH_FREQUENCY_CUTOFF = 5.0
+"""Default cutoff [Hz] of :func:`high_frequency_fraction` (column ``high_frequency_fraction``)."""
 
 _AXIS_UNIT = "m (x, y, z); rad (phi, theta, psi)"
 _TAU_UNIT = "N (x, y, z); N m (phi, theta, psi)"
@@ -91,6 +97,8 @@ UNITS: dict[str, str] = {
     "control_energy": "N^2 s (x, y, z); N^2 m^2 s (phi, theta, psi)",
     "saturation_fraction": "1 (fraction of time)",
     "total_variation": _TAU_UNIT,
+    "sign_change_rate": "1/s (sign changes of the increments of tau_s per second)",
+    "high_frequency_fraction": "1 (fraction of the power of tau_s - mean above the cutoff)",
     "wall_time": "s",
     "end_time": "s",
     "status": "-",
@@ -113,6 +121,8 @@ OVERALL: dict[str, str] = {
     "control_energy": "sum over axes: integral of norm(tau_s)^2 dt",
     "saturation_fraction": "fraction of time any axis is saturated",
     "total_variation": "sum_k norm(tau_s,k+1 - tau_s,k) (Euclidean, over the 6 axes)",
+    "sign_change_rate": "mean over axes",
+    "high_frequency_fraction": "power above the cutoff summed over axes / total power summed over axes",
     "wall_time": "the run's C++ loop time (per-axis rows: NaN)",
     "end_time": "time the run ended (status.time; else the last sample's time)",
     "status": "the run's status",
@@ -207,6 +217,57 @@ def time_fraction(mask: Any) -> float | np.ndarray:
     return float(out) if np.ndim(out) == 0 else out
 
 
+def sign_change_rate(t: Any, y: Any) -> float | np.ndarray:
+    """Sign changes of the increments Δy_k = y_k+1 − y_k per second, per column (chatter).
+
+    Zero increments (e.g. a signal resting on its limit) are skipped: a change of direction is
+    counted between consecutive non-zero increments of opposite sign. Divided by the time span
+    t[-1] − t[0] of the samples; 0 for fewer than three samples. A smooth signal changes
+    direction a few times per period of its motion, a bang-bang one at every switch.
+    """
+    t = np.asarray(t, dtype=float).reshape(-1)
+    y = np.asarray(y, dtype=float)
+    column = y.ndim == 1
+    y = y.reshape(len(t), -1)
+    out = np.zeros(y.shape[1])
+    span = float(t[-1] - t[0]) if len(t) else 0.0
+    if len(t) >= 3 and span > 0:
+        for j in range(y.shape[1]):
+            d = np.diff(y[:, j])
+            d = d[d != 0.0]
+            out[j] = np.count_nonzero(d[1:] * d[:-1] < 0.0) / span
+    return float(out[0]) if column else out
+
+
+def _spectral_powers(t: Any, y: Any, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per column: (power above ``cutoff`` Hz, total power) of y − mean(y) (periodogram)."""
+    t = np.asarray(t, dtype=float).reshape(-1)
+    y = np.asarray(y, dtype=float).reshape(len(t), -1)
+    if len(t) < 2:
+        return np.zeros(y.shape[1]), np.zeros(y.shape[1])
+    period = (t[-1] - t[0]) / (len(t) - 1)
+    spectrum = np.abs(np.fft.rfft(y - y.mean(axis=0), axis=0)) ** 2
+    frequency = np.fft.rfftfreq(len(t), period)
+    return spectrum[frequency > cutoff].sum(axis=0), spectrum.sum(axis=0)
+
+
+def high_frequency_fraction(
+    t: Any, y: Any, cutoff: float = HIGH_FREQUENCY_CUTOFF
+) -> float | np.ndarray:
+    """Fraction of the power of y − mean(y) at frequencies above ``cutoff`` [Hz], per column.
+
+    Periodogram of the uniformly sampled signal (sample period (t[-1] − t[0])/(n − 1)); the
+    frequencies run up to the Nyquist frequency 1/(2 period) (50 Hz for the default recording
+    of 0.01 s). 0 for a constant signal or fewer than two samples.
+    """
+    if not (cutoff >= 0 and math.isfinite(cutoff)):
+        raise ValueError(f"cutoff: must be a finite frequency >= 0 [Hz], got {cutoff!r}")
+    column = np.asarray(y).ndim == 1
+    high, total = _spectral_powers(t, y, cutoff)
+    out = np.divide(high, total, out=np.zeros_like(high), where=total > 0)
+    return float(out[0]) if column else out
+
+
 def funnel_settling_time(a: Any, fraction: float = SETTLING_FRACTION) -> np.ndarray:
     """ln(1/fraction)/a_i: when (η0−η∞)e^(−a t) is ``fraction`` of η0−η∞ (0 where a_i ≤ 0)."""
     a = np.asarray(a, dtype=float)
@@ -273,7 +334,11 @@ def _nanmin(x: np.ndarray) -> float:
     return float(np.nanmin(x)) if np.any(~np.isnan(x)) else math.nan
 
 
-def _metric_rows(result: Any, settling_time: float | Sequence[float] | None):
+def _metric_rows(
+    result: Any,
+    settling_time: float | Sequence[float] | None,
+    cutoff: float = HIGH_FREQUENCY_CUTOFF,
+):
     """The rows of :func:`metrics` as plain dicts (NumPy only: :func:`summary` and sweeps use
     them without building a DataFrame)."""
     t = np.asarray(result.t, dtype=float).reshape(-1)
@@ -323,6 +388,10 @@ def _metric_rows(result: Any, settling_time: float | Sequence[float] | None):
     sat = saturated(tau_s, tau_max)
     sat_frac = time_fraction(sat)
     tv = total_variation(tau_s)
+    switches = sign_change_rate(t, tau_s) if n else np.zeros(6)
+    high, power = _spectral_powers(t, tau_s, cutoff) if n else (np.zeros(6), np.zeros(6))
+    high_fraction = np.divide(high, power, out=np.zeros(6), where=power > 0)
+    high_overall = float(high.sum() / power.sum()) if power.sum() > 0 else 0.0
 
     status = _status_name(result)
     end_time = float(getattr(getattr(result, "status", None), "time", math.nan))
@@ -345,6 +414,8 @@ def _metric_rows(result: Any, settling_time: float | Sequence[float] | None):
             "control_energy": float(energy[i]),
             "saturation_fraction": float(sat_frac[i]),
             "total_variation": float(tv[i]),
+            "sign_change_rate": float(switches[i]),
+            "high_frequency_fraction": float(high_fraction[i]),
             "wall_time": math.nan,
             "end_time": end_time,
             "status": status,
@@ -363,6 +434,8 @@ def _metric_rows(result: Any, settling_time: float | Sequence[float] | None):
         "control_energy": float(np.sum(energy)),
         "saturation_fraction": time_fraction(np.any(sat, axis=1)) if n else math.nan,
         "total_variation": total_variation_norm(tau_s),
+        "sign_change_rate": float(np.mean(switches)),
+        "high_frequency_fraction": high_overall,
         "wall_time": wall,
         "end_time": end_time,
         "status": status,
@@ -370,7 +443,11 @@ def _metric_rows(result: Any, settling_time: float | Sequence[float] | None):
     return rows, ts, scenario, status
 
 
-def metrics(result: Any, settling_time: float | Sequence[float] | None = None):
+def metrics(
+    result: Any,
+    settling_time: float | Sequence[float] | None = None,
+    cutoff: float = HIGH_FREQUENCY_CUTOFF,
+):
     """All SPEC 6 metrics of one run: a DataFrame with rows x..psi and ``overall``.
 
     ``result`` is an :class:`auvfunnel.Result` or any object with its attributes ``t``, ``e``,
@@ -382,10 +459,14 @@ def metrics(result: Any, settling_time: float | Sequence[float] | None = None):
     (trapezoidal integrals, recording stride of the total variation, settling rule) in
     ``df.attrs``. Works for runs that ended early and for a single sample (integrals and total
     variation 0, after-settling errors NaN when no sample lies after the settling time).
+    Chatter (docs/chatter.md): ``sign_change_rate`` (:func:`sign_change_rate` of τ_s) and
+    ``high_frequency_fraction`` (:func:`high_frequency_fraction` of τ_s above ``cutoff`` Hz).
     """
     import pandas as pd
 
-    rows, ts, scenario, status = _metric_rows(result, settling_time)
+    if not (cutoff >= 0 and math.isfinite(cutoff)):
+        raise ValueError(f"cutoff: must be a finite frequency >= 0 [Hz], got {cutoff!r}")
+    rows, ts, scenario, status = _metric_rows(result, settling_time, cutoff)
     n = int(np.asarray(result.t).size)
     df = pd.DataFrame.from_dict(rows, orient="index")[list(COLUMNS)]
     df.index.name = "axis"
@@ -415,18 +496,25 @@ def metrics(result: Any, settling_time: float | Sequence[float] | None = None):
                 "(record_every); compare only runs with the same stride"
             ),
             "samples": n,
+            "high_frequency_cutoff": float(cutoff),
         }
     )
     return df
 
 
-def summary(result: Any, settling_time: float | Sequence[float] | None = None) -> dict:
+def summary(
+    result: Any,
+    settling_time: float | Sequence[float] | None = None,
+    cutoff: float = HIGH_FREQUENCY_CUTOFF,
+) -> dict:
     """The ``overall`` row of :func:`metrics` as a plain dict.
 
     Numbers are Python floats (NaN where undefined), ``breached`` a bool, ``status`` a str; the
     key ``controller`` names the run's controller.
     """
-    rows, _, _, _ = _metric_rows(result, settling_time)
+    if not (cutoff >= 0 and math.isfinite(cutoff)):
+        raise ValueError(f"cutoff: must be a finite frequency >= 0 [Hz], got {cutoff!r}")
+    rows, _, _, _ = _metric_rows(result, settling_time, cutoff)
     row = rows["overall"]
     out: dict[str, Any] = {"controller": str(getattr(result, "controller", ""))}
     for key in COLUMNS:

@@ -95,7 +95,14 @@ GAIN_GROUPS = {
     "funnel": ["eta_0", "eta_inf", "a", "alpha", "beta"],
     "observer": ["k_o", "lambda_1"],
     "actor": ["gamma_w", "delta_w", "gamma_v", "delta_v"],
-    "critic": ["sigma_upper", "sigma_lower", "critic_means", "gamma_f", "delta_f", "firing_error_only"],
+    "critic": [
+        "sigma_upper",
+        "sigma_lower",
+        "critic_means",
+        "gamma_f",
+        "delta_f",
+        "firing_error_only",
+    ],
     "nfrlc": [
         "lambda_epsilon",
         "k_p",
