@@ -1,0 +1,135 @@
+"""The settings search of docs/chatter.md (issue 15): Optuna over the NFRLC's settings for the
+smoothest control that keeps the funnel, tuned on Scenario 1 / 2 and perturbed plants, checked
+on held-out perturbed plants against PPC-MNN and the paper's gains.
+
+    python benchmarks/tune_chatter.py --trials 60 --plants 3 --heldout 100 --out docs/scenarios
+
+Writes ``nfrlc_tuned_s{1,2}.toml`` (full scenario files, ``Scenario.from_toml``),
+``nfrlc_tuned_heldout.csv`` (one row per held-out run) and ``nfrlc_tuned_summary.json``
+(the best settings, the search's history and the held-out figures). Takes some minutes on 2
+cores; never run by the tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+import auvfunnel as af
+from auvfunnel.chatter import TUNING_UNCERTAINTY, apply_settings, tune
+from auvfunnel.sweep import Uncertainty, sweep
+
+HELDOUT_SEED = 20260415  # not the tuning seed: different plants
+
+
+def heldout(scenario, tuned, plants, workers):
+    """Tuned NFRLC, paper NFRLC and PPC-MNN (paper gains) on the same held-out plants."""
+    import pandas as pd
+
+    frames = []
+    u = Uncertainty(**TUNING_UNCERTAINTY)
+    for label, base, controller in (
+        ("nfrlc_tuned", tuned, "nfrlc"),
+        ("nfrlc_paper", scenario, "nfrlc"),
+        ("ppc_mnn", scenario, "ppc_mnn"),
+    ):
+        frame = sweep(
+            base,
+            samples=plants,
+            seed=HELDOUT_SEED,
+            uncertainty=u,
+            controllers=(controller,),
+            workers=workers,
+            progress=False,
+        )
+        frame["setting"] = label
+        frames.append(frame)
+    return pd.concat(frames)
+
+
+def figures(frame):
+    out = {}
+    for label, rows in frame.groupby("setting"):
+        finished = rows["status"] == "finished"
+        out[label] = {
+            "runs": int(len(rows)),
+            "breach_rate": float(np.mean(rows["status"] == "funnel_breach")),
+            "not_finished_rate": float(np.mean(~finished)),
+            "saturation_fraction_median": float(rows["saturation_fraction"].median()),
+            "saturation_fraction_mean": float(rows["saturation_fraction"].mean()),
+            "total_variation_median": float(rows["total_variation"].median()),
+            "total_variation_max": float(rows["total_variation"].max()),
+            "sign_change_rate_median": float(rows["sign_change_rate"].median()),
+            "high_frequency_fraction_median": float(rows["high_frequency_fraction"].median()),
+            "control_energy_median": float(rows["control_energy"].median()),
+            "min_margin_min": float(rows["min_margin"].min()),
+            "rms_error_median": float(rows["rms_error"].median()),
+        }
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--trials", type=int, default=60)
+    parser.add_argument("--plants", type=int, default=3)
+    parser.add_argument("--heldout", type=int, default=100)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--scenarios", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--out", default="docs/scenarios")
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    summary_path = out / "nfrlc_tuned_summary.json"
+    summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
+    import pandas as pd
+
+    csv_path = out / "nfrlc_tuned_heldout.csv"
+    old = pd.read_csv(csv_path) if csv_path.exists() else None
+    frames = [] if old is None else [old[~old["scenario"].isin(args.scenarios)]]
+    for n in args.scenarios:
+        scenario = af.paper_scenario(n)
+        start = time.time()
+        tau_max_start = {
+            **{k: v for k, v in __import__("auvfunnel.chatter").chatter.PAPER_SETTINGS.items()},
+            "tau_prev_scale": "tau_max",
+        }
+        best, study = tune(
+            scenario,
+            trials=args.trials,
+            plants=args.plants,
+            seed=n,
+            workers=args.workers,
+            start=[tau_max_start],
+        )
+        search_time = time.time() - start
+        tuned = apply_settings(scenario, best)
+        tuned.to_toml(str(out / f"nfrlc_tuned_s{n}.toml"))
+        frame = heldout(scenario, tuned, args.heldout, args.workers)
+        frame["scenario"] = n
+        frames.append(frame.reset_index())
+        summary[f"scenario{n}"] = {
+            "best_settings": best,
+            "best_objective": float(study.best_value),
+            "paper_objective": float(study.trials[0].value),
+            "trials": len(study.trials),
+            "feasible_trials": int(sum(t.value is not None and t.value < 10 for t in study.trials)),
+            "search_seconds": round(search_time, 1),
+            "tuning_plants": args.plants,
+            "tuning_seed": n,
+            "heldout_plants": args.heldout,
+            "heldout_seed": HELDOUT_SEED,
+            "uncertainty": TUNING_UNCERTAINTY,
+            "heldout": figures(frame),
+        }
+        print(json.dumps(summary[f"scenario{n}"], indent=1), flush=True)
+        summary_path.write_text(json.dumps(summary, indent=1) + "\n")
+    keep = [c for c in pd.concat(frames).columns if c != "trace"]
+    pd.concat(frames)[keep].to_csv(csv_path, index=False)
+
+
+if __name__ == "__main__":
+    main()
