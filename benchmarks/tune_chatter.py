@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import auvfunnel as af
-from auvfunnel.chatter import TUNING_UNCERTAINTY, apply_settings, tune
+from auvfunnel.chatter import PAPER_SETTINGS, TUNING_UNCERTAINTY, apply_settings, input_scale, tune
 from auvfunnel.sweep import Uncertainty, sweep
 
 HELDOUT_SEED = 20260415  # not the tuning seed: different plants
@@ -32,9 +32,18 @@ def heldout(scenario, tuned, plants, workers):
 
     frames = []
     u = Uncertainty(**TUNING_UNCERTAINTY)
+    # one-knob fixes on the paper's gains (docs/chatter.md): tau_prev / tau_max in x_hat, and
+    # that with the critic's term out of S_x (32)-(33)
+    scaled = scenario.copy()
+    tau_max = np.asarray(scenario.vehicle.tau_max)
+    scaled.gains.nfrlc.input_scale = input_scale(tau_prev=1.0 / tau_max)
+    scaled_no_sx = scaled.copy()
+    scaled_no_sx.gains.nfrlc.critic_in_reinforcement = False
     for label, base, controller in (
         ("nfrlc_tuned", tuned, "nfrlc"),
         ("nfrlc_paper", scenario, "nfrlc"),
+        ("nfrlc_paper_tau_prev_scaled", scaled, "nfrlc"),
+        ("nfrlc_paper_tau_prev_scaled_no_critic_in_S_x", scaled_no_sx, "nfrlc"),
         ("ppc_mnn", scenario, "ppc_mnn"),
     ):
         frame = sweep(
@@ -80,6 +89,9 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--scenarios", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--out", default="docs/scenarios")
+    parser.add_argument(
+        "--reuse", action="store_true", help="no search: held-out check of the shipped files"
+    )
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -93,10 +105,19 @@ def main() -> None:
     for n in args.scenarios:
         scenario = af.paper_scenario(n)
         start = time.time()
-        tau_max_start = {
-            **{k: v for k, v in __import__("auvfunnel.chatter").chatter.PAPER_SETTINGS.items()},
-            "tau_prev_scale": "tau_max",
-        }
+        if args.reuse:
+            # held-out check only, of the shipped file and the search recorded in the summary
+            tuned = af.Scenario.from_toml(str(out / f"nfrlc_tuned_s{n}.toml"))
+            record = summary[f"scenario{n}"]
+            frame = heldout(scenario, tuned, args.heldout, args.workers)
+            frame["scenario"] = n
+            frames.append(frame.reset_index())
+            record["heldout"] = figures(frame)
+            record["heldout_plants"] = args.heldout
+            print(json.dumps(record["heldout"], indent=1), flush=True)
+            summary_path.write_text(json.dumps(summary, indent=1) + "\n")
+            continue
+        tau_max_start = {**PAPER_SETTINGS, "tau_prev_scale": "tau_max"}
         best, study = tune(
             scenario,
             trials=args.trials,

@@ -224,3 +224,22 @@ def test_shipped_tuned_scenarios_load_and_keep_the_funnel(number):
     r = af.simulate(s, "nfrlc")
     assert r.status_name == "finished"
     assert np.min(r.min_margin) > 0
+
+
+def test_files_written_before_the_switches_still_load():
+    """A complete file of format 1 written before the ablation switches existed lacks their
+    keys: it loads (partial=False) with the paper's law, and a file with them round-trips."""
+    s = af.paper_scenario(1)
+    s.gains.nfrlc.input_scale = SCALE
+    s.gains.critic.firing_error_only = True
+    d = s.to_dict()
+    assert np.array_equal(af.Scenario.from_dict(d, partial=False).gains.nfrlc.input_scale, SCALE)
+    for group, name in (k.split(".") for k in af.scenarios.OPTIONAL_GAIN_FIELDS):
+        del d["gains"][group][name]
+    old = af.Scenario.from_dict(d, partial=False)
+    assert np.array_equal(old.gains.nfrlc.input_scale, np.ones(79))
+    assert old.gains.critic.firing_error_only is False
+    assert old.gains.nfrlc.critic_in_reinforcement and not old.gains.nfrlc.tau_prev_applied
+    del d["gains"]["nfrlc"]["k_p"]  # an original field is still required
+    with pytest.raises(ValueError, match="gains.nfrlc.k_p"):
+        af.Scenario.from_dict(d, partial=False)

@@ -904,6 +904,14 @@ class CriticParameters:
     def delta_f(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def firing_error_only(self) -> bool:
+        """
+        Ablation (default False, the paper): the memberships (25) over all 79 inputs; True: over the error block epsilon (x_hat entries 1..6) only.
+        """
+    @firing_error_only.setter
+    def firing_error_only(self, arg0: bool) -> None:
+        ...
+    @property
     def gamma_f(self) -> float:
         """
         gamma_f >= 0 [-].
@@ -1052,6 +1060,38 @@ class NfrlcParameters:
     def c_r(self, arg1: typing.Any) -> None:
         ...
     @property
+    def critic_in_control(self) -> bool:
+        """
+        Ablation (default True, the paper): k_1 rho_1 + k_2 rho_2 + k_3 rho_3 (31) in hbar of (30); False: only k_4 rho_4 (rho_1..3 still recorded).
+        """
+    @critic_in_control.setter
+    def critic_in_control(self, arg0: bool) -> None:
+        ...
+    @property
+    def critic_in_reinforcement(self) -> bool:
+        """
+        Ablation (default True, the paper): the critic's term 0.5 ||eps_f|| F^T sigma_f of S_x (29) in the adaptive laws (32)-(33); False: S_x = eps_f.
+        """
+    @critic_in_reinforcement.setter
+    def critic_in_reinforcement(self, arg0: bool) -> None:
+        ...
+    @property
+    def h_term(self) -> bool:
+        """
+        Ablation (default True, the paper): -H p_hat in hbar of (30); False: dropped (p_hat still adapts by (35)).
+        """
+    @h_term.setter
+    def h_term(self, arg0: bool) -> None:
+        ...
+    @property
+    def input_scale(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[79, 1]"]:
+        """
+        Factor of each of the 79 entries of x_hat (SPEC 2 order; default 1, the paper); auvfunnel.chatter.input_scale builds it by block.
+        """
+    @input_scale.setter
+    def input_scale(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def k_p(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
         """
         diag(K_p) > 0 of (30).
@@ -1090,6 +1130,14 @@ class NfrlcParameters:
         """
     @q_gain.setter
     def q_gain(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def tau_prev_applied(self) -> bool:
+        """
+        Ablation (default False, SPEC 2): tau_prev in x_hat is the commanded tau; True: its saturation tau_s of (3).
+        """
+    @tau_prev_applied.setter
+    def tau_prev_applied(self, arg0: bool) -> None:
         ...
     @property
     def theta(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
