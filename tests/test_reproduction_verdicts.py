@@ -180,3 +180,29 @@ def test_claim_6_observed_with_a_sensitivity_run(drift):
         }
     }
     assert _verdicts(sens=sens)[5] == "Observed"
+
+
+def test_claim_3_with_the_tuned_settings():
+    def tuned(**overrides):
+        row = dict(
+            status="finished",
+            min_margin=0.1,
+            total_variation=0.5,
+            saturation_fraction=0.0,
+            control_energy=1.0,
+            rms_error=0.01,
+        )
+        return {n: {**row, **overrides} for n in (1, 2)}
+
+    def verdicts(rows):
+        return [
+            c["verdict"]
+            for c in _claims((1, 2), CONTROLLERS, _tables(), _gains(), _timing(), _conv(), {}, rows)
+        ]
+
+    assert len(verdicts(None)) == 6  # no tuned runs: the six claims of the paper
+    assert verdicts(tuned())[6] == "Reproduced"
+    assert verdicts(tuned(total_variation=2.5))[6] == "Partly reproduced"  # rougher than [6]
+    # smoother but saturating more than both: partly; a breach counts against every flag
+    assert verdicts(tuned(saturation_fraction=0.5))[6] == "Partly reproduced"
+    assert verdicts(tuned(status="funnel_breach", min_margin=-0.1))[6] == "Not reproduced"

@@ -29,6 +29,8 @@ __all__ = [
     "smoothness_objective",
     "apply_settings",
     "tune",
+    "TUNED_SETTINGS",
+    "tuned_scenario",
     "window_signals",
 ]
 
@@ -121,7 +123,7 @@ def ablations(scenario: _core.Scenario) -> dict[str, Callable[[_core.Scenario], 
     }
 
 
-ABLATION_COLUMNS = (
+ABLATION_COLUMNS: tuple[str, ...] = (
     "status",
     "end_time",
     "min_margin",
@@ -134,6 +136,7 @@ ABLATION_COLUMNS = (
     "max_F_norm",
     "max_robust_gain",
 )
+"""Columns of :func:`ablation_table`."""
 
 
 def ablation_table(
@@ -314,6 +317,51 @@ def tune(
         study.enqueue_trial(dict(settings))
     study.optimize(objective, n_trials=trials)
     return dict(study.best_params), study
+
+
+TUNED_SETTINGS: dict[int, dict[str, Any]] = {
+    1: {
+        "k_o": 11.598284791840282,
+        "lambda_1": 2.6798463901729686,
+        "sigma_lower": 0.09896938647778727,
+        "sigma_ratio": 1.3419347431594446,
+        "gamma_f": 0.04529166694673269,
+        "delta_f": 0.001973288562903034,
+        "gamma_w": 0.010976374061082218,
+        "gamma_v": 0.19656053747760108,
+        "k_1_3": 0.021600824684136665,
+        "k_4": 4.719406485770337,
+        "tau_prev_scale": "tau_max",
+        "q_scale": 1.0,
+    },
+    2: {
+        "k_o": 11.784823699833735,
+        "lambda_1": 2.310917190367702,
+        "sigma_lower": 4.1864584647779015,
+        "sigma_ratio": 13.536165205221597,
+        "gamma_f": 0.003178819291894781,
+        "delta_f": 0.06389599887178597,
+        "gamma_w": 0.00354412093644709,
+        "gamma_v": 3.979192515449641,
+        "k_1_3": 0.002124181844013381,
+        "k_4": 0.10339845514995867,
+        "tau_prev_scale": "tau_max",
+        "q_scale": 1.0,
+    },
+}
+"""The settings the search of ``benchmarks/tune_chatter.py`` found (80 trials per scenario, in
+``docs/scenarios/nfrlc_tuned_summary.json``); :func:`tuned_scenario` applies them. The shipped
+files ``docs/scenarios/nfrlc_tuned_s{1,2}.toml`` are the same scenarios (tested)."""
+
+
+def tuned_scenario(number: int) -> _core.Scenario:
+    """The paper's Scenario 1 or 2 with the NFRLC settings of :data:`TUNED_SETTINGS` (the
+    scenario of ``docs/scenarios/nfrlc_tuned_s{number}.toml``)."""
+    from .scenarios import paper_scenario
+
+    if number not in TUNED_SETTINGS:
+        raise ValueError(f"number: tuned settings exist for scenarios 1 and 2, got {number!r}")
+    return apply_settings(paper_scenario(number), TUNED_SETTINGS[number])
 
 
 def window_signals(result: Any, t0: float, half_width: float = 1.0) -> dict[str, float]:

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from .chatter import tuned_scenario
 from .comparison import (
     DEFAULT_CONTROLLERS,
     LABELS,
@@ -27,9 +28,9 @@ from .comparison import (
     sensitivity,
     time_controllers,
 )
-from .metrics import AXES, UNITS, metrics
+from .metrics import AXES, UNITS, metrics, summary
 from .scenarios import paper_scenario
-from .simulation import Result
+from .simulation import Result, simulate
 
 __all__ = ["PAPER_CPU_MS", "FIGURES", "report", "figures"]
 
@@ -297,6 +298,7 @@ def report(
     scenarios = tuple(int(n) for n in scenarios)
     files: list[Path] = []
     tables, axes_tables, all_results, gains, timing, conv, sens = {}, {}, {}, {}, {}, {}, {}
+    tuned: dict[int, dict] = {}
 
     for n in scenarios:
         s = paper_scenario(n)
@@ -344,8 +346,12 @@ def report(
         timing[n].attrs["load_average"] = load
         if "nfrlc" in results:
             sens[n] = sensitivity(s, "nfrlc", base=results["nfrlc"], settling_time=settling_time)
+            # claim (3) once more with the tuned settings of docs/chatter.md
+            tuned_s = tuned_scenario(n)
+            tuned_s.duration = s.duration
+            tuned[n] = summary(simulate(tuned_s, "nfrlc"), settling_time)
 
-    claims = _claims(scenarios, controllers, tables, gains, timing, conv, sens)
+    claims = _claims(scenarios, controllers, tables, gains, timing, conv, sens, tuned)
     text = _reproduction_md(
         scenarios,
         controllers,
@@ -377,7 +383,7 @@ def report(
     }
 
 
-def _claims(scenarios, controllers, tables, gains, timing, conv, sens) -> list[dict]:
+def _claims(scenarios, controllers, tables, gains, timing, conv, sens, tuned=None) -> list[dict]:
     claims = []
 
     # (1) NFRLC and [6] keep the errors inside the funnels.
@@ -620,6 +626,45 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens) -> list[d
             "detail": lines,
         }
     )
+    # (3) again with the tuned settings of docs/chatter.md (the paper's law, other gains).
+    if tuned:
+        flags_tv, flags_sat, lines = [], [], []
+        for n in scenarios:
+            t = tables[n]
+            if n not in tuned:
+                continue
+            row = tuned[n]
+            tv_n, sat_n = row["total_variation"], row["saturation_fraction"]
+            keeps = row["status"] == "finished" and row["min_margin"] > 0
+            lines.append(
+                f"Scenario {n}, tuned NFRLC (docs/scenarios/nfrlc_tuned_s{n}.toml): status "
+                f"{row['status']}, min margin {_fmt(row['min_margin'])}, total variation "
+                f"{_fmt(tv_n)}, saturation fraction {_fmt(sat_n)}, control energy "
+                f"{_fmt(row['control_energy'])}, RMS error {_fmt(row['rms_error'])}."
+            )
+            for c in (c for c in ("ppc_mnn", "nppofc") if c in t.index):
+                tv_c, sat_c = t.loc[c, "total_variation"], t.loc[c, "saturation_fraction"]
+                flags_tv.append(bool(keeps and tv_n < tv_c))
+                flags_sat.append(bool(keeps and (sat_n < sat_c or sat_n == sat_c == 0)))
+                lines.append(
+                    f"Scenario {n}, tuned NFRLC vs {LABELS[c]} (paper gains): total variation "
+                    f"{_fmt(tv_n)} vs {_fmt(tv_c)} ({_cmp(tv_n, tv_c)}, ratio "
+                    f"{_fmt(_ratio(tv_n, tv_c), 3)}); saturation fraction {_fmt(sat_n)} vs "
+                    f"{_fmt(sat_c)} ({_cmp(sat_n, sat_c)})."
+                )
+        lines.append(
+            "The tuned settings come from an Optuna search for the smoothest control that keeps "
+            "the funnel; their held-out figures on 100 perturbed plants, and the mechanism of the "
+            "chatter with the paper's gains, are in docs/chatter.md."
+        )
+        claims.append(
+            {
+                "claim": "(3) with the tuned settings of docs/chatter.md: NFRLC's control signals "
+                "are smoother and less saturated than those of [6] and NPPOFC.",
+                "verdict": _verdict(flags_tv + flags_sat),
+                "detail": lines,
+            }
+        )
     return claims
 
 
