@@ -95,7 +95,9 @@ nav:
       - Digital control: notebooks/07_digital_control.ipynb
       - Your own controller: notebooks/08_your_own_controller.ipynb
       - Gymnasium: notebooks/10_gymnasium.ipynb
+      - Why the NFRLC chatters: notebooks/11_chatter.ipynb
   - Reproduction of the paper: reproduction.md
+  - Why the NFRLC chatters: chatter.md
   - Reliability: reliability.md
   - Performance: performance.md
   - Architecture: architecture.md
@@ -110,6 +112,7 @@ nav:
       - Metrics: api/metrics.md
       - Comparisons and the paper report: api/comparison.md
       - Sweeps and uncertainty: api/sweep.md
+      - Chatter (ablations, settings search): api/chatter.md
       - Plots: api/plotting.md
       - Command line: api/cli.md
       - NumPy reference (oracle): api/reference.md

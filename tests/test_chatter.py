@@ -221,6 +221,8 @@ def test_shipped_tuned_scenarios_load_and_keep_the_funnel(number):
     assert np.array_equal(s.gains.funnel.a, paper.gains.funnel.a)  # the paper's funnel
     assert np.array_equal(s.gains.nfrlc.lambda_epsilon, paper.gains.nfrlc.lambda_epsilon)
     assert s.duration == paper.duration and np.array_equal(s.q0, paper.q0)
+    # the package's tuned settings are the file's scenario
+    assert af.chatter.tuned_scenario(number).to_dict() == s.to_dict()
     r = af.simulate(s, "nfrlc")
     assert r.status_name == "finished"
     assert np.min(r.min_margin) > 0

@@ -28,6 +28,7 @@ EXPECTED = [
     "07_digital_control.ipynb",
     "08_your_own_controller.ipynb",
     "10_gymnasium.ipynb",
+    "11_chatter.ipynb",
 ]
 CELL_TIMEOUT = 300
 

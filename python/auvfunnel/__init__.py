@@ -5,7 +5,7 @@ The C++ core (``auvfunnel._core``) implements the plant of SPEC 1 and the NFRLC 
 Python-side parts: scenarios, results, metrics and comparisons.
 """
 
-from . import studies  # noqa: F401  (af.studies, not re-exported by *)
+from . import chatter, studies  # noqa: F401  (af.chatter, af.studies, not re-exported by *)
 from ._core import *  # noqa: F401,F403
 from ._core import (
     ClosedLoop,
