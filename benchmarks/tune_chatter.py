@@ -81,6 +81,51 @@ def figures(frame):
     return out
 
 
+LABELS = {
+    "nfrlc_paper": "NFRLC, paper's gains",
+    "nfrlc_paper_tau_prev_scaled": "NFRLC, paper's gains, tau_prev / tau_max",
+    "nfrlc_paper_tau_prev_scaled_no_critic_in_S_x": "NFRLC, paper's gains, tau_prev / tau_max, no critic in S_x",
+    "nfrlc_tuned": "NFRLC, tuned (nfrlc_tuned_s{n}.toml)",
+    "ppc_mnn": "PPC-MNN, paper's gains",
+}
+
+
+def report(csv_path) -> str:
+    """The held-out tables of docs/chatter.md (markdown) from the held-out CSV: per setting
+    breach rate, saturation and total variation (median, 90th percentile), sign changes,
+    and, paired plant by plant, the share of plants where it is smoother / less saturated than
+    PPC-MNN and the median TV ratio to PPC-MNN."""
+    import pandas as pd
+
+    frame = pd.read_csv(csv_path)
+    lines = []
+    for n, rows in frame.groupby("scenario"):
+        ppc = rows[rows["setting"] == "ppc_mnn"].set_index("sample")
+        lines += [
+            f"Scenario {n}, {len(ppc)} held-out plants:",
+            "",
+            "| setting | breach rate | saturation median / p90 | TV median / p90 | TV / PPC-MNN's (median, paired) | smoother than PPC-MNN | saturated less or equally | sign changes/s median | energy median | RMS error median |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for key, label in LABELS.items():
+            r = rows[rows["setting"] == key].set_index("sample")
+            if r.empty:
+                continue
+            tv_ratio = (r["total_variation"] / ppc["total_variation"]).median()
+            smoother = (r["total_variation"] < ppc["total_variation"]).mean()
+            less = (r["saturation_fraction"] <= ppc["saturation_fraction"]).mean()
+            lines.append(
+                f"| {label.format(n=n)} | {np.mean(r['status'] == 'funnel_breach'):.2f} | "
+                f"{r['saturation_fraction'].median():.4f} / {r['saturation_fraction'].quantile(0.9):.4f} | "
+                f"{r['total_variation'].median():.3g} / {r['total_variation'].quantile(0.9):.3g} | "
+                f"{tv_ratio:.3g} | {smoother:.2f} | {less:.2f} | "
+                f"{r['sign_change_rate'].median():.3g} | {r['control_energy'].median():.3g} | "
+                f"{r['rms_error'].median():.3g} |"
+            )
+        lines.append("")
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=60)
@@ -92,8 +137,14 @@ def main() -> None:
     parser.add_argument(
         "--reuse", action="store_true", help="no search: held-out check of the shipped files"
     )
+    parser.add_argument(
+        "--report", action="store_true", help="only print the held-out tables (markdown)"
+    )
     args = parser.parse_args()
     out = Path(args.out)
+    if args.report:
+        print(report(out / "nfrlc_tuned_heldout.csv"))
+        return
     out.mkdir(parents=True, exist_ok=True)
     summary_path = out / "nfrlc_tuned_summary.json"
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
