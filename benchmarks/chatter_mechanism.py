@@ -166,6 +166,26 @@ def main() -> None:
                 + " |"
             )
         evidence[f"scenario{n}_observer"] = obs
+    # step level: the switching is a cycle of the sampled map tau -> tau_prev -> sum x_hat ->
+    # winning rule -> tau, with a period of integration steps (it follows dt, not physics)
+    print("\n### Scenario 1 at step level, from t = 13 s\n")
+    steps = []
+    for dt in (0.001, 0.0005):
+        s = af.paper_scenario(1)
+        s.dt, s.duration, s.record_every = dt, 13.05, 1
+        r = af.simulate(s, "nfrlc")
+        i = int(np.searchsorted(r.t, 13.0))
+        rule = np.argmax(r.critic_firing[i : i + 12, :6], axis=1)
+        row = {
+            "dt": dt,
+            "winning_lower_rule": "".join(map(str, rule)),
+            "tau_s_x": np.round(r.tau_applied[i : i + 6, 0]).astype(int).tolist(),
+            "critic_input_sum": np.round(r.critic_input_sum[i : i + 6]).astype(int).tolist(),
+            "sum_tau_prev": np.round(r.tau[i - 1 : i + 5].sum(axis=1)).astype(int).tolist(),
+        }
+        steps.append(row)
+        print(row)
+    evidence["scenario1_steps"] = steps
     (out / "evidence.json").write_text(json.dumps(evidence, indent=1, default=str) + "\n")
 
 

@@ -487,6 +487,12 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens, tuned=Non
                 f"Scenario {n}: PPC-MNN is the NFRLC with the critic removed (SPEC 4), so the "
                 "difference between these two rows is the critic's contribution."
             )
+    if lines:
+        lines.append(
+            "Why the NFRLC chatters with the paper's gains (a limit cycle of the sampled loop "
+            "through tau_prev and the critic's arg-max rule, amplified by the growth of F_hat), "
+            "its ablations and settings that do not chatter: docs/chatter.md."
+        )
     claims.append(
         {
             "claim": "(3) NFRLC's control signals are smoother and less saturated than those of "
