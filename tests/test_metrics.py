@@ -410,7 +410,9 @@ def test_report_smoke(tmp_path):
     for k in range(1, 7):
         assert f"### ({k})" in text
     assert "SPEC" in text and "62" in text
-    assert len(out["claims"]) == 6
+    # the paper's six claims, and claim (3) once more with the tuned settings (docs/chatter.md)
+    assert len(out["claims"]) == 7
+    assert out["claims"][6]["claim"].startswith("(3) with the tuned settings")
     assert set(out["tables"]) == {1, 2}
     csv = pd.read_csv(tmp_path / "scenario1_metrics.csv", index_col=0)
     assert list(csv.index) == list(DEFAULT_CONTROLLERS)
