@@ -19,6 +19,9 @@ Contents
 * Scenarios (SPEC 1.1-1.4, 2): ``default_params``.
 
 Parameters are plain dicts of floats / NumPy arrays (see ``default_params`` for the keys).
+The ablation switches of docs/chatter.md are optional keys of ``gains`` (absent: the paper's
+law): ``critic_in_reinforcement``, ``critic_in_control``, ``h_term``, ``input_scale`` (79),
+``tau_prev_applied``, ``firing_error_only``.
 
 Choices made where the SPEC is not explicit (also listed in the report of the author):
 
