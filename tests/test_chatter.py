@@ -245,3 +245,20 @@ def test_files_written_before_the_switches_still_load():
     del d["gains"]["nfrlc"]["k_p"]  # an original field is still required
     with pytest.raises(ValueError, match="gains.nfrlc.k_p"):
         af.Scenario.from_dict(d, partial=False)
+
+
+def test_switched_run_matches_reference():
+    """Two seconds of the closed loop (RK4, the stage form of V_hat's law with the scaled x_hat)
+    with every non-default switch at once, against the reference's run."""
+    s = af.paper_scenario(1)
+    s.duration, s.record_every = 2.0, 25
+    s.gains.nfrlc.input_scale = SCALE
+    s.gains.nfrlc.tau_prev_applied = True
+    s.gains.nfrlc.critic_in_reinforcement = False
+    s.gains.nfrlc.h_term = False
+    s.gains.critic.firing_error_only = True
+    ours = af.simulate(s, "nfrlc")
+    theirs = ref.simulate_closed_loop(reference_params(s), "nfrlc", record_every=25)
+    assert ours.status_name == theirs["status"] == "finished"
+    for key in ("q", "nu", "tau", "reinforcement", "F_norm", "V_norm", "p_hat"):
+        assert relative_error(getattr(ours, key), theirs[key]) < 1e-8, key
