@@ -280,7 +280,7 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<Controller> con
     control_signals_.rho.setZero();
     control_signals_.critic.sigma_f.setZero();
     control_signals_.critic.output.setZero();
-    control_signals_.critic_input_sum = 0.0;
+    control_signals_.critic_sum = 0.0;
   }
 
   w_entries_ = all_or(scenario_.weights.w_entries, 42);
@@ -471,8 +471,8 @@ bool ClosedLoop::record(const StateVector& s, const StageSignals& sig) {
   put(Channel::disturbance, sig.disturbance);
   put(Channel::critic_firing, sig.critic.sigma_f);
   put(Channel::critic_output, sig.critic.output);
-  *recorder_.row(Channel::critic_input_sum) = sig.critic_input_sum;
-  finite = finite && std::isfinite(sig.critic_input_sum);
+  *recorder_.row(Channel::critic_input_sum) = sig.critic_sum;
+  finite = finite && std::isfinite(sig.critic_sum);
   // A row with a non-finite number is not kept (the run then ends as diverged).
   if (!finite) return false;
   recorder_.end_sample();
@@ -785,7 +785,7 @@ bool ClosedLoop::plant_step(bool final) {
       sig.reinforcement = control_signals_.reinforcement;
       sig.rho = control_signals_.rho;
       sig.critic = control_signals_.critic;
-      sig.critic_input_sum = control_signals_.critic_input_sum;
+      sig.critic_sum = control_signals_.critic_sum;
     } else {
       sig.transform.epsilon = sig.e;
       sig.nu_hat = measurement_.nu;
@@ -795,7 +795,7 @@ bool ClosedLoop::plant_step(bool final) {
       sig.rho.setZero();
       sig.critic.sigma_f.setZero();
       sig.critic.output.setZero();
-      sig.critic_input_sum = 0.0;
+      sig.critic_sum = 0.0;
     }
     sig.tau = tau_command_;
     sig.tau_applied = tau_applied_held_;

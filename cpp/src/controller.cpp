@@ -296,8 +296,8 @@ bool FunnelController::evaluate(const StateVector& s, const Kinematics& kin,
                                g_terms, x.data(), out.actor.xi.data(), moments);
   }
   ActorNetwork::evaluate_hidden(W, out.actor);
-  out.critic_input_sum = critic_.firing_sum(x, moments[0]);
-  critic_.evaluate_from_sum(out.critic_input_sum, F, out.critic);
+  out.critic_sum = critic_.firing_sum(x, moments[0]);
+  critic_.evaluate_from_sum(out.critic_sum, F, out.critic);
   const double filtered_norm = out.filtered_error_hat.norm();
   out.reinforcement = critic_on && g.critic_in_reinforcement
                           ? reinforcement_signal(out.filtered_error_hat, out.critic.output)
@@ -379,7 +379,7 @@ bool PdController::evaluate(const StateVector& s, const Kinematics& kin, const V
   out.actor.output.setZero();
   out.critic.sigma_f.setZero();
   out.critic.output.setZero();
-  out.critic_input_sum = 0.0;
+  out.critic_sum = 0.0;
   out.reinforcement = out.filtered_error_hat;
   out.rho.setZero();
   out.H.setZero();

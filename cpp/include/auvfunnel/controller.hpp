@@ -92,29 +92,29 @@ using StateVector = Eigen::Matrix<double, layout::size, 1>;
 //! Every quantity of one evaluation of the controller at one RK4 stage.
 struct StageSignals {
   double t = 0.0;
-  DesiredState desired;           //!< q_d, q_d_dot, q_d_ddot
-  FunnelState funnel;             //!< eta, eta_l, eta_u and derivatives
-  Vector6 q_measured;             //!< q seen by the controller (with measurement noise)
-  Vector6 e;                      //!< e = q - q_d
-  TransformState transform;       //!< z, epsilon, T, Psi of (8)-(12) (identity for nppofc/pd)
-  int breach_axis = -1;           //!< first axis with |z| >= pi/2, or -1
-  Vector6 kappa;                  //!< varkappa = Psi - T o q_d_dot, Eq. (12)
-  Vector6 epsilon_dot_hat;        //!< l2 / k_o
-  Vector6 filtered_error_hat;     //!< eps_f_hat = l2/k_o + Lambda eps / sqrt(1 + |eps|^2)
-  Vector6 nu_hat;                 //!< D^{-1}(l2/k_o - varkappa)
-  NetworkInput x_hat;             //!< the 79 inputs of SPEC 2
-  ActorState actor;               //!< xi, sigma, sigma', W^T sigma
-  CriticState critic;             //!< sigma_f, 0.5 F^T sigma_f
-  Vector6 reinforcement;          //!< S_x, Eq. (29)
-  Vector4 rho;                    //!< rho_1..rho_4, Eq. (31)
-  Vector6 H;                      //!< diag of H = tanh(eps_f_hat / c_r)
-  Vector6 hbar;                   //!< hbar of (30)
-  Vector6 tau;                    //!< commanded tau of (30)
-  Vector6 tau_applied;            //!< tau_s, Eq. (3)
-  Vector6 disturbance;            //!< delta(t)
-  Vector6 epsilon_dot_true;       //!< D nu + varkappa from the true velocity
-  Vector6 observer_error;         //!< l2/k_o - epsilon_dot_true
-  double critic_input_sum = 0.0;  //!< sum of the critic's inputs: it alone sets sigma_f (25)
+  DesiredState desired;        //!< q_d, q_d_dot, q_d_ddot
+  FunnelState funnel;          //!< eta, eta_l, eta_u and derivatives
+  Vector6 q_measured;          //!< q seen by the controller (with measurement noise)
+  Vector6 e;                   //!< e = q - q_d
+  TransformState transform;    //!< z, epsilon, T, Psi of (8)-(12) (identity for nppofc/pd)
+  int breach_axis = -1;        //!< first axis with |z| >= pi/2, or -1
+  Vector6 kappa;               //!< varkappa = Psi - T o q_d_dot, Eq. (12)
+  Vector6 epsilon_dot_hat;     //!< l2 / k_o
+  Vector6 filtered_error_hat;  //!< eps_f_hat = l2/k_o + Lambda eps / sqrt(1 + |eps|^2)
+  Vector6 nu_hat;              //!< D^{-1}(l2/k_o - varkappa)
+  NetworkInput x_hat;          //!< the 79 inputs of SPEC 2
+  ActorState actor;            //!< xi, sigma, sigma', W^T sigma
+  CriticState critic;          //!< sigma_f, 0.5 F^T sigma_f
+  Vector6 reinforcement;       //!< S_x, Eq. (29)
+  Vector4 rho;                 //!< rho_1..rho_4, Eq. (31)
+  Vector6 H;                   //!< diag of H = tanh(eps_f_hat / c_r)
+  Vector6 hbar;                //!< hbar of (30)
+  Vector6 tau;                 //!< commanded tau of (30)
+  Vector6 tau_applied;         //!< tau_s, Eq. (3)
+  Vector6 disturbance;         //!< delta(t)
+  Vector6 epsilon_dot_true;    //!< D nu + varkappa from the true velocity
+  Vector6 observer_error;      //!< l2/k_o - epsilon_dot_true
+  double critic_sum = 0.0;     //!< sum of the critic inputs: it alone sets sigma_f (25)
 };
 
 //! V_hat of one RK4 stage without forming it: V_i = alpha V + sum_j x_j g_j^T, where V is
