@@ -59,6 +59,8 @@ __all__ = [
     "total_variation",
     "total_variation_norm",
     "saturated",
+    "thruster_saturated",
+    "thruster_limits",
     "time_fraction",
     "sign_change_rate",
     "high_frequency_fraction",
@@ -97,6 +99,7 @@ UNITS: dict[str, str] = {
     "control_energy": "N^2 s (x, y, z); N^2 m^2 s (phi, theta, psi)",
     "saturation_fraction": "1 (fraction of time)",
     "total_variation": _TAU_UNIT,
+    "thruster_saturation_fraction": "1 (fraction of time; NaN without thrusters)",
     "sign_change_rate": "1/s (sign changes of the increments of tau_s per second)",
     "high_frequency_fraction": "1 (fraction of the power of tau_s - mean above the cutoff)",
     "wall_time": "s",
@@ -121,6 +124,8 @@ OVERALL: dict[str, str] = {
     "control_energy": "sum over axes: integral of norm(tau_s)^2 dt",
     "saturation_fraction": "fraction of time any axis is saturated",
     "total_variation": "sum_k norm(tau_s,k+1 - tau_s,k) (Euclidean, over the 6 axes)",
+    "thruster_saturation_fraction": "fraction of time any thruster's allocated force is at its "
+    "limit (per-axis rows: NaN)",
     "sign_change_rate": "mean over axes",
     "high_frequency_fraction": "power above the cutoff summed over axes / total power summed over axes",
     "wall_time": "the run's C++ loop time (per-axis rows: NaN)",
@@ -205,6 +210,26 @@ def saturated(tau_applied: Any, tau_max: Any, rtol: float = SATURATION_RTOL) -> 
     tau_applied = np.asarray(tau_applied, dtype=float)
     tau_max = np.asarray(tau_max, dtype=float)
     return np.abs(tau_applied) >= tau_max * (1.0 - rtol)
+
+
+def thruster_limits(vehicle: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(reverse limits, forward limits) of the vehicle's thrusters [N] (empty without)."""
+    thrusters = list(getattr(vehicle, "thrusters", []))
+    return (
+        np.array([t.max_reverse for t in thrusters], dtype=float),
+        np.array([t.max_forward for t in thrusters], dtype=float),
+    )
+
+
+def thruster_saturated(
+    demand: Any, lower: Any, upper: Any, rtol: float = SATURATION_RTOL
+) -> np.ndarray:
+    """Boolean (n, thrusters): the allocated force is at a limit, f_i >= upper_i (1 - rtol) or
+    f_i <= lower_i (1 - rtol)."""
+    f = np.asarray(demand, dtype=float)
+    lo = np.asarray(lower, dtype=float)
+    up = np.asarray(upper, dtype=float)
+    return (f >= up * (1.0 - rtol)) | (f <= lo * (1.0 - rtol))
 
 
 def time_fraction(mask: Any) -> float | np.ndarray:
@@ -388,6 +413,12 @@ def _metric_rows(
     sat = saturated(tau_s, tau_max)
     sat_frac = time_fraction(sat)
     tv = total_variation(tau_s)
+    demand = np.asarray(getattr(result, "thruster_demand", np.zeros((0, 0))), dtype=float)
+    if scenario is not None and demand.ndim == 2 and demand.shape[1] > 0 and n:
+        lower, upper = thruster_limits(scenario.vehicle)
+        thruster_fraction = time_fraction(np.any(thruster_saturated(demand, lower, upper), axis=1))
+    else:
+        thruster_fraction = math.nan
     switches = sign_change_rate(t, tau_s) if n else np.zeros(6)
     high, power = _spectral_powers(t, tau_s, cutoff) if n else (np.zeros(6), np.zeros(6))
     high_fraction = np.divide(high, power, out=np.zeros(6), where=power > 0)
@@ -414,6 +445,7 @@ def _metric_rows(
             "control_energy": float(energy[i]),
             "saturation_fraction": float(sat_frac[i]),
             "total_variation": float(tv[i]),
+            "thruster_saturation_fraction": math.nan,
             "sign_change_rate": float(switches[i]),
             "high_frequency_fraction": float(high_fraction[i]),
             "wall_time": math.nan,
@@ -434,6 +466,7 @@ def _metric_rows(
         "control_energy": float(np.sum(energy)),
         "saturation_fraction": time_fraction(np.any(sat, axis=1)) if n else math.nan,
         "total_variation": total_variation_norm(tau_s),
+        "thruster_saturation_fraction": float(thruster_fraction),
         "sign_change_rate": float(np.mean(switches)),
         "high_frequency_fraction": high_overall,
         "wall_time": wall,
