@@ -29,6 +29,7 @@ EXPECTED = [
     "08_your_own_controller.ipynb",
     "09_real_vehicles.ipynb",
     "10_gymnasium.ipynb",
+    "11_chatter.ipynb",
 ]
 CELL_TIMEOUT = 300
 

@@ -279,6 +279,9 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<Controller> con
     control_signals_.filtered_error_hat.setZero();
     control_signals_.reinforcement.setZero();
     control_signals_.rho.setZero();
+    control_signals_.critic.sigma_f.setZero();
+    control_signals_.critic.output.setZero();
+    control_signals_.critic_sum = 0.0;
   }
 
   if (!scenario_.vehicle.thrusters.empty()) {
@@ -490,6 +493,10 @@ bool ClosedLoop::record(const StateVector& s, const StageSignals& sig) {
       for (int i = 0; i < n; ++i) row[i] = (*tables[k])(i);
     }
   }
+  put(Channel::critic_firing, sig.critic.sigma_f);
+  put(Channel::critic_output, sig.critic.output);
+  *recorder_.row(Channel::critic_input_sum) = sig.critic_sum;
+  finite = finite && std::isfinite(sig.critic_sum);
   // A row with a non-finite number is not kept (the run then ends as diverged).
   if (!finite) return false;
   recorder_.end_sample();
@@ -813,6 +820,8 @@ bool ClosedLoop::plant_step(bool final) {
       sig.filtered_error_hat = control_signals_.filtered_error_hat;
       sig.reinforcement = control_signals_.reinforcement;
       sig.rho = control_signals_.rho;
+      sig.critic = control_signals_.critic;
+      sig.critic_sum = control_signals_.critic_sum;
     } else {
       sig.transform.epsilon = sig.e;
       sig.nu_hat = measurement_.nu;
@@ -820,6 +829,9 @@ bool ClosedLoop::plant_step(bool final) {
       sig.filtered_error_hat.setZero();
       sig.reinforcement.setZero();
       sig.rho.setZero();
+      sig.critic.sigma_f.setZero();
+      sig.critic.output.setZero();
+      sig.critic_sum = 0.0;
     }
     sig.tau = tau_command_;
     sig.tau_applied = tau_applied_held_;
