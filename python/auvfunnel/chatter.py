@@ -280,7 +280,7 @@ def tune(
     ``scenario`` and runs it with :func:`auvfunnel.sweep.sweep` on the nominal plant and on
     ``plants`` perturbed plants (:data:`TUNING_UNCERTAINTY`, seed ``seed``), scored by
     :func:`smoothness_objective`. The paper's settings and ``start`` are the first trials.
-    Returns (best settings, the Optuna study). Needs ``optuna`` (``pip install optuna``).
+    Returns (best settings, the Optuna study). Needs ``optuna`` (``pip install "auvfunnel[tune]"`` or ``pip install optuna``).
     """
     import optuna
     import pandas as pd
