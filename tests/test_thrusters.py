@@ -267,6 +267,7 @@ def test_bluerov2_surge_and_sway_speeds_with_the_attitude_held(axis):
     np.testing.assert_allclose(result.tau_applied[-1][axis], force, rtol=1e-3)
 
 
+@pytest.mark.filterwarnings("ignore::scipy.signal.BadCoefficients")
 def test_bluerov2_thruster_dynamics_unity_dc_gain_and_scipy_zoh():
     vehicle = af.VehicleParameters.bluerov2_heavy()
     h = 1e-3
