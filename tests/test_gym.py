@@ -282,3 +282,13 @@ def test_thruster_vector_env_equals_single_envs():
         if truncated.all():
             break
     assert truncated.all()
+
+
+def test_recording_is_optional_and_changes_no_observation():
+    scenario = short(2.0)
+    recorded, bare = ag.FunnelTrackingEnv(scenario), ag.FunnelTrackingEnv(scenario, record=False)
+    a, _, _, _ = run_episode(recorded, 3, lambda obs: np.full(6, 0.05))
+    b, _, _, _ = run_episode(bare, 3, lambda obs: np.full(6, 0.05))
+    np.testing.assert_array_equal(a, b)
+    assert len(af.Result.from_loop(recorded.loop).t) == 41  # one sample per env step
+    assert len(af.Result.from_loop(bare.loop).t) == 2  # the first and the last

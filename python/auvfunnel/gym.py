@@ -126,14 +126,19 @@ ACTION_MODES = ("auto", "wrench", "thrusters")
 thruster), ``"auto"`` (thrusters where the vehicle has them)."""
 
 
-def _config(scenario, control_period, reward, randomization, observation, action="auto") -> _Config:
+def _config(
+    scenario, control_period, reward, randomization, observation, action="auto", record=True
+) -> _Config:
     base = paper_scenario(1) if scenario is None else scenario.copy()
     if not isinstance(base, _core.Scenario):
         raise TypeError(f"scenario: expected an auvfunnel.Scenario, got {type(base).__name__}")
     period = float(control_period)
     base.control_period = period
     base.weights.enabled = False
-    base.record_every = max(1, int(round(period / base.dt)))
+    # one recorded sample per env step; without recording (the vector env's default, about a
+    # third of the stepping time at dt = 10 ms) only the first and last samples
+    per_step = max(1, int(round(period / base.dt)))
+    base.record_every = per_step if record else max(per_step, base.steps())
     base.validate()  # control_period: a whole multiple of dt, > 0
     if not period > 0.0:
         raise ValueError(f"control_period: must be > 0 for an env, got {control_period!r}")
@@ -261,7 +266,9 @@ class FunnelTrackingEnv(gymnasium.Env):
     ``scenario`` (default the paper's Scenario 1; any vehicle, trajectory, disturbance, current
     and noise), ``control_period`` (s, a multiple of dt: one env step), ``reward``
     (:class:`RewardWeights`), ``randomization`` (:class:`Randomization`), ``observation``
-    (:class:`auvfunnel.ObservationSettings`), ``action`` (:data:`ACTION_MODES`).
+    (:class:`auvfunnel.ObservationSettings`), ``action`` (:data:`ACTION_MODES`), ``record``
+    (record one sample per step in :attr:`loop`, for ``Result.from_loop(env.loop)``; False
+    records only the episode's first and last samples and steps faster).
     """
 
     metadata = {"render_modes": []}
@@ -276,9 +283,12 @@ class FunnelTrackingEnv(gymnasium.Env):
         observation=None,
         render_mode=None,
         action: str = "auto",
+        record: bool = True,
     ):
         super().__init__()
-        self.config = _config(scenario, control_period, reward, randomization, observation, action)
+        self.config = _config(
+            scenario, control_period, reward, randomization, observation, action, record
+        )
         """The env's settings (scenario, control period, reward, randomization, observation)."""
         self.action_space = spaces.Box(-1.0, 1.0, (self.config.action_size,), np.float32)
         """Box(-1, 1, (6,)): tau / tau_max; or (n,): thruster forces over their limits."""
@@ -348,7 +358,8 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
     ``autoreset_mode=AutoresetMode.SAME_STEP`` an ended env is reset within the same step: the
     returned observation is the new episode's first, the last one is in
     ``info["final_obs"]`` (``info["_final_obs"]`` marks which), as Stable-Baselines3 expects.
-    ``threads`` (default: the CPU count).
+    ``threads`` (default: the CPU count). ``record`` (default False, for speed: the loops record
+    only their first and last samples; the observations are the same either way).
     """
 
     metadata = {"render_modes": [], "autoreset_mode": gymnasium.vector.AutoresetMode.NEXT_STEP}
@@ -366,6 +377,7 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         autoreset_mode=gymnasium.vector.AutoresetMode.NEXT_STEP,
         render_mode=None,
         action: str = "auto",
+        record: bool = False,
     ):
         if int(num_envs) < 1:
             raise ValueError(f"num_envs: must be >= 1, got {num_envs!r}")
@@ -378,7 +390,9 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         self._same_step = autoreset_mode == gymnasium.vector.AutoresetMode.SAME_STEP
         self.num_envs = int(num_envs)
         """Number of envs."""
-        self.config = _config(scenario, control_period, reward, randomization, observation, action)
+        self.config = _config(
+            scenario, control_period, reward, randomization, observation, action, record
+        )
         """The envs' settings (shared)."""
         self.single_action_space = spaces.Box(-1.0, 1.0, (self.config.action_size,), np.float32)
         """One env's action space."""
