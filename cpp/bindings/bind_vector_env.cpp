@@ -18,6 +18,36 @@ void require_shape(const py::array& a, py::ssize_t rows, py::ssize_t cols, const
     throw py::value_error(std::string(field) + ": expected shape (" + std::to_string(rows) +
                           (cols < 0 ? "" : ", " + std::to_string(cols)) + ")");
 }
+
+using Commands = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using Flags = py::array_t<bool, py::array::c_style | py::array::forcecast>;
+
+// LoopPool.apply / apply_thrusters: rows of tau (n x 6) or of thruster forces (n x width).
+py::tuple pool_apply(LoopPool& pool, const py::sequence& loops, const Commands& commands,
+                     const Flags& active, bool thrusters) {
+  const std::vector<ClosedLoop*> pointers = loop_pointers(loops);
+  const auto n = py::ssize_t(pointers.size());
+  const auto width =
+      thrusters ? (commands.ndim() == 2 ? commands.shape(1) : py::ssize_t(0)) : py::ssize_t(6);
+  require_shape(commands, n, width, "commands");
+  require_shape(active, n, -1, "active");
+  std::vector<Status> status(std::size_t(n), Status::running);
+  {
+    py::gil_scoped_release release;
+    if (thrusters)
+      pool.apply_thrusters(pointers.data(), int(n), int(width), commands.data(), active.data(),
+                           status.data());
+    else
+      pool.apply(pointers.data(), int(n), commands.data(), active.data(), status.data());
+  }
+  py::array_t<int> out(n);
+  py::array_t<bool> breached(n);
+  for (py::ssize_t i = 0; i < n; ++i) {
+    out.mutable_at(i) = int(status[std::size_t(i)]);
+    breached.mutable_at(i) = pointers[std::size_t(i)]->first_breach_time() >= 0.0;
+  }
+  return py::make_tuple(out, breached);
+}
 }  // namespace
 
 void bind_vector_env(py::module_& m) {
@@ -69,59 +99,19 @@ void bind_vector_env(py::module_& m) {
       .def_property_readonly("threads", &LoopPool::threads, "Number of threads.")
       .def(
           "apply",
-          [](LoopPool& pool, const py::sequence& loops,
-             const py::array_t<double, py::array::c_style | py::array::forcecast>& commands,
-             const py::array_t<bool, py::array::c_style | py::array::forcecast>& active) {
-            const std::vector<ClosedLoop*> pointers = loop_pointers(loops);
-            const auto n = py::ssize_t(pointers.size());
-            require_shape(commands, n, 6, "commands");
-            require_shape(active, n, -1, "active");
-            std::vector<Status> status(std::size_t(n), Status::running);
-            {
-              py::gil_scoped_release release;
-              pool.apply(pointers.data(), int(n), commands.data(), active.data(), status.data());
-            }
-            py::array_t<int> out(n);
-            py::array_t<bool> breached(n);
-            for (py::ssize_t i = 0; i < n; ++i) {
-              out.mutable_at(i) = int(status[std::size_t(i)]);
-              breached.mutable_at(i) = pointers[std::size_t(i)]->first_breach_time() >= 0.0;
-            }
-            return py::make_tuple(out, breached);
-          },
+          [](LoopPool& pool, const py::sequence& loops, const Commands& commands,
+             const Flags& active) { return pool_apply(pool, loops, commands, active, false); },
           py::arg("loops"), py::arg("commands"), py::arg("active"),
           "For each active loop i: loops[i].apply(commands[i]) on the pool's threads; returns "
           "(statuses as ints (Status values), whether each loop has left its funnel so far); "
           "RuntimeError naming the first loop that was not waiting at a sample.")
       .def(
           "apply_thrusters",
-          [](LoopPool& pool, const py::sequence& loops,
-             const py::array_t<double, py::array::c_style | py::array::forcecast>& commands,
-             const py::array_t<bool, py::array::c_style | py::array::forcecast>& active) {
-            const std::vector<ClosedLoop*> pointers = loop_pointers(loops);
-            const auto n = py::ssize_t(pointers.size());
-            const auto width = commands.ndim() == 2 ? commands.shape(1) : py::ssize_t(0);
-            require_shape(commands, n, width, "commands");
-            require_shape(active, n, -1, "active");
-            std::vector<Status> status(std::size_t(n), Status::running);
-            {
-              py::gil_scoped_release release;
-              pool.apply_thrusters(pointers.data(), int(n), int(width), commands.data(),
-                                   active.data(), status.data());
-            }
-            py::array_t<int> out(n);
-            py::array_t<bool> breached(n);
-            for (py::ssize_t i = 0; i < n; ++i) {
-              out.mutable_at(i) = int(status[std::size_t(i)]);
-              breached.mutable_at(i) = pointers[std::size_t(i)]->first_breach_time() >= 0.0;
-            }
-            return py::make_tuple(out, breached);
-          },
+          [](LoopPool& pool, const py::sequence& loops, const Commands& commands,
+             const Flags& active) { return pool_apply(pool, loops, commands, active, true); },
           py::arg("loops"), py::arg("commands"), py::arg("active"),
-          "For each active loop i: loops[i].apply_thrusters(commands[i]) (n x thrusters, N) on the "
-          "pool's threads; returns "
-          "(statuses as ints (Status values), whether each loop has left its funnel so far); "
-          "RuntimeError naming the first loop that was not waiting at a sample.");
+          "As apply() with thruster force demands: loops[i].apply_thrusters(commands[i]) (n x "
+          "thrusters, N).");
 }
 
 }  // namespace auvfunnel::bindings

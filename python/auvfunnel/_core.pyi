@@ -2341,13 +2341,13 @@ class LoopPool:
         """
         threads >= 1 (the calling thread included).
         """
-    def apply(self, loops: collections.abc.Sequence, commands: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], active: typing.Annotated[numpy.typing.ArrayLike, numpy.bool]) -> tuple[numpy.typing.NDArray[numpy.int32], numpy.typing.NDArray[numpy.bool]]:
+    def apply(self, loops: collections.abc.Sequence, commands: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], active: typing.Annotated[numpy.typing.ArrayLike, numpy.bool]) -> tuple:
         """
         For each active loop i: loops[i].apply(commands[i]) on the pool's threads; returns (statuses as ints (Status values), whether each loop has left its funnel so far); RuntimeError naming the first loop that was not waiting at a sample.
         """
-    def apply_thrusters(self, loops: collections.abc.Sequence, commands: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], active: typing.Annotated[numpy.typing.ArrayLike, numpy.bool]) -> tuple[numpy.typing.NDArray[numpy.int32], numpy.typing.NDArray[numpy.bool]]:
+    def apply_thrusters(self, loops: collections.abc.Sequence, commands: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], active: typing.Annotated[numpy.typing.ArrayLike, numpy.bool]) -> tuple:
         """
-        For each active loop i: loops[i].apply_thrusters(commands[i]) (n x thrusters, N) on the pool's threads; returns (statuses as ints (Status values), whether each loop has left its funnel so far); RuntimeError naming the first loop that was not waiting at a sample.
+        As apply() with thruster force demands: loops[i].apply_thrusters(commands[i]) (n x thrusters, N).
         """
     @property
     def threads(self) -> int:
