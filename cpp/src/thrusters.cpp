@@ -423,6 +423,7 @@ ThrusterActuator::ThrusterActuator(const std::vector<ThrusterParameters>& thrust
   }
   demand_.setZero(n);
   command_.setZero(n);
+  static_force_.setZero(n);
   force_.setZero(n);
 }
 
@@ -431,6 +432,7 @@ void ThrusterActuator::reset() {
   for (Unit& u : units_) u.x.setZero();
   demand_.setZero();
   command_.setZero();
+  static_force_.setZero();
   force_.setZero();
   wrench_.setZero();
 }
@@ -438,7 +440,15 @@ void ThrusterActuator::reset() {
 bool ThrusterActuator::set_demand(const ThrusterVector& forces) {
   if (forces.size() != size() || !forces.allFinite()) return false;
   demand_ = forces.cwiseMax(allocator_.lower()).cwiseMin(allocator_.upper());
+  update_commands();
   return true;
+}
+
+void ThrusterActuator::update_commands() {
+  for (int i = 0; i < size(); ++i) {
+    command_(i) = command_for(i, demand_(i));
+    static_force_(i) = static_force(i, command_(i));
+  }
 }
 
 double ThrusterActuator::static_force(int i, double command) const {
@@ -473,8 +483,7 @@ const Vector6& ThrusterActuator::step() {
   const int n = size();
   for (int i = 0; i < n; ++i) {
     Unit& u = units_[std::size_t(i)];
-    command_(i) = command_for(i, demand_(i));
-    const double produced = static_force(i, command_(i));
+    const double produced = static_force_(i);
     if (u.order == 0) {
       force_(i) = produced;
     } else {

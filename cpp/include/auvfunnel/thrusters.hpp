@@ -134,12 +134,15 @@ class ThrusterActuator {
   int size() const { return allocator_.size(); }
   bool active() const { return size() > 0; }
   const ControlAllocator& allocator() const { return allocator_; }
-  //! The demanded forces for tau (allocation) into demand().
-  void allocate(const Vector6& tau) { allocator_.allocate(tau, demand_); }
+  //! The demanded forces for tau (allocation) into demand(), and their commands.
+  void allocate(const Vector6& tau) {
+    allocator_.allocate(tau, demand_);
+    update_commands();
+  }
   //! Demanded forces set directly (clipped to the limits); false when one is not finite.
   bool set_demand(const ThrusterVector& forces);
-  //! Normalised command u (or N), delivered force and tau_applied = B f for the step starting
-  //! now, then advances the dynamics to the next step. Returns tau_applied.
+  //! Delivered force and tau_applied = B f for the step starting now (from the commands of the
+  //! last demand), then advances the dynamics to the next step. Returns tau_applied.
   const Vector6& step();
   const ThrusterVector& demand() const { return demand_; }
   const ThrusterVector& command() const { return command_; }
@@ -164,9 +167,12 @@ class ThrusterActuator {
     double peak_command = 1.0, peak_force = 0.0;
     double dead_band = 0.0;
   };
+  //! command u and static force F(u) of every thruster for demand_ (once per new demand: the
+  //! demand is held over the steps of a control period).
+  void update_commands();
   ControlAllocator allocator_;
   std::vector<Unit> units_;
-  ThrusterVector demand_, command_, force_;
+  ThrusterVector demand_, command_, static_force_, force_;
   Vector6 wrench_ = Vector6::Zero();
 };
 
