@@ -3,6 +3,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "lane_kernels.hpp"
 #include "lanes.hpp"
 #include "vector_math.hpp"
 
@@ -10,100 +11,21 @@ namespace auvfunnel {
 
 namespace input_layer {
 namespace {
-using namespace simd;
-constexpr int kBlocks = kInputs / kLanes;          // 19 full blocks of inputs
-constexpr int kTail = kInputs - kBlocks * kLanes;  // and 3 more
-
-// The last kTail inputs as a block padded with zeros (0 * 0 adds +0 to the unused lane).
-template <typename L>
-AUVFUNNEL_ALWAYS_INLINE L tail_block(const double* p) {
-  return partial<L>(p + kBlocks * kLanes, kTail);
-}
-
-// The kernels' bodies, inlined into one function per target (Target only tells them apart).
-template <int Target, int Terms>
-AUVFUNNEL_ALWAYS_INLINE void stage_product_body(const double* V, double alpha,
-                                                const double* const* x_terms,
-                                                const double* const* g_terms, const double* x,
-                                                double* xi, double* moments) {
-  // One pass over the inputs for the six columns of V and the x_k: 6 + Terms dot products.
-  using L = Lanes<Target>;
-  L column_sum[kHidden], term_sum[Terms > 0 ? Terms : 1];
-  L x_sum = broadcast<L>(0.0), x_square_sum = broadcast<L>(0.0);
-  for (int j = 0; j < kHidden; ++j) column_sum[j] = broadcast<L>(0.0);
-  for (int k = 0; k < Terms; ++k) term_sum[k] = broadcast<L>(0.0);
-  for (int b = 0; b < kBlocks; ++b) {
-    const int i = b * kLanes;
-    // x entry by entry: it was just written by narrower stores, which a vector load could not
-    // take forwarded (it would wait until they reach the cache)
-    const L xv = gather<L>(x + i);
-    x_sum += xv;
-    x_square_sum += xv * xv;
-    for (int j = 0; j < kHidden; ++j) column_sum[j] += load<L>(V + j * kInputs + i) * xv;
-    for (int k = 0; k < Terms; ++k) term_sum[k] += load<L>(x_terms[k] + i) * xv;
-  }
-  {
-    const L xv = tail_block<L>(x);
-    x_sum += xv;
-    x_square_sum += xv * xv;
-    for (int j = 0; j < kHidden; ++j) column_sum[j] += tail_block<L>(V + j * kInputs) * xv;
-    for (int k = 0; k < Terms; ++k) term_sum[k] += tail_block<L>(x_terms[k]) * xv;
-  }
-  moments[0] = total(x_sum);
-  moments[1] = total(x_square_sum);
-  double d[3] = {0.0, 0.0, 0.0};
-  for (int k = 0; k < Terms; ++k) d[k] = total(term_sum[k]);
-  for (int j = 0; j < kHidden; ++j) {
-    double value = alpha * total(column_sum[j]);
-    for (int k = 0; k < Terms; ++k) value += d[k] * g_terms[k][j];
-    xi[j] = value;
-  }
-}
-
+using simd::Lanes;
+constexpr int kBlocks = kernels::kBlocks;
+// The kernels' bodies (lane_kernels.hpp), inlined into one function per target.
 template <int Target>
 AUVFUNNEL_ALWAYS_INLINE void stage_product_body(const double* V, double alpha, int terms,
                                                 const double* const* x_terms,
                                                 const double* const* g_terms, const double* x,
                                                 double* xi, double* moments) {
-  switch (terms) {
-    case 0:
-      return stage_product_body<Target, 0>(V, alpha, x_terms, g_terms, x, xi, moments);
-    case 1:
-      return stage_product_body<Target, 1>(V, alpha, x_terms, g_terms, x, xi, moments);
-    case 2:
-      return stage_product_body<Target, 2>(V, alpha, x_terms, g_terms, x, xi, moments);
-    default:
-      return stage_product_body<Target, 3>(V, alpha, x_terms, g_terms, x, xi, moments);
-  }
+  kernels::stage_product<double, Target>(V, alpha, terms, x_terms, g_terms, x, xi, moments);
 }
-
 template <int Target>
 AUVFUNNEL_ALWAYS_INLINE double rank4_update_body(double* V, double alpha,
                                                  const double* const* x_terms,
                                                  const double* const* c_terms) {
-  const double *x1 = x_terms[0], *x2 = x_terms[1], *x3 = x_terms[2], *x4 = x_terms[3];
-  using L = Lanes<Target>;
-  L norm = broadcast<L>(0.0);
-  for (int j = 0; j < kHidden; ++j) {
-    double* column = V + j * kInputs;
-    const double c1 = c_terms[0][j], c2 = c_terms[1][j], c3 = c_terms[2][j], c4 = c_terms[3][j];
-    const L a = broadcast<L>(alpha), b1 = broadcast<L>(c1), b2 = broadcast<L>(c2),
-            b3 = broadcast<L>(c3), b4 = broadcast<L>(c4);
-    for (int b = 0; b < kBlocks; ++b) {
-      const int i = b * kLanes;
-      const L v = a * load<L>(column + i) + b1 * load<L>(x1 + i) + b2 * load<L>(x2 + i) +
-                  b3 * load<L>(x3 + i) + b4 * load<L>(x4 + i);
-      store(column + i, v);
-      norm += v * v;
-    }
-    for (int r = 0; r < kTail; ++r) {
-      const int i = kBlocks * kLanes + r;
-      const double v = alpha * column[i] + c1 * x1[i] + c2 * x2[i] + c3 * x3[i] + c4 * x4[i];
-      column[i] = v;
-      set(norm, r, get(norm, r) + v * v);
-    }
-  }
-  return total(norm);
+  return kernels::rank4_update<double, Target>(V, alpha, x_terms, c_terms);
 }
 }  // namespace
 
@@ -159,17 +81,18 @@ const char* simd_target() { return kernels().name; }
 
 void input_moments(const double* x, double* moments) {
   using L = Lanes<0>;
-  L x_sum = broadcast<L>(0.0), x_square_sum = broadcast<L>(0.0);
+  using simd::kLanes;
+  L x_sum = simd::broadcast<L>(0.0), x_square_sum = simd::broadcast<L>(0.0);
   for (int b = 0; b < kBlocks; ++b) {
-    const L xv = load<L>(x + b * kLanes);
+    const L xv = simd::load<L>(x + b * kLanes);
     x_sum += xv;
     x_square_sum += xv * xv;
   }
-  const L xv = tail_block<L>(x);
+  const L xv = simd::partial<L>(x + kBlocks * kLanes, kernels::kTail);
   x_sum += xv;
   x_square_sum += xv * xv;
-  moments[0] = total(x_sum);
-  moments[1] = total(x_square_sum);
+  moments[0] = simd::total(x_sum);
+  moments[1] = simd::total(x_square_sum);
 }
 
 void stage_product(const double* V, double alpha, int terms, const double* const* x_terms,

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "lane_kernels.hpp"
 #include "lanes.hpp"
 
 #if defined(__GNUC__) || defined(__clang__)
@@ -17,43 +18,20 @@ namespace {
 using simd::kLanes;
 using simd::Lanes;
 
-// dst = s + a k
+// The bodies are those of lane_kernels.hpp (written once for double and the batched lanes).
 template <int Target>
 AUVFUNNEL_ALWAYS_INLINE void stage_state_body(double* dst, const double* s, const double* k,
                                               double a, int n) {
-  using L = simd::Lanes<Target>;
-  const L av = simd::broadcast<L>(a);
-  int i = 0;
-  for (; i + kLanes <= n; i += kLanes)
-    simd::store(dst + i, simd::load<L>(s + i) + av * simd::load<L>(k + i));
-  for (; i < n; ++i) dst[i] = s[i] + a * k[i];
+  kernels::stage_state<double, Target>(dst, s, k, a, n);
 }
-// s += sixth (((k1 + 2 k2) + 2 k3) + k4)
 template <int Target>
 AUVFUNNEL_ALWAYS_INLINE void combine_body(double* s, const double* k1, const double* k2,
                                           const double* k3, const double* k4, double sixth, int n) {
-  using L = simd::Lanes<Target>;
-  const L two = simd::broadcast<L>(2.0), w = simd::broadcast<L>(sixth);
-  int i = 0;
-  for (; i + kLanes <= n; i += kLanes) {
-    const L sum =
-        ((simd::load<L>(k1 + i) + two * simd::load<L>(k2 + i)) + two * simd::load<L>(k3 + i)) +
-        simd::load<L>(k4 + i);
-    simd::store(s + i, simd::load<L>(s + i) + w * sum);
-  }
-  for (; i < n; ++i) s[i] = s[i] + sixth * (((k1[i] + 2.0 * k2[i]) + 2.0 * k3[i]) + k4[i]);
+  kernels::combine<double, Target>(s, k1, k2, k3, k4, sixth, n);
 }
-// every entry finite: x * 0 is 0 for finite x and NaN for inf/NaN
 template <int Target>
 AUVFUNNEL_ALWAYS_INLINE bool all_finite_body(const double* p, int n) {
-  using L = simd::Lanes<Target>;
-  L acc = simd::broadcast<L>(0.0);
-  const L zero = simd::broadcast<L>(0.0);
-  int i = 0;
-  for (; i + kLanes <= n; i += kLanes) acc += simd::load<L>(p + i) * zero;
-  double rest = 0.0;
-  for (; i < n; ++i) rest += p[i] * 0.0;
-  return simd::total(acc) + rest == 0.0;
+  return kernels::all_finite<double, Target>(p, n);
 }
 
 void stage_state_portable(double* dst, const double* s, const double* k, double a, int n) {

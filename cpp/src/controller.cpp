@@ -1,6 +1,7 @@
 #include "auvfunnel/controller.hpp"
 
 #include "auvfunnel/closed_loop.hpp"
+#include "controller_generic.hpp"
 #include "vector_math.hpp"
 
 namespace auvfunnel {
@@ -76,9 +77,50 @@ BuiltinController::BuiltinController(ControllerKind kind) : kind_(kind) {
   tmp_.setZero();
 }
 
+void law_constants(ControllerKind kind, const ControllerGains& g, LawConstantsT<double>& c,
+                   LawFlags& flags) {
+  const NfrlcParameters& n = g.nfrlc;
+  c.lambda_epsilon = n.lambda_epsilon;
+  c.k_p = n.k_p;
+  c.c_r = n.c_r;
+  c.q_gain = n.q_gain;
+  c.theta = n.theta;
+  c.p0 = n.p0;
+  c.k_robust = n.k_robust;
+  c.input_scale = n.input_scale;
+  c.k_o = g.observer.k_o;
+  c.inverse_k_o = 1.0 / g.observer.k_o;
+  c.lambda_1 = g.observer.lambda_1;
+  c.gamma_w = g.actor.gamma_w;
+  c.w_leak = g.actor.delta_w * g.actor.gamma_w;
+  c.gamma_v = g.actor.gamma_v;
+  c.v_leak = g.actor.delta_v * g.actor.gamma_v;
+  // The critic's logits (CriticNetwork's constructor, the same expressions).
+  const double il = 1.0 / (g.critic.sigma_lower * g.critic.sigma_lower);
+  const double iu = 1.0 / (g.critic.sigma_upper * g.critic.sigma_upper);
+  const Vector6& m = g.critic.critic_means;
+  c.linear_lower = m * il;
+  c.linear_upper = m * iu;
+  const double inputs = double(g.critic.firing_error_only ? kAxes : kInputs);
+  c.constant_lower = -0.5 * inputs * il * m.cwiseProduct(m);
+  c.constant_upper = -0.5 * inputs * iu * m.cwiseProduct(m);
+  c.gamma_f = g.critic.gamma_f;
+  c.f_leak = g.critic.delta_f * g.critic.gamma_f;
+  c.pd_kp = g.pd.pd_kp;
+  c.pd_kd = g.pd.pd_kd;
+  flags.kind = kind;
+  flags.critic_in_reinforcement = n.critic_in_reinforcement;
+  flags.critic_in_control = n.critic_in_control;
+  flags.h_term = n.h_term;
+  flags.tau_prev_applied = n.tau_prev_applied;
+  flags.firing_error_only = g.critic.firing_error_only;
+  flags.input_scaled = (n.input_scale.array() != 1.0).any();
+}
+
 void BuiltinController::configure(const ControllerGains& gains) {
   gains.validate();
   gains_ = gains;
+  auvfunnel::law_constants(kind_, gains_, law_, flags_);
 }
 
 void BuiltinController::reset(const Scenario& scenario) {
@@ -156,47 +198,18 @@ void BuiltinController::write_initial_blocks(const Vector6& l1, StateVector& s) 
   s.segment<6>(layout::p_hat) = gains_.nfrlc.p0;
 }
 
-bool BuiltinController::estimate(const HighGainObserver& observer, bool transformed, bool with_h,
+bool BuiltinController::estimate(const HighGainObserver&, bool transformed, bool with_h,
                                  const StateVector& s, const Kinematics& kin, StageSignals& out,
                                  StateVector& ds) const {
-  const Vector6 l1 = s.segment<6>(layout::l1);
-  const Vector6 l2 = s.segment<6>(layout::l2);
-  const Vector6 nu = s.segment<6>(layout::nu);
-  const NfrlcParameters& g = gains_.nfrlc;
-
-  // Error and transformation (8)-(12).
-  out.e = out.q_measured - out.desired.pose;
-  out.breach_axis = ErrorTransform::evaluate(out.e, out.funnel, out.transform);
-  if (transformed) {
-    if (out.breach_axis >= 0) return false;
-  } else {
-    // NPPOFC / PD: epsilon := e, T = 1, Psi = 0 (the funnel is only monitored).
-    out.transform.epsilon = out.e;
-    out.transform.T.setOnes();
-    out.transform.Psi.setZero();
-  }
-  const TransformState& tr = out.transform;
-  out.kappa = tr.Psi - tr.T.cwiseProduct(out.desired.velocity);
-
-  // Observer (21)-(22) and the estimates built on it.
-  Vector6 l1_dot, l2_dot;
-  observer.derivative(l1, l2, tr.epsilon, l1_dot, l2_dot);
-  ds.segment<6>(layout::l1) = l1_dot;
-  ds.segment<6>(layout::l2) = l2_dot;
-  out.epsilon_dot_hat = observer.rate_estimate(l2);
-  const double saturation = 1.0 / std::sqrt(1.0 + tr.epsilon.squaredNorm());
-  out.filtered_error_hat =
-      out.epsilon_dot_hat + g.lambda_epsilon.cwiseProduct(tr.epsilon) * saturation;
-  // nu_hat = D^{-1}(l2/k_o - varkappa), D = diag(T) J.
-  // H of the control law (30), early: its tanh then overlaps the network evaluations below.
-  if (with_h) {
-    const Vector6 scaled = out.filtered_error_hat.cwiseQuotient(g.c_r);
-    vmath::map<vmath::Function::tanh, 6>(scaled.data(), out.H.data());
-  }
-  out.nu_hat = kin.apply_inverse((out.epsilon_dot_hat - out.kappa).cwiseQuotient(tr.T));
-  out.epsilon_dot_true = tr.T.cwiseProduct(kin.apply(nu)) + out.kappa;
-  out.observer_error = out.epsilon_dot_hat - out.epsilon_dot_true;
-  return true;
+  bool inside[6];
+  const bool ok = generic::estimate(law_, transformed, with_h, s.data(), kin, out, ds.data(), inside);
+  out.breach_axis = -1;
+  for (int i = 0; i < 6; ++i)
+    if (!inside[i]) {
+      out.breach_axis = i;
+      break;
+    }
+  return ok;
 }
 
 std::shared_ptr<BuiltinController> make_controller(ControllerKind kind) {
@@ -229,7 +242,6 @@ void FunnelController::configure(const ControllerGains& gains) {
   observer_ = HighGainObserver(gains.observer);
   actor_ = ActorNetwork(gains.actor);
   critic_ = CriticNetwork(gains.critic);
-  input_scaled_ = (gains.nfrlc.input_scale.array() != 1.0).any();
 }
 
 void FunnelController::initial_state(const Vector6& e0, const FunnelState& funnel0,
@@ -244,106 +256,40 @@ void FunnelController::initial_state(const Vector6& e0, const FunnelState& funne
   write_initial_blocks(l1, s);
 }
 
+namespace {
+//! The double form of an RK4 stage's V_hat view.
+const generic::StageWeightsT<double>* stage_view(const InputWeightsStage* stage_weights,
+                                                 generic::StageWeightsT<double>& view) {
+  if (!stage_weights) return nullptr;
+  view.V = stage_weights->V;
+  view.alpha = stage_weights->alpha;
+  view.terms = stage_weights->terms;
+  for (int k = 0; k < stage_weights->terms; ++k) {
+    view.x[k] = stage_weights->x[k]->data();
+    view.g[k] = stage_weights->g[k].data();
+  }
+  return &view;
+}
+int first_outside(const bool* inside) {
+  for (int i = 0; i < 6; ++i)
+    if (!inside[i]) return i;
+  return -1;
+}
+}  // namespace
+
 bool FunnelController::evaluate(const StateVector& s, const Kinematics& kin,
                                 const Vector6& tau_prev, const Vehicle& vehicle, StageSignals& out,
                                 StateVector& ds, const InputWeightsStage* stage_weights,
                                 Vector6* input_signal) const {
-  const ConstOutputWeightsMap W(s.data() + layout::W);
-  const ConstInputWeightsMap V(stage_weights ? stage_weights->V : s.data() + layout::V);
-  const ConstCriticWeightsMap F(s.data() + layout::F);
-  const Vector6 p_hat = s.segment<6>(layout::p_hat);
-  const NfrlcParameters& g = gains_.nfrlc;
-  const bool critic_on = kind_ == ControllerKind::nfrlc;
-
-  if (!estimate(observer_, enforces_funnel(), true, s, kin, out, ds)) return false;
-  const TransformState& tr = out.transform;
-
-  OutputWeightsMap W_dot(ds.data() + layout::W);
-  InputWeightsMap V_dot(ds.data() + layout::V);
-  CriticWeightsMap F_dot(ds.data() + layout::F);
-
-  // Network input x_hat (SPEC 2), in the RK4 stage form straight where the V update needs it.
+  generic::StageWeightsT<double> view;
   NetworkInput& x = stage_weights && stage_weights->x_out ? *stage_weights->x_out : out.x_hat;
-
-  x(0) = 1.0;
-  x.segment<6>(1) = tr.epsilon;
-  x.segment<6>(7) = out.epsilon_dot_hat;
-  x.segment<6>(13) = out.nu_hat;
-  x.segment<6>(19) = g.tau_prev_applied ? vehicle.saturate(tau_prev) : tau_prev;
-  x.segment<6>(25) = out.funnel.lower;
-  x.segment<6>(31) = out.funnel.lower_dot;
-  x.segment<6>(37) = out.funnel.lower_ddot;
-  x.segment<6>(43) = out.funnel.upper;
-  x.segment<6>(49) = out.funnel.upper_dot;
-  x.segment<6>(55) = out.funnel.upper_ddot;
-  x.segment<6>(61) = out.q_measured;
-  x.segment<6>(67) = out.desired.velocity;
-  x.segment<6>(73) = out.desired.acceleration;
-  if (input_scaled_) x.array() *= g.input_scale.array();
-
-  // Actor (18) and critic (25)-(26), reinforcement signal (29).
-  // V^T x (stage form: V_i^T x without forming V_i), sum x and |x|^2 in one pass.
-  double moments[2];
-  {
-    const double* x_terms[3] = {nullptr, nullptr, nullptr};
-    const double* g_terms[3] = {nullptr, nullptr, nullptr};
-    const int terms = stage_weights ? stage_weights->terms : 0;
-    for (int k = 0; k < terms; ++k) {
-      x_terms[k] = stage_weights->x[k]->data();
-      g_terms[k] = stage_weights->g[k].data();
-    }
-    input_layer::stage_product(V.data(), stage_weights ? stage_weights->alpha : 1.0, terms, x_terms,
-                               g_terms, x.data(), out.actor.xi.data(), moments);
-  }
-  ActorNetwork::evaluate_hidden(W, out.actor);
-  out.critic_sum = critic_.firing_sum(x, moments[0]);
-  critic_.evaluate_from_sum(out.critic_sum, F, out.critic);
-  const double filtered_norm = out.filtered_error_hat.norm();
-  out.reinforcement = critic_on && g.critic_in_reinforcement
-                          ? reinforcement_signal(out.filtered_error_hat, out.critic.output)
-                          : out.filtered_error_hat;
-
-  // Robust terms (31).
-  const double a = out.actor.sigma_prime_xi.norm() + out.actor.sigma.norm();
-  const double x_norm2 = moments[1];
-  // ||W^T sigma'||_F^2 = sum_j sigma'_j^2 ||W(j+1, :)||^2
-  const double w_sigma_prime2 = out.actor.sigma_prime_diagonal.cwiseAbs2().dot(
-      W.bottomRows<kHidden>().rowwise().squaredNorm());
-  out.rho(3) = a * a + x_norm2 * w_sigma_prime2;
-  if (critic_on) {
-    const Vector6 f_sigma = 2.0 * out.critic.output;  // F^T sigma_f
-    out.rho(0) = a * a * f_sigma.squaredNorm();
-    const Vector6 chain =
-        out.actor.sigma_prime_diagonal.cwiseProduct(W.bottomRows<kHidden>() * f_sigma);
-    out.rho(1) = x_norm2 * chain.squaredNorm();
-    out.rho(2) = out.critic.sigma_f.squaredNorm() * out.actor.output.squaredNorm();
-  } else {
-    out.rho.head<3>().setZero();
-  }
-
-  // Control law (30).
-  const double robust_gain =
-      g.critic_in_control ? g.k_robust.dot(out.rho) : g.k_robust(3) * out.rho(3);
-  out.hbar = g.h_term ? Vector6(-robust_gain * out.filtered_error_hat - out.H.cwiseProduct(p_hat))
-                      : Vector6(-robust_gain * out.filtered_error_hat);
-  const Vector6 inner = -g.k_p.cwiseProduct(out.filtered_error_hat) - out.actor.output + out.hbar;
-  out.tau = kin.apply_transpose(tr.T.cwiseProduct(inner));  // D^T inner = J^T (T o inner)
-  out.tau_applied = vehicle.saturate(out.tau);
-
-  // Adaptive laws (32)-(35).
-  if (stage_weights) {
-    actor_.output_weight_derivative(out.actor, out.reinforcement, W, W_dot);
-    *input_signal = actor_.input_weight_signal(out.actor, out.reinforcement, W);
-  } else {
-    actor_.weight_derivatives(x, out.actor, out.reinforcement, W, V, W_dot, V_dot);
-  }
-  if (critic_on)
-    critic_.weight_derivative(out.critic, filtered_norm, out.actor.output, F, F_dot);
-  else
-    F_dot.setZero();
-  ds.segment<6>(layout::p_hat) = g.q_gain.cwiseProduct(out.H.cwiseProduct(out.filtered_error_hat) -
-                                                       g.theta.cwiseProduct(p_hat - g.p0));
-  return true;
+  bool inside[6];
+  const bool ok = generic::evaluate_funnel_law<double, 0>(
+      law_, flags_, s.data(), kin, tau_prev, vehicle.constants(), out, ds.data(),
+      stage_view(stage_weights, view), input_signal ? input_signal->data() : nullptr, x.data(),
+      inside);
+  out.breach_axis = first_outside(inside);
+  return ok;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -365,32 +311,12 @@ void PdController::initial_state(const Vector6& e0, const FunnelState&, StateVec
 bool PdController::evaluate(const StateVector& s, const Kinematics& kin, const Vector6&,
                             const Vehicle& vehicle, StageSignals& out, StateVector& ds,
                             const InputWeightsStage* stage_weights, Vector6* input_signal) const {
-  estimate(observer_, false, false, s, kin, out, ds);
   NetworkInput& x = stage_weights && stage_weights->x_out ? *stage_weights->x_out : out.x_hat;
-  const Vector6 command =
-      -gains_.pd.pd_kp.cwiseProduct(out.e) - gains_.pd.pd_kd.cwiseProduct(out.epsilon_dot_hat);
-  out.tau = kin.apply_transpose(command);
-  out.tau_applied = vehicle.saturate(out.tau);
-  x.setZero();
-  out.actor.xi.setZero();
-  out.actor.sigma.setZero();
-  out.actor.sigma_prime_diagonal.setZero();
-  out.actor.sigma_prime_xi.setZero();
-  out.actor.output.setZero();
-  out.critic.sigma_f.setZero();
-  out.critic.output.setZero();
-  out.critic_sum = 0.0;
-  out.reinforcement = out.filtered_error_hat;
-  out.rho.setZero();
-  out.H.setZero();
-  out.hbar.setZero();
-  OutputWeightsMap(ds.data() + layout::W).setZero();
-  if (stage_weights)
-    input_signal->setZero();
-  else
-    InputWeightsMap(ds.data() + layout::V).setZero();
-  CriticWeightsMap(ds.data() + layout::F).setZero();
-  ds.segment<6>(layout::p_hat).setZero();
+  bool inside[6];
+  generic::evaluate_pd_law(law_, s.data(), kin, vehicle.constants(), out, ds.data(),
+                           stage_weights != nullptr,
+                           input_signal ? input_signal->data() : nullptr, x.data(), inside);
+  out.breach_axis = first_outside(inside);
   return true;
 }
 

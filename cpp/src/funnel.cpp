@@ -1,5 +1,6 @@
 #include "auvfunnel/funnel.hpp"
 
+#include "funnel_generic.hpp"
 #include "vector_math.hpp"
 
 namespace auvfunnel {
@@ -54,34 +55,8 @@ void Funnel::evaluate(double t, FunnelState& out) const {
 }
 
 int ErrorTransform::evaluate(const Vector6& e, const FunnelState& f, TransformState& out) {
-  // All six axes as lanes (the loops vectorise); an axis outside the funnel (|z| >= pi/2, where
-  // tan would wrap) keeps its previous transform values and only its z is written.
-  double inverse_width[6], epsilon[6], T[6], d_upper[6], d_lower[6], Psi[6];
-  for (int i = 0; i < 6; ++i) {
-    // z by division: e on a funnel bound gives |z| = pi/2 exactly (a breach)
-    const double width = f.upper(i) - f.lower(i);
-    inverse_width[i] = 1.0 / width;
-    out.z(i) = 0.5 * kPi * (2.0 * e(i) - f.upper(i) - f.lower(i)) / width;
-  }
-  vmath::map<vmath::Function::tan_half_period, 6>(out.z.data(), epsilon);
-  for (int i = 0; i < 6; ++i) {
-    const double scale = kPi * (1.0 + epsilon[i] * epsilon[i]) * inverse_width[i];  // pi sec^2/w
-    T[i] = scale;
-    d_upper[i] = scale * (f.lower(i) - e(i)) * inverse_width[i];
-    d_lower[i] = scale * (e(i) - f.upper(i)) * inverse_width[i];
-    Psi[i] = d_upper[i] * f.upper_dot(i) + d_lower[i] * f.lower_dot(i);
-  }
-  // Selects, not branches: the loop vectorises and the results are stored in whole vectors,
-  // which the readers' vector loads take forwarded (scalar stores would make them wait).
   bool inside[6];
-  for (int i = 0; i < 6; ++i) {
-    inside[i] = std::abs(out.z(i)) < 0.5 * kPi;
-    out.epsilon(i) = inside[i] ? epsilon[i] : out.epsilon(i);
-    out.T(i) = inside[i] ? T[i] : out.T(i);
-    out.d_eps_d_upper(i) = inside[i] ? d_upper[i] : out.d_eps_d_upper(i);
-    out.d_eps_d_lower(i) = inside[i] ? d_lower[i] : out.d_eps_d_lower(i);
-    out.Psi(i) = inside[i] ? Psi[i] : out.Psi(i);
-  }
+  generic::transform_error(e, f, out, inside);
   for (int i = 0; i < 6; ++i)
     if (!inside[i]) return i;
   return -1;

@@ -2,6 +2,7 @@
 // once.
 #include "vector_math.hpp"
 
+#include "lane_kernels.hpp"
 #include "lanes.hpp"
 
 namespace auvfunnel::vmath {
@@ -10,37 +11,12 @@ namespace {
 template <int Target, int N>
 AUVFUNNEL_ALWAYS_INLINE void outer_minus_leak(const double* u, const double* a, double leak,
                                               const double* M, double* dst) {
-  using L = simd::Lanes<Target>;
-  constexpr int blocks = N / simd::kLanes, tail = N - blocks * simd::kLanes;
-  const L leak_v = simd::broadcast<L>(leak);
-  // u was just computed (stored in pairs): read entry by entry, which store forwarding serves
-  L u_v[blocks > 0 ? blocks : 1];
-  for (int b = 0; b < blocks; ++b) u_v[b] = simd::gather<L>(u + b * simd::kLanes);
-  for (int j = 0; j < 6; ++j) {
-    const L a_v = simd::broadcast<L>(a[j]);
-    for (int b = 0; b < blocks; ++b) {
-      const int i = b * simd::kLanes;
-      simd::store(dst + j * N + i, a_v * u_v[b] - leak_v * simd::load<L>(M + j * N + i));
-    }
-    for (int r = 0; r < tail; ++r) {
-      const int i = blocks * simd::kLanes + r;
-      dst[j * N + i] = a[j] * u[i] - leak * M[j * N + i];
-    }
-  }
+  kernels::outer_minus_leak<double, Target, N>(u, a, leak, M, dst);
 }
 template <int Target, int N>
 AUVFUNNEL_ALWAYS_INLINE void transpose_times(const double* M, const double* v, double scale,
                                              double* out) {
-  static_assert(N % simd::kLanes == 0, "whole blocks only");
-  using L = simd::Lanes<Target>;
-  L v_v[N / simd::kLanes];  // (v just computed: entry by entry, as above)
-  for (int b = 0; b < N / simd::kLanes; ++b) v_v[b] = simd::gather<L>(v + b * simd::kLanes);
-  for (int j = 0; j < 6; ++j) {
-    L sum = simd::broadcast<L>(0.0);
-    for (int b = 0; b < N / simd::kLanes; ++b)
-      sum += simd::load<L>(M + j * N + b * simd::kLanes) * v_v[b];
-    out[j] = scale * simd::total(sum);
-  }
+  kernels::transpose_times<double, Target, N>(M, v, scale, out);
 }
 
 #define AUVFUNNEL_VMATH_KERNELS(suffix, attribute, target)                                        \

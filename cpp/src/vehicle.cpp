@@ -4,6 +4,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "vector_math.hpp"
+#include "vehicle_generic.hpp"
 
 namespace auvfunnel {
 
@@ -149,48 +150,25 @@ VehicleParameters VehicleParameters::rexrov2() {
   return p;
 }
 
-void Attitude::set(const Vector6& q) {
-  double sine[3], cosine[3];
-  vmath::sin_cos<3>(q.data() + 3, sine, cosine);
-  sin_phi = sine[0];
-  cos_phi = cosine[0];
-  sin_theta = sine[1];
-  cos_theta = cosine[1];
-  sin_psi = sine[2];
-  cos_psi = cosine[2];
-}
+void Attitude::set(const Vector6& q) { generic::attitude_set(q.data() + 3, *this); }
 
-bool Kinematics::set(const Attitude& a) {
-  const double sf = a.sin_phi, cf = a.cos_phi, st = a.sin_theta, ct = a.cos_theta, sp = a.sin_psi,
-               cp = a.cos_psi;
-  rotation << cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st,  //
-      sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf,          //
-      -st, ct * sf, ct * cf;
-  euler_rate_inverse << 1.0, 0.0, -st, 0.0, cf, ct * sf, 0.0, -sf, ct * cf;
-  if (a.singular()) return false;
-  const double inverse_ct = 1.0 / ct, tt = st * inverse_ct;  // one division
-  euler_rate << 1.0, sf * tt, cf * tt, 0.0, cf, -sf, 0.0, sf * inverse_ct, cf * inverse_ct;
-  return true;
-}
+bool Kinematics::set(const Attitude& a) { return !generic::kinematics_set(a, *this); }
 
 Vector6 Kinematics::apply(const Vector6& nu) const {
   Vector6 out;
-  out.head<3>().noalias() = rotation * nu.head<3>();
-  out.tail<3>().noalias() = euler_rate * nu.tail<3>();
+  generic::kinematics_apply(*this, nu, out);
   return out;
 }
 
 Vector6 Kinematics::apply_inverse(const Vector6& y) const {
   Vector6 out;
-  out.head<3>().noalias() = rotation.transpose() * y.head<3>();
-  out.tail<3>().noalias() = euler_rate_inverse * y.tail<3>();
+  generic::kinematics_apply_inverse(*this, y, out);
   return out;
 }
 
 Vector6 Kinematics::apply_transpose(const Vector6& y) const {
   Vector6 out;
-  out.head<3>().noalias() = rotation.transpose() * y.head<3>();
-  out.tail<3>().noalias() = euler_rate.transpose() * y.tail<3>();
+  generic::kinematics_apply_transpose(*this, y, out);
   return out;
 }
 
@@ -243,34 +221,28 @@ Matrix6 coriolis_matrix(const Matrix6& m, const Vector6& nu) {
 
 Vehicle::Vehicle(const VehicleParameters& parameters) : parameters_(parameters) {
   parameters_.validate();
-  inertia_inverse_ = parameters_.inertia.llt().solve(Matrix6::Identity());
-  moment_gravity_ = parameters_.weight * parameters_.center_of_gravity -
-                    parameters_.buoyancy * parameters_.center_of_buoyancy;
+  constants_.inertia = parameters_.inertia;
+  constants_.inertia_inverse = parameters_.inertia.llt().solve(Matrix6::Identity());
+  constants_.linear_damping = parameters_.linear_damping;
+  constants_.quadratic_drag = parameters_.quadratic_drag;
+  constants_.tau_max = parameters_.tau_max;
+  constants_.moment_gravity = parameters_.weight * parameters_.center_of_gravity -
+                              parameters_.buoyancy * parameters_.center_of_buoyancy;
+  constants_.weight_minus_buoyancy = parameters_.weight - parameters_.buoyancy;
+  constants_.saturation_ratio = parameters_.saturation_ratio;
 }
 
 Vector6 Vehicle::saturate(const Vector6& tau) const {
-  // min(max(r tau, -tau_max), tau_max) per axis, as branch-free selects
   Vector6 out;
-  const double r = parameters_.saturation_ratio;
-  for (int i = 0; i < 6; ++i) {
-    const double v = r * tau(i), limit = parameters_.tau_max(i);
-    const double upper = limit < v ? limit : v;
-    out(i) = upper < -limit ? -limit : upper;
-  }
+  generic::saturate(constants_, tau, out);
   return out;
 }
 
 Vector6 Vehicle::saturation_nonlinearity(const Vector6& tau) const { return saturate(tau) - tau; }
 
 Vector6 Vehicle::restoring(const Attitude& a) const {
-  const double wb = parameters_.weight - parameters_.buoyancy;
-  const double mx = moment_gravity_.x(), my = moment_gravity_.y(), mz = moment_gravity_.z();
-  const double st = a.sin_theta, ct = a.cos_theta, sf = a.sin_phi, cf = a.cos_phi;
   Vector6 g;
-  g << wb * st, -wb * ct * sf, -wb * ct * cf,  //
-      -my * ct * cf + mz * ct * sf,            //
-      mz * st + mx * ct * cf,                  //
-      -mx * ct * sf - my * st;
+  generic::restoring(constants_, a, g);
   return g;
 }
 
@@ -285,23 +257,15 @@ Vector6 Vehicle::unmodeled(const Vector6& nu) const {
 }
 
 Vector6 Vehicle::coriolis_times(const Vector6& nu) const {
-  const Matrix6& m = parameters_.inertia;
-  const Vector3 v1 = nu.head<3>(), v2 = nu.tail<3>();
-  const Vector3 a1 = m.topLeftCorner<3, 3>() * v1 + m.topRightCorner<3, 3>() * v2;
-  const Vector3 a2 = m.bottomLeftCorner<3, 3>() * v1 + m.bottomRightCorner<3, 3>() * v2;
   Vector6 out;
-  out.head<3>() = -a1.cross(v2);
-  out.tail<3>() = -a1.cross(v1) - a2.cross(v2);
+  generic::coriolis_times(constants_, nu, out);
   return out;
 }
 
 Vector6 Vehicle::acceleration(const Attitude& attitude, const Vector6& nu_r,
                               const Vector6& tau_applied, const Vector6& disturbance) const {
-  Vector6 rhs =
-      tau_applied + disturbance - coriolis_times(nu_r) - restoring(attitude) - unmodeled(nu_r);
-  rhs.noalias() -= parameters_.linear_damping * nu_r;
   Vector6 out;
-  out.noalias() = inertia_inverse_ * rhs;
+  generic::acceleration(constants_, attitude, nu_r, tau_applied, disturbance, out);
   return out;
 }
 

@@ -17,13 +17,15 @@ struct ActorParameters {
 };
 
 //! Quantities of the MNN (18) at one input.
-struct ActorState {
-  Vector6 xi;                    //!< V_hat^T x_hat
-  HiddenVector sigma;            //!< sigma = [1, sigma_bar(xi_1..6)]
-  Vector6 sigma_prime_diagonal;  //!< sigma_bar_j (1 - sigma_bar_j); sigma' = [0; diag(.)]
-  HiddenVector sigma_prime_xi;   //!< sigma' V_hat^T x_hat = [0; sigma'_j xi_j]
-  Vector6 output;                //!< W_hat^T sigma, the actor's estimate of varsigma
+template <typename T>
+struct ActorStateT {
+  Vector6T<T> xi;                    //!< V_hat^T x_hat
+  HiddenVectorT<T> sigma;            //!< sigma = [1, sigma_bar(xi_1..6)]
+  Vector6T<T> sigma_prime_diagonal;  //!< sigma_bar_j (1 - sigma_bar_j); sigma' = [0; diag(.)]
+  HiddenVectorT<T> sigma_prime_xi;   //!< sigma' V_hat^T x_hat = [0; sigma'_j xi_j]
+  Vector6T<T> output;                //!< W_hat^T sigma, the actor's estimate of varsigma
 };
+using ActorState = ActorStateT<double>;
 
 //! The input layer V_hat (79x6, column-major as in the closed-loop state) on raw arrays: the two
 //! kernels of the RK4 step that touch all 474 entries. Plain lane arithmetic in a fixed

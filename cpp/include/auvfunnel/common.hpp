@@ -28,6 +28,25 @@ constexpr int kRules = 6;
 //! N_i + 1, length of the network input x_hat (SPEC 2).
 constexpr int kInputs = 79;
 
+// Fixed-size storage generic over the scalar type (double, or the four-lane scalar of the
+// batched loop, cpp/src/scalar.hpp): the data structs below are templates with a double alias.
+template <typename T>
+using Vector3T = Eigen::Matrix<T, 3, 1>;
+template <typename T>
+using Vector4T = Eigen::Matrix<T, 4, 1>;
+template <typename T>
+using Vector6T = Eigen::Matrix<T, 6, 1>;
+template <typename T>
+using Matrix3T = Eigen::Matrix<T, 3, 3>;
+template <typename T>
+using Matrix6T = Eigen::Matrix<T, 6, 6>;
+template <typename T>
+using NetworkInputT = Eigen::Matrix<T, kInputs, 1>;
+template <typename T>
+using HiddenVectorT = Eigen::Matrix<T, kHidden + 1, 1>;
+template <typename T>
+using FiringVectorT = Eigen::Matrix<T, 2 * kRules, 1>;
+
 using NetworkInput = Eigen::Matrix<double, kInputs, 1>;           //!< x_hat
 using HiddenVector = Eigen::Matrix<double, kHidden + 1, 1>;       //!< sigma(V^T x)
 using OutputWeights = Eigen::Matrix<double, kHidden + 1, kAxes>;  //!< W_hat (7x6)

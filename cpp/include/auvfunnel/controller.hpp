@@ -81,6 +81,38 @@ struct ControllerGains {
   static ControllerGains paper(int scenario);
 };
 
+//! The constants of the built-in laws in the form the generic (double or batched) evaluation
+//! uses: the gains of ControllerGains and the derived constants of the components.
+template <typename T>
+struct LawConstantsT {
+  Vector6T<T> lambda_epsilon, k_p, c_r, q_gain, theta, p0;  //!< NfrlcParameters
+  Vector4T<T> k_robust;                                     //!< k_1..k_4
+  NetworkInputT<T> input_scale;                             //!< factors of x_hat
+  T k_o = T(1.0), inverse_k_o = T(1.0), lambda_1 = T(1.0);  //!< observer (21)-(22)
+  T gamma_w = T(0.0), w_leak = T(0.0), gamma_v = T(0.0), v_leak = T(0.0);  //!< (32)-(33)
+  //! Critic (25), (34): logits c_j + sum * m_j / sigma^2 of the lower and upper memberships.
+  Vector6T<T> linear_lower, linear_upper, constant_lower, constant_upper;
+  T gamma_f = T(0.0), f_leak = T(0.0);
+  Vector6T<T> pd_kp, pd_kd;  //!< PdParameters
+};
+
+//! The switches of the built-in laws (the same for every case of a batch).
+struct LawFlags {
+  ControllerKind kind = ControllerKind::nfrlc;
+  bool critic_in_reinforcement = true, critic_in_control = true, h_term = true,
+       tau_prev_applied = false, firing_error_only = false, input_scaled = false;
+  bool operator==(const LawFlags& o) const {
+    return kind == o.kind && critic_in_reinforcement == o.critic_in_reinforcement &&
+           critic_in_control == o.critic_in_control && h_term == o.h_term &&
+           tau_prev_applied == o.tau_prev_applied && firing_error_only == o.firing_error_only &&
+           input_scaled == o.input_scaled;
+  }
+};
+
+//! The law constants and switches of gains for a controller kind.
+void law_constants(ControllerKind kind, const ControllerGains& gains, LawConstantsT<double>& c,
+                   LawFlags& flags);
+
 //! Offsets of the blocks of the closed-loop state s (SPEC 3).
 namespace layout {
 constexpr int q = 0, nu = 6, l1 = 12, l2 = 18, W = 24, V = W + (kHidden + 1) * kAxes,
@@ -90,32 +122,34 @@ static_assert(size == 618, "SPEC 3: the closed-loop state has 618 numbers");
 using StateVector = Eigen::Matrix<double, layout::size, 1>;
 
 //! Every quantity of one evaluation of the controller at one RK4 stage.
-struct StageSignals {
-  double t = 0.0;
-  DesiredState desired;        //!< q_d, q_d_dot, q_d_ddot
-  FunnelState funnel;          //!< eta, eta_l, eta_u and derivatives
-  Vector6 q_measured;          //!< q seen by the controller (with measurement noise)
-  Vector6 e;                   //!< e = q - q_d
-  TransformState transform;    //!< z, epsilon, T, Psi of (8)-(12) (identity for nppofc/pd)
+template <typename T>
+struct StageSignalsT {
+  T t = T(0.0);
+  DesiredStateT<T> desired;        //!< q_d, q_d_dot, q_d_ddot
+  FunnelStateT<T> funnel;          //!< eta, eta_l, eta_u and derivatives
+  Vector6T<T> q_measured;          //!< q seen by the controller (with measurement noise)
+  Vector6T<T> e;                   //!< e = q - q_d
+  TransformStateT<T> transform;    //!< z, epsilon, T, Psi of (8)-(12) (identity for nppofc/pd)
   int breach_axis = -1;        //!< first axis with |z| >= pi/2, or -1
-  Vector6 kappa;               //!< varkappa = Psi - T o q_d_dot, Eq. (12)
-  Vector6 epsilon_dot_hat;     //!< l2 / k_o
-  Vector6 filtered_error_hat;  //!< eps_f_hat = l2/k_o + Lambda eps / sqrt(1 + |eps|^2)
-  Vector6 nu_hat;              //!< D^{-1}(l2/k_o - varkappa)
-  NetworkInput x_hat;          //!< the 79 inputs of SPEC 2
-  ActorState actor;            //!< xi, sigma, sigma', W^T sigma
-  CriticState critic;          //!< sigma_f, 0.5 F^T sigma_f
-  Vector6 reinforcement;       //!< S_x, Eq. (29)
-  Vector4 rho;                 //!< rho_1..rho_4, Eq. (31)
-  Vector6 H;                   //!< diag of H = tanh(eps_f_hat / c_r)
-  Vector6 hbar;                //!< hbar of (30)
-  Vector6 tau;                 //!< commanded tau of (30)
-  Vector6 tau_applied;         //!< tau_s, Eq. (3)
-  Vector6 disturbance;         //!< delta(t)
-  Vector6 epsilon_dot_true;    //!< D nu + varkappa from the true velocity
-  Vector6 observer_error;      //!< l2/k_o - epsilon_dot_true
-  double critic_sum = 0.0;     //!< sum of the critic inputs: it alone sets sigma_f (25)
+  Vector6T<T> kappa;               //!< varkappa = Psi - T o q_d_dot, Eq. (12)
+  Vector6T<T> epsilon_dot_hat;     //!< l2 / k_o
+  Vector6T<T> filtered_error_hat;  //!< eps_f_hat = l2/k_o + Lambda eps / sqrt(1 + |eps|^2)
+  Vector6T<T> nu_hat;              //!< D^{-1}(l2/k_o - varkappa)
+  NetworkInputT<T> x_hat;          //!< the 79 inputs of SPEC 2
+  ActorStateT<T> actor;            //!< xi, sigma, sigma', W^T sigma
+  CriticStateT<T> critic;          //!< sigma_f, 0.5 F^T sigma_f
+  Vector6T<T> reinforcement;       //!< S_x, Eq. (29)
+  Vector4T<T> rho;                 //!< rho_1..rho_4, Eq. (31)
+  Vector6T<T> H;                   //!< diag of H = tanh(eps_f_hat / c_r)
+  Vector6T<T> hbar;                //!< hbar of (30)
+  Vector6T<T> tau;                 //!< commanded tau of (30)
+  Vector6T<T> tau_applied;         //!< tau_s, Eq. (3)
+  Vector6T<T> disturbance;         //!< delta(t)
+  Vector6T<T> epsilon_dot_true;    //!< D nu + varkappa from the true velocity
+  Vector6T<T> observer_error;      //!< l2/k_o - epsilon_dot_true
+  T critic_sum = T(0.0);     //!< sum of the critic inputs: it alone sets sigma_f (25)
 };
+using StageSignals = StageSignalsT<double>;
 
 //! V_hat of one RK4 stage without forming it: V_i = alpha V + sum_j x_j g_j^T, where V is
 //! V_hat at the step's start. Linear adaptive law (33) makes every stage of that form, so the
@@ -197,6 +231,9 @@ class BuiltinController : public Controller {
   std::string name() const override { return controller_name(kind_); }
   //! The gains in use (those of the scenario given to reset(); Scenario 1 before that).
   const ControllerGains& gains() const { return gains_; }
+  //! The gains in the form of the generic evaluation (and the switches of the law).
+  const LawConstantsT<double>& law_constants() const { return law_; }
+  const LawFlags& law_flags() const { return flags_; }
   //! Sets the gains from scenario.gains and the digital-mode state from its initial error.
   void reset(const Scenario& scenario) override;
   //! Digital mode: tau_k, advancing the controller states by one RK4 step of measurement.period.
@@ -244,6 +281,8 @@ class BuiltinController : public Controller {
   void write_initial_blocks(const Vector6& l1, StateVector& s) const;
   ControllerGains gains_;
   ControllerKind kind_;
+  LawConstantsT<double> law_;  //!< gains_ in the generic evaluation's form
+  LawFlags flags_;
 
  private:
   Vehicle vehicle_;
@@ -278,7 +317,6 @@ class FunnelController : public BuiltinController {
   HighGainObserver observer_;
   ActorNetwork actor_;
   CriticNetwork critic_;
-  bool input_scaled_ = false;  //!< some entry of gains_.nfrlc.input_scale is not 1
 };
 
 //! The paper's NFRLC, Eq. (30)-(35).

@@ -23,10 +23,12 @@ struct CriticParameters {
 };
 
 //! Quantities of the IT2FNN at one input.
-struct CriticState {
-  FiringVector sigma_f;  //!< normalised firing strengths [lower (6); upper (6)]
-  Vector6 output;        //!< 0.5 F_hat^T sigma_f, Eq. (26)
+template <typename T>
+struct CriticStateT {
+  FiringVectorT<T> sigma_f;  //!< normalised firing strengths [lower (6); upper (6)]
+  Vector6T<T> output;        //!< 0.5 F_hat^T sigma_f, Eq. (26)
 };
+using CriticState = CriticStateT<double>;
 
 //! The IT2FNN critic y = 0.5 F^T sigma_f(x) of (25)-(26).
 class CriticNetwork {

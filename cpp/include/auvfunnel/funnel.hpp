@@ -23,11 +23,13 @@ struct FunnelParameters {
 };
 
 //! eta, its bounds and their first and second time derivatives at one time.
-struct FunnelState {
-  Vector6 eta, eta_dot, eta_ddot;
-  Vector6 lower, lower_dot, lower_ddot;  //!< eta_l = -alpha o eta and derivatives
-  Vector6 upper, upper_dot, upper_ddot;  //!< eta_u = beta o eta and derivatives
+template <typename T>
+struct FunnelStateT {
+  Vector6T<T> eta, eta_dot, eta_ddot;
+  Vector6T<T> lower, lower_dot, lower_ddot;  //!< eta_l = -alpha o eta and derivatives
+  Vector6T<T> upper, upper_dot, upper_ddot;  //!< eta_u = beta o eta and derivatives
 };
+using FunnelState = FunnelStateT<double>;
 
 //! eta_i(t) = (eta_i0 - eta_i_inf) exp(-a_i t) + eta_i_inf, eta_l = -alpha eta, eta_u = beta eta.
 class Funnel {
@@ -42,14 +44,16 @@ class Funnel {
 };
 
 //! Quantities of the transformation (8)-(12) at one state.
-struct TransformState {
-  Vector6 z;              //!< (pi/2)(2e - eta_u - eta_l)/(eta_u - eta_l), |z| < pi/2 inside
-  Vector6 epsilon;        //!< epsilon_e = tan z, Eq. (8)
-  Vector6 T;              //!< d eps / d e = pi sec^2 z / (eta_u - eta_l), Eq. (10)
-  Vector6 d_eps_d_upper;  //!< d eps / d eta_u
-  Vector6 d_eps_d_lower;  //!< d eps / d eta_l
-  Vector6 Psi;            //!< Psi of Eq. (9)
+template <typename S>
+struct TransformStateT {
+  Vector6T<S> z;              //!< (pi/2)(2e - eta_u - eta_l)/(eta_u - eta_l), |z| < pi/2 inside
+  Vector6T<S> epsilon;        //!< epsilon_e = tan z, Eq. (8)
+  Vector6T<S> T;              //!< d eps / d e = pi sec^2 z / (eta_u - eta_l), Eq. (10)
+  Vector6T<S> d_eps_d_upper;  //!< d eps / d eta_u
+  Vector6T<S> d_eps_d_lower;  //!< d eps / d eta_l
+  Vector6T<S> Psi;            //!< Psi of Eq. (9)
 };
+using TransformState = TransformStateT<double>;
 
 //! The error transformation epsilon = rho^{-1}(e) of (7)-(8) and its derivatives (9)-(12).
 class ErrorTransform {

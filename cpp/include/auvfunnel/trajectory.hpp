@@ -11,11 +11,13 @@
 namespace auvfunnel {
 
 //! q_d, q_d_dot, q_d_ddot at one time.
-struct DesiredState {
-  Vector6 pose = Vector6::Zero();          //!< q_d [m, rad]
-  Vector6 velocity = Vector6::Zero();      //!< q_d_dot [m/s, rad/s]
-  Vector6 acceleration = Vector6::Zero();  //!< q_d_ddot [m/s^2, rad/s^2]
+template <typename T>
+struct DesiredStateT {
+  Vector6T<T> pose = Vector6T<T>::Zero();          //!< q_d [m, rad]
+  Vector6T<T> velocity = Vector6T<T>::Zero();      //!< q_d_dot [m/s, rad/s]
+  Vector6T<T> acceleration = Vector6T<T>::Zero();  //!< q_d_ddot [m/s^2, rad/s^2]
 };
+using DesiredState = DesiredStateT<double>;
 
 //! Helix of SPEC 1.3: x = c_x + R cos(w t), y = c_y + R sin(w t), z = c_z + v_z t,
 //! phi = roll, theta = pitch, psi = yaw_0 + yaw_rate t.

@@ -54,10 +54,36 @@ struct VehicleParameters {
   static VehicleParameters rexrov2();
 };
 
+//! The trigonometric values of an attitude, generic over the scalar type.
+template <typename T>
+struct AttitudeT {
+  T sin_phi = T(0.0), cos_phi = T(1.0), sin_theta = T(0.0), cos_theta = T(1.0), sin_psi = T(0.0),
+    cos_psi = T(1.0);
+};
+
+//! J1, J2 and J2^{-1}, generic over the scalar type.
+template <typename T>
+struct KinematicsT {
+  Matrix3T<T> rotation;            //!< J1: zyx rotation body -> inertial.
+  Matrix3T<T> euler_rate;          //!< J2: body rates -> Euler-angle rates.
+  Matrix3T<T> euler_rate_inverse;  //!< J2^{-1} (analytic).
+};
+
+//! The constants of the plant's dynamics (2), generic over the scalar type.
+template <typename T>
+struct PlantConstantsT {
+  Matrix6T<T> inertia;          //!< M
+  Matrix6T<T> inertia_inverse;  //!< M^{-1}
+  Matrix6T<T> linear_damping;   //!< D
+  Vector6T<T> quadratic_drag;   //!< c of u_d
+  Vector6T<T> tau_max;          //!< saturation limits of (3)
+  Vector3T<T> moment_gravity;   //!< W r_g - B r_b
+  T weight_minus_buoyancy = T(0.0);
+  T saturation_ratio = T(1.0);
+};
+
 //! Trigonometric values of the attitude (phi, theta, psi), computed once per evaluation.
-struct Attitude {
-  double sin_phi = 0.0, cos_phi = 1.0, sin_theta = 0.0, cos_theta = 1.0, sin_psi = 0.0,
-         cos_psi = 1.0;
+struct Attitude : AttitudeT<double> {
   //! Fills the values from q(3..5).
   void set(const Vector6& q);
   //! True when |cos theta| < 1e-6, where J2 of SPEC 1.1 is singular.
@@ -65,10 +91,7 @@ struct Attitude {
 };
 
 //! J(q) = blkdiag(J1, J2) of Eq. (2) and its inverse, from one set of trig values.
-struct Kinematics {
-  Matrix3 rotation;            //!< J1: zyx rotation body -> inertial.
-  Matrix3 euler_rate;          //!< J2: body rates -> Euler-angle rates.
-  Matrix3 euler_rate_inverse;  //!< J2^{-1} (analytic).
+struct Kinematics : KinematicsT<double> {
   //! Fills J1, J2, J2^{-1}; returns false (leaving J2 unset) when the attitude is singular.
   bool set(const Attitude& attitude);
   //! J(q) nu.
@@ -96,7 +119,9 @@ class Vehicle {
   explicit Vehicle(const VehicleParameters& parameters = VehicleParameters{});
 
   const VehicleParameters& parameters() const { return parameters_; }
-  const Matrix6& inertia_inverse() const { return inertia_inverse_; }
+  const Matrix6& inertia_inverse() const { return constants_.inertia_inverse; }
+  //! The constants of (2) the generic dynamics use.
+  const PlantConstantsT<double>& constants() const { return constants_; }
 
   //! tau_s = clamp(r tau, -tau_max, tau_max), Eq. (3).
   Vector6 saturate(const Vector6& tau) const;
@@ -123,8 +148,7 @@ class Vehicle {
 
  private:
   VehicleParameters parameters_;
-  Matrix6 inertia_inverse_;
-  Vector3 moment_gravity_;  //!< W r_g - B r_b
+  PlantConstantsT<double> constants_;
 };
 
 }  // namespace auvfunnel

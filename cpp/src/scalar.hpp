@@ -1,0 +1,304 @@
+// The scalar types the components of the closed loop are written over (Drake-style scalar
+// templates): a plain double, and Real4, four independent cases in the lanes of one vector
+// (GCC's vector extension: one AVX2 register, or two SSE2 registers in the portable build).
+// Every operation of Real4 is the double operation per lane (IEEE +, -, *, /, sqrt, selects,
+// bit operations), so a case gives the same bits in a lane as alone.
+//
+// The generic code uses only what is here: arithmetic, comparisons giving Mask<T>, select(),
+// vabs(), vcopysign(), vsqrt(), and the reductions below, whose orders of summation are those
+// Eigen uses for the double expressions they replace (checked by the paper runs' bit-identical
+// final states, tests/test_regression.py).
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+
+#include "lanes.hpp"
+
+namespace auvfunnel {
+
+//! Cases per batch: the lanes of Real4.
+constexpr int kBatchLanes = 4;
+
+#if defined(__GNUC__) || defined(__clang__)
+typedef std::uint64_t U64x4 __attribute__((vector_size(32)));
+typedef std::int64_t I64x4 __attribute__((vector_size(32)));
+
+//! Four doubles, one case per lane.
+struct alignas(32) Real4 {
+  simd::Wide v;
+  Real4() = default;
+  AUVFUNNEL_ALWAYS_INLINE Real4(double a) : v{a, a, a, a} {}  // NOLINT: a broadcast
+  AUVFUNNEL_ALWAYS_INLINE explicit Real4(simd::Wide w) : v(w) {}
+  AUVFUNNEL_ALWAYS_INLINE double operator[](int k) const { return v[k]; }
+  AUVFUNNEL_ALWAYS_INLINE void set(int k, double x) { v[k] = x; }
+  AUVFUNNEL_ALWAYS_INLINE Real4& operator+=(const Real4& b) {
+    v += b.v;
+    return *this;
+  }
+  AUVFUNNEL_ALWAYS_INLINE Real4& operator-=(const Real4& b) {
+    v -= b.v;
+    return *this;
+  }
+  AUVFUNNEL_ALWAYS_INLINE Real4& operator*=(const Real4& b) {
+    v *= b.v;
+    return *this;
+  }
+};
+//! A lane mask (all ones: true).
+struct alignas(32) Mask4 {
+  I64x4 m;
+};
+//! 64-bit integers per lane (the bit operations of vector_math.hpp).
+struct alignas(32) Bits4 {
+  U64x4 u;
+};
+
+AUVFUNNEL_ALWAYS_INLINE Real4 operator+(const Real4& a, const Real4& b) { return Real4(a.v + b.v); }
+AUVFUNNEL_ALWAYS_INLINE Real4 operator-(const Real4& a, const Real4& b) { return Real4(a.v - b.v); }
+AUVFUNNEL_ALWAYS_INLINE Real4 operator*(const Real4& a, const Real4& b) { return Real4(a.v * b.v); }
+AUVFUNNEL_ALWAYS_INLINE Real4 operator/(const Real4& a, const Real4& b) { return Real4(a.v / b.v); }
+AUVFUNNEL_ALWAYS_INLINE Real4 operator-(const Real4& a) { return Real4(-a.v); }
+AUVFUNNEL_ALWAYS_INLINE Real4 operator+(double a, const Real4& b) { return Real4(a) + b; }
+AUVFUNNEL_ALWAYS_INLINE Real4 operator-(double a, const Real4& b) { return Real4(a) - b; }
+AUVFUNNEL_ALWAYS_INLINE Real4 operator*(double a, const Real4& b) { return Real4(a) * b; }
+AUVFUNNEL_ALWAYS_INLINE Real4 operator/(double a, const Real4& b) { return Real4(a) / b; }
+AUVFUNNEL_ALWAYS_INLINE Real4 operator+(const Real4& a, double b) { return a + Real4(b); }
+AUVFUNNEL_ALWAYS_INLINE Real4 operator-(const Real4& a, double b) { return a - Real4(b); }
+AUVFUNNEL_ALWAYS_INLINE Real4 operator*(const Real4& a, double b) { return a * Real4(b); }
+AUVFUNNEL_ALWAYS_INLINE Real4 operator/(const Real4& a, double b) { return a / Real4(b); }
+AUVFUNNEL_ALWAYS_INLINE Mask4 operator<(const Real4& a, const Real4& b) { return {a.v < b.v}; }
+AUVFUNNEL_ALWAYS_INLINE Mask4 operator<=(const Real4& a, const Real4& b) { return {a.v <= b.v}; }
+AUVFUNNEL_ALWAYS_INLINE Mask4 operator>(const Real4& a, const Real4& b) { return {a.v > b.v}; }
+AUVFUNNEL_ALWAYS_INLINE Mask4 operator>=(const Real4& a, const Real4& b) { return {a.v >= b.v}; }
+AUVFUNNEL_ALWAYS_INLINE Mask4 operator==(const Real4& a, const Real4& b) { return {a.v == b.v}; }
+AUVFUNNEL_ALWAYS_INLINE Mask4 operator&&(const Mask4& a, const Mask4& b) { return {a.m & b.m}; }
+AUVFUNNEL_ALWAYS_INLINE Mask4 operator||(const Mask4& a, const Mask4& b) { return {a.m | b.m}; }
+AUVFUNNEL_ALWAYS_INLINE Mask4 operator!(const Mask4& a) { return {~a.m}; }
+AUVFUNNEL_ALWAYS_INLINE bool lane(const Mask4& a, int k) { return a.m[k] != 0; }
+AUVFUNNEL_ALWAYS_INLINE bool any(const Mask4& a) {
+  return (a.m[0] | a.m[1] | a.m[2] | a.m[3]) != 0;
+}
+AUVFUNNEL_ALWAYS_INLINE Real4 select(const Mask4& c, const Real4& a, const Real4& b) {
+  return Real4(c.m ? a.v : b.v);
+}
+AUVFUNNEL_ALWAYS_INLINE Bits4 bits(const Real4& x) {
+  Bits4 b;
+  std::memcpy(&b.u, &x.v, sizeof b.u);
+  return b;
+}
+AUVFUNNEL_ALWAYS_INLINE Real4 from_bits(const Bits4& b) {
+  Real4 x;
+  std::memcpy(&x.v, &b.u, sizeof b.u);
+  return x;
+}
+AUVFUNNEL_ALWAYS_INLINE Bits4 operator+(const Bits4& a, std::uint64_t b) { return {a.u + b}; }
+AUVFUNNEL_ALWAYS_INLINE Bits4 operator-(const Bits4& a, std::uint64_t b) { return {a.u - b}; }
+AUVFUNNEL_ALWAYS_INLINE Bits4 operator-(std::uint64_t a, const Bits4& b) { return {a - b.u}; }
+AUVFUNNEL_ALWAYS_INLINE Bits4 operator&(const Bits4& a, std::uint64_t b) { return {a.u & b}; }
+AUVFUNNEL_ALWAYS_INLINE Bits4 operator&(const Bits4& a, const Bits4& b) { return {a.u & b.u}; }
+AUVFUNNEL_ALWAYS_INLINE Bits4 operator|(const Bits4& a, const Bits4& b) { return {a.u | b.u}; }
+AUVFUNNEL_ALWAYS_INLINE Bits4 operator^(const Bits4& a, const Bits4& b) { return {a.u ^ b.u}; }
+AUVFUNNEL_ALWAYS_INLINE Bits4 operator~(const Bits4& a) { return {~a.u}; }
+AUVFUNNEL_ALWAYS_INLINE Bits4 operator<<(const Bits4& a, int s) { return {a.u << s}; }
+AUVFUNNEL_ALWAYS_INLINE Real4 vabs(const Real4& x) {
+  return from_bits(bits(x) & std::uint64_t(0x7fffffffffffffff));
+}
+AUVFUNNEL_ALWAYS_INLINE Real4 vcopysign(const Real4& magnitude, const Real4& sign) {
+  const std::uint64_t s = 0x8000000000000000;
+  return from_bits(Bits4{(bits(magnitude).u & ~s) | (bits(sign).u & s)});
+}
+AUVFUNNEL_ALWAYS_INLINE Real4 vsqrt(const Real4& x) {
+  Real4 r;
+  for (int k = 0; k < 4; ++k) r.v[k] = __builtin_sqrt(x.v[k]);
+  return r;
+}
+#endif
+
+// The double forms (the same names, so the generic code reads the same for both).
+using MaskD = bool;
+AUVFUNNEL_ALWAYS_INLINE double select(bool c, double a, double b) { return c ? a : b; }
+AUVFUNNEL_ALWAYS_INLINE bool any(bool a) { return a; }
+AUVFUNNEL_ALWAYS_INLINE bool lane(bool a, int) { return a; }
+AUVFUNNEL_ALWAYS_INLINE double vabs(double x) { return std::fabs(x); }
+AUVFUNNEL_ALWAYS_INLINE double vcopysign(double m, double s) { return std::copysign(m, s); }
+AUVFUNNEL_ALWAYS_INLINE double vsqrt(double x) { return std::sqrt(x); }
+AUVFUNNEL_ALWAYS_INLINE std::uint64_t bits(double x) {
+  std::uint64_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+AUVFUNNEL_ALWAYS_INLINE double from_bits(std::uint64_t b) {
+  double x;
+  std::memcpy(&x, &b, sizeof x);
+  return x;
+}
+
+//! The mask type of comparisons of T.
+template <typename T>
+using Mask = decltype(std::declval<T>() < std::declval<T>());
+
+//! Lane k of a value (the value itself for double).
+AUVFUNNEL_ALWAYS_INLINE double lane_value(double x, int) { return x; }
+#if defined(__GNUC__) || defined(__clang__)
+AUVFUNNEL_ALWAYS_INLINE double lane_value(const Real4& x, int k) { return x.v[k]; }
+#endif
+
+// ---------------------------------------------------------------------------------------------
+// Reductions in the orders of Eigen's (SSE2 packets of two doubles) for the expressions the
+// generic code replaces. a(i) is any indexable.
+
+//! sum of a(0..5) as Eigen's vectorised redux of 6: (a0 + (a2 + a4)) + (a1 + (a3 + a5)).
+template <typename T, typename A>
+AUVFUNNEL_ALWAYS_INLINE T sum_packet6(const A& a) {
+  return (a(0) + (a(2) + a(4))) + (a(1) + (a(3) + a(5)));
+}
+//! sum of 7: the 6 of sum_packet6, then the scalar tail.
+template <typename T, typename A>
+AUVFUNNEL_ALWAYS_INLINE T sum_packet7(const A& a) {
+  return ((a(0) + (a(2) + a(4))) + (a(1) + (a(3) + a(5)))) + a(6);
+}
+//! sum of 12: six packets split 3 + 3.
+template <typename T, typename A>
+AUVFUNNEL_ALWAYS_INLINE T sum_packet12(const A& a) {
+  return ((a(0) + (a(2) + a(4))) + (a(6) + (a(8) + a(10)))) +
+         ((a(1) + (a(3) + a(5))) + (a(7) + (a(9) + a(11))));
+}
+//! sum of 4: two packets.
+template <typename T, typename A>
+AUVFUNNEL_ALWAYS_INLINE T sum_packet4(const A& a) {
+  return (a(0) + a(2)) + (a(1) + a(3));
+}
+//! sum of 6 as Eigen's scalar (unvectorised) redux: (a0 + (a1 + a2)) + (a3 + (a4 + a5)).
+template <typename T, typename A>
+AUVFUNNEL_ALWAYS_INLINE T sum_tree6(const A& a) {
+  return (a(0) + (a(1) + a(2))) + (a(3) + (a(4) + a(5)));
+}
+
+}  // namespace auvfunnel
+
+#if defined(__GNUC__) || defined(__clang__)
+namespace Eigen {
+//! Real4 as the scalar of fixed-size Eigen storage (the generic structs); the generic code
+//! never uses Eigen arithmetic on it.
+template <>
+struct NumTraits<auvfunnel::Real4> : GenericNumTraits<double> {
+  typedef auvfunnel::Real4 Real;
+  typedef auvfunnel::Real4 NonInteger;
+  typedef auvfunnel::Real4 Nested;
+  typedef auvfunnel::Real4 Literal;
+  enum {
+    IsComplex = 0,
+    IsInteger = 0,
+    IsSigned = 1,
+    RequireInitialization = 0,
+    ReadCost = 1,
+    AddCost = 1,
+    MulCost = 1
+  };
+};
+}  // namespace Eigen
+#endif
+
+// ---------------------------------------------------------------------------------------------
+// Summation lanes of the four-lane kernels (lanes.hpp): lane k sums the terms i = k mod 4 and the
+// lanes are added as (l0 + l1) + (l2 + l3). For double they are the SIMD type simd::Lanes<Target>
+// (four consecutive terms in one vector); for Real4 four Real4 (the same four sums for each of
+// four cases). The kernels' bodies are written once over SumLanes<T, Target>.
+namespace auvfunnel {
+#if defined(__GNUC__) || defined(__clang__)
+struct Quad4 {
+  Real4 l[4];
+};
+AUVFUNNEL_ALWAYS_INLINE Quad4 operator+(const Quad4& a, const Quad4& b) {
+  return {{a.l[0] + b.l[0], a.l[1] + b.l[1], a.l[2] + b.l[2], a.l[3] + b.l[3]}};
+}
+AUVFUNNEL_ALWAYS_INLINE Quad4 operator-(const Quad4& a, const Quad4& b) {
+  return {{a.l[0] - b.l[0], a.l[1] - b.l[1], a.l[2] - b.l[2], a.l[3] - b.l[3]}};
+}
+AUVFUNNEL_ALWAYS_INLINE Quad4 operator*(const Quad4& a, const Quad4& b) {
+  return {{a.l[0] * b.l[0], a.l[1] * b.l[1], a.l[2] * b.l[2], a.l[3] * b.l[3]}};
+}
+AUVFUNNEL_ALWAYS_INLINE Quad4& operator+=(Quad4& a, const Quad4& b) { return a = a + b; }
+#endif
+
+template <typename T, int Target>
+struct SumLanesOf {
+  using type = simd::Lanes<Target>;
+};
+#if defined(__GNUC__) || defined(__clang__)
+template <int Target>
+struct SumLanesOf<Real4, Target> {
+  using type = Quad4;
+};
+#endif
+template <typename T, int Target>
+using SumLanes = typename SumLanesOf<T, Target>::type;
+
+namespace lanes {
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE L load(const double* p) {
+  return simd::load<L>(p);
+}
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE L gather(const double* p) {
+  return simd::gather<L>(p);
+}
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE void store(double* p, const L& v) {
+  simd::store(p, v);
+}
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE L broadcast(double a) {
+  return simd::broadcast<L>(a);
+}
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE L partial(const double* p, int n) {
+  return simd::partial<L>(p, n);
+}
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE double total(const L& v) {
+  return simd::total(v);
+}
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE double get(const L& v, int k) {
+  return simd::get(v, k);
+}
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE void set(L& v, int k, double x) {
+  simd::set(v, k, x);
+}
+#if defined(__GNUC__) || defined(__clang__)
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE Quad4 load(const Real4* p) {
+  return {{p[0], p[1], p[2], p[3]}};
+}
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE Quad4 gather(const Real4* p) {
+  return {{p[0], p[1], p[2], p[3]}};
+}
+AUVFUNNEL_ALWAYS_INLINE void store(Real4* p, const Quad4& v) {
+  p[0] = v.l[0];
+  p[1] = v.l[1];
+  p[2] = v.l[2];
+  p[3] = v.l[3];
+}
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE Quad4 broadcast(const Real4& a) {
+  return {{a, a, a, a}};
+}
+template <typename L>
+AUVFUNNEL_ALWAYS_INLINE Quad4 partial(const Real4* p, int n) {
+  Quad4 v{{Real4(0.0), Real4(0.0), Real4(0.0), Real4(0.0)}};
+  for (int k = 0; k < n; ++k) v.l[k] = p[k];
+  return v;
+}
+AUVFUNNEL_ALWAYS_INLINE Real4 total(const Quad4& v) { return (v.l[0] + v.l[1]) + (v.l[2] + v.l[3]); }
+AUVFUNNEL_ALWAYS_INLINE Real4 get(const Quad4& v, int k) { return v.l[k]; }
+AUVFUNNEL_ALWAYS_INLINE void set(Quad4& v, int k, const Real4& x) { v.l[k] = x; }
+#endif
+}  // namespace lanes
+}  // namespace auvfunnel
