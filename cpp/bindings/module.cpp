@@ -19,4 +19,5 @@ PYBIND11_MODULE(_core, m) {
   bind_closed_loop(m);
   bind_controller_interface(m);
   bind_vector_env(m);
+  bind_batch(m);
 }

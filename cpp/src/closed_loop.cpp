@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "lane_kernels.hpp"
+#include "vehicle_generic.hpp"
 #include "lanes.hpp"
 
 #if defined(__GNUC__) || defined(__clang__)
@@ -343,11 +344,15 @@ AUVFUNNEL_COLD bool ClosedLoop::fail_diverged(double t, const char* what, const 
 }
 
 bool ClosedLoop::track_margins(double t, const StageSignals& sig) {
+  return track_margins(t, sig.e.data(), sig.funnel.lower.data(), sig.funnel.upper.data());
+}
+
+bool ClosedLoop::track_margins(double t, const double* e, const double* lower,
+                               const double* upper) {
   bool breached = false;
   for (int i = 0; i < 6; ++i) {
-    const double width = sig.funnel.upper(i) - sig.funnel.lower(i);
-    const double margin =
-        std::min(sig.funnel.upper(i) - sig.e(i), sig.e(i) - sig.funnel.lower(i)) / width;
+    const double width = upper[i] - lower[i];
+    const double margin = std::min(upper[i] - e[i], e[i] - lower[i]) / width;
     min_margin_(i) = std::min(min_margin_(i), margin);
     breached = breached || margin <= 0.0;
   }
@@ -408,7 +413,7 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
   }
   ds.segment<6>(layout::q) = kin.apply(nu);
   Vector6 nu_relative = nu;
-  if (current_) nu_relative.head<3>() -= kin.rotation.transpose() * environment_.current();
+  if (current_) generic::subtract_current(kin, environment_.current(), nu_relative);
   ds.segment<6>(layout::nu) =
       vehicle_.acceleration(attitude, nu_relative, sig.tau_applied, sig.disturbance);
   if (index == 1) {

@@ -23,19 +23,19 @@ namespace auvfunnel::generic {
 template <typename T, typename V>
 AUVFUNNEL_ALWAYS_INLINE T squared_norm6(const V& v) {
   const T a[6] = {v(0) * v(0), v(1) * v(1), v(2) * v(2), v(3) * v(3), v(4) * v(4), v(5) * v(5)};
-  return sum_packet6<T>([&](int i) { return a[i]; });
+  return sum_packet6<T>(a);
 }
 template <typename T, typename V>
 AUVFUNNEL_ALWAYS_INLINE T squared_norm7(const V& v) {
   T a[7];
   for (int i = 0; i < 7; ++i) a[i] = v(i) * v(i);
-  return sum_packet7<T>([&](int i) { return a[i]; });
+  return sum_packet7<T>(a);
 }
 template <typename T, typename V>
 AUVFUNNEL_ALWAYS_INLINE T squared_norm12(const V& v) {
   T a[12];
   for (int i = 0; i < 12; ++i) a[i] = v(i) * v(i);
-  return sum_packet12<T>([&](int i) { return a[i]; });
+  return sum_packet12<T>(a);
 }
 
 // Dispatch of the four-lane kernels: double through the run-time chosen kernels (one call per
@@ -218,12 +218,12 @@ AUVFUNNEL_ALWAYS_INLINE bool evaluate_funnel_law(const LawConstantsT<T>& c, cons
     for (int j = 0; j < kAxes; ++j) {
       T a[7];
       for (int i = 0; i < 7; ++i) a[i] = W[j * 7 + i] * actor.sigma(i);
-      actor.output(j) = sum_packet7<T>([&](int i) { return a[i]; });
+      actor.output(j) = sum_packet7<T>(a);
     }
   }
   // Critic (25)-(26): its firing strengths depend on the sum of its inputs only.
   if (f.firing_error_only)
-    out.critic_sum = sum_packet6<T>([&](int i) { return x[1 + i]; });
+    out.critic_sum = sum_packet6<T>(x + 1);
   else
     out.critic_sum = moments[0];
   {
@@ -270,10 +270,10 @@ AUVFUNNEL_ALWAYS_INLINE bool evaluate_funnel_law(const LawConstantsT<T>& c, cons
   for (int i = 0; i < 6; ++i) {
     T row[6];
     for (int j = 0; j < 6; ++j) row[j] = W[j * 7 + i + 1] * W[j * 7 + i + 1];
-    const T row_norm2 = sum_tree6<T>([&](int k) { return row[k]; });
+    const T row_norm2 = sum_tree6<T>(row);
     weighted[i] = actor.sigma_prime_diagonal(i) * actor.sigma_prime_diagonal(i) * row_norm2;
   }
-  const T w_sigma_prime2 = sum_packet6<T>([&](int i) { return weighted[i]; });
+  const T w_sigma_prime2 = sum_packet6<T>(weighted);
   out.rho(3) = a * a + x_norm2 * w_sigma_prime2;
   if (critic_on) {
     Vector6T<T> f_sigma;  // F^T sigma_f
@@ -298,7 +298,7 @@ AUVFUNNEL_ALWAYS_INLINE bool evaluate_funnel_law(const LawConstantsT<T>& c, cons
   if (f.critic_in_control) {
     const T terms[4] = {c.k_robust(0) * out.rho(0), c.k_robust(1) * out.rho(1),
                         c.k_robust(2) * out.rho(2), c.k_robust(3) * out.rho(3)};
-    robust_gain = sum_packet4<T>([&](int i) { return terms[i]; });
+    robust_gain = sum_packet4<T>(terms);
   } else {
     robust_gain = c.k_robust(3) * out.rho(3);
   }

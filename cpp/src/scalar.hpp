@@ -149,33 +149,33 @@ AUVFUNNEL_ALWAYS_INLINE double lane_value(const Real4& x, int k) { return x.v[k]
 
 // ---------------------------------------------------------------------------------------------
 // Reductions in the orders of Eigen's (SSE2 packets of two doubles) for the expressions the
-// generic code replaces. a(i) is any indexable.
+// generic code replaces, over an array a (no callables: every helper of the lanes is inlined).
 
 //! sum of a(0..5) as Eigen's vectorised redux of 6: (a0 + (a2 + a4)) + (a1 + (a3 + a5)).
-template <typename T, typename A>
-AUVFUNNEL_ALWAYS_INLINE T sum_packet6(const A& a) {
-  return (a(0) + (a(2) + a(4))) + (a(1) + (a(3) + a(5)));
+template <typename T>
+AUVFUNNEL_ALWAYS_INLINE T sum_packet6(const T* a) {
+  return (a[0] + (a[2] + a[4])) + (a[1] + (a[3] + a[5]));
 }
 //! sum of 7: the 6 of sum_packet6, then the scalar tail.
-template <typename T, typename A>
-AUVFUNNEL_ALWAYS_INLINE T sum_packet7(const A& a) {
-  return ((a(0) + (a(2) + a(4))) + (a(1) + (a(3) + a(5)))) + a(6);
+template <typename T>
+AUVFUNNEL_ALWAYS_INLINE T sum_packet7(const T* a) {
+  return ((a[0] + (a[2] + a[4])) + (a[1] + (a[3] + a[5]))) + a[6];
 }
 //! sum of 12: six packets split 3 + 3.
-template <typename T, typename A>
-AUVFUNNEL_ALWAYS_INLINE T sum_packet12(const A& a) {
-  return ((a(0) + (a(2) + a(4))) + (a(6) + (a(8) + a(10)))) +
-         ((a(1) + (a(3) + a(5))) + (a(7) + (a(9) + a(11))));
+template <typename T>
+AUVFUNNEL_ALWAYS_INLINE T sum_packet12(const T* a) {
+  return ((a[0] + (a[2] + a[4])) + (a[6] + (a[8] + a[10]))) +
+         ((a[1] + (a[3] + a[5])) + (a[7] + (a[9] + a[11])));
 }
 //! sum of 4: two packets.
-template <typename T, typename A>
-AUVFUNNEL_ALWAYS_INLINE T sum_packet4(const A& a) {
-  return (a(0) + a(2)) + (a(1) + a(3));
+template <typename T>
+AUVFUNNEL_ALWAYS_INLINE T sum_packet4(const T* a) {
+  return (a[0] + a[2]) + (a[1] + a[3]);
 }
 //! sum of 6 as Eigen's scalar (unvectorised) redux: (a0 + (a1 + a2)) + (a3 + (a4 + a5)).
-template <typename T, typename A>
-AUVFUNNEL_ALWAYS_INLINE T sum_tree6(const A& a) {
-  return (a(0) + (a(1) + a(2))) + (a(3) + (a(4) + a(5)));
+template <typename T>
+AUVFUNNEL_ALWAYS_INLINE T sum_tree6(const T* a) {
+  return (a[0] + (a[1] + a[2])) + (a[3] + (a[4] + a[5]));
 }
 
 }  // namespace auvfunnel

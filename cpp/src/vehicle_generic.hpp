@@ -122,6 +122,17 @@ AUVFUNNEL_ALWAYS_INLINE void kinematics_apply_transpose(const KinematicsT<T>& k,
     out(3 + i) = sum3_linear<T>(e(0, i) * y(3), e(1, i) * y(4), e(2, i) * y(5));
 }
 
+//! nu_r(0..2) -= J1^T current: the velocity relative to the water (the current is inertial).
+template <typename T, typename In, typename Out>
+AUVFUNNEL_ALWAYS_INLINE void subtract_current(const KinematicsT<T>& k, const In& current,
+                                              Out& nu_r) {
+  const auto& r = k.rotation;
+  T body[3];
+  for (int i = 0; i < 3; ++i)
+    body[i] = sum3_linear<T>(r(0, i) * current(0), r(1, i) * current(1), r(2, i) * current(2));
+  for (int i = 0; i < 3; ++i) nu_r(i) = nu_r(i) - body[i];
+}
+
 //! tau_s = clamp(r tau, -tau_max, tau_max), Eq. (3).
 template <typename T, typename In, typename Out>
 AUVFUNNEL_ALWAYS_INLINE void saturate(const PlantConstantsT<T>& c, const In& tau, Out& out) {
@@ -147,6 +158,14 @@ AUVFUNNEL_ALWAYS_INLINE void restoring(const PlantConstantsT<T>& c, const Attitu
   g(5) = -mx * ct * sf - my * st;
 }
 
+//! o = a x b.
+template <typename T>
+AUVFUNNEL_ALWAYS_INLINE void cross(const T* a, const T* b, T* o) {
+  o[0] = a[1] * b[2] - a[2] * b[1];
+  o[1] = a[2] * b[0] - a[0] * b[2];
+  o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
 //! C(nu) nu without forming C (the general form for a symmetric M).
 template <typename T, typename In, typename Out>
 AUVFUNNEL_ALWAYS_INLINE void coriolis_times(const PlantConstantsT<T>& c, const In& nu, Out& out) {
@@ -166,11 +185,6 @@ AUVFUNNEL_ALWAYS_INLINE void coriolis_times(const PlantConstantsT<T>& c, const I
     }
   }
   const T v1[3] = {nu(0), nu(1), nu(2)}, v2[3] = {nu(3), nu(4), nu(5)};
-  auto cross = [](const T* a, const T* b, T* o) {
-    o[0] = a[1] * b[2] - a[2] * b[1];
-    o[1] = a[2] * b[0] - a[0] * b[2];
-    o[2] = a[0] * b[1] - a[1] * b[0];
-  };
   T c1[3], c2[3], c3[3];
   cross(a1, v2, c1);
   cross(a1, v1, c2);

@@ -183,6 +183,7 @@ class ClosedLoop {
                 StateVector& ds) const;
 
  private:
+  friend struct BatchAccess;  // the batched loop (batch.cpp) advances loops in lanes
   bool stage(int index, double t, const StateVector& s, StateVector& ds,
              const InputWeightsStage* stage_weights, Vector6* input_signal);
   //! Classical RK4 from time_ to t_next over the whole state, with V_hat advanced once per
@@ -192,6 +193,7 @@ class ClosedLoop {
   //! The funnel margins of sig.e (SPEC 6) into min_margin_ and first_breach_time_; false when
   //! an error is on or outside its funnel.
   bool track_margins(double t, const StageSignals& sig);
+  bool track_margins(double t, const double* e, const double* lower, const double* upper);
   void record_weights(const StateVector& s, double t);
   void finish(Status status, double t, int axis, double value, std::string message);
   bool check_state(double t);

@@ -1,0 +1,49 @@
+//! \file batch.hpp
+//! \brief The batched closed loop: several continuous-mode runs advanced in lockstep, one case
+//! per lane of the vector units (the components are written once over the scalar type), each
+//! giving exactly the numbers of its run alone.
+#pragma once
+
+#include <vector>
+
+#include "auvfunnel/closed_loop.hpp"
+
+namespace auvfunnel {
+
+//! Cases one batch advances together (the lanes of the batched scalar type: four doubles, one
+//! AVX2 register or two SSE2 registers).
+int batch_lane_width();
+
+//! "avx2" or "portable": the code the batched loop runs on this machine (AUVFUNNEL_SIMD=portable
+//! forces the portable one).
+const char* batch_simd_target();
+
+//! Why a loop cannot run in a batch ("" when it can): it must have a built-in controller, run
+//! in the continuous mode (control_period = 0), have no thrusters, and not have been stepped.
+std::string batch_refusal(const ClosedLoop& loop);
+
+//! Whether two batchable loops can share a batch: the same controller kind and law switches,
+//! dt, number of steps, recording intervals, and the same use of noise and current (every
+//! value may differ: vehicle, gains, funnel, initial state, trajectory, disturbance, seeds).
+bool batch_compatible(const ClosedLoop& a, const ClosedLoop& b);
+
+//! Settings of run_batch().
+struct BatchSettings {
+  //! Worker threads (0: one per hardware thread; 1: the calling thread only) [-]
+  int threads = 0;
+  //! false: every loop runs alone (ClosedLoop::run), as a reference for the batched numbers [-]
+  bool batch = true;
+  //! -1: the code chosen at run time; 0: the portable code; 1: AVX2 (where available) [-]
+  int target = -1;
+  //! Throws std::invalid_argument naming the field and its value.
+  void validate() const;
+};
+
+//! Runs every loop to its end. Batchable loops are grouped (batch_compatible) into batches of
+//! batch_lane_width() cases, the last one of a group padded; the others run alone. Each loop
+//! ends exactly as ClosedLoop::run() would leave it: status, state, recorded signals and
+//! weights, margins (a lane that breaches or diverges stops there while the others go on).
+//! wall_time() of a batched loop is its share of its batch's time.
+void run_batch(const std::vector<ClosedLoop*>& loops, const BatchSettings& settings = {});
+
+}  // namespace auvfunnel
