@@ -31,6 +31,13 @@ typedef std::int64_t I64x4 __attribute__((vector_size(32)));
 struct alignas(32) Real4 {
   simd::Wide v;
   Real4() = default;
+  // Copies through the vector member: one 32-byte move (an aggregate copy may take two 16-byte
+  // moves, whose later 32-byte load then misses store forwarding).
+  AUVFUNNEL_ALWAYS_INLINE Real4(const Real4& o) : v(o.v) {}
+  AUVFUNNEL_ALWAYS_INLINE Real4& operator=(const Real4& o) {
+    v = o.v;
+    return *this;
+  }
   AUVFUNNEL_ALWAYS_INLINE Real4(double a) : v{a, a, a, a} {}  // NOLINT: a broadcast
   AUVFUNNEL_ALWAYS_INLINE explicit Real4(simd::Wide w) : v(w) {}
   AUVFUNNEL_ALWAYS_INLINE double operator[](int k) const { return v[k]; }
@@ -205,100 +212,56 @@ struct NumTraits<auvfunnel::Real4> : GenericNumTraits<double> {
 
 // ---------------------------------------------------------------------------------------------
 // Summation lanes of the four-lane kernels (lanes.hpp): lane k sums the terms i = k mod 4 and the
-// lanes are added as (l0 + l1) + (l2 + l3). For double they are the SIMD type simd::Lanes<Target>
-// (four consecutive terms in one vector); for Real4 four Real4 (the same four sums for each of
-// four cases). The kernels' bodies are written once over SumLanes<T, Target>.
+// lanes are added as (l0 + l1) + (l2 + l3). For double one SIMD vector simd::Lanes<Target> holds
+// the four summation lanes (one pass); for Real4 one Real4 holds one summation lane of four cases
+// (four passes, k0 = 0..3: the registers hold one lane's sums at a time). The kernels' bodies
+// (lane_kernels.hpp) are written once over these.
 namespace auvfunnel {
-#if defined(__GNUC__) || defined(__clang__)
-struct Quad4 {
-  Real4 l[4];
-};
-AUVFUNNEL_ALWAYS_INLINE Quad4 operator+(const Quad4& a, const Quad4& b) {
-  return {{a.l[0] + b.l[0], a.l[1] + b.l[1], a.l[2] + b.l[2], a.l[3] + b.l[3]}};
-}
-AUVFUNNEL_ALWAYS_INLINE Quad4 operator-(const Quad4& a, const Quad4& b) {
-  return {{a.l[0] - b.l[0], a.l[1] - b.l[1], a.l[2] - b.l[2], a.l[3] - b.l[3]}};
-}
-AUVFUNNEL_ALWAYS_INLINE Quad4 operator*(const Quad4& a, const Quad4& b) {
-  return {{a.l[0] * b.l[0], a.l[1] * b.l[1], a.l[2] * b.l[2], a.l[3] * b.l[3]}};
-}
-AUVFUNNEL_ALWAYS_INLINE Quad4& operator+=(Quad4& a, const Quad4& b) { return a = a + b; }
-#endif
-
+namespace lanes {
 template <typename T, int Target>
-struct SumLanesOf {
-  using type = simd::Lanes<Target>;
+struct Pass {
+  using L = simd::Lanes<Target>;
+  static constexpr int width = 4;  //!< summation lanes per vector
+  //! Lanes k0.. of the four terms at p (p: the block's first term).
+  static AUVFUNNEL_ALWAYS_INLINE L load(const double* p, int) { return simd::load<L>(p); }
+  //! The same read entry by entry (a just-written array: store forwarding serves it).
+  static AUVFUNNEL_ALWAYS_INLINE L gather(const double* p, int) { return simd::gather<L>(p); }
+  static AUVFUNNEL_ALWAYS_INLINE void store(double* p, int, const L& v) { simd::store(p, v); }
+  static AUVFUNNEL_ALWAYS_INLINE L broadcast(double a) { return simd::broadcast<L>(a); }
+  //! The first n (< 4) terms at p, the others 0.
+  static AUVFUNNEL_ALWAYS_INLINE L partial(const double* p, int n, int) {
+    return simd::partial<L>(p, n);
+  }
+  //! Lane k0 + q of v into sums[k0 + q].
+  static AUVFUNNEL_ALWAYS_INLINE void put(double* sums, int, const L& v) {
+    for (int q = 0; q < 4; ++q) sums[q] = simd::get(v, q);
+  }
+  static AUVFUNNEL_ALWAYS_INLINE double get(const L& v, int q) { return simd::get(v, q); }
+  static AUVFUNNEL_ALWAYS_INLINE void set(L& v, int q, double x) { simd::set(v, q, x); }
 };
 #if defined(__GNUC__) || defined(__clang__)
 template <int Target>
-struct SumLanesOf<Real4, Target> {
-  using type = Quad4;
+struct Pass<Real4, Target> {
+  using L = Real4;
+  static constexpr int width = 1;
+  static AUVFUNNEL_ALWAYS_INLINE Real4 load(const Real4* p, int k0) { return Real4(p[k0].v); }
+  static AUVFUNNEL_ALWAYS_INLINE Real4 gather(const Real4* p, int k0) { return Real4(p[k0].v); }
+  static AUVFUNNEL_ALWAYS_INLINE void store(Real4* p, int k0, const Real4& v) { p[k0].v = v.v; }
+  static AUVFUNNEL_ALWAYS_INLINE Real4 broadcast(const Real4& a) { return Real4(a.v); }
+  static AUVFUNNEL_ALWAYS_INLINE Real4 partial(const Real4* p, int n, int k0) {
+    return k0 < n ? Real4(p[k0].v) : Real4(0.0);
+  }
+  static AUVFUNNEL_ALWAYS_INLINE void put(Real4* sums, int k0, const Real4& v) {
+    sums[k0].v = v.v;
+  }
+  static AUVFUNNEL_ALWAYS_INLINE Real4 get(const Real4& v, int) { return v; }
+  static AUVFUNNEL_ALWAYS_INLINE void set(Real4& v, int, const Real4& x) { v.v = x.v; }
 };
 #endif
-template <typename T, int Target>
-using SumLanes = typename SumLanesOf<T, Target>::type;
-
-namespace lanes {
-template <typename L>
-AUVFUNNEL_ALWAYS_INLINE L load(const double* p) {
-  return simd::load<L>(p);
+//! (s0 + s1) + (s2 + s3): the total of the four summation lanes.
+template <typename T>
+AUVFUNNEL_ALWAYS_INLINE T total(const T* sums) {
+  return (sums[0] + sums[1]) + (sums[2] + sums[3]);
 }
-template <typename L>
-AUVFUNNEL_ALWAYS_INLINE L gather(const double* p) {
-  return simd::gather<L>(p);
-}
-template <typename L>
-AUVFUNNEL_ALWAYS_INLINE void store(double* p, const L& v) {
-  simd::store(p, v);
-}
-template <typename L>
-AUVFUNNEL_ALWAYS_INLINE L broadcast(double a) {
-  return simd::broadcast<L>(a);
-}
-template <typename L>
-AUVFUNNEL_ALWAYS_INLINE L partial(const double* p, int n) {
-  return simd::partial<L>(p, n);
-}
-template <typename L>
-AUVFUNNEL_ALWAYS_INLINE double total(const L& v) {
-  return simd::total(v);
-}
-template <typename L>
-AUVFUNNEL_ALWAYS_INLINE double get(const L& v, int k) {
-  return simd::get(v, k);
-}
-template <typename L>
-AUVFUNNEL_ALWAYS_INLINE void set(L& v, int k, double x) {
-  simd::set(v, k, x);
-}
-#if defined(__GNUC__) || defined(__clang__)
-template <typename L>
-AUVFUNNEL_ALWAYS_INLINE Quad4 load(const Real4* p) {
-  return {{p[0], p[1], p[2], p[3]}};
-}
-template <typename L>
-AUVFUNNEL_ALWAYS_INLINE Quad4 gather(const Real4* p) {
-  return {{p[0], p[1], p[2], p[3]}};
-}
-AUVFUNNEL_ALWAYS_INLINE void store(Real4* p, const Quad4& v) {
-  p[0] = v.l[0];
-  p[1] = v.l[1];
-  p[2] = v.l[2];
-  p[3] = v.l[3];
-}
-template <typename L>
-AUVFUNNEL_ALWAYS_INLINE Quad4 broadcast(const Real4& a) {
-  return {{a, a, a, a}};
-}
-template <typename L>
-AUVFUNNEL_ALWAYS_INLINE Quad4 partial(const Real4* p, int n) {
-  Quad4 v{{Real4(0.0), Real4(0.0), Real4(0.0), Real4(0.0)}};
-  for (int k = 0; k < n; ++k) v.l[k] = p[k];
-  return v;
-}
-AUVFUNNEL_ALWAYS_INLINE Real4 total(const Quad4& v) { return (v.l[0] + v.l[1]) + (v.l[2] + v.l[3]); }
-AUVFUNNEL_ALWAYS_INLINE Real4 get(const Quad4& v, int k) { return v.l[k]; }
-AUVFUNNEL_ALWAYS_INLINE void set(Quad4& v, int k, const Real4& x) { v.l[k] = x; }
-#endif
 }  // namespace lanes
 }  // namespace auvfunnel

@@ -58,7 +58,10 @@ AUVFUNNEL_VMATH_INLINE void reduce(const T& x, T& two_n, T& p) {
 template <typename T>
 AUVFUNNEL_VMATH_INLINE T exp_nonpositive(const T& x) {
   const T lowest = detail::kMinArgument;
-  const T clamped = select(x < lowest, lowest, x);
+  // Below -708 the result is 0 (selected at the end): reduce 0 there instead of -708, whose
+  // 2^n p is subnormal (a microcode assist of ~150 cycles per vector; the critic's memberships
+  // (25) with sigma_lower = 0.1 put most logits there). The other inputs are untouched.
+  const T clamped = select(x < lowest, T(0.0), x);
   T two_n, p;
   detail::reduce(clamped, two_n, p);
   const T value = two_n + two_n * p;
