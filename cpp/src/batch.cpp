@@ -1,4 +1,4 @@
-// The batched closed loop: four continuous-mode runs in the lanes of Real4, advanced in
+// The batched closed loop: four or eight continuous-mode runs in the lanes of RealN, advanced in
 // lockstep by the generic components (controller_generic.hpp, vehicle_generic.hpp,
 // lane_kernels.hpp) that the single runs use with double. The step mirrors ClosedLoop::run()
 // and ClosedLoop::stage() operation for operation; what is per case and not arithmetic of the
@@ -16,37 +16,76 @@
 #include <thread>
 
 #include "controller_generic.hpp"
+#include "environment_generic.hpp"
+#include "funnel_generic.hpp"
 #include "lane_kernels.hpp"
 #include "scalar.hpp"
 #include "vehicle_generic.hpp"
 
 namespace auvfunnel {
 
-int batch_lane_width() { return kBatchLanes; }
+namespace {
+bool avx512_available() {
+#if AUVFUNNEL_AVX2_KERNELS
+  return __builtin_cpu_supports("avx512f");
+#else
+  return false;
+#endif
+}
+//! The batched code chosen here: 2 AVX-512 (eight lanes), 1 AVX2 (four), 0 portable (four);
+//! AUVFUNNEL_SIMD=portable or =avx2 caps it.
+int chosen_target() {
+  static const int chosen = [] {
+    if (!simd::use_avx2()) return 0;
+    const char* forced = std::getenv("AUVFUNNEL_SIMD");
+    if (forced != nullptr && std::strcmp(forced, "avx2") == 0) return 1;
+    return avx512_available() ? 2 : 1;
+  }();
+  return chosen;
+}
+int resolve_target(int target) {
+  if (target < 0) return chosen_target();
+  if (target == 2 && !avx512_available()) target = 1;
+  if (target >= 1 && !input_layer::avx2_available()) target = 0;
+  return target;
+}
+int lanes_of(int target) { return target == 2 ? 8 : 4; }
+}  // namespace
 
-const char* batch_simd_target() { return simd::use_avx2() ? "avx2" : "portable"; }
+int batch_lane_width() { return lanes_of(chosen_target()); }
+
+const char* batch_simd_target() {
+  const int t = chosen_target();
+  return t == 2 ? "avx512" : t == 1 ? "avx2" : "portable";
+}
 
 void BatchSettings::validate() const {
   if (threads < 0) detail::fail("threads", "must be >= 0 (0: one per hardware thread)", threads);
-  if (target < -1 || target > 1)
-    detail::fail("target", "must be -1 (chosen at run time), 0 (portable) or 1 (avx2)", target);
+  if (target < -1 || target > 2)
+    detail::fail("target",
+                 "must be -1 (chosen at run time), 0 (portable), 1 (avx2) or 2 (avx512)", target);
 }
 
 namespace {
-using R = Real4;
-
-// Lane k of Eigen storage of Real4 <-> the same storage of double.
-template <int Rows, int Cols>
-void pack(Eigen::Matrix<R, Rows, Cols>& dst, int k, const Eigen::Matrix<double, Rows, Cols>& src) {
+// Lane k of Eigen storage of RealN <-> the same storage of double.
+template <int N, int Rows, int Cols>
+void pack(Eigen::Matrix<RealN<N>, Rows, Cols>& dst, int k,
+          const Eigen::Matrix<double, Rows, Cols>& src) {
   for (int i = 0; i < Rows * Cols; ++i) dst.data()[i].set(k, src.data()[i]);
 }
-inline void pack(R& dst, int k, double v) { dst.set(k, v); }
-template <int Rows, int Cols>
-void unpack(Eigen::Matrix<double, Rows, Cols>& dst, const Eigen::Matrix<R, Rows, Cols>& src,
-            int k) {
+template <int N>
+void pack(RealN<N>& dst, int k, double v) {
+  dst.set(k, v);
+}
+template <int N, int Rows, int Cols>
+void unpack(Eigen::Matrix<double, Rows, Cols>& dst,
+            const Eigen::Matrix<RealN<N>, Rows, Cols>& src, int k) {
   for (int i = 0; i < Rows * Cols; ++i) dst.data()[i] = src.data()[i][k];
 }
-inline void unpack(double& dst, const R& src, int k) { dst = src[k]; }
+template <int N>
+void unpack(double& dst, const RealN<N>& src, int k) {
+  dst = src[k];
+}
 
 // Every numeric field of the generic structs, as pairs (for pack/unpack).
 template <typename A, typename B, typename F>
@@ -138,11 +177,13 @@ void each_plant(A& a, B& b, F&& f) {
   f(a.saturation_ratio, b.saturation_ratio);
 }
 
-//! A read-only or writable view of n Real4 as an indexable vector.
+//! A read-only or writable view of lanes as an indexable vector.
+template <typename R>
 struct Span {
   R* p;
   AUVFUNNEL_ALWAYS_INLINE R& operator()(int i) const { return p[i]; }
 };
+template <typename R>
 struct ConstSpan {
   const R* p;
   AUVFUNNEL_ALWAYS_INLINE const R& operator()(int i) const { return p[i]; }
@@ -152,10 +193,12 @@ struct ConstSpan {
 
 //! The batch and its step (a friend of ClosedLoop: it advances the loops' own members).
 struct BatchAccess {
-  struct alignas(32) Lanes {
-    ClosedLoop* loops[kBatchLanes] = {nullptr, nullptr, nullptr, nullptr};
+  template <int N>
+  struct alignas(64) Lanes {
+    using R = RealN<N>;
+    ClosedLoop* loops[N] = {};
     int count = 0;
-    bool alive[kBatchLanes] = {false, false, false, false};
+    bool alive[N] = {};
     R s[layout::size], k1[layout::size], k2[layout::size], k3[layout::size], k4[layout::size],
         tmp[layout::size];
     R x[4][kInputs];
@@ -172,8 +215,15 @@ struct BatchAccess {
     double time_signals_at = std::numeric_limits<double>::quiet_NaN();
     long step = 0;
     double time = 0.0;
+    //! Per-lane constants of the signals of time: the funnel and the disturbance.
+    struct FunnelLanes {
+      Vector6T<R> eta_0, eta_inf, a, alpha, beta;
+    } funnel;
+    struct DisturbanceLanes {
+      Vector6T<R> disturbance_frequency, disturbance_phase, disturbance_amplitude;
+    } disturbance;
     // per-lane scratch (recording, failure messages)
-    StateVector lane_state;
+    StateVector lane_state, lane_states[N];
     StageSignals lane_signals;
   };
 
@@ -195,7 +245,8 @@ struct BatchAccess {
   }
 
   // Loads lane k from loop l (a padding lane loads the first loop, and stays dead).
-  static void load_lane(Lanes& b, int k, ClosedLoop& l) {
+  template <int N>
+  static void load_lane(Lanes<N>& b, int k, ClosedLoop& l) {
     for (int i = 0; i < layout::size; ++i) b.s[i].set(k, l.state_(i));
     pack(b.tau_prev, k, l.tau_prev_);
     LawConstantsT<double> c = l.builtin_->law_constants();
@@ -207,17 +258,30 @@ struct BatchAccess {
     b.input_weights_norm2.set(k, l.input_weights_norm2_);
     StageSignals s0 = l.signals_;
     each_field(b.sig, s0, [&](auto& dst, auto& src) { pack(dst, k, src); });
+    const FunnelParameters& f = l.funnel_.parameters();
+    pack(b.funnel.eta_0, k, f.eta_0);
+    pack(b.funnel.eta_inf, k, f.eta_inf);
+    pack(b.funnel.a, k, f.a);
+    pack(b.funnel.alpha, k, f.alpha);
+    pack(b.funnel.beta, k, f.beta);
+    const EnvironmentParameters& e = l.environment_.parameters();
+    pack(b.disturbance.disturbance_frequency, k, e.disturbance_frequency);
+    pack(b.disturbance.disturbance_phase, k, e.disturbance_phase);
+    pack(b.disturbance.disturbance_amplitude, k, e.disturbance_amplitude);
   }
 
-  static void unpack_state(const Lanes& b, int k, StateVector& out) {
+  template <int N>
+  static void unpack_state(const Lanes<N>& b, int k, StateVector& out) {
     for (int i = 0; i < layout::size; ++i) out(i) = b.s[i][k];
   }
-  static void unpack_signals(const Lanes& b, int k, StageSignals& out) {
+  template <int N>
+  static void unpack_signals(const Lanes<N>& b, int k, StageSignals& out) {
     each_field(out, b.sig, [&](auto& dst, auto& src) { unpack(dst, src, k); });
   }
 
   // Lane k stops: its loop takes the batch's state, time and step (its status is set).
-  static void retire(Lanes& b, int k, bool state_unpacked = false) {
+  template <int N>
+  static void retire(Lanes<N>& b, int k, bool state_unpacked = false) {
     ClosedLoop& l = *b.loops[k];
     if (!state_unpacked) unpack_state(b, k, l.state_);
     unpack(l.tau_prev_, b.tau_prev, k);
@@ -231,20 +295,24 @@ struct BatchAccess {
     b.alive[k] = false;
   }
 
-  static bool any_alive(const Lanes& b) {
+  template <int N>
+  static bool any_alive(const Lanes<N>& b) {
     for (int k = 0; k < b.count; ++k)
       if (b.alive[k]) return true;
     return false;
   }
 
   // One evaluation of the closed loop at (t, s) for every lane: ClosedLoop::stage() in lanes.
-  template <int Target>
-  AUVFUNNEL_ALWAYS_INLINE static void stage(Lanes& b, int index, double t, const R* s, R* ds,
-                                            const generic::StageWeightsT<R>* view,
-                                            R* input_signal, R* x) {
+  template <int N, int Target>
+  AUVFUNNEL_ALWAYS_INLINE static void stage(Lanes<N>& b, int index, double t,
+                                            const RealN<N>* s, RealN<N>* ds,
+                                            const generic::StageWeightsT<RealN<N>>* view,
+                                            RealN<N>* input_signal, RealN<N>* x) {
+    using R = RealN<N>;
+    using MaskR = MaskN<N>;
     StageSignalsT<R>& sig = b.sig;
     {
-      const Mask4 finite = kernels::all_finite<R, Target>(s, layout::W);
+      const MaskR finite = kernels::all_finite<R, Target>(s, layout::W);
       for (int k = 0; k < b.count; ++k)
         if (b.alive[k] && !lane(finite, k)) {
           b.loops[k]->fail_nonfinite_stage(index, t);
@@ -255,8 +323,8 @@ struct BatchAccess {
     generic::attitude_set(s + layout::q + 3, attitude);
     KinematicsT<R> kin;
     if (index == 1) b.cos_theta_start = attitude.cos_theta;
-    const Mask4 crossed = attitude.cos_theta * b.cos_theta_start < R(0.0);
-    const Mask4 singular = generic::kinematics_set(attitude, kin);
+    const MaskR crossed = attitude.cos_theta * b.cos_theta_start < R(0.0);
+    const MaskR singular = generic::kinematics_set(attitude, kin);
     for (int k = 0; k < b.count; ++k)
       if (b.alive[k] && (lane(singular, k) || lane(crossed, k))) {
         b.loops[k]->fail_singular(t, s[layout::q + 4][k], attitude.cos_theta[k], lane(crossed, k));
@@ -264,31 +332,38 @@ struct BatchAccess {
       }
     sig.t = R(t);
     if (!(b.time_signals_at == t)) {
-      DesiredState d;
-      FunnelState f;
-      for (int k = 0; k < b.count; ++k) {
-        if (!b.alive[k]) continue;
-        ClosedLoop& l = *b.loops[k];
-        evaluate_trajectory(l.scenario_.trajectory, t, d);
-        l.funnel_.evaluate(t, f);
-        const Vector6 delta = l.environment_.disturbance(t);
-        pack(sig.desired.pose, k, d.pose);
-        pack(sig.desired.velocity, k, d.velocity);
-        pack(sig.desired.acceleration, k, d.acceleration);
-        pack(sig.funnel.eta, k, f.eta);
-        pack(sig.funnel.eta_dot, k, f.eta_dot);
-        pack(sig.funnel.eta_ddot, k, f.eta_ddot);
-        pack(sig.funnel.lower, k, f.lower);
-        pack(sig.funnel.lower_dot, k, f.lower_dot);
-        pack(sig.funnel.lower_ddot, k, f.lower_ddot);
-        pack(sig.funnel.upper, k, f.upper);
-        pack(sig.funnel.upper_dot, k, f.upper_dot);
-        pack(sig.funnel.upper_ddot, k, f.upper_ddot);
-        pack(sig.disturbance, k, delta);
+      // The funnel and the disturbance in lanes; each lane's own trajectory (its kind may
+      // differ per case), transposed through a table (whole-vector loads of its rows).
+      generic::funnel_evaluate(b.funnel, t, sig.funnel);
+      generic::disturbance<R>(b.disturbance, t, sig.disturbance);
+      alignas(64) double table[18][N];
+      int live = 0;
+      while (live < b.count && !b.alive[live]) ++live;
+      if (live < b.count) {
+        DesiredState d, d_live;
+        evaluate_trajectory(b.loops[live]->scenario_.trajectory, t, d_live);
+        for (int k = 0; k < N; ++k) {
+          // dead and padding lanes repeat the first live lane's values (never used)
+          const bool own = k < b.count && b.alive[k] && k != live;
+          if (own) evaluate_trajectory(b.loops[k]->scenario_.trajectory, t, d);
+          const DesiredState& v = own ? d : d_live;
+          for (int i = 0; i < 6; ++i) {
+            table[i][k] = v.pose(i);
+            table[6 + i][k] = v.velocity(i);
+            table[12 + i][k] = v.acceleration(i);
+          }
+        }
+      } else {
+        std::memset(table, 0, sizeof table);
+      }
+      for (int i = 0; i < 6; ++i) {
+        std::memcpy(&sig.desired.pose(i), table[i], sizeof(R));
+        std::memcpy(&sig.desired.velocity(i), table[6 + i], sizeof(R));
+        std::memcpy(&sig.desired.acceleration(i), table[12 + i], sizeof(R));
       }
       b.time_signals_at = t;
     }
-    Mask4 inside[6];
+    MaskR inside[6];
     const KinematicsT<R>* law_kin = &kin;
     KinematicsT<R> kin_measured;
     if (b.noisy) {
@@ -301,7 +376,7 @@ struct BatchAccess {
       }
       AttitudeT<R> measured;
       generic::attitude_set(sig.q_measured.data() + 3, measured);
-      const Mask4 singular_measured = generic::kinematics_set(measured, kin_measured);
+      const MaskR singular_measured = generic::kinematics_set(measured, kin_measured);
       for (int k = 0; k < b.count; ++k)
         if (b.alive[k] && lane(singular_measured, k)) {
           b.loops[k]->fail_singular_measured(t, measured.cos_theta[k]);
@@ -343,8 +418,8 @@ struct BatchAccess {
         retire(b, k);
       }
     }
-    Span q_dot{ds + layout::q};
-    generic::kinematics_apply(kin, ConstSpan{s + layout::nu}, q_dot);
+    Span<R> q_dot{ds + layout::q};
+    generic::kinematics_apply(kin, ConstSpan<R>{s + layout::nu}, q_dot);
     Vector6T<R> nu_relative;
     for (int i = 0; i < 6; ++i) nu_relative(i) = s[layout::nu + i];
     if (b.current) {
@@ -354,11 +429,11 @@ struct BatchAccess {
         if (b.alive[k]) pack(current, k, b.loops[k]->environment_.current());
       generic::subtract_current(kin, current, nu_relative);
     }
-    Span nu_dot{ds + layout::nu};
+    Span<R> nu_dot{ds + layout::nu};
     generic::acceleration(b.plant, attitude, nu_relative, sig.tau_applied, sig.disturbance,
                           nu_dot);
     if (index == 1) {
-      const Mask4 derivative_finite =
+      const MaskR derivative_finite =
           kernels::all_finite<R, Target>(ds, layout::V) &&
           kernels::all_finite<R, Target>(ds + layout::F, layout::size - layout::F) &&
           (view ? kernels::all_finite<R, Target>(input_signal, 6)
@@ -372,43 +447,50 @@ struct BatchAccess {
         }
       b.tau_stage1 = sig.tau;
       if (b.record_now || b.weights_now) {
+        // every lane's state in one pass over the lanes' vectors
+        for (int i = 0; i < layout::size; ++i) {
+          alignas(64) double entry[N];
+          std::memcpy(entry, &s[i], sizeof(R));
+          for (int k = 0; k < N; ++k) b.lane_states[k](i) = entry[k];
+        }
         for (int k = 0; k < b.count; ++k) {
           if (!b.alive[k]) continue;
           ClosedLoop& l = *b.loops[k];
-          for (int i = 0; i < layout::size; ++i) b.lane_state(i) = s[i][k];
           if (b.record_now) {
             unpack_signals(b, k, b.lane_signals);
-            if (!l.record(b.lane_state, b.lane_signals)) {
+            if (!l.record(b.lane_states[k], b.lane_signals)) {
               l.fail_diverged(t, "a recorded signal is not finite", "");
               retire(b, k);
               continue;
             }
           }
-          if (b.weights_now) l.record_weights(b.lane_state, t);
+          if (b.weights_now) l.record_weights(b.lane_states[k], t);
         }
       }
     }
   }
 
   // tmp = s + a k on every block but V_hat (advanced in its stage form).
-  template <int Target>
-  AUVFUNNEL_ALWAYS_INLINE static void stage_state(Lanes& b, const R* k, double a) {
+  template <int N, int Target>
+  AUVFUNNEL_ALWAYS_INLINE static void stage_state(Lanes<N>& b, const RealN<N>* k, double a) {
+    using R = RealN<N>;
     kernels::stage_state<R, Target>(b.tmp, b.s, k, R(a), layout::V);
     kernels::stage_state<R, Target>(b.tmp + layout::F, b.s + layout::F, k + layout::F, R(a),
                                     layout::size - layout::F);
   }
 
   // ClosedLoop::rk4_step_closed_loop() in lanes.
-  template <int Target>
-  AUVFUNNEL_ALWAYS_INLINE static void rk4_step(Lanes& b, double t, double t_next) {
+  template <int N, int Target>
+  AUVFUNNEL_ALWAYS_INLINE static void rk4_step(Lanes<N>& b, double t, double t_next) {
+    using R = RealN<N>;
     const double h = t_next - t, half = 0.5 * h;
     const R lambda = b.leak;
     const double t_half = t + half;
     generic::StageWeightsT<R> view;
     view.V = b.s + layout::V;
     R signal[4][6];
-    stage<Target>(b, 1, t, b.s, b.k1, &view, signal[0], b.x[0]);
-    stage_state<Target>(b, b.k1, half);
+    stage<N, Target>(b, 1, t, b.s, b.k1, &view, signal[0], b.x[0]);
+    stage_state<N, Target>(b, b.k1, half);
     const R a2 = 1.0 - half * lambda;
     R g21[6], g31[6], g32[6], g41[6], g42[6], g43[6];
     for (int i = 0; i < 6; ++i) g21[i] = half * signal[0][i];
@@ -416,8 +498,8 @@ struct BatchAccess {
     view.terms = 1;
     view.x[0] = b.x[0];
     view.g[0] = g21;
-    stage<Target>(b, 2, t_half, b.tmp, b.k2, &view, signal[1], b.x[1]);
-    stage_state<Target>(b, b.k2, half);
+    stage<N, Target>(b, 2, t_half, b.tmp, b.k2, &view, signal[1], b.x[1]);
+    stage_state<N, Target>(b, b.k2, half);
     const R a3 = 1.0 - half * lambda * a2;
     for (int i = 0; i < 6; ++i) {
       g31[i] = -half * lambda * g21[i];
@@ -428,8 +510,8 @@ struct BatchAccess {
     view.x[1] = b.x[1];
     view.g[0] = g31;
     view.g[1] = g32;
-    stage<Target>(b, 3, t_half, b.tmp, b.k3, &view, signal[2], b.x[2]);
-    stage_state<Target>(b, b.k3, h);
+    stage<N, Target>(b, 3, t_half, b.tmp, b.k3, &view, signal[2], b.x[2]);
+    stage_state<N, Target>(b, b.k3, h);
     const R a4 = 1.0 - h * lambda * a3;
     for (int i = 0; i < 6; ++i) {
       g41[i] = -h * lambda * g31[i];
@@ -442,7 +524,7 @@ struct BatchAccess {
     view.g[0] = g41;
     view.g[1] = g42;
     view.g[2] = g43;
-    stage<Target>(b, 4, t_next, b.tmp, b.k4, &view, signal[3], b.x[3]);
+    stage<N, Target>(b, 4, t_next, b.tmp, b.k4, &view, signal[3], b.x[3]);
     const double sixth = h / 6.0;
     kernels::combine<R, Target>(b.s, b.k1, b.k2, b.k3, b.k4, R(sixth), layout::V);
     kernels::combine<R, Target>(b.s + layout::F, b.k1 + layout::F, b.k2 + layout::F,
@@ -465,22 +547,27 @@ struct BatchAccess {
   // ClosedLoop::check_state() in lanes: a fast test with a margin, the loop's own exact test
   // where a lane is near a limit (so the outcome is the single run's, whatever the order of
   // the sums).
-  static void check_state(Lanes& b) {
+  template <int N>
+  AUVFUNNEL_ALWAYS_INLINE static void check_state(Lanes<N>& b) {
+    using R = RealN<N>;
+    R w2 = R(0.0), f2 = R(0.0), rest2 = R(0.0), rate = R(0.0);
+    for (int i = layout::W; i < layout::V; ++i) w2 += b.s[i] * b.s[i];
+    for (int i = layout::F; i < layout::p_hat; ++i) f2 += b.s[i] * b.s[i];
+    for (int i = 0; i < layout::W; ++i) rest2 += b.s[i] * b.s[i];
+    for (int i = layout::p_hat; i < layout::size; ++i) rest2 += b.s[i] * b.s[i];
+    for (int i = 0; i < 6; ++i) {
+      const R r = vabs(R(b.s[layout::l2 + i] / b.law.k_o));
+      rate = select(rate < r, r, rate);  // (NaN: caught by rest2)
+    }
     for (int k = 0; k < b.count; ++k) {
       if (!b.alive[k]) continue;
       ClosedLoop& l = *b.loops[k];
-      double w2 = 0.0, f2 = 0.0, rest2 = 0.0, rate = 0.0;
-      for (int i = layout::W; i < layout::V; ++i) w2 += b.s[i][k] * b.s[i][k];
-      for (int i = layout::F; i < layout::p_hat; ++i) f2 += b.s[i][k] * b.s[i][k];
-      for (int i = 0; i < layout::W; ++i) rest2 += b.s[i][k] * b.s[i][k];
-      for (int i = layout::p_hat; i < layout::size; ++i) rest2 += b.s[i][k] * b.s[i][k];
-      const double k_o = l.scenario_.gains.observer.k_o;
-      for (int i = 0; i < 6; ++i) rate = std::max(rate, std::fabs(b.s[layout::l2 + i][k] / k_o));
       const double v2 = b.input_weights_norm2[k];
-      const double bound2 = l.scenario_.monitors.max_weight_norm * l.scenario_.monitors.max_weight_norm;
+      const double bound2 =
+          l.scenario_.monitors.max_weight_norm * l.scenario_.monitors.max_weight_norm;
       const double safe = bound2 * (1.0 - 1e-9);
-      if (rest2 < 1e300 && w2 <= safe && f2 <= safe && v2 <= bound2 &&
-          rate <= l.scenario_.monitors.max_observer_rate)
+      if (rest2[k] < 1e300 && w2[k] <= safe && f2[k] <= safe && v2 <= bound2 &&
+          rate[k] <= l.scenario_.monitors.max_observer_rate)
         continue;
       unpack_state(b, k, l.state_);
       l.input_weights_norm2_ = v2;
@@ -489,8 +576,8 @@ struct BatchAccess {
   }
 
   // ClosedLoop::run() in lanes.
-  template <int Target>
-  AUVFUNNEL_ALWAYS_INLINE static void run_lanes(Lanes& b) {
+  template <int N, int Target>
+  AUVFUNNEL_ALWAYS_INLINE static void run_lanes(Lanes<N>& b) {
     ClosedLoop& first = *b.loops[0];
     const double h = first.scenario_.dt;
     const int every = first.scenario_.record_every;
@@ -501,7 +588,7 @@ struct BatchAccess {
       if (b.step >= total) {
         b.record_now = true;
         b.weights_now = weights;
-        stage<Target>(b, 1, b.time, b.s, b.k1, nullptr, nullptr, b.sig.x_hat.data());
+        stage<N, Target>(b, 1, b.time, b.s, b.k1, nullptr, nullptr, b.sig.x_hat.data());
         for (int k = 0; k < b.count; ++k)
           if (b.alive[k]) {
             b.loops[k]->finish(Status::finished, b.time, -1, 0.0, "finished");
@@ -515,7 +602,7 @@ struct BatchAccess {
       b.record_now = b.step % every == 0;
       b.weights_now = weights && b.step % weights_every == 0;
       const double t_next = double(b.step + 1) * h;
-      rk4_step<Target>(b, b.time, t_next);
+      rk4_step<N, Target>(b, b.time, t_next);
       b.tau_prev = b.tau_stage1;
       ++b.step;
       b.time = t_next;
@@ -523,14 +610,16 @@ struct BatchAccess {
     }
   }
 
-  static void run_portable(Lanes& b);
-  static void run_avx2(Lanes& b);
+  static void run_portable(Lanes<4>& b);
+  static void run_avx2(Lanes<4>& b);
+  static void run_avx512(Lanes<8>& b);
 
-  static void run(const std::vector<ClosedLoop*>& loops, int target) {
-    auto lanes = std::make_unique<Lanes>();
-    Lanes& b = *lanes;
+  template <int N>
+  static void run_batch_of(const std::vector<ClosedLoop*>& loops, int target) {
+    auto lanes = std::make_unique<Lanes<N>>();
+    Lanes<N>& b = *lanes;
     b.count = int(loops.size());
-    for (int k = 0; k < kBatchLanes; ++k) {
+    for (int k = 0; k < N; ++k) {
       ClosedLoop& l = *loops[k < b.count ? k : 0];
       b.loops[k] = k < b.count ? loops[k] : nullptr;
       b.alive[k] = k < b.count;
@@ -542,24 +631,38 @@ struct BatchAccess {
     b.current = loops[0]->current_;
     b.tau_stage1 = b.tau_prev;
     const auto start = std::chrono::steady_clock::now();
-    const bool avx2 = target < 0 ? simd::use_avx2() : (target == 1 && input_layer::avx2_available());
-    if (avx2)
-      run_avx2(b);
-    else
-      run_portable(b);
+    if constexpr (N == 8) {
+      run_avx512(b);
+    } else {
+      if (target == 1)
+        run_avx2(b);
+      else
+        run_portable(b);
+    }
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     for (int k = 0; k < b.count; ++k) loops[k]->wall_time_ += elapsed / b.count;
   }
 
   static LawFlags first_flags(const ClosedLoop& l) { return l.builtin_->law_flags(); }
+
+  static void run(const std::vector<ClosedLoop*>& loops, int target) {
+    if (target == 2)
+      run_batch_of<8>(loops, target);
+    else
+      run_batch_of<4>(loops, target);
+  }
 };
 
-void BatchAccess::run_portable(Lanes& b) { run_lanes<0>(b); }
+void BatchAccess::run_portable(Lanes<4>& b) { run_lanes<4, 0>(b); }
 #if AUVFUNNEL_AVX2_KERNELS
-AUVFUNNEL_AVX2 void BatchAccess::run_avx2(Lanes& b) { run_lanes<1>(b); }
+AUVFUNNEL_AVX2 void BatchAccess::run_avx2(Lanes<4>& b) { run_lanes<4, 1>(b); }
+__attribute__((target("avx512f,avx2"))) void BatchAccess::run_avx512(Lanes<8>& b) {
+  run_lanes<8, 1>(b);
+}
 #else
-void BatchAccess::run_avx2(Lanes& b) { run_lanes<0>(b); }
+void BatchAccess::run_avx2(Lanes<4>& b) { run_lanes<4, 0>(b); }
+void BatchAccess::run_avx512(Lanes<8>& b) { run_lanes<8, 0>(b); }
 #endif
 
 std::string batch_refusal(const ClosedLoop& loop) { return BatchAccess::refusal(loop); }
@@ -578,6 +681,8 @@ void run_batch(const std::vector<ClosedLoop*>& loops, const BatchSettings& setti
                      "is the same loop as loops[" + std::to_string(j) + "] (one entry per run)",
                      double(i));
   }
+  const int target = resolve_target(settings.target);
+  const std::size_t width = std::size_t(lanes_of(target));
   // Work items: batches of compatible loops (in the order given) and single loops.
   std::vector<std::vector<ClosedLoop*>> items;
   {
@@ -597,9 +702,9 @@ void run_batch(const std::vector<ClosedLoop*>& loops, const BatchSettings& setti
       if (!placed) groups.push_back({l});
     }
     for (auto& g : groups)
-      for (std::size_t i = 0; i < g.size(); i += kBatchLanes)
+      for (std::size_t i = 0; i < g.size(); i += width)
         items.emplace_back(g.begin() + long(i),
-                           g.begin() + long(std::min(g.size(), i + kBatchLanes)));
+                           g.begin() + long(std::min(g.size(), i + width)));
   }
   std::atomic<std::size_t> next{0};
   std::exception_ptr error;
@@ -612,7 +717,7 @@ void run_batch(const std::vector<ClosedLoop*>& loops, const BatchSettings& setti
         if (items[i].size() == 1 && (!settings.batch || !batch_refusal(*items[i][0]).empty()))
           items[i][0]->run();
         else
-          BatchAccess::run(items[i], settings.target);
+          BatchAccess::run(items[i], target);
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mutex);
         if (!error) error = std::current_exception();

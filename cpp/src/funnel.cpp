@@ -33,25 +33,7 @@ Funnel::Funnel(const FunnelParameters& parameters) : parameters_(parameters) {
 }
 
 void Funnel::evaluate(double t, FunnelState& out) const {
-  const auto& p = parameters_;
-  double argument[6], exponential[6];
-  for (int i = 0; i < 6; ++i) argument[i] = -p.a(i) * t;
-  if (t >= 0.0)
-    vmath::map<vmath::Function::exp_nonpositive, 6>(argument, exponential);
-  else
-    for (int i = 0; i < 6; ++i) exponential[i] = std::exp(argument[i]);
-  for (int i = 0; i < 6; ++i) {
-    const double decay = (p.eta_0(i) - p.eta_inf(i)) * exponential[i];
-    out.eta(i) = decay + p.eta_inf(i);
-    out.eta_dot(i) = -p.a(i) * decay;
-    out.eta_ddot(i) = p.a(i) * p.a(i) * decay;
-  }
-  out.lower = -p.alpha.cwiseProduct(out.eta);
-  out.lower_dot = -p.alpha.cwiseProduct(out.eta_dot);
-  out.lower_ddot = -p.alpha.cwiseProduct(out.eta_ddot);
-  out.upper = p.beta.cwiseProduct(out.eta);
-  out.upper_dot = p.beta.cwiseProduct(out.eta_dot);
-  out.upper_ddot = p.beta.cwiseProduct(out.eta_ddot);
+  generic::funnel_evaluate(parameters_, t, out);
 }
 
 int ErrorTransform::evaluate(const Vector6& e, const FunnelState& f, TransformState& out) {

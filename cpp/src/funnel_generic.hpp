@@ -7,6 +7,40 @@
 
 namespace auvfunnel::generic {
 
+//! eta, eta_l, eta_u and their exact derivatives at t (Funnel::evaluate) for parameters P with
+//! the members of FunnelParameters (double, or lanes of T).
+template <typename T, typename P>
+AUVFUNNEL_ALWAYS_INLINE void funnel_evaluate(const P& p, double t, FunnelStateT<T>& out) {
+  T argument[6], exponential[6];
+  for (int i = 0; i < 6; ++i) argument[i] = -p.a(i) * t;
+  if (t >= 0.0) {
+    vmath::map<vmath::Function::exp_nonpositive, 6>(argument, exponential);
+  } else {
+    for (int i = 0; i < 6; ++i) {
+      if constexpr (std::is_same_v<T, double>) {
+        exponential[i] = std::exp(argument[i]);
+      } else {
+        for (int k = 0; k < int(sizeof(T) / sizeof(double)); ++k)
+          exponential[i].set(k, std::exp(argument[i][k]));
+      }
+    }
+  }
+  for (int i = 0; i < 6; ++i) {
+    const T decay = (p.eta_0(i) - p.eta_inf(i)) * exponential[i];
+    out.eta(i) = decay + p.eta_inf(i);
+    out.eta_dot(i) = -p.a(i) * decay;
+    out.eta_ddot(i) = p.a(i) * p.a(i) * decay;
+  }
+  for (int i = 0; i < 6; ++i) {
+    out.lower(i) = -(p.alpha(i) * out.eta(i));
+    out.lower_dot(i) = -(p.alpha(i) * out.eta_dot(i));
+    out.lower_ddot(i) = -(p.alpha(i) * out.eta_ddot(i));
+    out.upper(i) = p.beta(i) * out.eta(i);
+    out.upper_dot(i) = p.beta(i) * out.eta_dot(i);
+    out.upper_ddot(i) = p.beta(i) * out.eta_ddot(i);
+  }
+}
+
 //! Evaluates (8)-(10) at e inside the funnel f: z for every axis; epsilon, T, the derivatives
 //! and Psi where the axis is inside (|z| < pi/2), the previous values kept elsewhere.
 //! inside[i] tells which axes are inside.

@@ -20,109 +20,125 @@
 
 namespace auvfunnel {
 
-//! Cases per batch: the lanes of Real4.
-constexpr int kBatchLanes = 4;
-
 #if defined(__GNUC__) || defined(__clang__)
-typedef std::uint64_t U64x4 __attribute__((vector_size(32)));
-typedef std::int64_t I64x4 __attribute__((vector_size(32)));
+//! The vector types of N doubles and N 64-bit integers (GCC's vector extension: one AVX-512
+//! register for N = 8, one AVX2 or two SSE2 registers for N = 4).
+template <int N>
+struct VectorTypes {
+  typedef double Real __attribute__((vector_size(8 * N)));
+  typedef std::int64_t Int __attribute__((vector_size(8 * N)));
+  typedef std::uint64_t Bits __attribute__((vector_size(8 * N)));
+};
 
-//! Four doubles, one case per lane.
-struct alignas(32) Real4 {
-  simd::Wide v;
-  Real4() = default;
-  // Copies through the vector member: one 32-byte move (an aggregate copy may take two 16-byte
-  // moves, whose later 32-byte load then misses store forwarding).
-  AUVFUNNEL_ALWAYS_INLINE Real4(const Real4& o) : v(o.v) {}
-  AUVFUNNEL_ALWAYS_INLINE Real4& operator=(const Real4& o) {
+//! N doubles, one case per lane.
+template <int N>
+struct alignas(8 * N) RealN {
+  typedef typename VectorTypes<N>::Real Vector;
+  Vector v;
+  RealN() = default;
+  // Copies through the vector member: one whole-vector move (an aggregate copy may take 16-byte
+  // pieces, whose later whole-vector load then misses store forwarding).
+  AUVFUNNEL_ALWAYS_INLINE RealN(const RealN& o) : v(o.v) {}
+  AUVFUNNEL_ALWAYS_INLINE RealN& operator=(const RealN& o) {
     v = o.v;
     return *this;
   }
-  AUVFUNNEL_ALWAYS_INLINE Real4(double a) : v{a, a, a, a} {}  // NOLINT: a broadcast
-  AUVFUNNEL_ALWAYS_INLINE explicit Real4(simd::Wide w) : v(w) {}
+  AUVFUNNEL_ALWAYS_INLINE RealN(double a) {  // NOLINT: a broadcast
+    v = Vector{} + a;
+  }
+  AUVFUNNEL_ALWAYS_INLINE explicit RealN(Vector w) : v(w) {}
   AUVFUNNEL_ALWAYS_INLINE double operator[](int k) const { return v[k]; }
   AUVFUNNEL_ALWAYS_INLINE void set(int k, double x) { v[k] = x; }
-  AUVFUNNEL_ALWAYS_INLINE Real4& operator+=(const Real4& b) {
+  AUVFUNNEL_ALWAYS_INLINE RealN& operator+=(const RealN& b) {
     v += b.v;
     return *this;
   }
-  AUVFUNNEL_ALWAYS_INLINE Real4& operator-=(const Real4& b) {
+  AUVFUNNEL_ALWAYS_INLINE RealN& operator-=(const RealN& b) {
     v -= b.v;
     return *this;
   }
-  AUVFUNNEL_ALWAYS_INLINE Real4& operator*=(const Real4& b) {
+  AUVFUNNEL_ALWAYS_INLINE RealN& operator*=(const RealN& b) {
     v *= b.v;
     return *this;
   }
 };
 //! A lane mask (all ones: true).
-struct alignas(32) Mask4 {
-  I64x4 m;
+template <int N>
+struct alignas(8 * N) MaskN {
+  typename VectorTypes<N>::Int m;
 };
 //! 64-bit integers per lane (the bit operations of vector_math.hpp).
-struct alignas(32) Bits4 {
-  U64x4 u;
+template <int N>
+struct alignas(8 * N) BitsN {
+  typename VectorTypes<N>::Bits u;
 };
+using Real4 = RealN<4>;
+using Mask4 = MaskN<4>;
+using Real8 = RealN<8>;
+using Mask8 = MaskN<8>;
 
-AUVFUNNEL_ALWAYS_INLINE Real4 operator+(const Real4& a, const Real4& b) { return Real4(a.v + b.v); }
-AUVFUNNEL_ALWAYS_INLINE Real4 operator-(const Real4& a, const Real4& b) { return Real4(a.v - b.v); }
-AUVFUNNEL_ALWAYS_INLINE Real4 operator*(const Real4& a, const Real4& b) { return Real4(a.v * b.v); }
-AUVFUNNEL_ALWAYS_INLINE Real4 operator/(const Real4& a, const Real4& b) { return Real4(a.v / b.v); }
-AUVFUNNEL_ALWAYS_INLINE Real4 operator-(const Real4& a) { return Real4(-a.v); }
-AUVFUNNEL_ALWAYS_INLINE Real4 operator+(double a, const Real4& b) { return Real4(a) + b; }
-AUVFUNNEL_ALWAYS_INLINE Real4 operator-(double a, const Real4& b) { return Real4(a) - b; }
-AUVFUNNEL_ALWAYS_INLINE Real4 operator*(double a, const Real4& b) { return Real4(a) * b; }
-AUVFUNNEL_ALWAYS_INLINE Real4 operator/(double a, const Real4& b) { return Real4(a) / b; }
-AUVFUNNEL_ALWAYS_INLINE Real4 operator+(const Real4& a, double b) { return a + Real4(b); }
-AUVFUNNEL_ALWAYS_INLINE Real4 operator-(const Real4& a, double b) { return a - Real4(b); }
-AUVFUNNEL_ALWAYS_INLINE Real4 operator*(const Real4& a, double b) { return a * Real4(b); }
-AUVFUNNEL_ALWAYS_INLINE Real4 operator/(const Real4& a, double b) { return a / Real4(b); }
-AUVFUNNEL_ALWAYS_INLINE Mask4 operator<(const Real4& a, const Real4& b) { return {a.v < b.v}; }
-AUVFUNNEL_ALWAYS_INLINE Mask4 operator<=(const Real4& a, const Real4& b) { return {a.v <= b.v}; }
-AUVFUNNEL_ALWAYS_INLINE Mask4 operator>(const Real4& a, const Real4& b) { return {a.v > b.v}; }
-AUVFUNNEL_ALWAYS_INLINE Mask4 operator>=(const Real4& a, const Real4& b) { return {a.v >= b.v}; }
-AUVFUNNEL_ALWAYS_INLINE Mask4 operator==(const Real4& a, const Real4& b) { return {a.v == b.v}; }
-AUVFUNNEL_ALWAYS_INLINE Mask4 operator&&(const Mask4& a, const Mask4& b) { return {a.m & b.m}; }
-AUVFUNNEL_ALWAYS_INLINE Mask4 operator||(const Mask4& a, const Mask4& b) { return {a.m | b.m}; }
-AUVFUNNEL_ALWAYS_INLINE Mask4 operator!(const Mask4& a) { return {~a.m}; }
-AUVFUNNEL_ALWAYS_INLINE bool lane(const Mask4& a, int k) { return a.m[k] != 0; }
-AUVFUNNEL_ALWAYS_INLINE bool any(const Mask4& a) {
-  return (a.m[0] | a.m[1] | a.m[2] | a.m[3]) != 0;
+#define AUVFUNNEL_N template <int N> AUVFUNNEL_ALWAYS_INLINE
+AUVFUNNEL_N RealN<N> operator+(const RealN<N>& a, const RealN<N>& b) { return RealN<N>(a.v + b.v); }
+AUVFUNNEL_N RealN<N> operator-(const RealN<N>& a, const RealN<N>& b) { return RealN<N>(a.v - b.v); }
+AUVFUNNEL_N RealN<N> operator*(const RealN<N>& a, const RealN<N>& b) { return RealN<N>(a.v * b.v); }
+AUVFUNNEL_N RealN<N> operator/(const RealN<N>& a, const RealN<N>& b) { return RealN<N>(a.v / b.v); }
+AUVFUNNEL_N RealN<N> operator-(const RealN<N>& a) { return RealN<N>(-a.v); }
+AUVFUNNEL_N RealN<N> operator+(double a, const RealN<N>& b) { return RealN<N>(a) + b; }
+AUVFUNNEL_N RealN<N> operator-(double a, const RealN<N>& b) { return RealN<N>(a) - b; }
+AUVFUNNEL_N RealN<N> operator*(double a, const RealN<N>& b) { return RealN<N>(a) * b; }
+AUVFUNNEL_N RealN<N> operator/(double a, const RealN<N>& b) { return RealN<N>(a) / b; }
+AUVFUNNEL_N RealN<N> operator+(const RealN<N>& a, double b) { return a + RealN<N>(b); }
+AUVFUNNEL_N RealN<N> operator-(const RealN<N>& a, double b) { return a - RealN<N>(b); }
+AUVFUNNEL_N RealN<N> operator*(const RealN<N>& a, double b) { return a * RealN<N>(b); }
+AUVFUNNEL_N RealN<N> operator/(const RealN<N>& a, double b) { return a / RealN<N>(b); }
+AUVFUNNEL_N MaskN<N> operator<(const RealN<N>& a, const RealN<N>& b) { return {a.v < b.v}; }
+AUVFUNNEL_N MaskN<N> operator<=(const RealN<N>& a, const RealN<N>& b) { return {a.v <= b.v}; }
+AUVFUNNEL_N MaskN<N> operator>(const RealN<N>& a, const RealN<N>& b) { return {a.v > b.v}; }
+AUVFUNNEL_N MaskN<N> operator>=(const RealN<N>& a, const RealN<N>& b) { return {a.v >= b.v}; }
+AUVFUNNEL_N MaskN<N> operator==(const RealN<N>& a, const RealN<N>& b) { return {a.v == b.v}; }
+AUVFUNNEL_N MaskN<N> operator&&(const MaskN<N>& a, const MaskN<N>& b) { return {a.m & b.m}; }
+AUVFUNNEL_N MaskN<N> operator||(const MaskN<N>& a, const MaskN<N>& b) { return {a.m | b.m}; }
+AUVFUNNEL_N MaskN<N> operator!(const MaskN<N>& a) { return {~a.m}; }
+AUVFUNNEL_N bool lane(const MaskN<N>& a, int k) { return a.m[k] != 0; }
+AUVFUNNEL_N bool any(const MaskN<N>& a) {
+  std::int64_t r = 0;
+  for (int k = 0; k < N; ++k) r |= a.m[k];
+  return r != 0;
 }
-AUVFUNNEL_ALWAYS_INLINE Real4 select(const Mask4& c, const Real4& a, const Real4& b) {
-  return Real4(c.m ? a.v : b.v);
+AUVFUNNEL_N RealN<N> select(const MaskN<N>& c, const RealN<N>& a, const RealN<N>& b) {
+  return RealN<N>(c.m ? a.v : b.v);
 }
-AUVFUNNEL_ALWAYS_INLINE Bits4 bits(const Real4& x) {
-  Bits4 b;
-  std::memcpy(&b.u, &x.v, sizeof b.u);
+AUVFUNNEL_N BitsN<N> bits(const RealN<N>& x) {
+  BitsN<N> b;
+  b.u = (typename VectorTypes<N>::Bits)x.v;
   return b;
 }
-AUVFUNNEL_ALWAYS_INLINE Real4 from_bits(const Bits4& b) {
-  Real4 x;
-  std::memcpy(&x.v, &b.u, sizeof b.u);
-  return x;
+AUVFUNNEL_N RealN<N> from_bits(const BitsN<N>& b) {
+  return RealN<N>((typename VectorTypes<N>::Real)b.u);
 }
-AUVFUNNEL_ALWAYS_INLINE Bits4 operator+(const Bits4& a, std::uint64_t b) { return {a.u + b}; }
-AUVFUNNEL_ALWAYS_INLINE Bits4 operator-(const Bits4& a, std::uint64_t b) { return {a.u - b}; }
-AUVFUNNEL_ALWAYS_INLINE Bits4 operator-(std::uint64_t a, const Bits4& b) { return {a - b.u}; }
-AUVFUNNEL_ALWAYS_INLINE Bits4 operator&(const Bits4& a, std::uint64_t b) { return {a.u & b}; }
-AUVFUNNEL_ALWAYS_INLINE Bits4 operator&(const Bits4& a, const Bits4& b) { return {a.u & b.u}; }
-AUVFUNNEL_ALWAYS_INLINE Bits4 operator|(const Bits4& a, const Bits4& b) { return {a.u | b.u}; }
-AUVFUNNEL_ALWAYS_INLINE Bits4 operator^(const Bits4& a, const Bits4& b) { return {a.u ^ b.u}; }
-AUVFUNNEL_ALWAYS_INLINE Bits4 operator~(const Bits4& a) { return {~a.u}; }
-AUVFUNNEL_ALWAYS_INLINE Bits4 operator<<(const Bits4& a, int s) { return {a.u << s}; }
-AUVFUNNEL_ALWAYS_INLINE Real4 vabs(const Real4& x) {
+AUVFUNNEL_N BitsN<N> operator+(const BitsN<N>& a, std::uint64_t b) { return {a.u + b}; }
+AUVFUNNEL_N BitsN<N> operator-(const BitsN<N>& a, std::uint64_t b) { return {a.u - b}; }
+AUVFUNNEL_N BitsN<N> operator-(std::uint64_t a, const BitsN<N>& b) { return {a - b.u}; }
+AUVFUNNEL_N BitsN<N> operator&(const BitsN<N>& a, std::uint64_t b) { return {a.u & b}; }
+AUVFUNNEL_N BitsN<N> operator&(const BitsN<N>& a, const BitsN<N>& b) { return {a.u & b.u}; }
+AUVFUNNEL_N BitsN<N> operator|(const BitsN<N>& a, const BitsN<N>& b) { return {a.u | b.u}; }
+AUVFUNNEL_N BitsN<N> operator^(const BitsN<N>& a, const BitsN<N>& b) { return {a.u ^ b.u}; }
+AUVFUNNEL_N BitsN<N> operator~(const BitsN<N>& a) { return {~a.u}; }
+AUVFUNNEL_N BitsN<N> operator<<(const BitsN<N>& a, int s) { return {a.u << s}; }
+AUVFUNNEL_N RealN<N> vabs(const RealN<N>& x) {
   return from_bits(bits(x) & std::uint64_t(0x7fffffffffffffff));
 }
-AUVFUNNEL_ALWAYS_INLINE Real4 vcopysign(const Real4& magnitude, const Real4& sign) {
+AUVFUNNEL_N RealN<N> vcopysign(const RealN<N>& magnitude, const RealN<N>& sign) {
   const std::uint64_t s = 0x8000000000000000;
-  return from_bits(Bits4{(bits(magnitude).u & ~s) | (bits(sign).u & s)});
+  return from_bits(BitsN<N>{(bits(magnitude).u & ~s) | (bits(sign).u & s)});
 }
-AUVFUNNEL_ALWAYS_INLINE Real4 vsqrt(const Real4& x) {
-  Real4 r;
-  for (int k = 0; k < 4; ++k) r.v[k] = __builtin_sqrt(x.v[k]);
+AUVFUNNEL_N RealN<N> vsqrt(const RealN<N>& x) {
+  RealN<N> r;
+  for (int k = 0; k < N; ++k) r.v[k] = __builtin_sqrt(x.v[k]);
   return r;
 }
+AUVFUNNEL_N double lane_value(const RealN<N>& x, int k) { return x.v[k]; }
+#undef AUVFUNNEL_N
 #endif
 
 // The double forms (the same names, so the generic code reads the same for both).
@@ -150,9 +166,6 @@ using Mask = decltype(std::declval<T>() < std::declval<T>());
 
 //! Lane k of a value (the value itself for double).
 AUVFUNNEL_ALWAYS_INLINE double lane_value(double x, int) { return x; }
-#if defined(__GNUC__) || defined(__clang__)
-AUVFUNNEL_ALWAYS_INLINE double lane_value(const Real4& x, int k) { return x.v[k]; }
-#endif
 
 // ---------------------------------------------------------------------------------------------
 // Reductions in the orders of Eigen's (SSE2 packets of two doubles) for the expressions the
@@ -191,12 +204,12 @@ AUVFUNNEL_ALWAYS_INLINE T sum_tree6(const T* a) {
 namespace Eigen {
 //! Real4 as the scalar of fixed-size Eigen storage (the generic structs); the generic code
 //! never uses Eigen arithmetic on it.
-template <>
-struct NumTraits<auvfunnel::Real4> : GenericNumTraits<double> {
-  typedef auvfunnel::Real4 Real;
-  typedef auvfunnel::Real4 NonInteger;
-  typedef auvfunnel::Real4 Nested;
-  typedef auvfunnel::Real4 Literal;
+template <int N>
+struct NumTraits<auvfunnel::RealN<N>> : GenericNumTraits<double> {
+  typedef auvfunnel::RealN<N> Real;
+  typedef auvfunnel::RealN<N> NonInteger;
+  typedef auvfunnel::RealN<N> Nested;
+  typedef auvfunnel::RealN<N> Literal;
   enum {
     IsComplex = 0,
     IsInteger = 0,
@@ -240,9 +253,10 @@ struct Pass {
   static AUVFUNNEL_ALWAYS_INLINE void set(L& v, int q, double x) { simd::set(v, q, x); }
 };
 #if defined(__GNUC__) || defined(__clang__)
-template <int Target>
-struct Pass<Real4, Target> {
-  using L = Real4;
+template <int N, int Target>
+struct Pass<RealN<N>, Target> {
+  using Real4 = RealN<N>;  // (the lane type of this pass)
+  using L = RealN<N>;
   static constexpr int width = 1;
   static AUVFUNNEL_ALWAYS_INLINE Real4 load(const Real4* p, int k0) { return Real4(p[k0].v); }
   static AUVFUNNEL_ALWAYS_INLINE Real4 gather(const Real4* p, int k0) { return Real4(p[k0].v); }

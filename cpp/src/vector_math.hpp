@@ -184,9 +184,9 @@ AUVFUNNEL_VMATH_INLINE void sin_cos(const double* __restrict x, double* __restri
 }
 
 #if defined(__GNUC__) || defined(__clang__)
-//! map() over N values of four lanes each.
-template <Function f, int N>
-AUVFUNNEL_VMATH_INLINE void map(const Real4* __restrict x, Real4* __restrict out) {
+//! map() over N values of W lanes each.
+template <Function f, int N, int W>
+AUVFUNNEL_VMATH_INLINE void map(const RealN<W>* __restrict x, RealN<W>* __restrict out) {
   for (int i = 0; i < N; ++i) {
     if constexpr (f == Function::exp_nonpositive) out[i] = exp_nonpositive(x[i]);
     if constexpr (f == Function::tanh) out[i] = tanh(x[i]);
@@ -196,17 +196,17 @@ AUVFUNNEL_VMATH_INLINE void map(const Real4* __restrict x, Real4* __restrict out
 }
 //! sin_cos() per lane: the reduced form where every lane's angles are within kSinCosLimit, else
 //! each lane as the double form decides for its own N angles.
-template <int N>
-AUVFUNNEL_VMATH_INLINE void sin_cos(const Real4* __restrict x, Real4* __restrict sine,
-                                    Real4* __restrict cosine) {
+template <int N, int W>
+AUVFUNNEL_VMATH_INLINE void sin_cos(const RealN<W>* __restrict x, RealN<W>* __restrict sine,
+                                    RealN<W>* __restrict cosine) {
   bool small = true;
   for (int i = 0; i < N; ++i)
-    for (int k = 0; k < 4; ++k) small = small && std::fabs(x[i].v[k]) <= kSinCosLimit;
+    for (int k = 0; k < W; ++k) small = small && std::fabs(x[i].v[k]) <= kSinCosLimit;
   if (small) {
     for (int i = 0; i < N; ++i) sin_cos_reduced(x[i], sine[i], cosine[i]);
     return;
   }
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < W; ++k) {
     double xs[N], ss[N], cs[N];
     for (int i = 0; i < N; ++i) xs[i] = x[i].v[k];
     sin_cos<N>(xs, ss, cs);

@@ -1,0 +1,21 @@
+// The disturbance of SPEC 1.2 written once over the scalar type (scalar.hpp).
+#pragma once
+
+#include "auvfunnel/environment.hpp"
+#include "scalar.hpp"
+#include "vector_math.hpp"
+
+namespace auvfunnel::generic {
+
+//! delta(t) = amplitude o sin(frequency t + phase) of SPEC 1.2 (Environment::disturbance) for
+//! parameters P with the members of EnvironmentParameters.
+template <typename T, typename P, typename Out>
+AUVFUNNEL_ALWAYS_INLINE void disturbance(const P& p, double t, Out& d) {
+  T argument[6], sine[6], cosine[6];
+  for (int i = 0; i < 6; ++i)
+    argument[i] = p.disturbance_frequency(i) * t + p.disturbance_phase(i);
+  vmath::sin_cos<6>(argument, sine, cosine);
+  for (int i = 0; i < 6; ++i) d(i) = p.disturbance_amplitude(i) * sine[i];
+}
+
+}  // namespace auvfunnel::generic
