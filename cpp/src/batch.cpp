@@ -357,9 +357,9 @@ struct BatchAccess {
         std::memset(table, 0, sizeof table);
       }
       for (int i = 0; i < 6; ++i) {
-        std::memcpy(&sig.desired.pose(i), table[i], sizeof(R));
-        std::memcpy(&sig.desired.velocity(i), table[6 + i], sizeof(R));
-        std::memcpy(&sig.desired.acceleration(i), table[12 + i], sizeof(R));
+        std::memcpy(&sig.desired.pose(i).v, table[i], sizeof(typename R::Vector));
+        std::memcpy(&sig.desired.velocity(i).v, table[6 + i], sizeof(typename R::Vector));
+        std::memcpy(&sig.desired.acceleration(i).v, table[12 + i], sizeof(typename R::Vector));
       }
       b.time_signals_at = t;
     }
@@ -450,7 +450,7 @@ struct BatchAccess {
         // every lane's state in one pass over the lanes' vectors
         for (int i = 0; i < layout::size; ++i) {
           alignas(64) double entry[N];
-          std::memcpy(entry, &s[i], sizeof(R));
+          std::memcpy(entry, &s[i].v, sizeof(typename R::Vector));
           for (int k = 0; k < N; ++k) b.lane_states[k](i) = entry[k];
         }
         for (int k = 0; k < b.count; ++k) {
@@ -615,7 +615,7 @@ struct BatchAccess {
   static void run_avx512(Lanes<8>& b);
 
   template <int N>
-  static void run_batch_of(const std::vector<ClosedLoop*>& loops, int target) {
+  static std::unique_ptr<Lanes<N>> prepare(const std::vector<ClosedLoop*>& loops) {
     auto lanes = std::make_unique<Lanes<N>>();
     Lanes<N>& b = *lanes;
     b.count = int(loops.size());
@@ -625,11 +625,16 @@ struct BatchAccess {
       b.alive[k] = k < b.count;
       load_lane(b, k, l);
     }
-    b.flags = first_flags(*loops[0]);
+    b.flags = loops[0]->builtin_->law_flags();
     b.enforced = loops[0]->enforces_funnel_;
     b.noisy = loops[0]->noisy_;
     b.current = loops[0]->current_;
     b.tau_stage1 = b.tau_prev;
+    return lanes;
+  }
+
+  template <int N>
+  static void execute(Lanes<N>& b, int target) {
     const auto start = std::chrono::steady_clock::now();
     if constexpr (N == 8) {
       run_avx512(b);
@@ -641,16 +646,28 @@ struct BatchAccess {
     }
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    for (int k = 0; k < b.count; ++k) loops[k]->wall_time_ += elapsed / b.count;
+    for (int k = 0; k < b.count; ++k) b.loops[k]->wall_time_ += elapsed / b.count;
   }
 
-  static LawFlags first_flags(const ClosedLoop& l) { return l.builtin_->law_flags(); }
-
-  static void run(const std::vector<ClosedLoop*>& loops, int target) {
-    if (target == 2)
-      run_batch_of<8>(loops, target);
-    else
-      run_batch_of<4>(loops, target);
+  static void check(const std::vector<ClosedLoop*>& loops, int width) {
+    if (loops.empty() || int(loops.size()) > width)
+      detail::fail("loops", "must hold 1 to " + std::to_string(width) + " loops (the lanes)",
+                   double(loops.size()));
+    for (std::size_t i = 0; i < loops.size(); ++i) {
+      if (!loops[i]) detail::fail("loops[" + std::to_string(i) + "]", "must not be null", 0.0);
+      const std::string why = refusal(*loops[i]);
+      if (!why.empty())
+        throw std::invalid_argument("loops[" + std::to_string(i) + "]: cannot run in a batch: " +
+                                    why);
+      if (!compatible(*loops[0], *loops[i]))
+        throw std::invalid_argument("loops[" + std::to_string(i) +
+                                    "]: not batch_compatible with loops[0] (controller kind and "
+                                    "switches, dt, steps, recording, noise and current)");
+      for (std::size_t j = 0; j < i; ++j)
+        if (loops[j] == loops[i])
+          detail::fail("loops[" + std::to_string(i) + "]",
+                       "is the same loop as loops[" + std::to_string(j) + "]", double(i));
+    }
   }
 };
 
@@ -666,6 +683,39 @@ void BatchAccess::run_avx512(Lanes<8>& b) { run_lanes<8, 0>(b); }
 #endif
 
 std::string batch_refusal(const ClosedLoop& loop) { return BatchAccess::refusal(loop); }
+
+struct ClosedLoopBatch::Impl {
+  int target = 0;
+  bool ran = false;
+  std::unique_ptr<BatchAccess::Lanes<4>> four;
+  std::unique_ptr<BatchAccess::Lanes<8>> eight;
+};
+
+ClosedLoopBatch::ClosedLoopBatch(const std::vector<ClosedLoop*>& loops, int target)
+    : impl_(std::make_unique<Impl>()) {
+  BatchSettings settings;
+  settings.target = target;
+  settings.validate();
+  impl_->target = resolve_target(target);
+  BatchAccess::check(loops, lanes_of(impl_->target));
+  if (impl_->target == 2)
+    impl_->eight = BatchAccess::prepare<8>(loops);
+  else
+    impl_->four = BatchAccess::prepare<4>(loops);
+}
+
+ClosedLoopBatch::~ClosedLoopBatch() = default;
+
+int ClosedLoopBatch::lanes() const { return lanes_of(impl_->target); }
+
+void ClosedLoopBatch::run() {
+  if (impl_->ran) return;
+  impl_->ran = true;
+  if (impl_->eight)
+    BatchAccess::execute(*impl_->eight, impl_->target);
+  else
+    BatchAccess::execute(*impl_->four, impl_->target);
+}
 
 bool batch_compatible(const ClosedLoop& a, const ClosedLoop& b) {
   return batch_refusal(a).empty() && batch_refusal(b).empty() && BatchAccess::compatible(a, b);
@@ -717,7 +767,7 @@ void run_batch(const std::vector<ClosedLoop*>& loops, const BatchSettings& setti
         if (items[i].size() == 1 && (!settings.batch || !batch_refusal(*items[i][0]).empty()))
           items[i][0]->run();
         else
-          BatchAccess::run(items[i], target);
+          ClosedLoopBatch(items[i], target).run();
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mutex);
         if (!error) error = std::current_exception();

@@ -46,7 +46,7 @@ struct alignas(8 * N) RealN {
   AUVFUNNEL_ALWAYS_INLINE RealN(double a) {  // NOLINT: a broadcast
     v = Vector{} + a;
   }
-  AUVFUNNEL_ALWAYS_INLINE explicit RealN(Vector w) : v(w) {}
+  AUVFUNNEL_ALWAYS_INLINE explicit RealN(const Vector& w) : v(w) {}
   AUVFUNNEL_ALWAYS_INLINE double operator[](int k) const { return v[k]; }
   AUVFUNNEL_ALWAYS_INLINE void set(int k, double x) { v[k] = x; }
   AUVFUNNEL_ALWAYS_INLINE RealN& operator+=(const RealN& b) {

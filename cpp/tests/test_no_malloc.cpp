@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <new>
 
+#include "auvfunnel/batch.hpp"
 #include "auvfunnel/closed_loop.hpp"
 #include "check.hpp"
 
@@ -138,6 +139,58 @@ TEST_CASE(thruster_loops_allocate_nothing) {
     run_without_allocation(ControllerKind::pd, true, 0.01, false, 2, method);
     run_without_allocation(ControllerKind::pd, false, 0.01, true, 1, method);
   }
+}
+
+// The batched loop: lanes of different gains, funnels and disturbance phases, with noise and
+// current or without, on every target (the loops and batches are built before the guard is
+// armed; only finishing runs: a failure builds its message).
+static void run_batch_without_allocation(ControllerKind kind, bool stochastic, int target) {
+  std::vector<std::unique_ptr<ClosedLoop>> loops;
+  std::vector<ClosedLoop*> pointers;
+  for (int k = 0; k < 6; ++k) {
+    Scenario s = paper_scenario(1);
+    s.duration = 2.0;
+    s.record_every = 3;
+    s.weights.every = 7;
+    s.gains.nfrlc.k_p *= 1.0 + 0.1 * k;
+    s.gains.funnel.a *= 1.0 + 0.05 * k;
+    s.environment.disturbance_phase.setConstant(0.3 * k);
+    if (stochastic) {
+      s.environment.current_std = vector3(0.1, 0.1, 0.05);
+      s.environment.measurement_noise_std.setConstant(1e-4);
+      s.environment.seed = 10 + k;
+    }
+    loops.push_back(std::make_unique<ClosedLoop>(s, kind));
+    pointers.push_back(loops.back().get());
+  }
+  // up to the lane width per batch, as run_batch groups them
+  ClosedLoopBatch probe({pointers[0]}, target);
+  const int width = probe.lanes();
+  std::vector<std::unique_ptr<ClosedLoopBatch>> batches;
+  for (std::size_t i = 0; i < pointers.size(); i += std::size_t(width))
+    batches.push_back(std::make_unique<ClosedLoopBatch>(
+        std::vector<ClosedLoop*>(pointers.begin() + long(i),
+                                 pointers.begin() + long(std::min(pointers.size(), i + width))),
+        target));
+  g_allocations = 0;
+  g_mallocs = 0;
+  g_counting = true;
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (auto& b : batches) b->run();
+  Eigen::internal::set_is_malloc_allowed(true);
+  g_counting = false;
+  CHECK(g_allocations.load() == 0);
+  CHECK(g_mallocs.load() == 0);
+  if (g_allocations.load() != 0 || g_mallocs.load() != 0)
+    std::printf("  %ld operator new, %ld malloc calls\n", g_allocations.load(), g_mallocs.load());
+  for (auto& l : loops) CHECK(l->status().status == Status::finished);
+}
+
+TEST_CASE(batched_nfrlc_loop_allocates_nothing) {
+  for (int target : {0, 1, 2}) run_batch_without_allocation(ControllerKind::nfrlc, false, target);
+}
+TEST_CASE(batched_noisy_pd_loop_allocates_nothing) {
+  for (int target : {0, 1, 2}) run_batch_without_allocation(ControllerKind::pd, true, target);
 }
 
 // The guards themselves: an Eigen heap temporary is seen by the malloc counter (where the

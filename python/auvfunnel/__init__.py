@@ -32,7 +32,7 @@ from .scenarios import (  # (the name tuples are documented with auvfunnel.scena
     vehicle_preset,
     vehicle_scenario,
 )
-from .simulation import Result, load, simulate
+from .simulation import Result, load, simulate, simulate_batch
 from .sweep import Uncertainty, perturb, sweep
 
 __version__ = "0.1.0"
@@ -92,4 +92,5 @@ __all__ = [
     "vehicle_scenario",
     "save_scenario",
     "simulate",
+    "simulate_batch",
 ]

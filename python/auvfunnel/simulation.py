@@ -10,7 +10,7 @@ import numpy as np
 from . import _core
 from .controllers import ControllerLike, fresh_controller
 
-__all__ = ["Result", "simulate", "load", "SIGNALS", "THRUSTER_SIGNALS", "RESULT_FORMAT_VERSION"]
+__all__ = ["Result", "simulate", "simulate_batch", "load", "SIGNALS", "THRUSTER_SIGNALS", "RESULT_FORMAT_VERSION"]
 
 RESULT_FORMAT_VERSION = 1
 """Version of the result file format written by :meth:`Result.save`."""
@@ -259,6 +259,57 @@ def simulate(
         bar.update(loop.step_index - bar.n)
         bar.close()
     return Result.from_loop(loop)
+
+
+def simulate_batch(
+    scenarios,
+    controller: ControllerLike | list = "nfrlc",
+    threads: int | None = None,
+    batch: bool = True,
+) -> list[Result]:
+    """Run every scenario in closed loop and return their :class:`Result` objects, in order.
+
+    The runs that can (a built-in controller in the continuous mode, no thrusters) go several
+    per core in the lanes of the vector units: :func:`auvfunnel.batch_lane_width` cases per
+    batch (8 with AVX-512, else 4), grouped by :func:`auvfunnel.batch_compatible` (same
+    controller kind and switches, ``dt``, duration, recording intervals, use of noise and current;
+    every value may differ), the last batch of a group padded. Each result is bit for bit the
+    one :func:`simulate` gives; a case that breaches or diverges stops there while the others of
+    its batch go on. The others (digital loop, thrusters, user controllers) run one by one.
+
+    ``controller``: one controller spec for all (as :func:`simulate`; an object is deep-copied
+    per run) or a list with one per scenario. ``threads``: worker threads (None: one per CPU;
+    1: the calling thread). ``batch=False`` runs every case alone (the reference). The GIL is
+    released. ``Result.wall_time`` of a batched case is its share of its batch's time.
+    """
+    scenarios = list(scenarios)
+    for i, scenario in enumerate(scenarios):
+        if not isinstance(scenario, _core.Scenario):
+            raise TypeError(
+                f"scenarios[{i}]: expected an auvfunnel.Scenario, got {type(scenario).__name__}"
+            )
+    if isinstance(controller, (list, tuple)):
+        if len(controller) != len(scenarios):
+            raise ValueError(
+                f"controller: a list needs one entry per scenario ({len(scenarios)}), "
+                f"got {len(controller)}"
+            )
+        specs = list(controller)
+    else:
+        specs = [controller] * len(scenarios)
+    if threads is not None and (not isinstance(threads, int) or threads < 1):
+        raise ValueError(f"threads: must be a positive int or None, got {threads!r}")
+    loops = []
+    for i, (scenario, spec) in enumerate(zip(scenarios, specs)):
+        try:
+            loops.append(_core.ClosedLoop(scenario, fresh_controller(spec)))
+        except ValueError as error:
+            raise ValueError(f"scenarios[{i}]: {error}") from error
+    settings = _core.BatchSettings()
+    settings.threads = 0 if threads is None else threads
+    settings.batch = bool(batch)
+    _core.run_batch(loops, settings)
+    return [Result.from_loop(loop) for loop in loops]
 
 
 def load(path) -> Result:

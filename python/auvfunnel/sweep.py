@@ -30,7 +30,7 @@ from . import _core
 from .controllers import ControllerLike, check_picklable, controller_label, fresh_controller
 from .scenarios import scenario_from_dict, scenario_to_dict
 
-__all__ = ["Uncertainty", "perturb", "sweep", "make_cases", "run_case"]
+__all__ = ["Uncertainty", "perturb", "sweep", "make_cases", "run_case", "run_cases"]
 
 
 @dataclass
@@ -214,29 +214,26 @@ def _plain(value: Any) -> Any:
 TRACE_SIGNALS = ("t", "e", "eta_lower", "eta_upper", "tau_applied")
 
 
-def run_case(case: Mapping[str, Any], trace_every: int = 0) -> dict[str, Any]:
-    """Run one case and return its row: inputs, status and the SPEC 6 metrics (never raises
-    for a failing case: invalid parameters give status 'invalid' with the message)."""
-    from .metrics import summary
-    from .simulation import simulate
-
-    row: dict[str, Any] = {
+def _row_head(case: Mapping[str, Any]) -> dict[str, Any]:
+    return {
         "case": case["case"],
         "point": case["point"],
         "sample": case["sample"],
         "controller": case["controller"],
         **case["inputs"],
     }
-    try:
-        scenario = scenario_from_dict(case["scenario"])
-        # rows hold metrics and signal traces only: no weight samples to record and copy
-        scenario.weights.enabled = False
-        result = simulate(
-            scenario, fresh_controller(case.get("controller_object", case["controller"]))
-        )
-    except ValueError as error:
-        row.update(status="invalid", message=str(error))
-        return row
+
+
+def _case_scenario(case: Mapping[str, Any]) -> _core.Scenario:
+    scenario = scenario_from_dict(case["scenario"])
+    # rows hold metrics and signal traces only: no weight samples to record and copy
+    scenario.weights.enabled = False
+    return scenario
+
+
+def _finish_row(row: dict[str, Any], result, trace_every: int) -> dict[str, Any]:
+    from .metrics import summary
+
     metrics = summary(result)
     metrics.pop("controller", None)
     row.update(metrics)
@@ -253,8 +250,58 @@ def run_case(case: Mapping[str, Any], trace_every: int = 0) -> dict[str, Any]:
     return row
 
 
-def _run_batch(cases: Sequence[Mapping[str, Any]], trace_every: int = 0) -> list[dict[str, Any]]:
-    return [run_case(case, trace_every) for case in cases]
+def run_case(case: Mapping[str, Any], trace_every: int = 0) -> dict[str, Any]:
+    """Run one case and return its row: inputs, status and the SPEC 6 metrics (never raises
+    for a failing case: invalid parameters give status 'invalid' with the message)."""
+    from .simulation import simulate
+
+    row = _row_head(case)
+    try:
+        result = simulate(
+            _case_scenario(case), fresh_controller(case.get("controller_object", case["controller"]))
+        )
+    except ValueError as error:
+        row.update(status="invalid", message=str(error))
+        return row
+    return _finish_row(row, result, trace_every)
+
+
+def run_cases(
+    cases: Sequence[Mapping[str, Any]], trace_every: int = 0, batch: bool = True
+) -> list[dict[str, Any]]:
+    """The rows of several cases run on the calling thread, the batchable ones several at once in
+    the lanes of the vector units (:func:`auvfunnel.simulate_batch`); the rows are those of
+    :func:`run_case`, bit for bit (but for ``wall_time``, a batched case's share of its batch)."""
+    from .simulation import Result
+
+    rows: list[dict[str, Any] | None] = [None] * len(cases)
+    loops, pending = [], []
+    for i, case in enumerate(cases):
+        row = _row_head(case)
+        try:
+            loop = _core.ClosedLoop(
+                _case_scenario(case),
+                fresh_controller(case.get("controller_object", case["controller"])),
+            )
+        except ValueError as error:
+            row.update(status="invalid", message=str(error))
+            rows[i] = row
+            continue
+        loops.append(loop)
+        pending.append((i, row))
+    settings = _core.BatchSettings()
+    settings.threads = 1
+    settings.batch = bool(batch)
+    _core.run_batch(loops, settings)
+    for loop, (i, row) in zip(loops, pending):
+        rows[i] = _finish_row(row, Result.from_loop(loop), trace_every)
+    return rows  # type: ignore[return-value]
+
+
+def _run_batch(
+    cases: Sequence[Mapping[str, Any]], trace_every: int = 0, batch: bool = True
+) -> list[dict[str, Any]]:
+    return run_cases(cases, trace_every, batch)
 
 
 def _batches(cases: Sequence[Any], size: int) -> list[Sequence[Any]]:
@@ -274,6 +321,7 @@ def sweep(
     batch_size: int | None = None,
     traces: int = 0,
     progress: bool | None = None,
+    batch: bool = True,
 ):
     """Run every case of a sweep and return a pandas DataFrame, one row per case.
 
@@ -288,6 +336,9 @@ def sweep(
     a ``dask.distributed.Client``; a 2-worker ``LocalCluster`` is started when None).
     ``controllers``: names, controller objects (each case runs its own deep copy) or factories;
     for "processes" and "dask" they must pickle (checked before any case runs: TypeError).
+    ``batch`` (default True): on every backend each worker runs its cases several at once in
+    the lanes of the vector units (:func:`auvfunnel.simulate_batch`), with the same rows as
+    ``batch=False`` (one case at a time) but for ``wall_time``.
     """
     import pandas as pd
 
@@ -312,19 +363,32 @@ def sweep(
         if bar is not None:
             bar.update(len(batch_rows))
 
+    width = _core.batch_lane_width() if batch else 1
+    if batch:
+        # cases of one controller next to each other, so that a chunk fills whole batches (the
+        # rows are put back in case order at the end)
+        cases = sorted(cases, key=lambda case: str(case["controller"]))
     if backend == "threads":
+        # chunks of one batch width per task: each worker fills its vector lanes
         with ThreadPoolExecutor(max_workers=workers) as pool:
-            for row in pool.map(lambda c: run_case(c, traces), cases):
-                collect([row])
+            for chunk_rows in pool.map(
+                lambda c: run_cases(c, traces, batch), _batches(cases, width)
+            ):
+                collect(chunk_rows)
     elif backend == "processes":
         from concurrent.futures import ProcessPoolExecutor
 
-        size = batch_size or max(1, math.ceil(len(cases) / (4 * workers)))
+        size = batch_size or width * math.ceil(len(cases) / (4 * workers) / width)
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            for batch_rows in pool.map(_run_batch, _batches(cases, size), itertools.repeat(traces)):
+            for batch_rows in pool.map(
+                _run_batch,
+                _batches(cases, size),
+                itertools.repeat(traces),
+                itertools.repeat(batch),
+            ):
                 collect(batch_rows)
     elif backend == "dask":
-        collect_dask(cases, client, workers, batch_size, traces, collect)
+        collect_dask(cases, client, workers, batch_size, traces, collect, batch, width)
     else:
         raise ValueError(f"backend: expected 'threads', 'processes' or 'dask', got {backend!r}")
     if bar is not None:
@@ -333,10 +397,13 @@ def sweep(
     frame.attrs["seed"] = seed
     frame.attrs["uncertainty"] = asdict(uncertainty) if uncertainty is not None else None
     frame.attrs["backend"] = backend
+    frame.attrs["batch"] = bool(batch)
     return frame
 
 
-def collect_dask(cases, client, workers, batch_size, traces, collect) -> None:
+def collect_dask(
+    cases, client, workers, batch_size, traces, collect, batch=True, width=1
+) -> None:
     """Submit the cases in batches to a dask.distributed client and collect rows as they end."""
     from dask.distributed import Client, LocalCluster, as_completed
 
@@ -349,10 +416,11 @@ def collect_dask(cases, client, workers, batch_size, traces, collect) -> None:
         client = Client(cluster)
     try:
         n_workers = max(1, len(client.scheduler_info().get("workers", {})) or workers)
-        size = batch_size or max(1, math.ceil(len(cases) / (4 * n_workers)))
+        # (by default whole batches of lanes per task)
+        size = batch_size or width * math.ceil(len(cases) / (4 * n_workers) / width)
         futures = [
-            client.submit(_run_batch, list(batch), traces, pure=False)
-            for batch in _batches(cases, size)
+            client.submit(_run_batch, list(chunk), traces, batch, pure=False)
+            for chunk in _batches(cases, size)
         ]
         for future in as_completed(futures):
             collect(future.result())

@@ -4,18 +4,20 @@
 //! giving exactly the numbers of its run alone.
 #pragma once
 
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "auvfunnel/closed_loop.hpp"
 
 namespace auvfunnel {
 
-//! Cases one batch advances together (the lanes of the batched scalar type: four doubles, one
-//! AVX2 register or two SSE2 registers).
+//! Cases one batch advances together with the code chosen at run time: 8 with AVX-512 (one
+//! register of eight doubles), else 4 (one AVX2 register or two SSE2 registers).
 int batch_lane_width();
 
-//! "avx2" or "portable": the code the batched loop runs on this machine (AUVFUNNEL_SIMD=portable
-//! forces the portable one).
+//! "avx512", "avx2" or "portable": the code the batched loop runs here (AUVFUNNEL_SIMD=portable
+//! or =avx2 caps the choice).
 const char* batch_simd_target();
 
 //! Why a loop cannot run in a batch ("" when it can): it must have a built-in controller, run
@@ -27,13 +29,36 @@ std::string batch_refusal(const ClosedLoop& loop);
 //! value may differ: vehicle, gains, funnel, initial state, trajectory, disturbance, seeds).
 bool batch_compatible(const ClosedLoop& a, const ClosedLoop& b);
 
+//! One batch: up to batch_lane_width() batch_compatible loops advanced together in the lanes.
+//! The constructor loads them (and allocates); run() runs them to their ends and allocates
+//! nothing; each loop then holds exactly what ClosedLoop::run() would have left.
+class ClosedLoopBatch {
+ public:
+  //! target: -1 the code chosen at run time, 0 portable, 1 AVX2, 2 AVX-512 (where available).
+  //! std::invalid_argument for an empty or too long list, a loop that cannot be batched or is
+  //! not compatible with the first, or a loop given twice.
+  explicit ClosedLoopBatch(const std::vector<ClosedLoop*>& loops, int target = -1);
+  ~ClosedLoopBatch();
+  ClosedLoopBatch(const ClosedLoopBatch&) = delete;
+  ClosedLoopBatch& operator=(const ClosedLoopBatch&) = delete;
+  //! The lanes of this batch (4, or 8 with AVX-512).
+  int lanes() const;
+  //! Runs every loop to its end (once; a second call does nothing).
+  void run();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 //! Settings of run_batch().
 struct BatchSettings {
   //! Worker threads (0: one per hardware thread; 1: the calling thread only) [-]
   int threads = 0;
   //! false: every loop runs alone (ClosedLoop::run), as a reference for the batched numbers [-]
   bool batch = true;
-  //! -1: the code chosen at run time; 0: the portable code; 1: AVX2 (where available) [-]
+  //! -1: the code chosen at run time; 0: the portable code (4 lanes); 1: AVX2 (4 lanes);
+  //! 2: AVX-512 (8 lanes); a target the CPU lacks falls back to the next one [-]
   int target = -1;
   //! Throws std::invalid_argument naming the field and its value.
   void validate() const;
