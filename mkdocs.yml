@@ -84,6 +84,7 @@ nav:
       - Real vehicles, thrusters and allocation: vehicles.md
       - Metrics: guide/metrics.md
       - Comparisons, sweeps, uncertainty, Dask: guide/comparisons.md
+      - Monte Carlo in SIMD lanes (batches): guide/batches.md
       - Command line: guide/cli.md
       - Plots: guide/plots.md
   - Examples:

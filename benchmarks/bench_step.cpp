@@ -2,11 +2,17 @@
 // core clock measured just before and after the run, and their product, cycles per step (the
 // figure to compare across machines and across the clock changes of a shared host).
 // Built by CMake with -DAUVFUNNEL_BUILD_BENCHMARKS=ON; also the target of the callgrind count
-// in benchmarks/closed_loop.py. Arguments: [duration in seconds (100)] [controller (nfrlc)].
+// in benchmarks/closed_loop.py. Arguments: [duration in seconds (100)] [controller (nfrlc)]
+// [batch]: with "batch", one batch of batch_lane_width() cases (gains varied) runs in the lanes,
+// after the same cases one at a time, and both times per case-step are printed.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
 
+#include "auvfunnel/batch.hpp"
 #include "auvfunnel/closed_loop.hpp"
 
 namespace {
@@ -33,6 +39,41 @@ int main(int argc, char** argv) {
   Scenario s = paper_scenario(1);
   s.duration = argc > 1 ? std::atof(argv[1]) : 100.0;
   const char* controller = argc > 2 ? argv[2] : "nfrlc";
+  if (argc > 3 && std::string(argv[3]) == "batch") {
+    const int width = batch_lane_width();
+    std::vector<std::unique_ptr<ClosedLoop>> alone, lanes;
+    std::vector<ClosedLoop*> pointers;
+    for (int k = 0; k < width; ++k) {
+      Scenario c = s;
+      c.gains.nfrlc.k_p *= 1.0 + 0.02 * k;
+      alone.push_back(std::make_unique<ClosedLoop>(c, controller_from_name(controller)));
+      lanes.push_back(std::make_unique<ClosedLoop>(c, controller_from_name(controller)));
+      pointers.push_back(lanes.back().get());
+    }
+    const double clock_before = core_clock_ghz();
+    auto start = std::chrono::steady_clock::now();
+    for (auto& l : alone) l->run();
+    const double single =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    start = std::chrono::steady_clock::now();
+    ClosedLoopBatch batch(pointers);
+    batch.run();
+    const double batched =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double clock = 0.5 * (clock_before + core_clock_ghz());
+    const double case_steps = double(width) * double(alone[0]->step_index());
+    bool same = true;
+    for (int k = 0; k < width; ++k) same = same && alone[k]->state() == lanes[k]->state();
+    std::printf(
+        "controller=%s lanes=%d target=%s single_us_per_case_step=%.4f "
+        "batched_us_per_case_step=%.4f ratio=%.2f core_ghz=%.3f single_cycles=%.0f "
+        "batched_cycles=%.0f identical=%d\n",
+        controller, width, batch_simd_target(), 1e6 * single / case_steps,
+        1e6 * batched / case_steps, single / batched, clock,
+        1e3 * clock * 1e6 * single / case_steps, 1e3 * clock * 1e6 * batched / case_steps,
+        int(same));
+    return same ? 0 : 1;
+  }
   const double clock_before = core_clock_ghz();
   const auto start = std::chrono::steady_clock::now();
   ClosedLoop loop(s, controller_from_name(controller));

@@ -24,7 +24,9 @@ def mixed_cases(kind: str, duration: float = 4.0) -> list[af.Scenario]:
         s.record_every = 2  # (recording intervals must agree within a batch)
         s.weights.enabled = True
         s.weights.every = 5
-        s = perturb(s, Uncertainty(inertia=0.2, linear_damping=0.2, random_disturbance_phase=True), i)
+        s = perturb(
+            s, Uncertainty(inertia=0.2, linear_damping=0.2, random_disturbance_phase=True), i
+        )
         s.gains.nfrlc.k_p = s.gains.nfrlc.k_p * (1.0 + 0.1 * i)
         s.gains.funnel.a = s.gains.funnel.a * (1.0 + 0.05 * i)
         s.gains.observer.k_o = 10.0 * (1.0 + 0.02 * i)

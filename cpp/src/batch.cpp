@@ -62,8 +62,8 @@ const char* batch_simd_target() {
 void BatchSettings::validate() const {
   if (threads < 0) detail::fail("threads", "must be >= 0 (0: one per hardware thread)", threads);
   if (target < -1 || target > 2)
-    detail::fail("target",
-                 "must be -1 (chosen at run time), 0 (portable), 1 (avx2) or 2 (avx512)", target);
+    detail::fail("target", "must be -1 (chosen at run time), 0 (portable), 1 (avx2) or 2 (avx512)",
+                 target);
 }
 
 namespace {
@@ -78,8 +78,8 @@ void pack(RealN<N>& dst, int k, double v) {
   dst.set(k, v);
 }
 template <int N, int Rows, int Cols>
-void unpack(Eigen::Matrix<double, Rows, Cols>& dst,
-            const Eigen::Matrix<RealN<N>, Rows, Cols>& src, int k) {
+void unpack(Eigen::Matrix<double, Rows, Cols>& dst, const Eigen::Matrix<RealN<N>, Rows, Cols>& src,
+            int k) {
   for (int i = 0; i < Rows * Cols; ++i) dst.data()[i] = src.data()[i][k];
 }
 template <int N>
@@ -210,8 +210,7 @@ struct BatchAccess {
     R cos_theta_start = R(1.0);
     R input_weights_norm2 = R(0.0);
     LawFlags flags;
-    bool enforced = false, noisy = false, current = false, record_now = false,
-         weights_now = false;
+    bool enforced = false, noisy = false, current = false, record_now = false, weights_now = false;
     double time_signals_at = std::numeric_limits<double>::quiet_NaN();
     long step = 0;
     double time = 0.0;
@@ -304,8 +303,8 @@ struct BatchAccess {
 
   // One evaluation of the closed loop at (t, s) for every lane: ClosedLoop::stage() in lanes.
   template <int N, int Target>
-  AUVFUNNEL_ALWAYS_INLINE static void stage(Lanes<N>& b, int index, double t,
-                                            const RealN<N>* s, RealN<N>* ds,
+  AUVFUNNEL_ALWAYS_INLINE static void stage(Lanes<N>& b, int index, double t, const RealN<N>* s,
+                                            RealN<N>* ds,
                                             const generic::StageWeightsT<RealN<N>>* view,
                                             RealN<N>* input_signal, RealN<N>* x) {
     using R = RealN<N>;
@@ -371,8 +370,7 @@ struct BatchAccess {
       for (int k = 0; k < b.count; ++k) {
         if (!b.alive[k]) continue;
         const Vector6& noise = b.loops[k]->environment_.measurement_noise();
-        for (int i = 0; i < 6; ++i)
-          sig.q_measured(i).set(k, s[layout::q + i][k] + noise(i));
+        for (int i = 0; i < 6; ++i) sig.q_measured(i).set(k, s[layout::q + i][k] + noise(i));
       }
       AttitudeT<R> measured;
       generic::attitude_set(sig.q_measured.data() + 3, measured);
@@ -387,11 +385,11 @@ struct BatchAccess {
       for (int i = 0; i < 6; ++i) sig.q_measured(i) = s[layout::q + i];
     }
     if (b.flags.kind == ControllerKind::pd)
-      generic::evaluate_pd_law(b.law, s, *law_kin, b.plant, sig, ds, view != nullptr,
-                               input_signal, x, inside);
+      generic::evaluate_pd_law(b.law, s, *law_kin, b.plant, sig, ds, view != nullptr, input_signal,
+                               x, inside);
     else
-      generic::evaluate_funnel_law<R, Target>(b.law, b.flags, s, *law_kin, b.tau_prev, b.plant,
-                                              sig, ds, view, input_signal, x, inside);
+      generic::evaluate_funnel_law<R, Target>(b.law, b.flags, s, *law_kin, b.tau_prev, b.plant, sig,
+                                              ds, view, input_signal, x, inside);
     for (int k = 0; k < b.count; ++k) {
       if (!b.alive[k]) continue;
       bool breached = false;
@@ -430,8 +428,7 @@ struct BatchAccess {
       generic::subtract_current(kin, current, nu_relative);
     }
     Span<R> nu_dot{ds + layout::nu};
-    generic::acceleration(b.plant, attitude, nu_relative, sig.tau_applied, sig.disturbance,
-                          nu_dot);
+    generic::acceleration(b.plant, attitude, nu_relative, sig.tau_applied, sig.disturbance, nu_dot);
     if (index == 1) {
       const MaskR derivative_finite =
           kernels::all_finite<R, Target>(ds, layout::V) &&
@@ -441,7 +438,8 @@ struct BatchAccess {
           kernels::all_finite<R, Target>(sig.tau.data(), 6);
       for (int k = 0; k < b.count; ++k)
         if (b.alive[k] && !lane(derivative_finite, k)) {
-          b.loops[k]->fail_diverged(t, "the control law or the closed-loop derivative is not finite",
+          b.loops[k]->fail_diverged(t,
+                                    "the control law or the closed-loop derivative is not finite",
                                     " (overflowing gains or weights?)");
           retire(b, k);
         }
@@ -540,8 +538,8 @@ struct BatchAccess {
     }
     const R* x_terms[4] = {b.x[0], b.x[1], b.x[2], b.x[3]};
     const R* c_terms[4] = {c1, c2, c3, c4};
-    b.input_weights_norm2 = kernels::rank4_update<R, Target>(b.s + layout::V, alpha, x_terms,
-                                                              c_terms);
+    b.input_weights_norm2 =
+        kernels::rank4_update<R, Target>(b.s + layout::V, alpha, x_terms, c_terms);
   }
 
   // ClosedLoop::check_state() in lanes: a fast test with a margin, the loop's own exact test
@@ -657,8 +655,8 @@ struct BatchAccess {
       if (!loops[i]) detail::fail("loops[" + std::to_string(i) + "]", "must not be null", 0.0);
       const std::string why = refusal(*loops[i]);
       if (!why.empty())
-        throw std::invalid_argument("loops[" + std::to_string(i) + "]: cannot run in a batch: " +
-                                    why);
+        throw std::invalid_argument("loops[" + std::to_string(i) +
+                                    "]: cannot run in a batch: " + why);
       if (!compatible(*loops[0], *loops[i]))
         throw std::invalid_argument("loops[" + std::to_string(i) +
                                     "]: not batch_compatible with loops[0] (controller kind and "
@@ -753,8 +751,7 @@ void run_batch(const std::vector<ClosedLoop*>& loops, const BatchSettings& setti
     }
     for (auto& g : groups)
       for (std::size_t i = 0; i < g.size(); i += width)
-        items.emplace_back(g.begin() + long(i),
-                           g.begin() + long(std::min(g.size(), i + width)));
+        items.emplace_back(g.begin() + long(i), g.begin() + long(std::min(g.size(), i + width)));
   }
   std::atomic<std::size_t> next{0};
   std::exception_ptr error;
@@ -776,7 +773,8 @@ void run_batch(const std::vector<ClosedLoop*>& loops, const BatchSettings& setti
   };
   int threads = settings.threads > 0 ? settings.threads
                                      : int(std::max(1u, std::thread::hardware_concurrency()));
-  threads = int(std::min<std::size_t>(std::size_t(threads), std::max<std::size_t>(1, items.size())));
+  threads =
+      int(std::min<std::size_t>(std::size_t(threads), std::max<std::size_t>(1, items.size())));
   if (threads <= 1) {
     work();
   } else {

@@ -3,8 +3,8 @@
 #include <algorithm>
 
 #include "lane_kernels.hpp"
-#include "vehicle_generic.hpp"
 #include "lanes.hpp"
+#include "vehicle_generic.hpp"
 
 #if defined(__GNUC__) || defined(__clang__)
 #define AUVFUNNEL_COLD __attribute__((cold, noinline))

@@ -202,7 +202,8 @@ bool BuiltinController::estimate(const HighGainObserver&, bool transformed, bool
                                  const StateVector& s, const Kinematics& kin, StageSignals& out,
                                  StateVector& ds) const {
   bool inside[6];
-  const bool ok = generic::estimate(law_, transformed, with_h, s.data(), kin, out, ds.data(), inside);
+  const bool ok =
+      generic::estimate(law_, transformed, with_h, s.data(), kin, out, ds.data(), inside);
   out.breach_axis = -1;
   for (int i = 0; i < 6; ++i)
     if (!inside[i]) {
@@ -314,8 +315,8 @@ bool PdController::evaluate(const StateVector& s, const Kinematics& kin, const V
   NetworkInput& x = stage_weights && stage_weights->x_out ? *stage_weights->x_out : out.x_hat;
   bool inside[6];
   generic::evaluate_pd_law(law_, s.data(), kin, vehicle.constants(), out, ds.data(),
-                           stage_weights != nullptr,
-                           input_signal ? input_signal->data() : nullptr, x.data(), inside);
+                           stage_weights != nullptr, input_signal ? input_signal->data() : nullptr,
+                           x.data(), inside);
   out.breach_axis = first_outside(inside);
   return true;
 }

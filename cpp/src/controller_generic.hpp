@@ -90,8 +90,8 @@ struct StageWeightsT {
 //! at a breach of a transformed funnel before anything else is computed.
 template <typename T>
 AUVFUNNEL_ALWAYS_INLINE bool estimate(const LawConstantsT<T>& c, bool transformed, bool with_h,
-                                      const T* s, const KinematicsT<T>& kin,
-                                      StageSignalsT<T>& out, T* ds, Mask<T>* inside) {
+                                      const T* s, const KinematicsT<T>& kin, StageSignalsT<T>& out,
+                                      T* ds, Mask<T>* inside) {
   const T* l1 = s + layout::l1;
   const T* l2 = s + layout::l2;
   const T* nu = s + layout::nu;
@@ -151,13 +151,10 @@ AUVFUNNEL_ALWAYS_INLINE bool estimate(const LawConstantsT<T>& c, bool transforme
 //! V_dot = x h^T - v_leak V; without, V is s's block and V_dot is written. x is where x_hat goes.
 //! Returns false (double only) at a breach of the enforced funnel.
 template <typename T, int Target>
-AUVFUNNEL_ALWAYS_INLINE bool evaluate_funnel_law(const LawConstantsT<T>& c, const LawFlags& f,
-                                                 const T* s, const KinematicsT<T>& kin,
-                                                 const Vector6T<T>& tau_prev,
-                                                 const PlantConstantsT<T>& plant,
-                                                 StageSignalsT<T>& out, T* ds,
-                                                 const StageWeightsT<T>* stage_weights,
-                                                 T* input_signal, T* x, Mask<T>* inside) {
+AUVFUNNEL_ALWAYS_INLINE bool evaluate_funnel_law(
+    const LawConstantsT<T>& c, const LawFlags& f, const T* s, const KinematicsT<T>& kin,
+    const Vector6T<T>& tau_prev, const PlantConstantsT<T>& plant, StageSignalsT<T>& out, T* ds,
+    const StageWeightsT<T>* stage_weights, T* input_signal, T* x, Mask<T>* inside) {
   const bool enforced = f.kind == ControllerKind::nfrlc || f.kind == ControllerKind::ppc_mnn;
   const bool critic_on = f.kind == ControllerKind::nfrlc;
   const T* W = s + layout::W;  // 7x6 column-major
@@ -170,8 +167,7 @@ AUVFUNNEL_ALWAYS_INLINE bool evaluate_funnel_law(const LawConstantsT<T>& c, cons
   // Network input x_hat (SPEC 2).
   x[0] = T(1.0);
   Vector6T<T> tau_in;
-  if (f.tau_prev_applied)
-    saturate(plant, tau_prev, tau_in);
+  if (f.tau_prev_applied) saturate(plant, tau_prev, tau_in);
   for (int i = 0; i < 6; ++i) {
     x[1 + i] = tr.epsilon(i);
     x[7 + i] = out.epsilon_dot_hat(i);
@@ -314,7 +310,8 @@ AUVFUNNEL_ALWAYS_INLINE bool evaluate_funnel_law(const LawConstantsT<T>& c, cons
   // Adaptive laws (32)-(35).
   {
     T w_direction[7];
-    for (int i = 0; i < 7; ++i) w_direction[i] = c.gamma_w * (actor.sigma(i) - actor.sigma_prime_xi(i));
+    for (int i = 0; i < 7; ++i)
+      w_direction[i] = c.gamma_w * (actor.sigma(i) - actor.sigma_prime_xi(i));
     outer_minus_leak7<T, Target>(w_direction, out.reinforcement.data(), c.w_leak, W,
                                  ds + layout::W);
     // h = gamma_v sigma'^T W S_x: V_dot = x h^T - v_leak V, Eq. (33)
@@ -329,8 +326,7 @@ AUVFUNNEL_ALWAYS_INLINE bool evaluate_funnel_law(const LawConstantsT<T>& c, cons
     } else {
       for (int j = 0; j < kHidden; ++j)
         for (int i = 0; i < kInputs; ++i)
-          ds[layout::V + j * kInputs + i] =
-              hidden_signal[j] * x[i] - c.v_leak * V[j * kInputs + i];
+          ds[layout::V + j * kInputs + i] = hidden_signal[j] * x[i] - c.v_leak * V[j * kInputs + i];
     }
   }
   if (critic_on) {
@@ -351,9 +347,9 @@ AUVFUNNEL_ALWAYS_INLINE bool evaluate_funnel_law(const LawConstantsT<T>& c, cons
 template <typename T>
 AUVFUNNEL_ALWAYS_INLINE void evaluate_pd_law(const LawConstantsT<T>& c, const T* s,
                                              const KinematicsT<T>& kin,
-                                             const PlantConstantsT<T>& plant,
-                                             StageSignalsT<T>& out, T* ds, bool stage_form,
-                                             T* input_signal, T* x, Mask<T>* inside) {
+                                             const PlantConstantsT<T>& plant, StageSignalsT<T>& out,
+                                             T* ds, bool stage_form, T* input_signal, T* x,
+                                             Mask<T>* inside) {
   estimate(c, false, false, s, kin, out, ds, inside);
   Vector6T<T> command;
   for (int i = 0; i < 6; ++i)

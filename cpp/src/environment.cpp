@@ -1,7 +1,6 @@
 #include "auvfunnel/environment.hpp"
 
 #include "environment_generic.hpp"
-
 #include "vector_math.hpp"
 
 namespace auvfunnel {

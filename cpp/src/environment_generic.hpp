@@ -12,8 +12,7 @@ namespace auvfunnel::generic {
 template <typename T, typename P, typename Out>
 AUVFUNNEL_ALWAYS_INLINE void disturbance(const P& p, double t, Out& d) {
   T argument[6], sine[6], cosine[6];
-  for (int i = 0; i < 6; ++i)
-    argument[i] = p.disturbance_frequency(i) * t + p.disturbance_phase(i);
+  for (int i = 0; i < 6; ++i) argument[i] = p.disturbance_frequency(i) * t + p.disturbance_phase(i);
   vmath::sin_cos<6>(argument, sine, cosine);
   for (int i = 0; i < 6; ++i) d(i) = p.disturbance_amplitude(i) * sine[i];
 }

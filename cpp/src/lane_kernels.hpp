@@ -23,8 +23,7 @@ constexpr int kTail = kInputs - kBlocks * kLanes;  // and 3 more
 //! form of the input layer (see input_layer::stage_product).
 template <typename T, int Target, int Terms>
 AUVFUNNEL_ALWAYS_INLINE void stage_product(const T* V, const T& alpha, const T* const* x_terms,
-                                           const T* const* g_terms, const T* x, T* xi,
-                                           T* moments) {
+                                           const T* const* g_terms, const T* x, T* xi, T* moments) {
   using P = lanes::Pass<T, Target>;
   using L = typename P::L;
   T column_total[kHidden][4], term_total[Terms > 0 ? Terms : 1][4], x_total[4], x_square_total[4];
@@ -103,8 +102,7 @@ AUVFUNNEL_ALWAYS_INLINE T rank4_update(T* V, const T& alpha, const T* const* x_t
       for (int b = 0; b < kBlocks; ++b) {
         const int i = b * kLanes;
         const L v = a * P::load(column + i, k0) + b1 * P::load(x1 + i, k0) +
-                    b2 * P::load(x2 + i, k0) + b3 * P::load(x3 + i, k0) +
-                    b4 * P::load(x4 + i, k0);
+                    b2 * P::load(x2 + i, k0) + b3 * P::load(x3 + i, k0) + b4 * P::load(x4 + i, k0);
         P::store(column + i, k0, v);
         norm += v * v;
       }
@@ -192,15 +190,16 @@ template <typename T, int Target>
 AUVFUNNEL_ALWAYS_INLINE void combine(T* s, const T* k1, const T* k2, const T* k3, const T* k4,
                                      const T& sixth, int n) {
   if constexpr (!std::is_same_v<T, double>) {
-    for (int i = 0; i < n; ++i) s[i] = s[i] + sixth * (((k1[i] + 2.0 * k2[i]) + 2.0 * k3[i]) + k4[i]);
+    for (int i = 0; i < n; ++i)
+      s[i] = s[i] + sixth * (((k1[i] + 2.0 * k2[i]) + 2.0 * k3[i]) + k4[i]);
   } else {
     using L = simd::Lanes<Target>;
     const L two = simd::broadcast<L>(2.0), w = simd::broadcast<L>(sixth);
     int i = 0;
     for (; i + kLanes <= n; i += kLanes) {
-      const L sum = ((simd::load<L>(k1 + i) + two * simd::load<L>(k2 + i)) +
-                     two * simd::load<L>(k3 + i)) +
-                    simd::load<L>(k4 + i);
+      const L sum =
+          ((simd::load<L>(k1 + i) + two * simd::load<L>(k2 + i)) + two * simd::load<L>(k3 + i)) +
+          simd::load<L>(k4 + i);
       simd::store(s + i, simd::load<L>(s + i) + w * sum);
     }
     for (; i < n; ++i) s[i] = s[i] + sixth * (((k1[i] + 2.0 * k2[i]) + 2.0 * k3[i]) + k4[i]);

@@ -77,7 +77,9 @@ using Mask4 = MaskN<4>;
 using Real8 = RealN<8>;
 using Mask8 = MaskN<8>;
 
-#define AUVFUNNEL_N template <int N> AUVFUNNEL_ALWAYS_INLINE
+#define AUVFUNNEL_N \
+  template <int N>  \
+  AUVFUNNEL_ALWAYS_INLINE
 AUVFUNNEL_N RealN<N> operator+(const RealN<N>& a, const RealN<N>& b) { return RealN<N>(a.v + b.v); }
 AUVFUNNEL_N RealN<N> operator-(const RealN<N>& a, const RealN<N>& b) { return RealN<N>(a.v - b.v); }
 AUVFUNNEL_N RealN<N> operator*(const RealN<N>& a, const RealN<N>& b) { return RealN<N>(a.v * b.v); }
@@ -265,9 +267,7 @@ struct Pass<RealN<N>, Target> {
   static AUVFUNNEL_ALWAYS_INLINE Real4 partial(const Real4* p, int n, int k0) {
     return k0 < n ? Real4(p[k0].v) : Real4(0.0);
   }
-  static AUVFUNNEL_ALWAYS_INLINE void put(Real4* sums, int k0, const Real4& v) {
-    sums[k0].v = v.v;
-  }
+  static AUVFUNNEL_ALWAYS_INLINE void put(Real4* sums, int k0, const Real4& v) { sums[k0].v = v.v; }
   static AUVFUNNEL_ALWAYS_INLINE Real4 get(const Real4& v, int) { return v; }
   static AUVFUNNEL_ALWAYS_INLINE void set(Real4& v, int, const Real4& x) { v.v = x.v; }
 };

@@ -145,8 +145,7 @@ AUVFUNNEL_ALWAYS_INLINE void saturate(const PlantConstantsT<T>& c, const In& tau
 
 //! g(q), the general Fossen restoring vector (SPEC 1.1).
 template <typename T, typename Out>
-AUVFUNNEL_ALWAYS_INLINE void restoring(const PlantConstantsT<T>& c, const AttitudeT<T>& a,
-                                       Out& g) {
+AUVFUNNEL_ALWAYS_INLINE void restoring(const PlantConstantsT<T>& c, const AttitudeT<T>& a, Out& g) {
   const T wb = c.weight_minus_buoyancy;
   const T mx = c.moment_gravity(0), my = c.moment_gravity(1), mz = c.moment_gravity(2);
   const T st = a.sin_theta, ct = a.cos_theta, sf = a.sin_phi, cf = a.cos_phi;

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AllocationMethod', 'AllocationSettings', 'BuiltinController', 'ClosedLoop', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'LoopPool', 'Measurement', 'MonitorSettings', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'allocation_matrix', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'reinforcement_signal', 'rotation_matrix', 'signal_names', 'simd_target', 'simulate_open_loop', 'skew', 'write_observations']
+__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AllocationMethod', 'AllocationSettings', 'BatchSettings', 'BuiltinController', 'ClosedLoop', 'ClosedLoopBatch', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'LoopPool', 'Measurement', 'MonitorSettings', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'allocation_matrix', 'batch_compatible', 'batch_lane_width', 'batch_refusal', 'batch_simd_target', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'reinforcement_signal', 'rotation_matrix', 'run_batch', 'signal_names', 'simd_target', 'simulate_open_loop', 'skew', 'write_observations']
 class ThrusterDynamics:
     """
     Dynamics from a thruster's static force F(u) to the force it delivers.
@@ -2354,6 +2354,57 @@ class LoopPool:
         """
         Number of threads.
         """
+class BatchSettings:
+    """
+    Settings of run_batch().
+    """
+    def __init__(self) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raises ValueError naming the first invalid field and its value.
+        """
+    @property
+    def batch(self) -> bool:
+        """
+        False: every loop runs alone (ClosedLoop.run), the reference for the batched numbers.
+        """
+    @batch.setter
+    def batch(self, arg0: bool) -> None:
+        ...
+    @property
+    def target(self) -> int:
+        """
+        -1: the code chosen at run time; 0: portable (4 lanes); 1: AVX2 (4 lanes); 2: AVX-512 (8 lanes); a target the CPU lacks falls back to the next one.
+        """
+    @target.setter
+    def target(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def threads(self) -> int:
+        """
+        Worker threads (0: one per hardware thread; 1: the calling thread only).
+        """
+    @threads.setter
+    def threads(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class ClosedLoopBatch:
+    """
+    One batch: up to batch_lane_width() batch_compatible loops advanced together in the lanes of the vector units.
+    """
+    def __init__(self, loops: collections.abc.Sequence[ClosedLoop], target: typing.SupportsInt | typing.SupportsIndex = -1) -> None:
+        """
+        Loads the loops (ValueError for an empty or too long list, a loop that cannot be batched or is not compatible with the first, or a loop given twice). target: -1 chosen at run time, 0 portable, 1 AVX2, 2 AVX-512.
+        """
+    def run(self) -> None:
+        """
+        Runs every loop to its end (GIL released); each then holds what ClosedLoop.run() would have left.
+        """
+    @property
+    def lanes(self) -> int:
+        """
+        The lanes of this batch (4, or 8 with AVX-512).
+        """
 def _paper_scenario(number: typing.SupportsInt | typing.SupportsIndex) -> Scenario:
     """
     The paper's Scenario 1 or 2 (SPEC 1-2).
@@ -2361,6 +2412,22 @@ def _paper_scenario(number: typing.SupportsInt | typing.SupportsIndex) -> Scenar
 def allocation_matrix(thrusters: collections.abc.Sequence[ThrusterParameters]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
     """
     B (6 x n), column i = [d_i; r_i x d_i]; ValueError naming a bad thruster or the degrees of freedom a rank-deficient set cannot actuate.
+    """
+def batch_compatible(a: ClosedLoop, b: ClosedLoop) -> bool:
+    """
+    Whether two loops can share a batch (same controller kind and switches, dt, steps, recording intervals and use of noise and current; every value may differ).
+    """
+def batch_lane_width() -> int:
+    """
+    Cases one batch advances together (the lanes of the batched scalar type).
+    """
+def batch_refusal(loop: ClosedLoop) -> str:
+    """
+    Why the loop cannot run in a batch, or '' when it can (a built-in controller in the continuous mode, no thrusters, not yet stepped).
+    """
+def batch_simd_target() -> str:
+    """
+    'avx512', 'avx2' or 'portable': the code the batched loop runs here (AUVFUNNEL_SIMD=portable or =avx2 caps the choice).
     """
 def controller_from_name(name: str) -> ControllerKind:
     """
@@ -2393,6 +2460,10 @@ def reinforcement_signal(filtered_error: typing.Annotated[numpy.typing.ArrayLike
 def rotation_matrix(q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
     """
     J1(phi, theta, psi): zyx rotation body -> inertial (SPEC 1.1).
+    """
+def run_batch(loops: collections.abc.Sequence[ClosedLoop], settings: BatchSettings = ...) -> None:
+    """
+    Runs every loop to its end with the GIL released, the batchable ones several per core in the lanes of the vector units (batch_lane_width() per batch, grouped by batch_compatible): each ends exactly as ClosedLoop.run() would leave it. A loop's wall_time is its share of its batch's time.
     """
 def signal_names() -> tuple:
     """

@@ -10,7 +10,15 @@ import numpy as np
 from . import _core
 from .controllers import ControllerLike, fresh_controller
 
-__all__ = ["Result", "simulate", "simulate_batch", "load", "SIGNALS", "THRUSTER_SIGNALS", "RESULT_FORMAT_VERSION"]
+__all__ = [
+    "Result",
+    "simulate",
+    "simulate_batch",
+    "load",
+    "SIGNALS",
+    "THRUSTER_SIGNALS",
+    "RESULT_FORMAT_VERSION",
+]
 
 RESULT_FORMAT_VERSION = 1
 """Version of the result file format written by :meth:`Result.save`."""

@@ -258,7 +258,8 @@ def run_case(case: Mapping[str, Any], trace_every: int = 0) -> dict[str, Any]:
     row = _row_head(case)
     try:
         result = simulate(
-            _case_scenario(case), fresh_controller(case.get("controller_object", case["controller"]))
+            _case_scenario(case),
+            fresh_controller(case.get("controller_object", case["controller"])),
         )
     except ValueError as error:
         row.update(status="invalid", message=str(error))
@@ -401,9 +402,7 @@ def sweep(
     return frame
 
 
-def collect_dask(
-    cases, client, workers, batch_size, traces, collect, batch=True, width=1
-) -> None:
+def collect_dask(cases, client, workers, batch_size, traces, collect, batch=True, width=1) -> None:
     """Submit the cases in batches to a dask.distributed client and collect rows as they end."""
     from dask.distributed import Client, LocalCluster, as_completed
 

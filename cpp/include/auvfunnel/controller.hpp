@@ -85,10 +85,10 @@ struct ControllerGains {
 //! uses: the gains of ControllerGains and the derived constants of the components.
 template <typename T>
 struct LawConstantsT {
-  Vector6T<T> lambda_epsilon, k_p, c_r, q_gain, theta, p0;  //!< NfrlcParameters
-  Vector4T<T> k_robust;                                     //!< k_1..k_4
-  NetworkInputT<T> input_scale;                             //!< factors of x_hat
-  T k_o = T(1.0), inverse_k_o = T(1.0), lambda_1 = T(1.0);  //!< observer (21)-(22)
+  Vector6T<T> lambda_epsilon, k_p, c_r, q_gain, theta, p0;                 //!< NfrlcParameters
+  Vector4T<T> k_robust;                                                    //!< k_1..k_4
+  NetworkInputT<T> input_scale;                                            //!< factors of x_hat
+  T k_o = T(1.0), inverse_k_o = T(1.0), lambda_1 = T(1.0);                 //!< observer (21)-(22)
   T gamma_w = T(0.0), w_leak = T(0.0), gamma_v = T(0.0), v_leak = T(0.0);  //!< (32)-(33)
   //! Critic (25), (34): logits c_j + sum * m_j / sigma^2 of the lower and upper memberships.
   Vector6T<T> linear_lower, linear_upper, constant_lower, constant_upper;
@@ -130,7 +130,7 @@ struct StageSignalsT {
   Vector6T<T> q_measured;          //!< q seen by the controller (with measurement noise)
   Vector6T<T> e;                   //!< e = q - q_d
   TransformStateT<T> transform;    //!< z, epsilon, T, Psi of (8)-(12) (identity for nppofc/pd)
-  int breach_axis = -1;        //!< first axis with |z| >= pi/2, or -1
+  int breach_axis = -1;            //!< first axis with |z| >= pi/2, or -1
   Vector6T<T> kappa;               //!< varkappa = Psi - T o q_d_dot, Eq. (12)
   Vector6T<T> epsilon_dot_hat;     //!< l2 / k_o
   Vector6T<T> filtered_error_hat;  //!< eps_f_hat = l2/k_o + Lambda eps / sqrt(1 + |eps|^2)
@@ -147,7 +147,7 @@ struct StageSignalsT {
   Vector6T<T> disturbance;         //!< delta(t)
   Vector6T<T> epsilon_dot_true;    //!< D nu + varkappa from the true velocity
   Vector6T<T> observer_error;      //!< l2/k_o - epsilon_dot_true
-  T critic_sum = T(0.0);     //!< sum of the critic inputs: it alone sets sigma_f (25)
+  T critic_sum = T(0.0);           //!< sum of the critic inputs: it alone sets sigma_f (25)
 };
 using StageSignals = StageSignalsT<double>;
 
