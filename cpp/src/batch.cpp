@@ -303,7 +303,8 @@ struct BatchAccess {
 
   // One evaluation of the closed loop at (t, s) for every lane: ClosedLoop::stage() in lanes.
   template <int N, int Target>
-  AUVFUNNEL_ALWAYS_INLINE static void stage(Lanes<N>& b, int index, double t, const RealN<N>* s,
+  AUVFUNNEL_ALWAYS_INLINE static void stage_body(Lanes<N>& b, int index, double t,
+                                                 const RealN<N>* s,
                                             RealN<N>* ds,
                                             const generic::StageWeightsT<RealN<N>>* view,
                                             RealN<N>* input_signal, RealN<N>* x) {
@@ -466,6 +467,29 @@ struct BatchAccess {
         }
       }
     }
+  }
+
+  // One out-of-line copy of the stage per target (the RK4 step calls it five times: inlining
+  // it there would multiply the code and the build time, for a call's worth of time).
+  using View4 = generic::StageWeightsT<RealN<4>>;
+  using View8 = generic::StageWeightsT<RealN<8>>;
+  static void stage_portable(Lanes<4>& b, int index, double t, const RealN<4>* s, RealN<4>* ds,
+                             const View4* view, RealN<4>* input_signal, RealN<4>* x);
+  static void stage_avx2(Lanes<4>& b, int index, double t, const RealN<4>* s, RealN<4>* ds,
+                         const View4* view, RealN<4>* input_signal, RealN<4>* x);
+  static void stage_avx512(Lanes<8>& b, int index, double t, const RealN<8>* s, RealN<8>* ds,
+                           const View8* view, RealN<8>* input_signal, RealN<8>* x);
+  template <int N, int Target>
+  AUVFUNNEL_ALWAYS_INLINE static void stage(Lanes<N>& b, int index, double t, const RealN<N>* s,
+                                            RealN<N>* ds,
+                                            const generic::StageWeightsT<RealN<N>>* view,
+                                            RealN<N>* input_signal, RealN<N>* x) {
+    if constexpr (N == 8)
+      stage_avx512(b, index, t, s, ds, view, input_signal, x);
+    else if constexpr (Target == 1)
+      stage_avx2(b, index, t, s, ds, view, input_signal, x);
+    else
+      stage_portable(b, index, t, s, ds, view, input_signal, x);
   }
 
   // tmp = s + a k on every block but V_hat (advanced in its stage form).
@@ -668,6 +692,42 @@ struct BatchAccess {
     }
   }
 };
+
+#if defined(__GNUC__) || defined(__clang__)
+#define AUVFUNNEL_NOINLINE __attribute__((noinline))
+#else
+#define AUVFUNNEL_NOINLINE
+#endif
+AUVFUNNEL_NOINLINE void BatchAccess::stage_portable(Lanes<4>& b, int index, double t,
+                                                    const RealN<4>* s, RealN<4>* ds,
+                                                    const View4* view, RealN<4>* input_signal,
+                                                    RealN<4>* x) {
+  stage_body<4, 0>(b, index, t, s, ds, view, input_signal, x);
+}
+#if AUVFUNNEL_AVX2_KERNELS
+AUVFUNNEL_NOINLINE AUVFUNNEL_AVX2 void BatchAccess::stage_avx2(Lanes<4>& b, int index, double t,
+                                                              const RealN<4>* s, RealN<4>* ds,
+                                                              const View4* view,
+                                                              RealN<4>* input_signal,
+                                                              RealN<4>* x) {
+  stage_body<4, 1>(b, index, t, s, ds, view, input_signal, x);
+}
+AUVFUNNEL_NOINLINE __attribute__((target("avx512f,avx2"))) void BatchAccess::stage_avx512(
+    Lanes<8>& b, int index, double t, const RealN<8>* s, RealN<8>* ds, const View8* view,
+    RealN<8>* input_signal, RealN<8>* x) {
+  stage_body<8, 1>(b, index, t, s, ds, view, input_signal, x);
+}
+#else
+void BatchAccess::stage_avx2(Lanes<4>& b, int index, double t, const RealN<4>* s, RealN<4>* ds,
+                             const View4* view, RealN<4>* input_signal, RealN<4>* x) {
+  stage_body<4, 0>(b, index, t, s, ds, view, input_signal, x);
+}
+void BatchAccess::stage_avx512(Lanes<8>& b, int index, double t, const RealN<8>* s,
+                               RealN<8>* ds, const View8* view, RealN<8>* input_signal,
+                               RealN<8>* x) {
+  stage_body<8, 0>(b, index, t, s, ds, view, input_signal, x);
+}
+#endif
 
 void BatchAccess::run_portable(Lanes<4>& b) { run_lanes<4, 0>(b); }
 #if AUVFUNNEL_AVX2_KERNELS
