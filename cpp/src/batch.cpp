@@ -304,10 +304,9 @@ struct BatchAccess {
   // One evaluation of the closed loop at (t, s) for every lane: ClosedLoop::stage() in lanes.
   template <int N, int Target>
   AUVFUNNEL_ALWAYS_INLINE static void stage_body(Lanes<N>& b, int index, double t,
-                                                 const RealN<N>* s,
-                                            RealN<N>* ds,
-                                            const generic::StageWeightsT<RealN<N>>* view,
-                                            RealN<N>* input_signal, RealN<N>* x) {
+                                                 const RealN<N>* s, RealN<N>* ds,
+                                                 const generic::StageWeightsT<RealN<N>>* view,
+                                                 RealN<N>* input_signal, RealN<N>* x) {
     using R = RealN<N>;
     using MaskR = MaskN<N>;
     StageSignalsT<R>& sig = b.sig;
@@ -706,10 +705,10 @@ AUVFUNNEL_NOINLINE void BatchAccess::stage_portable(Lanes<4>& b, int index, doub
 }
 #if AUVFUNNEL_AVX2_KERNELS
 AUVFUNNEL_NOINLINE AUVFUNNEL_AVX2 void BatchAccess::stage_avx2(Lanes<4>& b, int index, double t,
-                                                              const RealN<4>* s, RealN<4>* ds,
-                                                              const View4* view,
-                                                              RealN<4>* input_signal,
-                                                              RealN<4>* x) {
+                                                               const RealN<4>* s, RealN<4>* ds,
+                                                               const View4* view,
+                                                               RealN<4>* input_signal,
+                                                               RealN<4>* x) {
   stage_body<4, 1>(b, index, t, s, ds, view, input_signal, x);
 }
 AUVFUNNEL_NOINLINE __attribute__((target("avx512f,avx2"))) void BatchAccess::stage_avx512(
@@ -722,9 +721,8 @@ void BatchAccess::stage_avx2(Lanes<4>& b, int index, double t, const RealN<4>* s
                              const View4* view, RealN<4>* input_signal, RealN<4>* x) {
   stage_body<4, 0>(b, index, t, s, ds, view, input_signal, x);
 }
-void BatchAccess::stage_avx512(Lanes<8>& b, int index, double t, const RealN<8>* s,
-                               RealN<8>* ds, const View8* view, RealN<8>* input_signal,
-                               RealN<8>* x) {
+void BatchAccess::stage_avx512(Lanes<8>& b, int index, double t, const RealN<8>* s, RealN<8>* ds,
+                               const View8* view, RealN<8>* input_signal, RealN<8>* x) {
   stage_body<8, 0>(b, index, t, s, ds, view, input_signal, x);
 }
 #endif
