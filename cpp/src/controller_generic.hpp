@@ -2,7 +2,7 @@
 // the shared estimate (transformation (8)-(12), observer (21)-(22), eps_f_hat, nu_hat), the
 // NFRLC family (actor (18), critic (25)-(29), control law (30)-(31), adaptive laws (32)-(35))
 // and the PD floor. FunnelController/PdController::evaluate call them with double; the batched
-// loop with Real4, four cases per call.
+// loop with RealN, four or eight cases per call.
 //
 // Reductions follow the orders of the Eigen expressions they replaced (scalar.hpp), so the
 // paper runs keep their bits.

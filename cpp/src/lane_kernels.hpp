@@ -1,9 +1,9 @@
-// The four-lane kernels of the RK4 step, written once over the scalar type T (double, or Real4
-// for four cases at once) and the target (0 portable, 1 AVX2): the input layer V_hat (79x6) of
+// The four-lane kernels of the RK4 step, written once over the scalar type T (double, or RealN
+// for N cases at once) and the target (0 portable, 1 AVX2): the input layer V_hat (79x6) of
 // the actor, the small matrices of the adaptive laws (32) and (34), and the state updates of RK4.
 // The sums run in four summation lanes (lane k sums the terms i = k mod 4, then
-// (l0 + l1) + (l2 + l3)); for double the lanes are one SIMD vector, for Real4 four vectors of
-// four cases (scalar.hpp), so each case sums in the same order either way.
+// (l0 + l1) + (l2 + l3)); for double the lanes are one SIMD vector, for RealN four vectors of
+// N cases (scalar.hpp), so each case sums in the same order either way.
 #pragma once
 
 #include "auvfunnel/common.hpp"
@@ -16,7 +16,7 @@ constexpr int kBlocks = kInputs / kLanes;          // 19 full blocks of inputs
 constexpr int kTail = kInputs - kBlocks * kLanes;  // and 3 more
 
 // Each kernel runs in passes over the summation lanes: one pass of four lanes for double, four
-// passes of one lane (four cases) for Real4. Within a lane the terms are summed in the same
+// passes of one lane (N cases) for RealN. Within a lane the terms are summed in the same
 // order either way.
 
 //! xi = alpha V^T x + sum_k (x_k . x) g_k (k < Terms), moments = {sum x, sum x^2}: the RK4 stage

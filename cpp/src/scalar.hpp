@@ -1,8 +1,9 @@
 // The scalar types the components of the closed loop are written over (Drake-style scalar
-// templates): a plain double, and Real4, four independent cases in the lanes of one vector
-// (GCC's vector extension: one AVX2 register, or two SSE2 registers in the portable build).
-// Every operation of Real4 is the double operation per lane (IEEE +, -, *, /, sqrt, selects,
-// bit operations), so a case gives the same bits in a lane as alone.
+// templates): a plain double, and RealN<N>, N independent cases in the lanes of one vector
+// (GCC's vector extension: N = 8 one AVX-512 register; N = 4 one AVX2 register, or two SSE2
+// registers in the portable build). Every operation of RealN is the double operation per lane
+// (IEEE +, -, *, /, sqrt, selects, bit operations), so a case gives the same bits in a lane as
+// alone.
 //
 // The generic code uses only what is here: arithmetic, comparisons giving Mask<T>, select(),
 // vabs(), vcopysign(), vsqrt(), and the reductions below, whose orders of summation are those
@@ -139,12 +140,10 @@ AUVFUNNEL_N RealN<N> vsqrt(const RealN<N>& x) {
   for (int k = 0; k < N; ++k) r.v[k] = __builtin_sqrt(x.v[k]);
   return r;
 }
-AUVFUNNEL_N double lane_value(const RealN<N>& x, int k) { return x.v[k]; }
 #undef AUVFUNNEL_N
 #endif
 
 // The double forms (the same names, so the generic code reads the same for both).
-using MaskD = bool;
 AUVFUNNEL_ALWAYS_INLINE double select(bool c, double a, double b) { return c ? a : b; }
 AUVFUNNEL_ALWAYS_INLINE bool any(bool a) { return a; }
 AUVFUNNEL_ALWAYS_INLINE bool lane(bool a, int) { return a; }
@@ -165,9 +164,6 @@ AUVFUNNEL_ALWAYS_INLINE double from_bits(std::uint64_t b) {
 //! The mask type of comparisons of T.
 template <typename T>
 using Mask = decltype(std::declval<T>() < std::declval<T>());
-
-//! Lane k of a value (the value itself for double).
-AUVFUNNEL_ALWAYS_INLINE double lane_value(double x, int) { return x; }
 
 // ---------------------------------------------------------------------------------------------
 // Reductions in the orders of Eigen's (SSE2 packets of two doubles) for the expressions the
@@ -228,7 +224,7 @@ struct NumTraits<auvfunnel::RealN<N>> : GenericNumTraits<double> {
 // ---------------------------------------------------------------------------------------------
 // Summation lanes of the four-lane kernels (lanes.hpp): lane k sums the terms i = k mod 4 and the
 // lanes are added as (l0 + l1) + (l2 + l3). For double one SIMD vector simd::Lanes<Target> holds
-// the four summation lanes (one pass); for Real4 one Real4 holds one summation lane of four cases
+// the four summation lanes (one pass); for RealN one RealN holds one summation lane of N cases
 // (four passes, k0 = 0..3: the registers hold one lane's sums at a time). The kernels' bodies
 // (lane_kernels.hpp) are written once over these.
 namespace auvfunnel {

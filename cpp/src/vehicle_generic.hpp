@@ -1,6 +1,6 @@
 // The plant (1)-(4) written once over the scalar type (scalar.hpp): attitude, kinematics J(q),
 // Coriolis C(nu) nu, restoring g(q), the saturation (3) and the acceleration of (2). Vehicle and
-// Kinematics (double) call these; the batched loop calls them on Real4.
+// Kinematics (double) call these; the batched loop calls them on RealN.
 //
 // The sums of the matrix products run in the orders of the Eigen expressions these replaced
 // (SSE2 packets of two rows: rows 0 and 1 of a 3x3 product summed left to right, row 2 as
