@@ -5,6 +5,7 @@
 
 #include "lane_kernels.hpp"
 #include "lanes.hpp"
+#include "networks_generic.hpp"
 #include "vector_math.hpp"
 
 namespace auvfunnel {
@@ -136,17 +137,7 @@ void ActorNetwork::evaluate(const NetworkInput& x_hat, const ConstOutputWeightsM
 }
 
 void ActorNetwork::evaluate_hidden(const ConstOutputWeightsMap& W, ActorState& out) {
-  out.sigma(0) = 1.0;
-  out.sigma_prime_xi(0) = 0.0;
-  double hidden[kHidden];
-  vmath::map<vmath::Function::logistic, 6>(out.xi.data(), hidden);
-  for (int j = 0; j < kHidden; ++j) {
-    const double s = hidden[j];
-    out.sigma(j + 1) = s;
-    out.sigma_prime_diagonal(j) = s * (1.0 - s);
-    out.sigma_prime_xi(j + 1) = out.sigma_prime_diagonal(j) * out.xi(j);
-  }
-  out.output.noalias() = W.transpose() * out.sigma;
+  generic::actor_hidden(W.data(), out);
 }
 
 Eigen::Matrix<double, kHidden + 1, kHidden> ActorNetwork::sigma_prime(const ActorState& state) {
@@ -158,18 +149,17 @@ Eigen::Matrix<double, kHidden + 1, kHidden> ActorNetwork::sigma_prime(const Acto
 
 Vector6 ActorNetwork::input_weight_signal(const ActorState& state, const Vector6& s_x,
                                           const ConstOutputWeightsMap& W) const {
-  // S_x^T W^T sigma' = (sigma'^T W S_x)^T; sigma'^T W = diag(sigma'_j) W(1:, :).
-  return parameters_.gamma_v *
-         state.sigma_prime_diagonal.cwiseProduct(W.bottomRows<kHidden>() * s_x);
+  Vector6 h;
+  generic::actor_input_signal(parameters_.gamma_v, state, s_x, W.data(), h.data());
+  return h;
 }
 
 void ActorNetwork::output_weight_derivative(const ActorState& state, const Vector6& s_x,
                                             const ConstOutputWeightsMap& W,
                                             OutputWeightsMap W_dot) const {
   const double gw = parameters_.gamma_w;
-  const HiddenVector w_direction = gw * (state.sigma - state.sigma_prime_xi);
-  const double w_leak = parameters_.delta_w * gw;
-  vmath::outer_minus_leak7(w_direction.data(), s_x.data(), w_leak, W.data(), W_dot.data());
+  generic::actor_output_weight_derivative<double, 0>(gw, parameters_.delta_w * gw, state,
+                                                     s_x.data(), W.data(), W_dot.data());
 }
 
 void ActorNetwork::weight_derivatives(const NetworkInput& x_hat, const ActorState& state,

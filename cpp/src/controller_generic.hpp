@@ -13,6 +13,8 @@
 #include "auvfunnel/critic_network.hpp"
 #include "funnel_generic.hpp"
 #include "lane_kernels.hpp"
+#include "networks_generic.hpp"
+#include "observer_generic.hpp"
 #include "scalar.hpp"
 #include "vector_math.hpp"
 #include "vehicle_generic.hpp"
@@ -49,30 +51,6 @@ AUVFUNNEL_ALWAYS_INLINE void stage_product(const T* V, const T& alpha, int terms
   else
     kernels::stage_product<T, Target>(V, alpha, terms, x_terms, g_terms, x, xi, moments);
 }
-template <typename T, int Target>
-AUVFUNNEL_ALWAYS_INLINE void outer_minus_leak7(const T* u, const T* a, const T& leak, const T* M,
-                                               T* dst) {
-  if constexpr (std::is_same_v<T, double>)
-    vmath::outer_minus_leak7(u, a, leak, M, dst);
-  else
-    kernels::outer_minus_leak<T, Target, 7>(u, a, leak, M, dst);
-}
-template <typename T, int Target>
-AUVFUNNEL_ALWAYS_INLINE void outer_minus_leak12(const T* u, const T* a, const T& leak, const T* M,
-                                                T* dst) {
-  if constexpr (std::is_same_v<T, double>)
-    vmath::outer_minus_leak12(u, a, leak, M, dst);
-  else
-    kernels::outer_minus_leak<T, Target, 12>(u, a, leak, M, dst);
-}
-template <typename T, int Target>
-AUVFUNNEL_ALWAYS_INLINE void transpose_times12(const T* M, const T* v, const T& scale, T* out) {
-  if constexpr (std::is_same_v<T, double>)
-    vmath::transpose_times12(M, v, scale, out);
-  else
-    kernels::transpose_times<T, Target, 12>(M, v, scale, out);
-}
-
 //! V_hat of an RK4 stage in the form V_i = alpha V + sum_k x_k g_k^T (InputWeightsStage).
 template <typename T>
 struct StageWeightsT {
@@ -114,10 +92,8 @@ AUVFUNNEL_ALWAYS_INLINE bool estimate(const LawConstantsT<T>& c, bool transforme
   for (int i = 0; i < 6; ++i) out.kappa(i) = tr.Psi(i) - tr.T(i) * out.desired.velocity(i);
 
   // Observer (21)-(22) and the estimates built on it.
-  for (int i = 0; i < 6; ++i) {
-    ds[layout::l1 + i] = l2[i] * c.inverse_k_o;
-    ds[layout::l2 + i] = (-c.lambda_1 * l2[i] - l1[i] + tr.epsilon(i)) * c.inverse_k_o;
-  }
+  observer_derivative(c.inverse_k_o, c.lambda_1, l1, l2, tr.epsilon.data(), ds + layout::l1,
+                      ds + layout::l2);
   for (int i = 0; i < 6; ++i) out.epsilon_dot_hat(i) = l2[i] / c.k_o;
   const T saturation = 1.0 / vsqrt(T(1.0 + squared_norm6<T>(tr.epsilon)));
   for (int i = 0; i < 6; ++i)
@@ -200,57 +176,15 @@ AUVFUNNEL_ALWAYS_INLINE bool evaluate_funnel_law(
                              g_terms, x, out.actor.xi.data(), moments);
   }
   ActorStateT<T>& actor = out.actor;
-  actor.sigma(0) = T(1.0);
-  actor.sigma_prime_xi(0) = T(0.0);
-  {
-    T hidden[kHidden];
-    vmath::map<vmath::Function::logistic, 6>(actor.xi.data(), hidden);
-    for (int j = 0; j < kHidden; ++j) {
-      const T sj = hidden[j];
-      actor.sigma(j + 1) = sj;
-      actor.sigma_prime_diagonal(j) = sj * (1.0 - sj);
-      actor.sigma_prime_xi(j + 1) = actor.sigma_prime_diagonal(j) * actor.xi(j);
-    }
-    for (int j = 0; j < kAxes; ++j) {
-      T a[7];
-      for (int i = 0; i < 7; ++i) a[i] = W[j * 7 + i] * actor.sigma(i);
-      actor.output(j) = sum_packet7<T>(a);
-    }
-  }
+  actor_hidden(W, actor);
   // Critic (25)-(26): its firing strengths depend on the sum of its inputs only.
   if (f.firing_error_only)
     out.critic_sum = sum_packet6<T>(x + 1);
   else
     out.critic_sum = moments[0];
-  {
-    T lower[6], upper[6];
-    for (int j = 0; j < kRules; ++j) {
-      lower[j] = c.constant_lower(j) + out.critic_sum * c.linear_lower(j);
-      upper[j] = c.constant_upper(j) + out.critic_sum * c.linear_upper(j);
-    }
-    T top_lower = lower[0], top_upper = upper[0];
-    for (int j = 1; j < kRules; ++j) {
-      top_lower = select(top_lower < lower[j], lower[j], top_lower);
-      top_upper = select(top_upper < upper[j], upper[j], top_upper);
-    }
-    T shifted[2 * kRules], v[2 * kRules];
-    for (int j = 0; j < kRules; ++j) {
-      shifted[j] = lower[j] - top_lower;
-      shifted[kRules + j] = upper[j] - top_upper;
-    }
-    vmath::map<vmath::Function::exp_nonpositive, 12>(shifted, v);  // each top is exp(0) = 1
-    T total_lower = T(0.0), total_upper = T(0.0);
-    for (int j = 0; j < kRules; ++j) {
-      total_lower += v[j];
-      total_upper += v[kRules + j];
-    }
-    const T inverse_lower = 1.0 / total_lower, inverse_upper = 1.0 / total_upper;
-    for (int j = 0; j < kRules; ++j) {
-      out.critic.sigma_f(j) = v[j] * inverse_lower;
-      out.critic.sigma_f(kRules + j) = v[kRules + j] * inverse_upper;
-    }
-    transpose_times12<T, Target>(F, out.critic.sigma_f.data(), T(0.5), out.critic.output.data());
-  }
+  critic_firing(c.constant_lower, c.linear_lower, c.constant_upper, c.linear_upper, out.critic_sum,
+                out.critic.sigma_f.data());
+  transpose_times12<T, Target>(F, out.critic.sigma_f.data(), T(0.5), out.critic.output.data());
   const T filtered_norm = vsqrt(squared_norm6<T>(out.filtered_error_hat));
   // Reinforcement signal (29).
   for (int i = 0; i < 6; ++i)
@@ -309,18 +243,10 @@ AUVFUNNEL_ALWAYS_INLINE bool evaluate_funnel_law(
 
   // Adaptive laws (32)-(35).
   {
-    T w_direction[7];
-    for (int i = 0; i < 7; ++i)
-      w_direction[i] = c.gamma_w * (actor.sigma(i) - actor.sigma_prime_xi(i));
-    outer_minus_leak7<T, Target>(w_direction, out.reinforcement.data(), c.w_leak, W,
-                                 ds + layout::W);
-    // h = gamma_v sigma'^T W S_x: V_dot = x h^T - v_leak V, Eq. (33)
+    actor_output_weight_derivative<T, Target>(c.gamma_w, c.w_leak, actor, out.reinforcement.data(),
+                                              W, ds + layout::W);
     T hidden_signal[6];
-    for (int i = 0; i < 6; ++i) {
-      T sum = W[i + 1] * out.reinforcement(0);
-      for (int j = 1; j < 6; ++j) sum = sum + W[j * 7 + i + 1] * out.reinforcement(j);
-      hidden_signal[i] = c.gamma_v * (actor.sigma_prime_diagonal(i) * sum);
-    }
+    actor_input_signal(c.gamma_v, actor, out.reinforcement, W, hidden_signal);
     if (stage_weights) {
       for (int i = 0; i < 6; ++i) input_signal[i] = hidden_signal[i];
     } else {
@@ -330,10 +256,9 @@ AUVFUNNEL_ALWAYS_INLINE bool evaluate_funnel_law(
     }
   }
   if (critic_on) {
-    T direction[12];
-    const T scale = c.gamma_f * filtered_norm;
-    for (int i = 0; i < 12; ++i) direction[i] = scale * out.critic.sigma_f(i);
-    outer_minus_leak12<T, Target>(direction, actor.output.data(), c.f_leak, F, ds + layout::F);
+    critic_weight_derivative<T, Target>(c.gamma_f, c.f_leak, filtered_norm,
+                                        out.critic.sigma_f.data(), actor.output.data(), F,
+                                        ds + layout::F);
   } else {
     for (int i = 0; i < 2 * kRules * kAxes; ++i) ds[layout::F + i] = T(0.0);
   }

@@ -1,6 +1,7 @@
 #include "auvfunnel/critic_network.hpp"
 
 #include "auvfunnel/actor_network.hpp"
+#include "networks_generic.hpp"
 #include "vector_math.hpp"
 
 namespace auvfunnel {
@@ -34,28 +35,11 @@ void CriticNetwork::firing_strengths(const NetworkInput& x_hat,
 
 void CriticNetwork::firing_strengths_from_sum(double sum, Eigen::Ref<FiringVector> sigma_f) const {
   // -0.5 sum_i (x_i - m_j)^2 / s^2 = -0.5 sum x_i^2 / s^2 + (m_j/s^2) sum x_i - 0.5 n m_j^2/s^2;
-  // the first term is the same for every rule and cancels in the normalisation. Each half
-  // (lower, upper membership) is a max-shifted softmax of these logits.
-  const Vector6 lower = constant_lower_ + sum * linear_coefficient_lower_;
-  const Vector6 upper = constant_upper_ + sum * linear_coefficient_upper_;
-  const double top_lower = lower.maxCoeff(), top_upper = upper.maxCoeff();
-  double shifted[2 * kRules], v[2 * kRules];
-  for (int j = 0; j < kRules; ++j) {
-    shifted[j] = lower(j) - top_lower;
-    shifted[kRules + j] = upper(j) - top_upper;
-  }
-  vmath::map<vmath::Function::exp_nonpositive, 12>(shifted,
-                                                   v);  // each top entry is exp(0) = 1: totals >= 1
-  double total_lower = 0.0, total_upper = 0.0;
-  for (int j = 0; j < kRules; ++j) {
-    total_lower += v[j];
-    total_upper += v[kRules + j];
-  }
-  const double inverse_lower = 1.0 / total_lower, inverse_upper = 1.0 / total_upper;
-  for (int j = 0; j < kRules; ++j) {
-    sigma_f(j) = v[j] * inverse_lower;
-    sigma_f(kRules + j) = v[kRules + j] * inverse_upper;
-  }
+  // the first term is the same for every rule and cancels in the normalisation.
+  double out[2 * kRules];
+  generic::critic_firing(constant_lower_, linear_coefficient_lower_, constant_upper_,
+                         linear_coefficient_upper_, sum, out);
+  for (int j = 0; j < 2 * kRules; ++j) sigma_f(j) = out[j];
 }
 
 void CriticNetwork::evaluate(const NetworkInput& x_hat, const ConstCriticWeightsMap& F,
@@ -74,9 +58,9 @@ void CriticNetwork::weight_derivative(const CriticState& state, double filtered_
                                       const Vector6& actor_output, const ConstCriticWeightsMap& F,
                                       CriticWeightsMap F_dot) const {
   const double gf = parameters_.gamma_f;
-  const FiringVector direction = (gf * filtered_error_norm) * state.sigma_f;
-  const double leak = parameters_.delta_f * gf;
-  vmath::outer_minus_leak12(direction.data(), actor_output.data(), leak, F.data(), F_dot.data());
+  generic::critic_weight_derivative<double, 0>(gf, parameters_.delta_f * gf, filtered_error_norm,
+                                               state.sigma_f.data(), actor_output.data(), F.data(),
+                                               F_dot.data());
 }
 
 }  // namespace auvfunnel

@@ -2,6 +2,8 @@
 
 #include <complex>
 
+#include "observer_generic.hpp"
+
 namespace auvfunnel {
 
 void ObserverParameters::validate() const {
@@ -23,9 +25,8 @@ HighGainObserver::HighGainObserver(const ObserverParameters& parameters) : param
 
 void HighGainObserver::derivative(const Vector6& l1, const Vector6& l2, const Vector6& epsilon,
                                   Vector6& l1_dot, Vector6& l2_dot) const {
-  const double inv = 1.0 / parameters_.k_o;
-  l1_dot = l2 * inv;
-  l2_dot = (-parameters_.lambda_1 * l2 - l1 + epsilon) * inv;
+  generic::observer_derivative(1.0 / parameters_.k_o, parameters_.lambda_1, l1.data(), l2.data(),
+                               epsilon.data(), l1_dot.data(), l2_dot.data());
 }
 
 }  // namespace auvfunnel
