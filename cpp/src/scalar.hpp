@@ -103,11 +103,6 @@ AUVFUNNEL_N MaskN<N> operator&&(const MaskN<N>& a, const MaskN<N>& b) { return {
 AUVFUNNEL_N MaskN<N> operator||(const MaskN<N>& a, const MaskN<N>& b) { return {a.m | b.m}; }
 AUVFUNNEL_N MaskN<N> operator!(const MaskN<N>& a) { return {~a.m}; }
 AUVFUNNEL_N bool lane(const MaskN<N>& a, int k) { return a.m[k] != 0; }
-AUVFUNNEL_N bool any(const MaskN<N>& a) {
-  std::int64_t r = 0;
-  for (int k = 0; k < N; ++k) r |= a.m[k];
-  return r != 0;
-}
 AUVFUNNEL_N RealN<N> select(const MaskN<N>& c, const RealN<N>& a, const RealN<N>& b) {
   return RealN<N>(c.m ? a.v : b.v);
 }
@@ -145,7 +140,6 @@ AUVFUNNEL_N RealN<N> vsqrt(const RealN<N>& x) {
 
 // The double forms (the same names, so the generic code reads the same for both).
 AUVFUNNEL_ALWAYS_INLINE double select(bool c, double a, double b) { return c ? a : b; }
-AUVFUNNEL_ALWAYS_INLINE bool any(bool a) { return a; }
 AUVFUNNEL_ALWAYS_INLINE bool lane(bool a, int) { return a; }
 AUVFUNNEL_ALWAYS_INLINE double vabs(double x) { return std::fabs(x); }
 AUVFUNNEL_ALWAYS_INLINE double vcopysign(double m, double s) { return std::copysign(m, s); }

@@ -253,7 +253,9 @@ Vector6 Vehicle::restoring(const Vector6& q) const {
 }
 
 Vector6 Vehicle::unmodeled(const Vector6& nu) const {
-  return parameters_.quadratic_drag.cwiseProduct(nu).cwiseProduct(nu.cwiseAbs());
+  Vector6 out;
+  for (int i = 0; i < 6; ++i) out(i) = generic::unmodeled(constants_.quadratic_drag(i), nu(i));
+  return out;
 }
 
 Vector6 Vehicle::coriolis_times(const Vector6& nu) const {

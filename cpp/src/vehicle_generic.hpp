@@ -194,6 +194,12 @@ AUVFUNNEL_ALWAYS_INLINE void coriolis_times(const PlantConstantsT<T>& c, const I
   }
 }
 
+//! u_d(nu)_i = c_i nu_i |nu_i|, the unmodeled term (quadratic drag).
+template <typename T>
+AUVFUNNEL_ALWAYS_INLINE T unmodeled(const T& drag, const T& nu) {
+  return drag * nu * vabs(nu);
+}
+
 //! nu_dot of M nu_dot = -C(nu_r) nu_r - D nu_r - g(q) - u_d(nu_r) + tau_s + delta, Eq. (2).
 template <typename T, typename In1, typename In2, typename In3, typename Out>
 AUVFUNNEL_ALWAYS_INLINE void acceleration(const PlantConstantsT<T>& c, const AttitudeT<T>& a,
@@ -208,10 +214,10 @@ AUVFUNNEL_ALWAYS_INLINE void acceleration(const PlantConstantsT<T>& c, const Att
   coriolis_times(c, nu_r, cor_v);
   restoring(c, a, rest_v);
   for (int i = 0; i < 6; ++i) {
-    const T unmodeled = c.quadratic_drag(i) * nu_r(i) * vabs(nu_r(i));
+    const T drag = unmodeled(c.quadratic_drag(i), nu_r(i));
     T damping = c.linear_damping(i, 0) * nu_r(0);
     for (int j = 1; j < 6; ++j) damping = damping + c.linear_damping(i, j) * nu_r(j);
-    rhs[i] = ((((tau_applied(i) + disturbance(i)) - cor[i]) - rest[i]) - unmodeled) - damping;
+    rhs[i] = ((((tau_applied(i) + disturbance(i)) - cor[i]) - rest[i]) - drag) - damping;
   }
   for (int i = 0; i < 6; ++i) {
     T s = c.inertia_inverse(i, 0) * rhs[0];
