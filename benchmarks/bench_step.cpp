@@ -4,7 +4,9 @@
 // Built by CMake with -DAUVFUNNEL_BUILD_BENCHMARKS=ON; also the target of the callgrind count
 // in benchmarks/closed_loop.py. Arguments: [duration in seconds (100)] [controller (nfrlc)]
 // [batch]: with "batch", one batch of batch_lane_width() cases (gains varied) runs in the lanes,
-// after the same cases one at a time, and both times per case-step are printed.
+// after the same cases one at a time, and both times per case-step are printed. [external]: the
+// digital loop driven from outside at a 20 Hz control rate (ClosedLoop::apply, the Gymnasium
+// env's path; the plant alone between samples), microseconds per plant RK4 step.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -73,6 +75,48 @@ int main(int argc, char** argv) {
         1e3 * clock * 1e6 * single / case_steps, 1e3 * clock * 1e6 * batched / case_steps,
         int(same));
     return same ? 0 : 1;
+  }
+  if (argc > 3 && std::string(argv[3]) == "external") {
+    s.control_period = 0.05;
+    s.record_every = 1 << 30;  // as the vector env (record=False): the first and last samples
+    s.weights.enabled = false;
+    s.gains.funnel.eta_0 *= 1e3;  // wide funnels: the drift under tau = 0 stays inside them
+    s.gains.funnel.eta_inf *= 1e3;
+    // [batch]: batch_lane_width() loops at once through apply_batch (the vector env's lanes)
+    const bool lanes = argc > 4 && std::string(argv[4]) == "batch";
+    const int width = lanes ? batch_lane_width() : 1;
+    std::vector<std::unique_ptr<ClosedLoop>> loops;
+    std::vector<ClosedLoop*> pointers;
+    for (int k = 0; k < width; ++k) {
+      loops.push_back(std::make_unique<ClosedLoop>(s, std::make_shared<ExternalController>()));
+      pointers.push_back(loops.back().get());
+    }
+    const Vector6 tau = Vector6::Zero();  // the vehicle drifts under the disturbance
+    std::vector<Vector6> taus(std::size_t(width), tau);
+    std::vector<Status> statuses(std::size_t(width), Status::running);
+    const double clock_before = core_clock_ghz();
+    const auto start = std::chrono::steady_clock::now();
+    Status status = Status::running;
+    for (auto& l : loops) status = l->start_external();
+    while (status == Status::running) {
+      if (lanes && apply_batch_ready(*pointers[0])) {
+        apply_batch(pointers.data(), taus.data(), width, statuses.data());
+        status = statuses[0];
+      } else {
+        for (auto& l : loops) status = l->apply(tau);
+      }
+    }
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double clock = 0.5 * (clock_before + core_clock_ghz());
+    const double us_per_step = 1e6 * seconds / double(loops[0]->step_index()) / width;
+    std::printf(
+        "external lanes=%d target=%s status=%s breached=%d steps=%ld us_per_plant_step=%.4f "
+        "core_ghz=%.3f cycles=%.0f\n",
+        width, lanes ? batch_simd_target() : "scalar", status_name(status),
+        int(loops[0]->first_breach_time() >= 0.0), loops[0]->step_index(), us_per_step, clock,
+        us_per_step * 1e3 * clock);
+    return 0;
   }
   const double clock_before = core_clock_ghz();
   const auto start = std::chrono::steady_clock::now();

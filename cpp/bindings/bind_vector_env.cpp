@@ -95,7 +95,12 @@ void bind_vector_env(py::module_& m) {
   py::class_<LoopPool>(m, "LoopPool",
                        "Worker threads applying one command to each of many externally driven "
                        "loops at once (GIL released).")
-      .def(py::init<int>(), py::arg("threads"), "threads >= 1 (the calling thread included).")
+      .def(py::init<int, bool>(), py::arg("threads"), py::arg("batch") = true,
+           "threads >= 1 (the calling thread included). batch: the plants of the loops ready "
+           "for it (apply_batch_ready) advance in SIMD lanes, batch_lane_width() at a time, "
+           "with the numbers of one loop at a time (batch=False).")
+      .def_property_readonly("batch", &LoopPool::batch,
+                             "Whether ready loops advance in SIMD lanes.")
       .def_property_readonly("threads", &LoopPool::threads, "Number of threads.")
       .def(
           "apply",

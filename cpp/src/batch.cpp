@@ -89,23 +89,25 @@ void unpack(double& dst, const RealN<N>& src, int k) {
 
 // Every numeric field of the generic structs, as pairs (for pack/unpack).
 template <typename A, typename B, typename F>
+void each_funnel(A& x, B& y, F&& f) {
+  f(x.eta, y.eta);
+  f(x.eta_dot, y.eta_dot);
+  f(x.eta_ddot, y.eta_ddot);
+  f(x.lower, y.lower);
+  f(x.lower_dot, y.lower_dot);
+  f(x.lower_ddot, y.lower_ddot);
+  f(x.upper, y.upper);
+  f(x.upper_dot, y.upper_dot);
+  f(x.upper_ddot, y.upper_ddot);
+}
+
+template <typename A, typename B, typename F>
 void each_field(A& a, B& b, F&& f) {
   f(a.t, b.t);
   f(a.desired.pose, b.desired.pose);
   f(a.desired.velocity, b.desired.velocity);
   f(a.desired.acceleration, b.desired.acceleration);
-  auto funnel = [&](auto& x, auto& y) {
-    f(x.eta, y.eta);
-    f(x.eta_dot, y.eta_dot);
-    f(x.eta_ddot, y.eta_ddot);
-    f(x.lower, y.lower);
-    f(x.lower_dot, y.lower_dot);
-    f(x.lower_ddot, y.lower_ddot);
-    f(x.upper, y.upper);
-    f(x.upper_dot, y.upper_dot);
-    f(x.upper_ddot, y.upper_ddot);
-  };
-  funnel(a.funnel, b.funnel);
+  each_funnel(a.funnel, b.funnel, f);
   f(a.q_measured, b.q_measured);
   f(a.e, b.e);
   f(a.transform.z, b.transform.z);
@@ -670,6 +672,304 @@ struct BatchAccess {
     for (int k = 0; k < b.count; ++k) b.loops[k]->wall_time_ += elapsed / b.count;
   }
 
+  // ---------------------------------------------------------------------------------------------
+  // Externally driven digital loops (the Gymnasium vector env): one control period of
+  // ClosedLoop::apply() per lane, the plant alone between two samples. The step mirrors
+  // run_to_next_sample(), plant_step() and sample_step() operation for operation, each lane at
+  // its own step index (episodes restart at different times). A lane that meets anything but a
+  // plain period (a singular attitude, a failed check, a breach of an enforced funnel) leaves the
+  // lanes, and its loop, untouched but for its environment's draws (restored), runs the period
+  // alone. The
+  // breach of a funnel that is not enforced is only noted (first_breach_time_), as by the loop.
+
+  //! Whether l's next apply() can run in lanes: waiting at a sample, no thrusters, the period
+  //! ends before the run does, and no record or weight sample falls inside it.
+  static bool external_ready(const ClosedLoop& l) {
+    if (!l.waiting_ || !l.digital_ || l.thrusters_ || l.controller_state_changed_ ||
+        l.status_.status != Status::running || l.record_now_ || l.weights_now_)
+      return false;
+    const long end = l.step_ + l.control_steps_;
+    if (end >= l.total_steps_) return false;
+    const long every = l.scenario_.record_every;
+    if ((l.step_ / every + 1) * every < end) return false;
+    if (l.scenario_.weights.enabled) {
+      const long w = l.scenario_.weights.every;
+      if ((l.step_ / w + 1) * w < end) return false;
+    }
+    return true;
+  }
+
+  static bool external_compatible(const ClosedLoop& a, const ClosedLoop& b) {
+    return a.scenario_.dt == b.scenario_.dt && a.control_steps_ == b.control_steps_ &&
+           a.noisy_ == b.noisy_ && a.current_ == b.current_;
+  }
+
+  template <int N>
+  struct alignas(64) PlantLanes {
+    using R = RealN<N>;
+    ClosedLoop* loops[N] = {};
+    Vector6 tau[N];
+    int count = 0;
+    bool alive[N] = {};
+    R x[12], k1[12], k2[12], k3[12], k4[12], tmp[12];
+    Vector6T<R> tau_applied, disturbance, disturbance_half, disturbance_next, q_measured, e;
+    R min_margin[6];
+    R step_index = R(0.0);  //!< double(step_) per lane
+    PlantConstantsT<R> plant;
+    typename Lanes<N>::FunnelLanes funnel;
+    typename Lanes<N>::DisturbanceLanes disturbance_parameters;
+    AttitudeT<R> attitude;  //!< step_attitude_ (of the present sample)
+    KinematicsT<R> kinematics;
+    FunnelStateT<R> funnel_state;
+    bool noisy = false, current = false;
+    bool enforced[N] = {};        //!< a breach ends the lane's run (else only noted)
+    double first_breach_time[N];  //!< first_breach_time_ per lane
+    Environment saved[N];
+    TransformState saved_transform[N];  //!< the loops' signals_.transform at the start
+    int saved_breach_axis[N] = {};  //!< the environments at the period's start (noise or current)
+  };
+
+  template <int N>
+  static void load_plant_lane(PlantLanes<N>& b, int k, ClosedLoop& l, const Vector6& tau) {
+    for (int i = 0; i < 12; ++i) b.x[i].set(k, l.state_(i));
+    pack(b.tau_applied, k, l.vehicle_.saturate(tau));
+    pack(b.disturbance, k, l.signals_.disturbance);
+    for (int i = 0; i < 6; ++i) b.min_margin[i].set(k, l.min_margin_(i));
+    b.enforced[k] = l.enforces_funnel_;
+    b.first_breach_time[k] = l.first_breach_time_;
+    b.step_index.set(k, double(l.step_));
+    PlantConstantsT<double> p = l.vehicle_.constants();
+    each_plant(b.plant, p, [&](auto& dst, auto& src) { pack(dst, k, src); });
+    const FunnelParameters& f = l.funnel_.parameters();
+    pack(b.funnel.eta_0, k, f.eta_0);
+    pack(b.funnel.eta_inf, k, f.eta_inf);
+    pack(b.funnel.a, k, f.a);
+    pack(b.funnel.alpha, k, f.alpha);
+    pack(b.funnel.beta, k, f.beta);
+    const EnvironmentParameters& e = l.environment_.parameters();
+    pack(b.disturbance_parameters.disturbance_frequency, k, e.disturbance_frequency);
+    pack(b.disturbance_parameters.disturbance_phase, k, e.disturbance_phase);
+    pack(b.disturbance_parameters.disturbance_amplitude, k, e.disturbance_amplitude);
+  }
+
+  // The plant's derivative at one RK4 stage (the lambda of plant_step).
+  template <int N>
+  AUVFUNNEL_ALWAYS_INLINE static void plant_derivative(
+      PlantLanes<N>& b, const AttitudeT<RealN<N>>& a, const KinematicsT<RealN<N>>& kin,
+      const RealN<N>* xs, const Vector6T<RealN<N>>& d, const Vector3T<RealN<N>>& current,
+      RealN<N>* dx) {
+    using R = RealN<N>;
+    Vector6T<R> nu_relative;
+    for (int i = 0; i < 6; ++i) nu_relative(i) = xs[6 + i];
+    if (b.current) generic::subtract_current(kin, current, nu_relative);
+    Span<R> q_dot{dx};
+    generic::kinematics_apply(kin, ConstSpan<R>{xs + 6}, q_dot);
+    Span<R> nu_dot{dx + 6};
+    generic::acceleration(b.plant, a, nu_relative, b.tau_applied, d, nu_dot);
+  }
+
+  // Stage 2..4: the attitude of the stage state; a singular or crossed lane leaves.
+  template <int N>
+  AUVFUNNEL_ALWAYS_INLINE static void plant_stage(PlantLanes<N>& b, const RealN<N>& cos_start,
+                                                  const Vector6T<RealN<N>>& d,
+                                                  const Vector3T<RealN<N>>& current, RealN<N>* dx) {
+    using R = RealN<N>;
+    AttitudeT<R> a;
+    generic::attitude_set(b.tmp + 3, a);
+    KinematicsT<R> kin;
+    const MaskN<N> singular = generic::kinematics_set(a, kin);
+    const MaskN<N> crossed = a.cos_theta * cos_start < R(0.0);
+    for (int k = 0; k < b.count; ++k)
+      if (lane(singular, k) || lane(crossed, k)) b.alive[k] = false;
+    plant_derivative(b, a, kin, b.tmp, d, current, dx);
+  }
+
+  template <int N, int Target>
+  AUVFUNNEL_ALWAYS_INLINE static void run_plant_lanes(PlantLanes<N>& b) {
+    using R = RealN<N>;
+    const ClosedLoop& first = *b.loops[0];
+    const double dt = first.scenario_.dt;
+    const long steps = first.control_steps_;
+    Vector3T<R> current;
+    for (int i = 0; i < 3; ++i) current(i) = R(0.0);
+    for (long j = 0; j < steps; ++j) {
+      // plant_step(false) at t = double(step_) h: RK4 from t to t_next under the held tau_s
+      const R t = b.step_index * R(dt);
+      const R next_index = b.step_index + R(1.0);
+      const R t_next = next_index * R(dt);
+      const R t_half = t + R(0.5 * dt);
+      generic::disturbance<R>(b.disturbance_parameters, t_half, b.disturbance_half);
+      generic::disturbance<R>(b.disturbance_parameters, t_next, b.disturbance_next);
+      if (b.current)
+        for (int k = 0; k < b.count; ++k)
+          if (b.alive[k]) pack(current, k, b.loops[k]->environment_.current());
+      const R h = t_next - t, half = R(0.5) * h, sixth = h / R(6.0);
+      const R cos_start = b.attitude.cos_theta;
+      plant_derivative(b, b.attitude, b.kinematics, b.x, b.disturbance, current, b.k1);
+      kernels::stage_state<R, Target>(b.tmp, b.x, b.k1, half, 12);
+      plant_stage(b, cos_start, b.disturbance_half, current, b.k2);
+      kernels::stage_state<R, Target>(b.tmp, b.x, b.k2, half, 12);
+      plant_stage(b, cos_start, b.disturbance_half, current, b.k3);
+      kernels::stage_state<R, Target>(b.tmp, b.x, b.k3, h, 12);
+      plant_stage(b, cos_start, b.disturbance_next, current, b.k4);
+      kernels::combine<R, Target>(b.x, b.k1, b.k2, b.k3, b.k4, sixth, 12);
+      b.step_index = next_index;
+      // check_state(): a finite plant state (a sum far from overflow is finite in any order)
+      R norm2 = R(0.0);
+      for (int i = 0; i < 12; ++i) norm2 += b.x[i] * b.x[i];
+      const MaskN<N> finite = norm2 < R(1e300);
+      for (int k = 0; k < b.count; ++k)
+        if (!lane(finite, k)) b.alive[k] = false;
+      if (b.noisy || b.current)
+        for (int k = 0; k < b.count; ++k)
+          if (b.alive[k]) b.loops[k]->environment_.advance(dt);
+      // sample_step() at t_next
+      generic::attitude_set(b.x + 3, b.attitude);
+      const MaskN<N> singular = generic::kinematics_set(b.attitude, b.kinematics);
+      for (int k = 0; k < b.count; ++k)
+        if (lane(singular, k)) b.alive[k] = false;
+      b.disturbance = b.disturbance_next;
+      for (int i = 0; i < 6; ++i) b.q_measured(i) = b.x[i];
+      alignas(64) double pose[6][N];
+      for (int k = 0; k < N; ++k) {
+        if (k < b.count && b.alive[k]) {
+          ClosedLoop& l = *b.loops[k];
+          DesiredState d;
+          evaluate_trajectory(l.scenario_.trajectory, t_next[k], d);
+          for (int i = 0; i < 6; ++i) pose[i][k] = d.pose(i);
+          if (b.noisy) {
+            const Vector6& noise = l.environment_.measurement_noise();
+            for (int i = 0; i < 6; ++i) b.q_measured(i).set(k, b.x[i][k] + noise(i));
+          }
+        } else {
+          for (int i = 0; i < 6; ++i) pose[i][k] = 0.0;
+        }
+      }
+      generic::funnel_evaluate(b.funnel, t_next, b.funnel_state);
+      // The history of measured poses: only the last delay + 1 steps of the period can ever be
+      // read (at this sample or later), so only those are written.
+      for (int k = 0; k < b.count; ++k) {
+        ClosedLoop& l = *b.loops[k];
+        if (!b.alive[k] || j < steps - 1 - l.delay_steps_) continue;
+        const long n = long(b.step_index[k]);
+        const std::size_t slot = std::size_t(n % (l.delay_steps_ + 1));
+        for (int i = 0; i < 6; ++i) {
+          l.history_q_[slot](i) = b.q_measured(i)[k];
+          l.history_nu_[slot](i) = b.x[6 + i][k];
+        }
+      }
+      // track_margins(): a breach of an enforced funnel leaves the lanes
+      MaskN<N> breached_any = R(0.0) < R(0.0);
+      for (int i = 0; i < 6; ++i) {
+        R p;
+        std::memcpy(&p.v, pose[i], sizeof(typename R::Vector));
+        b.e(i) = b.q_measured(i) - p;
+        const R upper = b.funnel_state.upper(i), lower = b.funnel_state.lower(i);
+        const R width = upper - lower;
+        const R to_upper = upper - b.e(i), to_lower = b.e(i) - lower;
+        const R margin = select(to_lower < to_upper, to_lower, to_upper) / width;
+        b.min_margin[i] = select(margin < b.min_margin[i], margin, b.min_margin[i]);
+        breached_any = breached_any || margin <= R(0.0);
+      }
+      for (int k = 0; k < b.count; ++k) {
+        if (!b.alive[k] || !lane(breached_any, k)) continue;
+        if (b.enforced[k]) {
+          b.alive[k] = false;
+          continue;
+        }
+        // not enforced: noted, and the transformation of the breaching error evaluated into
+        // the loop's signals (sample_step(); restored if the lane leaves)
+        if (b.first_breach_time[k] < 0.0) b.first_breach_time[k] = t_next[k];
+        ClosedLoop& l = *b.loops[k];
+        StageSignals& sig = l.signals_;
+        unpack(sig.e, b.e, k);
+        each_funnel(sig.funnel, b.funnel_state, [&](auto& dst, auto& src) { unpack(dst, src, k); });
+        sig.breach_axis = ErrorTransform::evaluate(sig.e, sig.funnel, sig.transform);
+      }
+    }
+  }
+
+  static void plant_portable(PlantLanes<4>& b);
+  static void plant_avx2(PlantLanes<4>& b);
+  static void plant_avx512(PlantLanes<8>& b);
+
+  // A lane's loop takes the end of its period (what run_to_next_sample() leaves at a sample).
+  template <int N>
+  static void finish_plant_lane(PlantLanes<N>& b, int k, double wall_share) {
+    ClosedLoop& l = *b.loops[k];
+    for (int i = 0; i < 12; ++i) l.state_(i) = b.x[i][k];
+    l.step_ = long(b.step_index[k]);
+    l.time_ = double(l.step_) * l.scenario_.dt;
+    l.tau_command_ = b.tau[k];
+    l.tau_prev_ = b.tau[k];
+    unpack(l.tau_applied_held_, b.tau_applied, k);
+    unpack(l.disturbance_next_, b.disturbance_next, k);
+    l.disturbance_next_at_ = l.time_;
+    for (int i = 0; i < 6; ++i) l.min_margin_(i) = b.min_margin[i][k];
+    l.first_breach_time_ = b.first_breach_time[k];
+    StageSignals& sig = l.signals_;
+    sig.t = l.time_;
+    evaluate_trajectory(l.scenario_.trajectory, l.time_, sig.desired);
+    l.funnel_.evaluate(l.time_, sig.funnel);
+    sig.disturbance = l.disturbance_next_;
+    unpack(sig.q_measured, b.q_measured, k);
+    unpack(sig.e, b.e, k);
+    l.step_attitude_.set(l.state_.head<6>());
+    l.step_kinematics_.set(l.step_attitude_);
+    l.record_now_ = l.step_ % l.scenario_.record_every == 0;
+    l.weights_now_ = l.scenario_.weights.enabled && l.step_ % l.scenario_.weights.every == 0;
+    l.build_measurement(l.time_);
+    l.waiting_ = true;
+    l.wall_time_ += wall_share;
+  }
+
+  template <int N>
+  static void apply_plant_lanes(ClosedLoop* const* loops, const Vector6* commands, int count,
+                                Status* status, int target) {
+    PlantLanes<N> b;
+    b.count = count;
+    b.noisy = loops[0]->noisy_;
+    b.current = loops[0]->current_;
+    for (int k = 0; k < N; ++k) {
+      const int from = k < count ? k : 0;  // padding lanes repeat the first loop, dead
+      b.loops[k] = k < count ? loops[k] : nullptr;
+      b.alive[k] = k < count;
+      b.tau[k] = commands[from];
+      load_plant_lane(b, k, *loops[from], commands[from]);
+      if (k < count && (b.noisy || b.current)) b.saved[k] = loops[k]->environment_;
+      if (k < count && !b.enforced[k]) {
+        b.saved_transform[k] = loops[k]->signals_.transform;
+        b.saved_breach_axis[k] = loops[k]->signals_.breach_axis;
+      }
+    }
+    generic::attitude_set(b.x + 3, b.attitude);
+    generic::kinematics_set(b.attitude, b.kinematics);
+    const auto start = std::chrono::steady_clock::now();
+    if constexpr (N == 8) {
+      plant_avx512(b);
+    } else {
+      if (target == 1)
+        plant_avx2(b);
+      else
+        plant_portable(b);
+    }
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    for (int k = 0; k < count; ++k) {
+      if (b.alive[k]) {
+        finish_plant_lane(b, k, elapsed / count);
+        status[k] = Status::running;
+      } else {
+        if (b.noisy || b.current) loops[k]->environment_ = b.saved[k];
+        if (!b.enforced[k]) {
+          loops[k]->signals_.transform = b.saved_transform[k];
+          loops[k]->signals_.breach_axis = b.saved_breach_axis[k];
+        }
+        status[k] = loops[k]->apply(commands[k]);
+      }
+    }
+  }
+
   static void check(const std::vector<ClosedLoop*>& loops, int width) {
     if (loops.empty() || int(loops.size()) > width)
       detail::fail("loops", "must hold 1 to " + std::to_string(width) + " loops (the lanes)",
@@ -737,6 +1037,43 @@ __attribute__((target("avx512f,avx2"))) void BatchAccess::run_avx512(Lanes<8>& b
 void BatchAccess::run_avx2(Lanes<4>& b) { run_lanes<4, 0>(b); }
 void BatchAccess::run_avx512(Lanes<8>& b) { run_lanes<8, 0>(b); }
 #endif
+
+AUVFUNNEL_NOINLINE void BatchAccess::plant_portable(PlantLanes<4>& b) { run_plant_lanes<4, 0>(b); }
+#if AUVFUNNEL_AVX2_KERNELS
+AUVFUNNEL_NOINLINE AUVFUNNEL_AVX2 void BatchAccess::plant_avx2(PlantLanes<4>& b) {
+  run_plant_lanes<4, 1>(b);
+}
+AUVFUNNEL_NOINLINE __attribute__((target("avx512f,avx2"))) void BatchAccess::plant_avx512(
+    PlantLanes<8>& b) {
+  run_plant_lanes<8, 1>(b);
+}
+#else
+void BatchAccess::plant_avx2(PlantLanes<4>& b) { run_plant_lanes<4, 0>(b); }
+void BatchAccess::plant_avx512(PlantLanes<8>& b) { run_plant_lanes<8, 0>(b); }
+#endif
+
+bool apply_batch_ready(const ClosedLoop& loop) { return BatchAccess::external_ready(loop); }
+
+bool apply_batch_compatible(const ClosedLoop& a, const ClosedLoop& b) {
+  return BatchAccess::external_compatible(a, b);
+}
+
+void apply_batch(ClosedLoop* const* loops, const Vector6* commands, int count, Status* status,
+                 int target) {
+  target = resolve_target(target);
+  const int width = lanes_of(target);
+  if (count < 1 || count > width)
+    detail::fail("count", "must be 1 to " + std::to_string(width) + " (the lanes)", count);
+  for (int k = 0; k < count; ++k)
+    if (!BatchAccess::external_ready(*loops[k]) ||
+        !BatchAccess::external_compatible(*loops[0], *loops[k]))
+      throw std::invalid_argument("apply_batch: loops[" + std::to_string(k) +
+                                  "] is not apply_batch_ready or not compatible with loops[0]");
+  if (width == 8)
+    BatchAccess::apply_plant_lanes<8>(loops, commands, count, status, target);
+  else
+    BatchAccess::apply_plant_lanes<4>(loops, commands, count, status, target);
+}
 
 std::string batch_refusal(const ClosedLoop& loop) { return BatchAccess::refusal(loop); }
 

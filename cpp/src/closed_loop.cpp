@@ -844,7 +844,7 @@ bool ClosedLoop::plant_step(bool final) {
       }
     }
     Vector6 nu_relative = xs.tail<6>();
-    if (current_) nu_relative.head<3>() -= k.rotation.transpose() * environment_.current();
+    if (current_) generic::subtract_current(k, environment_.current(), nu_relative);
     dx.head<6>() = k.apply(xs.tail<6>());
     const Vector6& d = index == 1   ? sig.disturbance
                        : index == 4 ? disturbance_next_

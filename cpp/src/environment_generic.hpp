@@ -8,9 +8,9 @@
 namespace auvfunnel::generic {
 
 //! delta(t) = amplitude o sin(frequency t + phase) of SPEC 1.2 (Environment::disturbance) for
-//! parameters P with the members of EnvironmentParameters.
-template <typename T, typename P, typename Out>
-AUVFUNNEL_ALWAYS_INLINE void disturbance(const P& p, double t, Out& d) {
+//! parameters P with the members of EnvironmentParameters, at t (double, or lanes of times).
+template <typename T, typename P, typename Out, typename Time = double>
+AUVFUNNEL_ALWAYS_INLINE void disturbance(const P& p, const Time& t, Out& d) {
   T argument[6], sine[6], cosine[6];
   for (int i = 0; i < 6; ++i) argument[i] = p.disturbance_frequency(i) * t + p.disturbance_phase(i);
   vmath::sin_cos<6>(argument, sine, cosine);

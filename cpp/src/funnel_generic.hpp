@@ -8,12 +8,15 @@
 namespace auvfunnel::generic {
 
 //! eta, eta_l, eta_u and their exact derivatives at t (Funnel::evaluate) for parameters P with
-//! the members of FunnelParameters (double, or lanes of T).
-template <typename T, typename P>
-AUVFUNNEL_ALWAYS_INLINE void funnel_evaluate(const P& p, double t, FunnelStateT<T>& out) {
+//! the members of FunnelParameters (double, or lanes of T). Time: double, or lanes of times
+//! (each lane its own t, all >= 0).
+template <typename T, typename P, typename Time = double>
+AUVFUNNEL_ALWAYS_INLINE void funnel_evaluate(const P& p, const Time& t, FunnelStateT<T>& out) {
   T argument[6], exponential[6];
   for (int i = 0; i < 6; ++i) argument[i] = -p.a(i) * t;
-  if (t >= 0.0) {
+  bool nonnegative = true;  // lanes of times: t >= 0 by contract
+  if constexpr (std::is_same_v<Time, double>) nonnegative = t >= 0.0;
+  if (nonnegative) {
     vmath::map<vmath::Function::exp_nonpositive, 6>(argument, exponential);
   } else {
     for (int i = 0; i < 6; ++i) {

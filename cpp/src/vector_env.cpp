@@ -1,7 +1,11 @@
 #include "auvfunnel/vector_env.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstring>
+
+#include "auvfunnel/batch.hpp"
 
 namespace auvfunnel {
 
@@ -35,7 +39,7 @@ void write_observation(const ClosedLoop& loop, const Vector6& previous_action,
   }
 }
 
-LoopPool::LoopPool(int threads) : parts_(threads) {
+LoopPool::LoopPool(int threads, bool batch) : parts_(threads), batch_(batch) {
   if (threads < 1) detail::fail("threads", "must be >= 1", threads);
   workers_.reserve(std::size_t(threads - 1));
   for (int k = 1; k < threads; ++k) workers_.emplace_back([this, k] { work(k); });
@@ -50,14 +54,86 @@ LoopPool::~LoopPool() {
   for (auto& w : workers_) w.join();
 }
 
+namespace {
+// How long a thread spins on an atomic before it blocks (the gap between two env steps).
+constexpr double kSpinSeconds = 2e-3;
+
+inline void pause() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
+// Spins until ready() or kSpinSeconds have passed; true when ready.
+template <typename F>
+bool spin_until(F&& ready) {
+  const auto start = std::chrono::steady_clock::now();
+  for (;;) {
+    for (int i = 0; i < 64; ++i) {
+      if (ready()) return true;
+      pause();
+    }
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >
+        kSpinSeconds)
+      return ready();
+  }
+}
+}  // namespace
+
 void LoopPool::run_share(int part) {
   const int parts = parts_;
+  // Loops ready for the lanes go in groups of the lane width (apply_batch); the others alone.
+  // The portable code's lanes (two SSE2 registers) are slower than one loop at a time, and a
+  // group pays only from 3 (AVX-512, 8 lanes) or 2 (AVX2, 4 lanes) loops on (measured with
+  // bench_step ... external batch): smaller ones run alone.
+  const bool lanes = batch_ && std::strcmp(batch_simd_target(), "portable") != 0;
+  const int width = lanes ? batch_lane_width() : 1;
+  const int minimum = width == 8 ? 3 : 2;
+  ClosedLoop* group[8];
+  Vector6 group_tau[8];
+  Status group_status[8];
+  int group_index[8];
+  int grouped = 0;
+  auto flush = [&] {
+    if (grouped == 0) return;
+    if (grouped < minimum) {
+      for (int k = 0; k < grouped; ++k) {
+        const int i = group_index[k];
+        try {
+          status_[i] = group[k]->apply(group_tau[k]);
+        } catch (const std::exception& error) {
+          status_[i] = group[k]->status().status;
+          std::lock_guard<std::mutex> lock(mutex_);
+          if (error_.empty()) error_ = "loop " + std::to_string(i) + ": " + error.what();
+        }
+      }
+      grouped = 0;
+      return;
+    }
+    try {
+      apply_batch(group, group_tau, grouped, group_status);
+      for (int k = 0; k < grouped; ++k) status_[group_index[k]] = group_status[k];
+    } catch (const std::exception& error) {
+      for (int k = 0; k < grouped; ++k) status_[group_index[k]] = group[k]->status().status;
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (error_.empty()) error_ = "loop " + std::to_string(group_index[0]) + ": " + error.what();
+    }
+    grouped = 0;
+  };
   for (int i = part; i < n_; i += parts) {
     if (!active_[i]) continue;
     try {
       if (width_ == 0) {
         Vector6 tau;
         for (int j = 0; j < 6; ++j) tau(j) = commands_[6 * i + j];
+        if (width > 1 && tau.allFinite() && apply_batch_ready(*loops_[i])) {
+          if (grouped > 0 && !apply_batch_compatible(*group[0], *loops_[i])) flush();
+          group[grouped] = loops_[i];
+          group_tau[grouped] = tau;
+          group_index[grouped] = i;
+          if (++grouped == width) flush();
+          continue;
+        }
         status_[i] = loops_[i]->apply(tau);
       } else {
         ThrusterVector forces(width_);
@@ -71,21 +147,28 @@ void LoopPool::run_share(int part) {
       if (error_.empty()) error_ = "loop " + std::to_string(i) + ": " + error.what();
     }
   }
+  flush();
 }
 
 void LoopPool::work(int part) {
   long seen = 0;
   for (;;) {
-    {
+    auto started = [&] {
+      return stop_.load(std::memory_order_acquire) ||
+             generation_.load(std::memory_order_acquire) != seen;
+    };
+    if (!spin_until(started)) {
       std::unique_lock<std::mutex> lock(mutex_);
-      start_.wait(lock, [&] { return stop_ || generation_ != seen; });
-      if (stop_) return;
-      seen = generation_;
+      ++sleeping_;
+      start_.wait(lock, started);
+      --sleeping_;
     }
+    if (stop_.load(std::memory_order_acquire)) return;
+    seen = generation_.load(std::memory_order_acquire);
     run_share(part);
-    {
+    if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (--pending_ == 0) done_.notify_one();
+      done_.notify_one();
     }
   }
 }
@@ -105,22 +188,26 @@ void LoopPool::apply_thrusters(ClosedLoop* const* loops, int n, int width, const
 
 void LoopPool::dispatch(ClosedLoop* const* loops, int n, int width, const double* commands,
                         const bool* active, Status* status) {
+  width_ = width;
+  loops_ = loops;
+  n_ = n;
+  commands_ = commands;
+  active_ = active;
+  status_ = status;
+  error_.clear();
+  pending_.store(int(workers_.size()), std::memory_order_relaxed);
+  generation_.fetch_add(1, std::memory_order_acq_rel);  // publishes the job
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    width_ = width;
-    loops_ = loops;
-    n_ = n;
-    commands_ = commands;
-    active_ = active;
-    status_ = status;
-    error_.clear();
-    pending_ = int(workers_.size());
-    ++generation_;
+    if (sleeping_ > 0) start_.notify_all();
   }
-  start_.notify_all();
   run_share(0);
-  std::unique_lock<std::mutex> lock(mutex_);
-  done_.wait(lock, [&] { return pending_ == 0; });
+  auto done = [&] { return pending_.load(std::memory_order_acquire) == 0; };
+  if (!spin_until(done)) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, done);
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
   if (!error_.empty()) throw std::runtime_error("LoopPool.apply: " + error_);
 }
 

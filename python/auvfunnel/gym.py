@@ -359,7 +359,9 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
     returned observation is the new episode's first, the last one is in
     ``info["final_obs"]`` (``info["_final_obs"]`` marks which), as Stable-Baselines3 expects.
     ``threads`` (default: the CPU count). ``record`` (default False, for speed: the loops record
-    only their first and last samples; the observations are the same either way).
+    only their first and last samples; the observations are the same either way). ``batch``
+    (default True): the plants of the envs advance in SIMD lanes, ``batch_lane_width()`` envs at
+    a time (:func:`apply_batch`), with the numbers of one env at a time (``batch=False``).
     """
 
     metadata = {"render_modes": [], "autoreset_mode": gymnasium.vector.AutoresetMode.NEXT_STEP}
@@ -378,6 +380,7 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         render_mode=None,
         action: str = "auto",
         record: bool = False,
+        batch: bool = True,
     ):
         if int(num_envs) < 1:
             raise ValueError(f"num_envs: must be >= 1, got {num_envs!r}")
@@ -404,7 +407,9 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         """The batched observation space."""
         self._episodes = [_Episode(self.config) for _ in range(self.num_envs)]
         self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
-        self._pool = _core.LoopPool(max(1, min(threads or os.cpu_count() or 1, self.num_envs)))
+        self._pool = _core.LoopPool(
+            max(1, min(threads or os.cpu_count() or 1, self.num_envs)), bool(batch)
+        )
         self._obs = np.zeros((self.num_envs, self.single_observation_space.shape[0]), np.float32)
         self._previous = np.zeros((self.num_envs, self.config.action_size))
         self._previous_wrench = np.zeros((self.num_envs, 6))

@@ -51,6 +51,23 @@ class ClosedLoopBatch {
   std::unique_ptr<Impl> impl_;
 };
 
+//! Whether loop's next ClosedLoop::apply() can run in lanes (apply_batch): an externally driven
+//! loop waiting at a sample, without thrusters, whose next control period neither ends the run
+//! nor holds a record or weight sample.
+bool apply_batch_ready(const ClosedLoop& loop);
+
+//! Whether two apply_batch_ready loops can share lanes: the same dt, control period, and use of
+//! noise and current (every value may differ, and so may their step indices).
+bool apply_batch_compatible(const ClosedLoop& a, const ClosedLoop& b);
+
+//! ClosedLoop::apply(commands[k]) for count (1 to batch_lane_width()) apply_batch_ready,
+//! compatible loops, the plant of each in the lanes of one SIMD register (the Gymnasium vector
+//! env's step): each loop is left exactly as apply() would leave it, and status[k] is its
+//! status. A lane that meets a singular attitude, a non-finite state or a funnel breach runs its
+//! period alone (apply) from where it started. Allocates nothing. target as ClosedLoopBatch.
+void apply_batch(ClosedLoop* const* loops, const Vector6* commands, int count, Status* status,
+                 int target = -1);
+
 //! Settings of run_batch().
 struct BatchSettings {
   //! Worker threads (0: one per hardware thread; 1: the calling thread only) [-]

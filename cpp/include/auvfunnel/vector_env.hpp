@@ -4,6 +4,7 @@
 //! each of N loops in parallel (ClosedLoop::apply), with no allocation per step.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <functional>
 #include <mutex>
@@ -40,15 +41,21 @@ void write_observation(const ClosedLoop& loop, const Vector6& previous_action,
                        float* out);
 
 //! A fixed set of worker threads that applies a command to each loop of a batch (the calling
-//! thread works too). Not re-entrant: one apply() at a time.
+//! thread works too). Not re-entrant: one apply() at a time. Between two apply() calls the
+//! workers wait spinning for up to spin_seconds (then blocked), so that a step's hand-off costs
+//! no thread wake-up.
 class LoopPool {
  public:
-  //! threads >= 1 (1: everything on the calling thread).
-  explicit LoopPool(int threads);
+  //! threads >= 1 (1: everything on the calling thread). batch: the plants of the loops
+  //! ready for it (apply_batch_ready) advance in SIMD lanes, batch_lane_width() at a time (the
+  //! same numbers as one loop at a time, batch = false).
+  explicit LoopPool(int threads, bool batch = true);
   ~LoopPool();
   LoopPool(const LoopPool&) = delete;
   LoopPool& operator=(const LoopPool&) = delete;
   int threads() const { return parts_; }
+  //! Whether ready loops advance in lanes (the constructor's batch).
+  bool batch() const { return batch_; }
   //! For every i with active[i]: status[i] = loops[i]->apply(tau of row i of `commands`, n x 6).
   //! The loops run to their ends; then the first exception of a loop (e.g. std::logic_error for
   //! a loop not waiting at a sample) is thrown here as std::runtime_error naming the loop.
@@ -65,13 +72,18 @@ class LoopPool {
   void dispatch(ClosedLoop* const* loops, int n, int width, const double* commands,
                 const bool* active, Status* status);
   int parts_ = 1;
+  bool batch_ = true;
   int width_ = 0;  //!< 0: tau rows of 6; else thruster rows of width_
   std::vector<std::thread> workers_;
+  // Hand-off: the workers and the caller spin on the atomics for a while (an env's steps come
+  // every few hundred microseconds; waking a blocked thread can take as long on a VM), then
+  // block on the condition variables.
   std::mutex mutex_;
   std::condition_variable start_, done_;
-  long generation_ = 0;
-  int pending_ = 0;
-  bool stop_ = false;
+  std::atomic<long> generation_{0};
+  std::atomic<int> pending_{0};
+  std::atomic<bool> stop_{false};
+  int sleeping_ = 0;  //!< workers blocked on start_ (under mutex_)
   ClosedLoop* const* loops_ = nullptr;
   const double* commands_ = nullptr;
   const bool* active_ = nullptr;
