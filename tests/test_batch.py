@@ -226,3 +226,95 @@ def test_lane_width_and_target_are_reported():
     assert _core.batch_lane_width() in (4, 8)
     assert _core.batch_simd_target() in ("avx512", "avx2", "portable")
     assert (_core.batch_lane_width() == 8) == (_core.batch_simd_target() == "avx512")
+
+
+def external_cases() -> list[af.Scenario]:
+    """Nine externally driven digital loops (the Gymnasium env's), values differing everywhere:
+    noise, current, a measurement delay, the velocity measured; one heads for theta = 90 deg."""
+    cases = []
+    for i in range(9):
+        s = af.paper_scenario(1 + i % 2)
+        s = perturb(
+            s, Uncertainty(inertia=0.2, linear_damping=0.2, random_disturbance_phase=True), i
+        )
+        s.duration = 3.0
+        s.control_period = 0.05
+        s.measurement_delay = 0.003 * (i % 3)
+        s.measure_velocity = i % 2 == 0
+        s.record_every = 200  # a recorded sample every fourth period (those run alone)
+        s.weights.enabled = False
+        s.environment.current_std = np.array([0.1, 0.1, 0.05])
+        s.environment.measurement_noise_std = np.full(6, 1e-3)
+        s.environment.seed = 100 + i
+        s.q0 = s.q0 + 0.01 * i
+        s.trajectory.radius = 5.0 + 0.3 * i
+        cases.append(s)
+    cases[4].q0 = np.array([10.0, 10.0, 10.0, 0.0, 1.5, 0.0])  # pitched up: singular soon
+    cases[2].gains.funnel.a = np.full(6, 3.0)  # a funnel that closes: noted breaches (not enforced)
+    cases[2].gains.funnel.eta_inf = np.full(6, 1e-3)
+    cases[4].nu0 = np.array([0.0, 0.0, 0.0, 0.0, 0.6, 0.0])  # theta = 90 deg in the third period
+    cases[4].gains.funnel.eta_0 = cases[4].gains.funnel.eta_0 * 3.0
+    return cases
+
+
+@pytest.mark.parametrize("target", TARGETS)
+def test_apply_batch_equals_apply_bit_for_bit(target):
+    scenarios = external_cases()
+    alone = [_core.ClosedLoop(s, _core.ExternalController("a")) for s in scenarios]
+    lanes = [_core.ClosedLoop(s, _core.ExternalController("a")) for s in scenarios]
+    for loop in alone + lanes:
+        loop.start_external()
+    rng = np.random.default_rng(7)
+    for i in (0, 3, 6):  # step indices differ between lanes
+        tau = rng.uniform(-50, 50, 6)
+        alone[i].apply(tau)
+        lanes[i].apply(tau)
+    batched = 0
+    width = 8 if target == 2 and _core.batch_lane_width() == 8 else 4
+    for _ in range(80):  # past the end: every loop finishes or fails
+        commands = rng.uniform(-80, 80, (9, 6))
+        commands[4] = [0, 0, 0, 0, 400.0, 0]  # pitch up
+        ready = [i for i, l in enumerate(lanes) if _core.apply_batch_ready(l)]
+        group = ready[:width]
+        if group:
+            statuses = _core.apply_batch([lanes[i] for i in group], commands[group], target)
+            batched += len(group)
+        for i, loop in enumerate(alone):
+            if loop.status.status != _core.Status.running:
+                continue
+            status = loop.apply(commands[i])
+            if i in group:
+                assert statuses[group.index(i)] == status
+            elif lanes[i].status.status == _core.Status.running:
+                lanes[i].apply(commands[i])
+    assert batched > 200
+    assert {l.status.status.name for l in lanes} == {"finished", "singular_attitude"}
+    assert lanes[2].first_breach_time > 0.2
+    for a, b in zip(alone, lanes):
+        assert_same_run(a, b)
+        assert np.array_equal(np.asarray(a.measurement.q), np.asarray(b.measurement.q))
+
+
+def test_apply_batch_refuses_loops_it_cannot_run():
+    s = af.paper_scenario(1)
+    s.control_period = 0.05
+    s.record_every = 10**6
+    s.weights.enabled = False
+    loop = _core.ClosedLoop(s, _core.ExternalController("a"))
+    assert not _core.apply_batch_ready(loop)  # not started
+    loop.start_external()
+    assert not _core.apply_batch_ready(loop)  # the first period records the first sample
+    loop.apply(np.zeros(6))
+    assert _core.apply_batch_ready(loop)
+    other = s.copy()
+    other.dt = 5e-4
+    other_loop = _core.ClosedLoop(other, _core.ExternalController("a"))
+    other_loop.start_external()
+    other_loop.apply(np.zeros(6))
+    assert not _core.apply_batch_compatible(loop, other_loop)
+    with pytest.raises(ValueError, match="not apply_batch_ready or not compatible"):
+        _core.apply_batch([loop, other_loop], np.zeros((2, 6)))
+    with pytest.raises(ValueError, match="expected shape"):
+        _core.apply_batch([loop], np.zeros((2, 6)))
+    with pytest.raises(ValueError, match="count"):
+        _core.apply_batch([], np.zeros((0, 6)))

@@ -42,6 +42,44 @@ void bind_batch(py::module_& m) {
   m.def("batch_compatible", &batch_compatible, py::arg("a"), py::arg("b"),
         "Whether two loops can share a batch (same controller kind and switches, dt, steps, "
         "recording intervals and use of noise and current; every value may differ).");
+  m.def("apply_batch_ready", &apply_batch_ready, py::arg("loop"),
+        "Whether the loop's next apply() can run in lanes (apply_batch): externally driven, "
+        "waiting at a sample, no thrusters, and its next control period neither ends the run nor "
+        "holds a record or weight sample.");
+  m.def("apply_batch_compatible", &apply_batch_compatible, py::arg("a"), py::arg("b"),
+        "Whether two apply_batch_ready loops can share lanes (the same dt, control period and "
+        "use of noise and current; their step indices may differ).");
+  m.def(
+      "apply_batch",
+      [](const std::vector<ClosedLoop*>& loops,
+         const py::array_t<double, py::array::c_style | py::array::forcecast>& commands,
+         int target) {
+        const auto n = py::ssize_t(loops.size());
+        if (commands.ndim() != 2 || commands.shape(0) != n || commands.shape(1) != 6)
+          throw std::invalid_argument("commands: expected shape (" + std::to_string(n) +
+                                      ", 6), one tau row per loop");
+        for (py::ssize_t i = 0; i < n; ++i)
+          if (!loops[std::size_t(i)])
+            throw std::invalid_argument("loops[" + std::to_string(i) + "]: must not be None");
+        std::vector<Vector6> tau(static_cast<std::size_t>(n));
+        for (py::ssize_t i = 0; i < n; ++i)
+          for (int j = 0; j < 6; ++j) tau[std::size_t(i)](j) = commands.at(i, j);
+        std::vector<Status> status(std::size_t(n), Status::running);
+        {
+          py::gil_scoped_release release;
+          apply_batch(loops.data(), tau.data(), int(n), status.data(), target);
+        }
+        py::list out;
+        for (const Status st : status) out.append(st);
+        return out;
+      },
+      py::arg("loops"), py::arg("commands"), py::arg("target") = -1,
+      "ClosedLoop.apply(commands[k]) for 1 to batch_lane_width() apply_batch_ready, compatible "
+      "loops, their plants in the lanes of one SIMD register (GIL released); returns their "
+      "statuses. Each loop is left exactly as apply() would leave it; a lane that meets a "
+      "singular attitude, a non-finite state or a breach of an enforced funnel runs its period "
+      "alone. target as ClosedLoopBatch (-1: chosen at run time). ValueError for a loop that is "
+      "not ready or not compatible with the first.");
   m.def(
       "run_batch",
       [](const std::vector<ClosedLoop*>& loops, const BatchSettings& settings) {

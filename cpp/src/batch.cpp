@@ -13,6 +13,7 @@
 #include <exception>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "controller_generic.hpp"
@@ -724,7 +725,7 @@ struct BatchAccess {
     bool noisy = false, current = false;
     bool enforced[N] = {};        //!< a breach ends the lane's run (else only noted)
     double first_breach_time[N];  //!< first_breach_time_ per lane
-    Environment saved[N];
+    std::optional<Environment> saved[N];  // (copies: no validation, no allocation)
     TransformState saved_transform[N];  //!< the loops' signals_.transform at the start
     int saved_breach_axis[N] = {};  //!< the environments at the period's start (noise or current)
   };
@@ -936,7 +937,7 @@ struct BatchAccess {
       b.alive[k] = k < count;
       b.tau[k] = commands[from];
       load_plant_lane(b, k, *loops[from], commands[from]);
-      if (k < count && (b.noisy || b.current)) b.saved[k] = loops[k]->environment_;
+      if (k < count && (b.noisy || b.current)) b.saved[k].emplace(loops[k]->environment_);
       if (k < count && !b.enforced[k]) {
         b.saved_transform[k] = loops[k]->signals_.transform;
         b.saved_breach_axis[k] = loops[k]->signals_.breach_axis;
@@ -960,7 +961,7 @@ struct BatchAccess {
         finish_plant_lane(b, k, elapsed / count);
         status[k] = Status::running;
       } else {
-        if (b.noisy || b.current) loops[k]->environment_ = b.saved[k];
+        if (b.noisy || b.current) loops[k]->environment_ = *b.saved[k];
         if (!b.enforced[k]) {
           loops[k]->signals_.transform = b.saved_transform[k];
           loops[k]->signals_.breach_axis = b.saved_breach_axis[k];

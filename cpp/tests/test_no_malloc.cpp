@@ -17,6 +17,7 @@
 #include <new>
 
 #include "auvfunnel/batch.hpp"
+#include "auvfunnel/vector_env.hpp"
 #include "auvfunnel/closed_loop.hpp"
 #include "check.hpp"
 
@@ -191,6 +192,53 @@ TEST_CASE(batched_nfrlc_loop_allocates_nothing) {
 }
 TEST_CASE(batched_noisy_pd_loop_allocates_nothing) {
   for (int target : {0, 1, 2}) run_batch_without_allocation(ControllerKind::pd, true, target);
+}
+
+// The vector env's step: a LoopPool applying one command to each of 11 externally driven loops
+// (noise, current, a delay), their plants in lanes (apply_batch) or one at a time.
+static void run_pool_without_allocation(bool batch) {
+  std::vector<std::unique_ptr<ClosedLoop>> loops;
+  std::vector<ClosedLoop*> pointers;
+  for (int k = 0; k < 11; ++k) {
+    Scenario s = paper_scenario(1);
+    s.duration = 2.0;
+    s.control_period = 0.05;
+    s.measurement_delay = 0.002;
+    s.record_every = 100000;
+    s.weights.enabled = false;
+    s.environment.current_std = vector3(0.1, 0.1, 0.05);
+    s.environment.measurement_noise_std.setConstant(1e-4);
+    s.environment.seed = 10 + k;
+    loops.push_back(std::make_unique<ClosedLoop>(s, std::make_shared<ExternalController>()));
+    pointers.push_back(loops.back().get());
+    loops.back()->start_external();
+  }
+  LoopPool pool(2, batch);
+  std::vector<double> commands(6 * pointers.size(), 0.0);
+  bool active[11];
+  Status status[11];
+  for (bool& a : active) a = true;
+  pool.apply(pointers.data(), 11, commands.data(), active, status);  // the first (recorded) one
+  g_allocations = 0;
+  g_mallocs = 0;
+  g_counting = true;
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int step = 0; step < 20; ++step)
+    pool.apply(pointers.data(), 11, commands.data(), active, status);
+  Eigen::internal::set_is_malloc_allowed(true);
+  g_counting = false;
+  CHECK(g_allocations.load() == 0);
+  CHECK(g_mallocs.load() == 0);
+  for (const Status st : status) CHECK(st == Status::running);
+  CHECK(pointers[0]->step_index() == 21 * 50);
+  if (g_allocations.load() != 0 || g_mallocs.load() != 0)
+    std::printf("  batch=%d: %ld operator new, %ld malloc calls\n", int(batch),
+                g_allocations.load(), g_mallocs.load());
+}
+
+TEST_CASE(vector_env_step_allocates_nothing) {
+  run_pool_without_allocation(true);
+  run_pool_without_allocation(false);
 }
 
 // The guards themselves: an Eigen heap temporary is seen by the malloc counter (where the
