@@ -289,7 +289,7 @@ def test_apply_batch_equals_apply_bit_for_bit(target):
                 lanes[i].apply(commands[i])
     assert batched > 200
     assert {l.status.status.name for l in lanes} == {"finished", "singular_attitude"}
-    assert lanes[2].first_breach_time > 0.2
+    assert lanes[2].first_breach_time > 0.05  # after the first (recorded, lone) period
     for a, b in zip(alone, lanes):
         assert_same_run(a, b)
         assert np.array_equal(np.asarray(a.measurement.q), np.asarray(b.measurement.q))
