@@ -292,3 +292,46 @@ def test_recording_is_optional_and_changes_no_observation():
     np.testing.assert_array_equal(a, b)
     assert len(af.Result.from_loop(recorded.loop).t) == 41  # one sample per env step
     assert len(af.Result.from_loop(bare.loop).t) == 2  # the first and the last
+
+
+def test_vector_env_lanes_equal_one_env_at_a_time():
+    # The native vector env's plants in SIMD lanes (batch=True, the default) against the same
+    # envs stepped one at a time (batch=False) and a single env: noise, current, a delay, the
+    # velocity measured, perturbed plants and initial poses, episodes ending at different steps.
+    n = 11
+    scenario = short(
+        3.0, measurement_delay=0.003, measure_velocity=True, record_every=10**6
+    )
+    scenario.environment.current_std = np.array([0.1, 0.1, 0.05])
+    scenario.environment.measurement_noise_std = np.full(6, 1e-3)
+    randomization = ag.Randomization(
+        initial_pose_fraction=0.5, uncertainty=af.Uncertainty(inertia=0.1, linear_damping=0.1)
+    )
+    kwargs = dict(scenario=scenario, randomization=randomization, threads=2)
+    lanes = ag.FunnelTrackingVectorEnv(n, batch=True, **kwargs)
+    alone = ag.FunnelTrackingVectorEnv(n, batch=False, **kwargs)
+    single = ag.FunnelTrackingEnv(scenario, randomization=randomization)
+    assert lanes._pool.batch and not alone._pool.batch
+    a, _ = lanes.reset(seed=5)
+    b, _ = alone.reset(seed=5)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(single.reset(seed=5 + 3)[0], a[3])
+    rng = np.random.default_rng(2)
+    ends, single_done = 0, False
+    for _ in range(120):  # 6 s: every env ends at least once (3 s or a breach), at its own step
+        actions = rng.uniform(-1, 1, (n, 6)) * np.linspace(0.02, 1.0, n)[:, None]
+        out_a, out_b = lanes.step(actions), alone.step(actions)
+        for x, y in zip(out_a[:4], out_b[:4]):
+            np.testing.assert_array_equal(x, y)
+        if single_done:
+            o, single_done = single.reset()[0], False
+        else:
+            o, r, te, tr, _ = single.step(actions[3])
+            assert r == out_a[1][3]
+            single_done = te or tr
+        np.testing.assert_array_equal(o, out_a[0][3])
+        ends += int(out_a[2].sum() + out_a[3].sum())
+    assert ends >= n
+    for x, y in zip(lanes._loops, alone._loops):
+        np.testing.assert_array_equal(np.asarray(x.state), np.asarray(y.state))
+        assert x.step_index == y.step_index and x.first_breach_time == y.first_breach_time
