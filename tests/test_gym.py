@@ -299,9 +299,7 @@ def test_vector_env_lanes_equal_one_env_at_a_time():
     # envs stepped one at a time (batch=False) and a single env: noise, current, a delay, the
     # velocity measured, perturbed plants and initial poses, episodes ending at different steps.
     n = 11
-    scenario = short(
-        3.0, measurement_delay=0.003, measure_velocity=True, record_every=10**6
-    )
+    scenario = short(3.0, measurement_delay=0.003, measure_velocity=True, record_every=10**6)
     scenario.environment.current_std = np.array([0.1, 0.1, 0.05])
     scenario.environment.measurement_noise_std = np.full(6, 1e-3)
     randomization = ag.Randomization(

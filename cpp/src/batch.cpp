@@ -723,10 +723,10 @@ struct BatchAccess {
     KinematicsT<R> kinematics;
     FunnelStateT<R> funnel_state;
     bool noisy = false, current = false;
-    bool enforced[N] = {};        //!< a breach ends the lane's run (else only noted)
-    double first_breach_time[N];  //!< first_breach_time_ per lane
+    bool enforced[N] = {};                //!< a breach ends the lane's run (else only noted)
+    double first_breach_time[N];          //!< first_breach_time_ per lane
     std::optional<Environment> saved[N];  // (copies: no validation, no allocation)
-    TransformState saved_transform[N];  //!< the loops' signals_.transform at the start
+    TransformState saved_transform[N];    //!< the loops' signals_.transform at the start
     int saved_breach_axis[N] = {};  //!< the environments at the period's start (noise or current)
   };
 

@@ -17,8 +17,8 @@
 #include <new>
 
 #include "auvfunnel/batch.hpp"
-#include "auvfunnel/vector_env.hpp"
 #include "auvfunnel/closed_loop.hpp"
+#include "auvfunnel/vector_env.hpp"
 #include "check.hpp"
 
 static std::atomic<long> g_allocations{0};

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AllocationMethod', 'AllocationSettings', 'BatchSettings', 'BuiltinController', 'ClosedLoop', 'ClosedLoopBatch', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'LoopPool', 'Measurement', 'MonitorSettings', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'allocation_matrix', 'batch_compatible', 'batch_lane_width', 'batch_refusal', 'batch_simd_target', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'reinforcement_signal', 'rotation_matrix', 'run_batch', 'signal_names', 'simd_target', 'simulate_open_loop', 'skew', 'write_observations']
+__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AllocationMethod', 'AllocationSettings', 'BatchSettings', 'BuiltinController', 'ClosedLoop', 'ClosedLoopBatch', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'LoopPool', 'Measurement', 'MonitorSettings', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'allocation_matrix', 'apply_batch', 'apply_batch_compatible', 'apply_batch_ready', 'batch_compatible', 'batch_lane_width', 'batch_refusal', 'batch_simd_target', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'reinforcement_signal', 'rotation_matrix', 'run_batch', 'signal_names', 'simd_target', 'simulate_open_loop', 'skew', 'write_observations']
 class ThrusterDynamics:
     """
     Dynamics from a thruster's static force F(u) to the force it delivers.
@@ -2337,9 +2337,9 @@ class LoopPool:
     """
     Worker threads applying one command to each of many externally driven loops at once (GIL released).
     """
-    def __init__(self, threads: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def __init__(self, threads: typing.SupportsInt | typing.SupportsIndex, batch: bool = True) -> None:
         """
-        threads >= 1 (the calling thread included).
+        threads >= 1 (the calling thread included). batch: the plants of the loops ready for it (apply_batch_ready) advance in SIMD lanes, batch_lane_width() at a time, with the numbers of one loop at a time (batch=False).
         """
     def apply(self, loops: collections.abc.Sequence, commands: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], active: typing.Annotated[numpy.typing.ArrayLike, numpy.bool]) -> tuple:
         """
@@ -2348,6 +2348,11 @@ class LoopPool:
     def apply_thrusters(self, loops: collections.abc.Sequence, commands: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], active: typing.Annotated[numpy.typing.ArrayLike, numpy.bool]) -> tuple:
         """
         As apply() with thruster force demands: loops[i].apply_thrusters(commands[i]) (n x thrusters, N).
+        """
+    @property
+    def batch(self) -> bool:
+        """
+        Whether ready loops advance in SIMD lanes.
         """
     @property
     def threads(self) -> int:
@@ -2412,6 +2417,18 @@ def _paper_scenario(number: typing.SupportsInt | typing.SupportsIndex) -> Scenar
 def allocation_matrix(thrusters: collections.abc.Sequence[ThrusterParameters]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
     """
     B (6 x n), column i = [d_i; r_i x d_i]; ValueError naming a bad thruster or the degrees of freedom a rank-deficient set cannot actuate.
+    """
+def apply_batch(loops: collections.abc.Sequence[ClosedLoop], commands: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], target: typing.SupportsInt | typing.SupportsIndex = -1) -> list:
+    """
+    ClosedLoop.apply(commands[k]) for 1 to batch_lane_width() apply_batch_ready, compatible loops, their plants in the lanes of one SIMD register (GIL released); returns their statuses. Each loop is left exactly as apply() would leave it; a lane that meets a singular attitude, a non-finite state or a breach of an enforced funnel runs its period alone. target as ClosedLoopBatch (-1: chosen at run time). ValueError for a loop that is not ready or not compatible with the first.
+    """
+def apply_batch_compatible(a: ClosedLoop, b: ClosedLoop) -> bool:
+    """
+    Whether two apply_batch_ready loops can share lanes (the same dt, control period and use of noise and current; their step indices may differ).
+    """
+def apply_batch_ready(loop: ClosedLoop) -> bool:
+    """
+    Whether the loop's next apply() can run in lanes (apply_batch): externally driven, waiting at a sample, no thrusters, and its next control period neither ends the run nor holds a record or weight sample.
     """
 def batch_compatible(a: ClosedLoop, b: ClosedLoop) -> bool:
     """
