@@ -260,16 +260,23 @@ struct BatchAccess {
     b.input_weights_norm2.set(k, l.input_weights_norm2_);
     StageSignals s0 = l.signals_;
     each_field(b.sig, s0, [&](auto& dst, auto& src) { pack(dst, k, src); });
+    load_time_parameters(b.funnel, b.disturbance, k, l);
+  }
+
+  // Lane k of the parameters of the signals of time (funnel, disturbance) from loop l.
+  template <typename FunnelLanes, typename DisturbanceLanes>
+  static void load_time_parameters(FunnelLanes& funnel, DisturbanceLanes& disturbance, int k,
+                                   const ClosedLoop& l) {
     const FunnelParameters& f = l.funnel_.parameters();
-    pack(b.funnel.eta_0, k, f.eta_0);
-    pack(b.funnel.eta_inf, k, f.eta_inf);
-    pack(b.funnel.a, k, f.a);
-    pack(b.funnel.alpha, k, f.alpha);
-    pack(b.funnel.beta, k, f.beta);
+    pack(funnel.eta_0, k, f.eta_0);
+    pack(funnel.eta_inf, k, f.eta_inf);
+    pack(funnel.a, k, f.a);
+    pack(funnel.alpha, k, f.alpha);
+    pack(funnel.beta, k, f.beta);
     const EnvironmentParameters& e = l.environment_.parameters();
-    pack(b.disturbance.disturbance_frequency, k, e.disturbance_frequency);
-    pack(b.disturbance.disturbance_phase, k, e.disturbance_phase);
-    pack(b.disturbance.disturbance_amplitude, k, e.disturbance_amplitude);
+    pack(disturbance.disturbance_frequency, k, e.disturbance_frequency);
+    pack(disturbance.disturbance_phase, k, e.disturbance_phase);
+    pack(disturbance.disturbance_amplitude, k, e.disturbance_amplitude);
   }
 
   template <int N>
@@ -679,9 +686,9 @@ struct BatchAccess {
   // run_to_next_sample(), plant_step() and sample_step() operation for operation, each lane at
   // its own step index (episodes restart at different times). A lane that meets anything but a
   // plain period (a singular attitude, a failed check, a breach of an enforced funnel) leaves the
-  // lanes, and its loop, untouched but for its environment's draws (restored), runs the period
-  // alone. The
-  // breach of a funnel that is not enforced is only noted (first_breach_time_), as by the loop.
+  // lanes, and its loop, untouched but for its environment's draws and signals' transformation
+  // (both restored), runs the period alone. The breach of a funnel that is not enforced is only
+  // noted (first_breach_time_ and the transformation of the breaching error), as by the loop.
 
   //! Whether l's next apply() can run in lanes: waiting at a sample, no thrusters, the period
   //! ends before the run does, and no record or weight sample falls inside it.
@@ -723,11 +730,13 @@ struct BatchAccess {
     KinematicsT<R> kinematics;
     FunnelStateT<R> funnel_state;
     bool noisy = false, current = false;
-    bool enforced[N] = {};                //!< a breach ends the lane's run (else only noted)
-    double first_breach_time[N];          //!< first_breach_time_ per lane
-    std::optional<Environment> saved[N];  // (copies: no validation, no allocation)
-    TransformState saved_transform[N];    //!< the loops' signals_.transform at the start
-    int saved_breach_axis[N] = {};  //!< the environments at the period's start (noise or current)
+    bool enforced[N] = {};        //!< a breach ends the lane's run (else only noted)
+    double first_breach_time[N];  //!< first_breach_time_ per lane
+    //! the environments at the period's start (noise or current), restored for a lane that
+    //! runs its period alone (copies: no validation, no allocation)
+    std::optional<Environment> saved[N];
+    TransformState saved_transform[N];  //!< the loops' signals_.transform at the start
+    int saved_breach_axis[N] = {};      //!< and signals_.breach_axis
   };
 
   template <int N>
@@ -741,16 +750,7 @@ struct BatchAccess {
     b.step_index.set(k, double(l.step_));
     PlantConstantsT<double> p = l.vehicle_.constants();
     each_plant(b.plant, p, [&](auto& dst, auto& src) { pack(dst, k, src); });
-    const FunnelParameters& f = l.funnel_.parameters();
-    pack(b.funnel.eta_0, k, f.eta_0);
-    pack(b.funnel.eta_inf, k, f.eta_inf);
-    pack(b.funnel.a, k, f.a);
-    pack(b.funnel.alpha, k, f.alpha);
-    pack(b.funnel.beta, k, f.beta);
-    const EnvironmentParameters& e = l.environment_.parameters();
-    pack(b.disturbance_parameters.disturbance_frequency, k, e.disturbance_frequency);
-    pack(b.disturbance_parameters.disturbance_phase, k, e.disturbance_phase);
-    pack(b.disturbance_parameters.disturbance_amplitude, k, e.disturbance_amplitude);
+    load_time_parameters(b.funnel, b.disturbance_parameters, k, l);
   }
 
   // The plant's derivative at one RK4 stage (the lambda of plant_step).
