@@ -2,7 +2,8 @@
 built-in controllers' reference returns on the same env and seeds.
 
     pip install ".[rl]" stable-baselines3
-    python examples/train_ppo.py --timesteps 200000 --envs 16
+    python examples/train_ppo.py                      # 4M env steps, about 5 min on 2 cores
+    python examples/train_ppo.py --timesteps 1000000  # about 1.5 min
 
 Not run in CI (it needs torch). The agent acts every 50 ms (20 Hz) on Scenario 1's plant; its
 score is the mean return of deterministic episodes on the evaluation seeds.
@@ -83,10 +84,11 @@ class SB3VecEnv:
         return Adapter(venv)
 
 
-def evaluate(model, seeds, duration) -> list[float]:
+def evaluate(model, seeds, duration) -> tuple[list[float], list[str]]:
+    """Returns and how each episode ended (truncated at the end, or terminated at t)."""
     scenario = af.paper_scenario(1)
     scenario.duration = duration
-    returns = []
+    returns, endings = [], []
     for seed in seeds:
         env = ag.FunnelTrackingEnv(scenario)
         obs, _ = env.reset(seed=seed)
@@ -97,14 +99,33 @@ def evaluate(model, seeds, duration) -> list[float]:
             total += reward
             done = terminated or truncated
         returns.append(total)
-    return returns
+        loop = env.unwrapped.loop
+        endings.append(
+            f"kept the funnel to the end ({loop.time:g} s)"
+            if truncated and not terminated
+            else f"terminated at t = {loop.time:g} s (a funnel breach)"
+            if loop.first_breach_time >= 0.0
+            else f"terminated at t = {loop.time:g} s ({loop.status.message})"
+        )
+    return returns, endings
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--timesteps", type=int, default=200_000)
+    parser.add_argument("--timesteps", type=int, default=4_000_000)
     parser.add_argument("--envs", type=int, default=16)
     parser.add_argument("--duration", type=float, default=100.0, help="episode length [s]")
+    parser.add_argument("--learning-rate", type=float, default=3e-4)
+    parser.add_argument("--gamma", type=float, default=0.995)
+    parser.add_argument("--n-steps", type=int, default=256, help="rollout steps per env")
+    parser.add_argument(
+        "--log-std-init",
+        type=float,
+        default=-2.0,
+        help="initial log std of the Gaussian policy (0: std 1, the whole action box, which "
+        "breaches the funnel at once; -2: std 0.14)",
+    )
+    parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     from stable_baselines3 import PPO
 
@@ -122,27 +143,32 @@ def main() -> None:
     model = PPO(
         "MlpPolicy",
         SB3VecEnv(venv),
-        n_steps=256,
+        n_steps=args.n_steps,
         batch_size=1024,
-        learning_rate=3e-4,
-        gamma=0.99,
+        learning_rate=args.learning_rate,
+        gamma=args.gamma,
+        policy_kwargs=dict(log_std_init=args.log_std_init),
         verbose=0,
-        seed=0,
+        seed=args.seed,
     )
     start = time.perf_counter()
     model.learn(total_timesteps=args.timesteps)
     elapsed = time.perf_counter() - start
     seeds = (0, 1, 2)
-    score = evaluate(model, seeds, args.duration)
+    score, endings = evaluate(model, seeds, args.duration)
     reference = ag.reference_returns(seeds=seeds, scenario=scenario)
     print(
         f"PPO: {args.timesteps} env steps on {args.envs} envs in {elapsed:.0f} s "
-        f"({args.timesteps / elapsed:.0f} steps/s including the updates)"
+        f"({args.timesteps / elapsed:.0f} steps/s including the updates); learning rate "
+        f"{args.learning_rate:g}, gamma {args.gamma:g}, n_steps {args.n_steps}, log std init "
+        f"{args.log_std_init:g}, seed {args.seed}"
     )
     print(
         f"  PPO      mean return {np.mean(score):9.2f}   per seed "
         + " ".join(f"{v:.2f}" for v in score)
     )
+    for seed, ending in zip(seeds, endings):
+        print(f"    seed {seed}: {ending}")
     for name, values in reference.items():
         print(f"  {name:8s} mean return {np.mean(values):9.2f}")
 
