@@ -318,3 +318,26 @@ def test_apply_batch_refuses_loops_it_cannot_run():
         _core.apply_batch([loop], np.zeros((2, 6)))
     with pytest.raises(ValueError, match="count"):
         _core.apply_batch([], np.zeros((0, 6)))
+    with pytest.raises(ValueError, match="same loop as loops"):
+        _core.apply_batch([loop, loop], np.zeros((2, 6)))
+
+
+def test_loop_pool_takes_a_loop_given_twice_one_period_after_the_other():
+    s = af.paper_scenario(1)
+    s.control_period = 0.05
+    s.record_every = 10**6
+    s.weights.enabled = False
+    loops = [_core.ClosedLoop(s, _core.ExternalController("a")) for _ in range(5)]
+    twins = [_core.ClosedLoop(s, _core.ExternalController("a")) for _ in range(5)]
+    for loop in loops + twins:
+        loop.start_external()
+        loop.apply(np.zeros(6))
+    pool = _core.LoopPool(1)
+    commands = np.tile(np.linspace(-20, 20, 6), (6, 1)) * np.arange(1, 7)[:, None]
+    order = [0, 1, 2, 0, 3, 4]  # loop 0 twice, in one group of lanes
+    pool.apply([loops[i] for i in order], commands, np.ones(6, bool))
+    for row, i in enumerate(order):
+        twins[i].apply(commands[row])
+    for a, b in zip(loops, twins):
+        assert a.step_index == b.step_index
+        assert np.array_equal(np.asarray(a.state), np.asarray(b.state))

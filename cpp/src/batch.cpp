@@ -1070,6 +1070,11 @@ void apply_batch(ClosedLoop* const* loops, const Vector6* commands, int count, S
         !BatchAccess::external_compatible(*loops[0], *loops[k]))
       throw std::invalid_argument("apply_batch: loops[" + std::to_string(k) +
                                   "] is not apply_batch_ready or not compatible with loops[0]");
+  for (int k = 1; k < count; ++k)
+    for (int j = 0; j < k; ++j)
+      if (loops[j] == loops[k])
+        detail::fail("loops[" + std::to_string(k) + "]",
+                     "is the same loop as loops[" + std::to_string(j) + "]", double(k));
   if (width == 8)
     BatchAccess::apply_plant_lanes<8>(loops, commands, count, status, target);
   else

@@ -127,7 +127,9 @@ void LoopPool::run_share(int part) {
         Vector6 tau;
         for (int j = 0; j < 6; ++j) tau(j) = commands_[6 * i + j];
         if (width > 1 && tau.allFinite() && apply_batch_ready(*loops_[i])) {
-          if (grouped > 0 && !apply_batch_compatible(*group[0], *loops_[i])) flush();
+          bool repeated = false;  // a loop given twice takes its periods one after the other
+          for (int k = 0; k < grouped; ++k) repeated = repeated || group[k] == loops_[i];
+          if (repeated || (grouped > 0 && !apply_batch_compatible(*group[0], *loops_[i]))) flush();
           group[grouped] = loops_[i];
           group_tau[grouped] = tau;
           group_index[grouped] = i;
