@@ -254,9 +254,11 @@ def _rewards(
 ) -> np.ndarray:
     w = config.reward
     rho = obs[:, :6].astype(np.float64)
-    r = w.tracking * (1.0 - np.mean(rho**2, axis=1))
-    r -= w.effort * np.mean(actions**2, axis=1)
-    r -= w.smoothness * np.mean((actions - previous) ** 2, axis=1)
+    # means of rows as sum / count (what np.mean computes, without its per-call overhead)
+    r = w.tracking * (1.0 - np.add.reduce(rho * rho, axis=1) / rho.shape[1])
+    r -= w.effort * (np.add.reduce(actions * actions, axis=1) / actions.shape[1])
+    change = actions - previous
+    r -= w.smoothness * (np.add.reduce(change * change, axis=1) / actions.shape[1])
     return r - w.breach_penalty * breached_now
 
 
@@ -431,7 +433,7 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
 
     def _observe(self) -> np.ndarray:
         _core.write_observations(
-            [e.loop for e in self._episodes],
+            self._loops,
             self._previous_wrench,
             self.config.observation,
             self._widths,
