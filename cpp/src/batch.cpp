@@ -729,6 +729,7 @@ struct BatchAccess {
     AttitudeT<R> attitude;  //!< step_attitude_ (of the present sample)
     KinematicsT<R> kinematics;
     FunnelStateT<R> funnel_state;
+    DesiredState desired[N];  //!< q_d and its rates per lane at the latest sample
     bool noisy = false, current = false;
     bool enforced[N] = {};        //!< a breach ends the lane's run (else only noted)
     double first_breach_time[N];  //!< first_breach_time_ per lane
@@ -835,7 +836,7 @@ struct BatchAccess {
       for (int k = 0; k < N; ++k) {
         if (k < b.count && b.alive[k]) {
           ClosedLoop& l = *b.loops[k];
-          DesiredState d;
+          DesiredState& d = b.desired[k];  // kept: the last one is the sample's q_d
           evaluate_trajectory(l.scenario_.trajectory, t_next[k], d);
           for (int i = 0; i < 6; ++i) pose[i][k] = d.pose(i);
           if (b.noisy) {
@@ -910,8 +911,8 @@ struct BatchAccess {
     l.first_breach_time_ = b.first_breach_time[k];
     StageSignals& sig = l.signals_;
     sig.t = l.time_;
-    evaluate_trajectory(l.scenario_.trajectory, l.time_, sig.desired);
-    l.funnel_.evaluate(l.time_, sig.funnel);
+    sig.desired = b.desired[k];
+    each_funnel(sig.funnel, b.funnel_state, [&](auto& dst, auto& src) { unpack(dst, src, k); });
     sig.disturbance = l.disturbance_next_;
     unpack(sig.q_measured, b.q_measured, k);
     unpack(sig.e, b.e, k);

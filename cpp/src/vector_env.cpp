@@ -80,6 +80,11 @@ bool spin_until(F&& ready) {
 }
 }  // namespace
 
+void LoopPool::note_error(int index, const char* what) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (error_.empty()) error_ = "loop " + std::to_string(index) + ": " + what;
+}
+
 void LoopPool::run_share(int part) {
   const int parts = parts_;
   // Loops ready for the lanes go in groups of the lane width (apply_batch); the others alone.
@@ -103,8 +108,7 @@ void LoopPool::run_share(int part) {
           status_[i] = group[k]->apply(group_tau[k]);
         } catch (const std::exception& error) {
           status_[i] = group[k]->status().status;
-          std::lock_guard<std::mutex> lock(mutex_);
-          if (error_.empty()) error_ = "loop " + std::to_string(i) + ": " + error.what();
+          note_error(i, error.what());
         }
       }
       grouped = 0;
@@ -115,8 +119,7 @@ void LoopPool::run_share(int part) {
       for (int k = 0; k < grouped; ++k) status_[group_index[k]] = group_status[k];
     } catch (const std::exception& error) {
       for (int k = 0; k < grouped; ++k) status_[group_index[k]] = group[k]->status().status;
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (error_.empty()) error_ = "loop " + std::to_string(group_index[0]) + ": " + error.what();
+      note_error(group_index[0], error.what());
     }
     grouped = 0;
   };
@@ -145,8 +148,7 @@ void LoopPool::run_share(int part) {
     } catch (const std::exception& error) {
       // a misuse (a loop not waiting at a sample): reported by apply() on the calling thread
       status_[i] = loops_[i]->status().status;
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (error_.empty()) error_ = "loop " + std::to_string(i) + ": " + error.what();
+      note_error(i, error.what());
     }
   }
   flush();

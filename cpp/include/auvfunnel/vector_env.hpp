@@ -42,8 +42,8 @@ void write_observation(const ClosedLoop& loop, const Vector6& previous_action,
 
 //! A fixed set of worker threads that applies a command to each loop of a batch (the calling
 //! thread works too). Not re-entrant: one apply() at a time. Between two apply() calls the
-//! workers wait spinning for up to spin_seconds (then blocked), so that a step's hand-off costs
-//! no thread wake-up.
+//! workers wait spinning for up to 2 ms (then blocked), so that a step's hand-off costs no
+//! thread wake-up.
 class LoopPool {
  public:
   //! threads >= 1 (1: everything on the calling thread). batch: the plants of the loops
@@ -69,6 +69,8 @@ class LoopPool {
  private:
   void work(int part);
   void run_share(int part);
+  //! Keeps the first error of a step for apply() to throw (any thread).
+  void note_error(int index, const char* what);
   void dispatch(ClosedLoop* const* loops, int n, int width, const double* commands,
                 const bool* active, Status* status);
   int parts_ = 1;
