@@ -14,6 +14,17 @@ from auvfunnel import reference as ref
 from auvfunnel.scenarios import reference_params
 
 
+_BUILD = os.path.join(os.path.dirname(os.path.abspath(__file__)), "build") + os.sep
+
+
+def pytest_collection_modifyitems(config, items):
+    """Every test under tests/build/ (compilers, sanitizers, fuzzing, the site, notebooks) is
+    ``slow``: ``pytest -m "not slow"`` is the fast tier."""
+    for item in items:
+        if str(item.path).startswith(_BUILD):
+            item.add_marker(pytest.mark.slow)
+
+
 def relative_error(a, b) -> float:
     """Norm-wise relative error ||a - b|| / ||b|| (absolute when b is zero)."""
     a = np.asarray(a, dtype=float)

@@ -8,7 +8,7 @@
 // The generic code uses only what is here: arithmetic, comparisons giving Mask<T>, select(),
 // vabs(), vcopysign(), vsqrt(), and the reductions below, whose orders of summation are those
 // Eigen uses for the double expressions they replace (checked by the paper runs' bit-identical
-// final states, tests/test_regression.py).
+// final states, tests/core/test_regression.py).
 #pragma once
 
 #include <Eigen/Core>

@@ -29,7 +29,7 @@ from auvfunnel.simulation import SIGNALS
 
 CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
 ARRAYS = (*SIGNALS, "t_weights", "W", "V", "min_margin")
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def _scenarios():

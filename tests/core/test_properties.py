@@ -14,7 +14,7 @@ Profiles (registered here, at import time):
 Select one with ``--hypothesis-profile=long`` or ``HYPOTHESIS_PROFILE=long`` (the profiles are
 registered in tests/conftest.py)::
 
-    python3 -m pytest --hypothesis-profile=long tests/test_properties.py
+    python3 -m pytest --hypothesis-profile=long tests/core/test_properties.py
 
 ``--hypothesis-show-statistics`` prints how many examples each property tried and the outcome
 ``event``s recorded below (finished / funnel_breach / ... / refused).

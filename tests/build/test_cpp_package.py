@@ -16,7 +16,7 @@ import pytest
 
 import auvfunnel as af
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 class FiniteDifferencePD(af.Controller):

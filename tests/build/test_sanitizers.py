@@ -9,7 +9,7 @@ Then:
 * both C++ test executables run under ASan+UBSan (leak checking on);
 * a Python subprocess with the sanitizer runtimes in ``LD_PRELOAD`` (CPython itself is not
   instrumented, so ASan's runtime must come first) imports a temp copy of
-  ``python/auvfunnel/*.py`` plus the sanitized ``_core``, runs ``tests/test_validation.py`` and a
+  ``python/auvfunnel/*.py`` plus the sanitized ``_core``, runs ``tests/core/test_validation.py`` and a
   workload of short runs of every controller: finished, funnel breach, singular attitude,
   diverged, refused scenarios, the stepping API, parallel threads, a shared loop refused to a
   second thread, and the file round trips. ``ASAN_OPTIONS=detect_leaks=0`` there: CPython
@@ -32,7 +32,7 @@ import textwrap
 
 import pytest
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 REPORT_MARKERS = (
     "ERROR: AddressSanitizer",
     "ERROR: LeakSanitizer",
@@ -336,7 +336,7 @@ def test_python_workload_under_asan_and_ubsan(sanitized_package, tmp_path):
 
 def test_validation_tests_under_asan_and_ubsan(sanitized_package):
     output = _run_python(
-        ["-m", "pytest", "-q", "-p", "no:cacheprovider", "tests/test_validation.py"],
+        ["-m", "pytest", "-q", "-p", "no:cacheprovider", "tests/core/test_validation.py"],
         sanitized_package,
         timeout=900,
     )
@@ -354,8 +354,8 @@ def test_property_and_concurrency_tests_under_asan_and_ubsan(sanitized_package):
             "-q",
             "-p",
             "no:cacheprovider",
-            "tests/test_properties.py",
-            "tests/test_concurrency.py",
+            "tests/core/test_properties.py",
+            "tests/core/test_concurrency.py",
             "-k",
             "not huge_valid_duration",
             "-W",

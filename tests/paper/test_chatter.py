@@ -15,7 +15,7 @@ import auvfunnel as af
 from auvfunnel.chatter import INPUT_BLOCKS, input_scale, smoothness_objective
 from auvfunnel.metrics import high_frequency_fraction, metrics, sign_change_rate
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TAU_MAX = np.array([300.0, 300.0, 300.0, 100.0, 100.0, 100.0])
 SCALE = input_scale(tau_prev=1.0 / TAU_MAX, q=0.1, epsilon=np.arange(1.0, 7.0))
 

@@ -13,7 +13,7 @@ import pytest
 
 import auvfunnel as af
 
-STORED = np.load(Path(__file__).with_name("data") / "paper_final_states.npz")
+STORED = np.load(Path(__file__).resolve().parents[1] / "data" / "paper_final_states.npz")
 
 
 @pytest.mark.parametrize("scenario", [1, 2])

@@ -16,7 +16,7 @@ from conftest import assert_same_scenario
 import auvfunnel as af
 from auvfunnel import _core
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 def _bound_names():
