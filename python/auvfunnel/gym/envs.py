@@ -53,10 +53,10 @@ try:
 except ImportError as error:  # pragma: no cover - exercised without the extra
     raise ImportError("auvfunnel.gym needs gymnasium: pip install 'auvfunnel[rl]'") from error
 
-from . import _core
-from ._gym_plugin import ENV_ID, register_envs
-from .scenarios import paper_scenario
-from .sweep import Uncertainty, perturb
+from .. import _core
+from .._gym_plugin import ENV_ID, register_envs
+from ..scenarios import paper_scenario
+from ..sweep import Uncertainty, perturb
 
 __all__ = [
     "ENV_ID",
