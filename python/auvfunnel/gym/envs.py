@@ -1,41 +1,7 @@
-"""Gymnasium environments: the funnel-tracking task of the paper for learning agents.
-
-``auvfunnel/FunnelTracking-v0`` (registered on import of this module, and through the
-``gymnasium.envs`` entry point when the package is installed)::
-
-    import gymnasium as gym
-    env = gym.make("auvfunnel/FunnelTracking-v0")                      # Scenario 1, 20 Hz
-    envs = gym.make_vec("auvfunnel/FunnelTracking-v0", num_envs=64,
-                        vectorization_mode="vector_entry_point")      # stepped in C++
-
-One env step is one control period of the digital loop (:mod:`auvfunnel` ``control_period``,
-default 50 ms): the action is held over it while the plant is integrated by RK4 at the
-scenario's ``dt``.
-
-* **Action** ``Box(-1, 1, (6,), float32)``: tau = action * tau_max (the vehicle's
-  generalized-force limits, N and N m; a thruster-driven vehicle allocates it to its thrusters);
-  or, with ``action="thrusters"`` (the default ``"auto"`` where the vehicle has thrusters),
-  ``Box(-1, 1, (n,), float32)``, one entry per thruster: f_i = a_i * max_forward_i for
-  a_i >= 0 and a_i * |max_reverse_i| below (no allocation). Actions outside the box are
-  clipped, NaN/inf or a wrong shape raise ``ValueError``.
-* **Observation** (float32, bounded; :class:`auvfunnel.ObservationSettings`): rho (6) = the
-  error's place in its funnel, (e - (eta_u + eta_l)/2) / ((eta_u - eta_l)/2), -1..1 inside,
-  clipped to +-1.5; the funnel width over its width at t = 0 (6); the measured pose (6:
-  positions / 100 m, angles wrapped to [-pi, pi]); q_d_dot (6, clipped to +-10); the previous
-  action (6; with thruster actions the previous wrench B f / tau_max, clipped to +-1); and the
-  measured nu (6) where the scenario measures it. The measurement has the
-  scenario's noise and delay.
-* **Reward** (:class:`RewardWeights`): ``tracking * (1 - mean(rho^2)) - effort * mean(a^2) -
-  smoothness * mean((a - a_prev)^2)``, and ``- breach_penalty`` on the step that leaves the
-  funnel.
-* **terminated** when an error leaves its funnel (checked at every dt step) or the run ends
-  otherwise early (divergence, singular attitude); **truncated** at the scenario's duration.
-* ``reset(seed=...)`` seeds ``np_random`` and from it every random part: the noise and current
-  seed of the scenario, and, with :class:`Randomization`, an initial pose inside the funnel and
-  a perturbed plant (:class:`auvfunnel.Uncertainty`). Equal seeds give equal episodes.
-
-:func:`reference_returns` scores the built-in controllers acting through the same action path;
-``auvfunnel gym-baselines`` prints them.
+"""The funnel-tracking envs: :class:`FunnelTrackingEnv` (one loop) and
+:class:`FunnelTrackingVectorEnv` (N loops stepped together in C++), one transition
+implementation for both (the single env is its N = 1 case), and their settings
+(:class:`RewardWeights`, :class:`Randomization`, :data:`ACTION_MODES`).
 """
 
 from __future__ import annotations
@@ -54,25 +20,28 @@ except ImportError as error:  # pragma: no cover - exercised without the extra
     raise ImportError("auvfunnel.gym needs gymnasium: pip install 'auvfunnel[rl]'") from error
 
 from .. import _core
-from .._gym_plugin import ENV_ID, register_envs
 from ..scenarios import paper_scenario
 from ..sweep import Uncertainty, perturb
 
 __all__ = [
-    "ENV_ID",
     "RewardWeights",
     "Randomization",
     "FunnelTrackingEnv",
     "FunnelTrackingVectorEnv",
     "ACTION_MODES",
-    "reference_returns",
-    "register_envs",
 ]
 
 
 @dataclass
 class RewardWeights:
-    """Weights of the per-step reward (all >= 0)."""
+    """Weights of the per-step reward (all >= 0).
+
+    The reward of a step with action a (clipped to the box), previous action a_prev (zeros on
+    an episode's first step) and the observation's rho (its first 6 entries, float32, taken as
+    float64) is ``tracking * (1 - sum(rho^2) / 6) - effort * sum(a^2) / m - smoothness *
+    sum((a - a_prev)^2) / m - breach_penalty * [the step left the funnel]``, m the action's
+    size (6, or the number of thrusters).
+    """
 
     tracking: float = 1.0
     """Weight of 1 - mean(rho^2), rho the error's place in its funnel."""
@@ -101,7 +70,25 @@ class Randomization:
     uncertainty: Uncertainty | None = None
     """A perturbed plant per episode (None: the scenario's plant)."""
     environment_seed: bool = True
-    """Draw the scenario's noise and current seed per episode (their std comes from the scenario)."""
+    """Draw the scenario's noise and current seed per episode (their std is the scenario's)."""
+
+
+ACTION_MODES = ("auto", "wrench", "thrusters")
+"""The env's action modes: ``"wrench"`` (tau / tau_max), ``"thrusters"`` (one entry per
+thruster), ``"auto"`` (thrusters where the vehicle has them)."""
+
+RENDER_MODES: list[str] = []
+"""The render modes the envs implement: none (plot ``auvfunnel.Result.from_loop(env.loop)``)."""
+
+_STATUS_NAMES = np.full(1 + max(int(v) for v in _core.Status.__members__.values()), None, object)
+"""The name of each Status value (its int)."""
+for _name, _value in _core.Status.__members__.items():
+    _STATUS_NAMES[int(_value)] = _name
+del _name, _value
+_ENDS_EARLY = np.array([name not in ("running", "finished") for name in _STATUS_NAMES])
+"""Per Status value: the run ended before its duration (a breach, divergence, ...)."""
+_FINISHES = _STATUS_NAMES == "finished"
+"""Per Status value: the run reached its duration."""
 
 
 @dataclass
@@ -119,11 +106,6 @@ class _Config:
     @property
     def action_size(self) -> int:
         return len(self.forward) if self.thrusters else 6
-
-
-ACTION_MODES = ("auto", "wrench", "thrusters")
-"""The env's action modes: ``"wrench"`` (tau / tau_max), ``"thrusters"`` (one entry per
-thruster), ``"auto"`` (thrusters where the vehicle has them)."""
 
 
 def _config(
@@ -162,21 +144,39 @@ def _config(
     return config
 
 
+def _check_render_mode(render_mode) -> None:
+    if render_mode is not None and render_mode not in RENDER_MODES:
+        raise ValueError(
+            f"render_mode: the funnel-tracking envs render nothing (metadata['render_modes'] is "
+            f"{RENDER_MODES}): pass None and plot auvfunnel.Result.from_loop(env.loop) instead, "
+            f"got {render_mode!r}"
+        )
+
+
 def _forces(config: _Config, actions: np.ndarray) -> np.ndarray:
     """Thruster forces of normalised thruster actions (rows)."""
     return np.where(actions >= 0.0, actions * config.forward, -actions * config.reverse)
 
 
+def _initial_pose(scenario, rng: np.random.Generator, fraction: float) -> np.ndarray:
+    """q(0) drawn inside the funnel at t = 0: +-fraction of its half-width around its middle."""
+    state = _core.Funnel(scenario.gains.funnel).evaluate(0.0)
+    lower, upper = np.array(state.lower), np.array(state.upper)
+    desired = scenario.trajectory.evaluate(0.0)
+    u = rng.uniform(-1.0, 1.0, 6) * float(fraction)
+    return np.array(desired.pose) + 0.5 * (upper + lower) + u * 0.5 * (upper - lower)
+
+
 class _Episode:
-    """One env's loop and episode state (shared by the single and the vector env)."""
+    """One env's loop and the constants of its episode."""
 
     def __init__(self, config: _Config):
         self.config = config
         self.loop = None
         self.scenario = None
-        self.previous = np.zeros(config.action_size)
-        self.previous_wrench = np.zeros(6)
         self.width0 = np.ones(6)
+        self.tau_max = np.ones(6)
+        self.allocation = np.zeros((6, 0))
 
     def reset(self, rng: np.random.Generator) -> None:
         c = self.config
@@ -187,19 +187,15 @@ class _Episode:
         if r.environment_seed:
             scenario.environment.seed = int(rng.integers(2**63))
         if r.initial_pose_fraction is not None:
-            state = _core.Funnel(scenario.gains.funnel).evaluate(0.0)
-            lower, upper = np.array(state.lower), np.array(state.upper)
-            desired = scenario.trajectory.evaluate(0.0)
-            u = rng.uniform(-1.0, 1.0, 6) * float(r.initial_pose_fraction)
-            scenario.q0 = np.array(desired.pose) + 0.5 * (upper + lower) + u * 0.5 * (upper - lower)
+            scenario.q0 = _initial_pose(scenario, rng, r.initial_pose_fraction)
         self.scenario = scenario
         self.loop = _core.ClosedLoop(scenario, _core.ExternalController("agent"))
         self.loop.start_external()
         m = self.loop.measurement
         self.width0 = np.asarray(m.eta_upper) - np.asarray(m.eta_lower)
-        self.previous = np.zeros(c.action_size)
-        self.previous_wrench = np.zeros(6)
         self.tau_max = np.asarray(scenario.vehicle.tau_max)
+        # B of this episode's vehicle (its own: a perturbed or another vehicle has its own)
+        self.allocation = np.asarray(self.loop.thruster_allocation_matrix)
 
 
 def _check_actions(actions: Any, n: int | None, width: int = 6) -> np.ndarray:
@@ -214,15 +210,6 @@ def _check_actions(actions: Any, n: int | None, width: int = 6) -> np.ndarray:
         index = int(np.argwhere(bad)[0][0])
         raise ValueError(f"actions[{index}] (env {index}): must be finite, got {a[index].tolist()}")
     return np.clip(a, -1.0, 1.0)
-
-
-def _previous_wrench(config: _Config, loop, actions: np.ndarray, tau_max: np.ndarray) -> np.ndarray:
-    """The observation's "previous action": the action itself, or with thruster actions the
-    commanded wrench B f / tau_max (clipped to +-1)."""
-    if not config.thrusters:
-        return actions
-    matrix = loop.thruster_allocation_matrix
-    return np.clip((_forces(config, actions) @ matrix.T) / tau_max, -1.0, 1.0)
 
 
 def _observation_space(config: _Config) -> spaces.Box:
@@ -252,6 +239,7 @@ def _rewards(
     previous: np.ndarray,
     breached_now: np.ndarray,
 ) -> np.ndarray:
+    """The reward of each row (:class:`RewardWeights`' formula)."""
     w = config.reward
     rho = obs[:, :6].astype(np.float64)
     # means of rows as sum / count (what np.mean computes, without its per-call overhead)
@@ -262,18 +250,248 @@ def _rewards(
     return r - w.breach_penalty * breached_now
 
 
-class FunnelTrackingEnv(gymnasium.Env):
-    """The funnel-tracking task on one loop (see the module's docstring).
+class _Envs:
+    """N envs' episode state and THE transition of the funnel-tracking task: the single env
+    is the N = 1 case, the vector env the N-env case with autoreset around it.
 
-    ``scenario`` (default the paper's Scenario 1; any vehicle, trajectory, disturbance, current
-    and noise), ``control_period`` (s, a multiple of dt: one env step), ``reward``
-    (:class:`RewardWeights`), ``randomization`` (:class:`Randomization`), ``observation``
-    (:class:`auvfunnel.ObservationSettings`), ``action`` (:data:`ACTION_MODES`), ``record``
-    (record one sample per step in :attr:`loop`, for ``Result.from_loop(env.loop)``; False
-    records only the episode's first and last samples and steps faster).
+    ``apply(loops, commands, active, thrusters)`` advances the active loops one control period
+    and returns (their statuses as ints, whether each has left its funnel so far): a loop's own
+    ``apply`` for the single env, the :class:`LoopPool` for the vector env (the same numbers,
+    tested bit for bit). Everything
+    else of a step (commands, the observation's previous wrench, the reward, terminated and
+    truncated, the info's t and status) is computed here, once for both envs.
     """
 
-    metadata = {"render_modes": []}
+    def __init__(self, config: _Config, n: int, observation_size: int, apply):
+        self.config = config
+        self.n = n
+        self.apply = apply
+        self.episodes = [_Episode(config) for _ in range(n)]
+        self.loops: list = [None] * n
+        self.obs = np.zeros((n, observation_size), np.float32)
+        self.previous = np.zeros((n, config.action_size))
+        self.previous_wrench = np.zeros((n, 6))
+        self.widths = np.ones((n, 6))
+        self.tau_max = np.ones((n, 6))
+        self.done = np.zeros(n, dtype=bool)
+        self.every = np.ones(n, dtype=bool)
+        self.time = np.zeros(n)
+        self.codes = np.zeros(n, dtype=np.intp)
+        """Each env's Status (as its int) after its last reset or step."""
+        # the envs' allocation matrices, one per distinct matrix, and which one each env has
+        self.matrices: list[np.ndarray] = []
+        self.matrix_of = np.zeros(n, dtype=np.intp)
+
+    def reset_one(self, i: int, rng: np.random.Generator) -> None:
+        """Start env i's episode (its random parts from ``rng``)."""
+        episode = self.episodes[i]
+        episode.reset(rng)
+        self.loops[i] = episode.loop
+        self.tau_max[i] = episode.tau_max
+        self.previous[i] = 0.0
+        self.previous_wrench[i] = 0.0
+        self.widths[i] = episode.width0
+        self.done[i] = False
+        self.time[i] = episode.loop.time
+        self.codes[i] = int(episode.loop.status.status)
+        if self.config.thrusters:
+            self._set_matrix(i, episode.allocation)
+
+    def _set_matrix(self, i: int, matrix: np.ndarray) -> None:
+        for k, known in enumerate(self.matrices):
+            if np.array_equal(known, matrix):
+                self.matrix_of[i] = k
+                return
+        self.matrices.append(matrix)
+        self.matrix_of[i] = len(self.matrices) - 1
+        if len(self.matrices) > 2 * self.n:  # forget the matrices no env has any more
+            in_use = np.unique(self.matrix_of)
+            self.matrices = [self.matrices[k] for k in in_use]
+            self.matrix_of = np.searchsorted(in_use, self.matrix_of).astype(np.intp)
+
+    def observe(self) -> np.ndarray:
+        """Write every env's observation into :attr:`obs` (C++) and return it (not a copy)."""
+        _core.write_observations(
+            self.loops, self.previous_wrench, self.config.observation, self.widths, self.obs
+        )
+        return self.obs
+
+    def wrenches(self, forces: np.ndarray) -> np.ndarray:
+        """B_i f_i / tau_max_i of each row, clipped to +-1, with each env's own B_i."""
+        if len(self.matrices) == 1:
+            wrench = forces @ self.matrices[0].T
+        else:
+            wrench = np.empty((self.n, 6))
+            for k in np.unique(self.matrix_of):
+                rows = self.matrix_of == k
+                wrench[rows] = (forces @ self.matrices[k].T)[rows]
+        return np.clip(wrench / self.tau_max, -1.0, 1.0)
+
+    def step(self, a: np.ndarray, active: np.ndarray | None = None):
+        """One control period of the active envs (None: all) with the (checked, clipped)
+        actions ``a``: (observations (a view of :attr:`obs`), rewards, terminated, truncated);
+        an inactive env's reward is 0 and its flags False."""
+        c = self.config
+        every = active is None
+        if every:
+            active = self.every
+        if c.thrusters:
+            forces = _forces(c, a)
+            status, breached = self.apply(self.loops, forces, active, True)
+            wrench = self.wrenches(forces)
+        else:
+            status, breached = self.apply(self.loops, a * self.tau_max, active, False)
+            wrench = a
+        if every:
+            self.previous_wrench[:] = wrench
+        else:
+            self.previous_wrench[active] = wrench[active]
+        obs = self.observe()
+        rewards = _rewards(c, obs, a, self.previous, breached if every else breached & active)
+        terminated = breached | _ENDS_EARLY[status]
+        truncated = _FINISHES[status] & ~terminated
+        if every:
+            self.previous[:] = a
+            for i, loop in enumerate(self.loops):
+                self.time[i] = loop.time
+            self.codes[:] = status
+        else:
+            terminated &= active
+            truncated &= active
+            rewards[~active] = 0.0
+            self.previous[active] = a[active]
+            for i in np.flatnonzero(active):
+                self.time[i] = self.loops[i].time
+            self.codes[active] = status[active]
+        self.done = terminated | truncated
+        return obs, rewards, terminated, truncated
+
+
+def _apply_one(loops: list, commands: np.ndarray, active: np.ndarray, thrusters: bool):
+    """The single env's ``apply``: its one loop (always active), directly (no thread pool)."""
+    loop = loops[0]
+    status = loop.apply_thrusters(commands[0]) if thrusters else loop.apply(commands[0])
+    return np.array([int(status)]), np.array([loop.first_breach_time >= 0.0])
+
+
+class FunnelTrackingEnv(gymnasium.Env):
+    """The funnel-tracking task of Elhaki et al. (2021) on one closed loop of an AUV.
+
+    ## Description
+
+    A 6-DOF underwater vehicle must track a reference trajectory q_d(t) while every error
+    e = q - q_d stays inside its prescribed-performance funnel eta_l(t) < e < eta_u(t), which
+    narrows from its width at t = 0 to a steady-state width (docs/spec.md §1, §2). The agent
+    replaces the funnel controller of the paper's digital loop: one env step is one control
+    period (``control_period``, default 50 ms: 20 Hz), over which its action is held while the
+    plant is integrated by RK4 at the scenario's ``dt`` (docs/spec.md §3). The default task is
+    the paper's Scenario 1; any :class:`auvfunnel.Scenario` (vehicle, trajectory, disturbance,
+    current, measurement noise and delay) can be given.
+
+    ## Action Space
+
+    ``Box(-1, 1, (6,), float32)``, the wrench over its limits: tau = action * tau_max (the
+    vehicle's generalized-force limits: surge, sway, heave forces in N, roll, pitch, yaw moments
+    in N m; a thruster-driven vehicle allocates tau to its thrusters). With ``action=
+    "thrusters"`` (which ``"auto"`` picks where the vehicle has thrusters) it is
+    ``Box(-1, 1, (n,), float32)``, one entry per thruster: f_i = a_i * max_forward_i for
+    a_i >= 0 and a_i * |max_reverse_i| below (no allocation). Actions outside the box are
+    clipped; NaN/inf or a wrong shape raise ``ValueError``.
+
+    ## Observation Space
+
+    ``Box`` of float32, 30 entries (36 where ``Scenario.measure_velocity``), every one bounded
+    (:class:`auvfunnel.ObservationSettings` sets the limits). The measurement carries the
+    scenario's noise and delay.
+
+    | Index | Observation | Min | Max |
+    |-------|-------------|-----|-----|
+    | 0-5 | rho: the error's place in its funnel (below) | -rho_limit | rho_limit |
+    | 6-11 | the funnel's width over its width at t = 0 | 0 | 1 |
+    | 12-14 | the measured position / 100 m | -10 | 10 |
+    | 15-17 | the measured roll, pitch, yaw [rad], wrapped | -pi | pi |
+    | 18-23 | q_d_dot, the reference's rate [m/s, rad/s] | -rate_limit | rate_limit |
+    | 24-29 | the previous action (thruster actions: B f / tau_max) | -1 | 1 |
+    | 30-35 | the measured body velocity nu (``measure_velocity``) | -rate_limit | rate_limit |
+
+    rho = (e - (eta_u + eta_l)/2) / ((eta_u - eta_l)/2) per axis, -1..1 inside the funnel,
+    clipped to +-rho_limit (1.5); rate_limit is 10 by default; every entry is clipped to its
+    bounds. With thruster actions entries 24-29 are the previous commanded wrench
+    B f / tau_max (B the allocation matrix of the episode's vehicle), clipped to +-1.
+
+    ## Rewards
+
+    Per step, with a the clipped action, a_prev the previous one (zeros on an episode's first
+    step), rho the observation's entries 0-5 (float32, as float64) and m the action's size
+    (:class:`RewardWeights`, defaults 1, 0.05, 0.05, 10)::
+
+        r = tracking * (1 - sum(rho^2) / 6)
+            - effort * sum(a^2) / m
+            - smoothness * sum((a - a_prev)^2) / m
+            - breach_penalty * [this step left the funnel]
+
+    A step on the funnel's centre line with no effort earns ``tracking`` (1): the return of an
+    episode that keeps the funnel for Scenario 1's 100 s at 20 Hz is near 2,000.
+
+    ## Starting State
+
+    The scenario's initial pose and velocity (Scenario 1: its q0 inside the funnel at rest).
+    ``reset(seed=...)`` seeds ``np_random`` and from it every random part: the seed of the
+    scenario's noise and current generators (``Randomization.environment_seed``) and, with
+    :class:`Randomization`, an initial pose drawn inside the funnel at t = 0
+    (``initial_pose_fraction`` of its half-width around its middle) and a perturbed plant
+    (``uncertainty``: :class:`auvfunnel.Uncertainty`). Equal seeds give equal episodes.
+
+    ## Episode End
+
+    1. Termination: an error leaves its funnel (checked at every ``dt`` step of the plant; the
+       step earns the ``- breach_penalty``).
+    2. Termination: the run ends otherwise early (divergence, singular attitude).
+    3. Truncation: the scenario's duration is reached (2,000 steps for Scenario 1's 100 s at
+       20 Hz).
+
+    ``step`` after the end without ``reset`` raises ``RuntimeError``. ``info`` holds ``t``
+    (the loop's time, s) and ``status`` (the name of its :class:`auvfunnel.Status`) after every
+    reset and step.
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym
+    import auvfunnel.gym  # registers the ids
+    env = gym.make("auvfunnel/FunnelTracking-v1", scenario=af.vehicle_scenario("bluerov2_heavy"))
+    ```
+
+    | Parameter | Type | Default | Description |
+    |-----------|------|---------|-------------|
+    | `scenario` | `Scenario` | Scenario 1 | the task: vehicle, trajectory, funnel, duration, ... |
+    | `control_period` | float | `0.05` | one env step [s], a whole multiple of `dt` |
+    | `reward` | `RewardWeights` | its defaults | the reward's weights |
+    | `randomization` | `Randomization` | its defaults | what `reset` draws from `np_random` |
+    | `observation` | `ObservationSettings` | its defaults | the observation's limits |
+    | `render_mode` | None | `None` | nothing renders: any other value raises `ValueError` |
+    | `action` | str | `"auto"` (v0: `"wrench"`) | one of `ACTION_MODES` |
+    | `record` | bool | `True` | record one sample per step in `env.loop` |
+
+    ``record=True`` keeps one sample per step for ``auvfunnel.Result.from_loop(env.loop)``;
+    ``False`` records the episode's first and last samples only and steps faster (the
+    observations and rewards are the same).
+
+    ## Vectorized environment
+
+    ``gym.make_vec("auvfunnel/FunnelTracking-v1", num_envs=64,
+    vectorization_mode="vector_entry_point")`` gives :class:`FunnelTrackingVectorEnv`: the
+    loops stepped together in C++, the numbers of N single envs.
+
+    ## Version History
+
+    * v1: the default action of a thruster-driven vehicle is one entry per thruster
+      (``action="auto"``); the task is otherwise v0's.
+    * v0: initial version; the action is the wrench over its limits for every vehicle
+      (``action="wrench"``, allocated to the thrusters of a thruster-driven vehicle).
+    """
+
+    metadata = {"render_modes": RENDER_MODES}
     """No rendering (plot a :class:`auvfunnel.Result` of :attr:`loop` instead)."""
 
     def __init__(
@@ -288,6 +506,9 @@ class FunnelTrackingEnv(gymnasium.Env):
         record: bool = True,
     ):
         super().__init__()
+        _check_render_mode(render_mode)
+        self.render_mode = render_mode
+        """Always None: the env renders nothing."""
         self.config = _config(
             scenario, control_period, reward, randomization, observation, action, record
         )
@@ -296,77 +517,70 @@ class FunnelTrackingEnv(gymnasium.Env):
         """Box(-1, 1, (6,)): tau / tau_max; or (n,): thruster forces over their limits."""
         self.observation_space = _observation_space(self.config)
         """Box of the 30 (36 with nu) bounded float32 entries."""
-        self._episode = _Episode(self.config)
-        self._obs = np.zeros((1, self.observation_space.shape[0]), np.float32)
+        self._envs = _Envs(self.config, 1, self.observation_space.shape[0], _apply_one)
         self._done = True
 
     @property
     def loop(self) -> _core.ClosedLoop:
         """The episode's ClosedLoop (driven externally)."""
-        return self._episode.loop
+        return self._envs.loops[0]
 
-    def _observe(self) -> np.ndarray:
-        e = self._episode
-        _core.write_observations(
-            [e.loop],
-            e.previous_wrench.reshape(1, 6),
-            self.config.observation,
-            e.width0.reshape(1, 6),
-            self._obs,
-        )
-        return self._obs[0].copy()
+    @property
+    def _episode(self) -> _Episode:
+        return self._envs.episodes[0]
+
+    def _info(self) -> dict[str, Any]:
+        return {"t": float(self._envs.time[0]), "status": _STATUS_NAMES[self._envs.codes[0]]}
 
     def reset(self, *, seed=None, options=None):
-        """Start an episode (``seed`` seeds ``np_random`` and every random part of it)."""
+        """Start an episode (``seed`` seeds ``np_random`` and every random part of it);
+        (observation, info with ``t`` and ``status``)."""
         super().reset(seed=seed)
-        self._episode.reset(self.np_random)
+        self._envs.reset_one(0, self.np_random)
         self._done = False
-        return self._observe(), {"t": 0.0}
+        return self._envs.observe()[0].copy(), self._info()
 
     def step(self, action):
-        """Hold tau = action * tau_max over one control period; (obs, reward, terminated,
-        truncated, info)."""
+        """Hold the action over one control period; (obs, reward, terminated, truncated, info
+        with ``t`` and ``status``)."""
         if self._done:
             raise RuntimeError("step() after the episode ended: call reset() first")
-        c = self.config
-        a = _check_actions(action, None, c.action_size)
-        e = self._episode
-        if c.thrusters:
-            status = e.loop.apply_thrusters(_forces(c, a))
-        else:
-            status = e.loop.apply(a * e.tau_max)
-        breached_now = e.loop.first_breach_time >= 0.0
-        e.previous_wrench = _previous_wrench(c, e.loop, a, e.tau_max)
-        obs = self._observe()
-        reward = float(
-            _rewards(self.config, obs[None], a[None], e.previous[None], np.array([breached_now]))[0]
+        a = _check_actions(action, None, self.config.action_size)
+        obs, rewards, terminated, truncated = self._envs.step(a[None])
+        self._done = bool(self._envs.done[0])
+        return (
+            obs[0].copy(),
+            float(rewards[0]),
+            bool(terminated[0]),
+            bool(truncated[0]),
+            self._info(),
         )
-        e.previous = a
-        terminated = bool(
-            breached_now or status not in (_core.Status.running, _core.Status.finished)
-        )
-        truncated = bool(status == _core.Status.finished and not terminated)
-        self._done = terminated or truncated
-        return obs, reward, terminated, truncated, {"t": e.loop.time, "status": status.name}
 
 
 class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
     """``num_envs`` funnel-tracking envs stepped together in C++ on threads (GIL released).
 
-    Env i is seeded with ``seed + i`` at ``reset(seed=seed)`` (as gymnasium's SyncVectorEnv
-    does), so it gives the numbers of a single :class:`FunnelTrackingEnv` reset with that seed.
-    Autoreset mode NEXT_STEP (default): the step after an env's episode ended resets it (its
-    action ignored, reward 0, terminated and truncated False). With
+    The task is :class:`FunnelTrackingEnv`'s, computed by the same code (the single env is
+    its N = 1 case). Env i is seeded with ``seed + i`` at ``reset(seed=seed)`` (as gymnasium's
+    SyncVectorEnv does), so it gives the numbers of a single :class:`FunnelTrackingEnv` reset
+    with that seed. Autoreset mode NEXT_STEP (default): the step after an env's episode ended
+    resets it (its action ignored, reward 0, terminated and truncated False). With
     ``autoreset_mode=AutoresetMode.SAME_STEP`` an ended env is reset within the same step: the
-    returned observation is the new episode's first, the last one is in
-    ``info["final_obs"]`` (``info["_final_obs"]`` marks which), as Stable-Baselines3 expects.
-    ``threads`` (default: the CPU count). ``record`` (default False, for speed: the loops record
-    only their first and last samples; the observations are the same either way). ``batch``
-    (default True): the plants of the envs advance in SIMD lanes, ``batch_lane_width()`` envs at
-    a time (:func:`apply_batch`), with the numbers of one env at a time (``batch=False``).
+    returned observation is the new episode's first, the last one is in ``info["final_obs"]``
+    and the last step's info in ``info["final_info"]``, as gymnasium's own vector envs give them.
+    ``info`` holds ``t`` (float array) and ``status`` (array of status names) of every env, with
+    the masks ``_t`` and ``_status`` (gymnasium's vector info convention). ``threads``
+    (default: the CPU count). ``record`` (default False, for speed: the loops record only their
+    first and last samples; the observations are the same either way). ``batch`` (default
+    True): the plants of the envs advance in SIMD lanes, ``batch_lane_width()`` envs at a time
+    (:func:`apply_batch`), with the numbers of one env at a time (``batch=False``).
+    ``render_mode``: None only (no rendering).
     """
 
-    metadata = {"render_modes": [], "autoreset_mode": gymnasium.vector.AutoresetMode.NEXT_STEP}
+    metadata = {
+        "render_modes": RENDER_MODES,
+        "autoreset_mode": gymnasium.vector.AutoresetMode.NEXT_STEP,
+    }
     """No rendering; autoreset mode NEXT_STEP unless SAME_STEP is asked for."""
 
     def __init__(
@@ -391,6 +605,9 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
             raise ValueError(
                 f"autoreset_mode: expected NEXT_STEP or SAME_STEP, got {autoreset_mode!r}"
             )
+        _check_render_mode(render_mode)
+        self.render_mode = render_mode
+        """Always None: the envs render nothing."""
         self.metadata = {**self.metadata, "autoreset_mode": autoreset_mode}
         self._same_step = autoreset_mode == gymnasium.vector.AutoresetMode.SAME_STEP
         self.num_envs = int(num_envs)
@@ -407,129 +624,78 @@ class FunnelTrackingVectorEnv(gymnasium.vector.VectorEnv):
         """The batched action space (num_envs, 6 or thrusters)."""
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         """The batched observation space."""
-        self._episodes = [_Episode(self.config) for _ in range(self.num_envs)]
-        self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
         self._pool = _core.LoopPool(
             max(1, min(threads or os.cpu_count() or 1, self.num_envs)), bool(batch)
         )
-        self._obs = np.zeros((self.num_envs, self.single_observation_space.shape[0]), np.float32)
-        self._previous = np.zeros((self.num_envs, self.config.action_size))
-        self._previous_wrench = np.zeros((self.num_envs, 6))
-        self._widths = np.ones((self.num_envs, 6))
-        self._done = np.zeros(self.num_envs, dtype=bool)
-        self._loops: list = [None] * self.num_envs
-        self._tau_max = np.ones((self.num_envs, 6))
+        self._envs = _Envs(
+            self.config, self.num_envs, self.single_observation_space.shape[0], self._apply
+        )
+        self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
         self._started = False
 
-    def _reset_one(self, i: int) -> None:
-        episode = self._episodes[i]
-        episode.reset(self._rngs[i])
-        self._loops[i] = episode.loop
-        self._tau_max[i] = episode.tau_max
-        self._previous[i] = 0.0
-        self._previous_wrench[i] = 0.0
-        self._widths[i] = episode.width0
-        self._done[i] = False
+    def _apply(self, loops: list, commands: np.ndarray, active: np.ndarray, thrusters: bool):
+        if thrusters:
+            return self._pool.apply_thrusters(loops, commands, active)
+        return self._pool.apply(loops, commands, active)
 
-    def _observe(self) -> np.ndarray:
-        _core.write_observations(
-            self._loops,
-            self._previous_wrench,
-            self.config.observation,
-            self._widths,
-            self._obs,
-        )
-        return self._obs.copy()
+    @property
+    def _loops(self) -> list:
+        return self._envs.loops
+
+    def _info(self) -> dict[str, Any]:
+        e = self._envs
+        return {
+            "t": e.time.copy(),
+            "_t": e.every.copy(),
+            "status": _STATUS_NAMES[e.codes],
+            "_status": e.every.copy(),
+        }
 
     def reset(self, *, seed=None, options=None):
-        """Start every env's episode (env i seeded with seed + i)."""
+        """Start every env's episode (env i seeded with seed + i); (observations, info with
+        ``t`` and ``status``)."""
         if seed is not None:
             seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else seed
             self._rngs = [np.random.default_rng(s) for s in seeds]
         for i in range(self.num_envs):
-            self._reset_one(i)
+            self._envs.reset_one(i, self._rngs[i])
         self._started = True
-        return self._observe(), {}
+        return self._envs.observe().copy(), self._info()
 
     def step(self, actions):
         """Step every env one control period (C++ threads, GIL released), with autoreset."""
         if not self._started:
             raise RuntimeError("step() before reset()")
-        c = self.config
-        a = _check_actions(actions, self.num_envs, c.action_size)
-        resetting = self._done.copy()
+        e = self._envs
+        a = _check_actions(actions, self.num_envs, self.config.action_size)
+        resetting = e.done.copy()
         for i in np.flatnonzero(resetting):
-            self._reset_one(int(i))
-        active = ~resetting
-        if c.thrusters:
-            status, breached = self._pool.apply_thrusters(self._loops, _forces(c, a), active)
-            wrench = _forces(c, a) @ self._loops[0].thruster_allocation_matrix.T
-            wrench = np.clip(wrench / self._tau_max, -1.0, 1.0)
-        else:
-            status, breached = self._pool.apply(self._loops, a * self._tau_max, active)
-            wrench = a
-        self._previous_wrench[active] = wrench[active]
-        obs = self._observe()
-        rewards = _rewards(self.config, obs, a, self._previous, breached & active)
-        running, finished = int(_core.Status.running), int(_core.Status.finished)
-        terminated = active & (breached | ((status != running) & (status != finished)))
-        truncated = active & (status == finished) & ~terminated
-        rewards[resetting] = 0.0
-        self._previous[active] = a[active]
-        self._done = terminated | truncated
-        info: dict[str, Any] = {}
-        if self._same_step and self._done.any():
-            ended = self._done.copy()
-            final = obs.copy()
-            for i in np.flatnonzero(ended):
-                self._reset_one(int(i))
-            obs = self._observe()
-            info = {"final_obs": final, "_final_obs": ended}
-        return obs, rewards, terminated, truncated, info
+            e.reset_one(int(i), self._rngs[i])
+        obs, rewards, terminated, truncated = e.step(a, ~resetting if resetting.any() else None)
+        if not (self._same_step and e.done.any()):
+            return obs.copy(), rewards, terminated, truncated, self._info()
+        ended = e.done.copy()
+        final_obs = np.full(self.num_envs, None, dtype=object)
+        final_status = np.full(self.num_envs, None, dtype=object)
+        final_t = np.zeros(self.num_envs)
+        for i in np.flatnonzero(ended):
+            final_obs[i] = obs[i].copy()
+            final_t[i], final_status[i] = e.time[i], _STATUS_NAMES[e.codes[i]]
+            e.reset_one(int(i), self._rngs[i])
+        info = {
+            "final_obs": final_obs,
+            "_final_obs": ended,
+            "final_info": {
+                "t": final_t,
+                "_t": ended.copy(),
+                "status": final_status,
+                "_status": ended.copy(),
+            },
+            "_final_info": ended.copy(),
+            **self._info(),
+        }
+        return e.observe().copy(), rewards, terminated, truncated, info
 
     def close_extras(self, **kwargs):
         """Stop the pool's threads."""
         self._pool = None
-
-
-def reference_returns(controllers=("nfrlc", "ppc_mnn", "pd"), seeds=(0, 1, 2), **env_kwargs):
-    """The return of each built-in controller on the env, acting through the same action path
-    (its tau_k from the env's measurement, divided by tau_max and clipped to the box; with
-    thruster actions allocated by the scenario's allocation and divided by the thrusters'
-    limits), per seed. Returns {controller: [return per seed]}."""
-    out: dict[str, list[float]] = {}
-    for name in controllers:
-        returns = []
-        for seed in seeds:
-            env = FunnelTrackingEnv(**env_kwargs)
-            env.reset(seed=int(seed))
-            allocator = None
-            law = _core.make_controller(_core.controller_from_name(name))
-            law.reset(env._episode.scenario)
-            total, done = 0.0, False
-            while not done:
-                m = env.loop.measurement
-                try:
-                    tau = np.asarray(law.update(m.t, m))
-                except RuntimeError:  # an enforced law's own funnel check on the measurement
-                    tau = np.zeros(6)
-                if env.config.thrusters:
-                    if allocator is None:
-                        vehicle = env._episode.scenario.vehicle
-                        allocator = _core.ControlAllocator(
-                            vehicle.thrusters, env._episode.scenario.allocation
-                        )
-                    f = allocator.allocate(tau)
-                    c = env.config
-                    action = np.clip(np.where(f >= 0, f / c.forward, -f / c.reverse), -1, 1)
-                else:
-                    action = np.clip(tau / env._episode.tau_max, -1.0, 1.0)
-                _, reward, terminated, truncated, _ = env.step(action)
-                total += reward
-                done = terminated or truncated
-            returns.append(total)
-        out[name] = returns
-    return out
-
-
-register_envs()
