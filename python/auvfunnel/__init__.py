@@ -1,11 +1,12 @@
 """auvfunnel: 6-DOF AUV closed loops with prescribed-performance (funnel) adaptive controllers.
 
-The C++ core (``auvfunnel._core``) implements the plant of SPEC 1 and the NFRLC of Elhaki et al.
-(IEEE Access 9, 2021, Eq. 5-35) with its baselines; this package re-exports it and adds the
-Python-side parts: scenarios, results, metrics and comparisons.
+The C++ core (``auvfunnel._core``) implements the plant of docs/spec.md §1 and the NFRLC of
+Elhaki et al. (IEEE Access 9, 2021, Eq. 5-35) with its baselines; this package re-exports it and
+adds the Python-side library: scenarios and their files, runs and results, metrics, comparisons,
+sweeps. The paper study built on it lives in :mod:`auvfunnel.paper`, which ``import auvfunnel``
+does not load: ``af.report``, ``af.chatter`` and ``af.studies`` import it on first use.
 """
 
-from . import chatter, studies  # noqa: F401  (af.chatter, af.studies, not re-exported by *)
 from ._core import *  # noqa: F401,F403
 from ._core import (
     ClosedLoop,
@@ -22,7 +23,6 @@ from ._core import (
 from .comparison import Comparison, compare
 from .controllers import Controller
 from .metrics import metrics, summary
-from .reproduction import report
 from .scenarios import (  # (the name tuples are documented with auvfunnel.scenarios)
     VEHICLE_PRESETS,  # noqa: F401
     VEHICLE_SCENARIOS,  # noqa: F401
@@ -33,9 +33,38 @@ from .scenarios import (  # (the name tuples are documented with auvfunnel.scena
     vehicle_scenario,
 )
 from .simulation import Result, load, simulate, simulate_batch
-from .sweep import Uncertainty, perturb, sweep
+from .sweep import sweep
+from .uncertainty import Uncertainty, perturb
 
 __version__ = "0.1.0"
+
+#: Names of the paper study served lazily (PEP 562): attribute -> (module, attribute or None
+#: for the module itself). They are public and stay, without a warning.
+_LAZY = {
+    "report": ("auvfunnel.paper.reproduction", "report"),
+    "paper": ("auvfunnel.paper", None),
+    "chatter": ("auvfunnel.paper.chatter", None),
+    "studies": ("auvfunnel.paper.studies", None),
+}
+
+
+def __getattr__(name: str):
+    """``af.report``, ``af.paper``, ``af.chatter``, ``af.studies``: imported on first use."""
+    if name in _LAZY:
+        import importlib
+
+        module, attribute = _LAZY[name]
+        value = importlib.import_module(module)
+        if attribute is not None:
+            value = getattr(value, attribute)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    """The module's names and the lazy ones (:data:`_LAZY`)."""
+    return sorted({*globals(), *_LAZY})
 
 
 def cmake_dir() -> str:
@@ -77,7 +106,7 @@ __all__ = [
     "compare",
     "metrics",
     "perturb",
-    "report",
+    "report",  # noqa: F405  (served by __getattr__, from auvfunnel.paper)
     "summary",
     "sweep",
     "ControllerKind",

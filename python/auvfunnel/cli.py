@@ -17,8 +17,10 @@ import os
 import sys
 from collections.abc import Sequence
 
-CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
-"""The controller names the subcommands accept."""
+from . import registry
+
+CONTROLLERS = registry.NAMES
+"""The built-in controller names the subcommands accept (:data:`auvfunnel.registry.NAMES`)."""
 
 
 def _controller(spec: str):
@@ -157,11 +159,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    """``auvfunnel report``: the paper-reproduction report (:func:`~auvfunnel.report`)."""
+    """``auvfunnel report``: the paper-reproduction report (:func:`auvfunnel.paper.report`)."""
     import matplotlib
 
     matplotlib.use("Agg")
-    from .reproduction import report
+    from .paper.reproduction import report
 
     os.makedirs(args.out, exist_ok=True)
     report(args.out, controllers=tuple(args.controllers), duration=args.duration)
@@ -171,7 +173,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_digital_study(args: argparse.Namespace) -> int:
     """``auvfunnel digital-study``: the control-rate and delay study (docs/digital.md)."""
-    from .studies import main as study
+    from .paper.studies import main as study
 
     return study(
         ["--out", args.out] + ([] if args.duration is None else ["--duration", str(args.duration)])

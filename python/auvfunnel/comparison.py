@@ -1,30 +1,34 @@
-"""Comparing controllers on one scenario: :func:`compare` and the studies built on it.
+"""Comparing controllers on one scenario: :func:`compare`, :class:`Comparison`, :func:`run_many`
+and :func:`convergence_times`.
 
-* :func:`compare` runs several controllers on copies of a scenario (in parallel threads; the C++
-  core releases the GIL, and every run owns its scenario copy, so the results are bit-identical
-  to serial runs) and returns a :class:`Comparison`: the table of the overall metrics of
+* :func:`compare` runs several controllers on copies of a scenario (on threads; the C++ core
+  releases the GIL, and every run owns its scenario copy, so the results are bit-identical to
+  serial runs) and returns a :class:`Comparison`: the table of the overall metrics of
   :mod:`auvfunnel.metrics` and the results by controller name.
-* :func:`gain_study`, :func:`time_controllers`, :func:`sensitivity` and
-  :func:`convergence_times` are generic studies on one scenario; the paper-specific report
-  that combines them (claim by claim, Section IV) is :func:`auvfunnel.reproduction.report`.
+* :func:`run_many` runs ``(key, scenario, controller)`` jobs (the knobs of
+  :mod:`auvfunnel.runner`); :func:`convergence_times` is the 2 % settling time per axis.
+
+The paper's studies built on them (the gain grid, the timing repeats, the sensitivity run) are
+in :mod:`auvfunnel.paper.experiments`, and the claim-by-claim report of the paper's Section IV
+is :func:`auvfunnel.paper.report`; their former names here (``gain_study``,
+``time_controllers``, ``sensitivity``, ``report``, ``PAPER_CPU_MS``) still work for one
+release, with a :class:`DeprecationWarning`.
 """
 
 from __future__ import annotations
 
-import math
-import os
 import warnings
 from collections.abc import Iterator, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, Optional, Union
 
 import numpy as np
 
-from . import _core
+from . import _core, registry
 from .controllers import ControllerLike, controller_label, fresh_controller
 from .metrics import AXES, UNITS, convergence_time, metrics, summary
-from .simulation import Result, simulate
+from .runner import _UNSET, run_loops, workers_from
+from .simulation import Result
 
 __all__ = [
     "DEFAULT_CONTROLLERS",
@@ -34,21 +38,14 @@ __all__ = [
     "run_many",
     "compare",
     "convergence_times",
-    "gain_study",
-    "time_controllers",
-    "sensitivity",
 ]
 
-DEFAULT_CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
-"""The controllers compared by default: the paper's NFRLC, its two baselines and a PD floor."""
+DEFAULT_CONTROLLERS = registry.NAMES
+"""The controllers compared by default (every built-in law of :mod:`auvfunnel.registry`): the
+paper's NFRLC, its two baselines and a PD floor."""
 
-LABELS = {
-    "nfrlc": "NFRLC",
-    "ppc_mnn": "PPC-MNN ([6])",
-    "nppofc": "NPPOFC",
-    "pd": "PD (floor)",
-}
-"""Display names (the paper's) of the controllers."""
+LABELS = registry.LABELS
+"""Display names (the paper's) of the controllers (:data:`auvfunnel.registry.LABELS`)."""
 
 CONVERGENCE_FRACTION = 0.02
 """Convergence criterion of :func:`convergence_times`: |e_i| ≤ 2 % of |e_i(0)| from then on."""
@@ -61,28 +58,36 @@ SettlingLike = Optional[Union[float, Sequence[float]]]
 # --------------------------------------------------------------------------------------------
 
 
-def run_many(jobs: Sequence[tuple[Any, Any, Any]], parallel: bool = True) -> dict[Any, Result]:
+def run_many(
+    jobs: Sequence[tuple[Any, Any, Any]],
+    workers: int | None = None,
+    batch: bool = False,
+    *,
+    parallel: Any = _UNSET,
+) -> dict[Any, Result]:
     """Run ``(key, scenario, controller)`` jobs; returns {key: Result} in job order.
 
     Every job runs on its own ``scenario.copy()`` and its own controller (a name, or a fresh
-    copy of a controller object, or what a factory makes). With ``parallel`` the jobs run in a
-    :class:`~concurrent.futures.ThreadPoolExecutor` (the core releases the GIL); the results do
-    not depend on it.
+    copy of a controller object, or what a factory makes), in ``workers`` C++ threads (None:
+    one per CPU; 1: the calling thread; the GIL is released) with the knobs of
+    :mod:`auvfunnel.runner`; ``batch=True`` runs batchable jobs in vector lanes (worth it for
+    many runs of one controller: a lone batchable run is slower in a batch). The results do not
+    depend on either. ``parallel=`` is the deprecated former knob (True: ``workers=None``,
+    False: ``workers=1``).
     """
+    workers = workers_from("run_many", workers, parallel=parallel)
     keys = [job[0] for job in jobs]
     if len(set(keys)) != len(keys):
         raise ValueError(f"jobs: duplicate keys in {keys!r}")
-    copies = [
-        (key, scenario.copy(), fresh_controller(controller)) for key, scenario, controller in jobs
-    ]
-    if parallel and len(copies) > 1:
-        workers = max(1, min(len(copies), os.cpu_count() or 1))
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            futures = [pool.submit(simulate, sc, ctrl) for _, sc, ctrl in copies]
-            results = [f.result() for f in futures]
-    else:
-        results = [simulate(sc, ctrl) for _, sc, ctrl in copies]
-    return dict(zip(keys, results))
+    loops = []
+    for _, scenario, controller in jobs:
+        if not isinstance(scenario, _core.Scenario):
+            raise TypeError(
+                f"scenario: expected an auvfunnel.Scenario, got {type(scenario).__name__}"
+            )
+        loops.append(_core.ClosedLoop(scenario.copy(), fresh_controller(controller)))
+    run_loops(loops, workers, batch)
+    return dict(zip(keys, (Result.from_loop(loop) for loop in loops)))
 
 
 def _table(results: dict[str, Result], settling_time: SettlingLike):
@@ -170,7 +175,9 @@ def compare(
     scenario: _core.Scenario,
     controllers: Sequence[ControllerLike] = DEFAULT_CONTROLLERS,
     settling_time: SettlingLike = None,
-    parallel: bool = True,
+    workers: int | None = None,
+    *,
+    parallel: Any = _UNSET,
 ) -> Comparison:
     """Run ``controllers`` on copies of ``scenario``; return a :class:`Comparison`.
 
@@ -179,9 +186,11 @@ def compare(
     ``min_margin_x`` … ``min_margin_psi``; units in ``table.attrs["units"]``.
     ``comparison.results`` maps controller name to its :class:`~auvfunnel.Result`.
     ``controllers`` holds names, controller objects (each run gets a deep copy) or factories,
-    named by their ``name()``. Parallel and serial runs give identical results. ``scenario`` is
-    not modified.
+    named by their ``name()``. ``workers``: threads (None: one per CPU; 1: serial; see
+    :func:`run_many`; ``parallel=`` is the deprecated former knob); parallel and serial runs
+    give identical results. ``scenario`` is not modified.
     """
+    workers = workers_from("compare", workers, parallel=parallel)
     if isinstance(controllers, (str, _core.ControllerKind, _core.Controller)):
         controllers = (controllers,)
     controllers = tuple(controllers)
@@ -192,9 +201,7 @@ def compare(
         raise ValueError(
             f"controllers: two controllers share a name in {labels!r}; give each a distinct name()"
         )
-    results = run_many(
-        [(label, scenario, c) for label, c in zip(labels, controllers)], parallel=parallel
-    )
+    results = run_many([(label, scenario, c) for label, c in zip(labels, controllers)], workers)
     return Comparison(_table(results, settling_time), results)
 
 
@@ -214,135 +221,28 @@ def convergence_times(result: Result, fraction: float = CONVERGENCE_FRACTION) ->
     return np.asarray(convergence_time(result.t, e, thr), dtype=float)
 
 
-def _scaled(scenario: _core.Scenario, kp_factor: float, lambda_factor: float) -> _core.Scenario:
-    s = scenario.copy()
-    s.gains.nfrlc.k_p = np.asarray(s.gains.nfrlc.k_p, dtype=float) * kp_factor
-    s.gains.nfrlc.lambda_epsilon = np.asarray(s.gains.nfrlc.lambda_epsilon, dtype=float) * (
-        lambda_factor
-    )
-    return s
-
-
-def gain_study(
-    scenario: _core.Scenario,
-    controllers: Sequence[str] = ("nppofc", "nfrlc", "ppc_mnn"),
-    kp_factors: Sequence[float] = (0.5, 1.0, 2.0),
-    lambda_factors: Sequence[float] = (0.5, 1.0, 2.0),
-    settling_time: SettlingLike = None,
-    parallel: bool = True,
-):
-    """Run every controller with K_p × kp_factor and Λ × lambda_factor (full grid).
-
-    Returns a DataFrame indexed by (controller, kp_factor, lambda_factor) with the overall
-    metrics and per-axis minimum margins.
-    """
-    import pandas as pd
-
-    jobs = []
-    for c in controllers:
-        for kf in kp_factors:
-            for lf in lambda_factors:
-                jobs.append(((c, float(kf), float(lf)), _scaled(scenario, kf, lf), c))
-    results = run_many(jobs, parallel=parallel)
-    rows = {}
-    for key, result in results.items():
-        df = metrics(result, settling_time)
-        row = {k: v for k, v in summary(result, settling_time).items() if k != "controller"}
-        for axis in AXES:
-            row[f"min_margin_{axis}"] = float(df.loc[axis, "min_margin"])
-        rows[key] = row
-    table = pd.DataFrame.from_dict(rows, orient="index")
-    table.index = pd.MultiIndex.from_tuples(
-        table.index, names=["controller", "kp_factor", "lambda_factor"]
-    )
-    return table
-
-
-def time_controllers(
-    scenario: _core.Scenario, controllers: Sequence[str] = DEFAULT_CONTROLLERS, repeats: int = 3
-):
-    """Serial repeats per controller; DataFrame of the C++ loop wall times (s): median, min, max.
-
-    Runs one at a time (no thread contention), interleaving the controllers per repeat.
-    """
-    import pandas as pd
-
-    if repeats < 1:
-        raise ValueError(f"repeats: must be >= 1, got {repeats}")
-    times: dict[str, list[float]] = {c: [] for c in controllers}
-    statuses: dict[str, str] = {}
-    for _ in range(repeats):
-        for c in controllers:
-            r = simulate(scenario.copy(), c)
-            times[c].append(float(r.wall_time))
-            statuses[c] = r.status_name
-    rows = {
-        c: {
-            "median": float(np.median(v)),
-            "min": float(np.min(v)),
-            "max": float(np.max(v)),
-            "repeats": len(v),
-            "status": statuses[c],
-        }
-        for c, v in times.items()
-    }
-    table = pd.DataFrame.from_dict(rows, orient="index")
-    table.index.name = "controller"
-    return table
-
-
-def sensitivity(
-    scenario: _core.Scenario,
-    controller: str = "nfrlc",
-    relative: float = 1e-15,
-    times: Sequence[float] = (5.0, 10.0, 20.0, 50.0, 100.0),
-    base: Result | None = None,
-    settling_time: SettlingLike = None,
-) -> dict:
-    """SPEC 7: rerun with q(0) × (1 + ``relative``) and measure how far the runs drift apart.
-
-    Returns ``{"times": [...], "drift": [...], "max_drift": float, "base": summary,
-    "perturbed": summary}`` where drift(t) = max over axes and over samples up to t of
-    |e_a − e_b| / (η_u − η_l) (a fraction of the funnel width). ``times`` beyond the common
-    length of the two runs are dropped.
-    """
-    if base is None:
-        base = simulate(scenario.copy(), controller)
-    s = scenario.copy()
-    s.q0 = np.asarray(s.q0, dtype=float) * (1.0 + relative)
-    other = simulate(s, controller)
-    n = min(len(base.t), len(other.t))
-    t = np.asarray(base.t[:n])
-    width = np.asarray(base.eta_upper[:n]) - np.asarray(base.eta_lower[:n])
-    d = np.max(np.abs(np.asarray(base.e[:n]) - np.asarray(other.e[:n])) / width, axis=1)
-    running = np.maximum.accumulate(d) if n else d
-    out_t, out_d = [], []
-    for tk in times:
-        if n and tk <= t[-1] + 1e-9:
-            k = int(np.searchsorted(t, tk - 1e-9))
-            out_t.append(float(tk))
-            out_d.append(float(running[min(k, n - 1)]))
-    return {
-        "controller": controller,
-        "relative": relative,
-        "times": out_t,
-        "drift": out_d,
-        "max_drift": float(running[-1]) if n else math.nan,
-        "base": summary(base, settling_time),
-        "perturbed": summary(other, settling_time),
-    }
+_MOVED = {
+    "gain_study": "auvfunnel.paper.experiments",
+    "time_controllers": "auvfunnel.paper.experiments",
+    "sensitivity": "auvfunnel.paper.experiments",
+    "report": "auvfunnel.paper",
+    "PAPER_CPU_MS": "auvfunnel.paper.reproduction",
+}
 
 
 def __getattr__(name: str) -> Any:
-    """Deprecated names moved to :mod:`auvfunnel.reproduction` (``report``, ``PAPER_CPU_MS``)."""
-    if name in ("report", "PAPER_CPU_MS"):
+    """Deprecated names moved to :mod:`auvfunnel.paper` (``gain_study``, ``time_controllers``,
+    ``sensitivity``, ``report``, ``PAPER_CPU_MS``): a warning naming the new path, then the
+    object itself."""
+    if name in _MOVED:
+        import importlib
+
+        new = _MOVED[name]
         warnings.warn(
-            f"auvfunnel.comparison.{name} moved to auvfunnel.reproduction.{name}; the old name "
-            "will be removed in the next release",
+            f"auvfunnel.comparison.{name} moved to {new}.{name}; the old name will be removed "
+            "in the next release",
             DeprecationWarning,
             stacklevel=2,
         )
-        from . import reproduction
-
-        return getattr(reproduction, name)
+        return getattr(importlib.import_module(new), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

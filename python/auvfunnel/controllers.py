@@ -21,8 +21,9 @@ frame, N and N m, before the saturation (3)) held in between. Subclass :class:`C
 
     result = af.simulate(scenario, controller=MyPD())
 
-The built-in laws are :class:`NfrlcController`, :class:`PpcMnnController`,
-:class:`NppofcController` and :class:`PdController` (or their names, ``"nfrlc"`` ...). Wherever
+The built-in laws (listed once in :mod:`auvfunnel.registry`) are :class:`NfrlcController`,
+:class:`PpcMnnController`, :class:`NppofcController` and :class:`PdController` (or their names,
+``"nfrlc"`` ...). Wherever
 a run takes a controller (:func:`~auvfunnel.simulate`, :func:`~auvfunnel.compare`,
 :func:`~auvfunnel.sweep`) it takes a name, a :class:`ControllerKind`, a controller object (each
 run gets its own deep copy where several run) or a factory (a class or any callable returning a
@@ -35,7 +36,7 @@ import copy
 import pickle
 from typing import Any, Callable, Union
 
-from . import _core
+from . import _core, registry
 
 __all__ = [
     "Controller",
@@ -113,9 +114,10 @@ def fresh_controller(controller: ControllerLike) -> str | _core.Controller:
                 "an auvfunnel.Controller"
             )
         return made
+    names = ", ".join(repr(name) for name in registry.NAMES)
     raise TypeError(
-        "controller: expected a name ('nfrlc', 'ppc_mnn', 'nppofc', 'pd'), a ControllerKind, an "
-        f"auvfunnel.Controller or a factory of one, got {type(controller).__name__}"
+        f"controller: expected a name ({names}), a ControllerKind, an auvfunnel.Controller or a "
+        f"factory of one, got {type(controller).__name__}"
     )
 
 

@@ -1,4 +1,6 @@
-"""Running a scenario: :func:`simulate` and the :class:`Result` it returns."""
+"""Running a scenario: :func:`simulate`, :func:`simulate_batch` and the :class:`Result` they
+return. Result files (``Result.save``, :func:`load`) are written and read by
+:mod:`auvfunnel.files`; ``load`` and ``RESULT_FORMAT_VERSION`` are importable from here too."""
 
 from __future__ import annotations
 
@@ -9,6 +11,9 @@ import numpy as np
 
 from . import _core
 from .controllers import ControllerLike, fresh_controller
+from .files import RESULT_FORMAT_VERSION
+from .files import load_result as load
+from .runner import _UNSET, run_loops, workers_from
 
 __all__ = [
     "Result",
@@ -20,8 +25,6 @@ __all__ = [
     "RESULT_FORMAT_VERSION",
 ]
 
-RESULT_FORMAT_VERSION = 1
-"""Version of the result file format written by :meth:`Result.save`."""
 AXES = ("x", "y", "z", "phi", "theta", "psi")
 
 SIGNALS = _core.signal_names()  # the recorder's channels: one list, kept in C++
@@ -183,35 +186,11 @@ class Result:
 
     def save(self, path) -> None:
         """Write the result to a ``.npz`` file atomically (temp file + rename), with a format
-        version, the scenario and the status; :func:`load` reads it back."""
-        import io
-        import json
+        version, the scenario and the status; :func:`load` reads it back
+        (:func:`auvfunnel.files.save_result`)."""
+        from .files import save_result
 
-        from .scenarios import _atomic_write_bytes, scenario_to_dict
-
-        meta = {
-            "format_version": RESULT_FORMAT_VERSION,
-            "controller": self.controller,
-            "status": {
-                "status": self.status_name,
-                "time": self.status.time,
-                "axis": self.status.axis,
-                "value": self.status.value,
-                "message": self.status.message,
-            },
-            "first_breach_time": self.first_breach_time,
-            "wall_time": self.wall_time,
-            "mode": self.mode,
-            "control_period": self.control_period,
-            "scenario": scenario_to_dict(self.scenario),
-        }
-        arrays = {name: getattr(self, name) for name in SIGNALS}
-        if self.has_thrusters:
-            arrays.update({name: getattr(self, name) for name in THRUSTER_SIGNALS})
-        arrays.update(t_weights=self.t_weights, W=self.W, V=self.V, min_margin=self.min_margin)
-        buffer = io.BytesIO()
-        np.savez_compressed(buffer, meta=np.array(json.dumps(meta)), **arrays)
-        _atomic_write_bytes(path, buffer.getvalue())
+        save_result(self, path)
 
     def __repr__(self) -> str:
         return (
@@ -272,8 +251,10 @@ def simulate(
 def simulate_batch(
     scenarios,
     controller: ControllerLike | list = "nfrlc",
-    threads: int | None = None,
+    workers: int | None = None,
     batch: bool = True,
+    *,
+    threads: Any = _UNSET,
 ) -> list[Result]:
     """Run every scenario in closed loop and return their :class:`Result` objects, in order.
 
@@ -286,10 +267,12 @@ def simulate_batch(
     its batch go on. The others (digital loop, thrusters, user controllers) run one by one.
 
     ``controller``: one controller spec for all (as :func:`simulate`; an object is deep-copied
-    per run) or a list with one per scenario. ``threads``: worker threads (None: one per CPU;
-    1: the calling thread). ``batch=False`` runs every case alone (the reference). The GIL is
+    per run) or a list with one per scenario. ``workers``: C++ worker threads (None: one per
+    CPU; 1: the calling thread; the knobs of :mod:`auvfunnel.runner`; ``threads=`` is the
+    deprecated name). ``batch=False`` runs every case alone (the reference). The GIL is
     released. ``Result.wall_time`` of a batched case is its share of its batch's time.
     """
+    workers = workers_from("simulate_batch", workers, threads=threads)
     scenarios = list(scenarios)
     for i, scenario in enumerate(scenarios):
         if not isinstance(scenario, _core.Scenario):
@@ -305,82 +288,11 @@ def simulate_batch(
         specs = list(controller)
     else:
         specs = [controller] * len(scenarios)
-    if threads is not None and (not isinstance(threads, int) or threads < 1):
-        raise ValueError(f"threads: must be a positive int or None, got {threads!r}")
     loops = []
     for i, (scenario, spec) in enumerate(zip(scenarios, specs)):
         try:
             loops.append(_core.ClosedLoop(scenario, fresh_controller(spec)))
         except ValueError as error:
             raise ValueError(f"scenarios[{i}]: {error}") from error
-    settings = _core.BatchSettings()
-    settings.threads = 0 if threads is None else threads
-    settings.batch = bool(batch)
-    _core.run_batch(loops, settings)
+    run_loops(loops, workers, batch)
     return [Result.from_loop(loop) for loop in loops]
-
-
-def load(path) -> Result:
-    """Read a result written by :meth:`Result.save`; a truncated, corrupted or foreign file
-    raises ``ValueError`` saying so."""
-    import json
-
-    from .scenarios import scenario_from_dict
-
-    def broken(why: str) -> ValueError:
-        return ValueError(f"{path}: not a readable auvfunnel result file ({why})")
-
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(str(data["meta"]))
-            arrays = {name: np.array(data[name]) for name in data.files if name != "meta"}
-    except FileNotFoundError:
-        raise
-    except Exception as error:  # a damaged archive fails in many ways (zlib, zipfile, numpy)
-        raise broken(f"truncated or corrupted? {type(error).__name__}: {error}") from None
-    if not isinstance(meta, dict):
-        raise broken("its metadata is not a table")
-    if meta.get("format_version") != RESULT_FORMAT_VERSION:
-        raise ValueError(
-            f"{path}: result format_version {meta.get('format_version')!r}, this auvfunnel "
-            f"reads {RESULT_FORMAT_VERSION}"
-        )
-    try:
-        info = meta["status"]
-        status = _core.StatusInfo()
-        status.status = _core.Status.__members__[info["status"]]
-        status.time = float(info["time"])
-        status.axis = int(info["axis"])
-        status.value = float(info["value"])
-        status.message = str(info["message"])
-        controller = meta["controller"]
-        if not isinstance(controller, str) or not controller:
-            raise ValueError(f"controller: expected a name, got {controller!r}")
-        mode = str(meta.get("mode", "continuous"))
-        if mode not in ("continuous", "digital"):
-            raise ValueError(f"mode: expected 'continuous' or 'digital', got {mode!r}")
-        control_period = float(meta.get("control_period", 0.0))
-        first_breach_time = float(meta["first_breach_time"])
-        wall_time = float(meta["wall_time"])
-        scenario = scenario_from_dict(meta["scenario"], partial=False)
-    except (KeyError, TypeError, AttributeError, ValueError) as error:
-        raise broken(f"bad metadata: {type(error).__name__}: {error}") from None
-    missing = [n for n in (*SIGNALS, "t_weights", "W", "V", "min_margin") if n not in arrays]
-    if missing:
-        raise broken(f"it lacks the arrays {missing}")
-    rows = len(arrays["t"])
-    for name in SIGNALS:
-        if arrays[name].dtype.kind != "f" or arrays[name].shape[:1] != (rows,):
-            raise broken(
-                f"array {name!r} has dtype {arrays[name].dtype} and shape {arrays[name].shape}"
-            )
-    return Result(
-        controller=controller,
-        status=status,
-        scenario=scenario,
-        first_breach_time=first_breach_time,
-        wall_time=wall_time,
-        mode=mode,
-        control_period=control_period,
-        **arrays,
-    )

@@ -1,9 +1,10 @@
 """The paper-reproduction report: every claim of Section IV of Elhaki et al. (2021), checked.
 
 :func:`report` runs the paper's Scenarios 1 and 2 with every controller
-(:func:`auvfunnel.comparison.compare`), the gain study, serial timing repeats and the SPEC 7
-sensitivity run, and writes tables, figures and ``reproduction.md`` (the verdict on each claim)
-into a folder. ``docs/reproduction.md`` of the repository is its output for the full 100 s runs.
+(:func:`auvfunnel.compare`), the gain study, serial timing repeats and the sensitivity run of
+docs/spec.md §7 (:mod:`auvfunnel.paper.experiments`), and writes tables, figures and
+``reproduction.md`` (the verdict on each claim) into a folder. ``docs/reproduction.md`` of the
+repository is its output for the full 100 s runs.
 """
 
 from __future__ import annotations
@@ -17,20 +18,14 @@ from typing import Any
 
 import numpy as np
 
+from .. import registry
+from ..comparison import DEFAULT_CONTROLLERS, LABELS, SettlingLike, compare, convergence_times
+from ..metrics import AXES, UNITS, metrics, summary
+from ..runner import _UNSET, workers_from
+from ..scenarios import paper_scenario
+from ..simulation import Result, simulate
 from .chatter import tuned_scenario
-from .comparison import (
-    DEFAULT_CONTROLLERS,
-    LABELS,
-    SettlingLike,
-    compare,
-    convergence_times,
-    gain_study,
-    sensitivity,
-    time_controllers,
-)
-from .metrics import AXES, UNITS, metrics, summary
-from .scenarios import paper_scenario
-from .simulation import Result, simulate
+from .experiments import gain_study, sensitivity, time_controllers
 
 __all__ = ["PAPER_CPU_MS", "FIGURES", "report", "figures"]
 
@@ -40,7 +35,6 @@ PAPER_CPU_MS = {"nfrlc": 62.0, "ppc_mnn": 46.0, "nppofc": 15.0}
 FIGURES = ("errors", "forces", "torques")
 """The figures :func:`report` and :func:`figures` write per scenario n: ``scenario{n}_{name}.png``."""
 
-_COLORS = {"nfrlc": "C0", "ppc_mnn": "C1", "nppofc": "C2", "pd": "C3"}
 _AXIS_LABELS = ("x_e [m]", "y_e [m]", "z_e [m]", "phi_e [rad]", "theta_e [rad]", "psi_e [rad]")
 _TAU_LABELS = (
     "tau_x [N]",
@@ -83,7 +77,11 @@ def _plot_errors(path: Path, results: dict[str, Result], title: str) -> None:
         )
         for name, r in results.items():
             ax.plot(
-                r.t, r.e[:, i], color=_COLORS.get(name), linewidth=0.9, label=LABELS.get(name, name)
+                r.t,
+                r.e[:, i],
+                color=registry.color(name),
+                linewidth=0.9,
+                label=LABELS.get(name, name),
             )
         ax.axhline(0.0, color="0.5", linewidth=0.5)
         ax.set_ylabel(_AXIS_LABELS[i])
@@ -103,7 +101,7 @@ def _plot_tau(path: Path, results: dict[str, Result], first: int, title: str) ->
             ax.plot(
                 r.t,
                 r.tau_applied[:, i],
-                color=_COLORS.get(name),
+                color=registry.color(name),
                 linewidth=0.6,
                 label=LABELS.get(name, name),
                 alpha=0.85,
@@ -240,15 +238,19 @@ def figures(
     scenarios: Sequence[int] = (1, 2),
     controllers: Sequence[str] = DEFAULT_CONTROLLERS,
     duration: float | None = None,
-    parallel: bool = True,
+    workers: int | None = None,
+    *,
+    parallel: Any = _UNSET,
 ) -> list[Path]:
     """Write only the figures of :func:`report` (``scenario{n}_errors/forces/torques.png``).
 
-    Runs :func:`~auvfunnel.comparison.compare` on the paper's scenarios (the same runs, so the
+    Runs :func:`~auvfunnel.compare` on the paper's scenarios (the same runs, so the
     same figures, as :func:`report`, without its gain study, timing and sensitivity runs) and
     returns the paths written. The documentation site uses it to draw the figures of
-    ``docs/reproduction.md`` at build time.
+    ``docs/reproduction.md`` at build time. ``workers``: as :func:`auvfunnel.compare`
+    (``parallel=`` is the deprecated former knob).
     """
+    workers = workers_from("figures", workers, parallel=parallel)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if isinstance(controllers, str):
@@ -258,7 +260,7 @@ def figures(
         s = paper_scenario(n)
         if duration is not None:
             s.duration = float(duration)
-        written += _write_figures(out, n, compare(s, tuple(controllers), None, parallel).results)
+        written += _write_figures(out, n, compare(s, tuple(controllers), None, workers).results)
     return written
 
 
@@ -271,7 +273,8 @@ def report(
     settling_time: SettlingLike = None,
     gain_factors: Sequence[float] = (0.5, 1.0, 2.0),
     timing_repeats: int = 3,
-    parallel: bool = True,
+    workers: int | None = None,
+    parallel: Any = _UNSET,
 ) -> dict:
     """Run the paper's scenarios, write tables, figures and ``reproduction.md`` into ``out_dir``.
 
@@ -286,9 +289,13 @@ def report(
 
     Returns ``{"out_dir", "files", "tables", "axes", "results", "gain_study", "timing",
     "convergence", "sensitivity", "claims"}`` (``claims``: a list of dicts with ``claim``,
-    ``verdict`` and ``detail``).
+    ``verdict`` and ``detail``). ``workers``: threads of the comparisons and the gain study
+    (None: one per CPU; 1: serial; ``parallel=`` is the deprecated former knob); the timing
+    repeats are serial whatever it is.
     """
     import pandas as pd
+
+    workers = workers_from("report", workers, parallel=parallel)
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -304,7 +311,7 @@ def report(
         s = paper_scenario(n)
         if duration is not None:
             s.duration = float(duration)
-        comparison = compare(s, controllers, settling_time, parallel)
+        comparison = compare(s, controllers, settling_time, workers)
         table, results = comparison.table, comparison.results
         tables[n], all_results[n] = table, results
         per_axis = {c: metrics(r, settling_time) for c, r in results.items()}
@@ -337,7 +344,7 @@ def report(
 
         study = tuple(c for c in ("nppofc", "nfrlc", "ppc_mnn") if c in controllers)
         if study:
-            gains[n] = gain_study(s, study, gain_factors, gain_factors, settling_time, parallel)
+            gains[n] = gain_study(s, study, gain_factors, gain_factors, settling_time, workers)
             gpath = out / f"scenario{n}_gain_study.csv"
             gains[n].to_csv(gpath)
             files.append(gpath)
@@ -688,7 +695,7 @@ def _reproduction_md(
     gain_factors,
     timing_repeats,
 ) -> str:
-    from . import __version__
+    from .. import __version__
 
     dur = "the paper's 100 s" if duration is None else f"{duration:g} s (shortened)"
     sample = next(iter(tables.values())) if tables else None
@@ -697,12 +704,12 @@ def _reproduction_md(
     L = [
         "# Reproduction of the paper's Section IV",
         "",
-        "Generated by `auvfunnel.reproduction.report` (auvfunnel "
+        "Generated by `auvfunnel.paper.report` (auvfunnel "
         f"{__version__}) for scenario(s) {', '.join(map(str, scenarios))}, controllers "
         f"{', '.join(controllers)}, duration {dur}. Machine: {platform.machine()}, "
         f"{os.cpu_count()} CPU(s), Python {platform.python_version()}; gain factors "
         f"{', '.join(map(str, gain_factors))}, {timing_repeats} timing repeats. Regenerate with "
-        "`auvfunnel.reproduction.report(out_dir, timing_repeats=...)` (the CLI's "
+        "`auvfunnel.paper.report(out_dir, timing_repeats=...)` (the CLI's "
         "`python -m auvfunnel report --out DIR` calls it). The same call also "
         "writes per-scenario tables (`scenario{n}_metrics.md/.csv`, `*_axes.csv`, "
         "`*_gain_study.csv`) and figures (`scenario{n}_errors.png`, `_forces.png`, "

@@ -1,4 +1,4 @@
-"""Why the NFRLC chatters, and settings that do not (issue 15, ``docs/chatter.md``).
+"""Why the NFRLC chatters, and settings that do not (``docs/chatter.md``).
 
 * :func:`input_scale` builds the 79 factors of ``gains.nfrlc.input_scale`` block by block
   (x̂ = [1, ε, ℓ2/k_o, ν̂, τ_prev, η_l, η̇_l, η̈_l, η_u, η̇_u, η̈_u, q, q̇_d, q̈_d], SPEC 2);
@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from .. import _core
 
 __all__ = [
     "INPUT_BLOCKS",
@@ -55,7 +55,7 @@ INPUT_BLOCKS: dict[str, slice] = {
 TUNING_UNCERTAINTY = dict(inertia=0.2, linear_damping=0.2, random_disturbance_phase=True)
 """The perturbed plants of the search and of its held-out check: ±20 % on the diagonals of M
 and D, disturbance phases uniform in [0, 2π) (keyword arguments of
-:class:`auvfunnel.sweep.Uncertainty`)."""
+:class:`auvfunnel.Uncertainty`)."""
 
 
 def input_scale(**blocks: Any) -> np.ndarray:
@@ -151,8 +151,8 @@ def ablation_table(
     and return a DataFrame, one row each: status, overall metrics, max ‖F̂‖_F and max k·ϱ."""
     import pandas as pd
 
-    from .metrics import summary
-    from .simulation import simulate
+    from ..metrics import summary
+    from ..simulation import simulate
 
     table = ablations(scenario)
     names = list(table) if names is None else list(names)
@@ -285,9 +285,9 @@ def tune(
     import optuna
     import pandas as pd
 
-    from .metrics import summary
-    from .simulation import simulate
-    from .sweep import Uncertainty, sweep
+    from ..metrics import summary
+    from ..simulation import simulate
+    from ..sweep import Uncertainty, sweep
 
     reference = summary(simulate(scenario, controller="ppc_mnn"))
     uncertainty = Uncertainty(**TUNING_UNCERTAINTY)
@@ -359,7 +359,7 @@ files ``docs/scenarios/nfrlc_tuned_s{1,2}.toml`` are the same scenarios (tested)
 def tuned_scenario(number: int) -> _core.Scenario:
     """The paper's Scenario 1 or 2 with the NFRLC settings of :data:`TUNED_SETTINGS` (the
     scenario of ``docs/scenarios/nfrlc_tuned_s{number}.toml``)."""
-    from .scenarios import paper_scenario
+    from ..scenarios import paper_scenario
 
     if number not in TUNED_SETTINGS:
         raise ValueError(f"number: tuned settings exist for scenarios 1 and 2, got {number!r}")
@@ -371,7 +371,7 @@ def window_signals(result: Any, t0: float, half_width: float = 1.0) -> dict[str,
     extremes: saturation fraction, sign changes of τ_s per second, max |τ| commanded, mean ϱ_j,
     ‖F̂‖_F, ‖Ŵ‖_F, ‖ε̂_f‖, |Ŝ_x|, the critic's input sum (its range) and the number of changes
     of its winning lower rule, the max observer error."""
-    from .metrics import saturated, sign_change_rate
+    from ..metrics import saturated, sign_change_rate
 
     t = np.asarray(result.t)
     mask = (t >= t0 - half_width) & (t <= t0 + half_width)

@@ -2,9 +2,9 @@
 with how much measurement delay, does each controller still keep its funnels?
 
 Every case is one run of a paper scenario with ``Scenario.control_period`` = T_c (0: the
-continuous mode of SPEC 3) and ``Scenario.measurement_delay`` = d periods; the built-in laws
-advance their states by one RK4 step of T_c per sample (see
-:class:`~auvfunnel.BuiltinController`). ``python -m auvfunnel.studies`` (or ``auvfunnel
+continuous mode of docs/spec.md §3) and ``Scenario.measurement_delay`` = d periods; the built-in
+laws advance their states by one RK4 step of T_c per sample (see
+:class:`~auvfunnel.BuiltinController`). ``python -m auvfunnel.paper.studies`` (or ``auvfunnel
 digital-study``) writes the table and ``digital.md``.
 """
 
@@ -13,14 +13,15 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
 
-from .metrics import AXES, summary
-from .scenarios import paper_scenario
-from .simulation import simulate
+from .. import _core
+from ..metrics import AXES, summary
+from ..runner import check_backend, map_chunks, run_loops, workers_from
+from ..scenarios import paper_scenario
+from ..simulation import Result
 
 __all__ = [
     "DIGITAL_PERIODS",
@@ -36,14 +37,17 @@ DIGITAL_DELAYS = (0, 1, 2)
 """Measurement delays of the study, in control periods."""
 
 
-def _case(number: int, controller: str, period: float, delay: int, duration: float | None):
+def _case_scenario(number: int, period: float, delay: int, duration: float | None):
     scenario = paper_scenario(number)
     if duration is not None:
         scenario.duration = duration
     scenario.control_period = period
     scenario.measurement_delay = delay * period
     scenario.weights.enabled = False
-    result = simulate(scenario, controller)
+    return scenario
+
+
+def _row(number: int, controller: str, period: float, delay: int, result: Result):
     row: dict[str, Any] = {
         "scenario": number,
         "controller": controller,
@@ -76,6 +80,13 @@ def _case(number: int, controller: str, period: float, delay: int, duration: flo
     return row
 
 
+def _rows(cases: Sequence[tuple], duration: float | None, batch: bool) -> list[dict[str, Any]]:
+    """The rows of a chunk of (scenario, controller, period, delay) cases, run on this thread."""
+    loops = [_core.ClosedLoop(_case_scenario(n, p, d, duration), c) for n, c, p, d in cases]
+    run_loops(loops, 1, batch)
+    return [_row(n, c, p, d, Result.from_loop(loop)) for (n, c, p, d), loop in zip(cases, loops)]
+
+
 def digital_control_study(
     scenarios: Sequence[int] = (1, 2),
     controllers: Sequence[str] = ("nfrlc", "ppc_mnn", "pd"),
@@ -83,19 +94,28 @@ def digital_control_study(
     delays: Sequence[int] = DIGITAL_DELAYS,
     duration: float | None = None,
     workers: int | None = None,
+    backend: str = "threads",
+    batch: bool = False,
+    progress: bool | None = None,
+    client: Any = None,
 ):
     """Run every (scenario, controller, period, delay) case; return a pandas DataFrame.
 
     Columns: the case, ``status`` and ``end_time``, ``kept`` (finished with every funnel margin
     > 0), ``breach_time`` and ``breach_axis`` (the stop of an enforced funnel, else the first
-    time an unenforced one was left and the axis of the smallest margin), ``min_margin`` (SPEC
-    6, over every step) and its ``worst_axis``, ``rms_error``, ``control_energy``,
-    ``saturation_fraction`` and ``total_variation`` of :func:`auvfunnel.summary` (up to the end
-    of the run). The continuous mode (period 0) runs without delay only. Threads: the core
-    releases the GIL, and the rows do not depend on ``workers``.
+    time an unenforced one was left and the axis of the smallest margin), ``min_margin``
+    (docs/spec.md §6, over every step) and its ``worst_axis``, ``rms_error``,
+    ``control_energy``, ``saturation_fraction`` and ``total_variation`` of
+    :func:`auvfunnel.summary` (up to the end of the run). The continuous mode (period 0) runs
+    without delay only. The knobs are those of :mod:`auvfunnel.runner`: ``workers`` (None: one
+    per CPU; 1: serial), ``backend`` ("threads": the core releases the GIL; "processes";
+    "dask" with ``client``), ``batch`` (the continuous cases in vector lanes; off by default:
+    the digital cases cannot batch) and ``progress``; the rows do not depend on them.
     """
     import pandas as pd
 
+    check_backend(backend)
+    workers = workers_from("digital_control_study", workers)
     cases = [
         (n, c, p, d)
         for n in scenarios
@@ -103,8 +123,17 @@ def digital_control_study(
         for p in periods
         for d in (delays if p > 0 else (0,))
     ]
-    with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
-        rows = list(pool.map(lambda case: _case(*case, duration), cases))
+    rows = map_chunks(
+        _rows,
+        cases,
+        (duration, batch),
+        workers=workers,
+        backend=backend,
+        client=client,
+        lanes=_core.batch_lane_width() if batch else 1,
+        progress=progress,
+        desc="digital study",
+    )
     frame = pd.DataFrame(rows)
     frame.attrs["duration"] = duration
     return frame
