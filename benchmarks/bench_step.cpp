@@ -6,7 +6,9 @@
 // [batch]: with "batch", one batch of batch_lane_width() cases (gains varied) runs in the lanes,
 // after the same cases one at a time, and both times per case-step are printed. [external]: the
 // digital loop driven from outside at a 20 Hz control rate (ClosedLoop::apply, the Gymnasium
-// env's path; the plant alone between samples), microseconds per plant RK4 step.
+// env's path; the plant alone between samples), microseconds per plant RK4 step. [digital]: the
+// built-in law sampled at 20 Hz (control_period = 0.05 s, tau held, the plant at dt),
+// microseconds per plant RK4 step.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -118,6 +120,7 @@ int main(int argc, char** argv) {
         us_per_step * 1e3 * clock);
     return 0;
   }
+  if (argc > 3 && std::string(argv[3]) == "digital") s.control_period = 0.05;
   const double clock_before = core_clock_ghz();
   const auto start = std::chrono::steady_clock::now();
   ClosedLoop loop(s, controller_from_name(controller));

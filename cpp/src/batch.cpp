@@ -19,6 +19,7 @@
 #include "controller_generic.hpp"
 #include "environment_generic.hpp"
 #include "funnel_generic.hpp"
+#include "integrator.hpp"
 #include "lane_kernels.hpp"
 #include "scalar.hpp"
 #include "vehicle_generic.hpp"
@@ -329,13 +330,14 @@ struct BatchAccess {
         }
     }
     AttitudeT<R> attitude;
-    generic::attitude_set(s + layout::q + 3, attitude);
     KinematicsT<R> kin;
+    MaskR crossed = R(0.0) < R(0.0);
+    // (stage 1 starts the step: no crossing yet, its cos(theta) is the step's start)
+    const MaskR singular = generic::plant_attitude(
+        s + layout::q, index == 1 ? R(0.0) : b.cos_theta_start, attitude, kin, crossed);
     if (index == 1) b.cos_theta_start = attitude.cos_theta;
-    const MaskR crossed = attitude.cos_theta * b.cos_theta_start < R(0.0);
-    const MaskR singular = generic::kinematics_set(attitude, kin);
     for (int k = 0; k < b.count; ++k)
-      if (b.alive[k] && (lane(singular, k) || lane(crossed, k))) {
+      if (b.alive[k] && lane(singular, k)) {
         b.loops[k]->fail_singular(t, s[layout::q + 4][k], attitude.cos_theta[k], lane(crossed, k));
         retire(b, k);
       }
@@ -426,19 +428,16 @@ struct BatchAccess {
         retire(b, k);
       }
     }
-    Span<R> q_dot{ds + layout::q};
-    generic::kinematics_apply(kin, ConstSpan<R>{s + layout::nu}, q_dot);
-    Vector6T<R> nu_relative;
-    for (int i = 0; i < 6; ++i) nu_relative(i) = s[layout::nu + i];
+    Vector3T<R> current;
     if (b.current) {
-      Vector3T<R> current;
       for (int i = 0; i < 3; ++i) current(i) = R(0.0);
       for (int k = 0; k < b.count; ++k)
         if (b.alive[k]) pack(current, k, b.loops[k]->environment_.current());
-      generic::subtract_current(kin, current, nu_relative);
     }
-    Span<R> nu_dot{ds + layout::nu};
-    generic::acceleration(b.plant, attitude, nu_relative, sig.tau_applied, sig.disturbance, nu_dot);
+    Span<R> q_dot{ds + layout::q}, nu_dot{ds + layout::nu};
+    generic::plant_derivative(b.plant, attitude, kin, ConstSpan<R>{s + layout::nu},
+                              b.current ? &current : nullptr, sig.tau_applied, sig.disturbance,
+                              q_dot, nu_dot);
     if (index == 1) {
       const MaskR derivative_finite =
           kernels::all_finite<R, Target>(ds, layout::V) &&
@@ -761,30 +760,41 @@ struct BatchAccess {
       const RealN<N>* xs, const Vector6T<RealN<N>>& d, const Vector3T<RealN<N>>& current,
       RealN<N>* dx) {
     using R = RealN<N>;
-    Vector6T<R> nu_relative;
-    for (int i = 0; i < 6; ++i) nu_relative(i) = xs[6 + i];
-    if (b.current) generic::subtract_current(kin, current, nu_relative);
-    Span<R> q_dot{dx};
-    generic::kinematics_apply(kin, ConstSpan<R>{xs + 6}, q_dot);
-    Span<R> nu_dot{dx + 6};
-    generic::acceleration(b.plant, a, nu_relative, b.tau_applied, d, nu_dot);
+    Span<R> q_dot{dx}, nu_dot{dx + 6};
+    generic::plant_derivative(b.plant, a, kin, ConstSpan<R>{xs + 6}, b.current ? &current : nullptr,
+                              b.tau_applied, d, q_dot, nu_dot);
   }
 
   // Stage 2..4: the attitude of the stage state; a singular or crossed lane leaves.
   template <int N>
   AUVFUNNEL_ALWAYS_INLINE static void plant_stage(PlantLanes<N>& b, const RealN<N>& cos_start,
-                                                  const Vector6T<RealN<N>>& d,
+                                                  const RealN<N>* xs, const Vector6T<RealN<N>>& d,
                                                   const Vector3T<RealN<N>>& current, RealN<N>* dx) {
     using R = RealN<N>;
     AttitudeT<R> a;
-    generic::attitude_set(b.tmp + 3, a);
     KinematicsT<R> kin;
-    const MaskN<N> singular = generic::kinematics_set(a, kin);
-    const MaskN<N> crossed = a.cos_theta * cos_start < R(0.0);
+    MaskN<N> crossed = R(0.0) < R(0.0);
+    const MaskN<N> singular = generic::plant_attitude(xs, cos_start, a, kin, crossed);
     for (int k = 0; k < b.count; ++k)
-      if (lane(singular, k) || lane(crossed, k)) b.alive[k] = false;
-    plant_derivative(b, a, kin, b.tmp, d, current, dx);
+      if (lane(singular, k)) b.alive[k] = false;
+    plant_derivative(b, a, kin, xs, d, current, dx);
   }
+
+  //! The state updates of internal::rk4_step on the lanes' arrays (the lanes' kernels).
+  template <int Target>
+  struct LaneRk4Ops {
+    template <typename R, int M>
+    AUVFUNNEL_ALWAYS_INLINE static void stage(R (&tmp)[M], const R (&s)[M], const R (&k)[M],
+                                              const R& a) {
+      kernels::stage_state<R, Target>(tmp, s, k, a, M);
+    }
+    template <typename R, int M>
+    AUVFUNNEL_ALWAYS_INLINE static void combine(R (&s)[M], const R (&k1)[M], const R (&k2)[M],
+                                                const R (&k3)[M], const R (&k4)[M],
+                                                const R& sixth) {
+      kernels::combine<R, Target>(s, k1, k2, k3, k4, sixth, M);
+    }
+  };
 
   template <int N, int Target>
   AUVFUNNEL_ALWAYS_INLINE static void run_plant_lanes(PlantLanes<N>& b) {
@@ -805,16 +815,19 @@ struct BatchAccess {
       if (b.current)
         for (int k = 0; k < b.count; ++k)
           if (b.alive[k]) pack(current, k, b.loops[k]->environment_.current());
-      const R h = t_next - t, half = R(0.5) * h, sixth = h / R(6.0);
       const R cos_start = b.attitude.cos_theta;
-      plant_derivative(b, b.attitude, b.kinematics, b.x, b.disturbance, current, b.k1);
-      kernels::stage_state<R, Target>(b.tmp, b.x, b.k1, half, 12);
-      plant_stage(b, cos_start, b.disturbance_half, current, b.k2);
-      kernels::stage_state<R, Target>(b.tmp, b.x, b.k2, half, 12);
-      plant_stage(b, cos_start, b.disturbance_half, current, b.k3);
-      kernels::stage_state<R, Target>(b.tmp, b.x, b.k3, h, 12);
-      plant_stage(b, cos_start, b.disturbance_next, current, b.k4);
-      kernels::combine<R, Target>(b.x, b.k1, b.k2, b.k3, b.k4, sixth, 12);
+      // The stages never fail here: a singular or crossed lane leaves the lanes (alive false).
+      auto f = [&](int index, const R&, const auto& xs, auto& dx) {
+        if (index == 1)
+          plant_derivative(b, b.attitude, b.kinematics, xs, b.disturbance, current, dx);
+        else
+          plant_stage(b, cos_start, xs, index == 4 ? b.disturbance_next : b.disturbance_half,
+                      current, dx);
+        return true;
+      };
+      int failed_stage = 0;
+      internal::rk4_step<LaneRk4Ops<Target>>(f, t, t_next, b.x, b.k1, b.k2, b.k3, b.k4, b.tmp,
+                                             failed_stage);
       b.step_index = next_index;
       // check_state(): a finite plant state (a sum far from overflow is finite in any order)
       R norm2 = R(0.0);

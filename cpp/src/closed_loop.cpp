@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "integrator.hpp"
 #include "lane_kernels.hpp"
 #include "lanes.hpp"
 #include "vehicle_generic.hpp"
@@ -296,9 +297,11 @@ bool ClosedLoop::evaluate(double t, const StateVector& s, const Vector6& tau_pre
   out.q_measured = q;
   out.disturbance = environment_.disturbance(t);
   if (!builtin_->evaluate(s, kin, tau_prev, vehicle_, out, ds)) return false;
-  const Vector6 nu = s.segment<6>(layout::nu);
-  ds.segment<6>(layout::q) = kin.apply(nu);
-  ds.segment<6>(layout::nu) = vehicle_.acceleration(attitude, nu, out.tau_applied, out.disturbance);
+  auto q_dot = ds.segment<6>(layout::q);
+  auto nu_dot = ds.segment<6>(layout::nu);
+  generic::plant_derivative(vehicle_.constants(), attitude, kin, s.segment<6>(layout::nu),
+                            static_cast<const Vector3*>(nullptr), out.tau_applied,
+                            out.disturbance, q_dot, nu_dot);
   return true;
 }
 
@@ -368,13 +371,15 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
   const Vector6 q = s.segment<6>(layout::q);
   const Vector6 nu = s.segment<6>(layout::nu);
   Attitude attitude;
-  attitude.set(q);
   Kinematics kin;
   // A stage whose cos(theta) has the other sign than at the step's start crossed theta = +-90
   // deg between two evaluations: as singular as landing on it.
+  // (stage 1 starts the step: no crossing yet, its cos(theta) is the step's start)
+  bool crossed = false;
+  const bool singular =
+      generic::plant_attitude(q.data(), index == 1 ? 0.0 : cos_theta_start_, attitude, kin, crossed);
   if (index == 1) cos_theta_start_ = attitude.cos_theta;
-  const bool crossed = attitude.cos_theta * cos_theta_start_ < 0.0;
-  if (!kin.set(attitude) || crossed) return fail_singular(t, q(4), attitude.cos_theta, crossed);
+  if (singular) return fail_singular(t, q(4), attitude.cos_theta, crossed);
   sig.t = t;
   // The signals of time alone (q_d, funnel, delta) stay in signals_ until the time changes: a
   // step evaluates them twice (t + h/2 for stages 2 and 3, t + h for stage 4 and the next
@@ -411,11 +416,11 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
     }
     sig.tau_applied = actuator_.wrench();
   }
-  ds.segment<6>(layout::q) = kin.apply(nu);
-  Vector6 nu_relative = nu;
-  if (current_) generic::subtract_current(kin, environment_.current(), nu_relative);
-  ds.segment<6>(layout::nu) =
-      vehicle_.acceleration(attitude, nu_relative, sig.tau_applied, sig.disturbance);
+  auto q_dot = ds.segment<6>(layout::q);
+  auto nu_dot = ds.segment<6>(layout::nu);
+  generic::plant_derivative(vehicle_.constants(), attitude, kin, nu,
+                            current_ ? &environment_.current() : nullptr, sig.tau_applied,
+                            sig.disturbance, q_dot, nu_dot);
   if (index == 1) {
     // Signals of a finite state can still overflow (huge gains): never record them.
     // (in the stage form the V block of ds is not written: its signal h stands for it)
@@ -832,29 +837,28 @@ bool ClosedLoop::plant_step(bool final) {
   disturbance_next_at_ = t_next;
   const double cos_theta_start = step_attitude_.cos_theta;
   double failed_theta = 0.0, failed_cos = 0.0;
+  const Vector3* current = current_ ? &environment_.current() : nullptr;
   auto plant = [&](int index, double, const PlantState& xs, PlantState& dx) {
     Attitude a = step_attitude_;
     Kinematics k = step_kinematics_;
-    if (index > 1) {
-      a.set(xs.head<6>());
-      if (!k.set(a) || a.cos_theta * cos_theta_start < 0.0) {
-        failed_theta = xs(4);
-        failed_cos = a.cos_theta;
-        return false;
-      }
+    bool crossed = false;
+    if (index > 1 && generic::plant_attitude(xs.data(), cos_theta_start, a, k, crossed)) {
+      failed_theta = xs(4);
+      failed_cos = a.cos_theta;
+      return false;
     }
-    Vector6 nu_relative = xs.tail<6>();
-    if (current_) generic::subtract_current(k, environment_.current(), nu_relative);
-    dx.head<6>() = k.apply(xs.tail<6>());
     const Vector6& d = index == 1   ? sig.disturbance
                        : index == 4 ? disturbance_next_
                                     : disturbance_half;
-    dx.tail<6>() = vehicle_.acceleration(a, nu_relative, tau_applied_held_, d);
+    auto q_dot = dx.head<6>();
+    auto nu_dot = dx.tail<6>();
+    generic::plant_derivative(vehicle_.constants(), a, k, xs.tail<6>(), current, tau_applied_held_,
+                              d, q_dot, nu_dot);
     return true;
   };
   PlantState k1, k2, k3, k4, tmp;
   int failed_stage = 0;
-  if (!rk4_step(plant, t, t_next, x, k1, k2, k3, k4, tmp, failed_stage))
+  if (!internal::rk4_step(plant, t, t_next, x, k1, k2, k3, k4, tmp, failed_stage))
     return fail_singular(failed_stage == 4 ? t_next : t_half, failed_theta, failed_cos,
                          failed_cos * cos_theta_start < 0.0);
   state_.head<12>() = x;
@@ -1001,17 +1005,28 @@ OpenLoopResult simulate_open_loop(const VehicleParameters& vehicle_parameters,
   a0.set(q0);
   if (a0.singular()) fail("q0[4]", "theta must keep |cos(theta)| >= 1e-6", q0(4));
   push(0.0);
+  // The current (Gauss-Markov) advances once per step as in the closed loop, with the same
+  // draws (the noise draws too, unused here): a closed loop of the same environment sees the
+  // same current.
+  const bool current = environment_parameters.current_mean.squaredNorm() > 0.0 ||
+                       (environment_parameters.current_std.array() > 0.0).any();
+  const bool advances =
+      current || (environment_parameters.measurement_noise_std.array() > 0.0).any();
   double cos_theta_start = 1.0;
   auto f = [&](int index, double t, const State12& x, State12& dx) {
     Attitude attitude;
-    attitude.set(x.head<6>());
     Kinematics kin;
+    bool crossed = false;
+    const bool singular = generic::plant_attitude(
+        x.data(), index == 1 ? 0.0 : cos_theta_start, attitude, kin, crossed);
     if (index == 1) cos_theta_start = attitude.cos_theta;
-    // cos(theta) changing sign within a step crossed the singularity at +-90 deg
-    if (!kin.set(attitude) || attitude.cos_theta * cos_theta_start < 0.0) return false;
-    dx.head<6>() = kin.apply(x.tail<6>());
-    dx.tail<6>() = vehicle.acceleration(attitude, x.tail<6>(), vehicle.saturate(input(t)),
-                                        environment.disturbance(t));
+    if (singular) return false;
+    auto q_dot = dx.head<6>();
+    auto nu_dot = dx.tail<6>();
+    generic::plant_derivative(vehicle.constants(), attitude, kin, x.tail<6>(),
+                              current ? &environment.current() : nullptr,
+                              vehicle.saturate(input(t)), environment.disturbance(t), q_dot,
+                              nu_dot);
     return true;
   };
   result.status.status = Status::finished;
@@ -1019,7 +1034,8 @@ OpenLoopResult simulate_open_loop(const VehicleParameters& vehicle_parameters,
   for (long k = 0; k < n; ++k) {
     const double t = double(k) * dt;
     int failed = 0;
-    if (!rk4_step(f, t, double(k + 1) * dt, s, k1, k2, k3, k4, tmp, failed)) {
+    if (advances) environment.advance(dt);
+    if (!internal::rk4_step(f, t, double(k + 1) * dt, s, k1, k2, k3, k4, tmp, failed)) {
       result.status = StatusInfo{Status::singular_attitude, t, 4, s(4),
                                  "attitude singularity: theta reached +-90 deg (|cos(theta)| < "
                                  "1e-6 or crossed within the step at t = " +

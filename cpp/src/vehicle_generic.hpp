@@ -226,4 +226,38 @@ AUVFUNNEL_ALWAYS_INLINE void acceleration(const PlantConstantsT<T>& c, const Att
   }
 }
 
+//! The one singularity test of the plant (docs/spec.md §1.1), for every mode, the lanes and the
+//! open loop: sets the attitude and J(q) of `pose` and returns the mask of states where J2 is
+//! singular (|cos theta| < 1e-6) or theta crossed +-90 deg since the step's first stage (cos
+//! theta of the other sign than `cos_theta_start`: as singular as landing on it). `crossed`
+//! receives the crossing part (for the message).
+template <typename T>
+AUVFUNNEL_ALWAYS_INLINE Mask<T> plant_attitude(const T* pose, const T& cos_theta_start,
+                                               AttitudeT<T>& a, KinematicsT<T>& k,
+                                               Mask<T>& crossed) {
+  attitude_set(pose + 3, a);
+  crossed = a.cos_theta * cos_theta_start < T(0.0);
+  const Mask<T> singular = kinematics_set(a, k);
+  return singular || crossed;
+}
+
+//! The plant's derivative, Eq. (1)-(2), the one copy every mode (continuous stage, digital
+//! plant step), the lanes and the open loop evaluate: q_dot = J(q) nu and nu_dot of
+//! M nu_dot = -C(nu_r) nu_r - D nu_r - g(q) - u_d(nu_r) + tau_s + delta, with nu_r the velocity
+//! relative to the water, nu - [J1^T current; 0] (`current` in the inertial frame; null: no
+//! current, nu_r = nu).
+template <typename T, typename Nu, typename Tau, typename Disturbance, typename QDot,
+          typename NuDot>
+AUVFUNNEL_ALWAYS_INLINE void plant_derivative(const PlantConstantsT<T>& c, const AttitudeT<T>& a,
+                                              const KinematicsT<T>& k, const Nu& nu,
+                                              const Vector3T<T>* current, const Tau& tau_applied,
+                                              const Disturbance& disturbance, QDot& q_dot,
+                                              NuDot& nu_dot) {
+  Vector6T<T> nu_r;
+  for (int i = 0; i < 6; ++i) nu_r(i) = nu(i);
+  if (current) subtract_current(k, *current, nu_r);
+  kinematics_apply(k, nu, q_dot);
+  acceleration(c, a, nu_r, tau_applied, disturbance, nu_dot);
+}
+
 }  // namespace auvfunnel::generic

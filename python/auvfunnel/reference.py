@@ -216,10 +216,27 @@ def disturbance(t, environment):
     return A * np.sin(w * t + ph)
 
 
+def relative_velocity(q, nu, environment):
+    """The body velocity relative to the water, nu_r = nu - [J1(q)^T v_c; 0], for a constant
+    inertial current v_c = ``environment["current_mean"]`` (absent or zero: nu_r = nu). The
+    reference has no random current: a ``current_std`` above 0 raises ValueError."""
+    nu = _vec(nu)
+    std = environment.get("current_std")
+    if std is not None and np.any(np.asarray(std, dtype=float) > 0.0):
+        raise ValueError("current_std: the reference models a constant current only (std = 0)")
+    mean = environment.get("current_mean")
+    if mean is None or not np.any(np.asarray(mean, dtype=float)):
+        return nu
+    nu_r = nu.copy()
+    nu_r[:3] -= rotation_J1(q).T @ np.asarray(mean, dtype=float)
+    return nu_r
+
+
 def plant_derivative(t, q, nu, tau_s, vehicle, environment):
     """Plant right-hand side, SPEC 1.1, paper Eq. (1)-(2).
 
-    q_dot = J(q) nu;  M nu_dot = -C(nu) nu - D nu - g(q) - u_d(nu) + tau_s + delta(t).
+    q_dot = J(q) nu;  M nu_dot = -C(nu_r) nu_r - D nu_r - g(q) - u_d(nu_r) + tau_s + delta(t),
+    nu_r = nu less the body-frame current (:func:`relative_velocity`; nu_r = nu without one).
     Returns (q_dot, nu_dot). Raises ValueError at a singular attitude (via J2).
     """
     q = _vec(q)
@@ -227,11 +244,12 @@ def plant_derivative(t, q, nu, tau_s, vehicle, environment):
     M = np.asarray(vehicle["inertia"], dtype=float)
     D = np.asarray(vehicle["linear_damping"], dtype=float)
     q_dot = kinematics_J(q) @ nu
+    nu_r = relative_velocity(q, nu, environment)
     rhs = (
-        -coriolis(M, nu) @ nu
-        - D @ nu
+        -coriolis(M, nu_r) @ nu_r
+        - D @ nu_r
         - restoring(q, vehicle)
-        - unmodeled(nu, vehicle)
+        - unmodeled(nu_r, vehicle)
         + _vec(tau_s)
         + disturbance(t, environment)
     )

@@ -89,6 +89,27 @@ def test_open_loop_run_matches_reference(rng):
     assert relative_error(ours["nu"], theirs["nu"]) < 1e-9
 
 
+def test_open_loop_honours_the_current():
+    """The open loop sees the ocean current as the closed loop does: a vehicle at rest in a
+    0.5 m/s current is carried along (the damping acts on the velocity relative to the water),
+    and the run equals the reference's plant with the same constant current."""
+    v = af.VehicleParameters()
+    env = af.EnvironmentParameters()
+    env.disturbance_amplitude = np.zeros(6)
+    env.current_mean = np.array([0.5, 0.0, 0.0])
+    q0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.4])
+    ours = af.simulate_open_loop(v, env, q0, np.zeros(6), 60.0, 1e-2, tau=np.zeros(6))
+    assert ours["status"].status == af.Status.finished
+    # carried along: the inertial velocity approaches the current, the position drifts with it
+    inertial = ref.rotation_J1(ours["q"][-1]) @ ours["nu"][-1, :3]
+    assert abs(inertial[0] - 0.5) < 0.02 and abs(inertial[1]) < 0.02, inertial
+    assert ours["q"][-1, 0] > 20.0
+    envd = dict(_env_dict(env), current_mean=np.array(env.current_mean))
+    theirs = ref.simulate_open_loop(_vehicle_dict(v), envd, q0, np.zeros(6), 60.0, 1e-2, tau=np.zeros(6))
+    assert relative_error(ours["q"], theirs["q"]) < 1e-9
+    assert relative_error(ours["nu"], theirs["nu"]) < 1e-9
+
+
 def test_coriolis_is_skew_symmetric(rng):
     for general in (False, True):
         m = np.array(_general_vehicle(rng).inertia if general else af.VehicleParameters().inertia)

@@ -274,7 +274,10 @@ struct OpenLoopResult {
 };
 //! Integrates the plant by RK4 at dt for duration under tau (constant, saturated by (3)), or
 //! under a table (tau_times, tau_values) interpolated linearly per axis at each stage time and
-//! held at its end values outside. Ends with singular_attitude or diverged when they happen.
+//! held at its end values outside, with the environment's disturbance delta(t) and ocean current
+//! (the velocity relative to the water drives the damping, as in the closed loop; the current's
+//! draws are those of a closed loop of the same environment). Ends with singular_attitude or
+//! diverged when they happen.
 OpenLoopResult simulate_open_loop(const VehicleParameters& vehicle,
                                   const EnvironmentParameters& environment, const Vector6& q0,
                                   const Vector6& nu0, double duration, double dt,
