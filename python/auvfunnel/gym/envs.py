@@ -257,9 +257,9 @@ class _Envs:
     ``apply(loops, commands, active, thrusters)`` advances the active loops one control period
     and returns (their statuses as ints, whether each has left its funnel so far): a loop's own
     ``apply`` for the single env, the :class:`LoopPool` for the vector env (the same numbers,
-    tested bit for bit). Everything
-    else of a step (commands, the observation's previous wrench, the reward, terminated and
-    truncated, the info's t and status) is computed here, once for both envs.
+    tested bit for bit). Everything else of a step (the commands, the observation's previous
+    wrench with each env's own allocation matrix, the reward, terminated and truncated, the
+    info's t and status) is computed here, once for both envs.
     """
 
     def __init__(self, config: _Config, n: int, observation_size: int, apply):
@@ -423,7 +423,7 @@ class FunnelTrackingEnv(gymnasium.Env):
 
     Per step, with a the clipped action, a_prev the previous one (zeros on an episode's first
     step), rho the observation's entries 0-5 (float32, as float64) and m the action's size
-    (:class:`RewardWeights`, defaults 1, 0.05, 0.05, 10)::
+    (:class:`RewardWeights`, defaults 1, 0.05, 0.05, 10):
 
         r = tracking * (1 - sum(rho^2) / 6)
             - effort * sum(a^2) / m
@@ -435,7 +435,7 @@ class FunnelTrackingEnv(gymnasium.Env):
 
     ## Starting State
 
-    The scenario's initial pose and velocity (Scenario 1: its q0 inside the funnel at rest).
+    The scenario's initial pose q0 and velocity nu0 (Scenario 1: q0 inside the funnel, at rest).
     ``reset(seed=...)`` seeds ``np_random`` and from it every random part: the seed of the
     scenario's noise and current generators (``Randomization.environment_seed``) and, with
     :class:`Randomization`, an initial pose drawn inside the funnel at t = 0
@@ -458,6 +458,7 @@ class FunnelTrackingEnv(gymnasium.Env):
 
     ```python
     import gymnasium as gym
+    import auvfunnel as af
     import auvfunnel.gym  # registers the ids
     env = gym.make("auvfunnel/FunnelTracking-v1", scenario=af.vehicle_scenario("bluerov2_heavy"))
     ```
