@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 import auvfunnel as af
-from auvfunnel.chatter import ablation_table, window_signals
+from auvfunnel.paper.chatter import ablation_table, window_signals
 
 WINDOWS = {
     1: [5.0, 10.0, 12.0, 13.0, 15.0, 30.0, 75.0, 78.0, 80.0],

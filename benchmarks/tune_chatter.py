@@ -20,7 +20,13 @@ from pathlib import Path
 import numpy as np
 
 import auvfunnel as af
-from auvfunnel.chatter import PAPER_SETTINGS, TUNING_UNCERTAINTY, apply_settings, input_scale, tune
+from auvfunnel.paper.chatter import (
+    PAPER_SETTINGS,
+    TUNING_UNCERTAINTY,
+    apply_settings,
+    input_scale,
+    tune,
+)
 from auvfunnel.sweep import Uncertainty, sweep
 
 HELDOUT_SEED = 20260415  # not the tuning seed: different plants

@@ -139,14 +139,11 @@ TRAJECTORY_FIELDS: dict[str, list[str]] = {
 #: The order of the first tables in a file (the others follow in the binding's order): kept so
 #: that a file's bytes do not depend on where the binding defines ``allocation``.
 _FILE_ORDER = ("vehicle", "allocation")
-#: Keys added to format version 1 later: a complete file written before them may omit them
-#: (their defaults, the continuous loop, are what such a file meant).
 OPTIONAL_FIELDS = ("control_period", "measurement_delay", "measure_velocity", "allocation")
-#: Vehicle keys added later (the default, no thrusters, is what an older file meant).
+"""Keys added to format version 1 later: a complete file written before them may omit them
+(their defaults, the continuous loop, are what such a file meant)."""
 OPTIONAL_VEHICLE_FIELDS = ("thrusters",)
-#: Gain fields added to format version 1 later (the ablation switches of docs/chatter.md): a
-#: complete file written before them may omit them (their defaults, the paper's law, are what
-#: such a file meant).
+"""Vehicle keys added later (the default, no thrusters, is what an older file meant)."""
 OPTIONAL_GAIN_FIELDS = (
     "critic.firing_error_only",
     "nfrlc.critic_in_reinforcement",
@@ -155,6 +152,9 @@ OPTIONAL_GAIN_FIELDS = (
     "nfrlc.input_scale",
     "nfrlc.tau_prev_applied",
 )
+"""Gain fields added to format version 1 later (the ablation switches of docs/chatter.md): a
+complete file written before them may omit them (their defaults, the paper's law, are what such
+a file meant)."""
 _OPTIONAL = {
     *OPTIONAL_FIELDS,
     *(f"vehicle.{n}" for n in OPTIONAL_VEHICLE_FIELDS),

@@ -11,8 +11,7 @@ import numpy as np
 
 from . import _core
 from .controllers import ControllerLike, fresh_controller
-from .files import RESULT_FORMAT_VERSION
-from .files import load_result as load
+from .files import RESULT_FORMAT_VERSION, load_result
 from .runner import _UNSET, run_loops, workers_from
 
 __all__ = [
@@ -296,3 +295,9 @@ def simulate_batch(
             raise ValueError(f"scenarios[{i}]: {error}") from error
     run_loops(loops, workers, batch)
     return [Result.from_loop(loop) for loop in loops]
+
+
+def load(path) -> Result:
+    """Read a result written by :meth:`Result.save`; a truncated, corrupted or foreign file
+    raises ``ValueError`` saying so (:func:`auvfunnel.files.load_result`)."""
+    return load_result(path)

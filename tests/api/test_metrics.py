@@ -12,7 +12,7 @@ import pytest
 
 import auvfunnel as af
 from auvfunnel.comparison import DEFAULT_CONTROLLERS, compare, convergence_times
-from auvfunnel.reproduction import report
+from auvfunnel.paper import report
 
 # The module, not the function: the package may export a function named `metrics` too.
 m = importlib.import_module("auvfunnel.metrics")
@@ -353,9 +353,12 @@ def test_compare_equals_serial_runs(compared, short_scenario):
                 assert math.isnan(got[key]), key
             else:
                 assert got[key] == value, key
-    # Serial compare gives the same table (up to wall times).
-    table2 = compare(short_scenario, DEFAULT_CONTROLLERS, parallel=False).table
+    # Serial compare gives the same table (up to wall times), and so does the former knob.
+    table2 = compare(short_scenario, DEFAULT_CONTROLLERS, workers=1).table
     pd.testing.assert_frame_equal(table.drop(columns="wall_time"), table2.drop(columns="wall_time"))
+    with pytest.warns(DeprecationWarning, match="use workers"):
+        table3 = compare(short_scenario, DEFAULT_CONTROLLERS, parallel=False).table
+    pd.testing.assert_frame_equal(table.drop(columns="wall_time"), table3.drop(columns="wall_time"))
 
 
 def test_compare_returns_a_comparison_and_the_tuple_form_warns(compared):
@@ -367,7 +370,7 @@ def test_compare_returns_a_comparison_and_the_tuple_form_warns(compared):
     assert table is compared.table and results is compared.results
     with pytest.warns(DeprecationWarning, match="Comparison"):
         assert compared[0] is compared.table and compared[1] is compared.results
-    with pytest.warns(DeprecationWarning, match="auvfunnel.reproduction.report"):
+    with pytest.warns(DeprecationWarning, match="auvfunnel.paper.report"):
         from auvfunnel.comparison import report as old_report
     assert old_report is report
 

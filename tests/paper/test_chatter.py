@@ -12,8 +12,8 @@ from conftest import random_state, ref, reference_params, relative_error
 from test_closed_loop import INTERMEDIATES
 
 import auvfunnel as af
-from auvfunnel.chatter import INPUT_BLOCKS, input_scale, smoothness_objective
 from auvfunnel.metrics import high_frequency_fraction, metrics, sign_change_rate
+from auvfunnel.paper.chatter import INPUT_BLOCKS, input_scale, smoothness_objective
 
 ROOT = Path(__file__).resolve().parents[2]
 TAU_MAX = np.array([300.0, 300.0, 300.0, 100.0, 100.0, 100.0])

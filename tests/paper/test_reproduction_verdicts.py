@@ -1,4 +1,5 @@
-"""The reproduction verdicts of ``report()`` (``reproduction._claims``) on constructed inputs.
+"""The reproduction verdicts of ``report()`` (``auvfunnel.paper.reproduction._claims``) on
+constructed inputs.
 
 Each table below is built by hand so that the right verdict of every claim is known; flipping
 one number must flip the verdict. No simulation runs here.
@@ -10,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from auvfunnel.reproduction import _claims, _verdict
+from auvfunnel.paper.reproduction import _claims, _verdict
 
 CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
 
