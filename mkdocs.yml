@@ -1,5 +1,8 @@
 # The documentation site: `pip install ".[docs]" && mkdocs build --strict` writes it to site/.
-# tests/test_docs.py builds it the same way (notebooks executed in quick mode, AUVFUNNEL_QUICK=1).
+# tests/build/test_docs.py builds it the same way (notebooks executed in quick mode,
+# AUVFUNNEL_QUICK=1). Equations: pymdownx.arithmatex (generic) wraps the pages' $...$ and $$...$$
+# for MathJax 3, configured by docs/javascripts/mathjax.js (which also typesets the $...$ that
+# mkdocs-jupyter leaves in the notebooks' markdown cells) and loaded by the reader's browser.
 site_name: auvfunnel
 site_description: >-
   6-DOF AUV closed loops with prescribed-performance (funnel) adaptive controllers: the NFRLC of
@@ -40,10 +43,16 @@ markdown_extensions:
   - tables
   - toc:
       permalink: true
+  - pymdownx.arithmatex:
+      generic: true
   - pymdownx.details
   - pymdownx.highlight
   - pymdownx.inlinehilite
   - pymdownx.superfences
+
+extra_javascript:
+  - javascripts/mathjax.js
+  - https://unpkg.com/mathjax@3.2.2/es5/tex-mml-chtml.js
 
 plugins:
   - search
@@ -74,6 +83,7 @@ plugins:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
+  - Model specification: spec.md
   - User guide:
       - Scenarios and TOML files: guide/scenarios.md
       - Controllers and their parameters: guide/controllers.md
@@ -98,7 +108,7 @@ nav:
       - Your own controller: notebooks/08_your_own_controller.ipynb
       - Real vehicles (thrusters): notebooks/09_real_vehicles.ipynb
       - Gymnasium: notebooks/10_gymnasium.ipynb
-      - Why the NFRLC chatters: notebooks/11_chatter.ipynb
+      - Chatter, step by step (notebook): notebooks/11_chatter.ipynb
   - Reproduction of the paper: reproduction.md
   - Why the NFRLC chatters: chatter.md
   - Reliability: reliability.md

@@ -7,7 +7,7 @@ At build time they
   scratch folder) and hand the executed copies to ``mkdocs-jupyter`` as the pages
   ``notebooks/<name>.ipynb``; a cell that fails fails the build;
 * draw the figures of ``docs/reproduction.md`` (``scenario{n}_errors/forces/torques.png``,
-  :func:`auvfunnel.reproduction.figures`, the paper's full 100 s runs) into the site;
+  :func:`auvfunnel.paper.reproduction.figures`, the paper's full 100 s runs) into the site;
 * turn the reStructuredText roles of the docstrings (``:func:`x```) into plain code spans.
 
 ``AUVFUNNEL_DOCS_EXECUTE=0`` renders the notebooks without executing them (a quick draft; the
@@ -100,7 +100,7 @@ def on_files(files, config):
     import matplotlib
 
     matplotlib.use("Agg")
-    from auvfunnel.reproduction import figures
+    from auvfunnel.paper.reproduction import figures
 
     assert _scratch is not None
     for path in _prepare_notebooks(_scratch / "notebooks"):

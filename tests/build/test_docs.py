@@ -1,6 +1,7 @@
 """The documentation site: it builds with ``mkdocs build --strict`` (notebooks executed in quick
 mode), every public name has a docstring and a place in the API reference, the README's set-up
-commands are the ones the site shows."""
+commands are the ones the site shows, every citation of the model specification names a section
+it has, and no page shows raw TeX where MathJax will not typeset it."""
 
 from __future__ import annotations
 
@@ -21,6 +22,8 @@ ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 BUILD_TIMEOUT = 900
+SPEC = DOCS / "spec.md"
+MATHJAX_CONFIG = DOCS / "javascripts" / "mathjax.js"
 
 
 def _require(module: str):
@@ -184,3 +187,130 @@ def test_site_api_pages_show_every_public_name(site):
         if f'id="{module}.{name}"' not in html
     ]
     assert not missing, f"API pages do not render {missing}"
+
+
+def _spec_anchors() -> dict[str, str]:
+    """Section number -> anchor of docs/spec.md (``## 1 Title {#s1}``, ``### 1.1 Title {#s1-1}``)."""
+    found = {}
+    for number, anchor in re.findall(
+        r"^#{2,3} (\d+(?:\.\d+)?) [^\n]*\{#(s[\d-]+)\}\s*$", SPEC.read_text(), flags=re.M
+    ):
+        assert anchor == "s" + number.replace(".", "-"), f"{number}: anchor {anchor}"
+        found[number] = anchor
+    return found
+
+
+def test_spec_sections_have_their_anchors():
+    anchors = _spec_anchors()
+    # the sections the code cites (docs/spec.md §1.1 ... §7) and the project's own (§8 ...)
+    expected = ["1", "1.1", "1.2", "1.3", "1.4", *map(str, range(2, 14))]
+    expected += [f"2.{m}" for m in range(1, 9)]
+    assert not set(expected) - set(anchors), sorted(set(expected) - set(anchors))
+
+
+def test_every_citation_of_the_spec_names_a_section_it_has():
+    anchors = _spec_anchors()
+    bad = []
+    folders = ("python", "cpp", "tests", "benchmarks", "tools", "docs", "notebooks", "examples")
+    paths = [ROOT / "README.md", ROOT / "mkdocs.yml"]
+    for folder in folders:
+        paths += [p for p in (ROOT / folder).rglob("*") if p.is_file()]
+    for path in paths:
+        if path.suffix not in (".py", ".hpp", ".cpp", ".h", ".md", ".ipynb", ".yml", ".toml"):
+            continue
+        text = path.read_text(errors="replace")
+        cited = re.findall(r"docs/spec\.md §(\d+(?:\.\d+)?)", text)
+        cited += [
+            a.replace("s", "", 1).replace("-", ".")
+            for a in re.findall(r"spec\.md#(s\d+(?:-\d+)?)\b", text)
+        ]
+        bad += [f"{path.relative_to(ROOT)}: §{n}" for n in cited if n not in anchors]
+    assert not bad, f"citations of sections docs/spec.md does not have: {bad}"
+
+
+# A TeX delimiter in text: "$\", "\(", "\[", "$$", or $x$ (an opening "$" before a non-space,
+# a closing one after a non-space and not before a digit: "US$ 5" or "$5 and $6" are not math).
+RAW_TEX = re.compile(r"\$\\|\\\(|\\\[|\$\$|\$[^\s$][^$]*?(?<=[^\s$])\$(?!\d)|\$[^\s$\d]\$")
+
+
+def _typeset_classes() -> str:
+    """The classes whose elements the site's MathJax typesets, as a regex alternation (from
+    ``TYPESET = [".arithmatex", ...]`` of docs/javascripts/mathjax.js; "" where there is none)."""
+    if not MATHJAX_CONFIG.exists():
+        return ""
+    found = re.search(r"^const TYPESET = \[([^\]]*)\];", MATHJAX_CONFIG.read_text(), flags=re.M)
+    selectors = re.findall(r"\"\.([\w-]+)\"", found.group(1)) if found else []
+    return "|".join(selectors)
+
+
+def _tex(html: str, typeset_classes: str) -> tuple[list[str], int]:
+    """(TeX delimiters left in the page's text outside code and outside the elements MathJax
+    typesets, number of typeset elements that hold TeX). The typeset elements are those of the
+    classes ``typeset_classes`` (a regex alternation): arithmatex's ``span``/``div.arithmatex``
+    and the notebooks' markdown cells, whose math mkdocs-jupyter leaves as ``$...$`` in
+    ``div.jp-RenderedMarkdown``."""
+    from bs4 import BeautifulSoup
+
+    soup = BeautifulSoup(html, "html.parser")
+    for node in soup.find_all(["code", "pre", "script", "style", "textarea"]):
+        node.decompose()
+    for node in soup.find_all(class_="clipboard-copy-txt"):  # notebooks: hidden copy of a cell
+        node.decompose()
+    typeset = 0
+    if typeset_classes:
+        nodes = soup.find_all(class_=re.compile(rf"^(?:{typeset_classes})$"))
+        typeset = sum(bool(RAW_TEX.search(node.get_text(" "))) for node in nodes)
+        for node in nodes:
+            node.decompose()
+    text = soup.get_text(" ")
+    return [text[max(0, m.start() - 30) : m.end() + 30] for m in RAW_TEX.finditer(text)], typeset
+
+
+def _raw_tex(html: str, typeset_classes: str) -> list[str]:
+    """The TeX delimiters of :func:`_tex` that MathJax does not typeset."""
+    return _tex(html, typeset_classes)[0]
+
+
+def test_raw_tex_check_tells_math_from_prose():
+    classes = "arithmatex|jp-RenderedMarkdown"
+    assert _raw_tex("<p>costs US$ 5, or $5 and $6; a $ sign</p>", classes) == []
+    assert _raw_tex("<p>the gain <code>$\\tau$</code></p><pre>\\(x\\)</pre>", classes) == []
+    assert _raw_tex('<p><span class="arithmatex">\\(\\tau\\)</span></p>', classes) == []
+    assert _raw_tex('<div class="jp-RenderedMarkdown x"><p>$F(u) = f_i$</p></div>', classes) == []
+    for raw in ("$\\tau$", "$F(u) = f_i$", "$B$", "\\(x\\)", "$$x$$", "\\[x\\]"):
+        assert _raw_tex(f"<p>column {raw} of</p>", classes), raw
+    assert _raw_tex('<div class="jp-RenderedMarkdown"><p>$B$</p></div>', "arithmatex")
+    assert _tex('<div class="jp-RenderedMarkdown"><p>$B$ and</p></div><p>x</p>', classes) == ([], 1)
+
+
+def test_site_typesets_every_equation(site):
+    """Outside code, every TeX delimiter of every page (Markdown pages and rendered notebooks)
+    lies in an element that the site's MathJax configuration typesets, and every page loads
+    that configuration and MathJax."""
+    classes = _typeset_classes()
+    assert classes, f"{MATHJAX_CONFIG.relative_to(ROOT)}: no MathJax configuration"
+    config = MATHJAX_CONFIG.read_text()
+    assert "elements: TYPESET" in config, "MathJax does not typeset TYPESET's elements"
+    for delimiters in ('["\\\\(", "\\\\)"]', '["$", "$"]', '["\\\\[", "\\\\]"]', '["$$", "$$"]'):
+        assert delimiters in config, f"MathJax does not take the delimiters {delimiters}"
+    pages = sorted(site.rglob("*.html"))
+    assert len(pages) > 40
+    raw, unconfigured, math_pages = {}, [], set()
+    for page in pages:
+        html = page.read_text()
+        name = str(page.relative_to(site))
+        found, typeset = _tex(html, classes)
+        if found:
+            raw[name] = found[:3]
+        if typeset:
+            math_pages.add(name)
+        scripts = re.findall(r'<script src="([^"]+)"', html)
+        if not any(s.endswith("javascripts/mathjax.js") for s in scripts) or not any(
+            "mathjax@3" in s for s in scripts
+        ):
+            unconfigured.append(name)
+    assert not raw, f"raw TeX outside the typeset elements: {raw}"
+    assert not unconfigured, f"pages without the MathJax configuration: {unconfigured}"
+    # the pages whose math this test is about: the specification, a guide page, the notebooks
+    for name in ("spec/index.html", "vehicles/index.html", "notebooks/09_real_vehicles/index.html"):
+        assert name in math_pages, f"{name}: no math found (markup changed?)"
