@@ -488,6 +488,17 @@ def test_draw_initial_pose_is_perturbs_draw_and_inside_the_funnel():
         rng.integers(0, 2**63 - 1)  # and the environment's seed
         q0 = draw_initial_pose(s, rng, 0.7)
         assert np.array_equal(q0, perturbed.q0)
+        # the arithmetic of the draw, in this order (bit for bit what sweeps have always drawn)
+        rng = np.random.default_rng(seed)
+        rng.uniform(0.0, 2.0 * np.pi, 6)
+        rng.integers(0, 2**63 - 1)
+        unit = rng.uniform(-1.0, 1.0, 6)
+        funnel = _core.Funnel(s.gains.funnel).evaluate(0.0)
+        lower, upper = np.array(funnel.lower), np.array(funnel.upper)
+        q_d0 = np.array(s.trajectory.evaluate(0.0).pose)
+        assert np.array_equal(
+            q0, q_d0 + 0.5 * (upper + lower) + 0.7 * (0.5 * (upper - lower)) * unit
+        )
         funnel = _core.Funnel(s.gains.funnel).evaluate(0.0)
         e0 = q0 - np.array(s.trajectory.evaluate(0.0).pose)
         assert np.all((e0 > np.array(funnel.lower)) & (e0 < np.array(funnel.upper)))

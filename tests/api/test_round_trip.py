@@ -186,3 +186,55 @@ def test_each_trajectory_kind_round_trips_field_by_field(kind, tmp_path):
         assert np.any(np.asarray(value) != 0), name  # not a default that a drop would give
     assert_same_scenario(_save_and_load(s, tmp_path), s)
     assert_same_scenario(af.Scenario.from_dict(s.to_dict()), s)
+
+
+def test_the_file_schema_is_read_from_the_bound_classes():
+    """``auvfunnel.files`` builds its field lists with ``bound_fields`` (the same ``property``
+    objects as ``_properties`` above, in the binding's order), and a file lists its keys in
+    that order."""
+    from auvfunnel import files
+
+    s = af.paper_scenario(1)
+    for obj in (s, s.vehicle, s.environment, s.allocation, s.weights, s.monitors, s.gains):
+        names = files.bound_fields(obj)
+        assert sorted(names) == _properties(obj)
+        assert list(names) == [n for n in vars(type(obj)) if n in names]  # definition order
+    assert files.bound_fields(_core.Scenario) == files.bound_fields(s)
+    assert sc.VEHICLE_FIELDS is files.VEHICLE_FIELDS and sc.GAIN_GROUPS is files.GAIN_GROUPS
+    d = s.to_dict()
+    assert list(d["vehicle"]) == list(files.bound_fields(s.vehicle))
+    assert list(d["gains"]["nfrlc"]) == list(files.bound_fields(s.gains.nfrlc))
+    top = [k for k in d if not isinstance(d[k], dict)]
+    assert top == ["format_version", *(n for n in files.bound_fields(s) if n not in files.SECTIONS)]
+    assert [k for k in d if isinstance(d[k], dict)] == [
+        "vehicle",
+        "allocation",
+        *(n for n in files.SECTIONS if n not in ("vehicle", "allocation")),
+    ]
+
+
+def test_a_field_added_to_a_bound_struct_is_written_and_read_without_a_list_to_edit():
+    from auvfunnel import files
+
+    class Wider(_core.MonitorSettings):
+        """MonitorSettings with one more data attribute (what a new C++ field looks like)."""
+
+        def _get(self):
+            return getattr(self, "_extra", 1.5)
+
+        def _set(self, value):
+            self._extra = float(value)
+
+        extra = property(_get, _set)
+
+    wider = Wider()
+    assert files.bound_fields(wider)[-1] == "extra"
+    written = files._struct_to_dict(wider)
+    assert written["extra"] == 1.5 and list(written)[:-1] == list(
+        files.bound_fields(_core.MonitorSettings)
+    )
+    read = Wider()
+    files._set_fields(read, {**written, "extra": 2.5}, "monitors")
+    assert read.extra == 2.5 and read.max_weight_norm == wider.max_weight_norm
+    with pytest.raises(ValueError, match="monitors.extra: expected a number, got a boolean"):
+        files._set_fields(read, {"extra": True}, "monitors")

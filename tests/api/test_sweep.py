@@ -185,3 +185,24 @@ def test_run_case_reports_invalid_scenario():
     case["scenario"]["dt"] = -1.0
     row = run_case(case)
     assert row["status"] == "invalid" and "dt" in row["message"]
+
+
+def test_run_cases_takes_the_runner_knobs():
+    from auvfunnel.sweep import run_cases
+
+    cases = make_cases(_base(0.5), samples=3, seed=2, uncertainty=UNCERTAINTY)
+    cases[1]["scenario"]["dt"] = -1.0  # an invalid case stays a row
+    serial = pd.DataFrame(run_cases(cases))
+    for kwargs in ({"workers": None}, {"workers": 2, "batch": False}):
+        assert _same(serial, pd.DataFrame(run_cases(cases, **kwargs)))
+    assert serial["status"].tolist() == ["finished", "invalid", "finished"]
+    with pytest.raises(ValueError, match="workers: must be None"):
+        run_cases(cases, workers=0)
+    with pytest.raises(ValueError, match="backend: expected 'threads', 'processes' or 'dask'"):
+        sweep(_base(0.5), backend="mpi")
+
+
+def test_sweep_progress_counts_every_case(capsys):
+    frame = sweep(_base(0.3), samples=3, seed=1, uncertainty=UNCERTAINTY, progress=True)
+    assert len(frame) == 3
+    assert "3/3" in capsys.readouterr().err
