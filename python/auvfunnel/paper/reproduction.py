@@ -4,7 +4,9 @@
 (:func:`auvfunnel.compare`), the gain study, serial timing repeats and the sensitivity run of
 docs/spec.md §7 (:mod:`auvfunnel.paper.experiments`), and writes tables, figures and
 ``reproduction.md`` (the verdict on each claim) into a folder. ``docs/reproduction.md`` of the
-repository is its output for the full 100 s runs.
+repository is its output for the full 100 s runs. Each claim is judged by its own function
+(``_claim_1`` ... ``_claim_6``, and ``_claim_3_tuned`` for claim (3) with the tuned settings of
+docs/chatter.md), which ``_claims`` calls in the report's order.
 """
 
 from __future__ import annotations
@@ -391,9 +393,21 @@ def report(
 
 
 def _claims(scenarios, controllers, tables, gains, timing, conv, sens, tuned=None) -> list[dict]:
-    claims = []
+    """The verdict on each claim, in the order of the report: one function per claim."""
+    claims = [
+        _claim_1(scenarios, tables, gains),
+        _claim_2(scenarios, gains),
+        _claim_3(scenarios, tables),
+        _claim_4(scenarios, controllers, tables, conv),
+        _claim_5(scenarios, timing),
+        _claim_6(sens),
+        _claim_3_tuned(scenarios, tables, tuned),
+    ]
+    return [claim for claim in claims if claim is not None]
 
-    # (1) NFRLC and [6] keep the errors inside the funnels.
+
+def _claim_1(scenarios, tables, gains) -> dict:
+    """Claim (1) NFRLC and [6] keep the errors inside the funnels."""
     flags, lines = [], []
     for n in scenarios:
         for c in ("nfrlc", "ppc_mnn"):
@@ -418,20 +432,20 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens, tuned=Non
                     f"{len(sub)} perturbed gain sets stay inside (min margin over the "
                     f"grid {_fmt(sub['min_margin'].min())})"
                 )
-    claims.append(
-        {
-            "claim": "(1) The errors of NFRLC and of [6] (PPC-MNN) stay inside the funnels.",
-            "verdict": _verdict(flags),
-            "detail": lines
-            + (
-                ['Same gain grid as claim (2) ("without any concern about gain tuning"):'] + robust
-                if robust
-                else []
-            ),
-        }
-    )
+    return {
+        "claim": "(1) The errors of NFRLC and of [6] (PPC-MNN) stay inside the funnels.",
+        "verdict": _verdict(flags),
+        "detail": lines
+        + (
+            ['Same gain grid as claim (2) ("without any concern about gain tuning"):'] + robust
+            if robust
+            else []
+        ),
+    }
 
-    # (2) NPPOFC depends on the gain choice.
+
+def _claim_2(scenarios, gains) -> dict:
+    """Claim (2) NPPOFC depends on the gain choice."""
     flags, lines = [], []
     for n in scenarios:
         g = gains.get(n)
@@ -460,16 +474,16 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens, tuned=Non
                 "good tracking either, so the dependence on the *exact* gains shows "
                 "only in the size of the breach, not as a breach/no-breach switch."
             )
-    claims.append(
-        {
-            "claim": "(2) NPPOFC's tracking depends on the exact gains; a random choice of gains "
-            "cannot ensure good tracking.",
-            "verdict": verdict,
-            "detail": lines,
-        }
-    )
+    return {
+        "claim": "(2) NPPOFC's tracking depends on the exact gains; a random choice of gains "
+        "cannot ensure good tracking.",
+        "verdict": verdict,
+        "detail": lines,
+    }
 
-    # (3) NFRLC signals smoother and less saturated.
+
+def _claim_3(scenarios, tables) -> dict:
+    """Claim (3) NFRLC signals smoother and less saturated."""
     flags_tv, flags_sat, lines = [], [], []
     for n in scenarios:
         t = tables[n]
@@ -500,16 +514,16 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens, tuned=Non
             "through tau_prev and the critic's arg-max rule, amplified by the growth of F_hat), "
             "its ablations and settings that do not chatter: docs/chatter.md."
         )
-    claims.append(
-        {
-            "claim": "(3) NFRLC's control signals are smoother and less saturated than those of "
-            "[6] and NPPOFC.",
-            "verdict": _verdict(flags_tv + flags_sat),
-            "detail": lines,
-        }
-    )
+    return {
+        "claim": "(3) NFRLC's control signals are smoother and less saturated than those of "
+        "[6] and NPPOFC.",
+        "verdict": _verdict(flags_tv + flags_sat),
+        "detail": lines,
+    }
 
-    # (4) Scenario 2 converges faster and needs more control effort.
+
+def _claim_4(scenarios, controllers, tables, conv) -> dict:
+    """Claim (4) Scenario 2 converges faster and needs more control effort."""
     flags, lines = [], []
     if 1 in scenarios and 2 in scenarios:
         for c in controllers:
@@ -544,16 +558,16 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens, tuned=Non
                         f"Scenario 2, NFRLC converges {'faster' if ok else 'not faster'}"
                         f" than {LABELS[c]} (position: {_fmt(pn)} s vs {_fmt(pc)} s)."
                     )
-    claims.append(
-        {
-            "claim": "(4) With Scenario 2's gains NFRLC converges faster (and faster than the other "
-            "controllers) but needs more control action than in Scenario 1.",
-            "verdict": _verdict(flags),
-            "detail": lines,
-        }
-    )
+    return {
+        "claim": "(4) With Scenario 2's gains NFRLC converges faster (and faster than the other "
+        "controllers) but needs more control action than in Scenario 1.",
+        "verdict": _verdict(flags),
+        "detail": lines,
+    }
 
-    # (5) CPU time ordering.
+
+def _claim_5(scenarios, timing) -> dict:
+    """Claim (5) CPU time ordering."""
     flags, lines = [], []
     for n in scenarios:
         tt = timing[n]
@@ -596,16 +610,16 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens, tuned=Non
         "the verdict uses Scenario 1 (other scenarios: context). Timings on a shared "
         "machine vary by some 10 % between repeats."
     )
-    claims.append(
-        {
-            "claim": "(5) CPU time: NFRLC costs a little more than [6], which costs more than "
-            "NPPOFC (62 / 46 / 15 ms).",
-            "verdict": _verdict(flags),
-            "detail": lines,
-        }
-    )
+    return {
+        "claim": "(5) CPU time: NFRLC costs a little more than [6], which costs more than "
+        "NPPOFC (62 / 46 / 15 ms).",
+        "verdict": _verdict(flags),
+        "detail": lines,
+    }
 
-    # (6) SPEC 7 sensitivity (not a paper claim).
+
+def _claim_6(sens) -> dict:
+    """Claim (6) SPEC 7 sensitivity (not a paper claim)."""
     lines = [
         "SPEC 7 (an independent implementation): round-off level up to t = 5 s, about "
         "1e-7 of the funnel width by t = 10 s, about 2 % by t = 20 s, similar margins."
@@ -631,54 +645,53 @@ def _claims(scenarios, controllers, tables, gains, timing, conv, sens, tuned=Non
             f"%, total variation {100 * rel['total_variation']:.2g} %; differences between "
             "controllers smaller than this are not meaningful."
         )
-    claims.append(
-        {
-            "claim": "(6) SPEC 7: with the paper's gains the loop is not smooth; round-off-sized "
-            "changes grow, so runs are compared by statistics, not point by point.",
-            "verdict": "Observed" if sens else "Not evaluated",
-            "detail": lines,
-        }
-    )
-    # (3) again with the tuned settings of docs/chatter.md (the paper's law, other gains).
-    if tuned:
-        flags_tv, flags_sat, lines = [], [], []
-        for n in scenarios:
-            t = tables[n]
-            if n not in tuned:
-                continue
-            row = tuned[n]
-            tv_n, sat_n = row["total_variation"], row["saturation_fraction"]
-            keeps = row["status"] == "finished" and row["min_margin"] > 0
-            lines.append(
-                f"Scenario {n}, tuned NFRLC (docs/scenarios/nfrlc_tuned_s{n}.toml): status "
-                f"{row['status']}, min margin {_fmt(row['min_margin'])}, total variation "
-                f"{_fmt(tv_n)}, saturation fraction {_fmt(sat_n)}, control energy "
-                f"{_fmt(row['control_energy'])}, RMS error {_fmt(row['rms_error'])}."
-            )
-            for c in (c for c in ("ppc_mnn", "nppofc") if c in t.index):
-                tv_c, sat_c = t.loc[c, "total_variation"], t.loc[c, "saturation_fraction"]
-                flags_tv.append(bool(keeps and tv_n < tv_c))
-                flags_sat.append(bool(keeps and (sat_n < sat_c or sat_n == sat_c == 0)))
-                lines.append(
-                    f"Scenario {n}, tuned NFRLC vs {LABELS[c]} (paper gains): total variation "
-                    f"{_fmt(tv_n)} vs {_fmt(tv_c)} ({_cmp(tv_n, tv_c)}, ratio "
-                    f"{_fmt(_ratio(tv_n, tv_c), 3)}); saturation fraction {_fmt(sat_n)} vs "
-                    f"{_fmt(sat_c)} ({_cmp(sat_n, sat_c)})."
-                )
+    return {
+        "claim": "(6) SPEC 7: with the paper's gains the loop is not smooth; round-off-sized "
+        "changes grow, so runs are compared by statistics, not point by point.",
+        "verdict": "Observed" if sens else "Not evaluated",
+        "detail": lines,
+    }
+
+
+def _claim_3_tuned(scenarios, tables, tuned) -> dict | None:
+    """Claim (3) again with the tuned settings of docs/chatter.md (the paper's law, other gains)."""
+    if not tuned:
+        return None
+    flags_tv, flags_sat, lines = [], [], []
+    for n in scenarios:
+        t = tables[n]
+        if n not in tuned:
+            continue
+        row = tuned[n]
+        tv_n, sat_n = row["total_variation"], row["saturation_fraction"]
+        keeps = row["status"] == "finished" and row["min_margin"] > 0
         lines.append(
-            "The tuned settings come from an Optuna search for the smoothest control that keeps "
-            "the funnel; their held-out figures on 100 perturbed plants, and the mechanism of the "
-            "chatter with the paper's gains, are in docs/chatter.md."
+            f"Scenario {n}, tuned NFRLC (docs/scenarios/nfrlc_tuned_s{n}.toml): status "
+            f"{row['status']}, min margin {_fmt(row['min_margin'])}, total variation "
+            f"{_fmt(tv_n)}, saturation fraction {_fmt(sat_n)}, control energy "
+            f"{_fmt(row['control_energy'])}, RMS error {_fmt(row['rms_error'])}."
         )
-        claims.append(
-            {
-                "claim": "(3) with the tuned settings of docs/chatter.md: NFRLC's control signals "
-                "are smoother and less saturated than those of [6] and NPPOFC.",
-                "verdict": _verdict(flags_tv + flags_sat),
-                "detail": lines,
-            }
-        )
-    return claims
+        for c in (c for c in ("ppc_mnn", "nppofc") if c in t.index):
+            tv_c, sat_c = t.loc[c, "total_variation"], t.loc[c, "saturation_fraction"]
+            flags_tv.append(bool(keeps and tv_n < tv_c))
+            flags_sat.append(bool(keeps and (sat_n < sat_c or sat_n == sat_c == 0)))
+            lines.append(
+                f"Scenario {n}, tuned NFRLC vs {LABELS[c]} (paper gains): total variation "
+                f"{_fmt(tv_n)} vs {_fmt(tv_c)} ({_cmp(tv_n, tv_c)}, ratio "
+                f"{_fmt(_ratio(tv_n, tv_c), 3)}); saturation fraction {_fmt(sat_n)} vs "
+                f"{_fmt(sat_c)} ({_cmp(sat_n, sat_c)})."
+            )
+    lines.append(
+        "The tuned settings come from an Optuna search for the smoothest control that keeps "
+        "the funnel; their held-out figures on 100 perturbed plants, and the mechanism of the "
+        "chatter with the paper's gains, are in docs/chatter.md."
+    )
+    return {
+        "claim": "(3) with the tuned settings of docs/chatter.md: NFRLC's control signals "
+        "are smoother and less saturated than those of [6] and NPPOFC.",
+        "verdict": _verdict(flags_tv + flags_sat),
+        "detail": lines,
+    }
 
 
 def _reproduction_md(
