@@ -16,21 +16,41 @@ on first use):
 
 from __future__ import annotations
 
-from . import chatter, experiments, reproduction, studies
-from .experiments import gain_study, sensitivity, time_controllers
-from .reproduction import PAPER_CPU_MS, figures, report
-from .studies import digital_control_study
+from typing import Any
 
-__all__ = [
-    "chatter",
-    "experiments",
-    "reproduction",
-    "studies",
-    "report",
-    "figures",
-    "PAPER_CPU_MS",
-    "gain_study",
-    "time_controllers",
-    "sensitivity",
-    "digital_control_study",
-]
+#: Name -> (module, attribute or None for the module itself), imported on first use (PEP 562),
+#: so that ``python -m auvfunnel.paper.studies`` finds its module not yet imported.
+_LAZY = {
+    "chatter": ("auvfunnel.paper.chatter", None),
+    "experiments": ("auvfunnel.paper.experiments", None),
+    "reproduction": ("auvfunnel.paper.reproduction", None),
+    "studies": ("auvfunnel.paper.studies", None),
+    "report": ("auvfunnel.paper.reproduction", "report"),
+    "figures": ("auvfunnel.paper.reproduction", "figures"),
+    "PAPER_CPU_MS": ("auvfunnel.paper.reproduction", "PAPER_CPU_MS"),
+    "gain_study": ("auvfunnel.paper.experiments", "gain_study"),
+    "time_controllers": ("auvfunnel.paper.experiments", "time_controllers"),
+    "sensitivity": ("auvfunnel.paper.experiments", "sensitivity"),
+    "digital_control_study": ("auvfunnel.paper.studies", "digital_control_study"),
+}
+
+__all__ = list(_LAZY)
+
+
+def __getattr__(name: str) -> Any:
+    """The modules and functions of the study (:data:`__all__`), imported on first use."""
+    if name in _LAZY:
+        import importlib
+
+        module, attribute = _LAZY[name]
+        value = importlib.import_module(module)
+        if attribute is not None:
+            value = getattr(value, attribute)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    """The module's names and the lazy ones."""
+    return sorted({*globals(), *_LAZY})
