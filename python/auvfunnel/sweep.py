@@ -286,3 +286,25 @@ def sweep(
     frame.attrs["backend"] = backend
     frame.attrs["batch"] = bool(batch)
     return frame
+
+
+def collect_dask(cases, client, workers, batch_size, traces, collect, batch=True, width=1) -> None:
+    """Deprecated (use ``sweep(..., backend="dask")`` or :func:`auvfunnel.runner.map_chunks`):
+    submit the cases in batches to a dask.distributed client and pass the rows of each batch
+    to ``collect`` as it ends."""
+    import warnings
+
+    from .runner import _map_dask
+
+    warnings.warn(
+        "auvfunnel.sweep.collect_dask is deprecated: use sweep(..., backend='dask') or "
+        "auvfunnel.runner.map_chunks(..., backend='dask'); it will be removed in the next release",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+
+    def done(rows):
+        collect(rows)
+        return rows
+
+    _map_dask(_run_batch, list(cases), (traces, batch), workers, client, width, batch_size, done)

@@ -206,3 +206,19 @@ def test_sweep_progress_counts_every_case(capsys):
     frame = sweep(_base(0.3), samples=3, seed=1, uncertainty=UNCERTAINTY, progress=True)
     assert len(frame) == 3
     assert "3/3" in capsys.readouterr().err
+
+
+def test_collect_dask_still_works_and_warns():
+    require("dask.distributed")
+    from dask.distributed import Client, LocalCluster
+
+    from auvfunnel.sweep import collect_dask, run_cases
+
+    cases = make_cases(_base(0.3), samples=3, seed=3, uncertainty=UNCERTAINTY)
+    rows = []
+    with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster:
+        with Client(cluster) as client:
+            with pytest.warns(DeprecationWarning, match="backend='dask'"):
+                collect_dask(cases, client, 1, 2, 0, rows.extend)
+    got = pd.DataFrame(rows).sort_values("case").reset_index(drop=True)
+    assert _same(got, pd.DataFrame(run_cases(cases)))
