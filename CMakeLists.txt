@@ -36,7 +36,8 @@ set(AUVFUNNEL_SOURCES
     cpp/src/vehicle.cpp cpp/src/environment.cpp cpp/src/trajectory.cpp cpp/src/funnel.cpp
     cpp/src/observer.cpp cpp/src/actor_network.cpp cpp/src/critic_network.cpp
     cpp/src/controller.cpp cpp/src/recorder.cpp cpp/src/closed_loop.cpp
-    cpp/src/vector_math.cpp cpp/src/vector_env.cpp cpp/src/thrusters.cpp cpp/src/batch.cpp)
+    cpp/src/vector_math.cpp cpp/src/vector_env.cpp cpp/src/thrusters.cpp cpp/src/batch.cpp
+    cpp/src/simd_dispatch.cpp)
 
 function(auvfunnel_library name)
   add_library(${name} STATIC ${AUVFUNNEL_SOURCES})

@@ -5,7 +5,42 @@
 
 namespace auvfunnel::bindings {
 
+namespace {
+//! A target given from Python: a SimdTarget, its name, or (deprecated) the old int.
+SimdTarget target_argument(const py::handle& value) {
+  if (py::isinstance<SimdTarget>(value)) return value.cast<SimdTarget>();
+  if (py::isinstance<py::str>(value)) {
+    const std::string name = value.cast<std::string>();
+    for (SimdTarget t :
+         {SimdTarget::automatic, SimdTarget::portable, SimdTarget::avx2, SimdTarget::avx512})
+      if (name == simd_target_name(t)) return t;
+    throw std::invalid_argument("target: '" + name +
+                                "' is not one of 'automatic', 'portable', 'avx2', 'avx512'");
+  }
+  if (py::isinstance<py::int_>(value) && !py::isinstance<py::bool_>(value)) {
+    if (PyErr_WarnEx(PyExc_DeprecationWarning,
+                     "target as an int is deprecated: pass auvfunnel.SimdTarget (automatic, "
+                     "portable, avx2, avx512) or its name",
+                     2) < 0)
+      throw py::error_already_set();
+    return simd_target_from_int(value.cast<int>());
+  }
+  throw std::invalid_argument("target: expected a SimdTarget or its name, got " +
+                              std::string(py::str(py::type::of(value).attr("__name__"))));
+}
+}  // namespace
+
 void bind_batch(py::module_& m) {
+  py::enum_<SimdTarget>(m, "SimdTarget",
+                        "The vector code of a batch: automatic (the best this CPU runs, chosen "
+                        "at run time), portable (4 lanes), avx2 (4 lanes), avx512 (8 lanes); a "
+                        "target the CPU lacks falls back to the next one.")
+      .value("automatic", SimdTarget::automatic, "The best this CPU runs (AUVFUNNEL_SIMD caps it).")
+      .value("portable", SimdTarget::portable, "Plain SSE2 code, four lanes.")
+      .value("avx2", SimdTarget::avx2, "AVX2, four lanes.")
+      .value("avx512", SimdTarget::avx512, "AVX-512, eight lanes.");
+  m.def("simd_target_name", &simd_target_name, py::arg("target"),
+        "'automatic', 'portable', 'avx2' or 'avx512'.");
   py::class_<BatchSettings>(m, "BatchSettings", "Settings of run_batch().")
       .def(py::init<>())
       .def_readwrite("threads", &BatchSettings::threads,
@@ -13,19 +48,24 @@ void bind_batch(py::module_& m) {
       .def_readwrite("batch", &BatchSettings::batch,
                      "False: every loop runs alone (ClosedLoop.run), the reference for the "
                      "batched numbers.")
-      .def_readwrite("target", &BatchSettings::target,
-                     "-1: the code chosen at run time; 0: portable (4 lanes); 1: AVX2 (4 lanes); "
-                     "2: AVX-512 (8 lanes); a target the CPU lacks falls back to the next one.")
+      .def_property(
+          "target", [](const BatchSettings& b) { return b.target; },
+          [](BatchSettings& b, const py::object& value) { b.target = target_argument(value); },
+          "The vector code (SimdTarget, or its name): automatic (chosen at run time), portable "
+          "(4 lanes), avx2 (4 lanes), avx512 (8 lanes); a target the CPU lacks falls back to the "
+          "next one. (An int, -1/0/1/2, is deprecated.)")
       .def("validate", &BatchSettings::validate,
            "Raises ValueError naming the first invalid field and its value.");
   py::class_<ClosedLoopBatch>(m, "ClosedLoopBatch",
                               "One batch: up to batch_lane_width() batch_compatible loops "
                               "advanced together in the lanes of the vector units.")
-      .def(py::init<const std::vector<ClosedLoop*>&, int>(), py::arg("loops"),
-           py::arg("target") = -1, py::keep_alive<1, 2>(),
+      .def(py::init([](const std::vector<ClosedLoop*>& loops, const py::object& target) {
+             return std::make_unique<ClosedLoopBatch>(loops, target_argument(target));
+           }),
+           py::arg("loops"), py::arg("target") = SimdTarget::automatic, py::keep_alive<1, 2>(),
            "Loads the loops (ValueError for an empty or too long list, a loop that cannot be "
-           "batched or is not compatible with the first, or a loop given twice). target: -1 "
-           "chosen at run time, 0 portable, 1 AVX2, 2 AVX-512.")
+           "batched or is not compatible with the first, or a loop given twice). target: a "
+           "SimdTarget or its name (an int is deprecated).")
       .def_property_readonly("lanes", &ClosedLoopBatch::lanes,
                              "The lanes of this batch (4, or 8 with AVX-512).")
       .def("run", &ClosedLoopBatch::run, py::call_guard<py::gil_scoped_release>(),
@@ -53,7 +93,8 @@ void bind_batch(py::module_& m) {
       "apply_batch",
       [](const std::vector<ClosedLoop*>& loops,
          const py::array_t<double, py::array::c_style | py::array::forcecast>& commands,
-         int target) {
+         const py::object& target_value) {
+        const SimdTarget target = target_argument(target_value);
         const auto n = py::ssize_t(loops.size());
         if (commands.ndim() != 2 || commands.shape(0) != n || commands.shape(1) != 6)
           throw std::invalid_argument("commands: expected shape (" + std::to_string(n) +
@@ -73,12 +114,12 @@ void bind_batch(py::module_& m) {
         for (const Status st : status) out.append(st);
         return out;
       },
-      py::arg("loops"), py::arg("commands"), py::arg("target") = -1,
+      py::arg("loops"), py::arg("commands"), py::arg("target") = SimdTarget::automatic,
       "ClosedLoop.apply(commands[k]) for 1 to batch_lane_width() apply_batch_ready, compatible "
       "loops, their plants in the lanes of one SIMD register (GIL released); returns their "
       "statuses. Each loop is left exactly as apply() would leave it; a lane that meets a "
       "singular attitude, a non-finite state or a breach of an enforced funnel runs its period "
-      "alone. target as ClosedLoopBatch (-1: chosen at run time). ValueError for a loop that is "
+      "alone. target as ClosedLoopBatch. ValueError for a loop that is "
       "not ready or not compatible with the first.");
   m.def(
       "run_batch",

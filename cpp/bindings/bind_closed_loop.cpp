@@ -170,7 +170,7 @@ void bind_closed_loop(py::module_& m) {
         for (int c = 0; c < kChannelCount; ++c) names[c] = channel_name(Channel(c));
         return names;
       },
-      "Names of the recorded signals (SPEC 5), in the recorder's order.");
+      "Names of the recorded signals (docs/spec.md §5), in the recorder's order.");
 
   py::class_<StatusInfo>(m, "StatusInfo", "The status of a run with where and why.")
       .def(py::init<>(), "A running status.")
@@ -207,9 +207,10 @@ void bind_closed_loop(py::module_& m) {
   wr.def("validate", &WeightRecording::validate, "Raise ValueError naming the invalid field.");
   add_repr(wr, "WeightRecording", {"enabled", "every", "w_entries", "v_entries"});
 
-  py::class_<Scenario> sc(m, "Scenario",
-                          "Everything that defines one run. Defaults: the paper's Scenario 1 "
-                          "on the SPEC 1 benchmark (vehicle pe1999, helix, SPEC 1.2 disturbance).");
+  py::class_<Scenario> sc(
+      m, "Scenario",
+      "Everything that defines one run. Defaults: the paper's Scenario 1 "
+      "on the docs/spec.md §1 benchmark (vehicle pe1999, helix, docs/spec.md §1.2 disturbance).");
   sc.def(py::init<>(), "Scenario 1.");
   sc.def_readwrite("vehicle", &Scenario::vehicle, "VehicleParameters of the true plant.");
   sc.def_readwrite("environment", &Scenario::environment, "EnvironmentParameters.");
@@ -263,10 +264,29 @@ void bind_closed_loop(py::module_& m) {
       "__deepcopy__", [](const Scenario& s, py::dict) { return Scenario(s); }, py::arg("memo"),
       "A deep copy.");
   sc.def("copy", [](const Scenario& s) { return Scenario(s); }, "A deep copy of the scenario.");
-  // File formats live in Python (auvfunnel.scenarios); these methods forward to it.
-  auto scenarios = [](const char* name) {
-    return py::module_::import("auvfunnel.scenarios").attr(name);
+  // File formats live in Python: the package registers its functions here at import
+  // (_register_scenario_files); the core imports nothing of the Python package.
+  auto scenarios = [](const char* name) -> py::object {
+    const py::object cls = py::type::of<Scenario>();
+    if (!py::hasattr(cls, "_scenario_files"))
+      throw std::runtime_error(std::string("Scenario.") + name +
+                               ": the file functions are registered by the auvfunnel package "
+                               "(import auvfunnel)");
+    return cls.attr("_scenario_files")[name];
   };
+  m.def(
+      "_register_scenario_files",
+      [](py::dict functions) {
+        for (const char* key :
+             {"scenario_to_dict", "scenario_from_dict", "save_scenario", "load_scenario"})
+          if (!functions.contains(key))
+            throw std::invalid_argument(std::string("_register_scenario_files: missing ") + key);
+        py::type::of<Scenario>().attr("_scenario_files") = functions;
+      },
+      py::arg("functions"),
+      "Called once by auvfunnel at import: the Python functions behind Scenario.to_dict, "
+      "from_dict, to_toml and from_toml (dict keys scenario_to_dict, scenario_from_dict, "
+      "save_scenario, load_scenario).");
   sc.def(
       "to_dict", [scenarios](py::object self) { return scenarios("scenario_to_dict")(self); },
       "The scenario as a nested dict of plain numbers and lists (exact round trip).");
@@ -291,12 +311,13 @@ void bind_closed_loop(py::module_& m) {
       "Read a scenario TOML file (ValueError naming a bad, unknown or missing key; partial=True "
       "accepts files listing only what differs from Scenario 1).");
   m.def("_paper_scenario", &paper_scenario, py::arg("number"),
-        "The paper's Scenario 1 or 2 (SPEC 1-2).");
+        "The paper's Scenario 1 or 2 (docs/spec.md §1-2).");
 
-  py::class_<ClosedLoop>(m, "ClosedLoop",
-                         "Plant + controller as one ODE (SPEC 3), RK4 at dt, recording every "
-                         "signal of SPEC 5. One object must not be stepped from two threads at "
-                         "once (RuntimeError); distinct objects run in parallel.")
+  py::class_<ClosedLoop>(
+      m, "ClosedLoop",
+      "Plant + controller as one ODE (docs/spec.md §3), RK4 at dt, recording every "
+      "signal of docs/spec.md §5. One object must not be stepped from two threads at "
+      "once (RuntimeError); distinct objects run in parallel.")
       .def(py::init([](const Scenario& s, const py::object& controller) {
              std::shared_ptr<Controller> c = to_controller(controller);
              // validation and the preallocated recorder need no Python: without the GIL (a

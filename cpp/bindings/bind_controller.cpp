@@ -57,7 +57,24 @@ class PyController : public Controller {
 }  // namespace
 
 void bind_controller(py::module_& m) {
-  py::enum_<ControllerKind>(m, "ControllerKind", "Which controller closes the loop (SPEC 2, 4).")
+  auto layout_dict = [](const std::vector<LayoutBlock>& blocks) {
+    py::dict d;
+    for (const LayoutBlock& b : blocks)
+      d[b.name] = py::slice(py::ssize_t(b.offset), py::ssize_t(b.offset + b.size), 1);
+    return d;
+  };
+  m.def(
+      "state_layout", [layout_dict]() { return layout_dict(state_layout()); },
+      "The blocks of the closed-loop state s (ClosedLoop.state, docs/spec.md §3) as an ordered "
+      "dict name -> slice: q, nu, l1, l2, W (vec, column-major 7x6), V (79x6), F (12x6), p_hat.");
+  m.def(
+      "network_input_layout", [layout_dict]() { return layout_dict(network_input_layout()); },
+      "The blocks of the network input x_hat (79 entries, docs/spec.md §2) as an ordered dict "
+      "name -> slice: bias, epsilon, epsilon_dot_hat, nu_hat, tau_prev, eta_lower, "
+      "eta_lower_dot, eta_lower_ddot, eta_upper, eta_upper_dot, eta_upper_ddot, q, "
+      "q_desired_dot, q_desired_ddot.");
+  py::enum_<ControllerKind>(m, "ControllerKind",
+                            "Which controller closes the loop (docs/spec.md §2, 4).")
       .value("nfrlc", ControllerKind::nfrlc, "The paper's NFRLC, Eq. (30)-(35).")
       .value("ppc_mnn", ControllerKind::ppc_mnn,
              "NFRLC without critic (F = 0, S_x = eps_f, rho_1..3 = 0): stands for [6].")
@@ -88,12 +105,14 @@ void bind_controller(py::module_& m) {
   n.def_readwrite("h_term", &NfrlcParameters::h_term,
                   "Ablation (default True, the paper): -H p_hat in hbar of (30); False: dropped "
                   "(p_hat still adapts by (35)).");
-  eigen_field(n, "input_scale", &NfrlcParameters::input_scale,
-              "Factor of each of the 79 entries of x_hat (SPEC 2 order; default 1, the paper); "
-              "auvfunnel.chatter.input_scale builds it by block.");
-  n.def_readwrite("tau_prev_applied", &NfrlcParameters::tau_prev_applied,
-                  "Ablation (default False, SPEC 2): tau_prev in x_hat is the commanded tau; "
-                  "True: its saturation tau_s of (3).");
+  eigen_field(
+      n, "input_scale", &NfrlcParameters::input_scale,
+      "Factor of each of the 79 entries of x_hat (docs/spec.md §2 order; default 1, the paper); "
+      "auvfunnel.chatter.input_scale builds it by block.");
+  n.def_readwrite(
+      "tau_prev_applied", &NfrlcParameters::tau_prev_applied,
+      "Ablation (default False, docs/spec.md §2): tau_prev in x_hat is the commanded tau; "
+      "True: its saturation tau_s of (3).");
   n.def("validate", &NfrlcParameters::validate, "Raise ValueError naming the invalid field.");
   add_repr(n, "NfrlcParameters",
            {"lambda_epsilon", "k_p", "k_robust", "c_r", "q_gain", "theta", "p0",
@@ -204,7 +223,8 @@ void bind_controller(py::module_& m) {
   py::class_<BuiltinController, Controller, std::shared_ptr<BuiltinController>> b(
       m, "BuiltinController",
       "A built-in law (NFRLC family or PD): its states are blocks of the closed-loop state in the "
-      "continuous mode (SPEC 3); in the digital mode one RK4 step of T_c of the controller's ODE "
+      "continuous mode (docs/spec.md §3); in the digital mode one RK4 step of T_c of the "
+      "controller's ODE "
       "per update with the measurement held.");
   b.def_property_readonly("kind", &BuiltinController::kind, "The ControllerKind.");
   b.def_property_readonly("gains", &BuiltinController::gains,
@@ -225,8 +245,23 @@ void bind_controller(py::module_& m) {
   b.def(
       "__reduce__",
       [](const BuiltinController& x) -> py::tuple {
-        return py::make_tuple(py::module_::import("auvfunnel.controllers").attr("_builtin"),
-                              py::make_tuple(controller_name(x.kind())));
+        // the class of the kind (its constructor takes no argument): no Python package needed
+        py::object cls;
+        switch (x.kind()) {
+          case ControllerKind::nfrlc:
+            cls = py::type::of<NfrlcController>();
+            break;
+          case ControllerKind::ppc_mnn:
+            cls = py::type::of<PpcMnnController>();
+            break;
+          case ControllerKind::nppofc:
+            cls = py::type::of<NppofcController>();
+            break;
+          case ControllerKind::pd:
+            cls = py::type::of<PdController>();
+            break;
+        }
+        return py::make_tuple(cls, py::tuple());
       },
       "Pickles as a fresh controller of the same kind.");
   py::class_<FunnelController, BuiltinController, std::shared_ptr<FunnelController>>(
@@ -239,10 +274,12 @@ void bind_controller(py::module_& m) {
       m, "NfrlcController", "The paper's NFRLC, Eq. (30)-(35).")
       .def(py::init<>(), "Gains from the scenario at reset().");
   py::class_<PpcMnnController, FunnelController, std::shared_ptr<PpcMnnController>>(
-      m, "PpcMnnController", "PPC-MNN (SPEC 4, the paper's [6]): the NFRLC without critic.")
+      m, "PpcMnnController",
+      "PPC-MNN (docs/spec.md §4, the paper's [6]): the NFRLC without critic.")
       .def(py::init<>(), "Gains from the scenario at reset().");
   py::class_<NppofcController, FunnelController, std::shared_ptr<NppofcController>>(
-      m, "NppofcController", "NPPOFC (SPEC 4): PPC-MNN with epsilon := e; funnel not enforced.")
+      m, "NppofcController",
+      "NPPOFC (docs/spec.md §4): PPC-MNN with epsilon := e; funnel not enforced.")
       .def(py::init<>(), "Gains from the scenario at reset().");
   py::class_<PdController, BuiltinController, std::shared_ptr<PdController>>(
       m, "PdController",

@@ -4,17 +4,17 @@
 namespace auvfunnel::bindings {
 
 void bind_environment(py::module_& m) {
-  py::class_<EnvironmentParameters> p(
-      m, "EnvironmentParameters",
-      "Disturbance delta(t) of SPEC 1.2, Gauss-Markov current and measurement noise (off by "
-      "default).");
-  p.def(py::init<>(), "SPEC 1.2 defaults, no current, no noise.");
+  py::class_<EnvironmentParameters> p(m, "EnvironmentParameters",
+                                      "Disturbance delta(t) of docs/spec.md §1.2, Gauss-Markov "
+                                      "current and measurement noise (off by "
+                                      "default).");
+  p.def(py::init<>(), "docs/spec.md §1.2 defaults, no current, no noise.");
   eigen_field(p, "disturbance_amplitude", &EnvironmentParameters::disturbance_amplitude,
               "A of delta_i = A_i sin(omega_i t + phase_i) [N, N m].");
   eigen_field(p, "disturbance_frequency", &EnvironmentParameters::disturbance_frequency,
               "omega >= 0 [rad/s].");
   eigen_field(p, "disturbance_phase", &EnvironmentParameters::disturbance_phase,
-              "phase [rad] (pi/2 gives the cos terms of SPEC 1.2).");
+              "phase [rad] (pi/2 gives the cos terms of docs/spec.md §1.2).");
   eigen_field(p, "current_mean", &EnvironmentParameters::current_mean,
               "Mean ocean current, inertial frame [m/s].");
   eigen_field(p, "current_std", &EnvironmentParameters::current_std,
@@ -33,7 +33,7 @@ void bind_environment(py::module_& m) {
   py::class_<Environment>(m, "Environment", "The stateful environment of one run.")
       .def(py::init<const EnvironmentParameters&>(),
            py::arg("parameters") = EnvironmentParameters{}, "Validate and seed.")
-      .def("disturbance", &Environment::disturbance, py::arg("t"), "delta(t), SPEC 1.2.")
+      .def("disturbance", &Environment::disturbance, py::arg("t"), "delta(t), docs/spec.md §1.2.")
       .def_property_readonly("current", &Environment::current,
                              "Current velocity (inertial) of the present step [m/s].")
       .def_property_readonly("measurement_noise", &Environment::measurement_noise,

@@ -1,11 +1,12 @@
 #include "auvfunnel/actor_network.hpp"
 #include "auvfunnel/critic_network.hpp"
+#include "auvfunnel/simd_target.hpp"
 #include "bind_helpers.hpp"
 
 namespace auvfunnel::bindings {
 
 void bind_networks(py::module_& m) {
-  m.def("simd_target", &input_layer::simd_target,
+  m.def("simd_target", &simd_target,
         "'avx2' or 'portable': the code path of the input-layer kernels (V_hat^T x_hat and the "
         "RK4 update of V_hat) on this machine. AUVFUNNEL_SIMD=portable, set before import, forces "
         "the portable one; both give the same bits.");

@@ -19,11 +19,12 @@ void bind_trajectory(py::module_& m) {
   eigen_field(d, "velocity", &DesiredState::velocity, "q_d_dot [m/s, rad/s].");
   eigen_field(d, "acceleration", &DesiredState::acceleration, "q_d_ddot [m/s^2, rad/s^2].");
 
-  py::class_<HelixTrajectory> h(m, "HelixTrajectory",
-                                "Helix of SPEC 1.3: x = c_x + R cos(w t), y = c_y + R sin(w t), "
-                                "z = c_z + v_z t, phi = roll, theta = pitch, psi = yaw_0 + "
-                                "yaw_rate t.");
-  h.def(py::init<>(), "The SPEC 1.3 helix.");
+  py::class_<HelixTrajectory> h(
+      m, "HelixTrajectory",
+      "Helix of docs/spec.md §1.3: x = c_x + R cos(w t), y = c_y + R sin(w t), "
+      "z = c_z + v_z t, phi = roll, theta = pitch, psi = yaw_0 + "
+      "yaw_rate t.");
+  h.def(py::init<>(), "The docs/spec.md §1.3 helix.");
   h.def_readwrite("radius", &HelixTrajectory::radius, "R [m].");
   h.def_readwrite("angular_rate", &HelixTrajectory::angular_rate, "w [rad/s].");
   eigen_field(h, "center", &HelixTrajectory::center, "(c_x, c_y, c_z) [m].");

@@ -4,9 +4,10 @@
 namespace auvfunnel::bindings {
 
 void bind_vehicle(py::module_& m) {
-  py::class_<VehicleParameters> p(m, "VehicleParameters",
-                                  "Physical parameters of the vehicle, Eq. (1)-(4). Defaults: "
-                                  "the 'pe1999' set of SPEC 1.1 (Pettersen & Egeland 1999).");
+  py::class_<VehicleParameters> p(
+      m, "VehicleParameters",
+      "Physical parameters of the vehicle, Eq. (1)-(4). Defaults: "
+      "the 'pe1999' set of docs/spec.md §1.1 (Pettersen & Egeland 1999).");
   p.def(py::init<>(), "The pe1999 defaults.");
   eigen_field(p, "inertia", &VehicleParameters::inertia,
               "M = M_RB + M_A (6x6, symmetric positive definite) [kg, kg m^2].");
@@ -29,7 +30,7 @@ void bind_vehicle(py::module_& m) {
                   "saturation (3)). Assign a whole list: the property returns a copy.");
   p.def("validate", &VehicleParameters::validate,
         "Raise ValueError naming the first invalid field and its value.");
-  p.def_static("pe1999", &VehicleParameters::pe1999, "The parameter set of SPEC 1.1.");
+  p.def_static("pe1999", &VehicleParameters::pe1999, "The parameter set of docs/spec.md §1.1.");
   p.def_static(
       "bluerov2_heavy", &VehicleParameters::bluerov2_heavy,
       "BlueROV2 Heavy of von Benzon et al., J. Mar. Sci. Eng. 10 (2022) 1898, Table A1 "
@@ -53,7 +54,7 @@ void bind_vehicle(py::module_& m) {
       .def("saturation_nonlinearity", &Vehicle::saturation_nonlinearity, py::arg("tau"),
            "d_tau(tau) = tau_s - tau, Eq. (4).")
       .def("restoring", py::overload_cast<const Vector6&>(&Vehicle::restoring, py::const_),
-           py::arg("q"), "g(q), the general Fossen restoring vector (SPEC 1.1).")
+           py::arg("q"), "g(q), the general Fossen restoring vector (docs/spec.md §1.1).")
       .def("unmodeled", &Vehicle::unmodeled, py::arg("nu"), "u_d(nu) = c o nu o |nu|.")
       .def("coriolis_times", &Vehicle::coriolis_times, py::arg("nu"), "C(nu) nu.")
       .def("acceleration",
@@ -65,7 +66,7 @@ void bind_vehicle(py::module_& m) {
 
   m.def("skew", &skew, py::arg("a"), "S(a), the cross-product matrix: S(a) b = a x b.");
   m.def("rotation_matrix", &rotation_matrix, py::arg("q"),
-        "J1(phi, theta, psi): zyx rotation body -> inertial (SPEC 1.1).");
+        "J1(phi, theta, psi): zyx rotation body -> inertial (docs/spec.md §1.1).");
   m.def("euler_rate_matrix", &euler_rate_matrix, py::arg("q"),
         "J2(phi, theta): Euler-rate matrix; ValueError when |cos theta| < 1e-6.");
   m.def("kinematics_matrix", &kinematics_matrix, py::arg("q"),

@@ -6,7 +6,8 @@ PYBIND11_MODULE(_core, m) {
   m.doc() =
       "auvfunnel._core: the C++17/Eigen core of auvfunnel (6-DOF AUV plant, funnel, high-gain "
       "observer, actor MNN, critic IT2FNN, NFRLC and baselines, closed loop). Equation numbers "
-      "refer to Elhaki et al., IEEE Access 9 (2021); SPEC sections to the project's SPEC.md.";
+      "refer to Elhaki et al., IEEE Access 9 (2021); section numbers (§n) to the model "
+      "specification, docs/spec.md.";
   using namespace auvfunnel::bindings;
   bind_thrusters(m);
   bind_vehicle(m);

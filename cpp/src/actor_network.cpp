@@ -3,6 +3,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "input_layer.hpp"
 #include "lane_kernels.hpp"
 #include "lanes.hpp"
 #include "networks_generic.hpp"
@@ -50,7 +51,6 @@ AUVFUNNEL_AVX2 double rank4_update_avx2(double* V, double alpha, const double* c
                                         const double* const* c_terms) {
   return rank4_update_body<1>(V, alpha, x_terms, c_terms);
 }
-bool avx2_available() { return __builtin_cpu_supports("avx2"); }
 #else
 void stage_product_avx2(const double* V, double alpha, int terms, const double* const* x_terms,
                         const double* const* g_terms, const double* x, double* xi,
@@ -61,7 +61,6 @@ double rank4_update_avx2(double* V, double alpha, const double* const* x_terms,
                          const double* const* c_terms) {
   return rank4_update_portable(V, alpha, x_terms, c_terms);
 }
-bool avx2_available() { return false; }
 #endif
 
 namespace {
@@ -105,15 +104,6 @@ double rank4_update(double* V, double alpha, const double* const* x_terms,
   return kernels().update(V, alpha, x_terms, c_terms);
 }
 }  // namespace input_layer
-
-bool simd::use_avx2() {
-  static const bool chosen = [] {
-    const char* forced = std::getenv("AUVFUNNEL_SIMD");
-    const bool portable = forced != nullptr && std::strcmp(forced, "portable") == 0;
-    return !portable && input_layer::avx2_available();
-  }();
-  return chosen;
-}
 
 void ActorParameters::validate() const {
   detail::require_nonnegative("gamma_w", gamma_w);

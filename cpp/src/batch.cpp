@@ -19,53 +19,26 @@
 #include "controller_generic.hpp"
 #include "environment_generic.hpp"
 #include "funnel_generic.hpp"
+#include "input_layer.hpp"
 #include "integrator.hpp"
 #include "lane_kernels.hpp"
 #include "scalar.hpp"
+#include "simd_dispatch.hpp"
 #include "vehicle_generic.hpp"
 
 namespace auvfunnel {
 
-namespace {
-bool avx512_available() {
-#if AUVFUNNEL_AVX2_KERNELS
-  return __builtin_cpu_supports("avx512f");
-#else
-  return false;
-#endif
-}
-//! The batched code chosen here: 2 AVX-512 (eight lanes), 1 AVX2 (four), 0 portable (four);
-//! AUVFUNNEL_SIMD=portable or =avx2 caps it.
-int chosen_target() {
-  static const int chosen = [] {
-    if (!simd::use_avx2()) return 0;
-    const char* forced = std::getenv("AUVFUNNEL_SIMD");
-    if (forced != nullptr && std::strcmp(forced, "avx2") == 0) return 1;
-    return avx512_available() ? 2 : 1;
-  }();
-  return chosen;
-}
-int resolve_target(int target) {
-  if (target < 0) return chosen_target();
-  if (target == 2 && !avx512_available()) target = 1;
-  if (target >= 1 && !input_layer::avx2_available()) target = 0;
-  return target;
-}
-int lanes_of(int target) { return target == 2 ? 8 : 4; }
-}  // namespace
+using Access = internal::LoopAccess;
 
-int batch_lane_width() { return lanes_of(chosen_target()); }
+int batch_lane_width() { return internal::lanes_of(internal::chosen_batch_target()); }
 
-const char* batch_simd_target() {
-  const int t = chosen_target();
-  return t == 2 ? "avx512" : t == 1 ? "avx2" : "portable";
-}
+const char* batch_simd_target() { return simd_target_name(internal::chosen_batch_target()); }
 
 void BatchSettings::validate() const {
   if (threads < 0) detail::fail("threads", "must be >= 0 (0: one per hardware thread)", threads);
-  if (target < -1 || target > 2)
-    detail::fail("target", "must be -1 (chosen at run time), 0 (portable), 1 (avx2) or 2 (avx512)",
-                 target);
+  if (int(target) < int(SimdTarget::automatic) || int(target) > int(SimdTarget::avx512))
+    detail::fail("target", "must be a SimdTarget (automatic, portable, avx2 or avx512)",
+                 int(target));
 }
 
 namespace {
@@ -195,10 +168,12 @@ struct ConstSpan {
 
 }  // namespace
 
-//! The batch and its step (a friend of ClosedLoop: it advances the loops' own members).
-struct BatchAccess {
+//! The two lane backends: cases of the continuous loop in the lanes of CaseLanes, and the plants
+//! of externally driven loops in PlantLanes. They read and write each loop's configuration and
+//! state through internal::LoopAccess (the one door into a ClosedLoop).
+struct LaneBackend {
   template <int N>
-  struct alignas(64) Lanes {
+  struct alignas(64) CaseLanes {
     using R = RealN<N>;
     ClosedLoop* loops[N] = {};
     int count = 0;
@@ -206,14 +181,14 @@ struct BatchAccess {
     R s[layout::size], k1[layout::size], k2[layout::size], k3[layout::size], k4[layout::size],
         tmp[layout::size];
     R x[4][kInputs];
-    StageSignalsT<R> sig;
+    internal::StageSignalsT<R> sig;
     Vector6T<R> tau_prev, tau_stage1;
-    LawConstantsT<R> law;
+    internal::LawConstantsT<R> law;
     PlantConstantsT<R> plant;
     R leak = R(0.0);
     R cos_theta_start = R(1.0);
     R input_weights_norm2 = R(0.0);
-    LawFlags flags;
+    internal::LawFlags flags;
     bool enforced = false, noisy = false, current = false, record_now = false, weights_now = false;
     double time_signals_at = std::numeric_limits<double>::quiet_NaN();
     long step = 0;
@@ -231,35 +206,37 @@ struct BatchAccess {
   };
 
   static std::string refusal(const ClosedLoop& l) {
-    if (!l.builtin_) return "a user controller (the batch runs the built-in laws)";
-    if (l.digital_) return "the digital loop (control_period > 0)";
-    if (l.thrusters_) return "a vehicle with thrusters";
-    if (l.step_ != 0 || l.status_.status != Status::running) return "a loop already stepped";
+    if (!Access::builtin(l)) return "a user controller (the batch runs the built-in laws)";
+    if (Access::configuration(l).digital) return "the digital loop (control_period > 0)";
+    if (Access::configuration(l).thrusters) return "a vehicle with thrusters";
+    if (Access::state(l).step != 0 || Access::state(l).status.status != Status::running)
+      return "a loop already stepped";
     return "";
   }
 
   static bool compatible(const ClosedLoop& a, const ClosedLoop& b) {
-    const Scenario &p = a.scenario_, &q = b.scenario_;
-    return a.builtin_->law_flags() == b.builtin_->law_flags() && p.dt == q.dt &&
-           a.total_steps_ == b.total_steps_ && p.record_every == q.record_every &&
-           p.weights.enabled == q.weights.enabled &&
-           (!p.weights.enabled || p.weights.every == q.weights.every) && a.noisy_ == b.noisy_ &&
-           a.current_ == b.current_;
+    const Scenario &p = a.scenario(), &q = b.scenario();
+    return Access::builtin(a)->law_flags() == Access::builtin(b)->law_flags() && p.dt == q.dt &&
+           Access::configuration(a).total_steps == Access::configuration(b).total_steps &&
+           p.record_every == q.record_every && p.weights.enabled == q.weights.enabled &&
+           (!p.weights.enabled || p.weights.every == q.weights.every) &&
+           Access::configuration(a).noisy == Access::configuration(b).noisy &&
+           Access::configuration(a).current == Access::configuration(b).current;
   }
 
   // Loads lane k from loop l (a padding lane loads the first loop, and stays dead).
   template <int N>
-  static void load_lane(Lanes<N>& b, int k, ClosedLoop& l) {
-    for (int i = 0; i < layout::size; ++i) b.s[i].set(k, l.state_(i));
-    pack(b.tau_prev, k, l.tau_prev_);
-    LawConstantsT<double> c = l.builtin_->law_constants();
+  static void load_lane(CaseLanes<N>& b, int k, ClosedLoop& l) {
+    for (int i = 0; i < layout::size; ++i) b.s[i].set(k, Access::state(l).state(i));
+    pack(b.tau_prev, k, Access::state(l).tau_prev);
+    internal::LawConstantsT<double> c = Access::builtin(l)->law_constants();
     each_constant(b.law, c, [&](auto& dst, auto& src) { pack(dst, k, src); });
-    PlantConstantsT<double> p = l.vehicle_.constants();
+    PlantConstantsT<double> p = l.vehicle().constants();
     each_plant(b.plant, p, [&](auto& dst, auto& src) { pack(dst, k, src); });
-    b.leak.set(k, l.builtin_->input_weight_leak());
-    b.cos_theta_start.set(k, l.cos_theta_start_);
-    b.input_weights_norm2.set(k, l.input_weights_norm2_);
-    StageSignals s0 = l.signals_;
+    b.leak.set(k, Access::builtin(l)->input_weight_leak());
+    b.cos_theta_start.set(k, Access::state(l).cos_theta_start);
+    b.input_weights_norm2.set(k, Access::state(l).input_weights_norm2);
+    StageSignals s0 = Access::state(l).signals;
     each_field(b.sig, s0, [&](auto& dst, auto& src) { pack(dst, k, src); });
     load_time_parameters(b.funnel, b.disturbance, k, l);
   }
@@ -268,45 +245,45 @@ struct BatchAccess {
   template <typename FunnelLanes, typename DisturbanceLanes>
   static void load_time_parameters(FunnelLanes& funnel, DisturbanceLanes& disturbance, int k,
                                    const ClosedLoop& l) {
-    const FunnelParameters& f = l.funnel_.parameters();
+    const FunnelParameters& f = Access::funnel(l).parameters();
     pack(funnel.eta_0, k, f.eta_0);
     pack(funnel.eta_inf, k, f.eta_inf);
     pack(funnel.a, k, f.a);
     pack(funnel.alpha, k, f.alpha);
     pack(funnel.beta, k, f.beta);
-    const EnvironmentParameters& e = l.environment_.parameters();
+    const EnvironmentParameters& e = Access::environment(l).parameters();
     pack(disturbance.disturbance_frequency, k, e.disturbance_frequency);
     pack(disturbance.disturbance_phase, k, e.disturbance_phase);
     pack(disturbance.disturbance_amplitude, k, e.disturbance_amplitude);
   }
 
   template <int N>
-  static void unpack_state(const Lanes<N>& b, int k, StateVector& out) {
+  static void unpack_state(const CaseLanes<N>& b, int k, StateVector& out) {
     for (int i = 0; i < layout::size; ++i) out(i) = b.s[i][k];
   }
   template <int N>
-  static void unpack_signals(const Lanes<N>& b, int k, StageSignals& out) {
+  static void unpack_signals(const CaseLanes<N>& b, int k, StageSignals& out) {
     each_field(out, b.sig, [&](auto& dst, auto& src) { unpack(dst, src, k); });
   }
 
   // Lane k stops: its loop takes the batch's state, time and step (its status is set).
   template <int N>
-  static void retire(Lanes<N>& b, int k, bool state_unpacked = false) {
+  static void retire(CaseLanes<N>& b, int k, bool state_unpacked = false) {
     ClosedLoop& l = *b.loops[k];
-    if (!state_unpacked) unpack_state(b, k, l.state_);
-    unpack(l.tau_prev_, b.tau_prev, k);
-    unpack(l.tau_stage1_, b.tau_stage1, k);
-    l.input_weights_norm2_ = b.input_weights_norm2[k];
-    l.cos_theta_start_ = b.cos_theta_start[k];
-    unpack_signals(b, k, l.signals_);
-    l.step_ = b.step;
-    l.time_ = b.time;
-    l.time_signals_at_ = std::numeric_limits<double>::quiet_NaN();
+    if (!state_unpacked) unpack_state(b, k, Access::state(l).state);
+    unpack(Access::state(l).tau_prev, b.tau_prev, k);
+    unpack(Access::state(l).tau_stage1, b.tau_stage1, k);
+    Access::state(l).input_weights_norm2 = b.input_weights_norm2[k];
+    Access::state(l).cos_theta_start = b.cos_theta_start[k];
+    unpack_signals(b, k, Access::state(l).signals);
+    Access::state(l).step = b.step;
+    Access::state(l).time = b.time;
+    Access::state(l).time_signals_at = std::numeric_limits<double>::quiet_NaN();
     b.alive[k] = false;
   }
 
   template <int N>
-  static bool any_alive(const Lanes<N>& b) {
+  static bool any_alive(const CaseLanes<N>& b) {
     for (int k = 0; k < b.count; ++k)
       if (b.alive[k]) return true;
     return false;
@@ -314,18 +291,18 @@ struct BatchAccess {
 
   // One evaluation of the closed loop at (t, s) for every lane: ClosedLoop::stage() in lanes.
   template <int N, int Target>
-  AUVFUNNEL_ALWAYS_INLINE static void stage_body(Lanes<N>& b, int index, double t,
+  AUVFUNNEL_ALWAYS_INLINE static void stage_body(CaseLanes<N>& b, int index, double t,
                                                  const RealN<N>* s, RealN<N>* ds,
-                                                 const generic::StageWeightsT<RealN<N>>* view,
+                                                 const internal::StageWeightsT<RealN<N>>* view,
                                                  RealN<N>* input_signal, RealN<N>* x) {
     using R = RealN<N>;
     using MaskR = MaskN<N>;
-    StageSignalsT<R>& sig = b.sig;
+    internal::StageSignalsT<R>& sig = b.sig;
     {
       const MaskR finite = kernels::all_finite<R, Target>(s, layout::W);
       for (int k = 0; k < b.count; ++k)
         if (b.alive[k] && !lane(finite, k)) {
-          b.loops[k]->fail_nonfinite_stage(index, t);
+          Access::fail_nonfinite_stage(*b.loops[k], index, t);
           retire(b, k);
         }
     }
@@ -338,7 +315,8 @@ struct BatchAccess {
     if (index == 1) b.cos_theta_start = attitude.cos_theta;
     for (int k = 0; k < b.count; ++k)
       if (b.alive[k] && lane(singular, k)) {
-        b.loops[k]->fail_singular(t, s[layout::q + 4][k], attitude.cos_theta[k], lane(crossed, k));
+        Access::fail_singular(*b.loops[k], t, s[layout::q + 4][k], attitude.cos_theta[k],
+                              lane(crossed, k));
         retire(b, k);
       }
     sig.t = R(t);
@@ -352,11 +330,11 @@ struct BatchAccess {
       while (live < b.count && !b.alive[live]) ++live;
       if (live < b.count) {
         DesiredState d, d_live;
-        evaluate_trajectory(b.loops[live]->scenario_.trajectory, t, d_live);
+        evaluate_trajectory((*b.loops[live]).scenario().trajectory, t, d_live);
         for (int k = 0; k < N; ++k) {
           // dead and padding lanes repeat the first live lane's values (never used)
           const bool own = k < b.count && b.alive[k] && k != live;
-          if (own) evaluate_trajectory(b.loops[k]->scenario_.trajectory, t, d);
+          if (own) evaluate_trajectory((*b.loops[k]).scenario().trajectory, t, d);
           const DesiredState& v = own ? d : d_live;
           for (int i = 0; i < 6; ++i) {
             table[i][k] = v.pose(i);
@@ -381,7 +359,7 @@ struct BatchAccess {
       for (int i = 0; i < 6; ++i) sig.q_measured(i) = s[layout::q + i];
       for (int k = 0; k < b.count; ++k) {
         if (!b.alive[k]) continue;
-        const Vector6& noise = b.loops[k]->environment_.measurement_noise();
+        const Vector6& noise = Access::environment(*b.loops[k]).measurement_noise();
         for (int i = 0; i < 6; ++i) sig.q_measured(i).set(k, s[layout::q + i][k] + noise(i));
       }
       AttitudeT<R> measured;
@@ -389,7 +367,7 @@ struct BatchAccess {
       const MaskR singular_measured = generic::kinematics_set(measured, kin_measured);
       for (int k = 0; k < b.count; ++k)
         if (b.alive[k] && lane(singular_measured, k)) {
-          b.loops[k]->fail_singular_measured(t, measured.cos_theta[k]);
+          Access::fail_singular_measured(*b.loops[k], t, measured.cos_theta[k]);
           retire(b, k);
         }
       law_kin = &kin_measured;
@@ -414,7 +392,7 @@ struct BatchAccess {
           lower[i] = sig.funnel.lower(i)[k];
           upper[i] = sig.funnel.upper(i)[k];
         }
-        b.loops[k]->track_margins(t, e, lower, upper);
+        Access::track_margins(*b.loops[k], t, e, lower, upper);
       }
       if (breached) {
         unpack_signals(b, k, b.lane_signals);
@@ -424,7 +402,7 @@ struct BatchAccess {
             b.lane_signals.breach_axis = i;
             break;
           }
-        b.loops[k]->fail_breach(t, b.lane_signals);
+        Access::fail_breach(*b.loops[k], t, b.lane_signals);
         retire(b, k);
       }
     }
@@ -432,7 +410,7 @@ struct BatchAccess {
     if (b.current) {
       for (int i = 0; i < 3; ++i) current(i) = R(0.0);
       for (int k = 0; k < b.count; ++k)
-        if (b.alive[k]) pack(current, k, b.loops[k]->environment_.current());
+        if (b.alive[k]) pack(current, k, Access::environment(*b.loops[k]).current());
     }
     Span<R> q_dot{ds + layout::q}, nu_dot{ds + layout::nu};
     generic::plant_derivative(b.plant, attitude, kin, ConstSpan<R>{s + layout::nu},
@@ -447,9 +425,9 @@ struct BatchAccess {
           kernels::all_finite<R, Target>(sig.tau.data(), 6);
       for (int k = 0; k < b.count; ++k)
         if (b.alive[k] && !lane(derivative_finite, k)) {
-          b.loops[k]->fail_diverged(t,
-                                    "the control law or the closed-loop derivative is not finite",
-                                    " (overflowing gains or weights?)");
+          Access::fail_diverged(*b.loops[k], t,
+                                "the control law or the closed-loop derivative is not finite",
+                                " (overflowing gains or weights?)");
           retire(b, k);
         }
       b.tau_stage1 = sig.tau;
@@ -465,13 +443,13 @@ struct BatchAccess {
           ClosedLoop& l = *b.loops[k];
           if (b.record_now) {
             unpack_signals(b, k, b.lane_signals);
-            if (!l.record(b.lane_states[k], b.lane_signals)) {
-              l.fail_diverged(t, "a recorded signal is not finite", "");
+            if (!Access::record(l, b.lane_states[k], b.lane_signals)) {
+              Access::fail_diverged(l, t, "a recorded signal is not finite", "");
               retire(b, k);
               continue;
             }
           }
-          if (b.weights_now) l.record_weights(b.lane_states[k], t);
+          if (b.weights_now) Access::record_weights(l, b.lane_states[k], t);
         }
       }
     }
@@ -479,18 +457,18 @@ struct BatchAccess {
 
   // One out-of-line copy of the stage per target (the RK4 step calls it five times: inlining
   // it there would multiply the code and the build time, for a call's worth of time).
-  using View4 = generic::StageWeightsT<RealN<4>>;
-  using View8 = generic::StageWeightsT<RealN<8>>;
-  static void stage_portable(Lanes<4>& b, int index, double t, const RealN<4>* s, RealN<4>* ds,
+  using View4 = internal::StageWeightsT<RealN<4>>;
+  using View8 = internal::StageWeightsT<RealN<8>>;
+  static void stage_portable(CaseLanes<4>& b, int index, double t, const RealN<4>* s, RealN<4>* ds,
                              const View4* view, RealN<4>* input_signal, RealN<4>* x);
-  static void stage_avx2(Lanes<4>& b, int index, double t, const RealN<4>* s, RealN<4>* ds,
+  static void stage_avx2(CaseLanes<4>& b, int index, double t, const RealN<4>* s, RealN<4>* ds,
                          const View4* view, RealN<4>* input_signal, RealN<4>* x);
-  static void stage_avx512(Lanes<8>& b, int index, double t, const RealN<8>* s, RealN<8>* ds,
+  static void stage_avx512(CaseLanes<8>& b, int index, double t, const RealN<8>* s, RealN<8>* ds,
                            const View8* view, RealN<8>* input_signal, RealN<8>* x);
   template <int N, int Target>
-  AUVFUNNEL_ALWAYS_INLINE static void stage(Lanes<N>& b, int index, double t, const RealN<N>* s,
+  AUVFUNNEL_ALWAYS_INLINE static void stage(CaseLanes<N>& b, int index, double t, const RealN<N>* s,
                                             RealN<N>* ds,
-                                            const generic::StageWeightsT<RealN<N>>* view,
+                                            const internal::StageWeightsT<RealN<N>>* view,
                                             RealN<N>* input_signal, RealN<N>* x) {
     if constexpr (N == 8)
       stage_avx512(b, index, t, s, ds, view, input_signal, x);
@@ -502,7 +480,7 @@ struct BatchAccess {
 
   // tmp = s + a k on every block but V_hat (advanced in its stage form).
   template <int N, int Target>
-  AUVFUNNEL_ALWAYS_INLINE static void stage_state(Lanes<N>& b, const RealN<N>* k, double a) {
+  AUVFUNNEL_ALWAYS_INLINE static void stage_state(CaseLanes<N>& b, const RealN<N>* k, double a) {
     using R = RealN<N>;
     kernels::stage_state<R, Target>(b.tmp, b.s, k, R(a), layout::V);
     kernels::stage_state<R, Target>(b.tmp + layout::F, b.s + layout::F, k + layout::F, R(a),
@@ -511,12 +489,12 @@ struct BatchAccess {
 
   // ClosedLoop::rk4_step_closed_loop() in lanes.
   template <int N, int Target>
-  AUVFUNNEL_ALWAYS_INLINE static void rk4_step(Lanes<N>& b, double t, double t_next) {
+  AUVFUNNEL_ALWAYS_INLINE static void rk4_step(CaseLanes<N>& b, double t, double t_next) {
     using R = RealN<N>;
     const double h = t_next - t, half = 0.5 * h;
     const R lambda = b.leak;
     const double t_half = t + half;
-    generic::StageWeightsT<R> view;
+    internal::StageWeightsT<R> view;
     view.V = b.s + layout::V;
     R signal[4][6];
     stage<N, Target>(b, 1, t, b.s, b.k1, &view, signal[0], b.x[0]);
@@ -578,7 +556,7 @@ struct BatchAccess {
   // where a lane is near a limit (so the outcome is the single run's, whatever the order of
   // the sums).
   template <int N>
-  AUVFUNNEL_ALWAYS_INLINE static void check_state(Lanes<N>& b) {
+  AUVFUNNEL_ALWAYS_INLINE static void check_state(CaseLanes<N>& b) {
     using R = RealN<N>;
     R w2 = R(0.0), f2 = R(0.0), rest2 = R(0.0), rate = R(0.0);
     for (int i = layout::W; i < layout::V; ++i) w2 += b.s[i] * b.s[i];
@@ -594,26 +572,26 @@ struct BatchAccess {
       ClosedLoop& l = *b.loops[k];
       const double v2 = b.input_weights_norm2[k];
       const double bound2 =
-          l.scenario_.monitors.max_weight_norm * l.scenario_.monitors.max_weight_norm;
+          l.scenario().monitors.max_weight_norm * l.scenario().monitors.max_weight_norm;
       const double safe = bound2 * (1.0 - 1e-9);
       if (rest2[k] < 1e300 && w2[k] <= safe && f2[k] <= safe && v2 <= bound2 &&
-          rate[k] <= l.scenario_.monitors.max_observer_rate)
+          rate[k] <= l.scenario().monitors.max_observer_rate)
         continue;
-      unpack_state(b, k, l.state_);
-      l.input_weights_norm2_ = v2;
-      if (!l.check_state(b.time)) retire(b, k, true);
+      unpack_state(b, k, Access::state(l).state);
+      Access::state(l).input_weights_norm2 = v2;
+      if (!Access::check_state(l, b.time)) retire(b, k, true);
     }
   }
 
   // ClosedLoop::run() in lanes.
   template <int N, int Target>
-  AUVFUNNEL_ALWAYS_INLINE static void run_lanes(Lanes<N>& b) {
+  AUVFUNNEL_ALWAYS_INLINE static void run_lanes(CaseLanes<N>& b) {
     ClosedLoop& first = *b.loops[0];
-    const double h = first.scenario_.dt;
-    const int every = first.scenario_.record_every;
-    const long total = first.total_steps_;
-    const bool weights = first.scenario_.weights.enabled;
-    const int weights_every = first.scenario_.weights.every;
+    const double h = first.scenario().dt;
+    const int every = first.scenario().record_every;
+    const long total = Access::configuration(first).total_steps;
+    const bool weights = first.scenario().weights.enabled;
+    const int weights_every = first.scenario().weights.every;
     while (any_alive(b)) {
       if (b.step >= total) {
         b.record_now = true;
@@ -621,14 +599,14 @@ struct BatchAccess {
         stage<N, Target>(b, 1, b.time, b.s, b.k1, nullptr, nullptr, b.sig.x_hat.data());
         for (int k = 0; k < b.count; ++k)
           if (b.alive[k]) {
-            b.loops[k]->finish(Status::finished, b.time, -1, 0.0, "finished");
+            Access::finish(*b.loops[k], Status::finished, b.time, -1, 0.0, "finished");
             retire(b, k);
           }
         break;
       }
       if (b.noisy || b.current)
         for (int k = 0; k < b.count; ++k)
-          if (b.alive[k]) b.loops[k]->environment_.advance(h);
+          if (b.alive[k]) Access::environment(*b.loops[k]).advance(h);
       b.record_now = b.step % every == 0;
       b.weights_now = weights && b.step % weights_every == 0;
       const double t_next = double(b.step + 1) * h;
@@ -640,14 +618,14 @@ struct BatchAccess {
     }
   }
 
-  static void run_portable(Lanes<4>& b);
-  static void run_avx2(Lanes<4>& b);
-  static void run_avx512(Lanes<8>& b);
+  static void run_portable(CaseLanes<4>& b);
+  static void run_avx2(CaseLanes<4>& b);
+  static void run_avx512(CaseLanes<8>& b);
 
   template <int N>
-  static std::unique_ptr<Lanes<N>> prepare(const std::vector<ClosedLoop*>& loops) {
-    auto lanes = std::make_unique<Lanes<N>>();
-    Lanes<N>& b = *lanes;
+  static std::unique_ptr<CaseLanes<N>> prepare(const std::vector<ClosedLoop*>& loops) {
+    auto lanes = std::make_unique<CaseLanes<N>>();
+    CaseLanes<N>& b = *lanes;
     b.count = int(loops.size());
     for (int k = 0; k < N; ++k) {
       ClosedLoop& l = *loops[k < b.count ? k : 0];
@@ -655,28 +633,28 @@ struct BatchAccess {
       b.alive[k] = k < b.count;
       load_lane(b, k, l);
     }
-    b.flags = loops[0]->builtin_->law_flags();
-    b.enforced = loops[0]->enforces_funnel_;
-    b.noisy = loops[0]->noisy_;
-    b.current = loops[0]->current_;
+    b.flags = Access::builtin(*loops[0])->law_flags();
+    b.enforced = Access::configuration(*loops[0]).enforces_funnel;
+    b.noisy = Access::configuration(*loops[0]).noisy;
+    b.current = Access::configuration(*loops[0]).current;
     b.tau_stage1 = b.tau_prev;
     return lanes;
   }
 
   template <int N>
-  static void execute(Lanes<N>& b, int target) {
+  static void execute(CaseLanes<N>& b, SimdTarget target) {
     const auto start = std::chrono::steady_clock::now();
     if constexpr (N == 8) {
       run_avx512(b);
     } else {
-      if (target == 1)
+      if (target == SimdTarget::avx2)
         run_avx2(b);
       else
         run_portable(b);
     }
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    for (int k = 0; k < b.count; ++k) b.loops[k]->wall_time_ += elapsed / b.count;
+    for (int k = 0; k < b.count; ++k) Access::add_wall_time(*b.loops[k], elapsed / b.count);
   }
 
   // ---------------------------------------------------------------------------------------------
@@ -692,23 +670,27 @@ struct BatchAccess {
   //! Whether l's next apply() can run in lanes: waiting at a sample, no thrusters, the period
   //! ends before the run does, and no record or weight sample falls inside it.
   static bool external_ready(const ClosedLoop& l) {
-    if (!l.waiting_ || !l.digital_ || l.thrusters_ || l.controller_state_changed_ ||
-        l.status_.status != Status::running || l.record_now_ || l.weights_now_)
+    if (!Access::state(l).waiting || !Access::configuration(l).digital ||
+        Access::configuration(l).thrusters || Access::state(l).controller_state_changed ||
+        Access::state(l).status.status != Status::running || Access::state(l).record_now ||
+        Access::state(l).weights_now)
       return false;
-    const long end = l.step_ + l.control_steps_;
-    if (end >= l.total_steps_) return false;
-    const long every = l.scenario_.record_every;
-    if ((l.step_ / every + 1) * every < end) return false;
-    if (l.scenario_.weights.enabled) {
-      const long w = l.scenario_.weights.every;
-      if ((l.step_ / w + 1) * w < end) return false;
+    const long end = Access::state(l).step + Access::configuration(l).control_steps;
+    if (end >= Access::configuration(l).total_steps) return false;
+    const long every = l.scenario().record_every;
+    if ((Access::state(l).step / every + 1) * every < end) return false;
+    if (l.scenario().weights.enabled) {
+      const long w = l.scenario().weights.every;
+      if ((Access::state(l).step / w + 1) * w < end) return false;
     }
     return true;
   }
 
   static bool external_compatible(const ClosedLoop& a, const ClosedLoop& b) {
-    return a.scenario_.dt == b.scenario_.dt && a.control_steps_ == b.control_steps_ &&
-           a.noisy_ == b.noisy_ && a.current_ == b.current_;
+    return a.scenario().dt == b.scenario().dt &&
+           Access::configuration(a).control_steps == Access::configuration(b).control_steps &&
+           Access::configuration(a).noisy == Access::configuration(b).noisy &&
+           Access::configuration(a).current == Access::configuration(b).current;
   }
 
   template <int N>
@@ -723,8 +705,8 @@ struct BatchAccess {
     R min_margin[6];
     R step_index = R(0.0);  //!< double(step_) per lane
     PlantConstantsT<R> plant;
-    typename Lanes<N>::FunnelLanes funnel;
-    typename Lanes<N>::DisturbanceLanes disturbance_parameters;
+    typename CaseLanes<N>::FunnelLanes funnel;
+    typename CaseLanes<N>::DisturbanceLanes disturbance_parameters;
     AttitudeT<R> attitude;  //!< step_attitude_ (of the present sample)
     KinematicsT<R> kinematics;
     FunnelStateT<R> funnel_state;
@@ -741,14 +723,14 @@ struct BatchAccess {
 
   template <int N>
   static void load_plant_lane(PlantLanes<N>& b, int k, ClosedLoop& l, const Vector6& tau) {
-    for (int i = 0; i < 12; ++i) b.x[i].set(k, l.state_(i));
-    pack(b.tau_applied, k, l.vehicle_.saturate(tau));
-    pack(b.disturbance, k, l.signals_.disturbance);
-    for (int i = 0; i < 6; ++i) b.min_margin[i].set(k, l.min_margin_(i));
-    b.enforced[k] = l.enforces_funnel_;
-    b.first_breach_time[k] = l.first_breach_time_;
-    b.step_index.set(k, double(l.step_));
-    PlantConstantsT<double> p = l.vehicle_.constants();
+    for (int i = 0; i < 12; ++i) b.x[i].set(k, Access::state(l).state(i));
+    pack(b.tau_applied, k, l.vehicle().saturate(tau));
+    pack(b.disturbance, k, Access::state(l).signals.disturbance);
+    for (int i = 0; i < 6; ++i) b.min_margin[i].set(k, Access::state(l).min_margin(i));
+    b.enforced[k] = Access::configuration(l).enforces_funnel;
+    b.first_breach_time[k] = Access::state(l).first_breach_time;
+    b.step_index.set(k, double(Access::state(l).step));
+    PlantConstantsT<double> p = l.vehicle().constants();
     each_plant(b.plant, p, [&](auto& dst, auto& src) { pack(dst, k, src); });
     load_time_parameters(b.funnel, b.disturbance_parameters, k, l);
   }
@@ -800,8 +782,8 @@ struct BatchAccess {
   AUVFUNNEL_ALWAYS_INLINE static void run_plant_lanes(PlantLanes<N>& b) {
     using R = RealN<N>;
     const ClosedLoop& first = *b.loops[0];
-    const double dt = first.scenario_.dt;
-    const long steps = first.control_steps_;
+    const double dt = first.scenario().dt;
+    const long steps = Access::configuration(first).control_steps;
     Vector3T<R> current;
     for (int i = 0; i < 3; ++i) current(i) = R(0.0);
     for (long j = 0; j < steps; ++j) {
@@ -814,7 +796,7 @@ struct BatchAccess {
       generic::disturbance<R>(b.disturbance_parameters, t_next, b.disturbance_next);
       if (b.current)
         for (int k = 0; k < b.count; ++k)
-          if (b.alive[k]) pack(current, k, b.loops[k]->environment_.current());
+          if (b.alive[k]) pack(current, k, Access::environment(*b.loops[k]).current());
       const R cos_start = b.attitude.cos_theta;
       // The stages never fail here: a singular or crossed lane leaves the lanes (alive false).
       auto f = [&](int index, const R&, const auto& xs, auto& dx) {
@@ -837,7 +819,7 @@ struct BatchAccess {
         if (!lane(finite, k)) b.alive[k] = false;
       if (b.noisy || b.current)
         for (int k = 0; k < b.count; ++k)
-          if (b.alive[k]) b.loops[k]->environment_.advance(dt);
+          if (b.alive[k]) Access::environment(*b.loops[k]).advance(dt);
       // sample_step() at t_next
       generic::attitude_set(b.x + 3, b.attitude);
       const MaskN<N> singular = generic::kinematics_set(b.attitude, b.kinematics);
@@ -850,10 +832,10 @@ struct BatchAccess {
         if (k < b.count && b.alive[k]) {
           ClosedLoop& l = *b.loops[k];
           DesiredState& d = b.desired[k];  // kept: the last one is the sample's q_d
-          evaluate_trajectory(l.scenario_.trajectory, t_next[k], d);
+          evaluate_trajectory(l.scenario().trajectory, t_next[k], d);
           for (int i = 0; i < 6; ++i) pose[i][k] = d.pose(i);
           if (b.noisy) {
-            const Vector6& noise = l.environment_.measurement_noise();
+            const Vector6& noise = Access::environment(l).measurement_noise();
             for (int i = 0; i < 6; ++i) b.q_measured(i).set(k, b.x[i][k] + noise(i));
           }
         } else {
@@ -865,12 +847,12 @@ struct BatchAccess {
       // read (at this sample or later), so only those are written.
       for (int k = 0; k < b.count; ++k) {
         ClosedLoop& l = *b.loops[k];
-        if (!b.alive[k] || j < steps - 1 - l.delay_steps_) continue;
+        if (!b.alive[k] || j < steps - 1 - Access::configuration(l).delay_steps) continue;
         const long n = long(b.step_index[k]);
-        const std::size_t slot = std::size_t(n % (l.delay_steps_ + 1));
+        const std::size_t slot = std::size_t(n % (Access::configuration(l).delay_steps + 1));
         for (int i = 0; i < 6; ++i) {
-          l.history_q_[slot](i) = b.q_measured(i)[k];
-          l.history_nu_[slot](i) = b.x[6 + i][k];
+          Access::state(l).history_q[slot](i) = b.q_measured(i)[k];
+          Access::state(l).history_nu[slot](i) = b.x[6 + i][k];
         }
       }
       // track_margins(): a breach of an enforced funnel leaves the lanes
@@ -896,7 +878,7 @@ struct BatchAccess {
         // the loop's signals (sample_step(); restored if the lane leaves)
         if (b.first_breach_time[k] < 0.0) b.first_breach_time[k] = t_next[k];
         ClosedLoop& l = *b.loops[k];
-        StageSignals& sig = l.signals_;
+        StageSignals& sig = Access::state(l).signals;
         unpack(sig.e, b.e, k);
         each_funnel(sig.funnel, b.funnel_state, [&](auto& dst, auto& src) { unpack(dst, src, k); });
         sig.breach_axis = ErrorTransform::evaluate(sig.e, sig.funnel, sig.transform);
@@ -912,49 +894,50 @@ struct BatchAccess {
   template <int N>
   static void finish_plant_lane(PlantLanes<N>& b, int k, double wall_share) {
     ClosedLoop& l = *b.loops[k];
-    for (int i = 0; i < 12; ++i) l.state_(i) = b.x[i][k];
-    l.step_ = long(b.step_index[k]);
-    l.time_ = double(l.step_) * l.scenario_.dt;
-    l.tau_command_ = b.tau[k];
-    l.tau_prev_ = b.tau[k];
-    unpack(l.tau_applied_held_, b.tau_applied, k);
-    unpack(l.disturbance_next_, b.disturbance_next, k);
-    l.disturbance_next_at_ = l.time_;
-    for (int i = 0; i < 6; ++i) l.min_margin_(i) = b.min_margin[i][k];
-    l.first_breach_time_ = b.first_breach_time[k];
-    StageSignals& sig = l.signals_;
-    sig.t = l.time_;
+    for (int i = 0; i < 12; ++i) Access::state(l).state(i) = b.x[i][k];
+    Access::state(l).step = long(b.step_index[k]);
+    Access::state(l).time = double(Access::state(l).step) * l.scenario().dt;
+    Access::state(l).tau_command = b.tau[k];
+    Access::state(l).tau_prev = b.tau[k];
+    unpack(Access::state(l).tau_applied_held, b.tau_applied, k);
+    unpack(Access::state(l).disturbance_next, b.disturbance_next, k);
+    Access::state(l).disturbance_next_at = Access::state(l).time;
+    for (int i = 0; i < 6; ++i) Access::state(l).min_margin(i) = b.min_margin[i][k];
+    Access::state(l).first_breach_time = b.first_breach_time[k];
+    StageSignals& sig = Access::state(l).signals;
+    sig.t = Access::state(l).time;
     sig.desired = b.desired[k];
     each_funnel(sig.funnel, b.funnel_state, [&](auto& dst, auto& src) { unpack(dst, src, k); });
-    sig.disturbance = l.disturbance_next_;
+    sig.disturbance = Access::state(l).disturbance_next;
     unpack(sig.q_measured, b.q_measured, k);
     unpack(sig.e, b.e, k);
-    l.step_attitude_.set(l.state_.head<6>());
-    l.step_kinematics_.set(l.step_attitude_);
-    l.record_now_ = l.step_ % l.scenario_.record_every == 0;
-    l.weights_now_ = l.scenario_.weights.enabled && l.step_ % l.scenario_.weights.every == 0;
-    l.build_measurement(l.time_);
-    l.waiting_ = true;
-    l.wall_time_ += wall_share;
+    Access::state(l).step_attitude.set(Access::state(l).state.head<6>());
+    Access::state(l).step_kinematics.set(Access::state(l).step_attitude);
+    Access::state(l).record_now = Access::state(l).step % l.scenario().record_every == 0;
+    Access::state(l).weights_now =
+        l.scenario().weights.enabled && Access::state(l).step % l.scenario().weights.every == 0;
+    Access::build_measurement(l, Access::state(l).time);
+    Access::state(l).waiting = true;
+    Access::add_wall_time(l, wall_share);
   }
 
   template <int N>
   static void apply_plant_lanes(ClosedLoop* const* loops, const Vector6* commands, int count,
-                                Status* status, int target) {
+                                Status* status, SimdTarget target) {
     PlantLanes<N> b;
     b.count = count;
-    b.noisy = loops[0]->noisy_;
-    b.current = loops[0]->current_;
+    b.noisy = Access::configuration(*loops[0]).noisy;
+    b.current = Access::configuration(*loops[0]).current;
     for (int k = 0; k < N; ++k) {
       const int from = k < count ? k : 0;  // padding lanes repeat the first loop, dead
       b.loops[k] = k < count ? loops[k] : nullptr;
       b.alive[k] = k < count;
       b.tau[k] = commands[from];
       load_plant_lane(b, k, *loops[from], commands[from]);
-      if (k < count && (b.noisy || b.current)) b.saved[k].emplace(loops[k]->environment_);
+      if (k < count && (b.noisy || b.current)) b.saved[k].emplace(Access::environment(*loops[k]));
       if (k < count && !b.enforced[k]) {
-        b.saved_transform[k] = loops[k]->signals_.transform;
-        b.saved_breach_axis[k] = loops[k]->signals_.breach_axis;
+        b.saved_transform[k] = Access::state(*loops[k]).signals.transform;
+        b.saved_breach_axis[k] = Access::state(*loops[k]).signals.breach_axis;
       }
     }
     generic::attitude_set(b.x + 3, b.attitude);
@@ -963,7 +946,7 @@ struct BatchAccess {
     if constexpr (N == 8) {
       plant_avx512(b);
     } else {
-      if (target == 1)
+      if (target == SimdTarget::avx2)
         plant_avx2(b);
       else
         plant_portable(b);
@@ -975,10 +958,10 @@ struct BatchAccess {
         finish_plant_lane(b, k, elapsed / count);
         status[k] = Status::running;
       } else {
-        if (b.noisy || b.current) loops[k]->environment_ = *b.saved[k];
+        if (b.noisy || b.current) Access::environment(*loops[k]) = *b.saved[k];
         if (!b.enforced[k]) {
-          loops[k]->signals_.transform = b.saved_transform[k];
-          loops[k]->signals_.breach_axis = b.saved_breach_axis[k];
+          Access::state(*loops[k]).signals.transform = b.saved_transform[k];
+          Access::state(*loops[k]).signals.breach_axis = b.saved_breach_axis[k];
         }
         status[k] = loops[k]->apply(commands[k]);
       }
@@ -1012,76 +995,77 @@ struct BatchAccess {
 #else
 #define AUVFUNNEL_NOINLINE
 #endif
-AUVFUNNEL_NOINLINE void BatchAccess::stage_portable(Lanes<4>& b, int index, double t,
+AUVFUNNEL_NOINLINE void LaneBackend::stage_portable(CaseLanes<4>& b, int index, double t,
                                                     const RealN<4>* s, RealN<4>* ds,
                                                     const View4* view, RealN<4>* input_signal,
                                                     RealN<4>* x) {
   stage_body<4, 0>(b, index, t, s, ds, view, input_signal, x);
 }
 #if AUVFUNNEL_AVX2_KERNELS
-AUVFUNNEL_NOINLINE AUVFUNNEL_AVX2 void BatchAccess::stage_avx2(Lanes<4>& b, int index, double t,
+AUVFUNNEL_NOINLINE AUVFUNNEL_AVX2 void LaneBackend::stage_avx2(CaseLanes<4>& b, int index, double t,
                                                                const RealN<4>* s, RealN<4>* ds,
                                                                const View4* view,
                                                                RealN<4>* input_signal,
                                                                RealN<4>* x) {
   stage_body<4, 1>(b, index, t, s, ds, view, input_signal, x);
 }
-AUVFUNNEL_NOINLINE __attribute__((target("avx512f,avx2"))) void BatchAccess::stage_avx512(
-    Lanes<8>& b, int index, double t, const RealN<8>* s, RealN<8>* ds, const View8* view,
+AUVFUNNEL_NOINLINE __attribute__((target("avx512f,avx2"))) void LaneBackend::stage_avx512(
+    CaseLanes<8>& b, int index, double t, const RealN<8>* s, RealN<8>* ds, const View8* view,
     RealN<8>* input_signal, RealN<8>* x) {
   stage_body<8, 1>(b, index, t, s, ds, view, input_signal, x);
 }
 #else
-void BatchAccess::stage_avx2(Lanes<4>& b, int index, double t, const RealN<4>* s, RealN<4>* ds,
+void LaneBackend::stage_avx2(CaseLanes<4>& b, int index, double t, const RealN<4>* s, RealN<4>* ds,
                              const View4* view, RealN<4>* input_signal, RealN<4>* x) {
   stage_body<4, 0>(b, index, t, s, ds, view, input_signal, x);
 }
-void BatchAccess::stage_avx512(Lanes<8>& b, int index, double t, const RealN<8>* s, RealN<8>* ds,
-                               const View8* view, RealN<8>* input_signal, RealN<8>* x) {
+void LaneBackend::stage_avx512(CaseLanes<8>& b, int index, double t, const RealN<8>* s,
+                               RealN<8>* ds, const View8* view, RealN<8>* input_signal,
+                               RealN<8>* x) {
   stage_body<8, 0>(b, index, t, s, ds, view, input_signal, x);
 }
 #endif
 
-void BatchAccess::run_portable(Lanes<4>& b) { run_lanes<4, 0>(b); }
+void LaneBackend::run_portable(CaseLanes<4>& b) { run_lanes<4, 0>(b); }
 #if AUVFUNNEL_AVX2_KERNELS
-AUVFUNNEL_AVX2 void BatchAccess::run_avx2(Lanes<4>& b) { run_lanes<4, 1>(b); }
-__attribute__((target("avx512f,avx2"))) void BatchAccess::run_avx512(Lanes<8>& b) {
+AUVFUNNEL_AVX2 void LaneBackend::run_avx2(CaseLanes<4>& b) { run_lanes<4, 1>(b); }
+__attribute__((target("avx512f,avx2"))) void LaneBackend::run_avx512(CaseLanes<8>& b) {
   run_lanes<8, 1>(b);
 }
 #else
-void BatchAccess::run_avx2(Lanes<4>& b) { run_lanes<4, 0>(b); }
-void BatchAccess::run_avx512(Lanes<8>& b) { run_lanes<8, 0>(b); }
+void LaneBackend::run_avx2(CaseLanes<4>& b) { run_lanes<4, 0>(b); }
+void LaneBackend::run_avx512(CaseLanes<8>& b) { run_lanes<8, 0>(b); }
 #endif
 
-AUVFUNNEL_NOINLINE void BatchAccess::plant_portable(PlantLanes<4>& b) { run_plant_lanes<4, 0>(b); }
+AUVFUNNEL_NOINLINE void LaneBackend::plant_portable(PlantLanes<4>& b) { run_plant_lanes<4, 0>(b); }
 #if AUVFUNNEL_AVX2_KERNELS
-AUVFUNNEL_NOINLINE AUVFUNNEL_AVX2 void BatchAccess::plant_avx2(PlantLanes<4>& b) {
+AUVFUNNEL_NOINLINE AUVFUNNEL_AVX2 void LaneBackend::plant_avx2(PlantLanes<4>& b) {
   run_plant_lanes<4, 1>(b);
 }
-AUVFUNNEL_NOINLINE __attribute__((target("avx512f,avx2"))) void BatchAccess::plant_avx512(
+AUVFUNNEL_NOINLINE __attribute__((target("avx512f,avx2"))) void LaneBackend::plant_avx512(
     PlantLanes<8>& b) {
   run_plant_lanes<8, 1>(b);
 }
 #else
-void BatchAccess::plant_avx2(PlantLanes<4>& b) { run_plant_lanes<4, 0>(b); }
-void BatchAccess::plant_avx512(PlantLanes<8>& b) { run_plant_lanes<8, 0>(b); }
+void LaneBackend::plant_avx2(PlantLanes<4>& b) { run_plant_lanes<4, 0>(b); }
+void LaneBackend::plant_avx512(PlantLanes<8>& b) { run_plant_lanes<8, 0>(b); }
 #endif
 
-bool apply_batch_ready(const ClosedLoop& loop) { return BatchAccess::external_ready(loop); }
+bool apply_batch_ready(const ClosedLoop& loop) { return LaneBackend::external_ready(loop); }
 
 bool apply_batch_compatible(const ClosedLoop& a, const ClosedLoop& b) {
-  return BatchAccess::external_compatible(a, b);
+  return LaneBackend::external_compatible(a, b);
 }
 
 void apply_batch(ClosedLoop* const* loops, const Vector6* commands, int count, Status* status,
-                 int target) {
-  target = resolve_target(target);
-  const int width = lanes_of(target);
+                 SimdTarget target) {
+  target = internal::resolve_batch_target(target);
+  const int width = internal::lanes_of(target);
   if (count < 1 || count > width)
     detail::fail("count", "must be 1 to " + std::to_string(width) + " (the lanes)", count);
   for (int k = 0; k < count; ++k)
-    if (!BatchAccess::external_ready(*loops[k]) ||
-        !BatchAccess::external_compatible(*loops[0], *loops[k]))
+    if (!LaneBackend::external_ready(*loops[k]) ||
+        !LaneBackend::external_compatible(*loops[0], *loops[k]))
       throw std::invalid_argument("apply_batch: loops[" + std::to_string(k) +
                                   "] is not apply_batch_ready or not compatible with loops[0]");
   for (int k = 1; k < count; ++k)
@@ -1090,48 +1074,70 @@ void apply_batch(ClosedLoop* const* loops, const Vector6* commands, int count, S
         detail::fail("loops[" + std::to_string(k) + "]",
                      "is the same loop as loops[" + std::to_string(j) + "]", double(k));
   if (width == 8)
-    BatchAccess::apply_plant_lanes<8>(loops, commands, count, status, target);
+    LaneBackend::apply_plant_lanes<8>(loops, commands, count, status, target);
   else
-    BatchAccess::apply_plant_lanes<4>(loops, commands, count, status, target);
+    LaneBackend::apply_plant_lanes<4>(loops, commands, count, status, target);
 }
 
-std::string batch_refusal(const ClosedLoop& loop) { return BatchAccess::refusal(loop); }
+std::string batch_refusal(const ClosedLoop& loop) { return LaneBackend::refusal(loop); }
 
 struct ClosedLoopBatch::Impl {
-  int target = 0;
+  SimdTarget target = SimdTarget::portable;
   bool ran = false;
-  std::unique_ptr<BatchAccess::Lanes<4>> four;
-  std::unique_ptr<BatchAccess::Lanes<8>> eight;
+  std::unique_ptr<LaneBackend::CaseLanes<4>> four;
+  std::unique_ptr<LaneBackend::CaseLanes<8>> eight;
 };
 
-ClosedLoopBatch::ClosedLoopBatch(const std::vector<ClosedLoop*>& loops, int target)
+ClosedLoopBatch::ClosedLoopBatch(const std::vector<ClosedLoop*>& loops, SimdTarget target)
     : impl_(std::make_unique<Impl>()) {
   BatchSettings settings;
   settings.target = target;
   settings.validate();
-  impl_->target = resolve_target(target);
-  BatchAccess::check(loops, lanes_of(impl_->target));
-  if (impl_->target == 2)
-    impl_->eight = BatchAccess::prepare<8>(loops);
+  impl_->target = internal::resolve_batch_target(target);
+  LaneBackend::check(loops, internal::lanes_of(impl_->target));
+  if (impl_->target == SimdTarget::avx512)
+    impl_->eight = LaneBackend::prepare<8>(loops);
   else
-    impl_->four = BatchAccess::prepare<4>(loops);
+    impl_->four = LaneBackend::prepare<4>(loops);
 }
 
 ClosedLoopBatch::~ClosedLoopBatch() = default;
 
-int ClosedLoopBatch::lanes() const { return lanes_of(impl_->target); }
+int ClosedLoopBatch::lanes() const { return internal::lanes_of(impl_->target); }
 
 void ClosedLoopBatch::run() {
   if (impl_->ran) return;
   impl_->ran = true;
   if (impl_->eight)
-    BatchAccess::execute(*impl_->eight, impl_->target);
+    LaneBackend::execute(*impl_->eight, impl_->target);
   else
-    BatchAccess::execute(*impl_->four, impl_->target);
+    LaneBackend::execute(*impl_->four, impl_->target);
+}
+
+SimdTarget simd_target_from_int(int target) {
+  switch (target) {
+    case -1:
+      return SimdTarget::automatic;
+    case 0:
+      return SimdTarget::portable;
+    case 1:
+      return SimdTarget::avx2;
+    case 2:
+      return SimdTarget::avx512;
+  }
+  detail::fail("target", "must be -1 (automatic), 0 (portable), 1 (avx2) or 2 (avx512)", target);
+}
+
+ClosedLoopBatch::ClosedLoopBatch(const std::vector<ClosedLoop*>& loops, int target)
+    : ClosedLoopBatch(loops, simd_target_from_int(target)) {}
+
+void apply_batch(ClosedLoop* const* loops, const Vector6* commands, int count, Status* status,
+                 int target) {
+  apply_batch(loops, commands, count, status, simd_target_from_int(target));
 }
 
 bool batch_compatible(const ClosedLoop& a, const ClosedLoop& b) {
-  return batch_refusal(a).empty() && batch_refusal(b).empty() && BatchAccess::compatible(a, b);
+  return batch_refusal(a).empty() && batch_refusal(b).empty() && LaneBackend::compatible(a, b);
 }
 
 void run_batch(const std::vector<ClosedLoop*>& loops, const BatchSettings& settings) {
@@ -1144,8 +1150,8 @@ void run_batch(const std::vector<ClosedLoop*>& loops, const BatchSettings& setti
                      "is the same loop as loops[" + std::to_string(j) + "] (one entry per run)",
                      double(i));
   }
-  const int target = resolve_target(settings.target);
-  const std::size_t width = std::size_t(lanes_of(target));
+  const SimdTarget target = internal::resolve_batch_target(settings.target);
+  const std::size_t width = std::size_t(internal::lanes_of(target));
   // Work items: batches of compatible loops (in the order given) and single loops.
   std::vector<std::vector<ClosedLoop*>> items;
   {
@@ -1157,7 +1163,7 @@ void run_batch(const std::vector<ClosedLoop*>& loops, const BatchSettings& setti
       }
       bool placed = false;
       for (auto& g : groups)
-        if (BatchAccess::compatible(*g.front(), *l)) {
+        if (LaneBackend::compatible(*g.front(), *l)) {
           g.push_back(l);
           placed = true;
           break;

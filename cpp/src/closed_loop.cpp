@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "input_layer.hpp"
 #include "integrator.hpp"
 #include "lane_kernels.hpp"
 #include "lanes.hpp"
@@ -202,23 +203,24 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<Controller> con
       controller_(std::move(controller)) {
   if (!controller_) throw std::invalid_argument("controller: must not be null");
   builtin_ = dynamic_cast<BuiltinController*>(controller_.get());
-  total_steps_ = scenario_.steps();
-  noisy_ = (scenario_.environment.measurement_noise_std.array() > 0.0).any();
-  current_ = scenario_.environment.current_mean.squaredNorm() > 0.0 ||
-             (scenario_.environment.current_std.array() > 0.0).any();
+  config_.total_steps = scenario_.steps();
+  config_.noisy = (scenario_.environment.measurement_noise_std.array() > 0.0).any();
+  config_.current = scenario_.environment.current_mean.squaredNorm() > 0.0 ||
+                    (scenario_.environment.current_std.array() > 0.0).any();
   const double h = scenario_.dt;
-  digital_ = !builtin_ || scenario_.control_period > 0.0;
-  control_steps_ = scenario_.control_period > 0.0 ? std::lround(scenario_.control_period / h) : 1;
-  delay_steps_ = std::lround(scenario_.measurement_delay / h);
-  if (builtin_ && !digital_ && delay_steps_ > 0)
+  config_.digital = !builtin_ || scenario_.control_period > 0.0;
+  config_.control_steps =
+      scenario_.control_period > 0.0 ? std::lround(scenario_.control_period / h) : 1;
+  config_.delay_steps = std::lround(scenario_.measurement_delay / h);
+  if (builtin_ && !config_.digital && config_.delay_steps > 0)
     detail::fail("measurement_delay",
                  "needs control_period > 0 with a built-in controller (the continuous mode "
                  "evaluates the law on the present pose at every RK4 stage)",
                  scenario_.measurement_delay);
-  if (builtin_ && digital_) {
+  if (builtin_ && config_.digital) {
     // One RK4 step of T_c per update: the dt rule of Scenario::validate applies to T_c.
     const double pole = scenario_.gains.observer.fastest_pole();
-    const double period = double(control_steps_) * h;
+    const double period = double(config_.control_steps) * h;
     if (pole * period > 2.5)
       detail::fail("control_period",
                    "is too large for the observer's fastest pole " + detail::format_number(pole) +
@@ -242,42 +244,42 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<Controller> con
           ") at t = 0; Assumption 1 needs eta_lower < e(0) < eta_upper: move q0 or widen "
           "eta_0/alpha/beta");
   controller_->reset(scenario_);
-  enforces_funnel_ = controller_->enforces_funnel();
-  state_.setZero();
-  state_.segment<6>(layout::q) = scenario_.q0;
-  state_.segment<6>(layout::nu) = scenario_.nu0;
-  if (builtin_) builtin_->initial_state(e0, f0, state_);
-  min_margin_.setConstant(std::numeric_limits<double>::infinity());
-  if (digital_) {
-    history_q_.assign(std::size_t(delay_steps_ + 1), Vector6::Zero());
-    history_nu_.assign(std::size_t(delay_steps_ + 1), Vector6::Zero());
-    measurement_.period = double(control_steps_) * h;
-    measurement_.has_velocity = scenario_.measure_velocity;
-    control_signals_.transform.epsilon.setZero();
-    control_signals_.nu_hat.setZero();
-    control_signals_.observer_error.setZero();
-    control_signals_.filtered_error_hat.setZero();
-    control_signals_.reinforcement.setZero();
-    control_signals_.rho.setZero();
-    control_signals_.critic.sigma_f.setZero();
-    control_signals_.critic.output.setZero();
-    control_signals_.critic_sum = 0.0;
+  config_.enforces_funnel = controller_->enforces_funnel();
+  run_.state.setZero();
+  run_.state.segment<6>(layout::q) = scenario_.q0;
+  run_.state.segment<6>(layout::nu) = scenario_.nu0;
+  if (builtin_) builtin_->initial_state(e0, f0, run_.state);
+  run_.min_margin.setConstant(std::numeric_limits<double>::infinity());
+  if (config_.digital) {
+    run_.history_q.assign(std::size_t(config_.delay_steps + 1), Vector6::Zero());
+    run_.history_nu.assign(std::size_t(config_.delay_steps + 1), Vector6::Zero());
+    run_.measurement.period = double(config_.control_steps) * h;
+    run_.measurement.has_velocity = scenario_.measure_velocity;
+    run_.control_signals.transform.epsilon.setZero();
+    run_.control_signals.nu_hat.setZero();
+    run_.control_signals.observer_error.setZero();
+    run_.control_signals.filtered_error_hat.setZero();
+    run_.control_signals.reinforcement.setZero();
+    run_.control_signals.rho.setZero();
+    run_.control_signals.critic.sigma_f.setZero();
+    run_.control_signals.critic.output.setZero();
+    run_.control_signals.critic_sum = 0.0;
   }
 
   if (!scenario_.vehicle.thrusters.empty()) {
     actuator_ = ThrusterActuator(scenario_.vehicle.thrusters, scenario_.allocation, h);
-    thrusters_ = true;
+    config_.thrusters = true;
   }
 
-  w_entries_ = all_or(scenario_.weights.w_entries, 42);
-  v_entries_ = all_or(scenario_.weights.v_entries, 474);
+  config_.w_entries = all_or(scenario_.weights.w_entries, 42);
+  config_.v_entries = all_or(scenario_.weights.v_entries, 474);
   const int every = scenario_.record_every;
-  const long samples = total_steps_ / every + 2;
+  const long samples = config_.total_steps / every + 2;
   const long weight_samples =
-      scenario_.weights.enabled ? total_steps_ / scenario_.weights.every + 2 : 0;
-  recorder_ = Recorder(int(samples), int(weight_samples), int(w_entries_.size()),
-                       int(v_entries_.size()), actuator_.size());
-  status_.message = "running";
+      scenario_.weights.enabled ? config_.total_steps / scenario_.weights.every + 2 : 0;
+  recorder_ = Recorder(int(samples), int(weight_samples), int(config_.w_entries.size()),
+                       int(config_.v_entries.size()), actuator_.size());
+  run_.status.message = "running";
 }
 
 bool ClosedLoop::evaluate(double t, const StateVector& s, const Vector6& tau_prev,
@@ -300,8 +302,8 @@ bool ClosedLoop::evaluate(double t, const StateVector& s, const Vector6& tau_pre
   auto q_dot = ds.segment<6>(layout::q);
   auto nu_dot = ds.segment<6>(layout::nu);
   generic::plant_derivative(vehicle_.constants(), attitude, kin, s.segment<6>(layout::nu),
-                            static_cast<const Vector3*>(nullptr), out.tau_applied,
-                            out.disturbance, q_dot, nu_dot);
+                            static_cast<const Vector3*>(nullptr), out.tau_applied, out.disturbance,
+                            q_dot, nu_dot);
   return true;
 }
 
@@ -356,16 +358,16 @@ bool ClosedLoop::track_margins(double t, const double* e, const double* lower,
   for (int i = 0; i < 6; ++i) {
     const double width = upper[i] - lower[i];
     const double margin = std::min(upper[i] - e[i], e[i] - lower[i]) / width;
-    min_margin_(i) = std::min(min_margin_(i), margin);
+    run_.min_margin(i) = std::min(run_.min_margin(i), margin);
     breached = breached || margin <= 0.0;
   }
-  if (breached && first_breach_time_ < 0.0) first_breach_time_ = t;
+  if (breached && run_.first_breach_time < 0.0) run_.first_breach_time = t;
   return !breached;
 }
 
 bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& ds,
-                       const InputWeightsStage* stage_weights, Vector6* input_signal) {
-  StageSignals& sig = signals_;
+                       const internal::StageForm* stage_form) {
+  StageSignals& sig = run_.signals;
   // A non-finite stage state (an overflowing intermediate stage) is a divergence, not a breach.
   if (!all_finite(s.data(), layout::W)) return fail_nonfinite_stage(index, t);
   const Vector6 q = s.segment<6>(layout::q);
@@ -376,38 +378,37 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
   // deg between two evaluations: as singular as landing on it.
   // (stage 1 starts the step: no crossing yet, its cos(theta) is the step's start)
   bool crossed = false;
-  const bool singular =
-      generic::plant_attitude(q.data(), index == 1 ? 0.0 : cos_theta_start_, attitude, kin, crossed);
-  if (index == 1) cos_theta_start_ = attitude.cos_theta;
+  const bool singular = generic::plant_attitude(q.data(), index == 1 ? 0.0 : run_.cos_theta_start,
+                                                attitude, kin, crossed);
+  if (index == 1) run_.cos_theta_start = attitude.cos_theta;
   if (singular) return fail_singular(t, q(4), attitude.cos_theta, crossed);
   sig.t = t;
-  // The signals of time alone (q_d, funnel, delta) stay in signals_ until the time changes: a
+  // The signals of time alone (q_d, funnel, delta) stay in run_.signals until the time changes: a
   // step evaluates them twice (t + h/2 for stages 2 and 3, t + h for stage 4 and the next
   // step's stage 1), never copied.
-  if (!(time_signals_at_ == t)) {
+  if (!(run_.time_signals_at == t)) {
     evaluate_trajectory(scenario_.trajectory, t, sig.desired);
     funnel_.evaluate(t, sig.funnel);
     sig.disturbance = environment_.disturbance(t);
-    time_signals_at_ = t;
+    run_.time_signals_at = t;
   }
   bool ok;
-  if (noisy_) {
+  if (config_.noisy) {
     sig.q_measured = q + environment_.measurement_noise();
     Attitude measured;
     measured.set(sig.q_measured);
     Kinematics kin_measured;
     if (!kin_measured.set(measured)) return fail_singular_measured(t, measured.cos_theta);
-    ok = builtin_->evaluate(s, kin_measured, tau_prev_, vehicle_, sig, ds, stage_weights,
-                            input_signal);
+    ok = builtin_->evaluate(s, kin_measured, run_.tau_prev, vehicle_, sig, ds, stage_form);
   } else {
     sig.q_measured = q;
-    ok = builtin_->evaluate(s, kin, tau_prev_, vehicle_, sig, ds, stage_weights, input_signal);
+    ok = builtin_->evaluate(s, kin, run_.tau_prev, vehicle_, sig, ds, stage_form);
   }
   // Funnel margin of this step (every step, so that metrics see what samples miss), and of
   // the stage that breached an enforced funnel.
   if (index == 1 || !ok) track_margins(t, sig);
   if (!ok) return fail_breach(t, sig);
-  if (thrusters_) {
+  if (config_.thrusters) {
     // The thrusters are sampled at h: stage 1's tau is allocated and its wrench held over the
     // step (the law itself never reads tau_applied).
     if (index == 1 && sig.tau.allFinite()) {
@@ -419,7 +420,7 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
   auto q_dot = ds.segment<6>(layout::q);
   auto nu_dot = ds.segment<6>(layout::nu);
   generic::plant_derivative(vehicle_.constants(), attitude, kin, nu,
-                            current_ ? &environment_.current() : nullptr, sig.tau_applied,
+                            config_.current ? &environment_.current() : nullptr, sig.tau_applied,
                             sig.disturbance, q_dot, nu_dot);
   if (index == 1) {
     // Signals of a finite state can still overflow (huge gains): never record them.
@@ -427,15 +428,15 @@ bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& d
     const bool derivative_finite =
         all_finite(ds.data(), layout::V) &&
         all_finite(ds.data() + layout::F, layout::size - layout::F) &&
-        (stage_weights ? input_signal->allFinite()
-                       : all_finite(ds.data() + layout::V, layout::F - layout::V));
+        (stage_form ? stage_form->input_signal->allFinite()
+                    : all_finite(ds.data() + layout::V, layout::F - layout::V));
     if (!derivative_finite || !sig.tau.allFinite())
       return fail_diverged(t, "the control law or the closed-loop derivative is not finite",
                            " (overflowing gains or weights?)");
-    tau_stage1_ = sig.tau;
-    if (record_now_ && !record(s, sig))
+    run_.tau_stage1 = sig.tau;
+    if (run_.record_now && !record(s, sig))
       return fail_diverged(t, "a recorded signal is not finite", "");
-    if (weights_now_) record_weights(s, t);
+    if (run_.weights_now) record_weights(s, t);
   }
   return true;
 }
@@ -472,7 +473,7 @@ bool ClosedLoop::record(const StateVector& s, const StageSignals& sig) {
   put(Channel::reinforcement, sig.reinforcement);
   put(Channel::rho, sig.rho);
   put(Channel::disturbance, sig.disturbance);
-  if (thrusters_) {
+  if (config_.thrusters) {
     const int n = actuator_.size();
     const ThrusterVector* tables[3] = {&actuator_.demand(), &actuator_.command(),
                                        &actuator_.force()};
@@ -495,36 +496,39 @@ void ClosedLoop::record_weights(const StateVector& s, double t) {
   {
     double *w_row, *v_row;
     if (recorder_.begin_weight_sample(t, w_row, v_row)) {
-      for (std::size_t k = 0; k < w_entries_.size(); ++k) w_row[k] = s(layout::W + w_entries_[k]);
-      for (std::size_t k = 0; k < v_entries_.size(); ++k) v_row[k] = s(layout::V + v_entries_[k]);
+      for (std::size_t k = 0; k < config_.w_entries.size(); ++k)
+        w_row[k] = s(layout::W + config_.w_entries[k]);
+      for (std::size_t k = 0; k < config_.v_entries.size(); ++k)
+        v_row[k] = s(layout::V + config_.v_entries[k]);
       recorder_.end_weight_sample();
     }
   }
 }
 
 void ClosedLoop::finish(Status status, double t, int axis, double value, std::string message) {
-  status_.status = status;
-  status_.time = t;
-  status_.axis = axis;
-  status_.value = value;
-  status_.message = std::move(message);
+  run_.status.status = status;
+  run_.status.time = t;
+  run_.status.axis = axis;
+  run_.status.value = value;
+  run_.status.message = std::move(message);
 }
 
 bool ClosedLoop::check_state(double t) {
   // Digital loop between control updates: only the plant moved (the controller blocks were
   // checked when the last update wrote them).
-  if (digital_ && !controller_state_changed_) {
-    if (std::isfinite(state_.head<12>().squaredNorm())) return true;
+  if (config_.digital && !run_.controller_state_changed) {
+    if (std::isfinite(run_.state.head<12>().squaredNorm())) return true;
     return check_state_failed(t, 0.0);
   }
-  controller_state_changed_ = false;
-  const double w2 = state_.segment<layout::V - layout::W>(layout::W).squaredNorm();
-  const double v2 = input_weights_norm2_;  // ||V_hat||^2, from the update of this step
-  const double f2 = state_.segment<layout::p_hat - layout::F>(layout::F).squaredNorm();
-  const double rest2 = state_.head<layout::W>().squaredNorm() + state_.tail<6>().squaredNorm();
+  run_.controller_state_changed = false;
+  const double w2 = run_.state.segment<layout::V - layout::W>(layout::W).squaredNorm();
+  const double v2 = run_.input_weights_norm2;  // ||V_hat||^2, from the update of this step
+  const double f2 = run_.state.segment<layout::p_hat - layout::F>(layout::F).squaredNorm();
+  const double rest2 =
+      run_.state.head<layout::W>().squaredNorm() + run_.state.tail<6>().squaredNorm();
   const double bound2 = scenario_.monitors.max_weight_norm * scenario_.monitors.max_weight_norm;
   const double rate =
-      (state_.segment<6>(layout::l2) / scenario_.gains.observer.k_o).cwiseAbs().maxCoeff();
+      (run_.state.segment<6>(layout::l2) / scenario_.gains.observer.k_o).cwiseAbs().maxCoeff();
   // Finite sums of squares imply finite entries; the slow path below names the culprit.
   if (std::isfinite(rest2) && w2 <= bound2 && v2 <= bound2 && f2 <= bound2 &&
       rate <= scenario_.monitors.max_observer_rate)
@@ -533,18 +537,18 @@ bool ClosedLoop::check_state(double t) {
 }
 
 AUVFUNNEL_COLD bool ClosedLoop::check_state_failed(double t, double rate) {
-  if (!state_.allFinite()) {
+  if (!run_.state.allFinite()) {
     int index = 0;
     for (; index < layout::size; ++index)
-      if (!std::isfinite(state_(index))) break;
+      if (!std::isfinite(run_.state(index))) break;
     finish(Status::diverged, t, -1, double(index),
            "diverged: a non-finite value in the state (entry " + std::to_string(index) + ")");
     return false;
   }
   const double limit = scenario_.monitors.max_weight_norm;
-  const double norms[3] = {state_.segment<layout::V - layout::W>(layout::W).norm(),
-                           state_.segment<layout::F - layout::V>(layout::V).norm(),
-                           state_.segment<layout::p_hat - layout::F>(layout::F).norm()};
+  const double norms[3] = {run_.state.segment<layout::V - layout::W>(layout::W).norm(),
+                           run_.state.segment<layout::F - layout::V>(layout::V).norm(),
+                           run_.state.segment<layout::p_hat - layout::F>(layout::F).norm()};
   const char* names[3] = {"||W_hat||_F", "||V_hat||_F", "||F_hat||_F"};
   for (int k = 0; k < 3; ++k)
     if (norms[k] > limit) {
@@ -582,35 +586,36 @@ Status ClosedLoop::run(long steps) {
   const double h = scenario_.dt;
   const int every = scenario_.record_every;
   long done = 0;
-  while (status_.status == Status::running && (steps < 0 || done < steps)) {
-    if (step_ >= total_steps_) {
-      // Final sample at t_n with the tau_prev of the last step (SPEC 3).
-      record_now_ = true;
-      weights_now_ = scenario_.weights.enabled;
-      if (digital_)
+  while (run_.status.status == Status::running && (steps < 0 || done < steps)) {
+    if (run_.step >= config_.total_steps) {
+      // Final sample at t_n with the tau_prev of the last step (docs/spec.md §3).
+      run_.record_now = true;
+      run_.weights_now = scenario_.weights.enabled;
+      if (config_.digital)
         digital_step(true);
       else
-        stage(1, time_, state_, k1_, nullptr, nullptr);
-      if (status_.status == Status::running) finish(Status::finished, time_, -1, 0.0, "finished");
+        stage(1, run_.time, run_.state, work_.k1, nullptr);
+      if (run_.status.status == Status::running)
+        finish(Status::finished, run_.time, -1, 0.0, "finished");
       break;
     }
-    if (current_ || noisy_) environment_.advance(h);
-    record_now_ = step_ % every == 0;
-    weights_now_ = scenario_.weights.enabled && step_ % scenario_.weights.every == 0;
-    const double t_next = double(step_ + 1) * h;
-    if (digital_) {
+    if (config_.current || config_.noisy) environment_.advance(h);
+    run_.record_now = run_.step % every == 0;
+    run_.weights_now = scenario_.weights.enabled && run_.step % scenario_.weights.every == 0;
+    const double t_next = double(run_.step + 1) * h;
+    if (config_.digital) {
       if (!digital_step(false)) break;
     } else {
-      if (!rk4_step_closed_loop(time_, t_next)) break;
-      tau_prev_ = tau_stage1_;
+      if (!rk4_step_closed_loop(run_.time, t_next)) break;
+      run_.tau_prev = run_.tau_stage1;
     }
-    ++step_;
-    time_ = t_next;
+    ++run_.step;
+    run_.time = t_next;
     ++done;
-    if (!check_state(time_)) break;
+    if (!check_state(run_.time)) break;
   }
   wall_time_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return status_.status;
+  return run_.status.status;
 }
 
 Status ClosedLoop::step() { return run(1); }
@@ -621,77 +626,120 @@ bool ClosedLoop::rk4_step_closed_loop(double t, double t_next) {
   constexpr int head = layout::V, tail = layout::size - layout::F;
   const double h = t_next - t, half = 0.5 * h, lambda = builtin_->input_weight_leak();
   const double t_half = t + half;
-  InputWeightsStage view;
-  view.V = state_.data() + layout::V;
-  view.x_out = &stage_inputs_[0];
+  internal::StageWeights view;
+  view.V = run_.state.data() + layout::V;
   Vector6 signal[4];
+  internal::StageForm form;
+  form.weights = &view;
+  auto at = [&](int k) -> const internal::StageForm* {
+    form.input_signal = &signal[k];
+    form.x_out = &work_.stage_inputs[k];
+    return &form;
+  };
   // Stage 1: V_1 = V.
-  if (!stage(1, t, state_, k1_, &view, &signal[0])) return false;
+  if (!stage(1, t, run_.state, work_.k1, at(0))) return false;
   const StateKernels& kernels = state_kernels();
   // The pose, velocity and observer entries (the next stage's serial chain starts there) in
   // two-double lanes: their derivatives were just stored in pairs, which four-double loads could
   // not take forwarded. The weights in the chosen kernel. (Same for the combination below.)
   constexpr int chain = layout::W;
   auto stage_state = [&](const StateVector& k, double a) {
-    stage_state_portable(tmp_.data(), state_.data(), k.data(), a, chain);
-    kernels.stage_state(tmp_.data() + chain, state_.data() + chain, k.data() + chain, a,
+    stage_state_portable(work_.tmp.data(), run_.state.data(), k.data(), a, chain);
+    kernels.stage_state(work_.tmp.data() + chain, run_.state.data() + chain, k.data() + chain, a,
                         head - chain);
-    kernels.stage_state(tmp_.data() + layout::F, state_.data() + layout::F, k.data() + layout::F, a,
-                        tail);
+    kernels.stage_state(work_.tmp.data() + layout::F, run_.state.data() + layout::F,
+                        k.data() + layout::F, a, tail);
   };
-  stage_state(k1_, half);
+  stage_state(work_.k1, half);
   // Stage 2: V_2 = V + (h/2) D_1 = a2 V + x1 g21^T.
   const double a2 = 1.0 - half * lambda;
   const Vector6 g21 = half * signal[0];
   view.alpha = a2;
   view.terms = 1;
-  view.x[0] = &stage_inputs_[0];
-  view.g[0] = g21;
-  view.x_out = &stage_inputs_[1];
-  if (!stage(2, t_half, tmp_, k2_, &view, &signal[1])) return false;
-  stage_state(k2_, half);
+  view.x[0] = work_.stage_inputs[0].data();
+  view.g[0] = g21.data();
+  if (!stage(2, t_half, work_.tmp, work_.k2, at(1))) return false;
+  stage_state(work_.k2, half);
   // Stage 3: V_3 = V + (h/2)(x2 h2^T - lambda V_2).
   const double a3 = 1.0 - half * lambda * a2;
   const Vector6 g31 = -half * lambda * g21, g32 = half * signal[1];
   view.alpha = a3;
   view.terms = 2;
-  view.x[1] = &stage_inputs_[1];
-  view.g[0] = g31;
-  view.g[1] = g32;
-  view.x_out = &stage_inputs_[2];
-  if (!stage(3, t_half, tmp_, k3_, &view, &signal[2])) return false;
-  stage_state(k3_, h);
+  view.x[1] = work_.stage_inputs[1].data();
+  view.g[0] = g31.data();
+  view.g[1] = g32.data();
+  if (!stage(3, t_half, work_.tmp, work_.k3, at(2))) return false;
+  stage_state(work_.k3, h);
   // Stage 4: V_4 = V + h (x3 h3^T - lambda V_3).
   const double a4 = 1.0 - h * lambda * a3;
   const Vector6 g41 = -h * lambda * g31, g42 = -h * lambda * g32, g43 = h * signal[2];
   view.alpha = a4;
   view.terms = 3;
-  view.x[2] = &stage_inputs_[2];
-  view.g[0] = g41;
-  view.g[1] = g42;
-  view.g[2] = g43;
-  view.x_out = &stage_inputs_[3];
-  if (!stage(4, t_next, tmp_, k4_, &view, &signal[3])) return false;
+  view.x[2] = work_.stage_inputs[2].data();
+  view.g[0] = g41.data();
+  view.g[1] = g42.data();
+  view.g[2] = g43.data();
+  if (!stage(4, t_next, work_.tmp, work_.k4, at(3))) return false;
   // Combination s += h/6 (k1 + 2 k2 + 2 k3 + k4).
   const double sixth = h / 6.0;
-  combine_portable(state_.data(), k1_.data(), k2_.data(), k3_.data(), k4_.data(), sixth, chain);
-  kernels.combine(state_.data() + chain, k1_.data() + chain, k2_.data() + chain, k3_.data() + chain,
-                  k4_.data() + chain, sixth, head - chain);
-  kernels.combine(state_.data() + layout::F, k1_.data() + layout::F, k2_.data() + layout::F,
-                  k3_.data() + layout::F, k4_.data() + layout::F, sixth, tail);
+  combine_portable(run_.state.data(), work_.k1.data(), work_.k2.data(), work_.k3.data(),
+                   work_.k4.data(), sixth, chain);
+  kernels.combine(run_.state.data() + chain, work_.k1.data() + chain, work_.k2.data() + chain,
+                  work_.k3.data() + chain, work_.k4.data() + chain, sixth, head - chain);
+  kernels.combine(run_.state.data() + layout::F, work_.k1.data() + layout::F,
+                  work_.k2.data() + layout::F, work_.k3.data() + layout::F,
+                  work_.k4.data() + layout::F, sixth, tail);
   // V_new = V + h/6 sum_i w_i (x_i h_i^T - lambda V_i) = alpha V + sum_j x_j c_j^T.
   const double alpha = 1.0 - sixth * lambda * (1.0 + 2.0 * a2 + 2.0 * a3 + a4);
   const Vector6 c1 = sixth * (signal[0] - lambda * (2.0 * g21 + 2.0 * g31 + g41));
   const Vector6 c2 = sixth * (2.0 * signal[1] - lambda * (2.0 * g32 + g42));
   const Vector6 c3 = sixth * (2.0 * signal[2] - lambda * g43);
   const Vector6 c4 = sixth * signal[3];
-  const double* x_terms[4] = {stage_inputs_[0].data(), stage_inputs_[1].data(),
-                              stage_inputs_[2].data(), stage_inputs_[3].data()};
+  const double* x_terms[4] = {work_.stage_inputs[0].data(), work_.stage_inputs[1].data(),
+                              work_.stage_inputs[2].data(), work_.stage_inputs[3].data()};
   const double* c_terms[4] = {c1.data(), c2.data(), c3.data(), c4.data()};
-  input_weights_norm2_ =
-      input_layer::rank4_update(state_.data() + layout::V, alpha, x_terms, c_terms);
+  run_.input_weights_norm2 =
+      input_layer::rank4_update(run_.state.data() + layout::V, alpha, x_terms, c_terms);
   return true;
 }
+
+// ---------------------------------------------------------------------------------------------
+// internal::LoopAccess: the lane backends' door (the step's operations a lane hands back).
+
+bool internal::LoopAccess::fail_nonfinite_stage(ClosedLoop& l, int index, double t) {
+  return l.fail_nonfinite_stage(index, t);
+}
+bool internal::LoopAccess::fail_singular(ClosedLoop& l, double t, double theta, double cos_theta,
+                                         bool crossed) {
+  return l.fail_singular(t, theta, cos_theta, crossed);
+}
+bool internal::LoopAccess::fail_singular_measured(ClosedLoop& l, double t, double cos_theta) {
+  return l.fail_singular_measured(t, cos_theta);
+}
+bool internal::LoopAccess::fail_breach(ClosedLoop& l, double t, const StageSignals& signals) {
+  return l.fail_breach(t, signals);
+}
+bool internal::LoopAccess::fail_diverged(ClosedLoop& l, double t, const char* what,
+                                         const char* hint) {
+  return l.fail_diverged(t, what, hint);
+}
+bool internal::LoopAccess::track_margins(ClosedLoop& l, double t, const double* e,
+                                         const double* lower, const double* upper) {
+  return l.track_margins(t, e, lower, upper);
+}
+bool internal::LoopAccess::record(ClosedLoop& l, const StateVector& s,
+                                  const StageSignals& signals) {
+  return l.record(s, signals);
+}
+void internal::LoopAccess::record_weights(ClosedLoop& l, const StateVector& s, double t) {
+  l.record_weights(s, t);
+}
+void internal::LoopAccess::finish(ClosedLoop& l, Status status, double t, int axis, double value,
+                                  std::string message) {
+  l.finish(status, t, axis, value, std::move(message));
+}
+bool internal::LoopAccess::check_state(ClosedLoop& l, double t) { return l.check_state(t); }
+void internal::LoopAccess::build_measurement(ClosedLoop& l, double t) { l.build_measurement(t); }
 
 // ---------------------------------------------------------------------------------------------
 // The digital loop: tau_k from the measurement of t_k - delay at t_k = k T_c, held (ZOH) over
@@ -706,14 +754,14 @@ AUVFUNNEL_COLD bool ClosedLoop::fail_controller(double t, const std::string& wha
 
 void ClosedLoop::build_measurement(double t) {
   // The measurement of t - delay (the first one before that).
-  const long back = std::min(step_, delay_steps_);
-  const std::size_t slot = std::size_t((step_ - back) % (delay_steps_ + 1));
-  measurement_.t = t;
-  measurement_.q = history_q_[slot];
-  if (measurement_.has_velocity) measurement_.nu = history_nu_[slot];
-  measurement_.desired = signals_.desired;
-  measurement_.funnel = signals_.funnel;
-  measurement_.tau_applied_previous = tau_applied_held_;
+  const long back = std::min(run_.step, config_.delay_steps);
+  const std::size_t slot = std::size_t((run_.step - back) % (config_.delay_steps + 1));
+  run_.measurement.t = t;
+  run_.measurement.q = run_.history_q[slot];
+  if (run_.measurement.has_velocity) run_.measurement.nu = run_.history_nu[slot];
+  run_.measurement.desired = run_.signals.desired;
+  run_.measurement.funnel = run_.signals.funnel;
+  run_.measurement.tau_applied_previous = run_.tau_applied_held;
 }
 
 bool ClosedLoop::hold_command(double t, const Vector6& tau) {
@@ -722,11 +770,11 @@ bool ClosedLoop::hold_command(double t, const Vector6& tau) {
     for (int i = 0; i < 6; ++i) values += (i ? ", " : "") + detail::format_number(tau(i));
     return fail_controller(t, "update() returned a non-finite tau (" + values + ")");
   }
-  tau_command_ = tau;
-  if (thrusters_)
+  run_.tau_command = tau;
+  if (config_.thrusters)
     actuator_.allocate(tau);  // its wrench is taken at every plant step (dynamics)
   else
-    tau_applied_held_ = vehicle_.saturate(tau);
+    run_.tau_applied_held = vehicle_.saturate(tau);
   return true;
 }
 
@@ -734,19 +782,20 @@ bool ClosedLoop::control_update(double t) {
   Vector6 tau;
   if (builtin_) {
     Attitude measured;
-    measured.set(measurement_.q);
+    measured.set(run_.measurement.q);
     if (measured.singular()) return fail_singular_measured(t, measured.cos_theta);
     // The recorded controller states over [t_k, t_k+1) are those tau_k was computed from.
-    state_.segment<layout::size - layout::l1>(layout::l1) =
+    run_.state.segment<layout::size - layout::l1>(layout::l1) =
         builtin_->controller_state().segment<layout::size - layout::l1>(layout::l1);
-    input_weights_norm2_ = state_.segment<layout::F - layout::V>(layout::V).squaredNorm();
-    if (!builtin_->advance(measurement_, state_.segment<6>(layout::nu), control_signals_))
-      return fail_breach(t, control_signals_);
-    controller_state_changed_ = true;
-    tau = control_signals_.tau;
+    run_.input_weights_norm2 = run_.state.segment<layout::F - layout::V>(layout::V).squaredNorm();
+    if (!builtin_->advance(run_.measurement, run_.state.segment<6>(layout::nu),
+                           run_.control_signals))
+      return fail_breach(t, run_.control_signals);
+    run_.controller_state_changed = true;
+    tau = run_.control_signals.tau;
   } else {
     try {
-      tau = controller_->update(t, measurement_);
+      tau = controller_->update(t, run_.measurement);
     } catch (const std::exception& error) {
       return fail_controller(t, error.what());
     }
@@ -755,26 +804,27 @@ bool ClosedLoop::control_update(double t) {
 }
 
 bool ClosedLoop::sample_step() {
-  const double t = time_;
-  if (!all_finite(state_.data(), layout::l1)) return fail_nonfinite_stage(1, t);
-  step_attitude_.set(state_.head<6>());
-  if (!step_kinematics_.set(step_attitude_))
-    return fail_singular(t, state_(4), step_attitude_.cos_theta, false);
-  StageSignals& sig = signals_;
+  const double t = run_.time;
+  if (!all_finite(run_.state.data(), layout::l1)) return fail_nonfinite_stage(1, t);
+  run_.step_attitude.set(run_.state.head<6>());
+  if (!run_.step_kinematics.set(run_.step_attitude))
+    return fail_singular(t, run_.state(4), run_.step_attitude.cos_theta, false);
+  StageSignals& sig = run_.signals;
   sig.t = t;
   evaluate_trajectory(scenario_.trajectory, t, sig.desired);
   funnel_.evaluate(t, sig.funnel);
-  sig.disturbance = disturbance_next_at_ == t ? disturbance_next_ : environment_.disturbance(t);
-  sig.q_measured = state_.head<6>();
-  if (noisy_) sig.q_measured += environment_.measurement_noise();
+  sig.disturbance =
+      run_.disturbance_next_at == t ? run_.disturbance_next : environment_.disturbance(t);
+  sig.q_measured = run_.state.head<6>();
+  if (config_.noisy) sig.q_measured += environment_.measurement_noise();
   {
-    const std::size_t slot = std::size_t(step_ % (delay_steps_ + 1));
-    history_q_[slot] = sig.q_measured;
-    history_nu_[slot] = state_.segment<6>(layout::nu);
-    if (step_ == 0)
-      for (std::size_t k = 1; k < history_q_.size(); ++k) {
-        history_q_[k] = history_q_[0];
-        history_nu_[k] = history_nu_[0];
+    const std::size_t slot = std::size_t(run_.step % (config_.delay_steps + 1));
+    run_.history_q[slot] = sig.q_measured;
+    run_.history_nu[slot] = run_.state.segment<6>(layout::nu);
+    if (run_.step == 0)
+      for (std::size_t k = 1; k < run_.history_q.size(); ++k) {
+        run_.history_q[k] = run_.history_q[0];
+        run_.history_nu[k] = run_.history_nu[0];
       }
   }
   // The funnel at every step, on the measured pose of now (as the continuous mode's stage 1).
@@ -782,7 +832,7 @@ bool ClosedLoop::sample_step() {
   if (!track_margins(t, sig)) {
     // (z of the transformation for the message; |z| >= pi/2 is margin <= 0)
     sig.breach_axis = ErrorTransform::evaluate(sig.e, sig.funnel, sig.transform);
-    if (enforces_funnel_) {
+    if (config_.enforces_funnel) {
       if (sig.breach_axis < 0)
         for (int i = 0; i < 6 && sig.breach_axis < 0; ++i)
           if (!(sig.e(i) > sig.funnel.lower(i) && sig.e(i) < sig.funnel.upper(i)))
@@ -790,29 +840,29 @@ bool ClosedLoop::sample_step() {
       return fail_breach(t, sig);
     }
   }
-  if (step_ % control_steps_ == 0) build_measurement(t);
+  if (run_.step % config_.control_steps == 0) build_measurement(t);
   return true;
 }
 
 bool ClosedLoop::plant_step(bool final) {
-  const double h = scenario_.dt, t = time_;
-  StageSignals& sig = signals_;
-  if (thrusters_) tau_applied_held_ = actuator_.step();
-  if (record_now_) {
+  const double h = scenario_.dt, t = run_.time;
+  StageSignals& sig = run_.signals;
+  if (config_.thrusters) run_.tau_applied_held = actuator_.step();
+  if (run_.record_now) {
     // Controller signals as of the last update (held); a user controller's: epsilon := e (as
     // NPPOFC), nu_hat := the measured nu (or 0), the built-in laws' internals 0.
     if (builtin_) {
-      sig.transform.epsilon = control_signals_.transform.epsilon;
-      sig.nu_hat = control_signals_.nu_hat;
-      sig.observer_error = control_signals_.observer_error;
-      sig.filtered_error_hat = control_signals_.filtered_error_hat;
-      sig.reinforcement = control_signals_.reinforcement;
-      sig.rho = control_signals_.rho;
-      sig.critic = control_signals_.critic;
-      sig.critic_sum = control_signals_.critic_sum;
+      sig.transform.epsilon = run_.control_signals.transform.epsilon;
+      sig.nu_hat = run_.control_signals.nu_hat;
+      sig.observer_error = run_.control_signals.observer_error;
+      sig.filtered_error_hat = run_.control_signals.filtered_error_hat;
+      sig.reinforcement = run_.control_signals.reinforcement;
+      sig.rho = run_.control_signals.rho;
+      sig.critic = run_.control_signals.critic;
+      sig.critic_sum = run_.control_signals.critic_sum;
     } else {
       sig.transform.epsilon = sig.e;
-      sig.nu_hat = measurement_.nu;
+      sig.nu_hat = run_.measurement.nu;
       sig.observer_error.setZero();
       sig.filtered_error_hat.setZero();
       sig.reinforcement.setZero();
@@ -821,26 +871,26 @@ bool ClosedLoop::plant_step(bool final) {
       sig.critic.output.setZero();
       sig.critic_sum = 0.0;
     }
-    sig.tau = tau_command_;
-    sig.tau_applied = tau_applied_held_;
-    if (!record(state_, sig)) return fail_diverged(t, "a recorded signal is not finite", "");
+    sig.tau = run_.tau_command;
+    sig.tau_applied = run_.tau_applied_held;
+    if (!record(run_.state, sig)) return fail_diverged(t, "a recorded signal is not finite", "");
   }
-  if (weights_now_) record_weights(state_, t);
+  if (run_.weights_now) record_weights(run_.state, t);
   if (final) return true;
 
   // The plant alone by RK4 at dt under the held tau_s.
   using PlantState = Eigen::Matrix<double, 12, 1>;
-  PlantState x = state_.head<12>();
-  const double t_next = double(step_ + 1) * h, t_half = t + 0.5 * h;
+  PlantState x = run_.state.head<12>();
+  const double t_next = double(run_.step + 1) * h, t_half = t + 0.5 * h;
   const Vector6 disturbance_half = environment_.disturbance(t_half);
-  disturbance_next_ = environment_.disturbance(t_next);
-  disturbance_next_at_ = t_next;
-  const double cos_theta_start = step_attitude_.cos_theta;
+  run_.disturbance_next = environment_.disturbance(t_next);
+  run_.disturbance_next_at = t_next;
+  const double cos_theta_start = run_.step_attitude.cos_theta;
   double failed_theta = 0.0, failed_cos = 0.0;
-  const Vector3* current = current_ ? &environment_.current() : nullptr;
+  const Vector3* current = config_.current ? &environment_.current() : nullptr;
   auto plant = [&](int index, double, const PlantState& xs, PlantState& dx) {
-    Attitude a = step_attitude_;
-    Kinematics k = step_kinematics_;
+    Attitude a = run_.step_attitude;
+    Kinematics k = run_.step_kinematics;
     bool crossed = false;
     if (index > 1 && generic::plant_attitude(xs.data(), cos_theta_start, a, k, crossed)) {
       failed_theta = xs(4);
@@ -848,12 +898,12 @@ bool ClosedLoop::plant_step(bool final) {
       return false;
     }
     const Vector6& d = index == 1   ? sig.disturbance
-                       : index == 4 ? disturbance_next_
+                       : index == 4 ? run_.disturbance_next
                                     : disturbance_half;
     auto q_dot = dx.head<6>();
     auto nu_dot = dx.tail<6>();
-    generic::plant_derivative(vehicle_.constants(), a, k, xs.tail<6>(), current, tau_applied_held_,
-                              d, q_dot, nu_dot);
+    generic::plant_derivative(vehicle_.constants(), a, k, xs.tail<6>(), current,
+                              run_.tau_applied_held, d, q_dot, nu_dot);
     return true;
   };
   PlantState k1, k2, k3, k4, tmp;
@@ -861,14 +911,14 @@ bool ClosedLoop::plant_step(bool final) {
   if (!internal::rk4_step(plant, t, t_next, x, k1, k2, k3, k4, tmp, failed_stage))
     return fail_singular(failed_stage == 4 ? t_next : t_half, failed_theta, failed_cos,
                          failed_cos * cos_theta_start < 0.0);
-  state_.head<12>() = x;
-  tau_prev_ = tau_command_;
+  run_.state.head<12>() = x;
+  run_.tau_prev = run_.tau_command;
   return true;
 }
 
 bool ClosedLoop::digital_step(bool final) {
   if (!sample_step()) return false;
-  if (step_ % control_steps_ == 0 && !control_update(time_)) return false;
+  if (run_.step % config_.control_steps == 0 && !control_update(run_.time)) return false;
   return plant_step(final);
 }
 
@@ -877,34 +927,34 @@ bool ClosedLoop::digital_step(bool final) {
 
 Status ClosedLoop::start_external() {
   BusyGuard guard(busy_);
-  if (!digital_)
+  if (!config_.digital)
     throw std::logic_error(
         "ClosedLoop: external driving needs the digital loop (a control_period "
         "> 0 or a user controller)");
-  if (waiting_ || step_ != 0 || status_.status != Status::running)
+  if (run_.waiting || run_.step != 0 || run_.status.status != Status::running)
     throw std::logic_error("ClosedLoop: start_external() must be the first call of a fresh loop");
-  if (current_ || noisy_) environment_.advance(scenario_.dt);
-  record_now_ = true;
-  weights_now_ = scenario_.weights.enabled;
-  waiting_ = sample_step();
-  return status_.status;
+  if (config_.current || config_.noisy) environment_.advance(scenario_.dt);
+  run_.record_now = true;
+  run_.weights_now = scenario_.weights.enabled;
+  run_.waiting = sample_step();
+  return run_.status.status;
 }
 
 Status ClosedLoop::apply(const Vector6& tau) {
   BusyGuard guard(busy_);
-  if (!waiting_)
-    throw std::logic_error(status_.status == Status::running
+  if (!run_.waiting)
+    throw std::logic_error(run_.status.status == Status::running
                                ? "ClosedLoop: call start_external() before apply()"
                                : "ClosedLoop: the run has ended (" +
-                                     std::string(status_name(status_.status)) + ")");
+                                     std::string(status_name(run_.status.status)) + ")");
   const auto start = std::chrono::steady_clock::now();
-  waiting_ = false;
-  return run_to_next_sample(hold_command(time_, tau), start);
+  run_.waiting = false;
+  return run_to_next_sample(hold_command(run_.time, tau), start);
 }
 
 Status ClosedLoop::apply_thrusters(const ThrusterVector& forces) {
   BusyGuard guard(busy_);
-  if (!thrusters_)
+  if (!config_.thrusters)
     throw std::invalid_argument(
         "apply_thrusters: the vehicle has no thrusters (use apply(tau), or a vehicle with "
         "thrusters such as VehicleParameters.bluerov2_heavy())");
@@ -914,15 +964,15 @@ Status ClosedLoop::apply_thrusters(const ThrusterVector& forces) {
                                 std::to_string(forces.size()));
   if (!forces.allFinite())
     throw std::invalid_argument("apply_thrusters: every force must be finite");
-  if (!waiting_)
-    throw std::logic_error(status_.status == Status::running
+  if (!run_.waiting)
+    throw std::logic_error(run_.status.status == Status::running
                                ? "ClosedLoop: call start_external() before apply_thrusters()"
                                : "ClosedLoop: the run has ended (" +
-                                     std::string(status_name(status_.status)) + ")");
+                                     std::string(status_name(run_.status.status)) + ")");
   const auto start = std::chrono::steady_clock::now();
-  waiting_ = false;
+  run_.waiting = false;
   actuator_.set_demand(forces);
-  tau_command_.noalias() = actuator_.allocator().matrix() * actuator_.demand();
+  run_.tau_command.noalias() = actuator_.allocator().matrix() * actuator_.demand();
   return run_to_next_sample(true, start);
 }
 
@@ -931,26 +981,27 @@ Status ClosedLoop::run_to_next_sample(bool ok, std::chrono::steady_clock::time_p
   const int every = scenario_.record_every;
   while (ok) {
     if (!plant_step(false)) break;
-    ++step_;
-    time_ = double(step_) * h;
-    if (!check_state(time_)) break;
-    const bool final = step_ >= total_steps_;
-    if (!final && (current_ || noisy_)) environment_.advance(h);
-    record_now_ = final || step_ % every == 0;
-    weights_now_ = scenario_.weights.enabled && (final || step_ % scenario_.weights.every == 0);
+    ++run_.step;
+    run_.time = double(run_.step) * h;
+    if (!check_state(run_.time)) break;
+    const bool final = run_.step >= config_.total_steps;
+    if (!final && (config_.current || config_.noisy)) environment_.advance(h);
+    run_.record_now = final || run_.step % every == 0;
+    run_.weights_now =
+        scenario_.weights.enabled && (final || run_.step % scenario_.weights.every == 0);
     if (!sample_step()) break;
     if (final) {
       // The last sample at t_n, with the command held.
-      if (plant_step(true)) finish(Status::finished, time_, -1, 0.0, "finished");
+      if (plant_step(true)) finish(Status::finished, run_.time, -1, 0.0, "finished");
       break;
     }
-    if (step_ % control_steps_ == 0) {
-      waiting_ = true;
+    if (run_.step % config_.control_steps == 0) {
+      run_.waiting = true;
       break;
     }
   }
   wall_time_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return status_.status;
+  return run_.status.status;
 }
 
 OpenLoopResult simulate_open_loop(const VehicleParameters& vehicle_parameters,
@@ -1017,16 +1068,15 @@ OpenLoopResult simulate_open_loop(const VehicleParameters& vehicle_parameters,
     Attitude attitude;
     Kinematics kin;
     bool crossed = false;
-    const bool singular = generic::plant_attitude(
-        x.data(), index == 1 ? 0.0 : cos_theta_start, attitude, kin, crossed);
+    const bool singular = generic::plant_attitude(x.data(), index == 1 ? 0.0 : cos_theta_start,
+                                                  attitude, kin, crossed);
     if (index == 1) cos_theta_start = attitude.cos_theta;
     if (singular) return false;
     auto q_dot = dx.head<6>();
     auto nu_dot = dx.tail<6>();
-    generic::plant_derivative(vehicle.constants(), attitude, kin, x.tail<6>(),
-                              current ? &environment.current() : nullptr,
-                              vehicle.saturate(input(t)), environment.disturbance(t), q_dot,
-                              nu_dot);
+    generic::plant_derivative(
+        vehicle.constants(), attitude, kin, x.tail<6>(), current ? &environment.current() : nullptr,
+        vehicle.saturate(input(t)), environment.disturbance(t), q_dot, nu_dot);
     return true;
   };
   result.status.status = Status::finished;

@@ -20,6 +20,38 @@ const char* controller_name(ControllerKind kind) {
   return "unknown";
 }
 
+const std::vector<LayoutBlock>& state_layout() {
+  static const std::vector<LayoutBlock> blocks = {
+      {"q", layout::q, 6},
+      {"nu", layout::nu, 6},
+      {"l1", layout::l1, 6},
+      {"l2", layout::l2, 6},
+      {"W", layout::W, layout::V - layout::W},
+      {"V", layout::V, layout::F - layout::V},
+      {"F", layout::F, layout::p_hat - layout::F},
+      {"p_hat", layout::p_hat, layout::size - layout::p_hat}};
+  return blocks;
+}
+
+const std::vector<LayoutBlock>& network_input_layout() {
+  namespace x = input_layout;
+  static const std::vector<LayoutBlock> blocks = {{"bias", x::bias, 1},
+                                                  {"epsilon", x::epsilon, 6},
+                                                  {"epsilon_dot_hat", x::epsilon_dot_hat, 6},
+                                                  {"nu_hat", x::nu_hat, 6},
+                                                  {"tau_prev", x::tau_prev, 6},
+                                                  {"eta_lower", x::eta_lower, 6},
+                                                  {"eta_lower_dot", x::eta_lower_dot, 6},
+                                                  {"eta_lower_ddot", x::eta_lower_ddot, 6},
+                                                  {"eta_upper", x::eta_upper, 6},
+                                                  {"eta_upper_dot", x::eta_upper_dot, 6},
+                                                  {"eta_upper_ddot", x::eta_upper_ddot, 6},
+                                                  {"q", x::q, 6},
+                                                  {"q_desired_dot", x::q_desired_dot, 6},
+                                                  {"q_desired_ddot", x::q_desired_ddot, 6}};
+  return blocks;
+}
+
 ControllerKind controller_from_name(const std::string& name) {
   for (ControllerKind k :
        {ControllerKind::nfrlc, ControllerKind::ppc_mnn, ControllerKind::nppofc, ControllerKind::pd})
@@ -77,8 +109,8 @@ BuiltinController::BuiltinController(ControllerKind kind) : kind_(kind) {
   tmp_.setZero();
 }
 
-void law_constants(ControllerKind kind, const ControllerGains& g, LawConstantsT<double>& c,
-                   LawFlags& flags) {
+void internal::law_constants(ControllerKind kind, const ControllerGains& g,
+                             LawConstantsT<double>& c, LawFlags& flags) {
   const NfrlcParameters& n = g.nfrlc;
   c.lambda_epsilon = n.lambda_epsilon;
   c.k_p = n.k_p;
@@ -120,7 +152,7 @@ void law_constants(ControllerKind kind, const ControllerGains& g, LawConstantsT<
 void BuiltinController::configure(const ControllerGains& gains) {
   gains.validate();
   gains_ = gains;
-  auvfunnel::law_constants(kind_, gains_, law_, flags_);
+  internal::law_constants(kind_, gains_, law_, flags_);
 }
 
 void BuiltinController::reset(const Scenario& scenario) {
@@ -198,21 +230,6 @@ void BuiltinController::write_initial_blocks(const Vector6& l1, StateVector& s) 
   s.segment<6>(layout::p_hat) = gains_.nfrlc.p0;
 }
 
-bool BuiltinController::estimate(const HighGainObserver&, bool transformed, bool with_h,
-                                 const StateVector& s, const Kinematics& kin, StageSignals& out,
-                                 StateVector& ds) const {
-  bool inside[6];
-  const bool ok =
-      generic::estimate(law_, transformed, with_h, s.data(), kin, out, ds.data(), inside);
-  out.breach_axis = -1;
-  for (int i = 0; i < 6; ++i)
-    if (!inside[i]) {
-      out.breach_axis = i;
-      break;
-    }
-  return ok;
-}
-
 std::shared_ptr<BuiltinController> make_controller(ControllerKind kind) {
   switch (kind) {
     case ControllerKind::nfrlc:
@@ -235,14 +252,7 @@ FunnelController::FunnelController(ControllerKind kind) : BuiltinController(kind
     throw std::invalid_argument(
         "FunnelController: kind must be nfrlc, ppc_mnn or nppofc; the PD "
         "is PdController");
-  FunnelController::configure(gains_);
-}
-
-void FunnelController::configure(const ControllerGains& gains) {
-  BuiltinController::configure(gains);
-  observer_ = HighGainObserver(gains.observer);
-  actor_ = ActorNetwork(gains.actor);
-  critic_ = CriticNetwork(gains.critic);
+  BuiltinController::configure(gains_);
 }
 
 void FunnelController::initial_state(const Vector6& e0, const FunnelState& funnel0,
@@ -258,19 +268,6 @@ void FunnelController::initial_state(const Vector6& e0, const FunnelState& funne
 }
 
 namespace {
-//! The double form of an RK4 stage's V_hat view.
-const generic::StageWeightsT<double>* stage_view(const InputWeightsStage* stage_weights,
-                                                 generic::StageWeightsT<double>& view) {
-  if (!stage_weights) return nullptr;
-  view.V = stage_weights->V;
-  view.alpha = stage_weights->alpha;
-  view.terms = stage_weights->terms;
-  for (int k = 0; k < stage_weights->terms; ++k) {
-    view.x[k] = stage_weights->x[k]->data();
-    view.g[k] = stage_weights->g[k].data();
-  }
-  return &view;
-}
 int first_outside(const bool* inside) {
   for (int i = 0; i < 6; ++i)
     if (!inside[i]) return i;
@@ -280,15 +277,13 @@ int first_outside(const bool* inside) {
 
 bool FunnelController::evaluate(const StateVector& s, const Kinematics& kin,
                                 const Vector6& tau_prev, const Vehicle& vehicle, StageSignals& out,
-                                StateVector& ds, const InputWeightsStage* stage_weights,
-                                Vector6* input_signal) const {
-  generic::StageWeightsT<double> view;
-  NetworkInput& x = stage_weights && stage_weights->x_out ? *stage_weights->x_out : out.x_hat;
+                                StateVector& ds, const internal::StageForm* stage) const {
+  NetworkInput& x = stage && stage->x_out ? *stage->x_out : out.x_hat;
   bool inside[6];
   const bool ok = generic::evaluate_funnel_law<double, 0>(
       law_, flags_, s.data(), kin, tau_prev, vehicle.constants(), out, ds.data(),
-      stage_view(stage_weights, view), input_signal ? input_signal->data() : nullptr, x.data(),
-      inside);
+      stage ? stage->weights : nullptr,
+      stage && stage->input_signal ? stage->input_signal->data() : nullptr, x.data(), inside);
   out.breach_axis = first_outside(inside);
   return ok;
 }
@@ -297,12 +292,7 @@ bool FunnelController::evaluate(const StateVector& s, const Kinematics& kin,
 // The PD floor.
 
 PdController::PdController() : BuiltinController(ControllerKind::pd) {
-  PdController::configure(gains_);
-}
-
-void PdController::configure(const ControllerGains& gains) {
-  BuiltinController::configure(gains);
-  observer_ = HighGainObserver(gains.observer);
+  BuiltinController::configure(gains_);
 }
 
 void PdController::initial_state(const Vector6& e0, const FunnelState&, StateVector& s) const {
@@ -311,11 +301,12 @@ void PdController::initial_state(const Vector6& e0, const FunnelState&, StateVec
 
 bool PdController::evaluate(const StateVector& s, const Kinematics& kin, const Vector6&,
                             const Vehicle& vehicle, StageSignals& out, StateVector& ds,
-                            const InputWeightsStage* stage_weights, Vector6* input_signal) const {
-  NetworkInput& x = stage_weights && stage_weights->x_out ? *stage_weights->x_out : out.x_hat;
+                            const internal::StageForm* stage) const {
+  NetworkInput& x = stage && stage->x_out ? *stage->x_out : out.x_hat;
   bool inside[6];
   generic::evaluate_pd_law(law_, s.data(), kin, vehicle.constants(), out, ds.data(),
-                           stage_weights != nullptr, input_signal ? input_signal->data() : nullptr,
+                           stage != nullptr && stage->weights != nullptr,
+                           stage && stage->input_signal ? stage->input_signal->data() : nullptr,
                            x.data(), inside);
   out.breach_axis = first_outside(inside);
   return true;

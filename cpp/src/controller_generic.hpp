@@ -12,6 +12,7 @@
 #include "auvfunnel/controller.hpp"
 #include "auvfunnel/critic_network.hpp"
 #include "funnel_generic.hpp"
+#include "input_layer.hpp"
 #include "lane_kernels.hpp"
 #include "networks_generic.hpp"
 #include "observer_generic.hpp"
@@ -51,17 +52,13 @@ AUVFUNNEL_ALWAYS_INLINE void stage_product(const T* V, const T& alpha, int terms
   else
     kernels::stage_product<T, Target>(V, alpha, terms, x_terms, g_terms, x, xi, moments);
 }
-//! V_hat of an RK4 stage in the form V_i = alpha V + sum_k x_k g_k^T (InputWeightsStage).
-template <typename T>
-struct StageWeightsT {
-  const T* V = nullptr;
-  T alpha = T(1.0);
-  int terms = 0;
-  const T* x[3] = {nullptr, nullptr, nullptr};
-  const T* g[3] = {nullptr, nullptr, nullptr};
-};
+// The internal types of the laws (internal/law.hpp, internal/stage_signals.hpp).
+using internal::LawConstantsT;
+using internal::LawFlags;
+using internal::StageSignalsT;
+using internal::StageWeightsT;
 
-//! The shared part of every built-in law (BuiltinController::estimate): e, the transformation
+//! The shared part of every built-in law (every law calls it): e, the transformation
 //! (identity where the funnel is only monitored), varkappa, the observer (ds's l1, l2), l2/k_o,
 //! eps_f_hat, nu_hat, the diagnostic observer error and, with_h, H = tanh(eps_f_hat / c_r).
 //! inside[i]: the axis is inside its funnel. With `stop_on_breach` (double only) returns false
@@ -140,24 +137,24 @@ AUVFUNNEL_ALWAYS_INLINE bool evaluate_funnel_law(
   if (!estimate(c, enforced, true, s, kin, out, ds, inside)) return false;
   const TransformStateT<T>& tr = out.transform;
 
-  // Network input x_hat (SPEC 2).
-  x[0] = T(1.0);
+  // Network input x_hat (docs/spec.md §2).
+  x[input_layout::bias] = T(1.0);
   Vector6T<T> tau_in;
   if (f.tau_prev_applied) saturate(plant, tau_prev, tau_in);
   for (int i = 0; i < 6; ++i) {
-    x[1 + i] = tr.epsilon(i);
-    x[7 + i] = out.epsilon_dot_hat(i);
-    x[13 + i] = out.nu_hat(i);
-    x[19 + i] = f.tau_prev_applied ? tau_in(i) : tau_prev(i);
-    x[25 + i] = out.funnel.lower(i);
-    x[31 + i] = out.funnel.lower_dot(i);
-    x[37 + i] = out.funnel.lower_ddot(i);
-    x[43 + i] = out.funnel.upper(i);
-    x[49 + i] = out.funnel.upper_dot(i);
-    x[55 + i] = out.funnel.upper_ddot(i);
-    x[61 + i] = out.q_measured(i);
-    x[67 + i] = out.desired.velocity(i);
-    x[73 + i] = out.desired.acceleration(i);
+    x[input_layout::epsilon + i] = tr.epsilon(i);
+    x[input_layout::epsilon_dot_hat + i] = out.epsilon_dot_hat(i);
+    x[input_layout::nu_hat + i] = out.nu_hat(i);
+    x[input_layout::tau_prev + i] = f.tau_prev_applied ? tau_in(i) : tau_prev(i);
+    x[input_layout::eta_lower + i] = out.funnel.lower(i);
+    x[input_layout::eta_lower_dot + i] = out.funnel.lower_dot(i);
+    x[input_layout::eta_lower_ddot + i] = out.funnel.lower_ddot(i);
+    x[input_layout::eta_upper + i] = out.funnel.upper(i);
+    x[input_layout::eta_upper_dot + i] = out.funnel.upper_dot(i);
+    x[input_layout::eta_upper_ddot + i] = out.funnel.upper_ddot(i);
+    x[input_layout::q + i] = out.q_measured(i);
+    x[input_layout::q_desired_dot + i] = out.desired.velocity(i);
+    x[input_layout::q_desired_ddot + i] = out.desired.acceleration(i);
   }
   if (f.input_scaled)
     for (int i = 0; i < kInputs; ++i) x[i] = x[i] * c.input_scale(i);

@@ -1,6 +1,7 @@
 #include "auvfunnel/critic_network.hpp"
 
 #include "auvfunnel/actor_network.hpp"
+#include "input_layer.hpp"
 #include "networks_generic.hpp"
 #include "vector_math.hpp"
 

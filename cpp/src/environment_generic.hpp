@@ -1,4 +1,4 @@
-// The disturbance of SPEC 1.2 written once over the scalar type (scalar.hpp).
+// The disturbance of docs/spec.md §1.2 written once over the scalar type (scalar.hpp).
 #pragma once
 
 #include "auvfunnel/environment.hpp"
@@ -7,8 +7,8 @@
 
 namespace auvfunnel::generic {
 
-//! delta(t) = amplitude o sin(frequency t + phase) of SPEC 1.2 (Environment::disturbance) for
-//! parameters P with the members of EnvironmentParameters, at t (double, or lanes of times).
+//! delta(t) = amplitude o sin(frequency t + phase) of docs/spec.md §1.2 (Environment::disturbance)
+//! for parameters P with the members of EnvironmentParameters, at t (double, or lanes of times).
 template <typename T, typename P, typename Out, typename Time = double>
 AUVFUNNEL_ALWAYS_INLINE void disturbance(const P& p, const Time& t, Out& d) {
   T argument[6], sine[6], cosine[6];

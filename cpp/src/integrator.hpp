@@ -18,8 +18,8 @@ struct EigenRk4Ops {
     tmp = s + a * k;
   }
   template <typename State, typename Time>
-  static void combine(State& s, const State& k1, const State& k2, const State& k3,
-                      const State& k4, const Time& sixth) {
+  static void combine(State& s, const State& k1, const State& k2, const State& k3, const State& k4,
+                      const Time& sixth) {
     s += sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
   }
 };
@@ -31,8 +31,8 @@ struct EigenRk4Ops {
 //! RealN of per-lane times; Ops supplies the two state updates (EigenRk4Ops, or the lanes'
 //! kernels).
 template <typename Ops = EigenRk4Ops, typename Time, typename State, typename F>
-AUVFUNNEL_ALWAYS_INLINE bool rk4_step(F&& f, const Time& t, const Time& t_next, State& s,
-                                      State& k1, State& k2, State& k3, State& k4, State& tmp,
+AUVFUNNEL_ALWAYS_INLINE bool rk4_step(F&& f, const Time& t, const Time& t_next, State& s, State& k1,
+                                      State& k2, State& k3, State& k4, State& tmp,
                                       int& failed_stage) {
   const Time h = t_next - t, half = Time(0.5) * h, t_half = t + half;
   if (!f(1, t, s, k1)) return failed_stage = 1, false;

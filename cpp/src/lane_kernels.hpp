@@ -7,6 +7,7 @@
 #pragma once
 
 #include "auvfunnel/common.hpp"
+#include "input_layer.hpp"
 #include "scalar.hpp"
 
 namespace auvfunnel::kernels {

@@ -35,7 +35,7 @@ AUVFUNNEL_ALWAYS_INLINE void attitude_set(const T* angles, AttitudeT<T>& a) {
   a.cos_psi = cosine[2];
 }
 
-//! |cos theta| < 1e-6: J2 singular (SPEC 1.1).
+//! |cos theta| < 1e-6: J2 singular (docs/spec.md §1.1).
 template <typename T>
 AUVFUNNEL_ALWAYS_INLINE Mask<T> attitude_singular(const AttitudeT<T>& a) {
   return vabs(a.cos_theta) < T(kSingularCosine);
@@ -143,7 +143,7 @@ AUVFUNNEL_ALWAYS_INLINE void saturate(const PlantConstantsT<T>& c, const In& tau
   }
 }
 
-//! g(q), the general Fossen restoring vector (SPEC 1.1).
+//! g(q), the general Fossen restoring vector (docs/spec.md §1.1).
 template <typename T, typename Out>
 AUVFUNNEL_ALWAYS_INLINE void restoring(const PlantConstantsT<T>& c, const AttitudeT<T>& a, Out& g) {
   const T wb = c.weight_minus_buoyancy;

@@ -5,6 +5,7 @@
 
 #include "auvfunnel/closed_loop.hpp"
 #include "check.hpp"
+#include "input_layer.hpp"
 #include "vector_math.hpp"
 
 using namespace auvfunnel;

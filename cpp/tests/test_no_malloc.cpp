@@ -145,7 +145,7 @@ TEST_CASE(thruster_loops_allocate_nothing) {
 // The batched loop: lanes of different gains, funnels and disturbance phases, with noise and
 // current or without, on every target (the loops and batches are built before the guard is
 // armed; only finishing runs: a failure builds its message).
-static void run_batch_without_allocation(ControllerKind kind, bool stochastic, int target) {
+static void run_batch_without_allocation(ControllerKind kind, bool stochastic, SimdTarget target) {
   std::vector<std::unique_ptr<ClosedLoop>> loops;
   std::vector<ClosedLoop*> pointers;
   for (int k = 0; k < 6; ++k) {
@@ -188,10 +188,12 @@ static void run_batch_without_allocation(ControllerKind kind, bool stochastic, i
 }
 
 TEST_CASE(batched_nfrlc_loop_allocates_nothing) {
-  for (int target : {0, 1, 2}) run_batch_without_allocation(ControllerKind::nfrlc, false, target);
+  for (SimdTarget target : {SimdTarget::portable, SimdTarget::avx2, SimdTarget::avx512})
+    run_batch_without_allocation(ControllerKind::nfrlc, false, target);
 }
 TEST_CASE(batched_noisy_pd_loop_allocates_nothing) {
-  for (int target : {0, 1, 2}) run_batch_without_allocation(ControllerKind::pd, true, target);
+  for (SimdTarget target : {SimdTarget::portable, SimdTarget::avx2, SimdTarget::avx512})
+    run_batch_without_allocation(ControllerKind::pd, true, target);
 }
 
 // The vector env's step: a LoopPool applying one command to each of 11 externally driven loops

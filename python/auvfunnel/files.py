@@ -620,3 +620,15 @@ def load_result(path: Any) -> Any:
         control_period=control_period,
         **arrays,
     )
+
+
+# The file methods of the bound Scenario (to_dict, from_dict, to_toml, from_toml) call these: the
+# package registers them with the core, which imports nothing of the package itself.
+_core._register_scenario_files(
+    {
+        "scenario_to_dict": scenario_to_dict,
+        "scenario_from_dict": scenario_from_dict,
+        "save_scenario": save_scenario,
+        "load_scenario": load_scenario,
+    }
+)

@@ -12,7 +12,8 @@ from auvfunnel.simulation import SIGNALS
 from auvfunnel.sweep import Uncertainty, perturb, sweep
 
 KINDS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
-TARGETS = (0, 1, 2)  # portable, AVX2, AVX-512 (each falls back where the CPU lacks it)
+TARGETS = (_core.SimdTarget.portable, _core.SimdTarget.avx2, _core.SimdTarget.avx512)
+# (each falls back where the CPU lacks it)
 
 
 def mixed_cases(kind: str, duration: float = 4.0) -> list[af.Scenario]:
@@ -205,10 +206,11 @@ def test_misuse_is_refused_with_a_message():
     with pytest.raises(ValueError, match="already stepped"):
         _core.ClosedLoopBatch([stepped])
     settings = _core.BatchSettings()
-    settings.target = 5
+    with pytest.raises(ValueError, match="target"), pytest.warns(DeprecationWarning):
+        settings.target = 5
     with pytest.raises(ValueError, match="target"):
-        settings.validate()
-    settings.target = -1
+        settings.target = "sse9"
+    settings.target = "automatic"
     settings.threads = -2
     with pytest.raises(ValueError, match="threads"):
         _core.run_batch([loop], settings)

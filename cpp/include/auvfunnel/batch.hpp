@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "auvfunnel/closed_loop.hpp"
+#include "auvfunnel/simd_target.hpp"
 
 namespace auvfunnel {
 
@@ -34,10 +35,14 @@ bool batch_compatible(const ClosedLoop& a, const ClosedLoop& b);
 //! nothing; each loop then holds exactly what ClosedLoop::run() would have left.
 class ClosedLoopBatch {
  public:
-  //! target: -1 the code chosen at run time, 0 portable, 1 AVX2, 2 AVX-512 (where available).
+  //! target: the vector code (a target the CPU lacks falls back to the next one).
   //! std::invalid_argument for an empty or too long list, a loop that cannot be batched or is
   //! not compatible with the first, or a loop given twice.
-  explicit ClosedLoopBatch(const std::vector<ClosedLoop*>& loops, int target = -1);
+  explicit ClosedLoopBatch(const std::vector<ClosedLoop*>& loops,
+                           SimdTarget target = SimdTarget::automatic);
+  //! Deprecated: target as an int (-1 automatic, 0 portable, 1 avx2, 2 avx512).
+  [[deprecated("pass a SimdTarget")]] ClosedLoopBatch(const std::vector<ClosedLoop*>& loops,
+                                                      int target);
   ~ClosedLoopBatch();
   ClosedLoopBatch(const ClosedLoopBatch&) = delete;
   ClosedLoopBatch& operator=(const ClosedLoopBatch&) = delete;
@@ -66,7 +71,14 @@ bool apply_batch_compatible(const ClosedLoop& a, const ClosedLoop& b);
 //! status. A lane that meets a singular attitude, a non-finite state or a funnel breach runs its
 //! period alone (apply) from where it started. Allocates nothing. target as ClosedLoopBatch.
 void apply_batch(ClosedLoop* const* loops, const Vector6* commands, int count, Status* status,
-                 int target = -1);
+                 SimdTarget target = SimdTarget::automatic);
+//! Deprecated: target as an int (-1 automatic, 0 portable, 1 avx2, 2 avx512).
+[[deprecated("pass a SimdTarget")]] void apply_batch(ClosedLoop* const* loops,
+                                                     const Vector6* commands, int count,
+                                                     Status* status, int target);
+//! The SimdTarget of the deprecated int targets (-1 automatic, 0 portable, 1 avx2, 2 avx512);
+//! std::invalid_argument naming `target` otherwise.
+SimdTarget simd_target_from_int(int target);
 
 //! Settings of run_batch().
 struct BatchSettings {
@@ -74,9 +86,9 @@ struct BatchSettings {
   int threads = 0;
   //! false: every loop runs alone (ClosedLoop::run), as a reference for the batched numbers [-]
   bool batch = true;
-  //! -1: the code chosen at run time; 0: the portable code (4 lanes); 1: AVX2 (4 lanes);
-  //! 2: AVX-512 (8 lanes); a target the CPU lacks falls back to the next one [-]
-  int target = -1;
+  //! The vector code: automatic (chosen at run time), portable (4 lanes), avx2 (4 lanes),
+  //! avx512 (8 lanes); a target the CPU lacks falls back to the next one [-]
+  SimdTarget target = SimdTarget::automatic;
   //! Throws std::invalid_argument naming the field and its value.
   void validate() const;
 };

@@ -1,6 +1,6 @@
 //! \file closed_loop.hpp
-//! \brief Scenario, the closed loop (plant + controller as one ODE, SPEC 3), the fixed-step RK4
-//! integrator, run status and monitors, and the open-loop simulation of the plant.
+//! \brief Scenario, the closed loop (plant + controller as one ODE, docs/spec.md §3), the
+//! fixed-step RK4 integrator, run status and monitors, and the open-loop simulation of the plant.
 #pragma once
 
 #include <atomic>
@@ -12,35 +12,17 @@
 
 #include "auvfunnel/controller.hpp"
 #include "auvfunnel/environment.hpp"
+#include "auvfunnel/internal/loop_state.hpp"
 #include "auvfunnel/recorder.hpp"
+#include "auvfunnel/status.hpp"
 
 namespace auvfunnel {
 
-//! How a run ended (or that it is still running).
-enum class Status {
-  running,            //!< not finished yet (step-by-step use)
-  finished,           //!< reached the scenario's duration
-  funnel_breach,      //!< an error reached its enforced funnel (|z| >= pi/2)
-  diverged,           //!< a non-finite state, weights or observer above their bounds
-  singular_attitude,  //!< |cos theta| < 1e-6, J2 singular
-  controller_error    //!< a user controller threw or returned a non-finite tau
-};
-const char* status_name(Status s);
-
-//! The status with where and why it happened.
-struct StatusInfo {
-  Status status = Status::running;
-  double time = 0.0;   //!< [s]
-  int axis = -1;       //!< axis 0..5 involved, or -1
-  double value = 0.0;  //!< the offending value (error, z, norm, cos theta)
-  std::string message;
-};
-
-//! Runtime monitors that end a run with Status::diverged (SPEC 7 of the reliability issue).
+//! Runtime monitors that end a run with Status::diverged (docs/reliability.md).
 struct MonitorSettings {
-  //! bound on ||W||_F, ||V||_F, ||F||_F (infinite = off: the SPEC stops only on breach or a
-  //! non-finite state; Scenario 2's NFRLC has transient ||V_hat|| spikes of 1e6..1e9 that
-  //! recover) [-]
+  //! bound on ||W||_F, ||V||_F, ||F||_F (infinite = off: the specification (docs/spec.md) stops
+  //! only on breach or a non-finite state; Scenario 2's NFRLC has transient ||V_hat|| spikes of
+  //! 1e6..1e9 that recover) [-]
   double max_weight_norm = std::numeric_limits<double>::infinity();
   //! bound on |l2/k_o|_inf, observer peaking (infinite = off) [1/s]
   double max_observer_rate = std::numeric_limits<double>::infinity();
@@ -59,7 +41,7 @@ struct WeightRecording {
 //! Largest preallocated recording a scenario may ask for [GiB].
 constexpr double kMaxRecordingGiB = 4.0;
 
-//! Everything that defines one run. Defaults: Scenario 1 of the paper (SPEC 1-2).
+//! Everything that defines one run. Defaults: Scenario 1 of the paper (docs/spec.md §1-2).
 struct Scenario {
   VehicleParameters vehicle;
   EnvironmentParameters environment;
@@ -71,7 +53,8 @@ struct Scenario {
   double dt = 1e-3;                                                   //!< RK4 step h [s]
   int record_every = 10;  //!< steps between recorded samples (>= 1)
   //! T_c, control period of the digital loop (a whole multiple of dt); 0 = continuous: the
-  //! built-in laws evaluated at every RK4 stage (SPEC 3), user controllers sampled every dt [s].
+  //! built-in laws evaluated at every RK4 stage (docs/spec.md §3), user controllers sampled every
+  //! dt [s].
   double control_period = 0.0;
   //! Age of the measurement the controller reads at t_k: the pose at t_k - delay (a whole
   //! multiple of dt; the pose at t = 0 before that). Needs control_period > 0 for the built-in
@@ -90,13 +73,16 @@ struct Scenario {
   long steps() const;
 };
 
-//! The paper's Scenario 1 or 2 (SPEC 1-2).
+//! The paper's Scenario 1 or 2 (docs/spec.md §1-2).
 Scenario paper_scenario(int number);
 
 //! Classical RK4 step of ds/dt = f(t, s) from t to t_next = t + h; f returns false to abort
 //! (the step is then not applied and `failed_stage` tells which stage, 1..4, failed). The last
 //! stage is evaluated at t_next exactly, so that callers may reuse time-only signals of it.
+//! Deprecated: the library's own RK4 is internal (cpp/src/integrator.hpp); this copy goes in
+//! the next release.
 template <typename State, typename F>
+[[deprecated("auvfunnel::rk4_step is not part of the API any more; it goes in the next release")]]
 bool rk4_step(F&& f, double t, double t_next, State& s, State& k1, State& k2, State& k3, State& k4,
               State& tmp, int& failed_stage) {
   const double h = t_next - t, t_half = t + 0.5 * h;
@@ -112,7 +98,7 @@ bool rk4_step(F&& f, double t, double t_next, State& s, State& k1, State& k2, St
 }
 
 //! Plant and controller as one ODE over s = [q, nu, l1, l2, vec W, vec V, vec F, p_hat],
-//! integrated by RK4 at h; the control law is evaluated at every stage (SPEC 3). Not
+//! integrated by RK4 at h; the control law is evaluated at every stage (docs/spec.md §3). Not
 //! thread-safe for one object: a second thread calling step()/run() while one runs gets
 //! std::runtime_error. Distinct objects are independent and may run in parallel.
 class ClosedLoop {
@@ -136,23 +122,25 @@ class ClosedLoop {
   //! The controller object (shared with the caller that gave it).
   const std::shared_ptr<Controller>& controller_ptr() const { return controller_; }
   //! True when the digital loop runs (a user controller, or control_period > 0).
-  bool digital() const { return digital_; }
+  bool digital() const { return config_.digital; }
   //! T_c of the digital loop (dt for a user controller with control_period 0; 0 when
   //! continuous) [s].
-  double control_period() const { return digital_ ? double(control_steps_) * scenario_.dt : 0.0; }
+  double control_period() const {
+    return config_.digital ? double(config_.control_steps) * scenario_.dt : 0.0;
+  }
   const Vehicle& vehicle() const { return vehicle_; }
-  const StatusInfo& status() const { return status_; }
+  const StatusInfo& status() const { return run_.status; }
   const Recorder& recorder() const { return recorder_; }
-  const StateVector& state() const { return state_; }
-  double time() const { return time_; }
-  long step_index() const { return step_; }
-  long total_steps() const { return total_steps_; }
+  const StateVector& state() const { return run_.state; }
+  double time() const { return run_.time; }
+  long step_index() const { return run_.step; }
+  long total_steps() const { return config_.total_steps; }
   //! Commanded tau of stage 1 of the last step (the tau_prev of the next step).
-  const Vector6& tau_previous() const { return tau_prev_; }
-  //! Minimum normalised funnel margin per axis over all steps so far (SPEC 6).
-  const Vector6& min_margin() const { return min_margin_; }
+  const Vector6& tau_previous() const { return run_.tau_prev; }
+  //! Minimum normalised funnel margin per axis over all steps so far (docs/spec.md §6).
+  const Vector6& min_margin() const { return run_.min_margin; }
   //! First time an (unenforced) funnel was left, or NaN-free -1 when never.
-  double first_breach_time() const { return first_breach_time_; }
+  double first_breach_time() const { return run_.first_breach_time; }
   //! Wall-clock seconds spent in step()/run().
   double wall_time() const { return wall_time_; }
 
@@ -171,11 +159,11 @@ class ClosedLoop {
   //! The thrusters of the run (size() == 0 without).
   const ThrusterActuator& thrusters() const { return actuator_; }
   //! True while the loop waits at a sample for apply().
-  bool waiting() const { return waiting_; }
+  bool waiting() const { return run_.waiting; }
   //! The measurement of the present sample (external driving) or of the last update.
-  const Measurement& measurement() const { return measurement_; }
+  const Measurement& measurement() const { return run_.measurement; }
   //! The signals of the present step's start (q_d, funnel, e of the measured pose now).
-  const StageSignals& signals() const { return signals_; }
+  const StageSignals& signals() const { return run_.signals; }
 
   //! Evaluates every signal and the derivative at (t, s) with tau_prev, without noise or
   //! current. Returns false when the evaluation fails (breach or singular attitude).
@@ -183,15 +171,15 @@ class ClosedLoop {
                 StateVector& ds) const;
 
  private:
-  friend struct BatchAccess;  // the batched loop (batch.cpp) advances loops in lanes
+  friend struct internal::LoopAccess;  // the lane backends' one door (batch.cpp)
   bool stage(int index, double t, const StateVector& s, StateVector& ds,
-             const InputWeightsStage* stage_weights, Vector6* input_signal);
-  //! Classical RK4 from time_ to t_next over the whole state, with V_hat advanced once per
-  //! step through its stage representation (InputWeightsStage). False when a stage failed.
+             const internal::StageForm* stage_form);
+  //! Classical RK4 from the state's time to t_next over the whole state, with V_hat advanced
+  //! once per step through its stage form (internal::StageWeights). False when a stage failed.
   bool rk4_step_closed_loop(double t, double t_next);
   bool record(const StateVector& s, const StageSignals& sig);
-  //! The funnel margins of sig.e (SPEC 6) into min_margin_ and first_breach_time_; false when
-  //! an error is on or outside its funnel.
+  //! The funnel margins of sig.e (docs/spec.md §6) into the state's min_margin and
+  //! first_breach_time; false when an error is on or outside its funnel.
   bool track_margins(double t, const StageSignals& sig);
   bool track_margins(double t, const double* e, const double* lower, const double* upper);
   void record_weights(const StateVector& s, double t);
@@ -205,8 +193,8 @@ class ClosedLoop {
   bool fail_breach(double t, const StageSignals& sig);
   bool fail_diverged(double t, const char* what, const char* hint);
   bool fail_controller(double t, const std::string& what);
-  //! Digital loop: the step from time_ (monitor, control update at sample instants, record,
-  //! plant RK4 under the held tau_s); with `final`, only the sample at the end of the run.
+  //! Digital loop: the step from the state's time (monitor, control update at sample instants,
+  //! record, plant RK4 under the held tau_s); with `final`, only the sample at the end of the run.
   bool digital_step(bool final);
   //! Its parts: the step's start (attitude, time signals, measured pose into the history,
   //! funnel monitor, the measurement at a sample instant) ...
@@ -221,50 +209,41 @@ class ClosedLoop {
   //! apply()'s loop once the command is held.
   Status run_to_next_sample(bool ok, std::chrono::steady_clock::time_point start);
 
+  // The constant parts: the scenario and the components built from it.
   Scenario scenario_;
   Vehicle vehicle_;
-  Environment environment_;
+  Environment environment_;  //!< (stateful: its current and noise draws advance each step)
   Funnel funnel_;
   std::shared_ptr<Controller> controller_;
   BuiltinController* builtin_ = nullptr;  //!< controller_ when built in
-  bool enforces_funnel_ = false;
-  StateVector state_, k1_ = StateVector::Zero(), k2_ = StateVector::Zero(),
-                      k3_ = StateVector::Zero(), k4_ = StateVector::Zero(),
-                      tmp_ = StateVector::Zero();
-  NetworkInput stage_inputs_[4];
-  StageSignals signals_;
-  Vector6 tau_prev_ = Vector6::Zero(), tau_stage1_ = Vector6::Zero();
-  double input_weights_norm2_ = 0.0;  //!< ||V_hat||_F^2 after the last step (for check_state)
-  Vector6 min_margin_;
-  double first_breach_time_ = -1.0;
-  double cos_theta_start_ = 1.0;
-  double time_ = 0.0;
-  long step_ = 0, total_steps_ = 0;
-  bool record_now_ = false, weights_now_ = false, noisy_ = false, current_ = false;
-  StatusInfo status_;
-  //! The time of the time-only signals (q_d, funnel, delta) now in signals_ (NaN: none yet).
-  double time_signals_at_ = std::numeric_limits<double>::quiet_NaN();
+  internal::LoopConfiguration config_;    //!< derived once from the scenario
+  internal::LoopState run_;               //!< what a step reads and writes
+  internal::LoopWorkspace work_;          //!< the continuous step's scratch
   Recorder recorder_;
-  std::vector<int> w_entries_, v_entries_;
+  ThrusterActuator actuator_;
   double wall_time_ = 0.0;
   std::atomic<bool> busy_{false};
-  // Digital loop.
-  bool digital_ = false;
-  long control_steps_ = 1, delay_steps_ = 0;
-  std::vector<Vector6> history_q_, history_nu_;  //!< measured poses of the last delay+1 steps
-  Measurement measurement_;
-  StageSignals control_signals_;  //!< stage-1 signals of the last update of a built-in law
-  Vector6 tau_command_ = Vector6::Zero(), tau_applied_held_ = Vector6::Zero();
-  Vector6 disturbance_next_ = Vector6::Zero();
-  double disturbance_next_at_ = std::numeric_limits<double>::quiet_NaN();
-  ThrusterActuator actuator_;
-  bool thrusters_ = false;
-  Attitude step_attitude_;
-  Kinematics step_kinematics_;
-  bool waiting_ = false;  //!< external driving: at a sample, waiting for apply()
-  //! Digital loop: a control update wrote the controller blocks since the last check_state.
-  bool controller_state_changed_ = true;
 };
+
+// The lane backends' door into a loop (internal/loop_state.hpp): the plain accessors inline.
+inline const internal::LoopConfiguration& internal::LoopAccess::configuration(const ClosedLoop& l) {
+  return l.config_;
+}
+inline internal::LoopState& internal::LoopAccess::state(ClosedLoop& l) { return l.run_; }
+inline const internal::LoopState& internal::LoopAccess::state(const ClosedLoop& l) {
+  return l.run_;
+}
+inline Environment& internal::LoopAccess::environment(ClosedLoop& l) { return l.environment_; }
+inline const Environment& internal::LoopAccess::environment(const ClosedLoop& l) {
+  return l.environment_;
+}
+inline const Funnel& internal::LoopAccess::funnel(const ClosedLoop& l) { return l.funnel_; }
+inline const BuiltinController* internal::LoopAccess::builtin(const ClosedLoop& l) {
+  return l.builtin_;
+}
+inline void internal::LoopAccess::add_wall_time(ClosedLoop& l, double seconds) {
+  l.wall_time_ += seconds;
+}
 
 //! Open-loop run of the plant alone under a constant or tabulated input.
 struct OpenLoopResult {

@@ -25,7 +25,7 @@ constexpr int kAxes = 6;
 constexpr int kHidden = 6;
 //! N, rules of the critic IT2FNN (25).
 constexpr int kRules = 6;
-//! N_i + 1, length of the network input x_hat (SPEC 2).
+//! N_i + 1, length of the network input x_hat (docs/spec.md §2).
 constexpr int kInputs = 79;
 
 // Fixed-size storage generic over the scalar type (double, or the four-lane scalar of the
@@ -60,7 +60,7 @@ using ConstOutputWeightsMap = Eigen::Map<const OutputWeights>;  //!< read-only W
 using ConstInputWeightsMap = Eigen::Map<const InputWeights>;    //!< read-only V_hat view
 using ConstCriticWeightsMap = Eigen::Map<const CriticWeights>;  //!< read-only F_hat view
 
-//! |cos(theta)| below which the Euler-rate matrix J2 is treated as singular (SPEC 1.1).
+//! |cos(theta)| below which the Euler-rate matrix J2 is treated as singular (docs/spec.md §1.1).
 constexpr double kSingularCosine = 1e-6;
 
 //! sin(x) and cos(x) in one call where the C library offers it (glibc's sincos).

@@ -15,8 +15,8 @@ struct CriticParameters {
   Vector6 critic_means = vector6(-10.0, -6.0, -2.0, 2.0, 6.0, 10.0);
   double gamma_f = 1.0;   //!< gamma_f >= 0, learning rate of F_hat (34) [-]
   double delta_f = 0.01;  //!< delta_f >= 0, sigma-modification of F_hat (34) [-]
-  //! Ablation (docs/chatter.md). false (the paper, SPEC 2): the memberships (25) run over all 79
-  //! entries of x_hat; true: over the error block epsilon (entries 1..6) only [-]
+  //! Ablation (docs/chatter.md). false (the paper, docs/spec.md §2): the memberships (25) run over
+  //! all 79 entries of x_hat; true: over the error block epsilon (entries 1..6) only [-]
   bool firing_error_only = false;
   //! Throws std::invalid_argument naming the first invalid field and its value.
   void validate() const;
@@ -51,8 +51,9 @@ class CriticNetwork {
   void firing_strengths_from_sum(double input_sum, Eigen::Ref<FiringVector> sigma_f) const;
   //! Evaluates sigma_f and the output 0.5 F^T sigma_f.
   void evaluate(const NetworkInput& x_hat, const ConstCriticWeightsMap& F, CriticState& out) const;
-  //! The same from input_sum = sum_i x_i.
-  void evaluate_from_sum(double input_sum, const ConstCriticWeightsMap& F, CriticState& out) const;
+  //! The same from input_sum = sum_i x_i. Deprecated (no caller; goes in the next release).
+  [[deprecated("no caller; goes in the next release")]] void evaluate_from_sum(
+      double input_sum, const ConstCriticWeightsMap& F, CriticState& out) const;
   //! Eq. (34): F_dot = Gamma_f ||eps_f_hat|| sigma_f (W^T sigma)^T - delta_f Gamma_f F.
   void weight_derivative(const CriticState& state, double filtered_error_norm,
                          const Vector6& actor_output, const ConstCriticWeightsMap& F,

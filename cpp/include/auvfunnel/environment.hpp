@@ -1,19 +1,19 @@
 //! \file environment.hpp
-//! \brief The environment: the sinusoidal disturbance delta(t) of SPEC 1.2, a seeded first-order
-//! Gauss-Markov ocean current and seeded white measurement noise on the pose q.
+//! \brief The environment: the sinusoidal disturbance delta(t) of docs/spec.md §1.2, a seeded
+//! first-order Gauss-Markov ocean current and seeded white measurement noise on the pose q.
 #pragma once
 
 #include "auvfunnel/common.hpp"
 
 namespace auvfunnel {
 
-//! Environment parameters. Defaults: SPEC 1.2 disturbance, current and noise off.
+//! Environment parameters. Defaults: docs/spec.md §1.2 disturbance, current and noise off.
 struct EnvironmentParameters {
   //! A, amplitude of delta_i(t) = A_i sin(omega_i t + phase_i) [N (1-3), N m (4-6)].
   Vector6 disturbance_amplitude = vector6(10.0, 10.0, 10.0, 2.0, 2.0, 2.0);
   //! omega >= 0, angular frequency of the disturbance [rad/s].
   Vector6 disturbance_frequency = vector6(0.1, 0.1, 0.2, 0.1, 0.1, 0.2);
-  //! Phase of the disturbance [rad]; pi/2 turns sin into the cos of SPEC 1.2.
+  //! Phase of the disturbance [rad]; pi/2 turns sin into the cos of docs/spec.md §1.2.
   Vector6 disturbance_phase = vector6(0.0, kPi / 2, 0.0, 0.0, kPi / 2, 0.0);
   //! Mean of the ocean current, inertial frame [m/s].
   Vector3 current_mean = vector3(0.0, 0.0, 0.0);
@@ -56,7 +56,7 @@ class Environment {
   explicit Environment(const EnvironmentParameters& parameters = EnvironmentParameters{});
 
   const EnvironmentParameters& parameters() const { return parameters_; }
-  //! delta(t) of SPEC 1.2.
+  //! delta(t) of docs/spec.md §1.2.
   Vector6 disturbance(double t) const;
   //! Current velocity in the inertial frame, held over the present step [m/s].
   const Vector3& current() const { return current_; }

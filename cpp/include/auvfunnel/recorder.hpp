@@ -1,5 +1,6 @@
 //! \file recorder.hpp
-//! \brief Preallocated, decimated recording of the signals of SPEC 5 into row-major arrays.
+//! \brief Preallocated, decimated recording of the signals of docs/spec.md §5 into row-major
+//! arrays.
 #pragma once
 
 #include <array>

@@ -32,7 +32,8 @@ enum class ThrusterDynamics {
   first_order,       //!< T f_dot = F(u) - f
   transfer_function  //!< f = K(s) F(u), K a given rational function with K(0) = 1
 };
-const char* thruster_dynamics_name(ThrusterDynamics d);
+[[deprecated("no caller; goes in the next release")]] const char* thruster_dynamics_name(
+    ThrusterDynamics d);
 
 //! One thruster. Frame: the body frame of Eq. (1)-(2) (x forward, y starboard, z down).
 struct ThrusterParameters {
@@ -73,7 +74,8 @@ enum class AllocationMethod {
   pseudo_inverse_scaled,   //!< f = B^+ tau / s, s >= 1 the smallest that keeps every f_i in limits
   constrained_least_squares  //!< min |B f - tau|^2 + lambda |f|^2 subject to the limits
 };
-const char* allocation_method_name(AllocationMethod m);
+[[deprecated("no caller; goes in the next release")]] const char* allocation_method_name(
+    AllocationMethod m);
 
 //! Settings of the control allocation (per scenario).
 struct AllocationSettings {

@@ -1,5 +1,5 @@
 //! \file trajectory.hpp
-//! \brief Desired trajectories q_d(t) with exact first and second derivatives (SPEC 1.3):
+//! \brief Desired trajectories q_d(t) with exact first and second derivatives (docs/spec.md §1.3):
 //! helix (default), constant pose, per-axis sinusoid and a user table (natural C^2 cubic spline).
 #pragma once
 
@@ -19,7 +19,7 @@ struct DesiredStateT {
 };
 using DesiredState = DesiredStateT<double>;
 
-//! Helix of SPEC 1.3: x = c_x + R cos(w t), y = c_y + R sin(w t), z = c_z + v_z t,
+//! Helix of docs/spec.md §1.3: x = c_x + R cos(w t), y = c_y + R sin(w t), z = c_z + v_z t,
 //! phi = roll, theta = pitch, psi = yaw_0 + yaw_rate t.
 struct HelixTrajectory {
   double radius = 5.0;                      //!< R [m]

@@ -10,7 +10,8 @@
 
 namespace auvfunnel {
 
-//! Physical parameters of the vehicle, Eq. (1)-(4). Defaults: the "pe1999" set of SPEC 1.1.
+//! Physical parameters of the vehicle, Eq. (1)-(4). Defaults: the "pe1999" set of docs/spec.md
+//! §1.1.
 struct VehicleParameters {
   //! M = M_RB + M_A, symmetric positive definite [kg (1-3), kg m^2 (4-6)].
   Matrix6 inertia = diagonal6(215.0, 265.0, 265.0, 40.0, 80.0, 80.0);
@@ -37,7 +38,7 @@ struct VehicleParameters {
 
   //! Throws std::invalid_argument naming the first invalid field and its value.
   void validate() const;
-  //! The Pettersen & Egeland (1999) parameter set of SPEC 1.1 (the defaults).
+  //! The Pettersen & Egeland (1999) parameter set of docs/spec.md §1.1 (the defaults).
   static VehicleParameters pe1999() { return VehicleParameters{}; }
   //! BlueROV2 Heavy (8 T200 thrusters) of von Benzon et al., "An Open-Source Benchmark
   //! Simulator: Control of a BlueROV2 Underwater Robot", J. Mar. Sci. Eng. 10 (2022) 1898,
@@ -86,7 +87,7 @@ struct PlantConstantsT {
 struct Attitude : AttitudeT<double> {
   //! Fills the values from q(3..5).
   void set(const Vector6& q);
-  //! True when |cos theta| < 1e-6, where J2 of SPEC 1.1 is singular.
+  //! True when |cos theta| < 1e-6, where J2 of docs/spec.md §1.1 is singular.
   bool singular() const { return std::abs(cos_theta) < kSingularCosine; }
 };
 
@@ -104,7 +105,7 @@ struct Kinematics : KinematicsT<double> {
   Matrix6 matrix() const;
 };
 
-//! J1(phi, theta, psi), zyx rotation matrix body -> inertial (SPEC 1.1).
+//! J1(phi, theta, psi), zyx rotation matrix body -> inertial (docs/spec.md §1.1).
 Matrix3 rotation_matrix(const Vector6& q);
 //! J2(phi, theta), Euler-rate matrix; throws std::domain_error when |cos theta| < 1e-6.
 Matrix3 euler_rate_matrix(const Vector6& q);
@@ -127,7 +128,7 @@ class Vehicle {
   Vector6 saturate(const Vector6& tau) const;
   //! d_tau(tau) = tau_s - tau, Eq. (4).
   Vector6 saturation_nonlinearity(const Vector6& tau) const;
-  //! g(q), general Fossen restoring vector (SPEC 1.1).
+  //! g(q), general Fossen restoring vector (docs/spec.md §1.1).
   Vector6 restoring(const Attitude& attitude) const;
   //! g(q) from a pose.
   Vector6 restoring(const Vector6& q) const;
