@@ -28,6 +28,19 @@ legend labels are the controller names unless ``labels=`` is given. Extra keywor
 (``linewidth``, ``alpha``, ...) are passed on to the data lines. Each returns the
 :class:`matplotlib.axes.Axes` it drew on (a new figure when ``ax`` is None).
 
+Long lines are decimated at draw time (``decimate=True``, the default of every panel
+function and of :func:`figure_sheet`): each time a raster (Agg) renderer draws a solid line --
+``savefig`` to PNG, a notebook's inline or interactive figure -- it hands over only the first,
+last, minimum and maximum sample of each pixel column of the axes as they are then (view
+limits, width in pixels = figure size x dpi; :func:`minmax_decimation`). At that resolution
+the drawn envelope is that of every sample -- spikes one sample wide included -- and the
+line keeps all its data (``get_data``), so a zoom or pan redraws exactly from it. The
+trade-off: the pixels are those of the full line up to anti-aliasing within a column (the
+look test allows 0.5 % of the pixels to differ), and what is drawn is exact only for the
+renderer's own resolution: vector output (PDF, SVG, PS), which a viewer may zoom, gets every
+sample, and so do dashed or dotted lines (their dash pattern follows the path's length) and
+lines with markers. ``decimate=False`` draws every sample everywhere.
+
 matplotlib is imported only when a function is called, so ``import auvfunnel`` (and even
 ``from auvfunnel import plotting``) works without it.
 """
@@ -67,6 +80,7 @@ __all__ = [
     "plot_torques",
     "plot_trajectory_3d",
     "plot_weight_norms",
+    "minmax_decimation",
 ]
 
 ResultsLike = Union["Result", Sequence["Result"], Mapping[str, "Result"]]
@@ -157,6 +171,180 @@ def _line_kwargs(style: dict, **defaults) -> dict:
     return kw
 
 
+# ----------------------------------------------------------------------------- decimation
+# Lines drawn with decimate=True are of this class (see _decimated_line_class): at draw time
+# they hand the renderer only the samples their pixel columns can show.
+_DECIMATED_LINE_CLASS: type | None = None
+_SOLID_LINESTYLES = ("-", "solid")
+_NO_MARKERS = (None, "None", "none", "", " ")
+
+
+def minmax_decimation(columns: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Mask of the samples that draw the same line as all of them, one pixel column at a time.
+
+    ``columns``: the pixel column of each of the n samples (integers, monotone along the line:
+    the samples in x order), e.g. ``floor`` of their display x; ``y``: their values, (n,) or
+    (n, k) for k lines that share the x samples. In every run of equal columns each line keeps
+    its first and last sample and the first sample of its minimum and of its maximum with
+    their neighbours (in time order, as they are drawn): the polyline through them spans the
+    same vertical extent in each column, joins the columns by the same segments as the full
+    line and reaches each extreme along its true flanks, so at that resolution it draws the
+    same envelope -- a spike one sample wide survives, a ramp keeps its end points. At most 8
+    samples per column and line are kept. Non-finite values (NaN,
+    +-inf: the gaps matplotlib leaves in a line) are kept with both neighbours, so every gap
+    starts and ends where it does in the full line.
+
+    Returns a boolean mask of ``y``'s shape; ``x[mask]``, ``y[mask]`` (per column of a 2-D
+    ``y``) is the decimated line. ValueError for mismatched lengths or non-monotone columns.
+    """
+    c = np.asarray(columns)
+    y = np.asarray(y, dtype=float)
+    if c.ndim != 1 or y.ndim not in (1, 2) or y.shape[0] != c.shape[0]:
+        raise ValueError(
+            f"columns, y: expected columns of shape (n,) and y of shape (n,) or (n, k), got "
+            f"{c.shape} and {y.shape}"
+        )
+    n = c.shape[0]
+    y2 = y.reshape(n, 1 if y.ndim == 1 else y.shape[1])
+    keep = np.zeros(y2.shape, dtype=bool)
+    if n == 0 or y2.shape[1] == 0:
+        return keep.reshape(y.shape)
+    step = np.diff(c)
+    if (step < 0).any() and (step > 0).any():
+        raise ValueError("columns: expected monotone pixel columns (the samples in x order)")
+    starts = np.concatenate(([0], np.flatnonzero(step) + 1))
+    counts = np.diff(np.append(starts, n))
+    keep[starts] = True
+    keep[starts + counts - 1] = True
+    finite = np.isfinite(y2)
+    values = y2 if finite.all() else np.where(finite, y2, np.nan)
+    index = np.arange(n)[:, None]
+    for extreme in (np.fmin, np.fmax):  # fmin/fmax skip NaN: NaN only for all-gap columns
+        bound = extreme.reduceat(values, starts, axis=0)
+        hit = values == np.repeat(bound, counts, axis=0)
+        first = np.minimum.reduceat(np.where(hit, index, n), starts, axis=0)
+        rows, lines = np.nonzero(first < n)
+        at = first[rows, lines]
+        keep[at, lines] = True
+        # Its neighbours too: a spike keeps its true flanks, not a slope from the column's
+        # first sample (which would shade the next column differently).
+        keep[np.maximum(at - 1, 0), lines] = True
+        keep[np.minimum(at + 1, n - 1), lines] = True
+    if not finite.all():
+        gap = ~finite
+        keep |= gap
+        keep[1:] |= gap[:-1]
+        keep[:-1] |= gap[1:]
+    return keep.reshape(y.shape)
+
+
+class _Decimation(NamedTuple):
+    """What a decimated line drew last: for which data and view, which samples, the path."""
+
+    xy: np.ndarray
+    view: tuple
+    keep: np.ndarray
+    path: Any
+
+
+def _decimated_line_class() -> type:
+    """The Line2D subclass of decimated lines (made on first use: matplotlib is imported late)."""
+    global _DECIMATED_LINE_CLASS
+    if _DECIMATED_LINE_CLASS is not None:
+        return _DECIMATED_LINE_CLASS
+    from matplotlib.backends.backend_agg import RendererAgg
+    from matplotlib.lines import Line2D
+    from matplotlib.path import Path
+    from matplotlib.transforms import TransformedPath
+
+    class _DecimatedLine2D(Line2D):
+        """A Line2D that a raster (Agg) renderer draws from the samples its pixels can show.
+
+        At each draw the samples are mapped to the pixel columns of the axes as they are now
+        (view limits, axes width in pixels = figure size x dpi) and
+        :func:`minmax_decimation` keeps the first, last, minimum and maximum of each column;
+        a zoom or resize redraws from the full data, which the line keeps (``get_data``).
+        Only solid lines without markers in default draw style, on rectilinear axes in data
+        coordinates, are decimated; vector renderers (PDF, SVG, PS) get every sample, so a
+        zoomed document stays exact.
+        """
+
+        _decimating = None  # the renderer while Line2D.draw runs
+        _decimation_cache = None  # the _Decimation of the last draw
+
+        def draw(self, renderer):
+            self._decimating = renderer
+            try:
+                super().draw(renderer)
+            finally:
+                self._decimating = None
+
+        def _get_transformed_path(self):
+            if self._decimating is not None:
+                tpath = self._decimated_path()
+                if tpath is not None:
+                    return tpath
+            return super()._get_transformed_path()
+
+        def _decimated_path(self):
+            ax = self.axes
+            if (
+                not isinstance(self._decimating, RendererAgg)
+                or ax is None
+                or ax.name != "rectilinear"
+                or self.get_transform() != ax.transData
+                or self.get_drawstyle() != "default"
+                or self.get_marker() not in _NO_MARKERS
+                or self.get_linestyle() not in _SOLID_LINESTYLES
+            ):
+                return None
+            xy = self.get_xydata()
+            left, right = sorted(ax.bbox.intervalx)
+            if len(xy) <= 8 * (right - left + 3):
+                return None  # no more samples than decimation would keep
+            view = (left, right, *ax.viewLim.intervalx, ax.get_xscale())
+            cache = self._decimation_cache
+            if cache is not None and cache.xy is xy and cache.view == view:
+                return cache.path
+            # Display x of the samples (the y of the points is a valid in-view value, so that
+            # a log y scale cannot turn the affine part's 0 * y into NaN).
+            points = np.column_stack((xy[:, 0], np.full(len(xy), ax.viewLim.y0)))
+            px = ax.transData.transform(points)[:, 0]
+            step = np.diff(px)
+            if not np.isfinite(px).all() or ((step < 0).any() and (step > 0).any()):
+                return None  # gaps in x or x not in order: draw every sample
+            # Samples left / right of the axes share one column each: clipped away, only the
+            # segments into the axes show.
+            columns = np.clip(np.floor(px), np.floor(left) - 1, np.ceil(right)).astype(np.int64)
+            keep = minmax_decimation(columns, xy[:, 1])
+            tpath = TransformedPath(Path(xy[keep]), self.get_transform())
+            self._decimation_cache = _Decimation(xy, view, keep, tpath)
+            return tpath
+
+    # Picklable by name (figures are): the module's __getattr__ makes it on lookup.
+    _DecimatedLine2D.__module__ = __name__
+    _DecimatedLine2D.__qualname__ = "_DecimatedLine2D"
+    _DECIMATED_LINE_CLASS = _DecimatedLine2D
+    return _DecimatedLine2D
+
+
+def __getattr__(name: str) -> Any:
+    # Unpickling a figure looks the line class up by name before any plot made it.
+    if name == "_DecimatedLine2D":
+        return _decimated_line_class()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _plot(ax, *args: Any, decimate: bool = True, **kwargs: Any) -> list:
+    """``ax.plot(*args, **kwargs)``; with ``decimate``, its lines draw decimated (see above)."""
+    lines = ax.plot(*args, **kwargs)
+    if decimate:
+        cls = _decimated_line_class()
+        for line in lines:
+            line.__class__ = cls  # same state, one more draw step: no copy of the data
+    return lines
+
+
 def _finish(ax, ylabel: str, title: str | None, legend, xlabel: str = TIME_LABEL):
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
@@ -178,6 +366,7 @@ def _plot_components(
     style: dict,
     color_by: str = "component",
     legend: bool | str = True,
+    decimate: bool = True,
 ):
     """Draw a (n, k) signal of each result: k lines per result.
 
@@ -213,7 +402,7 @@ def _plot_components(
                     linewidth=1.2,
                     linestyle=_RESULT_LINESTYLES[j % len(_RESULT_LINESTYLES)],
                 )
-            ax.plot(t, y[:, j], **kw)
+            _plot(ax, t, y[:, j], decimate=decimate, **kw)
     if several and _legend_loc(legend):
         handles = []
         if color_by == "component":
@@ -264,6 +453,7 @@ def plot_trajectory_3d(
     markers: bool = True,
     title: str | None = None,
     legend: bool | str = True,
+    decimate: bool = True,
     **style: Any,
 ) -> Axes:
     """Panel (a) of Figures 4/5: trajectories of the AUVs in xyz space.
@@ -271,6 +461,7 @@ def plot_trajectory_3d(
     Draws the path ``q[:, :3]`` of each result and, dashed black, the desired path
     ``q_desired[:, :3]`` (once when the results share it); ``markers`` marks the start (circle)
     and end (square) of each path. ``ax`` must be a 3-D axes (``projection='3d'``).
+    ``decimate`` is accepted like in the other panels; the 3-D paths are drawn in full.
     """
     items, labels = _as_results(results, labels)
     ax = _new_axes(ax, projection="3d", figsize=(6.5, 5.5))
@@ -319,6 +510,7 @@ def plot_p_hat(
     color_by: str = "component",
     title: str | None = None,
     legend: bool | str = True,
+    decimate: bool = True,
     **style: Any,
 ) -> Axes:
     """Panel (b) of Figures 4/5: the upper-bound estimate ``p_hat`` of the unknown vector p.
@@ -328,7 +520,9 @@ def plot_p_hat(
     items, labels = _as_results(results, labels)
     ax = _new_axes(ax)
     comps = [rf"$\hat p_{j + 1}$" for j in range(6)]
-    _plot_components(ax, items, labels, lambda r: (r.t, r.p_hat), comps, style, color_by, legend)
+    _plot_components(
+        ax, items, labels, lambda r: (r.t, r.p_hat), comps, style, color_by, legend, decimate
+    )
     return _finish(ax, r"$\hat p$ [-]", title, legend if len(items) == 1 else False)
 
 
@@ -343,6 +537,7 @@ def plot_error(
     yscale: str = "linear",
     title: str | None = None,
     legend: bool | str = True,
+    decimate: bool = True,
     **style: Any,
 ) -> Axes:
     """Panels (c)-(h) of Figures 4/5: tracking error of one axis inside its funnel.
@@ -382,11 +577,11 @@ def plot_error(
                 color = edge = _result_color(i)
                 label, alpha = f"funnel ({labels[i]})", 0.12
             ax.fill_between(t, lo, hi, color=color, alpha=alpha, linewidth=0, label=label)
-            ax.plot(t, lo, color=edge, linewidth=0.8, alpha=0.8)
-            ax.plot(t, hi, color=edge, linewidth=0.8, alpha=0.8)
+            _plot(ax, t, lo, decimate=decimate, color=edge, linewidth=0.8, alpha=0.8)
+            _plot(ax, t, hi, decimate=decimate, color=edge, linewidth=0.8, alpha=0.8)
     for i, (r, lab) in enumerate(zip(items, labels)):
         kw = _line_kwargs(style, color=_result_color(i), linewidth=1.3, label=lab)
-        ax.plot(r.t, np.asarray(r.e)[:, axis], **kw)
+        _plot(ax, r.t, np.asarray(r.e)[:, axis], decimate=decimate, **kw)
     if yscale == "symlog":
         ax.set_yscale("symlog", linthresh=0.01 if axis < 3 else 0.005)
     elif yscale != "linear":
@@ -418,7 +613,19 @@ def plot_errors(
 
 # --------------------------------------------------------------------------- panels (i)-(j)
 def _plot_inputs(
-    ax, results, labels, cols, comp_labels, unit, commanded, limits, color_by, title, legend, style
+    ax,
+    results,
+    labels,
+    cols,
+    comp_labels,
+    unit,
+    commanded,
+    limits,
+    color_by,
+    title,
+    legend,
+    style,
+    decimate,
 ):
     items, labels = _as_results(results, labels)
     ax = _new_axes(ax)
@@ -432,13 +639,23 @@ def _plot_inputs(
         style,
         color_by,
         legend,
+        decimate,
     )
     if commanded:
         for i, r in enumerate(items):
             tau = np.asarray(r.tau)[:, cols]
             for j in range(k):
                 c = _result_color(i if (len(items) > 1 and color_by == "result") else j)
-                ax.plot(r.t, tau[:, j], color=c, linewidth=0.7, alpha=0.45, linestyle=":")
+                _plot(
+                    ax,
+                    r.t,
+                    tau[:, j],
+                    decimate=decimate,
+                    color=c,
+                    linewidth=0.7,
+                    alpha=0.45,
+                    linestyle=":",
+                )
     if limits:
         tau_max = np.vstack([np.asarray(r.scenario.vehicle.tau_max)[cols] for r in items])
         values = np.unique(np.round(tau_max.ravel(), 12))
@@ -486,6 +703,7 @@ def plot_forces(
     color_by: str = "result",
     title: str | None = None,
     legend: bool | str = True,
+    decimate: bool = True,
     **style: Any,
 ) -> Axes:
     """Panel (i) of Figures 4/5: input forces tau_1..3 [N].
@@ -509,6 +727,7 @@ def plot_forces(
         title,
         legend,
         style,
+        decimate,
     )
 
 
@@ -522,6 +741,7 @@ def plot_torques(
     color_by: str = "result",
     title: str | None = None,
     legend: bool | str = True,
+    decimate: bool = True,
     **style: Any,
 ) -> Axes:
     """Panel (j) of Figures 4/5: input torques tau_4..6 [N m].
@@ -545,6 +765,7 @@ def plot_torques(
         title,
         legend,
         style,
+        decimate,
     )
 
 
@@ -559,6 +780,7 @@ def plot_weight_norms(
     color_by: str = "component",
     title: str | None = None,
     legend: bool | str = True,
+    decimate: bool = True,
     **style: Any,
 ) -> Axes:
     """Panel (k) of Figures 4/5: Frobenius norms of the approximated NN weight matrices.
@@ -574,7 +796,7 @@ def plot_weight_norms(
         cols = [r.W_norm, r.V_norm] + ([r.F_norm] if include_F else [])
         return r.t, np.column_stack(cols)
 
-    _plot_components(ax, items, labels, series, comps, style, color_by, legend)
+    _plot_components(ax, items, labels, series, comps, style, color_by, legend, decimate)
     if yscale != "linear":
         ax.set_yscale(yscale)
     return _finish(ax, "Frobenius norm [-]", title, legend if len(items) == 1 else False)
@@ -589,6 +811,7 @@ def plot_reinforcement_linear(
     color_by: str = "component",
     title: str | None = None,
     legend: bool | str = True,
+    decimate: bool = True,
     **style: Any,
 ) -> Axes:
     """Panel (l) of Figures 4/5: linear reinforcement signals S_x(1..3) (Eq. 29)."""
@@ -604,6 +827,7 @@ def plot_reinforcement_linear(
         style,
         color_by,
         legend,
+        decimate,
     )
     return _finish(ax, "linear reinforcement [-]", title, legend if len(items) == 1 else False)
 
@@ -616,6 +840,7 @@ def plot_reinforcement_angular(
     color_by: str = "component",
     title: str | None = None,
     legend: bool | str = True,
+    decimate: bool = True,
     **style: Any,
 ) -> Axes:
     """Panel (m) of Figures 4/5: angular reinforcement signals S_x(4..6) (Eq. 29)."""
@@ -631,12 +856,13 @@ def plot_reinforcement_angular(
         style,
         color_by,
         legend,
+        decimate,
     )
     return _finish(ax, "angular reinforcement [-]", title, legend if len(items) == 1 else False)
 
 
 # --------------------------------------------------------------------------- panels (n)-(o)
-def _plot_weights(ax, results, labels, attr, ylabel, title, legend, style):
+def _plot_weights(ax, results, labels, attr, ylabel, title, legend, style, decimate):
     from matplotlib.lines import Line2D
 
     items, labels = _as_results(results, labels)
@@ -650,12 +876,12 @@ def _plot_weights(ax, results, labels, attr, ylabel, title, legend, style):
             continue  # weight recording disabled for this run
         if several:
             kw = _line_kwargs(style, color=_result_color(i), linewidth=0.6, alpha=0.6)
-            ax.plot(t, w, **kw)
+            _plot(ax, t, w, decimate=decimate, **kw)
             handles.append(Line2D([], [], color=_result_color(i), label=lab))
         else:
             # One result: matplotlib's colour cycle over the entries, like the paper.
             kw = _line_kwargs(style, linewidth=0.7)
-            ax.plot(t, w, **kw)
+            _plot(ax, t, w, decimate=decimate, **kw)
     loc = _legend_loc(legend)
     if not handles and not several:
         handles = [Line2D([], [], color="0.3", label=f"{labels[0]} (all recorded entries)")]
@@ -671,6 +897,7 @@ def plot_W_weights(
     labels: Sequence[str] | None = None,
     title: str | None = None,
     legend: bool | str = True,
+    decimate: bool = True,
     **style: Any,
 ) -> Axes:
     """Panel (n) of Figures 4/5: the growth of the W_hat weights (Eq. 32).
@@ -678,7 +905,9 @@ def plot_W_weights(
     Every recorded entry of ``vec(W_hat)`` (``result.W``) against ``result.t_weights``; one
     colour per result when several are overlaid. Runs without recorded weights draw nothing.
     """
-    return _plot_weights(ax, results, labels, "W", r"$\hat W$ entries [-]", title, legend, style)
+    return _plot_weights(
+        ax, results, labels, "W", r"$\hat W$ entries [-]", title, legend, style, decimate
+    )
 
 
 def plot_V_weights(
@@ -688,6 +917,7 @@ def plot_V_weights(
     labels: Sequence[str] | None = None,
     title: str | None = None,
     legend: bool | str = True,
+    decimate: bool = True,
     **style: Any,
 ) -> Axes:
     """Panel (o) of Figures 4/5: the growth of the V_hat weights (Eq. 33).
@@ -695,7 +925,9 @@ def plot_V_weights(
     Every recorded entry of ``vec(V_hat)`` (``result.V``, all 474 or the chosen subset)
     against ``result.t_weights``; one colour per result when several are overlaid.
     """
-    return _plot_weights(ax, results, labels, "V", r"$\hat V$ entries [-]", title, legend, style)
+    return _plot_weights(
+        ax, results, labels, "V", r"$\hat V$ entries [-]", title, legend, style, decimate
+    )
 
 
 # ------------------------------------------------------------------------------ panel (p)
@@ -707,6 +939,7 @@ def plot_observer_error(
     color_by: str = "component",
     title: str | None = None,
     legend: bool | str = True,
+    decimate: bool = True,
     **style: Any,
 ) -> Axes:
     """Panel (p) of Figures 4/5: HGO estimation errors ``l2/k_o - d(epsilon)/dt`` (6 lines).
@@ -718,7 +951,15 @@ def plot_observer_error(
     ax = _new_axes(ax)
     comps = [f"{name} axis" for name in ("x", "y", "z", r"$\phi$", r"$\theta$", r"$\psi$")]
     _plot_components(
-        ax, items, labels, lambda r: (r.t, r.observer_error), comps, style, color_by, legend
+        ax,
+        items,
+        labels,
+        lambda r: (r.t, r.observer_error),
+        comps,
+        style,
+        color_by,
+        legend,
+        decimate,
     )
     return _finish(ax, "HGO estimation error [1/s]", title, legend if len(items) == 1 else False)
 
@@ -742,6 +983,7 @@ def plot_thruster_forces(
     limits: bool = True,
     title: str | None = None,
     legend: bool | str = True,
+    decimate: bool = True,
     **style: Any,
 ) -> Axes:
     """Forces of a thruster-driven vehicle's thrusters with their limits [N].
@@ -762,13 +1004,19 @@ def plot_thruster_forces(
     names = [vehicle.thrusters[i].name or f"thruster {i}" for i in chosen]
     for k, (i, name) in enumerate(zip(chosen, names)):
         color = _result_color(k)
-        ax.plot(
-            result.t, result.thruster_force[:, i], **_line_kwargs(style, color=color, label=name)
+        _plot(
+            ax,
+            result.t,
+            result.thruster_force[:, i],
+            decimate=decimate,
+            **_line_kwargs(style, color=color, label=name),
         )
         if demand:
-            ax.plot(
+            _plot(
+                ax,
                 result.t,
                 result.thruster_demand[:, i],
+                decimate=decimate,
                 color=color,
                 linewidth=0.7,
                 alpha=0.5,
@@ -861,6 +1109,7 @@ def figure_sheet(
     labels: Sequence[str] | None = None,
     figsize: tuple[float, float] = (22.0, 17.0),
     legend: bool | str | None = None,
+    decimate: bool = True,
     **style: Any,
 ) -> Figure:
     """All sixteen panels (a)-(p) of Figure 4/5 on a 4x4 grid, in the paper's order.
@@ -869,7 +1118,8 @@ def figure_sheet(
     (cleared first); a new one of ``figsize`` otherwise. ``title`` becomes the suptitle.
     ``legend``: None puts each panel's legend at a fixed corner (fast to draw), True lets
     matplotlib pick the 'best' place (slow on long runs), False draws none, a string is the
-    location of all of them. The result is ready for ``fig.savefig(path)``.
+    location of all of them. ``decimate`` goes to every panel (see the module's notes: False
+    draws every sample). The result is ready for ``fig.savefig(path)``.
     """
     items, labels = _as_results(results, labels)
     if fig is None:
@@ -884,7 +1134,7 @@ def figure_sheet(
         else:
             ax = fig.add_subplot(4, 4, n + 1)
         loc = _SHEET_LEGEND_LOC[letter] if legend is None else legend
-        panel.function(items, ax=ax, labels=labels, legend=loc, **style)
+        panel.function(items, ax=ax, labels=labels, legend=loc, decimate=decimate, **style)
         ax.set_title(f"({letter}) {_SHEET_TITLES[letter]}", loc="left", fontsize="medium")
     if title:
         fig.suptitle(title, fontsize="x-large")

@@ -483,3 +483,252 @@ def test_weight_panels_without_recorded_weights():
         assert not _data_lines(ax)
     fig = plotting.figure_sheet(r)
     assert len(fig.get_axes()) == 16
+
+
+# ---------------------------------------------------------------------------- decimation
+def _decimate(columns, y):
+    columns = np.asarray(columns)
+    mask = plotting.minmax_decimation(columns, y)
+    return mask, np.asarray(y)[mask]
+
+
+def test_decimation_keeps_one_sample_spikes_and_each_columns_extremes():
+    rng = np.random.default_rng(3)
+    n = 1000
+    columns = np.arange(n) // 13  # 13 samples per pixel column, the last one shorter
+    y = 0.1 * rng.standard_normal(n)
+    y[137] = 5.0  # spikes one sample wide, up and down, mid-column
+    y[500] = -4.0
+    mask = plotting.minmax_decimation(columns, y)
+    assert mask.shape == y.shape and mask.dtype == bool
+    assert mask[137] and mask[500]
+    assert mask.sum() <= 8 * (columns[-1] + 1)
+    for c in np.unique(columns):
+        col = columns == c
+        kept = y[col & mask]
+        assert kept.min() == y[col].min() and kept.max() == y[col].max()
+        idx = np.flatnonzero(col)
+        assert mask[idx[0]] and mask[idx[-1]], "each column keeps its first and last sample"
+
+
+def test_decimation_of_ramps_and_flat_stretches_keeps_end_points_only():
+    n = 600
+    columns = np.arange(n) // 20
+    for y in (np.linspace(-1.0, 3.0, n), np.linspace(2.0, -2.0, n)):
+        mask = plotting.minmax_decimation(columns, y)
+        starts, ends = np.arange(0, n, 20), np.arange(19, n, 20)
+        expected = np.zeros(n, bool)
+        # min / max are the column's ends; their neighbours inside the column come along
+        expected[starts] = expected[starts + 1] = expected[ends - 1] = expected[ends] = True
+        np.testing.assert_array_equal(mask, expected)
+        assert mask[0] and mask[-1]
+    # A flat line (a saturated input): ties keep the first sample (and its neighbour), not
+    # the whole column.
+    mask = plotting.minmax_decimation(columns, np.full(n, 7.0))
+    assert mask.sum() == 3 * (n // 20)
+
+
+def test_decimation_keeps_gaps_and_their_neighbours():
+    n = 200
+    columns = np.arange(n) // 10
+    y = np.sin(np.arange(n) / 7.0)
+    y[55] = np.nan  # a gap mid-column
+    y[120:140] = np.nan  # two columns with no finite value
+    y[170] = np.inf
+    mask = plotting.minmax_decimation(columns, y)
+    for i in (54, 55, 56, 119, 120, 139, 140, 169, 170, 171):
+        assert mask[i], i
+    assert mask[120:140].all()
+    # Away from gaps it still decimates.
+    assert mask[:50].sum() <= 8 * 5
+    finite_col = (columns == 3) & np.isfinite(y)
+    assert y[finite_col & mask].max() == y[finite_col].max()
+
+
+def test_decimation_of_several_lines_matches_one_at_a_time():
+    rng = np.random.default_rng(5)
+    n, k = 777, 9
+    columns = np.arange(n) * 40 // n
+    y = np.cumsum(rng.standard_normal((n, k)), axis=0)
+    mask = plotting.minmax_decimation(columns, y)
+    assert mask.shape == (n, k)
+    for j in range(k):
+        np.testing.assert_array_equal(mask[:, j], plotting.minmax_decimation(columns, y[:, j]))
+    # Decreasing columns (an inverted x axis) are runs too: the same samples, mirrored.
+    np.testing.assert_array_equal(
+        plotting.minmax_decimation(columns[::-1], y[::-1, 0])[::-1],
+        plotting.minmax_decimation(columns, y[:, 0]),
+    )
+
+
+def test_decimation_rejects_bad_input():
+    with pytest.raises(ValueError, match="monotone"):
+        plotting.minmax_decimation(np.array([0, 1, 0]), np.zeros(3))
+    with pytest.raises(ValueError, match="shape"):
+        plotting.minmax_decimation(np.arange(4), np.zeros(5))
+    assert plotting.minmax_decimation(np.arange(0), np.zeros(0)).shape == (0,)
+
+
+@pytest.fixture(scope="module")
+def paper_run():
+    """The main job's run: Scenario 1, NFRLC, 100 s (10,001 samples, 1,001 per weight)."""
+    return af.simulate(af.paper_scenario(1), "nfrlc")
+
+
+def _render(fig, dpi):
+    fig.set_dpi(dpi)
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba())[..., :3].astype(int)
+
+
+def _drawn_vertices(monkeypatch, fig):
+    """Vertex counts of the paths the Agg renderer is handed while ``fig`` draws."""
+    from matplotlib.backends.backend_agg import RendererAgg
+
+    counts = []
+    original = RendererAgg.draw_path
+
+    def spy(self, gc, path, transform, rgbFace=None):
+        counts.append(len(path.vertices))
+        return original(self, gc, path, transform, rgbFace)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(RendererAgg, "draw_path", spy)
+        fig.canvas.draw()
+    return counts
+
+
+def test_decimated_sheet_looks_like_the_full_one(paper_run):
+    """The main job's sheet at the CLI's 110 dpi, decimated and in full, pixel by pixel.
+
+    At most 0.3 % of the pixels may differ by more than 64/255 in a channel (anti-aliasing
+    of a line inside a pixel column) and the mean absolute difference must stay under
+    0.4/255 (measured: 0.08 % and 0.10). Broken decimation misses both by far: keeping only
+    each column's first and last sample (spikes and chattering lost) gives 1.5 % and 1.7,
+    columns 4 pixels wide 1.2 % and 1.3.
+    """
+    dpi = 110
+    full = _render(plotting.figure_sheet(paper_run, decimate=False), dpi)
+    fig = plotting.figure_sheet(paper_run)
+    decimated = _render(fig, dpi)
+    line = _data_lines(fig.axes[8])[0]  # panel (i): the surge force, 10,001 samples
+    assert line._decimation_cache.keep.sum() < len(line.get_xdata()) / 2, "not decimated"
+    diff = np.abs(full - decimated)
+    visible = (diff.max(axis=2) > 64).mean()
+    assert visible < 0.003, f"{visible:.2%} of the pixels differ visibly"
+    assert diff.mean() < 0.4, f"mean absolute difference {diff.mean():.3f}"
+
+
+def _strays(image, other):
+    """Dark pixels of ``image`` with no dark pixel of ``other`` in the same row within a column."""
+    dark, near = image.max(axis=2) < 128, other.max(axis=2) < 128
+    near = near.copy()
+    near[:, 1:] |= near[:, :-1].copy()
+    near[:, :-1] |= near[:, 1:].copy()
+    return int((dark & ~near).sum())
+
+
+def test_decimated_line_keeps_the_envelope_of_one_sample_spikes():
+    """Noise with 40 spikes one sample wide, 40 samples per pixel column, drawn both ways.
+
+    Every dark pixel of each image has a dark pixel of the other in its row within one column
+    (up to 0.1 %; measured: none). Keeping only each column's first and last sample leaves
+    about half of the full line's dark pixels (the spikes) stray, columns 4 pixels wide 11 %.
+    """
+    rng = np.random.default_rng(11)
+    n = 20_000
+    t = np.linspace(0.0, 1.0, n)
+    y = 0.05 * rng.standard_normal(n)
+    spikes = rng.choice(n, 40, replace=False)
+    y[spikes] = rng.choice([-1.0, 1.0], 40) * rng.uniform(0.5, 1.0, 40)
+    images = []
+    for decimate in (False, True):
+        fig = plt.figure(figsize=(5, 3), dpi=100)
+        ax = fig.add_axes((0, 0, 1, 1))
+        ax.set_axis_off()
+        lines = plotting._plot(ax, t, y, decimate=decimate, color="k", linewidth=0.7)
+        ax.set_xlim(0, 1)
+        ax.set_ylim(-1.1, 1.1)
+        images.append(_render(fig, 100))
+    assert lines[0]._decimation_cache.keep.sum() < n / 4, "not decimated"
+    full, decimated = images
+    dark = int((full.max(axis=2) < 128).sum())
+    assert _strays(full, decimated) <= 0.001 * dark, "the full line shows what is not drawn"
+    assert _strays(decimated, full) <= 0.001 * dark, "the decimated line shows extra ink"
+
+
+def test_decimate_false_draws_every_sample(paper_run, monkeypatch):
+    n, m = len(paper_run.t), len(paper_run.t_weights)
+    for decimate in (True, False):
+        fig = plt.figure(figsize=(4, 3), dpi=50)
+        ax_e, ax_w = fig.subplots(1, 2)
+        plotting.plot_error(paper_run, 0, ax=ax_e, funnel=False, decimate=decimate)
+        plotting.plot_W_weights(paper_run, ax=ax_w, decimate=decimate)
+        counts = np.array(_drawn_vertices(monkeypatch, fig))
+        if decimate:
+            assert counts.max() < m / 2, "the long lines are decimated"
+        else:
+            assert (counts == n).sum() == 1, "every sample of the error line is drawn"
+            assert (counts == m).sum() == paper_run.W.shape[1], "and of every W_hat entry"
+        line = _data_lines(ax_e)[0]
+        np.testing.assert_array_equal(line.get_ydata(), paper_run.e[:, 0])  # data kept whole
+
+
+def test_decimation_follows_the_view_when_zoomed(paper_run):
+    fig = plt.figure(figsize=(6, 4), dpi=80)
+    ax = fig.add_subplot()
+    plotting.plot_forces(paper_run, ax=ax, limits=False, legend=False)
+    t = paper_run.t
+    fig.canvas.draw()
+    lines = _data_lines(ax)
+    assert all(line._decimation_cache.keep.sum() < len(t) / 2 for line in lines)
+    # Zoomed to 4 s (401 samples, about one per pixel column): every sample in view and the
+    # one on each side (the segments into the view) is drawn, hardly anything else.
+    ax.set_xlim(30.0, 34.0)
+    fig.canvas.draw()
+    inside = np.flatnonzero((t > 30.0) & (t < 34.0))
+    for line in lines:
+        keep = line._decimation_cache.keep
+        assert keep[inside].all()
+        assert keep[inside[0] - 1] and keep[inside[-1] + 1]
+        assert keep.sum() <= len(inside) + 2 + 2 * 8  # the edges, 8 a column outside
+        np.testing.assert_array_equal(line.get_xdata(), t)  # the data stays whole
+
+
+def test_vector_output_gets_every_sample(paper_run, monkeypatch, tmp_path):
+    from matplotlib.backends.backend_svg import RendererSVG
+
+    counts = []
+    original = RendererSVG.draw_path
+
+    def spy(self, gc, path, transform, rgbFace=None):
+        counts.append(len(path.vertices))
+        return original(self, gc, path, transform, rgbFace)
+
+    monkeypatch.setattr(RendererSVG, "draw_path", spy)
+    fig = plt.figure(figsize=(4, 3))
+    ax = fig.add_subplot()
+    plotting.plot_weight_norms(paper_run, ax=ax)
+    fig.savefig(tmp_path / "norms.svg")
+    assert counts.count(len(paper_run.t)) == 3, "the three norm lines are drawn in full"
+
+
+def test_decimated_figure_pickles(paper_run):
+    import pickle
+
+    fig = plt.figure(figsize=(4, 3))
+    ax = fig.add_subplot()
+    plotting.plot_error(paper_run, 2, ax=ax)
+    fig.canvas.draw()
+    data = pickle.dumps(fig)
+    code = (
+        "import pickle, sys, matplotlib\n"
+        "matplotlib.use('Agg')\n"
+        "fig = pickle.loads(sys.stdin.buffer.read())\n"
+        "fig.canvas.draw()\n"
+        "print(type(fig.axes[0].get_lines()[-1]).__name__)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], input=data, capture_output=True, check=True
+    ).stdout
+    assert out.decode().strip() == "_DecimatedLine2D"
