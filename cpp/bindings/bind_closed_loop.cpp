@@ -266,13 +266,14 @@ void bind_closed_loop(py::module_& m) {
   sc.def("copy", [](const Scenario& s) { return Scenario(s); }, "A deep copy of the scenario.");
   // File formats live in Python: the package registers its functions here at import
   // (_register_scenario_files); the core imports nothing of the Python package.
+  // (held in a dict that is never freed: no Python object is destroyed after the interpreter)
+  static py::dict* scenario_files = nullptr;
   auto scenarios = [](const char* name) -> py::object {
-    const py::object cls = py::type::of<Scenario>();
-    if (!py::hasattr(cls, "_scenario_files"))
+    if (scenario_files == nullptr)
       throw std::runtime_error(std::string("Scenario.") + name +
                                ": the file functions are registered by the auvfunnel package "
                                "(import auvfunnel)");
-    return cls.attr("_scenario_files")[name];
+    return (*scenario_files)[name];
   };
   m.def(
       "_register_scenario_files",
@@ -281,7 +282,8 @@ void bind_closed_loop(py::module_& m) {
              {"scenario_to_dict", "scenario_from_dict", "save_scenario", "load_scenario"})
           if (!functions.contains(key))
             throw std::invalid_argument(std::string("_register_scenario_files: missing ") + key);
-        py::type::of<Scenario>().attr("_scenario_files") = functions;
+        if (scenario_files == nullptr) scenario_files = new py::dict();
+        *scenario_files = functions;
       },
       py::arg("functions"),
       "Called once by auvfunnel at import: the Python functions behind Scenario.to_dict, "

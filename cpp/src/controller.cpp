@@ -2,6 +2,7 @@
 
 #include "auvfunnel/closed_loop.hpp"
 #include "controller_generic.hpp"
+#include "integrator.hpp"
 #include "vector_math.hpp"
 
 namespace auvfunnel {
@@ -191,17 +192,18 @@ bool BuiltinController::advance(const Measurement& m, const Vector6& nu_true, St
   out.funnel = m.funnel;
   out.q_measured = m.q;
   out.disturbance.setZero();
-  if (!evaluate(state_, kin, tau_prev_, vehicle_, out, k1_)) return false;
-  // Stages 2-4 see the same held measurement (the transformation cannot breach there).
-  const double h = m.period, half = 0.5 * h;
-  scratch_ = out;
-  tmp_ = state_ + half * k1_;
-  evaluate(tmp_, kin, tau_prev_, vehicle_, scratch_, k2_);
-  tmp_ = state_ + half * k2_;
-  evaluate(tmp_, kin, tau_prev_, vehicle_, scratch_, k3_);
-  tmp_ = state_ + h * k3_;
-  evaluate(tmp_, kin, tau_prev_, vehicle_, scratch_, k4_);
-  state_ += (h / 6.0) * (k1_ + 2.0 * k2_ + 2.0 * k3_ + k4_);
+  // One RK4 step of T_c (internal::rk4_step): tau_k and every signal from stage 1 (a breach
+  // there advances nothing); stages 2-4 see the same held measurement (the transformation
+  // cannot breach there).
+  auto f = [&](int index, double, const StateVector& s, StateVector& ds) {
+    if (index == 1) return evaluate(s, kin, tau_prev_, vehicle_, out, ds);
+    if (index == 2) scratch_ = out;
+    evaluate(s, kin, tau_prev_, vehicle_, scratch_, ds);
+    return true;
+  };
+  int failed_stage = 0;
+  if (!internal::rk4_step(f, 0.0, m.period, state_, k1_, k2_, k3_, k4_, tmp_, failed_stage))
+    return false;
   tau_prev_ = out.tau;
   return true;
 }

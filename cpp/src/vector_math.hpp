@@ -2,7 +2,7 @@
 // branch-free loops that the compiler vectorises (SSE2 in the portable build): the RK4 step
 // evaluates six or twelve of each per stage, and libm's scalar calls were a fifth of its cost.
 //
-// Accuracy (tested against libm in cpp/tests/test_main.cpp and tests/test_vector_math.py): a few
+// Accuracy (tested against libm in cpp/tests/test_main.cpp): a few
 // ulp over the domains used here. Same lanes, same code: a value's result does not depend on N or
 // on its neighbours, so scalar and array calls agree bit for bit.
 #pragma once

@@ -58,7 +58,8 @@ class ClosedLoopBatch {
 
 //! Whether loop's next ClosedLoop::apply() can run in lanes (apply_batch): an externally driven
 //! loop waiting at a sample, without thrusters, whose next control period neither ends the run
-//! nor holds a record or weight sample.
+//! nor holds a record or weight sample, and whose controller blocks were checked since their
+//! last update (so the first period after start_external() always runs alone).
 bool apply_batch_ready(const ClosedLoop& loop);
 
 //! Whether two apply_batch_ready loops can share lanes: the same dt, control period, and use of
