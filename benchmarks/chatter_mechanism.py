@@ -1,4 +1,4 @@
-"""The evidence of docs/chatter.md (issue 15): the recorded signals of the NFRLC around the
+"""The evidence of docs/chatter.md: the recorded signals of the NFRLC around the
 onsets of its chatter, the ablation table and the observer comparison; writes the figures
 docs/chatter/*.png and prints the tables (markdown) that the note quotes.
 

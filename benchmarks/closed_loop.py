@@ -4,7 +4,7 @@ Prints the wall time of each, their ratio per RK4 step, microseconds per step of
 the core clock measured before each run and the cycles per step it gives (a shared host moves
 its clock by up to a quarter within minutes; cycles are what compares across machines and
 moments), and (when valgrind is available) the instructions per step counted by callgrind, which are
-stable across noisy machines. Targets: C++ >= 200x (issue 3) / 300x (issue 6) faster than the
+stable across noisy machines. Targets: C++ >= 200x / 300x (docs/performance.md) faster than the
 reference; a 100 s run in <= 0.5 s / 0.3 s on one core.
 
     python benchmarks/closed_loop.py                # 100 s C++, 10 s reference
@@ -178,7 +178,7 @@ def main() -> None:
         print(
             f"[{controller}] C++ : {args.duration:g} s run in {cpp_wall:.3f} s "
             f"(median of {args.repeats}; best {cpp_best:.3f} s), {cpp_us:.2f} us per RK4 step "
-            f"(best {1e6 * cpp_best / cpp_steps:.2f}; target <= 3 us, issue 6)"
+            f"(best {1e6 * cpp_best / cpp_steps:.2f}; target <= 3 us, docs/performance.md)"
         )
         if clocks and min(clocks) > 0.0:  # bench_step gives 0 where it cannot measure
             # cycles of each run at the clock measured just before it: comparable across
@@ -197,11 +197,11 @@ def main() -> None:
         print(
             f"[{controller}] ratio (per step) NumPy / C++ = {ref_us / cpp_us:.0f}x with the C++ "
             f"median, {ref_us / (1e6 * cpp_best / cpp_steps):.0f}x with its best "
-            f"(targets: >= 200x issue 3, >= 300x issue 6)"
+            f"(targets: >= 200x and >= 300x, docs/performance.md)"
         )
         print(
             f"[{controller}] 100 s Scenario 1 run: {cpp_us * 1e5 / 1e6:.3f} s "
-            f"(targets: <= 0.5 s issue 3, <= 0.3 s issue 6)"
+            f"(targets: <= 0.5 s and <= 0.3 s, docs/performance.md)"
         )
         if bench is not None:
             runs = loop_alone(bench, controller, args.repeats)

@@ -1,4 +1,4 @@
-"""The settings search of docs/chatter.md (issue 15): Optuna over the NFRLC's settings for the
+"""The settings search of docs/chatter.md: Optuna over the NFRLC's settings for the
 smoothest control that keeps the funnel, tuned on Scenario 1 / 2 and perturbed plants, checked
 on held-out perturbed plants against PPC-MNN and the paper's gains.
 

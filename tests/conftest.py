@@ -13,7 +13,6 @@ import auvfunnel as af
 from auvfunnel import reference as ref
 from auvfunnel.scenarios import reference_params
 
-
 _BUILD = os.path.join(os.path.dirname(os.path.abspath(__file__)), "build") + os.sep
 
 

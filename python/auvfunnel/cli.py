@@ -182,7 +182,7 @@ def cmd_digital_study(args: argparse.Namespace) -> int:
 
 def cmd_gym_baselines(args: argparse.Namespace) -> int:
     """``auvfunnel gym-baselines``: the built-in controllers' returns on the Gymnasium env."""
-    from .gym import reference_returns
+    from .gym import ENV_ID, reference_returns
 
     scenario = _scenario(args.scenario, args.duration)
     returns = reference_returns(
@@ -192,7 +192,7 @@ def cmd_gym_baselines(args: argparse.Namespace) -> int:
         control_period=args.control_period,
     )
     print(
-        f"reference returns on auvfunnel/FunnelTracking-v0 ({args.scenario}, "
+        f"reference returns on {ENV_ID} ({args.scenario}, "
         f"{1.0 / args.control_period:g} Hz, seeds 0..{args.seeds - 1}):"
     )
     for name, values in returns.items():
@@ -219,7 +219,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``auvfunnel`` command (subcommands run, compare, report)."""
     parser = argparse.ArgumentParser(
         prog="auvfunnel",
-        description="Simulate the paper's NFRLC and its baselines on a 6-DOF AUV (SPEC scenarios).",
+        description="Simulate the paper's NFRLC and its baselines on a 6-DOF AUV (the scenarios of docs/spec.md).",
     )
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run one scenario with one controller")

@@ -1,4 +1,4 @@
-"""Metrics of one closed-loop run (SPEC 6): funnel margins, errors, control effort, smoothness.
+"""Metrics of one closed-loop run (docs/spec.md §6): funnel margins, errors, control effort, smoothness.
 
 Two layers:
 
@@ -25,7 +25,7 @@ Conventions (also stored in ``df.attrs``):
   to the breach correction below). When a run stopped with a ``funnel_breach`` status (the
   funnel-enforcing controllers stop at the first breach), the breaching state is not part of
   ``result.min_margin``; the margin at the breach is then computed from ``status.value`` (the
-  error at the breach) and the SPEC 2 funnel at ``status.time``, and the axis is counted as
+  error at the breach) and the docs/spec.md §2 funnel at ``status.time``, and the axis is counted as
   breached. ``min_margin <= 0`` means a breach.
 * **Default settling time** (``settling_time=None``): per axis, the time at which the funnel's
   decaying part has shrunk to 5 % of its initial size, (η_i0 − η_i∞) e^(−a_i t) = 0.05
@@ -155,7 +155,7 @@ def funnel_margin(e: Any, lower: Any, upper: Any) -> np.ndarray:
 def funnel_bounds(
     t: Any, eta_0: Any, eta_inf: Any, a: Any, alpha: Any, beta: Any
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The SPEC 2 funnel at time(s) ``t``: (η_l, η_u) = (−α∘η, β∘η), η = (η0−η∞)e^(−at)+η∞."""
+    """The docs/spec.md §2 funnel at time(s) ``t``: (η_l, η_u) = (−α∘η, β∘η), η = (η0−η∞)e^(−at)+η∞."""
     t = np.asarray(t, dtype=float)[..., None]
     eta = (np.asarray(eta_0, float) - np.asarray(eta_inf, float)) * np.exp(
         -np.asarray(a, float) * t
@@ -481,7 +481,7 @@ def metrics(
     settling_time: float | Sequence[float] | None = None,
     cutoff: float = HIGH_FREQUENCY_CUTOFF,
 ):
-    """All SPEC 6 metrics of one run: a DataFrame with rows x..psi and ``overall``.
+    """All docs/spec.md §6 metrics of one run: a DataFrame with rows x..psi and ``overall``.
 
     ``result`` is an :class:`auvfunnel.Result` or any object with its attributes ``t``, ``e``,
     ``eta_lower``, ``eta_upper``, ``tau_applied``, ``min_margin``, ``first_breach_time``,

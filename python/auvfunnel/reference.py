@@ -1,29 +1,29 @@
 """Plain-NumPy reference implementation ("oracle") of the auvfunnel closed loop.
 
 This module is the independent oracle that the tests compare the C++ implementation
-against (to about 1e-12 relative). It is written directly from ``shared/spec/SPEC.md``
-(sections quoted as "SPEC x.y") and the paper it refers to (Elhaki, Shojaei, Shanahan,
+against (to about 1e-12 relative). It is written directly from the model specification
+(``docs/spec.md``, sections quoted as "docs/spec.md §x.y") and the paper it refers to (Elhaki, Shojaei, Shanahan,
 Montazeri, IEEE Access 9, 2021; equation numbers quoted as "Eq. (n)"). It depends on
 NumPy only and imports nothing else from the project; readability is preferred over speed.
 
 Contents
 --------
-* Plant (SPEC 1.1, Eq. 1-4): ``rotation_J1``, ``euler_rate_J2``, ``kinematics_J``, ``skew``,
+* Plant (docs/spec.md §1.1, Eq. 1-4): ``rotation_J1``, ``euler_rate_J2``, ``kinematics_J``, ``skew``,
   ``coriolis``, ``restoring``, ``unmodeled``, ``saturate``, ``saturation_nonlinearity``,
   ``disturbance``, ``plant_derivative``, ``simulate_open_loop``.
-* Desired trajectories (SPEC 1.3): ``desired`` (helix / constant / sinusoid / table).
-* Controller (SPEC 2, Eq. 5-35) and baselines (SPEC 4): ``funnel``, ``error_transform``,
+* Desired trajectories (docs/spec.md §1.3): ``desired`` (helix / constant / sinusoid / table).
+* Controller (docs/spec.md §2, Eq. 5-35) and baselines (docs/spec.md §4): ``funnel``, ``error_transform``,
   ``pack_state``, ``unpack_state``, ``initial_state``, ``controller_evaluate``.
-* Closed loop (SPEC 3, 5): ``simulate_closed_loop``; the sampled-data (digital) loop with
+* Closed loop (docs/spec.md §3, 5): ``simulate_closed_loop``; the sampled-data (digital) loop with
   zero-order hold and measurement delay: ``simulate_sampled``.
-* Scenarios (SPEC 1.1-1.4, 2): ``default_params``.
+* Scenarios (docs/spec.md §1.1-1.4, 2): ``default_params``.
 
 Parameters are plain dicts of floats / NumPy arrays (see ``default_params`` for the keys).
 The ablation switches of docs/chatter.md are optional keys of ``gains`` (absent: the paper's
 law): ``critic_in_reinforcement``, ``critic_in_control``, ``h_term``, ``input_scale`` (79),
 ``tau_prev_applied``, ``firing_error_only``.
 
-Choices made where the SPEC is not explicit (also listed in the report of the author):
+Choices made where the specification is not explicit (also listed in the report of the author):
 
 * ``simulate_closed_loop``: the final sample at t_n is evaluated from the final state with
   the tau_prev a further step would use, i.e. the stage-1 commanded tau of the last step
@@ -45,17 +45,17 @@ N_AXES = 6
 N_HIDDEN = 6
 """N_h, sigmoids of the actor's hidden layer (18)."""
 N_INPUT = 79  # length of x_hat (including the leading 1)
-"""Length of the networks' input x_hat, the leading 1 included (SPEC 2)."""
+"""Length of the networks' input x_hat, the leading 1 included (docs/spec.md §2)."""
 N_RULES = 6
 """N, rules of the critic IT2FNN (25)."""
 STATE_SIZE = 6 + 6 + 6 + 6 + 7 * 6 + 79 * 6 + 12 * 6 + 6  # = 618
-"""Size of the closed-loop state s = [q, nu, l1, l2, vec W, vec V, vec F, p_hat] (SPEC 3)."""
+"""Size of the closed-loop state s = [q, nu, l1, l2, vec W, vec V, vec F, p_hat] (docs/spec.md §3)."""
 CONTROLLERS = ("nfrlc", "ppc_mnn", "nppofc", "pd")
 """The controllers the reference implements."""
 COS_THETA_MIN = 1e-6
 """A state with |cos theta| below this is singular (the run stops)."""
 
-# slices of the packed closed-loop state (SPEC 3)
+# slices of the packed closed-loop state (docs/spec.md §3)
 _SL_Q = slice(0, 6)
 _SL_NU = slice(6, 12)
 _SL_L1 = slice(12, 18)
@@ -72,14 +72,14 @@ def _vec(a):
 
 
 # ---------------------------------------------------------------------------
-# Plant (SPEC 1.1, paper Eq. 1-4)
+# Plant (docs/spec.md §1.1, paper Eq. 1-4)
 # ---------------------------------------------------------------------------
 
 
 def rotation_J1(q):
     """Body->inertial rotation J1(phi, theta, psi), zyx (roll-pitch-yaw) convention.
 
-    SPEC 1.1 (J = blkdiag(J1, J2)), paper Eq. (1): J1 = Rz(psi) Ry(theta) Rx(phi).
+    docs/spec.md §1.1 (J = blkdiag(J1, J2)), paper Eq. (1): J1 = Rz(psi) Ry(theta) Rx(phi).
     """
     phi, theta, psi = q[3], q[4], q[5]
     cf, sf = np.cos(phi), np.sin(phi)
@@ -98,7 +98,7 @@ def euler_rate_J2(q):
     """Euler-angle rate matrix J2 = [[1, sphi tth, cphi tth], [0, cphi, -sphi],
     [0, sphi/cth, cphi/cth]].
 
-    SPEC 1.1, paper Eq. (1). Raises ValueError if |cos theta| < 1e-6 (singular attitude).
+    docs/spec.md §1.1, paper Eq. (1). Raises ValueError if |cos theta| < 1e-6 (singular attitude).
     """
     phi, theta = q[3], q[4]
     cf, sf = np.cos(phi), np.sin(phi)
@@ -119,7 +119,7 @@ def euler_rate_J2(q):
 
 
 def kinematics_J(q):
-    """J(q) = blkdiag(J1(q), J2(q)) (6,6), so that q_dot = J(q) nu. SPEC 1.1, Eq. (1)."""
+    """J(q) = blkdiag(J1(q), J2(q)) (6,6), so that q_dot = J(q) nu. docs/spec.md §1.1, Eq. (1)."""
     J = np.zeros((6, 6))
     J[:3, :3] = rotation_J1(q)
     J[3:, 3:] = euler_rate_J2(q)
@@ -127,7 +127,7 @@ def kinematics_J(q):
 
 
 def skew(a):
-    """Cross-product matrix S(a), S(a) b = a x b. SPEC 1.1."""
+    """Cross-product matrix S(a), S(a) b = a x b. docs/spec.md §1.1."""
     return np.array(
         [
             [0.0, -a[2], a[1]],
@@ -142,7 +142,7 @@ def coriolis(M, nu):
 
     With M = [[M11, M12], [M21, M22]] (3x3 blocks), a1 = M11 v1 + M12 v2,
     a2 = M21 v1 + M22 v2: C = [[0, -S(a1)], [-S(a1), -S(a2)]]. For block-diagonal M
-    this is SPEC 1.1's C(nu) = [[0, -S(M1 v1)], [-S(M1 v1), -S(M2 v2)]]; paper Eq. (2).
+    this is docs/spec.md §1.1's C(nu) = [[0, -S(M1 v1)], [-S(M1 v1), -S(M2 v2)]]; paper Eq. (2).
     """
     M = np.asarray(M, dtype=float)
     v1, v2 = nu[:3], nu[3:]
@@ -162,7 +162,7 @@ def restoring(q, vehicle):
          -(yg W - yb B) cth cph + (zg W - zb B) cth sph,
           (zg W - zb B) sth + (xg W - xb B) cth cph,
          -(xg W - xb B) cth sph - (yg W - yb B) sth].
-    Reduces to SPEC 1.1's (0, 0, 0, W BG_z cth sph, W BG_z sth, 0) for W = B,
+    Reduces to docs/spec.md §1.1's (0, 0, 0, W BG_z cth sph, W BG_z sth, 0) for W = B,
     r_g - r_b = (0, 0, BG_z); paper Eq. (2).
     """
     W = float(vehicle["weight"])
@@ -189,14 +189,14 @@ def restoring(q, vehicle):
 
 
 def unmodeled(nu, vehicle):
-    """Unmodeled dynamics u_d(nu) = c * nu * |nu| (quadratic drag), SPEC 1.1 table."""
+    """Unmodeled dynamics u_d(nu) = c * nu * |nu| (quadratic drag), docs/spec.md §1.1 table."""
     c = _vec(vehicle["quadratic_drag"])
     return c * nu * np.abs(nu)
 
 
 def saturate(tau, vehicle):
     """Actuator saturation tau_s = clip(r tau, -tau_max, tau_max) elementwise, Eq. (3),
-    SPEC 1.1."""
+    docs/spec.md §1.1."""
     tau_max = _vec(vehicle["tau_max"])
     r = float(vehicle["saturation_ratio"])
     return np.clip(r * np.asarray(tau, dtype=float), -tau_max, tau_max)
@@ -209,7 +209,7 @@ def saturation_nonlinearity(tau, vehicle):
 
 
 def disturbance(t, environment):
-    """External disturbance delta_i(t) = A_i sin(omega_i t + phase_i), SPEC 1.2."""
+    """External disturbance delta_i(t) = A_i sin(omega_i t + phase_i), docs/spec.md §1.2."""
     A = _vec(environment["disturbance_amplitude"])
     w = _vec(environment["disturbance_frequency"])
     ph = _vec(environment["disturbance_phase"])
@@ -233,7 +233,7 @@ def relative_velocity(q, nu, environment):
 
 
 def plant_derivative(t, q, nu, tau_s, vehicle, environment):
-    """Plant right-hand side, SPEC 1.1, paper Eq. (1)-(2).
+    """Plant right-hand side, docs/spec.md §1.1, paper Eq. (1)-(2).
 
     q_dot = J(q) nu;  M nu_dot = -C(nu_r) nu_r - D nu_r - g(q) - u_d(nu_r) + tau_s + delta(t),
     nu_r = nu less the body-frame current (:func:`relative_velocity`; nu_r = nu without one).
@@ -260,7 +260,7 @@ def plant_derivative(t, q, nu, tau_s, vehicle, environment):
 def simulate_open_loop(
     vehicle, environment, q0, nu0, duration, dt, tau=None, tau_times=None, tau_values=None
 ):
-    """Open-loop plant simulation with classical RK4 at fixed step dt (SPEC 1.4).
+    """Open-loop plant simulation with classical RK4 at fixed step dt (docs/spec.md §1.4).
 
     n = round(duration / dt) steps, n + 1 samples including t = 0. The input is either a
     constant ``tau`` (6,) or a table (``tau_times`` (m,), ``tau_values`` (m, 6)) linearly
@@ -302,7 +302,7 @@ def simulate_open_loop(
 
 
 # ---------------------------------------------------------------------------
-# Desired trajectory (SPEC 1.3)
+# Desired trajectory (docs/spec.md §1.3)
 # ---------------------------------------------------------------------------
 
 _SPLINE_CACHE = {}
@@ -373,7 +373,7 @@ def _table_desired(t, trajectory):
 
 
 def desired(t, trajectory):
-    """Desired pose q_d(t) with exact first and second derivatives (SPEC 1.3).
+    """Desired pose q_d(t) with exact first and second derivatives (docs/spec.md §1.3).
 
     kinds: "helix" (x = cx + R cos wt, y = cy + R sin wt, z = cz + climb t, phi = roll,
     theta = pitch, psi = yaw_0 + yaw_rate t), "constant" (pose), "sinusoid"
@@ -416,12 +416,12 @@ def desired(t, trajectory):
 
 
 # ---------------------------------------------------------------------------
-# Funnel and performance transformation (SPEC 2, paper Eq. 5-12)
+# Funnel and performance transformation (docs/spec.md §2, paper Eq. 5-12)
 # ---------------------------------------------------------------------------
 
 
 def funnel(t, gains):
-    """Prescribed-performance funnel, SPEC 2 "Funnel", paper Eq. (5)-(7).
+    """Prescribed-performance funnel, docs/spec.md §2 "Funnel", paper Eq. (5)-(7).
 
     eta = (eta_0 - eta_inf) exp(-a t) + eta_inf, eta_lower = -alpha eta,
     eta_upper = beta eta, with exact first and second time derivatives.
@@ -449,7 +449,7 @@ def funnel(t, gains):
 
 
 def error_transform(e, f):
-    """Performance transformation, SPEC 2 "Transformation (8)-(12)", paper Eq. (8)-(12).
+    """Performance transformation, docs/spec.md §2 "Transformation (8)-(12)", paper Eq. (8)-(12).
 
     z = (pi/2)(2e - eta_u - eta_l)/(eta_u - eta_l); epsilon = tan z;
     T = pi sec^2 z / (eta_u - eta_l);
@@ -479,13 +479,13 @@ def error_transform(e, f):
 
 
 # ---------------------------------------------------------------------------
-# Closed-loop state (SPEC 3)
+# Closed-loop state (docs/spec.md §3)
 # ---------------------------------------------------------------------------
 
 
 def pack_state(q, nu, l1, l2, W, V, F, p_hat):
     """s = [q, nu, l1, l2, vec(W), vec(V), vec(F), p_hat] (618,), vec column-major
-    (order='F'); W (7,6), V (79,6), F (12,6). SPEC 3."""
+    (order='F'); W (7,6), V (79,6), F (12,6). docs/spec.md §3."""
     return np.concatenate(
         [
             _vec(q),
@@ -501,7 +501,7 @@ def pack_state(q, nu, l1, l2, W, V, F, p_hat):
 
 
 def unpack_state(s):
-    """Inverse of ``pack_state``: dict(q, nu, l1, l2, W, V, F, p_hat). SPEC 3."""
+    """Inverse of ``pack_state``: dict(q, nu, l1, l2, W, V, F, p_hat). docs/spec.md §3."""
     s = np.asarray(s, dtype=float)
     if s.shape != (STATE_SIZE,):
         raise ValueError("closed-loop state must have shape (%d,), got %s" % (STATE_SIZE, s.shape))
@@ -525,8 +525,8 @@ def _check_controller(controller):
 
 
 def initial_state(params, controller="nfrlc"):
-    """Initial closed-loop state, SPEC 2 (Observer "Initial", Actor/Critic "Initial",
-    p_hat(0) = p0) and SPEC 4 (l1(0) = e(0) for nppofc / pd).
+    """Initial closed-loop state, docs/spec.md §2 (Observer "Initial", Actor/Critic "Initial",
+    p_hat(0) = p0) and docs/spec.md §4 (l1(0) = e(0) for nppofc / pd).
 
     W = V = F = 0, p_hat = p0, l2 = 0, l1 = epsilon(0) ("nfrlc", "ppc_mnn") or e(0)
     ("nppofc", "pd"). Raises ValueError naming axis, error and bounds if an initial error
@@ -564,12 +564,12 @@ def initial_state(params, controller="nfrlc"):
 
 
 # ---------------------------------------------------------------------------
-# Controller (SPEC 2 and 4, paper Eq. 13-35)
+# Controller (docs/spec.md §2 and 4, paper Eq. 13-35)
 # ---------------------------------------------------------------------------
 
 
 def _sigmoid(xi):
-    """Overflow-free logistic 1/(1 + exp(-xi)) (SPEC 2 "Actor MNN")."""
+    """Overflow-free logistic 1/(1 + exp(-xi)) (docs/spec.md §2 "Actor MNN")."""
     out = np.empty_like(xi)
     pos = xi >= 0.0
     out[pos] = 1.0 / (1.0 + np.exp(-xi[pos]))
@@ -581,7 +581,7 @@ def _sigmoid(xi):
 def _critic_firing(x_hat, means, width):
     """Normalised firing strengths of the critic's 6 rules for one width, in the log
     domain: log f_j = -0.5 sum_i ((x_i - m_j)/width)^2 over the inputs given (all 79 of
-    x_hat in the paper), then a max-shifted softmax (SPEC 2 "Critic IT2FNN", Eq. 25-26)."""
+    x_hat in the paper), then a max-shifted softmax (docs/spec.md §2 "Critic IT2FNN", Eq. 25-26)."""
     d = (x_hat[:, None] - means[None, :]) / width
     logf = -0.5 * np.sum(d * d, axis=0)
     w = np.exp(logf - np.max(logf))
@@ -591,8 +591,8 @@ def _critic_firing(x_hat, means, width):
 def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
     """Evaluate the controller, observer, adaptive laws and plant at (t, s).
 
-    SPEC 2 (NFRLC, Eq. 5-35), SPEC 3 (state), SPEC 4 (baselines "ppc_mnn", "nppofc",
-    "pd"). ``tau_prev`` is the commanded tau held for the x_hat input (SPEC 2 "Actor MNN").
+    docs/spec.md §2 (NFRLC, Eq. 5-35), docs/spec.md §3 (state), docs/spec.md §4 (baselines "ppc_mnn", "nppofc",
+    "pd"). ``tau_prev`` is the commanded tau held for the x_hat input (docs/spec.md §2 "Actor MNN").
     Returns a dict with every intermediate (see the module brief) and ``derivative`` (618,),
     the closed-loop state derivative packed like the state.
     """
@@ -609,7 +609,7 @@ def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
     lam1 = float(gains["lambda_1"])
     Lam = _vec(gains["lambda_epsilon"])
 
-    # desired trajectory, error, funnel, transformation (SPEC 1.3, 2; Eq. 5-12)
+    # desired trajectory, error, funnel, transformation (docs/spec.md §1.3, 2; Eq. 5-12)
     qd, qd1, qd2 = desired(t, params["trajectory"])
     e = q - qd
     f = funnel(t, gains)
@@ -621,7 +621,7 @@ def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
         eps = tr["epsilon"]
         T = tr["T"]
         Psi = tr["Psi"]
-    else:  # "nppofc", "pd": no performance transformation (SPEC 4)
+    else:  # "nppofc", "pd": no performance transformation (docs/spec.md §4)
         eps = e.copy()
         T = np.ones(6)
         Psi = np.zeros(6)
@@ -779,7 +779,7 @@ def controller_evaluate(t, s, tau_prev, params, controller="nfrlc"):
 
 
 # ---------------------------------------------------------------------------
-# Closed-loop simulation (SPEC 3, 5)
+# Closed-loop simulation (docs/spec.md §3, 5)
 # ---------------------------------------------------------------------------
 
 _RECORD_KEYS = (
@@ -808,7 +808,7 @@ _RECORD_KEYS = (
 
 
 def _record_row(t, s, ev):
-    """One recorded sample (SPEC 5) from a step-start state and its evaluation."""
+    """One recorded sample (docs/spec.md §5) from a step-start state and its evaluation."""
     st = unpack_state(s)
     return {
         "t": t,
@@ -836,18 +836,18 @@ def _record_row(t, s, ev):
 
 
 def simulate_closed_loop(params, controller="nfrlc", duration=None, record_every=1):
-    """Closed-loop simulation with classical RK4 over the 618-state (SPEC 3).
+    """Closed-loop simulation with classical RK4 over the 618-state (docs/spec.md §3).
 
     h = params['dt'], n = round(duration / h) steps (duration defaults to
     params['duration']). The controller is evaluated at every RK4 stage from that stage's
     state and time; tau_prev (the x_hat input) is the commanded tau of the first stage of
     the previous step, held for all four stages (zeros in the first step). Samples
-    (SPEC 5) are recorded at the start of every ``record_every``-th step (k = 0 included)
+    (docs/spec.md §5) are recorded at the start of every ``record_every``-th step (k = 0 included)
     with the stage-1 quantities, plus a final sample at t_n (evaluated from the final state
     with the stage-1 tau of the last step as tau_prev). The run stops early at the first
     stage with a non-finite number ("diverged"), |cos theta| < 1e-6
     ("singular_attitude") or, for "nfrlc" / "ppc_mnn", any |z_i| >= pi/2
-    ("funnel_breach", SPEC 2). Returns a dict of stacked arrays plus ``status``,
+    ("funnel_breach", docs/spec.md §2). Returns a dict of stacked arrays plus ``status``,
     ``status_time`` and ``status_detail``.
     """
     _check_controller(controller)
@@ -1092,14 +1092,14 @@ def simulate_sampled(
 
 
 # ---------------------------------------------------------------------------
-# Scenarios (SPEC 1.1-1.4, 2)
+# Scenarios (docs/spec.md §1.1-1.4, 2)
 # ---------------------------------------------------------------------------
 
 
 def default_params(scenario=1):
-    """Benchmark parameters: vehicle "pe1999" (SPEC 1.1), environment (SPEC 1.2), helix
-    (SPEC 1.3), initial state and run (SPEC 1.4), NFRLC gains of Scenario 1 or 2 (SPEC 2,
-    paper Section IV), PD baseline gains (SPEC 4). The SPEC 1.2 "10 cos 0.1t" terms are
+    """Benchmark parameters: vehicle "pe1999" (docs/spec.md §1.1), environment (docs/spec.md §1.2), helix
+    (docs/spec.md §1.3), initial state and run (docs/spec.md §1.4), NFRLC gains of Scenario 1 or 2 (docs/spec.md §2,
+    paper Section IV), PD baseline gains (docs/spec.md §4). The docs/spec.md §1.2 "10 cos 0.1t" terms are
     written as sin(0.1t + pi/2)."""
     if scenario not in (1, 2):
         raise ValueError("scenario must be 1 or 2, got %r" % (scenario,))
@@ -1273,7 +1273,7 @@ def _self_check(verbose=True):
     )
     report("table spline C2 at interior knots", c2, 1e-6)
 
-    # plant: Coriolis does no work, restoring reduces to SPEC form
+    # plant: Coriolis does no work, restoring reduces to the form of docs/spec.md §1.1
     nu = rng.normal(size=6)
     M = p["vehicle"]["inertia"]
     report("nu^T C(nu) nu = 0", abs(nu @ coriolis(M, nu) @ nu), 1e-10)
@@ -1285,7 +1285,7 @@ def _self_check(verbose=True):
         [0, 0, 0, Wb * 0.02 * np.cos(qq[4]) * np.sin(qq[3]), Wb * 0.02 * np.sin(qq[4]), 0]
     )
     report(
-        "restoring reduces to SPEC 1.1", np.max(np.abs(restoring(qq, p["vehicle"]) - spec_g)), 1e-12
+        "restoring reduces to docs/spec.md §1.1", np.max(np.abs(restoring(qq, p["vehicle"]) - spec_g)), 1e-12
     )
     J1 = rotation_J1(qq)
     report("J1 orthonormal", np.max(np.abs(J1 @ J1.T - np.eye(3))), 1e-14)

@@ -59,7 +59,7 @@ __all__ = [
 
 
 def paper_scenario(number: int) -> _core.Scenario:
-    """Return the paper's Scenario 1 or 2 (SPEC 1-2) as an editable :class:`Scenario`.
+    """Return the paper's Scenario 1 or 2 (docs/spec.md §1-2) as an editable :class:`Scenario`.
 
     Scenario 2 differs from Scenario 1 in the funnel rates a_1..a_3 = 0.1 and
     Lambda = diag(12, 12, 12, 1, 1, 1) (paper, Section IV-B).
@@ -240,7 +240,7 @@ VEHICLE_PRESETS = ("pe1999", "bluerov2_heavy", "rexrov2")
 
 
 def vehicle_preset(name: str) -> _core.VehicleParameters:
-    """The vehicle preset ``name`` (one of :data:`VEHICLE_PRESETS`): ``"pe1999"`` (SPEC 1.1,
+    """The vehicle preset ``name`` (one of :data:`VEHICLE_PRESETS`): ``"pe1999"`` (docs/spec.md §1.1,
     the paper scenarios' plant), ``"bluerov2_heavy"`` or ``"rexrov2"`` (thruster-driven; sources
     and conventions in ``docs/vehicles.md``)."""
     if name not in VEHICLE_PRESETS:

@@ -27,7 +27,7 @@ __all__ = [
 AXES = ("x", "y", "z", "phi", "theta", "psi")
 
 SIGNALS = _core.signal_names()  # the recorder's channels: one list, kept in C++
-"""Recorded signals (SPEC 5); rows are samples, columns axes."""
+"""Recorded signals (docs/spec.md §5); rows are samples, columns axes."""
 THRUSTER_SIGNALS = ("thruster_demand", "thruster_command", "thruster_force")
 """The per-thruster tables recorded for a thruster-driven vehicle (samples x thrusters)."""
 
@@ -39,9 +39,9 @@ class Result:
     ``status`` says how it ended (:class:`StatusInfo`: finished, funnel breach, diverged,
     singular attitude, with time, axis and message); every array holds what was recorded up to
     that point. Signals are sampled every ``scenario.record_every`` steps at the start of a step
-    (SPEC 3); the weights ``W``, ``V`` every ``scenario.weights.every`` steps at ``t_weights``.
-    ``min_margin`` is the minimum normalised funnel margin per axis over *every* step (SPEC 6).
-    ``mode`` is ``"continuous"`` (the built-in law evaluated at every RK4 stage, SPEC 3) or
+    (docs/spec.md §3); the weights ``W``, ``V`` every ``scenario.weights.every`` steps at ``t_weights``.
+    ``min_margin`` is the minimum normalised funnel margin per axis over *every* step (docs/spec.md §6).
+    ``mode`` is ``"continuous"`` (the built-in law evaluated at every RK4 stage, docs/spec.md §3) or
     ``"digital"`` (the controller sampled every ``control_period`` s, tau held in between).
     """
 
@@ -111,7 +111,7 @@ class Result:
     wall_time: float
     """Wall time of the C++ loop [s]."""
     mode: str = "continuous"
-    """``"continuous"`` (the law at every RK4 stage, SPEC 3) or ``"digital"`` (sampled)."""
+    """``"continuous"`` (the law at every RK4 stage, docs/spec.md §3) or ``"digital"`` (sampled)."""
     control_period: float = 0.0
     """T_c of the digital loop (0 when continuous) [s]."""
     thruster_demand: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))

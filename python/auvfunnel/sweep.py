@@ -162,7 +162,7 @@ def _finish_row(row: dict[str, Any], result, trace_every: int) -> dict[str, Any]
 
 
 def run_case(case: Mapping[str, Any], trace_every: int = 0) -> dict[str, Any]:
-    """Run one case and return its row: inputs, status and the SPEC 6 metrics (never raises
+    """Run one case and return its row: inputs, status and the docs/spec.md §6 metrics (never raises
     for a failing case: invalid parameters give status 'invalid' with the message)."""
     from .simulation import simulate
 
@@ -240,7 +240,7 @@ def sweep(
     a vector field or slice sets every entry); ``samples`` random
     plants are drawn per grid point from ``uncertainty`` with seeds spawned from ``seed``.
     Columns: the case's inputs, ``controller``, ``status`` (and its time and message), the overall
-    SPEC 6 metrics of :func:`auvfunnel.metrics.summary` and ``min_margin_<axis>``. With
+    docs/spec.md §6 metrics of :func:`auvfunnel.metrics.summary` and ``min_margin_<axis>``. With
     ``traces=k`` each row also keeps e, the funnel and tau_s decimated by k (column ``trace``).
     The knobs are those of :mod:`auvfunnel.runner`: ``backend`` "threads" (default),
     "processes" or "dask" (``client`` a ``dask.distributed.Client``; a ``LocalCluster`` of

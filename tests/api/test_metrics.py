@@ -1,4 +1,4 @@
-"""Metrics (SPEC 6) on hand-made signals with known answers, and compare() against serial runs."""
+"""Metrics (docs/spec.md §6) on hand-made signals with known answers, and compare() against serial runs."""
 
 from __future__ import annotations
 
@@ -412,7 +412,7 @@ def test_report_smoke(tmp_path):
             assert f"](scenario{n}_{name}.png)" in text
     for k in range(1, 7):
         assert f"### ({k})" in text
-    assert "SPEC" in text and "62" in text
+    assert "docs/spec.md §1" in text and "62" in text
     # the paper's six claims, and claim (3) once more with the tuned settings (docs/chatter.md)
     assert len(out["claims"]) == 7
     assert out["claims"][6]["claim"].startswith("(3) with the tuned settings")

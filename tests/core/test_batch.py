@@ -110,7 +110,7 @@ def test_noise_and_current_in_lanes():
         s.environment.current_std = np.array([0.05, 0.05, 0.02])
         s.environment.seed = 100 + i
         scenarios.append(s)
-    results = af.simulate_batch(scenarios, "nfrlc", threads=1)
+    results = af.simulate_batch(scenarios, "nfrlc", workers=1)
     for scenario, batched in zip(scenarios, results):
         alone = af.simulate(scenario, "nfrlc")
         for name in SIGNALS:

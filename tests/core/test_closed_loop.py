@@ -1,4 +1,4 @@
-"""The NFRLC closed loop (SPEC 2-3, Eq. 5-35) against the NumPy reference, and its maths."""
+"""The NFRLC closed loop (docs/spec.md §2-3, Eq. 5-35) against the NumPy reference, and its maths."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The controller interface and the digital loop (issue: bring your own controller).
+"""The controller interface and the digital loop (docs/guide/own-controller.md).
 
 * user controllers (Python subclasses of ``auvfunnel.Controller``) close the loop, once per
   control period, with tau held in between;

@@ -1,4 +1,4 @@
-"""The vehicle plant (SPEC 1.1, Eq. 1-4): C++ against the NumPy reference and physics checks."""
+"""The vehicle plant (docs/spec.md §1.1, Eq. 1-4): C++ against the NumPy reference and physics checks."""
 
 from __future__ import annotations
 

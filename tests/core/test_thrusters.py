@@ -1,4 +1,4 @@
-"""Thrusters, control allocation and the BlueROV2 Heavy / RexROV2 presets (issue 14).
+"""Thrusters, control allocation and the BlueROV2 Heavy / RexROV2 presets (docs/vehicles.md).
 
 Independent references: the allocation matrix is rebuilt here from the published geometry with
 NumPy, the constrained allocation is checked against quadprog (Goldfarb-Idnani dual active

@@ -1,4 +1,4 @@
-"""Issue 15 (docs/chatter.md): the ablation switches of the NFRLC law (each changes what its
+"""Why the NFRLC chatters (docs/chatter.md): the ablation switches of the NFRLC law (each changes what its
 equation says, against the NumPy reference too; defaults change nothing), the chatter metrics
 on hand-made signals, and the shipped tuned scenario files."""
 
@@ -115,7 +115,7 @@ def test_defaults_change_nothing():
 
 
 def test_no_critic_anywhere_is_ppc_mnn():
-    """Both critic switches off: the NFRLC's commands are PPC-MNN's (SPEC 4), bit for bit."""
+    """Both critic switches off: the NFRLC's commands are PPC-MNN's (docs/spec.md §4), bit for bit."""
     s = af.paper_scenario(1)
     s.duration = 5.0
     t = s.copy()

@@ -1,4 +1,4 @@
-"""Claims of docs/reliability.md and the SPEC that no other test checks: the ocean current, the
+"""Claims of docs/reliability.md and docs/spec.md that no other test checks: the ocean current, the
 measurement noise, the weight-norm and observer-rate monitors, the attitude check on the noisy
 measured pose, and the desired trajectories (values, velocities and accelerations) against the
 NumPy reference, with the table's natural C2 spline and linear extrapolation. Short runs only.

@@ -21,7 +21,7 @@ except ImportError as error:  # pragma: no cover - exercised without the extra
 
 from .. import _core
 from ..scenarios import paper_scenario
-from ..sweep import Uncertainty, perturb
+from ..uncertainty import Uncertainty, draw_initial_pose, perturb
 
 __all__ = [
     "RewardWeights",
@@ -158,15 +158,6 @@ def _forces(config: _Config, actions: np.ndarray) -> np.ndarray:
     return np.where(actions >= 0.0, actions * config.forward, -actions * config.reverse)
 
 
-def _initial_pose(scenario, rng: np.random.Generator, fraction: float) -> np.ndarray:
-    """q(0) drawn inside the funnel at t = 0: +-fraction of its half-width around its middle."""
-    state = _core.Funnel(scenario.gains.funnel).evaluate(0.0)
-    lower, upper = np.array(state.lower), np.array(state.upper)
-    desired = scenario.trajectory.evaluate(0.0)
-    u = rng.uniform(-1.0, 1.0, 6) * float(fraction)
-    return np.array(desired.pose) + 0.5 * (upper + lower) + u * 0.5 * (upper - lower)
-
-
 class _Episode:
     """One env's loop and the constants of its episode."""
 
@@ -187,7 +178,7 @@ class _Episode:
         if r.environment_seed:
             scenario.environment.seed = int(rng.integers(2**63))
         if r.initial_pose_fraction is not None:
-            scenario.q0 = _initial_pose(scenario, rng, r.initial_pose_fraction)
+            scenario.q0 = draw_initial_pose(scenario, rng, r.initial_pose_fraction)
         self.scenario = scenario
         self.loop = _core.ClosedLoop(scenario, _core.ExternalController("agent"))
         self.loop.start_external()

@@ -1,7 +1,7 @@
 """Why the NFRLC chatters, and settings that do not (``docs/chatter.md``).
 
 * :func:`input_scale` builds the 79 factors of ``gains.nfrlc.input_scale`` block by block
-  (x̂ = [1, ε, ℓ2/k_o, ν̂, τ_prev, η_l, η̇_l, η̈_l, η_u, η̇_u, η̈_u, q, q̇_d, q̈_d], SPEC 2);
+  (x̂ = [1, ε, ℓ2/k_o, ν̂, τ_prev, η_l, η̇_l, η̈_l, η_u, η̇_u, η̈_u, q, q̇_d, q̈_d], docs/spec.md §2);
 * :func:`ablations` lists the ablation switches of the law (each a function editing a
   scenario) and :func:`ablation_table` runs them;
 * :func:`smoothness_objective` is the documented objective of the settings search and
@@ -50,7 +50,7 @@ INPUT_BLOCKS: dict[str, slice] = {
     "q_desired_dot": slice(67, 73),
     "q_desired_ddot": slice(73, 79),
 }
-"""The blocks of x̂ (SPEC 2 order) and their entries."""
+"""The blocks of x̂ (docs/spec.md §2 order) and their entries."""
 
 TUNING_UNCERTAINTY = dict(inertia=0.2, linear_damping=0.2, random_disturbance_phase=True)
 """The perturbed plants of the search and of its held-out check: ±20 % on the diagonals of M

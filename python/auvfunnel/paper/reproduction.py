@@ -285,7 +285,7 @@ def report(
     ``scenario{n}_metrics.csv`` (one row per controller), ``scenario{n}_metrics_axes.csv``
     (per controller and axis), ``scenario{n}_errors.png``, ``scenario{n}_forces.png`` and
     ``scenario{n}_torques.png``; then a gain study (K_p and Λ scaled by ``gain_factors``), serial
-    timing repeats and the SPEC 7 sensitivity run, and ``reproduction.md`` with the verdict on
+    timing repeats and the docs/spec.md §7 sensitivity run, and ``reproduction.md`` with the verdict on
     each claim of the paper's Section IV (tables inlined, the figures linked relatively: keep
     them next to it).
 
@@ -505,7 +505,7 @@ def _claim_3(scenarios, tables) -> dict:
             )
         if "ppc_mnn" in t.index:
             lines.append(
-                f"Scenario {n}: PPC-MNN is the NFRLC with the critic removed (SPEC 4), so the "
+                f"Scenario {n}: PPC-MNN is the NFRLC with the critic removed (docs/spec.md §4), so the "
                 "difference between these two rows is the critic's contribution."
             )
     if lines:
@@ -619,9 +619,9 @@ def _claim_5(scenarios, timing) -> dict:
 
 
 def _claim_6(sens) -> dict:
-    """Claim (6) SPEC 7 sensitivity (not a paper claim)."""
+    """Claim (6) docs/spec.md §7 sensitivity (not a paper claim)."""
     lines = [
-        "SPEC 7 (an independent implementation): round-off level up to t = 5 s, about "
+        "docs/spec.md §7 (an independent implementation): round-off level up to t = 5 s, about "
         "1e-7 of the funnel width by t = 10 s, about 2 % by t = 20 s, similar margins."
     ]
     for n, sv in sens.items():
@@ -646,7 +646,7 @@ def _claim_6(sens) -> dict:
             "controllers smaller than this are not meaningful."
         )
     return {
-        "claim": "(6) SPEC 7: with the paper's gains the loop is not smooth; round-off-sized "
+        "claim": "(6) docs/spec.md §7: with the paper's gains the loop is not smooth; round-off-sized "
         "changes grow, so runs are compared by statistics, not point by point.",
         "verdict": "Observed" if sens else "Not evaluated",
         "detail": lines,
@@ -740,13 +740,13 @@ def _reproduction_md(
         "Γ_v, δ_v, Γ_f, δ_f; Q, Θ, p⁰, c_r, k1..k4, K_p), Scenario 2's changes (a_1..a_3 = 0.1, "
         "Λ = diag(12, 12, 12, 1, 1, 1)), the initial pose q(0) = (10, 10, 10, π/4, π/4, π/4), "
         "the claims checked below and the CPU times 62 / 46 / 15 ms.",
-        "* **The SPEC's substitute benchmark (SPEC §1),** because the paper takes them from its "
+        "* **The specification's substitute benchmark (docs/spec.md §1),** because the paper takes them from its "
         'reference [6], whose numbers are not available: the vehicle "pe1999" (Pettersen & '
         "Egeland 1999 diagonal M, D, W = B = 1813 N, r_g = (0, 0, 0.02) m, quadratic "
         "unmodeled drag), the actuator limits τ_max = (300, 300, 300) N, (100, 100, 100) N m and "
         "r = 1, the disturbance δ(t), the helix x_d = 5cos 0.1t, y_d = 5 + 5 sin 0.1t, "
         "z_d = 5 + 0.1t, ψ_d = 0.05t, ν(0) = 0, RK4 with h = 1 ms over 100 s.",
-        "* **Reconstructed baselines (SPEC §4):** the paper does not print [6] or NPPOFC. "
+        "* **Reconstructed baselines (docs/spec.md §4):** the paper does not print [6] or NPPOFC. "
         '"PPC-MNN" stands for [6] (NFRLC without the critic); "NPPOFC" is PPC-MNN without the '
         "performance transformation (funnels checked, not enforced). The PD controller is ours "
         "(a floor), not in the paper. A verdict on a baseline is therefore a verdict on these "
@@ -754,7 +754,7 @@ def _reproduction_md(
         "",
         "## Metrics",
         "",
-        "SPEC §6, computed by `auvfunnel.metrics.metrics`. Minimum margin "
+        "docs/spec.md §6, computed by `auvfunnel.metrics.metrics`. Minimum margin "
         "min(η_u − e, e − η_l)/(η_u − η_l) over every integration step (≤ 0: breach; a "
         "funnel-enforcing run stops at its first breach). RMS and max |e| after the settling "
         "time: by default ln(20)/a_i per axis (the funnel's decaying part down to 5 %): 54.5 s "
