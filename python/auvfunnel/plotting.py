@@ -30,16 +30,18 @@ legend labels are the controller names unless ``labels=`` is given. Extra keywor
 
 Long lines are decimated at draw time (``decimate=True``, the default of every panel
 function and of :func:`figure_sheet`): each time a raster (Agg) renderer draws a solid line --
-``savefig`` to PNG, a notebook's inline or interactive figure -- it hands over only the first,
-last, minimum and maximum sample of each pixel column of the axes as they are then (view
-limits, width in pixels = figure size x dpi; :func:`minmax_decimation`). At that resolution
-the drawn envelope is that of every sample -- spikes one sample wide included -- and the
-line keeps all its data (``get_data``), so a zoom or pan redraws exactly from it. The
-trade-off: the pixels are those of the full line up to anti-aliasing within a column (the
-look test allows 0.5 % of the pixels to differ), and what is drawn is exact only for the
-renderer's own resolution: vector output (PDF, SVG, PS), which a viewer may zoom, gets every
-sample, and so do dashed or dotted lines (their dash pattern follows the path's length) and
-lines with markers. ``decimate=False`` draws every sample everywhere.
+``savefig`` to PNG, a notebook's inline or interactive figure -- it hands over only the first
+and last sample of each pixel column of the axes as they are then (view limits, width in
+pixels = figure size x dpi) and the column's minimum and maximum with their neighbours
+(:func:`minmax_decimation`). At that resolution the drawn envelope is that of every sample --
+spikes one sample wide included -- and the line keeps all its data (``get_data``), so a zoom
+or pan redraws exactly from it. The trade-off: the pixels are those of the full line up to
+anti-aliasing inside a column (on the Scenario 1 sheet at 110 dpi, 0.07 % of the pixels
+differ by more than 64/255), and only the renderer's own resolution is exact: vector output
+(PDF, SVG, PS), which a viewer may zoom, gets every sample, and so do dashed or dotted lines
+(their dash pattern follows the path's length) and lines with markers. ``decimate=False``
+draws every sample everywhere. Decimation saves drawing time in proportion to the samples per
+pixel column; the cost of the axes themselves (ticks, labels, layout) stays.
 
 matplotlib is imported only when a function is called, so ``import auvfunnel`` (and even
 ``from auvfunnel import plotting``) works without it.
@@ -67,6 +69,7 @@ __all__ = [
     "Panel",
     "animate_vehicle",
     "figure_sheet",
+    "minmax_decimation",
     "plot_V_weights",
     "plot_W_weights",
     "plot_error",
@@ -80,7 +83,6 @@ __all__ = [
     "plot_torques",
     "plot_trajectory_3d",
     "plot_weight_norms",
-    "minmax_decimation",
 ]
 
 ResultsLike = Union["Result", Sequence["Result"], Mapping[str, "Result"]]
@@ -190,9 +192,9 @@ def minmax_decimation(columns: np.ndarray, y: np.ndarray) -> np.ndarray:
     same vertical extent in each column, joins the columns by the same segments as the full
     line and reaches each extreme along its true flanks, so at that resolution it draws the
     same envelope -- a spike one sample wide survives, a ramp keeps its end points. At most 8
-    samples per column and line are kept. Non-finite values (NaN,
-    +-inf: the gaps matplotlib leaves in a line) are kept with both neighbours, so every gap
-    starts and ends where it does in the full line.
+    samples per column and line are kept. Non-finite values (NaN, +-inf: the gaps matplotlib
+    leaves in a line) are kept with both neighbours, so every gap starts and ends where it
+    does in the full line.
 
     Returns a boolean mask of ``y``'s shape; ``x[mask]``, ``y[mask]`` (per column of a 2-D
     ``y``) is the decimated line. ValueError for mismatched lengths or non-monotone columns.
@@ -262,8 +264,9 @@ def _decimated_line_class() -> type:
 
         At each draw the samples are mapped to the pixel columns of the axes as they are now
         (view limits, axes width in pixels = figure size x dpi) and
-        :func:`minmax_decimation` keeps the first, last, minimum and maximum of each column;
-        a zoom or resize redraws from the full data, which the line keeps (``get_data``).
+        :func:`minmax_decimation` keeps the first, last, minimum and maximum of each column
+        (the extremes with their neighbours); a zoom or resize redraws from the full data,
+        which the line keeps (``get_data``).
         Only solid lines without markers in default draw style, on rectilinear axes in data
         coordinates, are decimated; vector renderers (PDF, SVG, PS) get every sample, so a
         zoomed document stays exact.
@@ -271,6 +274,11 @@ def _decimated_line_class() -> type:
 
         _decimating = None  # the renderer while Line2D.draw runs
         _decimation_cache = None  # the _Decimation of the last draw
+
+        def __getstate__(self):
+            state = super().__getstate__()
+            state["_decimation_cache"] = None  # made again at the next draw
+            return state
 
         def draw(self, renderer):
             self._decimating = renderer

@@ -603,9 +603,9 @@ def test_decimated_sheet_looks_like_the_full_one(paper_run):
 
     At most 0.3 % of the pixels may differ by more than 64/255 in a channel (anti-aliasing
     of a line inside a pixel column) and the mean absolute difference must stay under
-    0.4/255 (measured: 0.08 % and 0.10). Broken decimation misses both by far: keeping only
-    each column's first and last sample (spikes and chattering lost) gives 1.5 % and 1.7,
-    columns 4 pixels wide 1.2 % and 1.3.
+    0.4/255 (measured: 0.07 % and 0.09). Broken decimation misses both by far: keeping only
+    each column's first and last sample (spikes and chattering lost) gives about 1.5 % and
+    1.7, columns 4 pixels wide about 1.2 % and 1.3.
     """
     dpi = 110
     full = _render(plotting.figure_sheet(paper_run, decimate=False), dpi)
