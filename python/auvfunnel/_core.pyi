@@ -1,12 +1,12 @@
 """
-auvfunnel._core: the C++17/Eigen core of auvfunnel (6-DOF AUV plant, funnel, high-gain observer, actor MNN, critic IT2FNN, NFRLC and baselines, closed loop). Equation numbers refer to Elhaki et al., IEEE Access 9 (2021); SPEC sections to the project's SPEC.md.
+auvfunnel._core: the C++17/Eigen core of auvfunnel (6-DOF AUV plant, funnel, high-gain observer, actor MNN, critic IT2FNN, NFRLC and baselines, closed loop). Equation numbers refer to Elhaki et al., IEEE Access 9 (2021); section numbers (§n) to the model specification, docs/spec.md.
 """
 from __future__ import annotations
 import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AllocationMethod', 'AllocationSettings', 'BatchSettings', 'BuiltinController', 'ClosedLoop', 'ClosedLoopBatch', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'LoopPool', 'Measurement', 'MonitorSettings', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'allocation_matrix', 'apply_batch', 'apply_batch_compatible', 'apply_batch_ready', 'batch_compatible', 'batch_lane_width', 'batch_refusal', 'batch_simd_target', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'reinforcement_signal', 'rotation_matrix', 'run_batch', 'signal_names', 'simd_target', 'simulate_open_loop', 'skew', 'write_observations']
+__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AllocationMethod', 'AllocationSettings', 'BatchSettings', 'BuiltinController', 'ClosedLoop', 'ClosedLoopBatch', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'LoopPool', 'Measurement', 'MonitorSettings', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SimdTarget', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'allocation_matrix', 'apply_batch', 'apply_batch_compatible', 'apply_batch_ready', 'batch_compatible', 'batch_lane_width', 'batch_refusal', 'batch_simd_target', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'network_input_layout', 'reinforcement_signal', 'rotation_matrix', 'run_batch', 'signal_names', 'simd_target', 'simd_target_name', 'simulate_open_loop', 'skew', 'state_layout', 'write_observations']
 class ThrusterDynamics:
     """
     Dynamics from a thruster's static force F(u) to the force it delivers.
@@ -351,7 +351,7 @@ class ThrusterActuator:
         """
 class VehicleParameters:
     """
-    Physical parameters of the vehicle, Eq. (1)-(4). Defaults: the 'pe1999' set of SPEC 1.1 (Pettersen & Egeland 1999).
+    Physical parameters of the vehicle, Eq. (1)-(4). Defaults: the 'pe1999' set of docs/spec.md §1.1 (Pettersen & Egeland 1999).
     """
     @staticmethod
     def bluerov2_heavy() -> VehicleParameters:
@@ -361,7 +361,7 @@ class VehicleParameters:
     @staticmethod
     def pe1999() -> VehicleParameters:
         """
-        The parameter set of SPEC 1.1.
+        The parameter set of docs/spec.md §1.1.
         """
     @staticmethod
     def rexrov2() -> VehicleParameters:
@@ -480,7 +480,7 @@ class Vehicle:
         """
     def restoring(self, q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
         """
-        g(q), the general Fossen restoring vector (SPEC 1.1).
+        g(q), the general Fossen restoring vector (docs/spec.md §1.1).
         """
     def saturate(self, tau: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
         """
@@ -501,11 +501,11 @@ class Vehicle:
         """
 class EnvironmentParameters:
     """
-    Disturbance delta(t) of SPEC 1.2, Gauss-Markov current and measurement noise (off by default).
+    Disturbance delta(t) of docs/spec.md §1.2, Gauss-Markov current and measurement noise (off by default).
     """
     def __init__(self) -> None:
         """
-        SPEC 1.2 defaults, no current, no noise.
+        docs/spec.md §1.2 defaults, no current, no noise.
         """
     def __repr__(self) -> str:
         ...
@@ -556,7 +556,7 @@ class EnvironmentParameters:
     @property
     def disturbance_phase(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
         """
-        phase [rad] (pi/2 gives the cos terms of SPEC 1.2).
+        phase [rad] (pi/2 gives the cos terms of docs/spec.md §1.2).
         """
     @disturbance_phase.setter
     def disturbance_phase(self, arg1: typing.Any) -> None:
@@ -591,7 +591,7 @@ class Environment:
         """
     def disturbance(self, t: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
         """
-        delta(t), SPEC 1.2.
+        delta(t), docs/spec.md §1.2.
         """
     def reset(self) -> None:
         """
@@ -641,11 +641,11 @@ class DesiredState:
         ...
 class HelixTrajectory:
     """
-    Helix of SPEC 1.3: x = c_x + R cos(w t), y = c_y + R sin(w t), z = c_z + v_z t, phi = roll, theta = pitch, psi = yaw_0 + yaw_rate t.
+    Helix of docs/spec.md §1.3: x = c_x + R cos(w t), y = c_y + R sin(w t), z = c_z + v_z t, phi = roll, theta = pitch, psi = yaw_0 + yaw_rate t.
     """
     def __init__(self) -> None:
         """
-        The SPEC 1.3 helix.
+        The docs/spec.md §1.3 helix.
         """
     def __repr__(self) -> str:
         ...
@@ -1346,7 +1346,7 @@ class CriticNetwork:
         """
 class ControllerKind:
     """
-    Which controller closes the loop (SPEC 2, 4).
+    Which controller closes the loop (docs/spec.md §2, 4).
     
     Members:
     
@@ -1446,7 +1446,7 @@ class NfrlcParameters:
     @property
     def input_scale(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[79, 1]"]:
         """
-        Factor of each of the 79 entries of x_hat (SPEC 2 order; default 1, the paper); auvfunnel.chatter.input_scale builds it by block.
+        Factor of each of the 79 entries of x_hat (docs/spec.md §2 order; default 1, the paper); auvfunnel.chatter.input_scale builds it by block.
         """
     @input_scale.setter
     def input_scale(self, arg1: typing.Any) -> None:
@@ -1494,7 +1494,7 @@ class NfrlcParameters:
     @property
     def tau_prev_applied(self) -> bool:
         """
-        Ablation (default False, SPEC 2): tau_prev in x_hat is the commanded tau; True: its saturation tau_s of (3).
+        Ablation (default False, docs/spec.md §2): tau_prev in x_hat is the commanded tau; True: its saturation tau_s of (3).
         """
     @tau_prev_applied.setter
     def tau_prev_applied(self, arg0: bool) -> None:
@@ -1738,7 +1738,7 @@ class Controller:
         """
 class BuiltinController(Controller):
     """
-    A built-in law (NFRLC family or PD): its states are blocks of the closed-loop state in the continuous mode (SPEC 3); in the digital mode one RK4 step of T_c of the controller's ODE per update with the measurement held.
+    A built-in law (NFRLC family or PD): its states are blocks of the closed-loop state in the continuous mode (docs/spec.md §3); in the digital mode one RK4 step of T_c of the controller's ODE per update with the measurement held.
     """
     def __copy__(self) -> BuiltinController:
         """
@@ -1784,7 +1784,7 @@ class NfrlcController(FunnelController):
         """
 class PpcMnnController(FunnelController):
     """
-    PPC-MNN (SPEC 4, the paper's [6]): the NFRLC without critic.
+    PPC-MNN (docs/spec.md §4, the paper's [6]): the NFRLC without critic.
     """
     def __init__(self) -> None:
         """
@@ -1792,7 +1792,7 @@ class PpcMnnController(FunnelController):
         """
 class NppofcController(FunnelController):
     """
-    NPPOFC (SPEC 4): PPC-MNN with epsilon := e; funnel not enforced.
+    NPPOFC (docs/spec.md §4): PPC-MNN with epsilon := e; funnel not enforced.
     """
     def __init__(self) -> None:
         """
@@ -2001,7 +2001,7 @@ class WeightRecording:
         ...
 class Scenario:
     """
-    Everything that defines one run. Defaults: the paper's Scenario 1 on the SPEC 1 benchmark (vehicle pe1999, helix, SPEC 1.2 disturbance).
+    Everything that defines one run. Defaults: the paper's Scenario 1 on the docs/spec.md §1 benchmark (vehicle pe1999, helix, docs/spec.md §1.2 disturbance).
     """
     @staticmethod
     def from_dict(data: typing.Any, partial: bool = True) -> typing.Any:
@@ -2167,7 +2167,7 @@ class Scenario:
         ...
 class ClosedLoop:
     """
-    Plant + controller as one ODE (SPEC 3), RK4 at dt, recording every signal of SPEC 5. One object must not be stepped from two threads at once (RuntimeError); distinct objects run in parallel.
+    Plant + controller as one ODE (docs/spec.md §3), RK4 at dt, recording every signal of docs/spec.md §5. One object must not be stepped from two threads at once (RuntimeError); distinct objects run in parallel.
     """
     def __init__(self, scenario: Scenario, controller: typing.Any = 'nfrlc') -> None:
         """
@@ -2359,6 +2359,59 @@ class LoopPool:
         """
         Number of threads.
         """
+class SimdTarget:
+    """
+    The vector code of a batch: automatic (the best this CPU runs, chosen at run time), portable (4 lanes), avx2 (4 lanes), avx512 (8 lanes); a target the CPU lacks falls back to the next one.
+    
+    Members:
+    
+      automatic : The best this CPU runs (AUVFUNNEL_SIMD caps it).
+    
+      portable : Plain SSE2 code, four lanes.
+    
+      avx2 : AVX2, four lanes.
+    
+      avx512 : AVX-512, eight lanes.
+    """
+    __members__: typing.ClassVar[dict[str, SimdTarget]]
+    automatic: typing.ClassVar[SimdTarget]
+    avx2: typing.ClassVar[SimdTarget]
+    avx512: typing.ClassVar[SimdTarget]
+    portable: typing.ClassVar[SimdTarget]
+    @typing.overload
+    def __eq__(self, other: SimdTarget) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: SimdTarget) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
 class BatchSettings:
     """
     Settings of run_batch().
@@ -2378,12 +2431,12 @@ class BatchSettings:
     def batch(self, arg0: bool) -> None:
         ...
     @property
-    def target(self) -> int:
+    def target(self) -> SimdTarget:
         """
-        -1: the code chosen at run time; 0: portable (4 lanes); 1: AVX2 (4 lanes); 2: AVX-512 (8 lanes); a target the CPU lacks falls back to the next one.
+        The vector code (SimdTarget, or its name): automatic (chosen at run time), portable (4 lanes), avx2 (4 lanes), avx512 (8 lanes); a target the CPU lacks falls back to the next one. (An int, -1/0/1/2, is deprecated.)
         """
     @target.setter
-    def target(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def target(self, arg1: typing.Any) -> None:
         ...
     @property
     def threads(self) -> int:
@@ -2397,9 +2450,9 @@ class ClosedLoopBatch:
     """
     One batch: up to batch_lane_width() batch_compatible loops advanced together in the lanes of the vector units.
     """
-    def __init__(self, loops: collections.abc.Sequence[ClosedLoop], target: typing.SupportsInt | typing.SupportsIndex = -1) -> None:
+    def __init__(self, loops: collections.abc.Sequence[ClosedLoop], target: typing.Any = ...) -> None:
         """
-        Loads the loops (ValueError for an empty or too long list, a loop that cannot be batched or is not compatible with the first, or a loop given twice). target: -1 chosen at run time, 0 portable, 1 AVX2, 2 AVX-512.
+        Loads the loops (ValueError for an empty or too long list, a loop that cannot be batched or is not compatible with the first, or a loop given twice). target: a SimdTarget or its name (an int is deprecated).
         """
     def run(self) -> None:
         """
@@ -2412,15 +2465,19 @@ class ClosedLoopBatch:
         """
 def _paper_scenario(number: typing.SupportsInt | typing.SupportsIndex) -> Scenario:
     """
-    The paper's Scenario 1 or 2 (SPEC 1-2).
+    The paper's Scenario 1 or 2 (docs/spec.md §1-2).
+    """
+def _register_scenario_files(functions: dict) -> None:
+    """
+    Called once by auvfunnel at import: the Python functions behind Scenario.to_dict, from_dict, to_toml and from_toml (dict keys scenario_to_dict, scenario_from_dict, save_scenario, load_scenario).
     """
 def allocation_matrix(thrusters: collections.abc.Sequence[ThrusterParameters]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
     """
     B (6 x n), column i = [d_i; r_i x d_i]; ValueError naming a bad thruster or the degrees of freedom a rank-deficient set cannot actuate.
     """
-def apply_batch(loops: collections.abc.Sequence[ClosedLoop], commands: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], target: typing.SupportsInt | typing.SupportsIndex = -1) -> list:
+def apply_batch(loops: collections.abc.Sequence[ClosedLoop], commands: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], target: typing.Any = ...) -> list:
     """
-    ClosedLoop.apply(commands[k]) for 1 to batch_lane_width() apply_batch_ready, compatible loops, their plants in the lanes of one SIMD register (GIL released); returns their statuses. Each loop is left exactly as apply() would leave it; a lane that meets a singular attitude, a non-finite state or a breach of an enforced funnel runs its period alone. target as ClosedLoopBatch (-1: chosen at run time). ValueError for a loop that is not ready or not compatible with the first.
+    ClosedLoop.apply(commands[k]) for 1 to batch_lane_width() apply_batch_ready, compatible loops, their plants in the lanes of one SIMD register (GIL released); returns their statuses. Each loop is left exactly as apply() would leave it; a lane that meets a singular attitude, a non-finite state or a breach of an enforced funnel runs its period alone. target as ClosedLoopBatch. ValueError for a loop that is not ready or not compatible with the first.
     """
 def apply_batch_compatible(a: ClosedLoop, b: ClosedLoop) -> bool:
     """
@@ -2470,13 +2527,17 @@ def make_controller(kind: ControllerKind) -> BuiltinController:
     """
     A new built-in controller of that ControllerKind.
     """
+def network_input_layout() -> dict:
+    """
+    The blocks of the network input x_hat (79 entries, docs/spec.md §2) as an ordered dict name -> slice: bias, epsilon, epsilon_dot_hat, nu_hat, tau_prev, eta_lower, eta_lower_dot, eta_lower_ddot, eta_upper, eta_upper_dot, eta_upper_ddot, q, q_desired_dot, q_desired_ddot.
+    """
 def reinforcement_signal(filtered_error: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], critic_output: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
     """
     S_x = eps_f + ||eps_f|| (0.5 F^T sigma_f), Eq. (29).
     """
 def rotation_matrix(q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
     """
-    J1(phi, theta, psi): zyx rotation body -> inertial (SPEC 1.1).
+    J1(phi, theta, psi): zyx rotation body -> inertial (docs/spec.md §1.1).
     """
 def run_batch(loops: collections.abc.Sequence[ClosedLoop], settings: BatchSettings = ...) -> None:
     """
@@ -2484,11 +2545,15 @@ def run_batch(loops: collections.abc.Sequence[ClosedLoop], settings: BatchSettin
     """
 def signal_names() -> tuple:
     """
-    Names of the recorded signals (SPEC 5), in the recorder's order.
+    Names of the recorded signals (docs/spec.md §5), in the recorder's order.
     """
 def simd_target() -> str:
     """
     'avx2' or 'portable': the code path of the input-layer kernels (V_hat^T x_hat and the RK4 update of V_hat) on this machine. AUVFUNNEL_SIMD=portable, set before import, forces the portable one; both give the same bits.
+    """
+def simd_target_name(target: SimdTarget) -> str:
+    """
+    'automatic', 'portable', 'avx2' or 'avx512'.
     """
 def simulate_open_loop(vehicle: VehicleParameters, environment: EnvironmentParameters, q0: typing.Any, nu0: typing.Any, duration: typing.SupportsFloat | typing.SupportsIndex, dt: typing.SupportsFloat | typing.SupportsIndex, tau: typing.Any = None, tau_times: typing.Any = None, tau_values: typing.Any = None) -> dict:
     """
@@ -2497,6 +2562,10 @@ def simulate_open_loop(vehicle: VehicleParameters, environment: EnvironmentParam
 def skew(a: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
     """
     S(a), the cross-product matrix: S(a) b = a x b.
+    """
+def state_layout() -> dict:
+    """
+    The blocks of the closed-loop state s (ClosedLoop.state, docs/spec.md §3) as an ordered dict name -> slice: q, nu, l1, l2, W (vec, column-major 7x6), V (79x6), F (12x6), p_hat.
     """
 def write_observations(loops: collections.abc.Sequence, previous_actions: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], settings: ObservationSettings, initial_widths: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], out: typing.Annotated[numpy.typing.ArrayLike, numpy.float32]) -> None:
     """

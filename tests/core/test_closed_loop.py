@@ -143,6 +143,7 @@ def test_every_intermediate_matches_reference_in_scenario_2(rng, controller):
     assert not bad, bad
 
 
+@pytest.mark.slow  # a long run of the NumPy reference: the full suite runs it, not the fast tier
 @pytest.mark.parametrize("controller", ["nfrlc", "ppc_mnn", "nppofc", "pd"])
 def test_five_second_run_matches_reference(controller):
     s = af.paper_scenario(1)

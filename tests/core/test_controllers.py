@@ -81,6 +81,7 @@ def relative(a, b):
     return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / np.max(np.abs(np.asarray(b))))
 
 
+@pytest.mark.slow  # a long run of the NumPy reference: the full suite runs it, not the fast tier
 @pytest.mark.parametrize("delay", [0.0, 0.01])
 def test_python_pd_against_the_numpy_sampled_data_loop(delay):
     """T_c = 10 ms over 20 s, with and without one period of delay: point by point <= 1e-9."""
@@ -310,6 +311,7 @@ def test_result_of_a_user_controller_saves_and_loads(tmp_path):
     np.testing.assert_array_equal(back.q, result.q)
 
 
+@pytest.mark.slow  # a subprocess of the CLI; the full suite runs it
 def test_cli_runs_a_user_controller_class_at_a_control_rate(tmp_path):
     import os
     import subprocess

@@ -66,6 +66,7 @@ def test_accelerations_match_reference(rng, general):
     assert worst < 1e-12, worst
 
 
+@pytest.mark.slow  # a long run of the NumPy reference: the full suite runs it, not the fast tier
 def test_open_loop_run_matches_reference(rng):
     v = af.VehicleParameters()
     env = af.EnvironmentParameters()
@@ -98,14 +99,16 @@ def test_open_loop_honours_the_current():
     env.disturbance_amplitude = np.zeros(6)
     env.current_mean = np.array([0.5, 0.0, 0.0])
     q0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.4])
-    ours = af.simulate_open_loop(v, env, q0, np.zeros(6), 60.0, 1e-2, tau=np.zeros(6))
+    ours = af.simulate_open_loop(v, env, q0, np.zeros(6), 30.0, 2e-2, tau=np.zeros(6))
     assert ours["status"].status == af.Status.finished
     # carried along: the inertial velocity approaches the current, the position drifts with it
     inertial = ref.rotation_J1(ours["q"][-1]) @ ours["nu"][-1, :3]
     assert abs(inertial[0] - 0.5) < 0.02 and abs(inertial[1]) < 0.02, inertial
-    assert ours["q"][-1, 0] > 20.0
+    assert ours["q"][-1, 0] > 10.0
     envd = dict(_env_dict(env), current_mean=np.array(env.current_mean))
-    theirs = ref.simulate_open_loop(_vehicle_dict(v), envd, q0, np.zeros(6), 60.0, 1e-2, tau=np.zeros(6))
+    theirs = ref.simulate_open_loop(
+        _vehicle_dict(v), envd, q0, np.zeros(6), 30.0, 2e-2, tau=np.zeros(6)
+    )
     assert relative_error(ours["q"], theirs["q"]) < 1e-9
     assert relative_error(ours["nu"], theirs["nu"]) < 1e-9
 

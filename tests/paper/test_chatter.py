@@ -247,6 +247,7 @@ def test_files_written_before_the_switches_still_load():
         af.Scenario.from_dict(d, partial=False)
 
 
+@pytest.mark.slow  # a long run of the NumPy reference: the full suite runs it, not the fast tier
 def test_switched_run_matches_reference():
     """Two seconds of the closed loop (RK4, the stage form of V_hat's law with the scaled x_hat)
     with every non-default switch at once, against the reference's run."""

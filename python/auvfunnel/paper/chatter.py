@@ -34,21 +34,9 @@ __all__ = [
     "window_signals",
 ]
 
+# The blocks of x_hat in order, from the core's one table (state_layout.hpp).
 INPUT_BLOCKS: dict[str, slice] = {
-    "bias": slice(0, 1),
-    "epsilon": slice(1, 7),
-    "epsilon_dot_hat": slice(7, 13),
-    "nu_hat": slice(13, 19),
-    "tau_prev": slice(19, 25),
-    "eta_lower": slice(25, 31),
-    "eta_lower_dot": slice(31, 37),
-    "eta_lower_ddot": slice(37, 43),
-    "eta_upper": slice(43, 49),
-    "eta_upper_dot": slice(49, 55),
-    "eta_upper_ddot": slice(55, 61),
-    "q": slice(61, 67),
-    "q_desired_dot": slice(67, 73),
-    "q_desired_ddot": slice(73, 79),
+    name: slice(block.start, block.stop) for name, block in _core.network_input_layout().items()
 }
 """The blocks of x̂ (docs/spec.md §2 order) and their entries."""
 
