@@ -20,6 +20,7 @@ from ._core import (
     Status,
     StatusInfo,
 )
+from ._deprecation import lazy_attributes
 from .comparison import Comparison, compare
 from .controllers import Controller
 from .metrics import metrics, summary
@@ -48,23 +49,8 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str):
-    """``af.report``, ``af.paper``, ``af.chatter``, ``af.studies``: imported on first use."""
-    if name in _LAZY:
-        import importlib
-
-        module, attribute = _LAZY[name]
-        value = importlib.import_module(module)
-        if attribute is not None:
-            value = getattr(value, attribute)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    """The module's names and the lazy ones (:data:`_LAZY`)."""
-    return sorted({*globals(), *_LAZY})
+# ``af.report``, ``af.paper``, ``af.chatter``, ``af.studies``: imported on first use.
+__getattr__, __dir__ = lazy_attributes(globals(), _LAZY, __name__)
 
 
 def cmake_dir() -> str:

@@ -1,4 +1,5 @@
-"""Warnings for the modules that moved (their old names are kept for one release)."""
+"""Warnings for the modules that moved (their old names are kept for one release), and the lazy
+attributes of a package (PEP 562) that the package and :mod:`auvfunnel.paper` share."""
 
 from __future__ import annotations
 
@@ -33,3 +34,26 @@ def warn_moved_module(old: str, new: str) -> None:
         DeprecationWarning,
         stacklevel=_importer_stacklevel(),
     )
+
+
+def lazy_attributes(namespace: dict, lazy: dict, module_name: str):
+    """``(__getattr__, __dir__)`` for a module whose names ``lazy`` (name -> (module,
+    attribute or None)) are imported on first use and then cached in ``namespace`` (the
+    module's globals)."""
+
+    def __getattr__(name: str):
+        if name in lazy:
+            import importlib
+
+            module, attribute = lazy[name]
+            value = importlib.import_module(module)
+            if attribute is not None:
+                value = getattr(value, attribute)
+            namespace[name] = value
+            return value
+        raise AttributeError(f"module {module_name!r} has no attribute {name!r}")
+
+    def __dir__() -> list[str]:
+        return sorted({*namespace, *lazy})
+
+    return __getattr__, __dir__

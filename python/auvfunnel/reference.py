@@ -1285,7 +1285,9 @@ def _self_check(verbose=True):
         [0, 0, 0, Wb * 0.02 * np.cos(qq[4]) * np.sin(qq[3]), Wb * 0.02 * np.sin(qq[4]), 0]
     )
     report(
-        "restoring reduces to docs/spec.md §1.1", np.max(np.abs(restoring(qq, p["vehicle"]) - spec_g)), 1e-12
+        "restoring reduces to docs/spec.md §1.1",
+        np.max(np.abs(restoring(qq, p["vehicle"]) - spec_g)),
+        1e-12,
     )
     J1 = rotation_J1(qq)
     report("J1 orthonormal", np.max(np.abs(J1 @ J1.T - np.eye(3))), 1e-14)

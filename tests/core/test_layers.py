@@ -50,8 +50,12 @@ def test_core_imports_nothing_of_the_python_package():
 def test_pickled_builtin_controllers_are_fresh_controllers_of_their_kind():
     import pickle
 
-    for cls in (_core.NfrlcController, _core.PpcMnnController, _core.NppofcController,
-                _core.PdController):
+    for cls in (
+        _core.NfrlcController,
+        _core.PpcMnnController,
+        _core.NppofcController,
+        _core.PdController,
+    ):
         back = pickle.loads(pickle.dumps(cls()))
         assert type(back) is cls and back.kind == cls().kind
 
@@ -104,9 +108,9 @@ def test_network_input_layout_table_is_what_the_law_builds():
 def test_simd_target_enum_and_deprecated_ints():
     loops = [_core.ClosedLoop(af.paper_scenario(1), "pd")]
     assert _core.ClosedLoopBatch(loops, _core.SimdTarget.portable).lanes == 4
-    assert _core.ClosedLoopBatch(
-        [_core.ClosedLoop(af.paper_scenario(1), "pd")], "portable"
-    ).lanes == 4
+    assert (
+        _core.ClosedLoopBatch([_core.ClosedLoop(af.paper_scenario(1), "pd")], "portable").lanes == 4
+    )
     with pytest.warns(DeprecationWarning, match="SimdTarget"):
         _core.ClosedLoopBatch([_core.ClosedLoop(af.paper_scenario(1), "pd")], 0)
     settings = _core.BatchSettings()

@@ -16,7 +16,7 @@ on first use):
 
 from __future__ import annotations
 
-from typing import Any
+from .._deprecation import lazy_attributes
 
 #: Name -> (module, attribute or None for the module itself), imported on first use (PEP 562),
 #: so that ``python -m auvfunnel.paper.studies`` finds its module not yet imported.
@@ -37,20 +37,5 @@ _LAZY = {
 __all__ = list(_LAZY)
 
 
-def __getattr__(name: str) -> Any:
-    """The modules and functions of the study (:data:`__all__`), imported on first use."""
-    if name in _LAZY:
-        import importlib
-
-        module, attribute = _LAZY[name]
-        value = importlib.import_module(module)
-        if attribute is not None:
-            value = getattr(value, attribute)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    """The module's names and the lazy ones."""
-    return sorted({*globals(), *_LAZY})
+# The modules and functions of the study (:data:`__all__`), imported on first use.
+__getattr__, __dir__ = lazy_attributes(globals(), _LAZY, __name__)
