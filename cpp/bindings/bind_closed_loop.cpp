@@ -194,7 +194,7 @@ void bind_closed_loop(py::module_& m) {
   mo.def_readwrite("max_observer_rate", &MonitorSettings::max_observer_rate,
                    "Bound on |l2/k_o|_inf (inf = off).");
   mo.def("validate", &MonitorSettings::validate, "Raise ValueError naming the invalid field.");
-  add_repr(mo, "MonitorSettings", {"max_weight_norm", "max_observer_rate"});
+  add_repr(mo, "MonitorSettings");
 
   py::class_<WeightRecording> wr(m, "WeightRecording", "Which weights are recorded and how often.");
   wr.def(py::init<>(), "All of W and V every 100 steps.");
@@ -205,7 +205,7 @@ void bind_closed_loop(py::module_& m) {
   wr.def_readwrite("v_entries", &WeightRecording::v_entries,
                    "Entries of vec(V) (column-major, 0..473); empty = all.");
   wr.def("validate", &WeightRecording::validate, "Raise ValueError naming the invalid field.");
-  add_repr(wr, "WeightRecording", {"enabled", "every", "w_entries", "v_entries"});
+  add_repr(wr, "WeightRecording");
 
   py::class_<Scenario> sc(
       m, "Scenario",

@@ -114,10 +114,7 @@ void bind_controller(py::module_& m) {
       "Ablation (default False, docs/spec.md §2): tau_prev in x_hat is the commanded tau; "
       "True: its saturation tau_s of (3).");
   n.def("validate", &NfrlcParameters::validate, "Raise ValueError naming the invalid field.");
-  add_repr(n, "NfrlcParameters",
-           {"lambda_epsilon", "k_p", "k_robust", "c_r", "q_gain", "theta", "p0",
-            "critic_in_reinforcement", "critic_in_control", "h_term", "input_scale",
-            "tau_prev_applied"});
+  add_repr(n, "NfrlcParameters");
 
   py::class_<PdParameters> pd(m, "PdParameters",
                               "Gains of the PD floor tau = J^T(-K_P e - K_D l2/k_o).");
@@ -125,7 +122,7 @@ void bind_controller(py::module_& m) {
   eigen_field(pd, "pd_kp", &PdParameters::pd_kp, "K_P >= 0 [N/m, N m/rad].");
   eigen_field(pd, "pd_kd", &PdParameters::pd_kd, "K_D >= 0 [N s/m, N m s/rad].");
   pd.def("validate", &PdParameters::validate, "Raise ValueError naming the invalid field.");
-  add_repr(pd, "PdParameters", {"pd_kp", "pd_kd"});
+  add_repr(pd, "PdParameters");
 
   py::class_<ControllerGains> g(m, "ControllerGains", "Every gain of every controller.");
   g.def(py::init<>(), "Scenario 1 gains.");
@@ -138,7 +135,7 @@ void bind_controller(py::module_& m) {
   g.def("validate", &ControllerGains::validate, "Raise ValueError naming the invalid field.");
   g.def_static("paper", &ControllerGains::paper, py::arg("scenario"),
                "The paper's gains of Scenario 1 or 2.");
-  add_repr(g, "ControllerGains", {"funnel", "observer", "actor", "critic", "nfrlc", "pd"});
+  add_repr(g, "ControllerGains");
   py::class_<Measurement> me(m, "Measurement",
                              "What a controller sees at a sample time t_k: the measured pose (the "
                              "plant's at t_k - measurement_delay, with noise), the reference and "

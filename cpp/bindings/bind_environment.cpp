@@ -26,9 +26,7 @@ void bind_environment(py::module_& m) {
   p.def_readwrite("seed", &EnvironmentParameters::seed, "Seed of the current and noise.");
   p.def("validate", &EnvironmentParameters::validate,
         "Raise ValueError naming the first invalid field and its value.");
-  add_repr(p, "EnvironmentParameters",
-           {"disturbance_amplitude", "disturbance_frequency", "disturbance_phase", "current_mean",
-            "current_std", "current_time_constant", "measurement_noise_std", "seed"});
+  add_repr(p, "EnvironmentParameters");
 
   py::class_<Environment>(m, "Environment", "The stateful environment of one run.")
       .def(py::init<const EnvironmentParameters&>(),

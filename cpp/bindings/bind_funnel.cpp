@@ -15,7 +15,7 @@ void bind_funnel(py::module_& m) {
   eigen_field(p, "alpha", &FunnelParameters::alpha, "alpha > 0 of eta_l = -alpha eta [-].");
   eigen_field(p, "beta", &FunnelParameters::beta, "beta > 0 of eta_u = beta eta [-].");
   p.def("validate", &FunnelParameters::validate, "Raise ValueError naming the invalid field.");
-  add_repr(p, "FunnelParameters", {"eta_0", "eta_inf", "a", "alpha", "beta"});
+  add_repr(p, "FunnelParameters");
 
   py::class_<FunnelState> s(m, "FunnelState", "eta, eta_l, eta_u and their derivatives.");
   s.def(py::init<>(), "Uninitialised values.");

@@ -98,13 +98,22 @@ inline py::array_t<double> to_numpy(const double* data, py::ssize_t rows, py::ss
 
 //! __repr__ of a parameter struct from its bound fields.
 template <typename Class>
-void add_repr(Class& cls, const char* type_name, std::vector<const char*> fields) {
-  cls.def("__repr__", [type_name, fields](const py::object& self) {
+void add_repr(Class& cls, const char* type_name) {
+  // The fields are the class's properties in the order they were bound (def_readwrite and
+  // def_property): one list, the binding itself, never copied by hand.
+  const py::handle type = cls;
+  cls.def("__repr__", [type_name, type](const py::object& self) {
     std::string out = std::string(type_name) + "(";
-    for (std::size_t k = 0; k < fields.size(); ++k) {
-      py::object v = self.attr(fields[k]);
+    bool first = true;
+    for (const auto item :
+         py::reinterpret_borrow<py::object>(type.attr("__dict__")).attr("items")()) {
+      const py::tuple pair = py::reinterpret_borrow<py::tuple>(item);
+      if (!PyObject_TypeCheck(pair[1].ptr(), &PyProperty_Type)) continue;
+      const std::string field = pair[0].cast<std::string>();
+      py::object v = self.attr(field.c_str());
       if (py::isinstance<py::array>(v)) v = v.attr("tolist")();
-      out += std::string(k ? ", " : "") + fields[k] + "=" + py::repr(v).cast<std::string>();
+      out += std::string(first ? "" : ", ") + field + "=" + py::repr(v).cast<std::string>();
+      first = false;
     }
     return out + ")";
   });

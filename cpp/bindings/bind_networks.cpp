@@ -19,7 +19,7 @@ void bind_networks(py::module_& m) {
   ap.def_readwrite("gamma_v", &ActorParameters::gamma_v, "gamma_v >= 0 [-].");
   ap.def_readwrite("delta_v", &ActorParameters::delta_v, "delta_v >= 0 [-].");
   ap.def("validate", &ActorParameters::validate, "Raise ValueError naming the invalid field.");
-  add_repr(ap, "ActorParameters", {"gamma_w", "delta_w", "gamma_v", "delta_v"});
+  add_repr(ap, "ActorParameters");
 
   py::class_<ActorState> as(m, "ActorState", "Quantities of the MNN (18) at one input.");
   as.def(py::init<>(), "Uninitialised values.");
@@ -73,9 +73,7 @@ void bind_networks(py::module_& m) {
                    "Ablation (default False, the paper): the memberships (25) over all 79 inputs; "
                    "True: over the error block epsilon (x_hat entries 1..6) only.");
   cp.def("validate", &CriticParameters::validate, "Raise ValueError naming the invalid field.");
-  add_repr(
-      cp, "CriticParameters",
-      {"sigma_upper", "sigma_lower", "critic_means", "gamma_f", "delta_f", "firing_error_only"});
+  add_repr(cp, "CriticParameters");
 
   py::class_<CriticState> cs(m, "CriticState", "Quantities of the IT2FNN at one input.");
   cs.def(py::init<>(), "Uninitialised values.");

@@ -56,9 +56,7 @@ void bind_thrusters(py::module_& m) {
                   "Commands with |u| below it give no force (u with a force curve, else N).");
   t.def("validate", &ThrusterParameters::validate, py::arg("index") = 0,
         "Raise ValueError naming the thruster and the invalid field.");
-  add_repr(t, "ThrusterParameters",
-           {"name", "position", "direction", "max_forward", "max_reverse", "force_curve",
-            "dynamics", "time_constant", "numerator", "denominator", "dead_band"});
+  add_repr(t, "ThrusterParameters");
 
   py::enum_<AllocationMethod>(m, "AllocationMethod", "How tau is shared among the thrusters.")
       .value("pseudo_inverse_clipped", AllocationMethod::pseudo_inverse_clipped,
@@ -78,7 +76,7 @@ void bind_thrusters(py::module_& m) {
   a.def_readwrite("max_iterations", &AllocationSettings::max_iterations,
                   "Most active-set iterations per allocation (>= 1).");
   a.def("validate", &AllocationSettings::validate, "Raise ValueError naming the invalid field.");
-  add_repr(a, "AllocationSettings", {"method", "regularization", "max_iterations"});
+  add_repr(a, "AllocationSettings");
 
   m.def(
       "allocation_matrix",

@@ -35,9 +35,7 @@ void bind_trajectory(py::module_& m) {
   h.def_readwrite("pitch", &HelixTrajectory::pitch, "Constant theta_d [rad].");
   h.def("validate", &HelixTrajectory::validate, "Raise ValueError on an invalid field.");
   h.def("evaluate", &evaluate_one<HelixTrajectory>, py::arg("t"), "DesiredState at t.");
-  add_repr(
-      h, "HelixTrajectory",
-      {"radius", "angular_rate", "center", "climb_rate", "yaw_rate", "yaw_0", "roll", "pitch"});
+  add_repr(h, "HelixTrajectory");
 
   py::class_<ConstantTrajectory> c(m, "ConstantTrajectory", "A constant pose q_d.");
   c.def(py::init<>(), "Zero pose.");
@@ -50,7 +48,7 @@ void bind_trajectory(py::module_& m) {
   eigen_field(c, "pose", &ConstantTrajectory::pose, "q_d [m, rad].");
   c.def("validate", &ConstantTrajectory::validate, "Raise ValueError on an invalid field.");
   c.def("evaluate", &evaluate_one<ConstantTrajectory>, py::arg("t"), "DesiredState at t.");
-  add_repr(c, "ConstantTrajectory", {"pose"});
+  add_repr(c, "ConstantTrajectory");
 
   py::class_<SinusoidTrajectory> s(m, "SinusoidTrajectory",
                                    "q_d,i = offset_i + amplitude_i sin(frequency_i t + phase_i).");
@@ -61,7 +59,7 @@ void bind_trajectory(py::module_& m) {
   eigen_field(s, "phase", &SinusoidTrajectory::phase, "[rad].");
   s.def("validate", &SinusoidTrajectory::validate, "Raise ValueError on an invalid field.");
   s.def("evaluate", &evaluate_one<SinusoidTrajectory>, py::arg("t"), "DesiredState at t.");
-  add_repr(s, "SinusoidTrajectory", {"offset", "amplitude", "frequency", "phase"});
+  add_repr(s, "SinusoidTrajectory");
 
   py::class_<TableTrajectory> tb(m, "TableTrajectory",
                                  "A table (t_k, q_d,k) through a natural cubic spline per axis "

@@ -65,7 +65,7 @@ void bind_vector_env(py::module_& m) {
   o.def("validate", &ObservationSettings::validate, "Raise ValueError naming the invalid field.");
   o.def_static("size", &ObservationSettings::size, py::arg("velocity"),
                "Entries of the observation: 30, or 36 with the velocity.");
-  add_repr(o, "ObservationSettings", {"rho_limit", "position_scale", "rate_limit"});
+  add_repr(o, "ObservationSettings");
 
   m.def(
       "write_observations",

@@ -41,9 +41,7 @@ void bind_vehicle(py::module_& m) {
                "RexROV2 of the UUV Simulator (uuvsimulator/rexrov2, after Berg 2012), converted "
                "from ROS (x fwd, y left, z up) to NED by T = diag(1, -1, -1); 6 thrusters of "
                "+-1540 N, first order T = 0.05 s. See docs/vehicles.md.");
-  add_repr(p, "VehicleParameters",
-           {"inertia", "linear_damping", "quadratic_drag", "weight", "buoyancy",
-            "center_of_gravity", "center_of_buoyancy", "tau_max", "saturation_ratio", "thrusters"});
+  add_repr(p, "VehicleParameters");
 
   py::class_<Vehicle>(m, "Vehicle", "The plant of Eq. (1)-(4) with validated parameters.")
       .def(py::init<const VehicleParameters&>(), py::arg("parameters") = VehicleParameters{},

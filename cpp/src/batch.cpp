@@ -762,6 +762,26 @@ struct LaneBackend {
     plant_derivative(b, a, kin, xs, d, current, dx);
   }
 
+  //! The plant's derivative at each RK4 stage of one plant step in lanes (the f of
+  //! internal::rk4_step). A functor inlined into each target's step, not a lambda: GCC compiles
+  //! a lambda's body for the default target, outside the AVX2/AVX-512 function it sits in.
+  template <int N>
+  struct PlantStages {
+    PlantLanes<N>& b;
+    const RealN<N>& cos_start;
+    const Vector3T<RealN<N>>& current;
+    template <typename State>
+    AUVFUNNEL_ALWAYS_INLINE bool operator()(int index, const RealN<N>&, const State& xs,
+                                            State& dx) const {
+      if (index == 1)
+        plant_derivative(b, b.attitude, b.kinematics, xs, b.disturbance, current, dx);
+      else
+        plant_stage(b, cos_start, xs, index == 4 ? b.disturbance_next : b.disturbance_half, current,
+                    dx);
+      return true;
+    }
+  };
+
   //! The state updates of internal::rk4_step on the lanes' arrays (the lanes' kernels).
   template <int Target>
   struct LaneRk4Ops {
@@ -799,14 +819,7 @@ struct LaneBackend {
           if (b.alive[k]) pack(current, k, Access::environment(*b.loops[k]).current());
       const R cos_start = b.attitude.cos_theta;
       // The stages never fail here: a singular or crossed lane leaves the lanes (alive false).
-      auto f = [&](int index, const R&, const auto& xs, auto& dx) {
-        if (index == 1)
-          plant_derivative(b, b.attitude, b.kinematics, xs, b.disturbance, current, dx);
-        else
-          plant_stage(b, cos_start, xs, index == 4 ? b.disturbance_next : b.disturbance_half,
-                      current, dx);
-        return true;
-      };
+      const PlantStages<N> f{b, cos_start, current};
       int failed_stage = 0;
       internal::rk4_step<LaneRk4Ops<Target>>(f, t, t_next, b.x, b.k1, b.k2, b.k3, b.k4, b.tmp,
                                              failed_stage);

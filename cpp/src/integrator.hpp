@@ -29,7 +29,9 @@ struct EigenRk4Ops {
 //! not applied and `failed_stage` tells which stage failed). The last stage is evaluated at
 //! t_next exactly, so that callers may reuse time-only signals of it. `Time` is double or a
 //! RealN of per-lane times; Ops supplies the two state updates (EigenRk4Ops, or the lanes'
-//! kernels).
+//! kernels). In a function compiled for another target (AVX2, AVX-512), pass f as a functor
+//! whose operator() is AUVFUNNEL_ALWAYS_INLINE: a lambda's body is compiled for the default
+//! target.
 template <typename Ops = EigenRk4Ops, typename Time, typename State, typename F>
 AUVFUNNEL_ALWAYS_INLINE bool rk4_step(F&& f, const Time& t, const Time& t_next, State& s, State& k1,
                                       State& k2, State& k3, State& k4, State& tmp,

@@ -121,3 +121,46 @@ def test_simd_target_enum_and_deprecated_ints():
     assert _core.simd_target_name(_core.SimdTarget.avx512) == "avx512"
     with pytest.raises(ValueError, match="target"):
         _core.ClosedLoopBatch([_core.ClosedLoop(af.paper_scenario(1), "pd")], "fast")
+
+
+PARAMETER_STRUCTS = (
+    "MonitorSettings",
+    "WeightRecording",
+    "NfrlcParameters",
+    "PdParameters",
+    "ControllerGains",
+    "EnvironmentParameters",
+    "FunnelParameters",
+    "ActorParameters",
+    "CriticParameters",
+    "ObserverParameters",
+    "ThrusterParameters",
+    "AllocationSettings",
+    "HelixTrajectory",
+    "ConstantTrajectory",
+    "SinusoidTrajectory",
+    "ObservationSettings",
+    "VehicleParameters",
+)
+
+
+@pytest.mark.parametrize("name", PARAMETER_STRUCTS)
+def test_repr_shows_every_bound_field_in_binding_order(name):
+    """The repr of a parameter struct is built from its bound fields (one list: the binding),
+    so a field added in C++ shows up without a second list to edit."""
+    import re
+
+    cls = getattr(_core, name)
+    fields = [k for k, v in cls.__dict__.items() if isinstance(v, property)]
+    text = repr(cls())
+    assert text.startswith(name + "(")
+    depth, top = 0, []
+    for m in re.finditer(r"[()\[\]]|(?:(?<=\()|(?<=, ))(\w+)=", text):
+        token = m.group(0)
+        if token in "([":
+            depth += 1
+        elif token in ")]":
+            depth -= 1
+        elif depth == 1:
+            top.append(m.group(1))
+    assert top == fields
