@@ -1,5 +1,5 @@
 # The documentation site: `pip install ".[docs]" && mkdocs build --strict` writes it to site/.
-# tests/build/test_docs.py builds it the same way (notebooks executed in quick mode,
+# tests/slow/test_docs.py builds it the same way (notebooks executed in quick mode,
 # AUVFUNNEL_QUICK=1). Equations: pymdownx.arithmatex (generic) wraps the pages' $...$ and $$...$$
 # for MathJax 3, configured by docs/javascripts/mathjax.js (which also typesets the $...$ that
 # mkdocs-jupyter leaves in the notebooks' markdown cells) and loaded by the reader's browser.

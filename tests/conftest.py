@@ -13,14 +13,14 @@ import auvfunnel as af
 from auvfunnel import reference as ref
 from auvfunnel.scenarios import reference_params
 
-_BUILD = os.path.join(os.path.dirname(os.path.abspath(__file__)), "build") + os.sep
+_SLOW = os.path.join(os.path.dirname(os.path.abspath(__file__)), "slow") + os.sep
 
 
 def pytest_collection_modifyitems(config, items):
-    """Every test under tests/build/ (compilers, sanitizers, fuzzing, the site, notebooks) is
+    """Every test under tests/slow/ (compilers, sanitizers, fuzzing, the site, notebooks) is
     ``slow``: ``pytest -m "not slow"`` is the fast tier."""
     for item in items:
-        if str(item.path).startswith(_BUILD):
+        if str(item.path).startswith(_SLOW):
             item.add_marker(pytest.mark.slow)
 
 

@@ -7,7 +7,7 @@
 //   as written, $...$ and $$...$$, inside <div class="... jp-RenderedMarkdown ...">.
 // MathJax typesets only the elements TYPESET selects (so a "$" in prose, in code or in a
 // notebook's output is left alone), with both kinds of delimiters; inside them it skips code and
-// pre as usual. tests/build/test_docs.py reads TYPESET from this file.
+// pre as usual. tests/slow/test_docs.py reads TYPESET from this file.
 const TYPESET = [".arithmatex", ".jp-RenderedMarkdown"];
 
 window.MathJax = {

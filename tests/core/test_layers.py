@@ -164,3 +164,37 @@ def test_repr_shows_every_bound_field_in_binding_order(name):
         elif depth == 1:
             top.append(m.group(1))
     assert top == fields
+
+
+def test_the_whole_suite_collects_every_layer():
+    """`pytest` from the repository root collects every test folder (pytest skips folders named
+    like build trees, `build` among them, unless told), and the slow tier is marked slow."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run(
+        [sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider"],
+        cwd=root,
+        capture_output=True,
+        text=True,
+    )
+    ids = [line for line in out.stdout.splitlines() if "::" in line]
+    folders = {line.split("/")[1] for line in ids if line.startswith("tests/")}
+    assert {"core", "api", "paper", "slow"} <= folders, (folders, out.stderr[-2000:])
+    fast = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "--collect-only",
+            "-q",
+            "-m",
+            "not slow",
+            "-p",
+            "no:cacheprovider",
+        ],
+        cwd=root,
+        capture_output=True,
+        text=True,
+    )
+    assert not [line for line in fast.stdout.splitlines() if line.startswith("tests/slow/")]

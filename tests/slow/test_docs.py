@@ -134,7 +134,7 @@ def site(tmp_path_factory):
     _require("material")
     out = tmp_path_factory.mktemp("site")
     env = dict(os.environ, AUVFUNNEL_QUICK="1", AUVFUNNEL_DOCS_EXECUTE="1", NO_MKDOCS_2_WARNING="1")
-    # The notebook kernels import the auvfunnel under test, like tests/build/test_notebooks.py.
+    # The notebook kernels import the auvfunnel under test, like tests/slow/test_notebooks.py.
     package_root = str(Path(af.__file__).resolve().parent.parent)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
     start = time.perf_counter()

@@ -16,10 +16,10 @@ signals must be finite too (known to fail for huge parameters; see docs/reliabil
 
 Run::
 
-    python3 tests/build/fuzz_scenario.py -max_total_time=60 [CORPUS_DIR ...]
+    python3 tests/slow/fuzz_scenario.py -max_total_time=60 [CORPUS_DIR ...]
 
 Without a corpus directory a seed corpus is written to a temp dir. ``write_seed_corpus(dir)``
-writes it for other callers (tests/build/test_fuzz.py).
+writes it for other callers (tests/slow/test_fuzz.py).
 """
 
 from __future__ import annotations

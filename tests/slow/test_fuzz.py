@@ -1,4 +1,4 @@
-"""Runs the atheris fuzz target tests/build/fuzz_scenario.py for a bounded time and reports how many
+"""Runs the atheris fuzz target tests/slow/fuzz_scenario.py for a bounded time and reports how many
 inputs it executed (libFuzzer's final stats). A crash or an unexpected exception makes
 libFuzzer exit non-zero and write the input to the test's temp dir."""
 
@@ -16,7 +16,7 @@ from conftest import require
 import auvfunnel as af
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-HARNESS = ROOT / "tests" / "build" / "fuzz_scenario.py"
+HARNESS = ROOT / "tests" / "slow" / "fuzz_scenario.py"
 FUZZ_SECONDS = int(os.environ.get("AUVFUNNEL_FUZZ_SECONDS", "30"))
 MIN_EXECUTIONS = 500
 
