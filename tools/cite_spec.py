@@ -22,7 +22,11 @@ def _anchor(section: str) -> str:
 
 def rewrite_markdown(text: str, spec_link: str) -> str:
     """In Markdown pages: "SPEC n" becomes a link to the section of docs/spec.md."""
-    text = re.sub(r"\bSPEC\.md\b(?: \(shared with this project\))?", f"[the model specification]({spec_link})", text)
+    text = re.sub(
+        r"\bSPEC\.md\b(?: \(shared with this project\))?",
+        f"[the model specification]({spec_link})",
+        text,
+    )
 
     def section_range(m: re.Match) -> str:
         return f"[§{m.group(1)}-{m.group(2)}]({spec_link}#{_anchor(m.group(1))})"
