@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 import auvfunnel as af
 from auvfunnel.cli import main
@@ -49,6 +50,7 @@ def test_run_a_thruster_driven_preset_by_name(tmp_path, capsys):
     assert len(af.load_scenario(out / "scenario.toml").vehicle.thrusters) == 8
 
 
+@pytest.mark.slow  # renders or runs whole scenarios; the full suite runs it
 def test_run_from_a_scenario_file_and_compare(tmp_path):
     s = af.paper_scenario(2)
     s.duration = 1.0

@@ -598,6 +598,7 @@ def _drawn_vertices(monkeypatch, fig):
     return counts
 
 
+@pytest.mark.slow  # renders or runs whole scenarios; the full suite runs it
 def test_decimated_sheet_looks_like_the_full_one(paper_run):
     """The main job's sheet at the CLI's 110 dpi, decimated and in full, pixel by pixel.
 
