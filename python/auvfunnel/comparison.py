@@ -90,16 +90,20 @@ def run_many(
     return dict(zip(keys, (Result.from_loop(loop) for loop in loops)))
 
 
+def metrics_row(result: Result, settling_time: SettlingLike) -> dict[str, Any]:
+    """One row of a comparison table: the run's summary (without its controller) and the
+    minimum funnel margin of each axis (``min_margin_<axis>``)."""
+    df = metrics(result, settling_time)
+    row = {k: v for k, v in summary(result, settling_time).items() if k != "controller"}
+    for axis in AXES:
+        row[f"min_margin_{axis}"] = float(df.loc[axis, "min_margin"])
+    return row
+
+
 def _table(results: dict[str, Result], settling_time: SettlingLike):
     import pandas as pd
 
-    rows = {}
-    for name, result in results.items():
-        df = metrics(result, settling_time)
-        row = {k: v for k, v in summary(result, settling_time).items() if k != "controller"}
-        for axis in AXES:
-            row[f"min_margin_{axis}"] = float(df.loc[axis, "min_margin"])
-        rows[name] = row
+    rows = {name: metrics_row(result, settling_time) for name, result in results.items()}
     table = pd.DataFrame.from_dict(rows, orient="index")
     table.index.name = "controller"
     units = dict(UNITS)

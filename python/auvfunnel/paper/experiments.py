@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 
 from .. import _core
-from ..comparison import DEFAULT_CONTROLLERS, SettlingLike, run_many
-from ..metrics import AXES, metrics, summary
+from ..comparison import DEFAULT_CONTROLLERS, SettlingLike, metrics_row, run_many
+from ..metrics import summary
 from ..runner import _UNSET, workers_from
 from ..simulation import Result, simulate
 
@@ -56,13 +56,7 @@ def gain_study(
             for lf in lambda_factors:
                 jobs.append(((c, float(kf), float(lf)), _scaled(scenario, kf, lf), c))
     results = run_many(jobs, workers)
-    rows = {}
-    for key, result in results.items():
-        df = metrics(result, settling_time)
-        row = {k: v for k, v in summary(result, settling_time).items() if k != "controller"}
-        for axis in AXES:
-            row[f"min_margin_{axis}"] = float(df.loc[axis, "min_margin"])
-        rows[key] = row
+    rows = {key: metrics_row(result, settling_time) for key, result in results.items()}
     table = pd.DataFrame.from_dict(rows, orient="index")
     table.index = pd.MultiIndex.from_tuples(
         table.index, names=["controller", "kp_factor", "lambda_factor"]
