@@ -2,11 +2,15 @@
 extension.
 
 A build with ``-DAUVFUNNEL_SANITIZE=ON`` (``-fsanitize=address,undefined`` on the core and
-everything linked to it) of the targets ``auvfunnel_tests``, ``auvfunnel_nomalloc_tests`` and
-``_core`` is made once per session in a temp dir (``-j2``; it takes several minutes on 2 cores).
+everything linked to it) of the targets ``auvfunnel_tests`` and ``_core`` is made once per
+session in a temp dir (``-j2``; about 15 minutes on 2 cores). The no-malloc tests are not
+built here: they need a second copy of the whole core (compiled with
+``EIGEN_RUNTIME_NO_MALLOC``), which under the sanitizers cost about 880 s of compiler time,
+and the hot loop they guard is the one ``auvfunnel_tests`` and the workload already run under
+ASan; the allocation guard itself runs in the Release build of ``tests/slow/test_cpp.py``.
 Then:
 
-* both C++ test executables run under ASan+UBSan (leak checking on);
+* the C++ unit tests run under ASan+UBSan (leak checking on);
 * a Python subprocess with the sanitizer runtimes in ``LD_PRELOAD`` (CPython itself is not
   instrumented, so ASan's runtime must come first) imports a temp copy of
   ``python/auvfunnel/*.py`` plus the sanitized ``_core``, runs ``tests/core/test_validation.py`` and a
@@ -84,7 +88,7 @@ def sanitized_build(tmp_path_factory):
         configure += ["-G", "Ninja"]
     done = subprocess.run(configure, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-4000:]
-    targets = ["auvfunnel_tests", "auvfunnel_nomalloc_tests", "_core"]
+    targets = ["auvfunnel_tests", "_core"]
     done = subprocess.run(
         [cmake, "--build", str(build), "-j", "2", "--target", *targets],
         capture_output=True,
@@ -106,12 +110,9 @@ def _sanitizer_env(**extra) -> dict[str, str]:
     return env
 
 
-@pytest.mark.parametrize("executable", ["auvfunnel_tests", "auvfunnel_nomalloc_tests"])
-def test_cpp_tests_under_asan_and_ubsan(sanitized_build, executable):
-    # The no-malloc test replaces the global operator new/delete by malloc/free: ASan intercepts
-    # malloc/free underneath, so the replacement and the sanitizer coexist (both run here).
+def test_cpp_tests_under_asan_and_ubsan(sanitized_build):
     done = subprocess.run(
-        [str(sanitized_build / executable)],
+        [str(sanitized_build / "auvfunnel_tests")],
         capture_output=True,
         text=True,
         timeout=900,
