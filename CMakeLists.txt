@@ -37,7 +37,7 @@ set(AUVFUNNEL_SOURCES
     cpp/src/observer.cpp cpp/src/actor_network.cpp cpp/src/critic_network.cpp
     cpp/src/controller.cpp cpp/src/recorder.cpp cpp/src/closed_loop.cpp
     cpp/src/vector_math.cpp cpp/src/vector_env.cpp cpp/src/thrusters.cpp cpp/src/batch.cpp
-    cpp/src/simd_dispatch.cpp)
+    cpp/src/simd_dispatch.cpp cpp/src/sensors.cpp cpp/src/navigation.cpp)
 
 function(auvfunnel_library name)
   add_library(${name} STATIC ${AUVFUNNEL_SOURCES})
@@ -97,7 +97,8 @@ if(AUVFUNNEL_BUILD_PYTHON)
     cpp/bindings/bind_trajectory.cpp cpp/bindings/bind_funnel.cpp cpp/bindings/bind_observer.cpp
     cpp/bindings/bind_networks.cpp cpp/bindings/bind_controller.cpp
     cpp/bindings/bind_closed_loop.cpp cpp/bindings/bind_vector_env.cpp
-    cpp/bindings/bind_thrusters.cpp cpp/bindings/bind_batch.cpp)
+    cpp/bindings/bind_thrusters.cpp cpp/bindings/bind_batch.cpp
+    cpp/bindings/bind_sensors.cpp)
   target_link_libraries(_core PRIVATE auvfunnel_core)
   target_compile_options(_core PRIVATE ${AUVFUNNEL_WARNINGS})
   install(TARGETS _core LIBRARY DESTINATION auvfunnel)

@@ -3,10 +3,20 @@
 The figure of ``auvfunnel run paper1 --controller nfrlc``: Scenario 1 (100 s, every 10th
 sample recorded: 10,001 samples per signal, 1,001 per weight entry), NFRLC, the sixteen
 panels of Figure 4 on their 4x4 sheet, saved at the CLI's default 110 dpi. In one process,
-in alternating rounds (best round kept): every sample drawn (``decimate=False``, the former
-behaviour) against the lines decimated at draw time (``decimate=True``, the default), with
-wall and CPU time of building the sheet and of saving it, and the ratio. ``--every N``
-records every Nth step instead of every 10th (longer lines: more for decimation to drop).
+in alternating rounds (best round of each kept), three ways of making the same sheet:
+
+* ``constrained, every sample``: matplotlib's constrained layout at each draw (savefig lays
+  the sheet out on a draft drawing, then draws it again) and every sample drawn
+  (``decimate=False``): the sheet before line decimation;
+* ``constrained, decimated``: constrained layout, lines decimated at draw time: the sheet
+  before its fixed layout (``plotting._figure_sheet(..., constrained=True)``);
+* ``fixed, decimated``: ``figure_sheet(result)`` as it is, the axes placed once where
+  constrained layout would put them, no layout engine: one draw.
+
+For each: wall time of building the sheet and of saving it, CPU time, and the ratio of each
+to the last. The machine's load is printed before and after (the times are wall times of
+one process: on a busy machine take the best of more rounds). ``--every N`` records every
+Nth step instead of every 10th (longer lines: more for decimation to drop).
 
     python benchmarks/figure_sheet.py [--rounds 3] [--dpi 110] [--every 10]
 """
@@ -27,18 +37,47 @@ import matplotlib.pyplot as plt  # noqa: E402
 import auvfunnel as af  # noqa: E402
 from auvfunnel import plotting  # noqa: E402
 
+VARIANTS = {
+    # name: (constrained layout, decimate)
+    "constrained, every sample": (True, False),
+    "constrained, decimated": (True, True),
+    "fixed, decimated": (False, True),
+}
 
-def sheet_time(result, dpi: float, decimate: bool) -> tuple[float, float, float]:
-    """(wall build, wall save, cpu total) seconds of one figure_sheet + savefig."""
+
+def build(result, constrained: bool, decimate: bool):
+    """The sheet of ``figure_sheet(result, title=..., decimate=...)``, laid out either way."""
+    if not constrained:
+        return plotting.figure_sheet(result, title="paper1: nfrlc", decimate=decimate)
+    return plotting._figure_sheet(
+        result,
+        None,
+        "paper1: nfrlc",
+        None,
+        (22.0, 17.0),
+        None,
+        decimate,
+        {},
+        constrained=True,
+    )
+
+
+def sheet_time(result, dpi: float, constrained: bool, decimate: bool) -> tuple[float, float, float]:
+    """(wall build, wall save, cpu total) seconds of one sheet + savefig."""
     cpu = time.process_time()
     start = time.perf_counter()
-    fig = plotting.figure_sheet(result, title="paper1: nfrlc", decimate=decimate)
+    fig = build(result, constrained, decimate)
     built = time.perf_counter()
     fig.savefig(io.BytesIO(), format="png", dpi=dpi)
     saved = time.perf_counter()
     cpu = time.process_time() - cpu
     plt.close(fig)
     return built - start, saved - built, cpu
+
+
+def load() -> str:
+    one, five, fifteen = os.getloadavg()
+    return f"load {one:.1f} / {five:.1f} / {fifteen:.1f} (1 / 5 / 15 min) on {os.cpu_count()} cores"
 
 
 def main() -> None:
@@ -54,24 +93,26 @@ def main() -> None:
     print(
         f"Scenario 1, NFRLC: {len(result.t)} samples per signal, {len(result.t_weights)} per "
         f"weight entry ({result.W.shape[1]} W_hat + {result.V.shape[1]} V_hat entries), "
-        f"{args.dpi:g} dpi, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}, "
-        f"matplotlib {matplotlib.__version__}"
+        f"{args.dpi:g} dpi, matplotlib {matplotlib.__version__}"
     )
-    sheet_time(result, args.dpi, True)  # warm-up: fonts, mathtext and import caches
-    best: dict[bool, tuple[float, float, float]] = {}
+    print(f"before: {load()}")
+    for constrained, decimate in VARIANTS.values():  # warm-up: fonts, imports, caches
+        sheet_time(result, args.dpi, constrained, decimate)
+    best: dict[str, tuple[float, float, float]] = {}
     for _ in range(args.rounds):
-        for decimate in (False, True):
-            t = sheet_time(result, args.dpi, decimate)
-            if decimate not in best or sum(t[:2]) < sum(best[decimate][:2]):
-                best[decimate] = t
-    for decimate, label in ((False, "every sample (before)"), (True, "decimated (after)")):
-        build, save, cpu = best[decimate]
+        for name, (constrained, decimate) in VARIANTS.items():
+            t = sheet_time(result, args.dpi, constrained, decimate)
+            if name not in best or sum(t[:2]) < sum(best[name][:2]):
+                best[name] = t
+    print(f"after:  {load()}")
+    now = sum(best["fixed, decimated"][:2])
+    for name, (build_s, save_s, cpu) in best.items():
+        total = build_s + save_s
         print(
-            f"{label:>22}: figure_sheet {build:6.2f} s + savefig {save:6.2f} s = "
-            f"{build + save:6.2f} s wall ({cpu:6.2f} s CPU)"
+            f"{name:>26}: figure_sheet {build_s:5.2f} s + savefig {save_s:5.2f} s = "
+            f"{total:5.2f} s wall ({cpu:5.2f} s CPU), {total / now:4.2f}x the fixed layout's"
         )
-    before, after = sum(best[False][:2]), sum(best[True][:2])
-    print(f"before / after: {before / after:.2f}x (wall, best of {args.rounds} rounds each)")
+    print(f"(wall, best of {args.rounds} rounds each, alternating in one process)")
 
 
 if __name__ == "__main__":

@@ -161,7 +161,9 @@ void bind_closed_loop(py::module_& m) {
       .value("diverged", Status::diverged, "Non-finite state, or weights/observer above bounds.")
       .value("singular_attitude", Status::singular_attitude, "|cos theta| < 1e-6.")
       .value("controller_error", Status::controller_error,
-             "A user controller raised, or returned a non-finite tau or a wrong shape.");
+             "A user controller raised, or returned a non-finite tau or a wrong shape.")
+      .value("navigation_failed", Status::navigation_failed,
+             "The navigation filter's covariance stopped being finite or positive definite.");
 
   m.def(
       "signal_names",
@@ -257,6 +259,27 @@ void bind_closed_loop(py::module_& m) {
                    "AllocationSettings: how tau is shared among the vehicle's thrusters.");
   sc.def_readwrite("weights", &Scenario::weights, "WeightRecording.");
   sc.def_readwrite("monitors", &Scenario::monitors, "MonitorSettings.");
+  sc.def_readwrite("sensors", &Scenario::sensors,
+                   "SensorSuite of the vehicle (docs/spec.md §14); all off by default.");
+  sc.def_property(
+      "navigation", [](const Scenario& s) { return s.navigation; },
+      [](Scenario& s, const py::object& value) {
+        if (py::isinstance<py::str>(value)) {
+          const std::string name = value.cast<std::string>();
+          if (name == "truth")
+            s.navigation = Navigation::truth;
+          else if (name == "filter")
+            s.navigation = Navigation::filter;
+          else
+            throw py::value_error("navigation: expected 'truth' or 'filter', got '" + name + "'");
+        } else {
+          s.navigation = value.cast<Navigation>();
+        }
+      },
+      "What the controller reads: Navigation.truth (the pose, default) or Navigation.filter "
+      "(the navigation filter's estimate, docs/spec.md §15); the names are accepted too.");
+  sc.def_readwrite("filter", &Scenario::filter,
+                   "NavigationFilterParameters (used with navigation = 'filter').");
   sc.def("validate", &Scenario::validate, "Raise ValueError naming the invalid field.");
   sc.def("steps", &Scenario::steps, "Number of RK4 steps, round(duration/dt).");
   sc.def("__copy__", [](const Scenario& s) { return Scenario(s); }, "A copy.");
@@ -399,6 +422,74 @@ void bind_closed_loop(py::module_& m) {
           "measurement", [](const ClosedLoop& l) { return l.measurement(); },
           "The Measurement of the present sample (external driving) or of the last update "
           "(a copy).")
+      .def_property_readonly("min_margin_estimated", &ClosedLoop::min_margin_estimated,
+                             "Minimum normalised margin of the estimated error per axis "
+                             "(navigation = 'filter'; +inf otherwise).")
+      .def_property_readonly("first_breach_time_estimated",
+                             &ClosedLoop::first_breach_time_estimated,
+                             "First time the estimated error left the funnel, or -1.")
+      .def_property_readonly("uses_filter", &ClosedLoop::uses_filter,
+                             "True when the controller reads the navigation filter's estimate.")
+      .def(
+          "sensor_samples",
+          [](const ClosedLoop& l, const std::string& name) {
+            for (int j = 0; j < kSensorCount; ++j) {
+              if (name != sensor_name(SensorId(j))) continue;
+              const SensorRecord& r = l.sensors().record(SensorId(j));
+              const py::ssize_t n = r.size;
+              py::array_t<bool> valid(n);
+              for (py::ssize_t k = 0; k < n; ++k)
+                valid.mutable_at(k) = r.valid[std::size_t(k)] != 0;
+              py::array_t<double> values({n, py::ssize_t(sensor_width(SensorId(j)))});
+              if (n)
+                std::copy(r.value.data(), r.value.data() + n * values.shape(1),
+                          values.mutable_data());
+              return py::make_tuple(to_numpy(r.t.data(), n, 1), to_numpy(r.arrival.data(), n, 1),
+                                    values, valid);
+            }
+            throw py::value_error("sensor_samples: unknown sensor '" + name +
+                                  "' (imu, ahrs, dvl, depth, usbl)");
+          },
+          py::arg("name"),
+          "The recorded samples of one sensor: (t validity times, arrival times, values "
+          "(n x width; imu: gyro then accel, sensor frame), valid flags) (docs/spec.md §14).")
+      .def(
+          "navigation",
+          [](const ClosedLoop& l) {
+            py::dict d;
+            const NavigationRecord& r = l.navigation_record();
+            d["q_estimate"] = to_numpy(r.q_estimate.data(), r.rows, 6);
+            d["nu_estimate"] = to_numpy(r.nu_estimate.data(), r.rows, 6);
+            d["estimate_std"] = to_numpy(r.estimate_std.data(), r.rows, 15);
+            d["e_estimated"] = to_numpy(r.e_estimated.data(), r.rows, 6);
+            const NavigationFilter& f = l.navigation_filter();
+            d["initial_state"] = to_numpy(f.initial_state().data(), 16, 1);
+            py::dict innovations, rejected;
+            for (int j = 1; j < kSensorCount; ++j) {
+              const InnovationRecord& in = f.innovations(SensorId(j));
+              py::dict one;
+              one["t"] = to_numpy(in.t.data(), in.size, 1);
+              py::array_t<double> values({py::ssize_t(in.size), py::ssize_t(3)});
+              if (in.size)
+                std::copy(in.innovation.data(), in.innovation.data() + 3 * in.size,
+                          values.mutable_data());
+              one["innovation"] = values;
+              one["nis"] = to_numpy(in.nis.data(), in.size, 1);
+              py::array_t<std::uint8_t> result(in.size);
+              for (long k = 0; k < in.size; ++k) result.mutable_at(k) = in.result[std::size_t(k)];
+              one["result"] = result;
+              innovations[sensor_name(SensorId(j))] = one;
+              rejected[sensor_name(SensorId(j))] = f.rejected(SensorId(j));
+            }
+            d["innovations"] = innovations;
+            d["rejected"] = rejected;
+            return d;
+          },
+          "The navigation filter's record (navigation = 'filter'): q_estimate, nu_estimate, "
+          "estimate_std (15: p, v, theta, b_a, b_g), e_estimated at the recorded samples; "
+          "initial_state (16: p, v, quaternion w x y z, b_a, b_g); innovations per aiding "
+          "sensor (t, innovation, nis, result: 0 accepted, 1 gate, 2 too old) and the rejected "
+          "counts (docs/spec.md §15). Empty arrays without the filter.")
       .def("signals", &signals_dict, py::arg("copy") = true,
            "Recorded signals: dict name -> array (samples x width, 1-D for scalars); copies, or "
            "with copy=False views of the loop's recorder that keep the loop alive (rows already "

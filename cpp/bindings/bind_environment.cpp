@@ -23,6 +23,8 @@ void bind_environment(py::module_& m) {
                   "T_c > 0, correlation time of the current [s].");
   eigen_field(p, "measurement_noise_std", &EnvironmentParameters::measurement_noise_std,
               "Std of white noise on the measured pose q [m, rad].");
+  p.def_readwrite("seabed_depth", &EnvironmentParameters::seabed_depth,
+                  "Depth of a flat seabed for the DVL's bottom lock; inf = no bottom [m].");
   p.def_readwrite("seed", &EnvironmentParameters::seed, "Seed of the current and noise.");
   p.def("validate", &EnvironmentParameters::validate,
         "Raise ValueError naming the first invalid field and its value.");

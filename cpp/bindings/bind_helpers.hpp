@@ -130,6 +130,7 @@ void bind_controller(py::module_& m);
 void bind_controller_interface(py::module_& m);
 void bind_vector_env(py::module_& m);
 void bind_batch(py::module_& m);
+void bind_sensors(py::module_& m);
 void bind_closed_loop(py::module_& m);
 
 //! A numpy vector as a ThrusterVector (1..16 entries), ValueError naming field.

@@ -17,6 +17,7 @@ PYBIND11_MODULE(_core, m) {
   bind_observer(m);
   bind_networks(m);
   bind_controller(m);
+  bind_sensors(m);
   bind_closed_loop(m);
   bind_controller_interface(m);
   bind_vector_env(m);

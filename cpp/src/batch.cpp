@@ -667,11 +667,12 @@ struct LaneBackend {
   // (both restored), runs the period alone. The breach of a funnel that is not enforced is only
   // noted (first_breach_time_ and the transformation of the breaching error), as by the loop.
 
-  //! Whether l's next apply() can run in lanes: waiting at a sample, no thrusters, the period
-  //! ends before the run does, and no record or weight sample falls inside it.
+  //! Whether l's next apply() can run in lanes: waiting at a sample, no thrusters or sensors, the
+  //! period ends before the run does, and no record or weight sample falls inside it.
   static bool external_ready(const ClosedLoop& l) {
     if (!Access::state(l).waiting || !Access::configuration(l).digital ||
-        Access::configuration(l).thrusters || Access::state(l).controller_state_changed ||
+        Access::configuration(l).thrusters || Access::configuration(l).sensors ||
+        Access::state(l).controller_state_changed ||
         Access::state(l).status.status != Status::running || Access::state(l).record_now ||
         Access::state(l).weights_now)
       return false;

@@ -90,9 +90,13 @@ const char* status_name(Status s) {
       return "singular_attitude";
     case Status::controller_error:
       return "controller_error";
+    case Status::navigation_failed:
+      return "navigation_failed";
   }
   return "unknown";
 }
+
+const char* navigation_name(Navigation n) { return n == Navigation::filter ? "filter" : "truth"; }
 
 namespace {
 const char* kAxisNames[6] = {"x", "y", "z", "phi", "theta", "psi"};
@@ -156,6 +160,8 @@ void Scenario::validate() const {
   allocation.validate();
   weights.validate();
   monitors.validate();
+  sensors.validate(dt);
+  filter.validate();
   // The recorder preallocates the whole run: refuse what cannot fit instead of failing later.
   {
     const double samples = double(steps()) / record_every + 2.0;
@@ -269,6 +275,38 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<Controller> con
   if (!scenario_.vehicle.thrusters.empty()) {
     actuator_ = ThrusterActuator(scenario_.vehicle.thrusters, scenario_.allocation, h);
     config_.thrusters = true;
+  }
+
+  // Sensors and the navigation filter (docs/spec.md §14-15): sampled loops only.
+  config_.sensors = scenario_.sensors.any();
+  config_.filter = scenario_.navigation == Navigation::filter;
+  if (config_.sensors && !config_.digital)
+    detail::fail("sensors",
+                 "need the digital loop: set control_period > 0 (the continuous mode evaluates "
+                 "the law at every RK4 stage, between sensor samples; control_period shown)",
+                 scenario_.control_period);
+  if (config_.filter) {
+    if (!config_.digital)
+      throw std::invalid_argument(
+          "navigation: 'filter' needs the digital loop: set control_period > 0 (the continuous "
+          "mode has no sample instants for the filter's estimate)");
+    if (config_.noisy)
+      detail::fail("environment.measurement_noise_std",
+                   "must be 0 with navigation = filter (the noise of the estimate comes from the "
+                   "sensors; the largest std shown)",
+                   scenario_.environment.measurement_noise_std.maxCoeff());
+  }
+  if (config_.sensors)
+    sensors_ =
+        Sensors(scenario_.sensors, h, scenario_.environment.seabed_depth, config_.total_steps);
+  if (config_.filter) {
+    filter_ = NavigationFilter(scenario_.sensors, scenario_.filter, h, config_.total_steps);
+    filter_.start(filter_.initial_estimate(scenario_.q0, scenario_.nu0), scenario_.q0(5));
+    const std::size_t rows = std::size_t(config_.total_steps / scenario_.record_every + 2);
+    navigation_.q_estimate.resize(6 * rows);
+    navigation_.nu_estimate.resize(6 * rows);
+    navigation_.estimate_std.resize(15 * rows);
+    navigation_.e_estimated.resize(6 * rows);
   }
 
   config_.w_entries = all_or(scenario_.weights.w_entries, 42);
@@ -816,11 +854,17 @@ bool ClosedLoop::sample_step() {
   sig.disturbance =
       run_.disturbance_next_at == t ? run_.disturbance_next : environment_.disturbance(t);
   sig.q_measured = run_.state.head<6>();
-  if (config_.noisy) sig.q_measured += environment_.measurement_noise();
+  if (config_.sensors && !sense(t)) return false;
+  if (config_.filter) {
+    sig.q_measured = filter_.pose();
+  } else if (config_.noisy) {
+    sig.q_measured += environment_.measurement_noise();
+  }
   {
     const std::size_t slot = std::size_t(run_.step % (config_.delay_steps + 1));
     run_.history_q[slot] = sig.q_measured;
-    run_.history_nu[slot] = run_.state.segment<6>(layout::nu);
+    run_.history_nu[slot] =
+        config_.filter ? filter_.body_velocity() : Vector6(run_.state.segment<6>(layout::nu));
     if (run_.step == 0)
       for (std::size_t k = 1; k < run_.history_q.size(); ++k) {
         run_.history_q[k] = run_.history_q[0];
@@ -829,7 +873,31 @@ bool ClosedLoop::sample_step() {
   }
   // The funnel at every step, on the measured pose of now (as the continuous mode's stage 1).
   sig.e = sig.q_measured - sig.desired.pose;
-  if (!track_margins(t, sig)) {
+  if (config_.filter) {
+    // The true error's margins (what counts) are only monitored; the run ends, for a law that
+    // enforces its funnel, on the estimated error it sees (docs/spec.md §15).
+    const Vector6 e_true = run_.state.head<6>() - sig.desired.pose;
+    track_margins(t, e_true.data(), sig.funnel.lower.data(), sig.funnel.upper.data());
+    bool breached = false;
+    for (int i = 0; i < 6; ++i) {
+      const double lower = sig.funnel.lower(i), upper = sig.funnel.upper(i);
+      const double margin = std::min(upper - sig.e(i), sig.e(i) - lower) / (upper - lower);
+      run_.min_margin_estimated(i) = std::min(run_.min_margin_estimated(i), margin);
+      breached = breached || margin <= 0.0;
+    }
+    if (breached && run_.first_breach_time_estimated < 0.0) run_.first_breach_time_estimated = t;
+    if (breached && config_.enforces_funnel) {
+      sig.breach_axis = ErrorTransform::evaluate(sig.e, sig.funnel, sig.transform);
+      if (sig.breach_axis < 0)
+        for (int i = 0; i < 6 && sig.breach_axis < 0; ++i)
+          if (!(sig.e(i) > sig.funnel.lower(i) && sig.e(i) < sig.funnel.upper(i)))
+            sig.breach_axis = i;
+      return fail_breach(t, sig);
+    }
+    // Recorded: e of the true pose (as Result.q); the estimated one in the navigation record.
+    run_.e_estimated = sig.e;
+    sig.e = e_true;
+  } else if (!track_margins(t, sig)) {
     // (z of the transformation for the message; |z| >= pi/2 is margin <= 0)
     sig.breach_axis = ErrorTransform::evaluate(sig.e, sig.funnel, sig.transform);
     if (config_.enforces_funnel) {
@@ -842,6 +910,54 @@ bool ClosedLoop::sample_step() {
   }
   if (run_.step % config_.control_steps == 0) build_measurement(t);
   return true;
+}
+
+AUVFUNNEL_COLD bool ClosedLoop::fail_navigation(double t) {
+  finish(Status::navigation_failed, t, -1, 0.0, "navigation_failed: " + filter_.failure());
+  return false;
+}
+
+bool ClosedLoop::sense(double t) {
+  const long k = run_.step;
+  if (sensors_.due(k)) {
+    // The IMU reads the acceleration of t_k^-: the plant derivative at x_k under the wrench of
+    // the step that ends at t_k (zero at t_0), delta(t_k) and the current of now (§14.1).
+    Vector6 nu_dot = Vector6::Zero();
+    const Vector6 nu = run_.state.segment<6>(layout::nu);
+    if (sensors_.imu_due(k)) {
+      Vector6 q_dot;
+      const Vector3* current = config_.current ? &environment_.current() : nullptr;
+      generic::plant_derivative(vehicle_.constants(), run_.step_attitude, run_.step_kinematics, nu,
+                                current, run_.tau_applied_held, run_.signals.disturbance, q_dot,
+                                nu_dot);
+    }
+    if (!sensors_.sample(k, run_.state.head<6>(), nu, nu_dot, run_.step_kinematics))
+      return fail_diverged(t, "a sensor's table is full", "");
+  }
+  if (config_.filter) {
+    internal::DeliveredSample sample;
+    bool delivered = false;
+    while (sensors_.next_delivery(k, sample)) {
+      delivered = true;
+      if (!filter_.deliver(sample)) return fail_navigation(t);
+    }
+    if (delivered) filter_.end_step();
+  }
+  return true;
+}
+
+void ClosedLoop::record_navigation() {
+  NavigationRecord& r = navigation_;
+  if (std::size_t(r.rows + 1) * 6 > r.q_estimate.size()) return;
+  const std::size_t row = std::size_t(r.rows++);
+  const Vector6 &pose = filter_.pose(), &nu = filter_.body_velocity();
+  const NavigationFilter::Vector15 sd = filter_.standard_deviation();
+  for (int i = 0; i < 6; ++i) {
+    r.q_estimate[6 * row + std::size_t(i)] = pose(i);
+    r.nu_estimate[6 * row + std::size_t(i)] = nu(i);
+    r.e_estimated[6 * row + std::size_t(i)] = run_.e_estimated(i);
+  }
+  for (int i = 0; i < 15; ++i) r.estimate_std[15 * row + std::size_t(i)] = sd(i);
 }
 
 bool ClosedLoop::plant_step(bool final) {
@@ -874,6 +990,7 @@ bool ClosedLoop::plant_step(bool final) {
     sig.tau = run_.tau_command;
     sig.tau_applied = run_.tau_applied_held;
     if (!record(run_.state, sig)) return fail_diverged(t, "a recorded signal is not finite", "");
+    if (config_.filter) record_navigation();
   }
   if (run_.weights_now) record_weights(run_.state, t);
   if (final) return true;

@@ -14,6 +14,8 @@ void EnvironmentParameters::validate() const {
   require_nonnegative("current_std", current_std);
   require_positive("current_time_constant", current_time_constant);
   require_nonnegative("measurement_noise_std", measurement_noise_std);
+  if (std::isnan(seabed_depth))
+    fail("seabed_depth", "must not be NaN (+inf: no bottom)", seabed_depth);
 }
 
 double NormalGenerator::uniform() {

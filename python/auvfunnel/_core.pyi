@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AllocationMethod', 'AllocationSettings', 'BatchSettings', 'BuiltinController', 'ClosedLoop', 'ClosedLoopBatch', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DesiredState', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'LoopPool', 'Measurement', 'MonitorSettings', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SimdTarget', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'allocation_matrix', 'apply_batch', 'apply_batch_compatible', 'apply_batch_ready', 'batch_compatible', 'batch_lane_width', 'batch_refusal', 'batch_simd_target', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'network_input_layout', 'reinforcement_signal', 'rotation_matrix', 'run_batch', 'signal_names', 'simd_target', 'simd_target_name', 'simulate_open_loop', 'skew', 'state_layout', 'write_observations']
+__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AhrsParameters', 'AllocationMethod', 'AllocationSettings', 'BatchSettings', 'BuiltinController', 'ClosedLoop', 'ClosedLoopBatch', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DepthParameters', 'DesiredState', 'DvlParameters', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'ImuParameters', 'LoopPool', 'Measurement', 'MonitorSettings', 'Navigation', 'NavigationFilterParameters', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SensorSuite', 'SimdTarget', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'UsblParameters', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'allocation_matrix', 'apply_batch', 'apply_batch_compatible', 'apply_batch_ready', 'batch_compatible', 'batch_lane_width', 'batch_refusal', 'batch_simd_target', 'chi_square_quantile', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'network_input_layout', 'reinforcement_signal', 'rotation_matrix', 'run_batch', 'sensor_names', 'signal_names', 'simd_target', 'simd_target_name', 'simulate_open_loop', 'skew', 'state_layout', 'write_observations']
 class ThrusterDynamics:
     """
     Dynamics from a thruster's static force F(u) to the force it delivers.
@@ -568,6 +568,14 @@ class EnvironmentParameters:
         """
     @measurement_noise_std.setter
     def measurement_noise_std(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def seabed_depth(self) -> float:
+        """
+        Depth of a flat seabed for the DVL's bottom lock; inf = no bottom [m].
+        """
+    @seabed_depth.setter
+    def seabed_depth(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def seed(self) -> int:
@@ -1814,6 +1822,689 @@ class ExternalController(Controller):
         """
         A name for results.
         """
+class ImuParameters:
+    """
+    Strapdown IMU: angular rate and specific force at its mount, with white noise, turn-on, Gauss-Markov and random-walk biases and scale errors (docs/spec.md §14.1). Off (rate 0) by default.
+    """
+    def __init__(self) -> None:
+        """
+        Off, noiseless.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self, dt: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Raise ValueError naming the first invalid field and its value.
+        """
+    @property
+    def accel_bias_correlation_time(self) -> float:
+        """
+        Correlation time of that bias; 0 = no Gauss-Markov term [s].
+        """
+    @accel_bias_correlation_time.setter
+    def accel_bias_correlation_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def accel_bias_instability(self) -> float:
+        """
+        Stationary std of the Gauss-Markov accelerometer bias [m/s^2].
+        """
+    @accel_bias_instability.setter
+    def accel_bias_instability(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def accel_bias_random_walk(self) -> float:
+        """
+        Accelerometer bias random walk [m/s^2/sqrt(s)].
+        """
+    @accel_bias_random_walk.setter
+    def accel_bias_random_walk(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def accel_bias_turn_on(self) -> float:
+        """
+        Std of the constant turn-on accelerometer bias [m/s^2].
+        """
+    @accel_bias_turn_on.setter
+    def accel_bias_turn_on(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def accel_noise_density(self) -> float:
+        """
+        White specific-force noise density N_a [m/s^2/sqrt(Hz)].
+        """
+    @accel_noise_density.setter
+    def accel_noise_density(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def accel_scale_error(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        Scale error of the accelerometers [-].
+        """
+    @accel_scale_error.setter
+    def accel_scale_error(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def gravity(self) -> float:
+        """
+        g of g_n = (0, 0, g) [m/s^2].
+        """
+    @gravity.setter
+    def gravity(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gyro_bias_correlation_time(self) -> float:
+        """
+        Correlation time of that bias; 0 = no Gauss-Markov term [s].
+        """
+    @gyro_bias_correlation_time.setter
+    def gyro_bias_correlation_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gyro_bias_instability(self) -> float:
+        """
+        Stationary std of the Gauss-Markov gyro bias [rad/s].
+        """
+    @gyro_bias_instability.setter
+    def gyro_bias_instability(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gyro_bias_random_walk(self) -> float:
+        """
+        Gyro bias random walk K_g [rad/s/sqrt(s)].
+        """
+    @gyro_bias_random_walk.setter
+    def gyro_bias_random_walk(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gyro_bias_turn_on(self) -> float:
+        """
+        Std of the constant turn-on gyro bias [rad/s].
+        """
+    @gyro_bias_turn_on.setter
+    def gyro_bias_turn_on(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gyro_noise_density(self) -> float:
+        """
+        White rate noise density N_g [rad/s/sqrt(Hz)].
+        """
+    @gyro_noise_density.setter
+    def gyro_noise_density(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gyro_scale_error(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        Scale error s of (1 + s) o omega [-].
+        """
+    @gyro_scale_error.setter
+    def gyro_scale_error(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def latency(self) -> float:
+        """
+        Delivery delay, a whole multiple of dt [s].
+        """
+    @latency.setter
+    def latency(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        Mount r in the body frame [m].
+        """
+    @position.setter
+    def position(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def rate(self) -> float:
+        """
+        Samples per second; 0 = off; 1/(rate dt) whole [Hz].
+        """
+    @rate.setter
+    def rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rotation(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
+        """
+        R_s, sensor frame -> body frame (a rotation matrix) [-].
+        """
+    @rotation.setter
+    def rotation(self, arg1: typing.Any) -> None:
+        ...
+class AhrsParameters:
+    """
+    Roll, pitch and heading with noise and a heading random walk (docs/spec.md §14.2). Off by default.
+    """
+    def __init__(self) -> None:
+        """
+        Off, noiseless.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self, dt: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Raise ValueError naming the first invalid field and its value.
+        """
+    @property
+    def attitude_noise_std(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        Std of the roll, pitch and heading noise [rad].
+        """
+    @attitude_noise_std.setter
+    def attitude_noise_std(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def heading_random_walk(self) -> float:
+        """
+        Heading bias random walk [rad/sqrt(s)].
+        """
+    @heading_random_walk.setter
+    def heading_random_walk(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def latency(self) -> float:
+        """
+        Delivery delay, a whole multiple of dt [s].
+        """
+    @latency.setter
+    def latency(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rate(self) -> float:
+        """
+        Samples per second; 0 = off; 1/(rate dt) whole [Hz].
+        """
+    @rate.setter
+    def rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class DvlParameters:
+    """
+    Doppler velocity log, bottom track: velocity of the mount in the sensor frame, bottom lock in an altitude window, an altitude-dependent rate, dropouts and outliers (docs/spec.md §14.3). Off by default.
+    """
+    def __init__(self) -> None:
+        """
+        Off, noiseless.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self, dt: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Raise ValueError naming the first invalid field and its value.
+        """
+    @property
+    def dropout_duration(self) -> float:
+        """
+        Length of a dropout [s].
+        """
+    @dropout_duration.setter
+    def dropout_duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def dropout_rate(self) -> float:
+        """
+        Dropouts started per second [1/s].
+        """
+    @dropout_rate.setter
+    def dropout_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def latency(self) -> float:
+        """
+        Delivery delay, a whole multiple of dt [s].
+        """
+    @latency.setter
+    def latency(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_altitude(self) -> float:
+        """
+        Bottom lock up to this altitude [m].
+        """
+    @max_altitude.setter
+    def max_altitude(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_altitude(self) -> float:
+        """
+        Bottom lock from this altitude [m].
+        """
+    @min_altitude.setter
+    def min_altitude(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_rate(self) -> float:
+        """
+        Rate at rate_altitude and above; 0: a fixed rate [Hz].
+        """
+    @min_rate.setter
+    def min_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def noise_proportional(self) -> float:
+        """
+        sigma_p of sigma = sigma_0 + sigma_p |v_s| [-].
+        """
+    @noise_proportional.setter
+    def noise_proportional(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def noise_std(self) -> float:
+        """
+        sigma_0 [m/s].
+        """
+    @noise_std.setter
+    def noise_std(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def outlier_probability(self) -> float:
+        """
+        Probability of an outlier per sample [-].
+        """
+    @outlier_probability.setter
+    def outlier_probability(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def outlier_std(self) -> float:
+        """
+        Std of an outlier [m/s].
+        """
+    @outlier_std.setter
+    def outlier_std(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        Mount r in the body frame [m].
+        """
+    @position.setter
+    def position(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def rate(self) -> float:
+        """
+        Samples per second; 0 = off; 1/(rate dt) whole [Hz].
+        """
+    @rate.setter
+    def rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rate_altitude(self) -> float:
+        """
+        Altitude at which the rate falls to min_rate [m].
+        """
+    @rate_altitude.setter
+    def rate_altitude(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rotation(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
+        """
+        R_s, sensor -> body frame [-].
+        """
+    @rotation.setter
+    def rotation(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def scale_error(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        Scale error s [-].
+        """
+    @scale_error.setter
+    def scale_error(self, arg1: typing.Any) -> None:
+        ...
+class DepthParameters:
+    """
+    Pressure depth sensor: depth of the mount with noise and an offset (docs/spec.md §14.4). Off by default.
+    """
+    def __init__(self) -> None:
+        """
+        Off, noiseless.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self, dt: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Raise ValueError naming the first invalid field and its value.
+        """
+    @property
+    def latency(self) -> float:
+        """
+        Delivery delay, a whole multiple of dt [s].
+        """
+    @latency.setter
+    def latency(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def noise_std(self) -> float:
+        """
+        Std of the noise [m].
+        """
+    @noise_std.setter
+    def noise_std(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def offset(self) -> float:
+        """
+        Offset d_0, unknown to the filter [m].
+        """
+    @offset.setter
+    def offset(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        Mount r in the body frame [m].
+        """
+    @position.setter
+    def position(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def rate(self) -> float:
+        """
+        Samples per second; 0 = off; 1/(rate dt) whole [Hz].
+        """
+    @rate.setter
+    def rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class UsblParameters:
+    """
+    USBL / acoustic position fix: the transponder's position with sigma = a + b range, delivered range/c + latency later, invalid fixes and outliers (docs/spec.md §14.5). Off by default.
+    """
+    def __init__(self) -> None:
+        """
+        Off, noiseless.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self, dt: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Raise ValueError naming the first invalid field and its value.
+        """
+    @property
+    def dropout_probability(self) -> float:
+        """
+        Probability of an invalid fix [-].
+        """
+    @dropout_probability.setter
+    def dropout_probability(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def latency(self) -> float:
+        """
+        Delivery delay, a whole multiple of dt [s].
+        """
+    @latency.setter
+    def latency(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def noise_range_fraction(self) -> float:
+        """
+        b of sigma = a + b rho [-].
+        """
+    @noise_range_fraction.setter
+    def noise_range_fraction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def noise_std(self) -> float:
+        """
+        a of sigma = a + b rho [m].
+        """
+    @noise_std.setter
+    def noise_std(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def outlier_probability(self) -> float:
+        """
+        Probability of an outlier [-].
+        """
+    @outlier_probability.setter
+    def outlier_probability(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def outlier_std(self) -> float:
+        """
+        Std of an outlier [m].
+        """
+    @outlier_std.setter
+    def outlier_std(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        Transponder mount r in the body frame [m].
+        """
+    @position.setter
+    def position(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def rate(self) -> float:
+        """
+        Samples per second; 0 = off; 1/(rate dt) whole [Hz].
+        """
+    @rate.setter
+    def rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sound_speed(self) -> float:
+        """
+        Sound speed c [m/s].
+        """
+    @sound_speed.setter
+    def sound_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def transceiver_position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        Transceiver position p_t, NED [m].
+        """
+    @transceiver_position.setter
+    def transceiver_position(self, arg1: typing.Any) -> None:
+        ...
+class SensorSuite:
+    """
+    The vehicle's sensors (docs/spec.md §14): imu, ahrs, dvl, depth, usbl and the seed of their generators; all off by default.
+    """
+    @staticmethod
+    def bluerov2() -> SensorSuite:
+        """
+        A BlueROV2-class suite: MEMS IMU/AHRS, an A50-class DVL, a Bar30-class depth sensor, acoustic positioning at 1 Hz (docs/navigation.md gives the sources).
+        """
+    @staticmethod
+    def work_class() -> SensorSuite:
+        """
+        A work-class suite: FOG-grade INS IMU, work-class DVL, USBL at 1 Hz with 0.2 % of slant range (docs/navigation.md).
+        """
+    def __init__(self) -> None:
+        """
+        Every sensor off.
+        """
+    def __repr__(self) -> str:
+        ...
+    def any(self) -> bool:
+        """
+        True when any sensor is on.
+        """
+    def copy(self) -> SensorSuite:
+        """
+        A deep copy.
+        """
+    def validate(self, dt: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        Raise ValueError naming the first invalid field and its value.
+        """
+    @property
+    def ahrs(self) -> AhrsParameters:
+        """
+        AhrsParameters.
+        """
+    @ahrs.setter
+    def ahrs(self, arg0: AhrsParameters) -> None:
+        ...
+    @property
+    def depth(self) -> DepthParameters:
+        """
+        DepthParameters.
+        """
+    @depth.setter
+    def depth(self, arg0: DepthParameters) -> None:
+        ...
+    @property
+    def dvl(self) -> DvlParameters:
+        """
+        DvlParameters.
+        """
+    @dvl.setter
+    def dvl(self, arg0: DvlParameters) -> None:
+        ...
+    @property
+    def imu(self) -> ImuParameters:
+        """
+        ImuParameters.
+        """
+    @imu.setter
+    def imu(self, arg0: ImuParameters) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        """
+        Seed of the sensors' generators.
+        """
+    @seed.setter
+    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def usbl(self) -> UsblParameters:
+        """
+        UsblParameters.
+        """
+    @usbl.setter
+    def usbl(self, arg0: UsblParameters) -> None:
+        ...
+class NavigationFilterParameters:
+    """
+    Settings of the error-state EKF of docs/spec.md §15 (initial covariance, gate, history).
+    """
+    def __init__(self) -> None:
+        """
+        The defaults of docs/spec.md §15.
+        """
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the first invalid field and its value.
+        """
+    @property
+    def gate_probability(self) -> float:
+        """
+        p_g of the chi-square innovation gate; 1 = no gate [-].
+        """
+    @gate_probability.setter
+    def gate_probability(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def history_duration(self) -> float:
+        """
+        How far back a delayed sample can be fused [s].
+        """
+    @history_duration.setter
+    def history_duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def initial_accel_bias_std(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        sigma_ba of P_0; a negative entry: the IMU's accel_bias_turn_on [m/s^2].
+        """
+    @initial_accel_bias_std.setter
+    def initial_accel_bias_std(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def initial_attitude_std(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        sigma_theta of P_0 [rad].
+        """
+    @initial_attitude_std.setter
+    def initial_attitude_std(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def initial_gyro_bias_std(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        sigma_bg of P_0; a negative entry: the IMU's gyro_bias_turn_on [rad/s].
+        """
+    @initial_gyro_bias_std.setter
+    def initial_gyro_bias_std(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def initial_position_std(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        sigma_p of P_0 (and of the initial error drawn) [m].
+        """
+    @initial_position_std.setter
+    def initial_position_std(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def initial_velocity_std(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        sigma_v of P_0 [m/s].
+        """
+    @initial_velocity_std.setter
+    def initial_velocity_std(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def process_noise_scale(self) -> float:
+        """
+        Factor on the process noise Q [-].
+        """
+    @process_noise_scale.setter
+    def process_noise_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class Navigation:
+    """
+    What the controller's measurement is: the truth or the filter's estimate (docs/spec.md §15).
+    
+    Members:
+    
+      truth : The plant's pose (with noise and delay, §8-9).
+    
+      filter : The navigation filter's estimate (§15).
+    """
+    __members__: typing.ClassVar[dict[str, Navigation]]
+    filter: typing.ClassVar[Navigation]
+    truth: typing.ClassVar[Navigation]
+    @typing.overload
+    def __eq__(self, other: Navigation) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: Navigation) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
 class Status:
     """
     How a run ended.
@@ -1831,12 +2522,15 @@ class Status:
       singular_attitude : |cos theta| < 1e-6.
     
       controller_error : A user controller raised, or returned a non-finite tau or a wrong shape.
+    
+      navigation_failed : The navigation filter's covariance stopped being finite or positive definite.
     """
     __members__: typing.ClassVar[dict[str, Status]]
     controller_error: typing.ClassVar[Status]
     diverged: typing.ClassVar[Status]
     finished: typing.ClassVar[Status]
     funnel_breach: typing.ClassVar[Status]
+    navigation_failed: typing.ClassVar[Status]
     running: typing.ClassVar[Status]
     singular_attitude: typing.ClassVar[Status]
     @typing.overload
@@ -2086,6 +2780,14 @@ class Scenario:
     def environment(self, arg0: EnvironmentParameters) -> None:
         ...
     @property
+    def filter(self) -> NavigationFilterParameters:
+        """
+        NavigationFilterParameters (used with navigation = 'filter').
+        """
+    @filter.setter
+    def filter(self, arg0: NavigationFilterParameters) -> None:
+        ...
+    @property
     def gains(self) -> ControllerGains:
         """
         ControllerGains.
@@ -2118,6 +2820,14 @@ class Scenario:
     def monitors(self, arg0: MonitorSettings) -> None:
         ...
     @property
+    def navigation(self) -> Navigation:
+        """
+        What the controller reads: Navigation.truth (the pose, default) or Navigation.filter (the navigation filter's estimate, docs/spec.md §15); the names are accepted too.
+        """
+    @navigation.setter
+    def navigation(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def nu0(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
         """
         nu(0) [m/s, rad/s].
@@ -2140,6 +2850,14 @@ class Scenario:
         """
     @record_every.setter
     def record_every(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sensors(self) -> SensorSuite:
+        """
+        SensorSuite of the vehicle (docs/spec.md §14); all off by default.
+        """
+    @sensors.setter
+    def sensors(self, arg0: SensorSuite) -> None:
         ...
     @property
     def trajectory(self) -> typing.Any:
@@ -2185,9 +2903,17 @@ class ClosedLoop:
         """
         Every intermediate of one evaluation at (t, s) with tau_prev (no noise or current), as a dict; 'ok' is False on a breach or singular attitude.
         """
+    def navigation(self) -> dict:
+        """
+        The navigation filter's record (navigation = 'filter'): q_estimate, nu_estimate, estimate_std (15: p, v, theta, b_a, b_g), e_estimated at the recorded samples; initial_state (16: p, v, quaternion w x y z, b_a, b_g); innovations per aiding sensor (t, innovation, nis, result: 0 accepted, 1 gate, 2 too old) and the rejected counts (docs/spec.md §15). Empty arrays without the filter.
+        """
     def run(self, steps: typing.SupportsInt | typing.SupportsIndex = -1) -> Status:
         """
         Up to `steps` steps (all when negative) or until the run ends; GIL released.
+        """
+    def sensor_samples(self, name: str) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.bool]]:
+        """
+        The recorded samples of one sensor: (t validity times, arrival times, values (n x width; imu: gyro then accel, sensor frame), valid flags) (docs/spec.md §14).
         """
     def signals(self, copy: bool = True) -> dict:
         """
@@ -2231,6 +2957,11 @@ class ClosedLoop:
         First time a funnel was left, or -1.
         """
     @property
+    def first_breach_time_estimated(self) -> float:
+        """
+        First time the estimated error left the funnel, or -1.
+        """
+    @property
     def measurement(self) -> Measurement:
         """
         The Measurement of the present sample (external driving) or of the last update (a copy).
@@ -2239,6 +2970,11 @@ class ClosedLoop:
     def min_margin(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
         """
         Minimum normalised funnel margin per axis over all steps.
+        """
+    @property
+    def min_margin_estimated(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        Minimum normalised margin of the estimated error per axis (navigation = 'filter'; +inf otherwise).
         """
     @property
     def scenario(self) -> Scenario:
@@ -2279,6 +3015,11 @@ class ClosedLoop:
     def total_steps(self) -> int:
         """
         Steps of the whole run.
+        """
+    @property
+    def uses_filter(self) -> bool:
+        """
+        True when the controller reads the navigation filter's estimate.
         """
     @property
     def waiting(self) -> bool:
@@ -2503,6 +3244,10 @@ def batch_simd_target() -> str:
     """
     'avx512', 'avx2' or 'portable': the code the batched loop runs here (AUVFUNNEL_SIMD=portable or =avx2 caps the choice).
     """
+def chi_square_quantile(m: typing.SupportsInt | typing.SupportsIndex, p: typing.SupportsFloat | typing.SupportsIndex) -> float:
+    """
+    chi2_m(p) for m = 1 or 3, as the filter's gate computes it.
+    """
 def controller_from_name(name: str) -> ControllerKind:
     """
     ControllerKind from 'nfrlc', 'ppc_mnn', 'nppofc' or 'pd' (ValueError otherwise).
@@ -2542,6 +3287,10 @@ def rotation_matrix(q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "
 def run_batch(loops: collections.abc.Sequence[ClosedLoop], settings: BatchSettings = ...) -> None:
     """
     Runs every loop to its end with the GIL released, the batchable ones several per core in the lanes of the vector units (batch_lane_width() per batch, grouped by batch_compatible): each ends exactly as ClosedLoop.run() would leave it. A loop's wall_time is its share of its batch's time.
+    """
+def sensor_names() -> tuple:
+    """
+    The sensors' names in their order of sampling and delivery.
     """
 def signal_names() -> tuple:
     """

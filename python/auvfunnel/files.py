@@ -222,7 +222,8 @@ def scenario_to_dict(scenario: _core.Scenario) -> dict[str, Any]:
     """The scenario as a nested dict of plain numbers and lists (round-trips exactly)."""
     out: dict[str, Any] = {"format_version": FORMAT_VERSION}
     for name in TOP_FIELDS:
-        out[name] = _plain(getattr(scenario, name))
+        value = getattr(scenario, name)
+        out[name] = value.name if _is_enum(value) else _plain(value)
     for section in _section_order():
         value = getattr(scenario, section)
         if section == "trajectory":
@@ -551,6 +552,25 @@ def save_result(result: Any, path: Any) -> None:
     if result.has_thrusters:
         arrays.update({name: getattr(result, name) for name in THRUSTER_SIGNALS})
     arrays.update(t_weights=result.t_weights, W=result.W, V=result.V, min_margin=result.min_margin)
+    # sensors and the navigation filter (docs/spec.md §14-15): flat keys sensor__<name>__<part>
+    # and navigation__<name>
+    meta["navigation"] = result.navigation
+    meta["first_breach_time_estimated"] = result.first_breach_time_estimated
+    for name, samples in result.sensors.items():
+        for part in samples._fields:
+            arrays[f"sensor__{name}__{part}"] = getattr(samples, part)
+    if result.navigation == "filter":
+        from .simulation import NAVIGATION_SIGNALS
+
+        for name in NAVIGATION_SIGNALS:
+            arrays[f"navigation__{name}"] = getattr(result, name)
+        arrays["navigation__min_margin_estimated"] = result.min_margin_estimated
+        log = result.navigation_log
+        arrays["navigation__initial_state"] = log["initial_state"]
+        for sensor, table in log["innovations"].items():
+            for part, values in table.items():
+                arrays[f"innovation__{sensor}__{part}"] = values
+        meta["rejected"] = {k: int(v) for k, v in log["rejected"].items()}
     buffer = io.BytesIO()
     np.savez_compressed(buffer, meta=np.array(json.dumps(meta)), **arrays)
     _atomic_write_bytes(path, buffer.getvalue())
@@ -610,6 +630,7 @@ def load_result(path: Any) -> Any:
             raise broken(
                 f"array {name!r} has dtype {arrays[name].dtype} and shape {arrays[name].shape}"
             )
+    navigation = _navigation_from_file(meta, arrays, broken)
     return Result(
         controller=controller,
         status=status,
@@ -618,8 +639,49 @@ def load_result(path: Any) -> Any:
         wall_time=wall_time,
         mode=mode,
         control_period=control_period,
+        **navigation,
         **arrays,
     )
+
+
+def _navigation_from_file(meta: dict, arrays: dict, broken: Any) -> dict[str, Any]:
+    """Takes the sensor and navigation arrays of a result file out of ``arrays`` (as Result
+    fields)."""
+    from .simulation import SensorSamples
+
+    out: dict[str, Any] = {"navigation": str(meta.get("navigation", "truth"))}
+    if out["navigation"] not in ("truth", "filter"):
+        raise broken(f"navigation: expected 'truth' or 'filter', got {out['navigation']!r}")
+    sensors: dict[str, dict[str, np.ndarray]] = {}
+    innovations: dict[str, dict[str, np.ndarray]] = {}
+    for key in [k for k in arrays if "__" in k]:
+        value = arrays.pop(key)
+        kind, *rest = key.split("__")
+        if kind == "sensor" and len(rest) == 2:
+            sensors.setdefault(rest[0], {})[rest[1]] = value
+        elif kind == "innovation" and len(rest) == 2:
+            innovations.setdefault(rest[0], {})[rest[1]] = value
+        elif kind == "navigation" and len(rest) == 1:
+            out[rest[0]] = value
+        else:
+            raise broken(f"an unknown array {key!r}")
+    try:
+        out["sensors"] = {
+            name: SensorSamples(**{part: parts[part] for part in SensorSamples._fields})
+            for name, parts in sensors.items()
+        }
+    except KeyError as error:
+        raise broken(f"a sensor's samples lack {error}") from None
+    if out["navigation"] == "filter":
+        if "initial_state" not in out:
+            raise broken("a filter run without the filter's initial state")
+        out["navigation_log"] = {
+            "initial_state": out.pop("initial_state"),
+            "innovations": innovations,
+            "rejected": dict(meta.get("rejected", {})),
+        }
+        out["first_breach_time_estimated"] = float(meta.get("first_breach_time_estimated", -1.0))
+    return out
 
 
 # The file methods of the bound Scenario (to_dict, from_dict, to_toml, from_toml) call these: the

@@ -19,8 +19,9 @@ panel  function                         content
 (p)    :func:`plot_observer_error`      HGO estimation errors
 ====== ================================ ===================================================
 
-:func:`figure_sheet` lays the sixteen panels out on a 4x4 grid like the paper's figures and
-:func:`animate_vehicle` animates the vehicle along its path.
+:func:`figure_sheet` lays the sixteen panels out on a 4x4 grid like the paper's figures (placed
+once, where matplotlib's constrained layout would put them, so that saving draws the sheet
+once) and :func:`animate_vehicle` animates the vehicle along its path.
 
 Every panel function takes ``results`` -- one :class:`~auvfunnel.Result`, a sequence of them,
 or a dict ``name -> Result`` (as returned by ``auvfunnel.compare``) -- and overlays them; the
@@ -1109,6 +1110,246 @@ _SHEET_LEGEND_LOC = {
 }
 
 
+# The sheet's fixed layout (_sheet_geometry): where constrained layout would put the 4x4 axes,
+# worked out from the sizes of their decorations without drawing them. Sizes are in points
+# for matplotlib's default 10 pt DejaVu Sans, measured at 110 dpi, and scale with
+# rcParams["font.size"]. Per panel: the top of its left title above the axes (title pad and
+# height; the hats of panels (b), (n), (o) make them taller) and the thickness of its rotated
+# y label (the 3-D panel (a) draws its axis labels inside its box).
+_SHEET_TITLE_TOP_PT = {
+    **dict.fromkeys("aijklmp", 13.60),
+    **dict.fromkeys("cdefgh", 13.85),
+    "b": 15.82,
+    "n": 17.13,
+    "o": 17.13,
+}
+_SHEET_YLABEL_PT = {
+    **dict.fromkeys("aijklmp", 10.00),
+    **dict.fromkeys("ceg", 10.26),
+    **dict.fromkeys("dfh", 10.47),
+    "b": 12.44,
+    "n": 13.53,
+    "o": 13.53,
+}
+_SHEET_TEXT_HEIGHT_EM = 1.0  # a line of plain text (tick labels, "t [s]")
+_SHEET_OFFSET_TEXT_PT = 10.60  # top of a y offset text ("1e6") above the axes: lifts the title
+_SHEET_SUPTITLE_PT = 14.59  # height of the x-large suptitle
+_SHEET_DPI = 110.0  # tick labels are as wide as at the CLI's default resolution
+# Constrained layout's defaults: the padding around each axes (inches) and the space between
+# the cells (a fraction of the figure, shared by the cells).
+_CL_PAD_IN = 3.0 / 72.0
+_CL_SPACE = 0.02
+
+
+@functools.lru_cache(maxsize=4096)
+def _advance_em(fname: str, char: str) -> float:
+    """Advance width of ``char`` in the font file ``fname`` [em]; 0.6 where it cannot be read."""
+    try:
+        from matplotlib import font_manager, ft2font
+
+        flags = getattr(ft2font, "LoadFlags", None)
+        no_scale = flags.NO_SCALE if flags is not None else ft2font.LOAD_NO_SCALE
+        font = font_manager.get_font(fname)
+        index = font.get_char_index(ord(char))
+        if index == 0:
+            return 0.6  # not in this font: drawn from a fallback font
+        return font.load_glyph(index, flags=no_scale).horiAdvance / font.units_per_EM
+    except Exception:  # pragma: no cover - depends on the font machinery
+        return 0.6
+
+
+def _text_width_pt(text: str, prop) -> float:
+    """Width of one line of plain text (a tick label) in points, without laying it out.
+
+    The sum of its glyphs' advances, each rounded to whole pixels at :data:`_SHEET_DPI` like
+    the hinted glyphs the Agg renderer places (exact for the digits, point and minus sign of
+    the ScalarFormatter).
+    """
+    from matplotlib import font_manager
+
+    text = text.replace(r"\mathdefault", "").replace("$", "").replace("{", "").replace("}", "")
+    if not text:
+        return 0.0
+    fname = font_manager.findfont(prop)
+    px = prop.get_size_in_points() * _SHEET_DPI / 72.0
+    return sum(round(_advance_em(fname, c) * px) for c in text) * 72.0 / _SHEET_DPI
+
+
+def _drawn_tick_labels(axis) -> tuple[list[tuple[str, float]], str]:
+    """``(label, position in axes fraction)`` of the major ticks ``axis`` draws, offset text.
+
+    The same ticks as matplotlib draws: its locator and formatter at the current view, the
+    ticks inside the view interval.
+    """
+    locs = np.asarray(axis.get_majorticklocs(), dtype=float)
+    formatter = axis.get_major_formatter()
+    labels = formatter.format_ticks(locs)
+    offset = formatter.get_offset() if hasattr(formatter, "get_offset") else ""
+    transform = axis.get_transform()
+    v0, v1 = transform.transform(np.asarray(axis.get_view_interval(), dtype=float))
+    lo, hi = min(v0, v1), max(v0, v1)
+    if not len(locs) or not np.isfinite([lo, hi]).all() or hi == lo:
+        return [], offset
+    tol = 1e-10 * (hi - lo)
+    at = transform.transform(locs)
+    drawn = [(s, (v - v0) / (v1 - v0)) for s, v in zip(labels, at) if lo - tol <= v <= hi + tol]
+    return drawn, offset
+
+
+def _tick_room_pt(axis) -> float:
+    """Tick length and label pad of ``axis``'s major ticks [points]."""
+    tick = axis.majorTicks[0]
+    return tick.get_tick_padding() + tick.get_pad()
+
+
+class _SheetGeometry(NamedTuple):
+    """Cells of the 4x4 sheet in figure fractions: column lefts, row bottoms (top row first)."""
+
+    lefts: list
+    width: float
+    bottoms: list
+    height: float
+
+
+class _SheetDecorations(NamedTuple):
+    """Room the decorations of the sheet's axes take beyond the axes' sides [points].
+
+    Per column: ``left`` (y label and tick labels), ``right`` (x tick labels reaching past
+    the side); per row: ``top`` (title, lifted by a y offset text), ``below`` (x tick labels
+    and label). ``offsets``: which axes show a y offset text.
+    """
+
+    left: list
+    right: list
+    top: list
+    below: list
+    offsets: list
+
+
+def _sheet_decorations(axes: list, letters: str) -> _SheetDecorations:
+    """:class:`_SheetDecorations` of the sheet's axes as they are now (their data, size).
+
+    Only few decorations depend on the data: the y tick labels (their widths from their
+    glyphs, see :func:`_text_width_pt`), x tick labels that reach past the axes' sides and y
+    offset texts, which lift the panel's title. The rest is the same on every sheet (titles,
+    axis labels, the height of tick labels): the constants above.
+    """
+    import matplotlib as mpl
+
+    scale = mpl.rcParams["font.size"] / 10.0
+    left, right, top, below = [0.0] * 4, [0.0] * 4, [0.0] * 4, [0.0] * 4
+    offsets = []
+    x_reach: dict = {}  # the panels share their time axis: its ticks once per view and width
+    for k, (ax, letter) in enumerate(zip(axes, letters)):
+        row, col = divmod(k, 4)
+        flat = ax.name == "rectilinear"  # the 3-D panel draws its decorations inside its box
+        y_ticks, y_offset = _drawn_tick_labels(ax.yaxis) if flat else ([], "")
+        offsets.append(bool(y_offset))
+        lift = _SHEET_OFFSET_TEXT_PT * scale if y_offset else 0.0
+        top[row] = max(top[row], _SHEET_TITLE_TOP_PT[letter] * scale + lift)
+        if not flat:
+            continue
+        y_room = 0.0
+        if y_ticks:
+            font = ax.yaxis.majorTicks[0].label1.get_fontproperties()
+            y_room = max(_text_width_pt(s, font) for s, _ in y_ticks) + _tick_room_pt(ax.yaxis)
+        if ax.get_ylabel():
+            y_room += _SHEET_YLABEL_PT[letter] * scale + ax.yaxis.labelpad
+        # x tick labels are centred on their ticks: the outer ones may reach past the sides.
+        x_font = ax.xaxis.majorTicks[0].label1.get_fontproperties()
+        width = ax.get_position().width * ax.get_figure().get_size_inches()[0] * 72.0
+        key = (tuple(ax.get_xlim()), width, ax.get_xscale(), x_font)
+        if key not in x_reach:
+            x_ticks, _ = _drawn_tick_labels(ax.xaxis)
+            reach = [0.0, 0.0, bool(x_ticks)]
+            for s, at in x_ticks:
+                half = _text_width_pt(s, x_font) / 2
+                reach[0] = max(reach[0], half - at * width)
+                reach[1] = max(reach[1], half - (1.0 - at) * width)
+            x_reach[key] = reach
+        reach_left, reach_right, x_labelled = x_reach[key]
+        left[col] = max(left[col], y_room, reach_left)
+        right[col] = max(right[col], reach_right)
+        x_room = 0.0
+        if x_labelled:
+            x_room += _tick_room_pt(ax.xaxis) + x_font.get_size_in_points() * _SHEET_TEXT_HEIGHT_EM
+        if ax.get_xlabel():
+            size = ax.xaxis.label.get_fontproperties().get_size_in_points()
+            x_room += ax.xaxis.labelpad + size * _SHEET_TEXT_HEIGHT_EM
+        below[row] = max(below[row], x_room)
+    return _SheetDecorations(left, right, top, below, offsets)
+
+
+def _sheet_first_guess(letters: str) -> _SheetDecorations:
+    """:class:`_SheetDecorations` before the axes exist: rows exact unless an offset text
+    lifts a title, columns with room for y tick labels such as "-100"."""
+    import matplotlib as mpl
+    from matplotlib.font_manager import FontProperties
+
+    rc = mpl.rcParams
+    scale = rc["font.size"] / 10.0
+    tick = FontProperties(size=rc["xtick.labelsize"]).get_size_in_points()
+    label = FontProperties(size=rc["axes.labelsize"]).get_size_in_points()
+    room = rc["xtick.major.size"] + rc["xtick.major.pad"]
+    below = room + (tick + label) * _SHEET_TEXT_HEIGHT_EM + rc["axes.labelpad"]
+    top = [
+        max(_SHEET_TITLE_TOP_PT[c] * scale for c in letters[4 * r : 4 * r + 4]) for r in range(4)
+    ]
+    return _SheetDecorations([49.0 * scale] * 4, [0.0] * 4, top, [below] * 4, [False] * 16)
+
+
+def _sheet_geometry(fig, decorations: _SheetDecorations, has_title: bool) -> _SheetGeometry:
+    """Where constrained layout puts the sheet's cells around these decorations.
+
+    Constrained layout makes the cells of a grid the same size and gives each gap between two
+    columns (rows) the room of the decorations on its two sides plus padding: the widest
+    (tallest) of each column (row).
+    """
+    import matplotlib as mpl
+
+    W, H = (float(v) * 72.0 for v in fig.get_size_inches())  # points
+    left, right, top, below, _ = decorations
+    pad = _CL_PAD_IN * 72.0
+    cell_w = max(pad, _CL_SPACE / 2 / 4 * W)  # on each side of an inner gap
+    cell_h = max(pad, _CL_SPACE / 2 / 4 * H)
+    col_gaps = [pad + left[0]] + [cell_w + right[c - 1] + cell_w + left[c] for c in range(1, 4)]
+    width = max(W - sum(col_gaps) - right[3] - pad, 0.2 * W) / 4
+    top_margin = pad + top[0]
+    if has_title:
+        top_margin += _SHEET_SUPTITLE_PT * mpl.rcParams["font.size"] / 10.0 + 2 * pad
+    row_gaps = [cell_h + below[r - 1] + cell_h + top[r] for r in range(1, 4)]
+    height = max(H - top_margin - sum(row_gaps) - below[3] - pad, 0.2 * H) / 4
+    lefts = [(sum(col_gaps[: c + 1]) + c * width) / W for c in range(4)]
+    bottoms = [(H - top_margin - sum(row_gaps[:r]) - (r + 1) * height) / H for r in range(4)]
+    return _SheetGeometry(lefts, width / W, bottoms, height / H)
+
+
+def _sheet_gridspec(fig, geometry: _SheetGeometry):
+    """A 4x4 GridSpec of the geometry's cell size and mean gaps (its cells' own positions are
+    set by :func:`_place_sheet_axes`)."""
+    g = geometry
+    wspace = (g.lefts[3] - g.lefts[0] - 3 * g.width) / 3 / g.width
+    hspace = (g.bottoms[0] - g.bottoms[3] - 3 * g.height) / 3 / g.height
+    return fig.add_gridspec(
+        4,
+        4,
+        left=g.lefts[0],
+        right=g.lefts[3] + g.width,
+        bottom=g.bottoms[3],
+        top=g.bottoms[0] + g.height,
+        wspace=wspace,
+        hspace=hspace,
+    )
+
+
+def _place_sheet_axes(axes: list, geometry: _SheetGeometry) -> None:
+    for k, ax in enumerate(axes):
+        row, col = divmod(k, 4)
+        ax.set_position(
+            (geometry.lefts[col], geometry.bottoms[row], geometry.width, geometry.height)
+        )
+
+
 def figure_sheet(
     results: ResultsLike,
     fig: Figure | None = None,
@@ -1128,24 +1369,77 @@ def figure_sheet(
     matplotlib pick the 'best' place (slow on long runs), False draws none, a string is the
     location of all of them. ``decimate`` goes to every panel (see the module's notes: False
     draws every sample). The result is ready for ``fig.savefig(path)``.
+
+    The axes are placed once, where matplotlib's constrained layout would put them (the room
+    of the tick labels, offset texts and titles is worked out from their text, not drawn),
+    and the figure gets no layout engine: ``savefig`` draws it once instead of laying it out
+    on a draft drawing first (at 110 dpi the places agree to a fraction of a pixel, at other
+    resolutions to a pixel or two). They stay put when limits are changed afterwards (so do
+    the titles, which rise above a y offset text only where there was one when the sheet was
+    made); ``fig.set_layout_engine("constrained")`` brings matplotlib's layout back.
+    """
+    return _figure_sheet(results, fig, title, labels, figsize, legend, decimate, style)
+
+
+def _figure_sheet(
+    results: ResultsLike,
+    fig: Figure | None,
+    title: str | None,
+    labels: Sequence[str] | None,
+    figsize: tuple[float, float],
+    legend: bool | str | None,
+    decimate: bool,
+    style: dict,
+    constrained: bool = False,
+) -> Figure:
+    """:func:`figure_sheet`; ``constrained=True``: laid out by matplotlib's constrained layout
+    at every draw, like before the fixed layout (benchmarks/figure_sheet.py compares the two).
     """
     items, labels = _as_results(results, labels)
     if fig is None:
         plt = _pyplot()
-        fig = plt.figure(figsize=figsize)
+        fig = plt.figure(figsize=figsize, layout="constrained" if constrained else "none")
     else:
         fig.clear()
-    fig.set_layout_engine("constrained")
+        if constrained:
+            fig.set_layout_engine("constrained")
+        elif fig.get_layout_engine() is not None:
+            fig.set_layout_engine("none")  # keeps the positions set below
+    letters = "".join(PANELS)
+    if constrained:
+        grid = fig.add_gridspec(4, 4)
+    else:
+        # Cells of the right height from the start: the y ticks (and so the tick labels whose
+        # room is measured below) depend on it.
+        geometry = _sheet_geometry(fig, _sheet_first_guess(letters), bool(title))
+        grid = _sheet_gridspec(fig, geometry)
+    axes = []
     for n, (letter, panel) in enumerate(PANELS.items()):
-        if letter == "a":
-            ax = fig.add_subplot(4, 4, n + 1, projection="3d")
-        else:
-            ax = fig.add_subplot(4, 4, n + 1)
+        ax = fig.add_subplot(grid[divmod(n, 4)], projection="3d" if letter == "a" else None)
         loc = _SHEET_LEGEND_LOC[letter] if legend is None else legend
         panel.function(items, ax=ax, labels=labels, legend=loc, decimate=decimate, **style)
-        ax.set_title(f"({letter}) {_SHEET_TITLES[letter]}", loc="left", fontsize="medium")
+        axes.append(ax)
     if title:
-        fig.suptitle(title, fontsize="x-large")
+        if constrained:
+            fig.suptitle(title, fontsize="x-large")
+        else:  # where constrained layout puts it: one pad below the top
+            fig.suptitle(title, fontsize="x-large", y=1.0 - _CL_PAD_IN / fig.get_size_inches()[1])
+    offsets = [False] * len(axes)
+    if not constrained:
+        # Offset texts lift their titles, so their rows take more room and all cells get
+        # lower, which may change the y ticks: measure again until the height stays.
+        for _ in range(3):
+            decorations = _sheet_decorations(axes, letters)
+            offsets = decorations.offsets
+            previous, geometry = geometry, _sheet_geometry(fig, decorations, bool(title))
+            _place_sheet_axes(axes, geometry)
+            if abs(geometry.height - previous.height) < 1e-9:
+                break
+    for ax, letter, offset in zip(axes, letters, offsets):
+        # A title above no offset text stays where matplotlib's automatic placement (which
+        # measures the y axis at every draw) leaves it: on the axes' top.
+        where = {} if constrained or offset else {"y": 1.0}
+        ax.set_title(f"({letter}) {_SHEET_TITLES[letter]}", loc="left", fontsize="medium", **where)
     return fig
 
 

@@ -5,7 +5,7 @@ return. Result files (``Result.save``, :func:`load`) are written and read by
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -22,6 +22,8 @@ __all__ = [
     "SIGNALS",
     "THRUSTER_SIGNALS",
     "RESULT_FORMAT_VERSION",
+    "SensorSamples",
+    "NAVIGATION_SIGNALS",
 ]
 
 AXES = ("x", "y", "z", "phi", "theta", "psi")
@@ -30,6 +32,29 @@ SIGNALS = _core.signal_names()  # the recorder's channels: one list, kept in C++
 """Recorded signals (docs/spec.md §5); rows are samples, columns axes."""
 THRUSTER_SIGNALS = ("thruster_demand", "thruster_command", "thruster_force")
 """The per-thruster tables recorded for a thruster-driven vehicle (samples x thrusters)."""
+
+
+NAVIGATION_SIGNALS = ("q_estimate", "nu_estimate", "estimate_std", "e_estimated")
+"""The navigation filter's recorded estimate (docs/spec.md §15), at the rows of ``t``."""
+
+
+class SensorSamples(NamedTuple):
+    """The recorded samples of one sensor (docs/spec.md §14)."""
+
+    t: np.ndarray
+    """Validity times (n,) [s]: when the sample was taken."""
+    values: np.ndarray
+    """Values (n, width): imu 6 (gyro rad/s, then specific force m/s², sensor frame), ahrs 3
+    (roll, pitch, heading rad), dvl 3 (m/s, sensor frame), depth 1 (m), usbl 3 (NED m); zeros
+    where invalid."""
+    valid: np.ndarray
+    """Validity flags (n,) (DVL: bottom lock and no dropout; USBL: not dropped)."""
+    arrival: np.ndarray
+    """Delivery times (n,) [s]: the validity time plus the latency (USBL: range / c + latency)."""
+
+
+def _empty(width: int) -> np.ndarray:
+    return np.zeros((0, width))
 
 
 @dataclass
@@ -123,8 +148,54 @@ class Result:
     thruster_force: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     """Force each thruster delivers, after dead band, force curve and dynamics (n, thrusters)
     [N]; ``tau_applied`` is B times it."""
+    navigation: str = "truth"
+    """What the controller read: ``"truth"`` (the pose, with any noise and delay) or
+    ``"filter"`` (the navigation filter's estimate, docs/spec.md §15)."""
+    q_estimate: np.ndarray = field(default_factory=lambda: _empty(6))
+    """The filter's estimated pose (n, 6) at the rows of ``t`` [m, rad]; (0, 6) without the
+    filter. ``q`` and ``e`` stay those of the true pose."""
+    nu_estimate: np.ndarray = field(default_factory=lambda: _empty(6))
+    """The filter's estimated body velocity (n, 6) [m/s, rad/s]."""
+    estimate_std: np.ndarray = field(default_factory=lambda: _empty(15))
+    """sqrt(diag P) (n, 15): position (3), velocity (3, NED), attitude error (3, rad),
+    accelerometer bias (3), gyro bias (3)."""
+    e_estimated: np.ndarray = field(default_factory=lambda: _empty(6))
+    """The error the controller saw, q_estimate − q_d (n, 6) [m, rad]."""
+    min_margin_estimated: np.ndarray = field(default_factory=lambda: np.full(6, np.inf))
+    """Minimum normalised margin of the estimated error per axis (6,); +inf without the
+    filter. ``min_margin`` is always the true error's."""
+    first_breach_time_estimated: float = -1.0
+    """First time the estimated error left the funnel (-1: never) [s]."""
+    sensors: dict[str, SensorSamples] = field(default_factory=dict)
+    """The samples of every sensor that was on, by name (see :meth:`sensor_samples`)."""
+    navigation_log: dict[str, Any] = field(default_factory=dict)
+    """The filter's initial state (16: p, v, quaternion w x y z, b_a, b_g), its innovations
+    per aiding sensor (see :meth:`innovations`) and the rejected counts."""
     extra: dict[str, Any] = field(default_factory=dict)
     """Free-form extra data a caller attaches (not saved by :meth:`save`)."""
+
+    def sensor_samples(self, name: str) -> SensorSamples:
+        """(t, values, valid, arrival) of one sensor ('imu', 'ahrs', 'dvl', 'depth', 'usbl');
+        ValueError for a sensor that was off or unknown."""
+        if name not in self.sensors:
+            known = ", ".join(_core.sensor_names())
+            on = ", ".join(self.sensors) or "none"
+            raise ValueError(f"sensor_samples: no samples of {name!r} (sensors: {known}; on: {on})")
+        return self.sensors[name]
+
+    def innovations(self, name: str) -> dict[str, np.ndarray]:
+        """The filter's innovations of one aiding sensor ('ahrs', 'dvl', 'depth', 'usbl'): t
+        (validity times), innovation (n, 3; depth: first column), nis, result (0 accepted, 1
+        rejected by the gate, 2 too old) and accepted (bool); ValueError without the filter."""
+        table = self.navigation_log.get("innovations", {})
+        if name not in table:
+            raise ValueError(
+                f"innovations: none for {name!r} (navigation = {self.navigation!r}; aiding "
+                "sensors: ahrs, dvl, depth, usbl)"
+            )
+        out = dict(table[name])
+        out["accepted"] = np.asarray(out["result"]) == 0
+        return out
 
     @property
     def has_thrusters(self) -> bool:
@@ -161,6 +232,7 @@ class Result:
             mode="digital" if loop.digital else "continuous",
             control_period=float(loop.control_period),
             **{name: signals[name] for name in THRUSTER_SIGNALS if name in signals},
+            **_navigation_fields(loop),
         )
 
     def to_dataframe(self):
@@ -197,6 +269,35 @@ class Result:
             f"t=[{self.t[0] if len(self.t) else 0:g}, {self.t[-1] if len(self.t) else 0:g}] s, "
             f"samples={len(self.t)})"
         )
+
+
+def _navigation_fields(loop: _core.ClosedLoop) -> dict[str, Any]:
+    """The sensors' samples and the filter's record of a loop, as Result fields."""
+    scenario = loop.scenario
+    out: dict[str, Any] = {"navigation": scenario.navigation.name}
+    suite = scenario.sensors
+    sensors = {}
+    for name in _core.sensor_names():
+        if getattr(suite, name).rate > 0:
+            t, arrival, values, valid = loop.sensor_samples(name)
+            sensors[name] = SensorSamples(t, values, valid, arrival)
+    out["sensors"] = sensors
+    if loop.uses_filter:
+        record = loop.navigation()
+        for name in NAVIGATION_SIGNALS:
+            out[name] = record[name]
+        out["navigation_log"] = {
+            "initial_state": record["initial_state"],
+            "innovations": {
+                name: table
+                for name, table in record["innovations"].items()
+                if getattr(suite, name).rate > 0
+            },
+            "rejected": dict(record["rejected"]),
+        }
+        out["min_margin_estimated"] = np.array(loop.min_margin_estimated)
+        out["first_breach_time_estimated"] = float(loop.first_breach_time_estimated)
+    return out
 
 
 def _want_progress(progress: bool | None) -> bool:

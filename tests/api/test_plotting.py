@@ -394,6 +394,121 @@ def test_figure_sheet_reuses_a_figure(one):
     assert out is fig and len(fig.get_axes()) == 16
 
 
+def _sheet_with_big_values(monkeypatch):
+    """Panels (k) and (l) of a sheet swapped for signals of 5e6 (a y offset text "1e6" that lifts
+    the title) and of 40,000 (5-digit tick labels): decorations the layout must make room for."""
+
+    def big(scale):
+        def panel(results, ax=None, labels=None, legend=True, decimate=True, **style):
+            r = results[0]
+            ax.plot(r.t, scale * np.sin(r.t) ** 2, label="big")
+            ax.set_xlabel(plotting.TIME_LABEL)
+            ax.set_ylabel("big signal [-]")
+            ax.legend(loc=legend)
+            return ax
+
+        return plotting.Panel(panel, "a large signal")
+
+    monkeypatch.setitem(plotting.PANELS, "k", big(5e6))
+    monkeypatch.setitem(plotting.PANELS, "l", big(4e4))
+
+
+def _check_sheet_decorations(fig, dpi=60):
+    """What a reader of the sheet sees: every panel with its title, labels and legend; no two
+    panels' decorations (tick labels, axis labels, titles) overlapping; all inside the figure;
+    no title on an offset text or on the suptitle."""
+    fig.set_dpi(dpi)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    axes = fig.get_axes()
+    assert len(axes) == 16
+    page = fig.bbox.padded(0.5)
+    boxes = []
+    for ax, letter in zip(axes, "abcdefghijklmnop"):
+        assert ax.get_title(loc="left").startswith(f"({letter}) "), letter
+        assert ax.get_xlabel() and ax.get_ylabel(), letter
+        assert _legend_texts(ax), letter
+        box = ax.get_tightbbox(renderer)
+        assert page.containsx(box.x0) and page.containsx(box.x1), f"({letter}) leaves the page"
+        assert page.containsy(box.y0) and page.containsy(box.y1), f"({letter}) leaves the page"
+        title = ax._left_title.get_window_extent(renderer)
+        offset = ax.yaxis.offsetText
+        if ax.name != "3d" and offset.get_visible() and offset.get_text():
+            shown = offset.get_window_extent(renderer)
+            assert title.y0 >= shown.y1 - 0.5, f"the title of ({letter}) is on its offset text"
+        if fig._suptitle is not None:
+            assert title.y1 <= fig._suptitle.get_window_extent(renderer).y0 + 0.5, letter
+        boxes.append((letter, box))
+    for i, (a, box_a) in enumerate(boxes):
+        for b, box_b in boxes[i + 1 :]:
+            overlap_x = min(box_a.x1, box_b.x1) - max(box_a.x0, box_b.x0)
+            overlap_y = min(box_a.y1, box_b.y1) - max(box_a.y0, box_b.y0)
+            assert min(overlap_x, overlap_y) <= 0.5, f"panels ({a}) and ({b}) overlap"
+
+
+@pytest.mark.parametrize("several", [False, True])
+def test_figure_sheet_leaves_room_for_every_decoration(runs, several):
+    fig = plotting.figure_sheet(runs if several else runs[0], title="Scenario 1")
+    assert fig.get_layout_engine() is None  # placed once: savefig draws it once
+    _check_sheet_decorations(fig)
+
+
+def test_figure_sheet_makes_room_for_wide_tick_labels_and_offset_texts(one, monkeypatch):
+    _sheet_with_big_values(monkeypatch)
+    fig = plotting.figure_sheet(one, title="Scenario 1")
+    _check_sheet_decorations(fig)
+    k, l = fig.axes[10], fig.axes[11]
+    assert k.yaxis.offsetText.get_text() == "1e6"
+    assert max(len(t.get_text()) for t in l.yaxis.get_ticklabels()) >= 5  # "40000"
+    # The title above the offset text is lifted; the others sit on their axes.
+    assert k._left_title.get_position()[1] > 1.0
+    assert l._left_title.get_position()[1] == 1.0
+
+
+def test_figure_sheet_into_a_constrained_figure(one):
+    fig = plt.figure(figsize=(22, 17), layout="constrained")
+    plotting.figure_sheet(one, fig=fig)
+    before = [ax.get_position().bounds for ax in fig.axes]
+    _check_sheet_decorations(fig)
+    assert [ax.get_position().bounds for ax in fig.axes] == before  # not laid out again
+
+
+def _constrained_sheet(results, title):
+    """The sheet as matplotlib's constrained layout places it at every draw (the former way)."""
+    return plotting._figure_sheet(
+        results, None, title, None, (22.0, 17.0), None, True, {}, constrained=True
+    )
+
+
+@pytest.mark.slow  # renders whole sheets at 110 dpi, with constrained layout too
+@pytest.mark.parametrize("case", ["paper", "several", "big values"])
+def test_figure_sheet_is_placed_like_constrained_layout(paper_run, runs, monkeypatch, case):
+    """The fixed layout puts every axes where constrained layout does (within half a pixel at
+    the CLI's 110 dpi), the suptitle too; on the main job's sheet hardly a pixel differs (measured:
+    21 of 4.5 million by more than 64/255)."""
+    results = {"paper": paper_run, "several": runs, "big values": runs[0]}[case]
+    if case == "big values":
+        _sheet_with_big_values(monkeypatch)
+    dpi = 110
+    reference = _constrained_sheet(results, "paper1: nfrlc")
+    expected = _render(reference, dpi)
+    fig = plotting.figure_sheet(results, title="paper1: nfrlc")
+    image = _render(fig, dpi)
+    for ax, ref in zip(fig.axes, reference.axes):
+        got = np.array(ax.get_position(original=True).bounds)
+        want = np.array(ref.get_position(original=True).bounds)
+        scale = np.tile(fig.get_size_inches() * dpi, 2)
+        np.testing.assert_allclose(
+            got * scale, want * scale, atol=0.5, err_msg=ax.get_title("left")
+        )
+        assert ax._left_title.get_position() == pytest.approx(ref._left_title.get_position())
+    y = fig._suptitle.get_position()[1]
+    assert y == pytest.approx(reference._suptitle.get_position()[1])
+    if case == "paper":
+        visible = (np.abs(expected - image).max(axis=2) > 64).mean()
+        assert visible < 1e-4, f"{visible:.4%} of the pixels differ visibly"
+
+
 # ---------------------------------------------------------------------------- animation
 def test_vehicle_geometry_uses_J1():
     q = np.array([1.0, -2.0, 3.0, 0.3, -0.4, 1.1])

@@ -18,7 +18,19 @@ import auvfunnel as af
 from auvfunnel import _core
 from auvfunnel import scenarios as sc
 
-SECTIONS = ["vehicle", "environment", "trajectory", "gains", "allocation", "weights", "monitors"]
+SECTIONS = [
+    "vehicle",
+    "environment",
+    "trajectory",
+    "gains",
+    "allocation",
+    "weights",
+    "monitors",
+    "sensors",
+    "filter",
+]
+# a valid edit of a mount (a sensor's rotation must be a rotation matrix)
+QUARTER_TURN = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
 
 
 def _get(obj, path):
@@ -104,7 +116,8 @@ def test_every_field_survives_the_toml_and_dict_round_trips(tmp_path):
     untested = []
     for path in leaves:
         edited = None
-        for candidate in _candidates(_get(base, path)):
+        candidates = [QUARTER_TURN] if path[-1] == "rotation" else _candidates(_get(base, path))
+        for candidate in candidates:
             s = base.copy()
             try:
                 _set(s, path, candidate)

@@ -13,7 +13,9 @@
 #include "auvfunnel/controller.hpp"
 #include "auvfunnel/environment.hpp"
 #include "auvfunnel/internal/loop_state.hpp"
+#include "auvfunnel/navigation.hpp"
 #include "auvfunnel/recorder.hpp"
+#include "auvfunnel/sensors.hpp"
 #include "auvfunnel/status.hpp"
 
 namespace auvfunnel {
@@ -36,6 +38,22 @@ struct WeightRecording {
   std::vector<int> w_entries;  //!< entries of vec(W) (column-major, 0..41); empty = all
   std::vector<int> v_entries;  //!< entries of vec(V) (column-major, 0..473); empty = all
   void validate() const;
+};
+
+//! What the controller's measurement is made of (docs/spec.md §15).
+enum class Navigation {
+  truth,  //!< the plant's pose (with measurement noise and delay, docs/spec.md §8-9)
+  filter  //!< the navigation filter's estimate from the sensors (docs/spec.md §15)
+};
+const char* navigation_name(Navigation n);
+
+//! The navigation filter's estimate at each recorded sample (rows of the recorder).
+struct NavigationRecord {
+  std::vector<double> q_estimate;    //!< rows x 6: p, phi, theta, psi (unwrapped) [m, rad]
+  std::vector<double> nu_estimate;   //!< rows x 6: R^T v, omega [m/s, rad/s]
+  std::vector<double> estimate_std;  //!< rows x 15: sqrt(diag P): p, v, theta, b_a, b_g
+  std::vector<double> e_estimated;   //!< rows x 6: estimated error q_estimate - q_d
+  long rows = 0;
 };
 
 //! Largest preallocated recording a scenario may ask for [GiB].
@@ -67,6 +85,12 @@ struct Scenario {
   AllocationSettings allocation;
   WeightRecording weights;
   MonitorSettings monitors;
+  //! The vehicle's sensors (docs/spec.md §14); all off by default.
+  SensorSuite sensors;
+  //! What the controller reads: the truth (default) or the navigation filter's estimate.
+  Navigation navigation = Navigation::truth;
+  //! The navigation filter's settings (used with navigation = filter, docs/spec.md §15).
+  NavigationFilterParameters filter;
   //! Throws std::invalid_argument naming the first invalid field and its value.
   void validate() const;
   //! Number of RK4 steps, round(duration / dt).
@@ -143,6 +167,17 @@ class ClosedLoop {
   double first_breach_time() const { return run_.first_breach_time; }
   //! Wall-clock seconds spent in step()/run().
   double wall_time() const { return wall_time_; }
+  //! Minimum normalised margin of the estimated error (navigation = filter; else +inf).
+  const Vector6& min_margin_estimated() const { return run_.min_margin_estimated; }
+  //! First time the estimated error left the funnel (-1: never, or no filter).
+  double first_breach_time_estimated() const { return run_.first_breach_time_estimated; }
+  //! The sensors of the run (their recorded samples; none without sensors).
+  const Sensors& sensors() const { return sensors_; }
+  //! The navigation filter (navigation = filter) and its recorded estimate.
+  const NavigationFilter& navigation_filter() const { return filter_; }
+  const NavigationRecord& navigation_record() const { return navigation_; }
+  //! True when the controller reads the navigation filter's estimate.
+  bool uses_filter() const { return config_.filter; }
 
   //! External driving of the digital loop (an agent in place of the controller): runs the
   //! start of the first step and waits at t = 0 with measurement() ready. The controller given
@@ -193,6 +228,11 @@ class ClosedLoop {
   bool fail_breach(double t, const StageSignals& sig);
   bool fail_diverged(double t, const char* what, const char* hint);
   bool fail_controller(double t, const std::string& what);
+  bool fail_navigation(double t);
+  //! Sensors and filter at the step's start (docs/spec.md §14-15): the samples due now, the
+  //! deliveries of now into the filter.
+  bool sense(double t);
+  void record_navigation();
   //! Digital loop: the step from the state's time (monitor, control update at sample instants,
   //! record, plant RK4 under the held tau_s); with `final`, only the sample at the end of the run.
   bool digital_step(bool final);
@@ -221,6 +261,9 @@ class ClosedLoop {
   internal::LoopWorkspace work_;          //!< the continuous step's scratch
   Recorder recorder_;
   ThrusterActuator actuator_;
+  Sensors sensors_;
+  NavigationFilter filter_;
+  NavigationRecord navigation_;
   double wall_time_ = 0.0;
   std::atomic<bool> busy_{false};
 };

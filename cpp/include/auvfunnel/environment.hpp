@@ -3,6 +3,8 @@
 //! first-order Gauss-Markov ocean current and seeded white measurement noise on the pose q.
 #pragma once
 
+#include <limits>
+
 #include "auvfunnel/common.hpp"
 
 namespace auvfunnel {
@@ -24,6 +26,9 @@ struct EnvironmentParameters {
   double current_time_constant = 100.0;
   //! Standard deviation of white noise added to the measured pose q [m (1-3), rad (4-6)].
   Vector6 measurement_noise_std = vector6(0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+  //! Depth of a flat seabed below the surface, for the DVL's bottom lock (docs/spec.md §14.3);
+  //! infinite: no bottom [m].
+  double seabed_depth = std::numeric_limits<double>::infinity();
   //! Seed of the current and noise generators (same seed, same numbers on every platform).
   std::uint64_t seed = 0;
 
@@ -42,9 +47,11 @@ class NormalGenerator {
   explicit NormalGenerator(std::uint64_t seed = 0) : state_(seed) {}
   //! Returns the next standard normal number.
   double next();
+  //! Returns the next uniform number in (0, 1) (one splitmix64 output; a cached Box-Muller
+  //! spare stays for the next normal draw).
+  double uniform();
 
  private:
-  double uniform();  // in (0, 1)
   std::uint64_t state_;
   double spare_ = 0.0;
   bool has_spare_ = false;

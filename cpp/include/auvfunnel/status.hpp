@@ -14,7 +14,8 @@ enum class Status {
   funnel_breach,      //!< an error reached its enforced funnel (|z| >= pi/2)
   diverged,           //!< a non-finite state, weights or observer above their bounds
   singular_attitude,  //!< |cos theta| < 1e-6, J2 singular
-  controller_error    //!< a user controller threw or returned a non-finite tau
+  controller_error,   //!< a user controller threw or returned a non-finite tau
+  navigation_failed   //!< the navigation filter's covariance stopped being finite or positive
 };
 const char* status_name(Status s);
 

@@ -33,6 +33,8 @@ struct LoopConfiguration {
   bool current = false;          //!< an ocean current (mean or Gauss-Markov)
   bool thrusters = false;        //!< the vehicle has thrusters (the actuator is used)
   bool enforces_funnel = false;  //!< a breach ends the run (nfrlc, ppc_mnn)
+  bool sensors = false;          //!< some sensor is on (docs/spec.md §14)
+  bool filter = false;           //!< the controller reads the navigation filter (§15)
   std::vector<int> w_entries, v_entries;  //!< recorded entries of vec(W), vec(V)
 };
 
@@ -52,6 +54,10 @@ struct LoopState {
   double time_signals_at = std::numeric_limits<double>::quiet_NaN();
   Vector6 min_margin = Vector6::Constant(std::numeric_limits<double>::infinity());
   double first_breach_time = -1.0;  //!< first time an unenforced funnel was left (-1: never)
+  //! The same for the estimated error (navigation = filter).
+  Vector6 min_margin_estimated = Vector6::Constant(std::numeric_limits<double>::infinity());
+  double first_breach_time_estimated = -1.0;
+  Vector6 e_estimated = Vector6::Zero();  //!< the estimated error of the present step
   StatusInfo status;
   bool record_now = false, weights_now = false;  //!< this step records a sample / weights
   // The digital loop.

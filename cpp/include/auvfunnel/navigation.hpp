@@ -1,0 +1,135 @@
+//! \file navigation.hpp
+//! \brief The navigation filter of docs/spec.md §15: an error-state extended Kalman filter
+//! (position, velocity, attitude quaternion, accelerometer and gyro biases) propagated with the
+//! IMU and aided by AHRS, DVL, depth and USBL, with chi-square gating and delayed samples
+//! fused at their validity time from a stored history (re-propagation and replay).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "auvfunnel/common.hpp"
+#include "auvfunnel/sensors.hpp"
+
+namespace auvfunnel {
+
+//! Settings of the filter (docs/spec.md §15).
+struct NavigationFilterParameters {
+  Vector3 initial_position_std = Vector3::Constant(0.5);   //!< sigma_p of P_0 [m]
+  Vector3 initial_velocity_std = Vector3::Constant(0.05);  //!< sigma_v of P_0 [m/s]
+  Vector3 initial_attitude_std = Vector3::Constant(0.01);  //!< sigma_theta of P_0 [rad]
+  //! sigma_ba of P_0; a negative entry: the IMU's accel_bias_turn_on [m/s^2]
+  Vector3 initial_accel_bias_std = Vector3::Constant(-1.0);
+  //! sigma_bg of P_0; a negative entry: the IMU's gyro_bias_turn_on [rad/s]
+  Vector3 initial_gyro_bias_std = Vector3::Constant(-1.0);
+  double gate_probability = 0.999;   //!< p_g of the chi-square gate; 1 = no gate [-]
+  double history_duration = 2.0;     //!< how far back a delayed sample can be fused [s]
+  double process_noise_scale = 1.0;  //!< factor on Q [-]
+  //! Throws std::invalid_argument naming the field ("filter.<field>") and the value.
+  void validate() const;
+};
+
+//! What became of an aiding sample at its first fusion.
+enum class FusionResult : std::uint8_t { accepted = 0, gate = 1, too_old = 2 };
+
+//! The innovations of one aiding sensor, one row per valid sample delivered.
+struct InnovationRecord {
+  std::vector<double> t;             //!< validity time [s]
+  std::vector<double> innovation;    //!< row-major, 3 columns (depth: the first only)
+  std::vector<double> nis;           //!< normalised innovation squared [-]
+  std::vector<std::uint8_t> result;  //!< FusionResult
+  long size = 0;
+};
+
+//! The error-state EKF of docs/spec.md §15. Preallocated at construction; deliver() never
+//! allocates.
+class NavigationFilter {
+ public:
+  using Nominal = Eigen::Matrix<double, 16, 1>;  //!< p, v, quaternion (w, x, y, z), b_a, b_g
+  using Covariance = Eigen::Matrix<double, 15, 15>;
+  using Vector15 = Eigen::Matrix<double, 15, 1>;
+
+  NavigationFilter() = default;
+  //! Validates (the IMU on, every aiding sensor that is on with a positive noise) and
+  //! preallocates the history and the innovation tables for `total_steps` steps of dt.
+  NavigationFilter(const SensorSuite& sensors, const NavigationFilterParameters& parameters,
+                   double dt, long total_steps);
+  //! Starts at t = 0 from the nominal state x0 (P = P_0); psi0 starts the unwrapped heading.
+  void start(const Nominal& x0, double psi0);
+  //! The filter's own initial error draw (generator 6 of §14) around the true initial pose q0
+  //! and body velocity nu0: x_0 of §15.
+  Nominal initial_estimate(const Vector6& q0, const Vector6& nu0) const;
+  //! Takes one delivered sample (IMU: propagate; others: fuse at their validity time).
+  //! Returns false when the covariance stopped being finite or positive definite (failure()).
+  bool deliver(const internal::DeliveredSample& sample);
+  //! Ends a step that delivered samples: the estimate (pose(), body_velocity()) and the
+  //! unwrapped heading from the current state.
+  void end_step();
+
+  //! The estimated pose (p, phi, theta, psi unwrapped) [m, rad], as of the last end_step().
+  const Vector6& pose() const { return pose_; }
+  //! The estimated body velocity (R^T v, omega of the last IMU sample) [m/s, rad/s], as of the
+  //! last end_step().
+  const Vector6& body_velocity() const { return nu_; }
+  //! sqrt(diag P) of the current state: p, v, theta, b_a, b_g.
+  Vector15 standard_deviation() const;
+  const Nominal& state() const;
+  const Covariance& covariance() const;
+  const Nominal& initial_state() const { return initial_; }
+  double time() const;
+  const InnovationRecord& innovations(SensorId id) const { return innovations_[int(id)]; }
+  //! Samples rejected (gate and too_old) per sensor.
+  long rejected(SensorId id) const { return rejected_[int(id)]; }
+  const std::string& failure() const { return failure_; }
+  //! The chi-square quantile chi2_m(p) for m = 1 or 3 (bisection on the closed-form CDF).
+  static double chi_square_quantile(int m, double p);
+
+  //! For tests: replaying later checkpoints after a delayed fusion (on by default).
+  void set_replay(bool on) { replay_ = on; }
+
+ private:
+  static constexpr int kMaxFused = 10;
+  struct Fused {
+    SensorId sensor = SensorId::depth;
+    double t = 0.0;
+    double y[3] = {0.0, 0.0, 0.0};
+  };
+  struct Checkpoint {
+    double t = 0.0;
+    Nominal x = Nominal::Zero();
+    Covariance P = Covariance::Zero();
+    double imu[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    int fused_count = 0;
+    Fused fused[kMaxFused];
+  };
+  Checkpoint& at(long i) { return ring_[std::size_t((head_ + i) % long(ring_.size()))]; }
+  const Checkpoint& at(long i) const {
+    return ring_[std::size_t((head_ + i) % long(ring_.size()))];
+  }
+  bool propagate(const Checkpoint& from, Checkpoint& to) const;
+  //! Innovation test and (when it passes) the update of c; returns the result.
+  FusionResult fuse(Checkpoint& c, SensorId sensor, const double* y, double* innovation,
+                    double& nis, bool& failed) const;
+  bool fail(const std::string& what);
+  //! pose_ and nu_ (and the unwrapped heading) from the current state.
+  void update_estimate();
+
+  SensorSuite sensors_;
+  NavigationFilterParameters parameters_;
+  double dt_ = 0.0;
+  Covariance P0_ = Covariance::Zero();
+  Nominal initial_ = Nominal::Zero();
+  double q_ba_ = 0.0, q_bg_ = 0.0, sigma_ad_ = 0.0, sigma_gd_ = 0.0;
+  double gate_[4] = {0.0, 0.0, 0.0, 0.0};  //!< chi2 quantiles for m = 1, 3
+  std::vector<Checkpoint> ring_;
+  long head_ = 0, count_ = 0;
+  bool imu_started_ = false, replay_ = true;
+  double psi_ = 0.0;
+  Vector6 pose_ = Vector6::Zero(), nu_ = Vector6::Zero();
+  InnovationRecord innovations_[kSensorCount];
+  long rejected_[kSensorCount] = {0, 0, 0, 0, 0};
+  std::string failure_;
+};
+
+}  // namespace auvfunnel
