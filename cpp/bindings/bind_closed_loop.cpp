@@ -462,6 +462,8 @@ void bind_closed_loop(py::module_& m) {
             d["nu_estimate"] = to_numpy(r.nu_estimate.data(), r.rows, 6);
             d["estimate_std"] = to_numpy(r.estimate_std.data(), r.rows, 15);
             d["e_estimated"] = to_numpy(r.e_estimated.data(), r.rows, 6);
+            d["navigation_error"] = to_numpy(r.navigation_error.data(), r.rows, 15);
+            d["nees"] = to_numpy(r.nees.data(), r.rows, 1);
             const NavigationFilter& f = l.navigation_filter();
             d["initial_state"] = to_numpy(f.initial_state().data(), 16, 1);
             py::dict innovations, rejected;
@@ -486,7 +488,9 @@ void bind_closed_loop(py::module_& m) {
             return d;
           },
           "The navigation filter's record (navigation = 'filter'): q_estimate, nu_estimate, "
-          "estimate_std (15: p, v, theta, b_a, b_g), e_estimated at the recorded samples; "
+          "estimate_std (15: p, v, theta, b_a, b_g), e_estimated, navigation_error (15: the true "
+          "error state against the estimate) and nees (its NEES where the filter's time is the "
+          "row's, else -1) at the recorded samples; "
           "initial_state (16: p, v, quaternion w x y z, b_a, b_g); innovations per aiding "
           "sensor (t, innovation, nis, result: 0 accepted, 1 gate, 2 too old) and the rejected "
           "counts (docs/spec.md §15). Empty arrays without the filter.")

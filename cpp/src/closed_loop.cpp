@@ -307,6 +307,8 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<Controller> con
     navigation_.nu_estimate.resize(6 * rows);
     navigation_.estimate_std.resize(15 * rows);
     navigation_.e_estimated.resize(6 * rows);
+    navigation_.navigation_error.resize(15 * rows);
+    navigation_.nees.resize(rows);
   }
 
   config_.w_entries = all_or(scenario_.weights.w_entries, 42);
@@ -958,6 +960,12 @@ void ClosedLoop::record_navigation() {
     r.e_estimated[6 * row + std::size_t(i)] = run_.e_estimated(i);
   }
   for (int i = 0; i < 15; ++i) r.estimate_std[15 * row + std::size_t(i)] = sd(i);
+  // The truth of now against the estimate of the filter's time (the last IMU sample): NEES only
+  // where the two times agree.
+  const NavigationFilter::Vector15 dx =
+      filter_.error(run_.state.head<6>(), run_.state.segment<6>(layout::nu), sensors_.imu_bias());
+  for (int i = 0; i < 15; ++i) r.navigation_error[15 * row + std::size_t(i)] = dx(i);
+  r.nees[row] = std::abs(filter_.time() - run_.time) < 0.5 * scenario_.dt ? filter_.nees(dx) : -1.0;
 }
 
 bool ClosedLoop::plant_step(bool final) {

@@ -523,6 +523,33 @@ void NavigationFilter::update_estimate() {
   nu_.tail<3>() = sensors_.imu.rotation * (gyro - c.x.segment<3>(kBgN));
 }
 
+NavigationFilter::Vector15 NavigationFilter::error(const Vector6& q, const Vector6& nu,
+                                                   const Vector6& imu_bias) const {
+  const Nominal& x = state();
+  Vector15 dx;
+  dx.segment<3>(kP) = q.head<3>() - x.segment<3>(0);
+  dx.segment<3>(kV) = rotation_matrix(q) * nu.head<3>() - x.segment<3>(3);
+  // dtheta = Log(q_hat^-1 (x) q_true)
+  const Quaternion q_hat = x.segment<4>(kQ);
+  Quaternion conjugate;
+  conjugate << q_hat(0), -q_hat(1), -q_hat(2), -q_hat(3);
+  Quaternion d = product(conjugate, quaternion_of_euler(q(3), q(4), q(5)));
+  if (d(0) < 0.0) d = -d;
+  const Vector3 v = d.tail<3>();
+  const double n = v.norm();
+  dx.segment<3>(kTheta) =
+      n < kSmallAngle ? Vector3(2.0 * v) : Vector3(2.0 * std::atan2(n, d(0)) / n * v);
+  dx.segment<3>(kBa) = imu_bias.tail<3>() - x.segment<3>(kBaN);
+  dx.segment<3>(kBg) = imu_bias.head<3>() - x.segment<3>(kBgN);
+  return dx;
+}
+
+double NavigationFilter::nees(const Vector15& error) const {
+  const Eigen::LLT<Covariance> llt(covariance());
+  if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+  return error.dot(llt.solve(error));
+}
+
 NavigationFilter::Vector15 NavigationFilter::standard_deviation() const {
   return covariance().diagonal().cwiseSqrt();
 }

@@ -230,6 +230,7 @@ void Sensors::reset() {
   accel_gm_.setZero();
   accel_rw_.setZero();
   heading_bias_ = 0.0;
+  last_imu_bias_.setZero();
   dvl_dropout_until_ = -std::numeric_limits<double>::infinity();
   dvl_last_t_ = std::numeric_limits<double>::quiet_NaN();
 }
@@ -238,13 +239,6 @@ bool Sensors::due(long k) const {
   for (int j = 0; j < kSensorCount; ++j)
     if (period_steps_[std::size_t(j)] > 0 && k == next_step_[std::size_t(j)]) return true;
   return false;
-}
-
-Vector6 Sensors::imu_bias() const {
-  Vector6 b;
-  b.head<3>() = gyro_on_ + gyro_gm_ + gyro_rw_;
-  b.tail<3>() = accel_on_ + accel_gm_ + accel_rw_;
-  return b;
 }
 
 void Sensors::push(SensorId id, double t, double arrival, const double* value, bool valid) {
@@ -312,6 +306,7 @@ bool Sensors::sample(long k, const Vector6& q, const Vector6& nu, const Vector6&
     const double sigma_a = p.accel_noise_density * std::sqrt(suite_.imu.rate);
     const Vector3 bias_g = gyro_on_ + gyro_gm_ + gyro_rw_;
     const Vector3 bias_a = accel_on_ + accel_gm_ + accel_rw_;
+    last_imu_bias_ << bias_g, bias_a;
     for (int i = 0; i < 3; ++i)
       value[i] = (1.0 + p.gyro_scale_error(i)) * omega_s(i) + bias_g(i) + sigma_g * g.next();
     for (int i = 0; i < 3; ++i)

@@ -2905,7 +2905,7 @@ class ClosedLoop:
         """
     def navigation(self) -> dict:
         """
-        The navigation filter's record (navigation = 'filter'): q_estimate, nu_estimate, estimate_std (15: p, v, theta, b_a, b_g), e_estimated at the recorded samples; initial_state (16: p, v, quaternion w x y z, b_a, b_g); innovations per aiding sensor (t, innovation, nis, result: 0 accepted, 1 gate, 2 too old) and the rejected counts (docs/spec.md §15). Empty arrays without the filter.
+        The navigation filter's record (navigation = 'filter'): q_estimate, nu_estimate, estimate_std (15: p, v, theta, b_a, b_g), e_estimated, navigation_error (15: the true error state against the estimate) and nees (its NEES where the filter's time is the row's, else -1) at the recorded samples; initial_state (16: p, v, quaternion w x y z, b_a, b_g); innovations per aiding sensor (t, innovation, nis, result: 0 accepted, 1 gate, 2 too old) and the rejected counts (docs/spec.md §15). Empty arrays without the filter.
         """
     def run(self, steps: typing.SupportsInt | typing.SupportsIndex = -1) -> Status:
         """

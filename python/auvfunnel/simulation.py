@@ -34,7 +34,14 @@ THRUSTER_SIGNALS = ("thruster_demand", "thruster_command", "thruster_force")
 """The per-thruster tables recorded for a thruster-driven vehicle (samples x thrusters)."""
 
 
-NAVIGATION_SIGNALS = ("q_estimate", "nu_estimate", "estimate_std", "e_estimated")
+NAVIGATION_SIGNALS = (
+    "q_estimate",
+    "nu_estimate",
+    "estimate_std",
+    "e_estimated",
+    "navigation_error",
+    "nees",
+)
 """The navigation filter's recorded estimate (docs/spec.md §15), at the rows of ``t``."""
 
 
@@ -161,6 +168,13 @@ class Result:
     accelerometer bias (3), gyro bias (3)."""
     e_estimated: np.ndarray = field(default_factory=lambda: _empty(6))
     """The error the controller saw, q_estimate − q_d (n, 6) [m, rad]."""
+    navigation_error: np.ndarray = field(default_factory=lambda: _empty(15))
+    """The true error state against the estimate (n, 15): δp, δv (NED), δθ (local, rad),
+    δb_a, δb_g (docs/spec.md §15); the truth of the row's time against the estimate of the
+    filter's time (its last IMU sample)."""
+    nees: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """δxᵀ P⁻¹ δx of ``navigation_error`` (n,), 15 degrees of freedom, where the filter's time
+    is the row's (record_every a multiple of the IMU period); −1 elsewhere."""
     min_margin_estimated: np.ndarray = field(default_factory=lambda: np.full(6, np.inf))
     """Minimum normalised margin of the estimated error per axis (6,); +inf without the
     filter. ``min_margin`` is always the true error's."""

@@ -617,10 +617,10 @@ def test_truncated_scenario_files_are_refused(tmp_path):
 def test_scenario_file_cut_inside_its_last_number_is_refused(tmp_path):
     path = tmp_path / "s.toml"
     s = af.paper_scenario(1)
-    s.monitors.max_observer_rate = 1000.0
+    s.filter.process_noise_scale = 1000.0  # the file's last field
     s.to_toml(path)
     raw = path.read_bytes().rstrip(b"\n")
-    assert raw.endswith(b"max_observer_rate = 1000.0")
+    assert raw.endswith(b"process_noise_scale = 1000.0")
     broken = tmp_path / "broken.toml"
     broken.write_bytes(raw[: -len(b"00.0")])  # '... = 10'
     with pytest.raises(ValueError):

@@ -53,6 +53,10 @@ struct NavigationRecord {
   std::vector<double> nu_estimate;   //!< rows x 6: R^T v, omega [m/s, rad/s]
   std::vector<double> estimate_std;  //!< rows x 15: sqrt(diag P): p, v, theta, b_a, b_g
   std::vector<double> e_estimated;   //!< rows x 6: estimated error q_estimate - q_d
+  //! rows x 15: the true error state against the estimate (NavigationFilter::error)
+  std::vector<double> navigation_error;
+  //! rows: its NEES (15 dof), where the filter's time is the row's (else NaN-free -1)
+  std::vector<double> nees;
   long rows = 0;
 };
 

@@ -74,6 +74,13 @@ class NavigationFilter {
   const Vector6& body_velocity() const { return nu_; }
   //! sqrt(diag P) of the current state: p, v, theta, b_a, b_g.
   Vector15 standard_deviation() const;
+  //! The error state of the truth against the current estimate, x_true = x (+) dx: dp, dv
+  //! (NED), dtheta = Log(q^-1 (x) q_true) (local), db_a, db_g (docs/spec.md §15), for the true
+  //! pose q, body velocity nu and IMU bias [gyro 3, accel 3].
+  Vector15 error(const Vector6& q, const Vector6& nu, const Vector6& imu_bias) const;
+  //! The normalised estimation error squared dx^T P^-1 dx of error() (15 degrees of freedom);
+  //! +inf when P is not positive definite.
+  double nees(const Vector15& error) const;
   const Nominal& state() const;
   const Covariance& covariance() const;
   const Nominal& initial_state() const { return initial_; }

@@ -164,8 +164,8 @@ class Sensors {
   const SensorRecord& record(SensorId id) const { return records_[int(id)]; }
   const SensorSuite& suite() const { return suite_; }
   bool enabled(SensorId id) const { return period_steps_[int(id)] > 0; }
-  //! The heading bias, IMU biases etc. of now (for tests): [gyro bias 3, accel bias 3].
-  Vector6 imu_bias() const;
+  //! The IMU bias of its last sample b_k: [gyro 3, accel 3] (the truth the filter estimates).
+  const Vector6& imu_bias() const { return last_imu_bias_; }
 
  private:
   void push(SensorId id, double t, double arrival, const double* value, bool valid);
@@ -181,6 +181,7 @@ class Sensors {
   Vector3 gyro_on_ = Vector3::Zero(), gyro_gm_ = Vector3::Zero(), gyro_rw_ = Vector3::Zero();
   Vector3 accel_on_ = Vector3::Zero(), accel_gm_ = Vector3::Zero(), accel_rw_ = Vector3::Zero();
   double heading_bias_ = 0.0;
+  Vector6 last_imu_bias_ = Vector6::Zero();
   double dvl_dropout_until_ = -std::numeric_limits<double>::infinity();
   double dvl_last_t_ = std::numeric_limits<double>::quiet_NaN();
 };

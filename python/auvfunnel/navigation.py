@@ -1,0 +1,158 @@
+"""Whether a funnel survives the navigation filter (docs/navigation.md, docs/spec.md §14-15).
+
+:func:`navigation_study` runs each controller on a task under four kinds of measurement, the
+truth, white noise on the truth (today's ``measurement_noise_std``), the navigation filter on
+nominal sensors and on degraded ones, and tabulates the true-error margin (what counts), the
+estimated-error margin (what the controller saw), whether the true error left the funnel, and
+the RMS of the true tracking error and of the navigation error. :func:`funnel_width_rule` states
+how wide a funnel's final width must be for a given navigation error.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from . import _core
+
+__all__ = [
+    "MEASUREMENTS",
+    "TASKS",
+    "degrade",
+    "funnel_width_rule",
+    "navigation_scenario",
+    "navigation_row",
+    "navigation_study",
+]
+
+MEASUREMENTS = ("truth", "white_noise", "filter", "filter_degraded")
+"""The measurements of the study: the true pose; the true pose with white noise of about the
+filter's own error (``WHITE_NOISE_STD``); the filter on the task's nominal sensors; the filter on
+degraded sensors (:func:`degrade`)."""
+
+TASKS = ("paper1_work_class", "bluerov2")
+"""Scenario 1 with the work-class suite over a 30 m seabed; the BlueROV2 Heavy's task with its
+own suite 10 m above the seabed. Both at 100 Hz control (the NFRLC's gains need it)."""
+
+WHITE_NOISE_STD = np.array([0.05, 0.05, 0.01, 0.002, 0.002, 0.005])
+"""The white pose noise of the ``white_noise`` measurement [m, rad] (docs/navigation.md)."""
+
+
+def degrade(sensors: _core.SensorSuite) -> _core.SensorSuite:
+    """Degraded sensors: DVL dropouts of 30 s started about once a minute (no bottom lock for
+    30 s), DVL outliers (2 % of samples, 0.5 m/s), USBL outliers (10 % of fixes, 5 m) and
+    invalid fixes (20 %)."""
+    s = sensors.copy()
+    s.dvl.dropout_rate = 1.0 / 60.0
+    s.dvl.dropout_duration = 30.0
+    s.dvl.outlier_probability = 0.02
+    s.dvl.outlier_std = 0.5
+    s.usbl.outlier_probability = 0.1
+    s.usbl.outlier_std = 5.0
+    s.usbl.dropout_probability = 0.2
+    return s
+
+
+def navigation_scenario(
+    task: str, measurement: str, duration: float | None = None, seed: int = 0
+) -> _core.Scenario:
+    """The scenario of one ``task`` (:data:`TASKS`) under one ``measurement``
+    (:data:`MEASUREMENTS`)."""
+    from .scenarios import paper_scenario, vehicle_scenario
+
+    if task == "paper1_work_class":
+        s = paper_scenario(1)
+        suite = _core.SensorSuite.work_class()
+        s.environment.seabed_depth = 30.0
+    elif task == "bluerov2":
+        s = vehicle_scenario("bluerov2_heavy")
+        suite = _core.SensorSuite.bluerov2()
+        s.environment.seabed_depth = float(s.q0[2]) + 10.0
+    else:
+        raise ValueError(f"task: expected one of {', '.join(TASKS)}, got {task!r}")
+    if measurement not in MEASUREMENTS:
+        raise ValueError(
+            f"measurement: expected one of {', '.join(MEASUREMENTS)}, got {measurement!r}"
+        )
+    s.control_period = 0.01
+    s.weights.enabled = False
+    s.record_every = 10
+    if duration is not None:
+        s.duration = float(duration)
+    suite.seed = seed
+    if measurement == "white_noise":
+        s.environment.measurement_noise_std = WHITE_NOISE_STD
+        s.environment.seed = seed
+    elif measurement.startswith("filter"):
+        s.sensors = degrade(suite) if measurement == "filter_degraded" else suite
+        s.navigation = "filter"
+    return s
+
+
+def navigation_row(result: Any) -> dict[str, Any]:
+    """One row of the study from a :class:`~auvfunnel.Result`: status, true and estimated
+    minimum margins (over the axes), whether the true error left the funnel, RMS of the true
+    position and attitude errors and, with the filter, of the navigation errors."""
+    e = np.asarray(result.e)
+    row: dict[str, Any] = {
+        "status": result.status_name,
+        "time": float(result.status.time),
+        "true_margin": float(np.min(result.min_margin)),
+        "true_breach": bool(result.first_breach_time >= 0.0),
+        "rms_position_error": float(np.sqrt(np.mean(np.sum(e[:, :3] ** 2, axis=1)))),
+        "rms_attitude_error": float(np.sqrt(np.mean(np.sum(e[:, 3:] ** 2, axis=1)))),
+    }
+    if result.navigation == "filter":
+        n = np.asarray(result.navigation_error)
+        row["estimated_margin"] = float(np.min(result.min_margin_estimated))
+        row["rms_navigation_position"] = float(np.sqrt(np.mean(np.sum(n[:, :3] ** 2, axis=1))))
+        row["rms_navigation_attitude"] = float(np.sqrt(np.mean(np.sum(n[:, 6:9] ** 2, axis=1))))
+        row["max_navigation_position"] = float(np.max(np.linalg.norm(n[:, :3], axis=1)))
+    else:
+        row["estimated_margin"] = row["true_margin"]
+        row["rms_navigation_position"] = 0.0
+        row["rms_navigation_attitude"] = 0.0
+        row["max_navigation_position"] = 0.0
+    return row
+
+
+def navigation_study(
+    controllers: Sequence[str] = ("nfrlc", "ppc_mnn", "pd"),
+    tasks: Sequence[str] = TASKS,
+    measurements: Sequence[str] = MEASUREMENTS,
+    duration: float | None = None,
+    seed: int = 0,
+    workers: int | None = None,
+):
+    """The table of docs/navigation.md: every controller on every task under every
+    measurement (runs on threads, the GIL released). Returns a pandas DataFrame, one row per
+    (task, measurement, controller)."""
+    import pandas as pd
+
+    from .simulation import simulate_batch
+
+    keys, scenarios = [], []
+    for task in tasks:
+        for measurement in measurements:
+            for controller in controllers:
+                keys.append((task, measurement, controller))
+                scenarios.append(navigation_scenario(task, measurement, duration, seed))
+    results = simulate_batch(scenarios, [k[2] for k in keys], workers=workers, batch=False)
+    rows = [
+        {"task": t, "measurement": m, "controller": c, **navigation_row(r)}
+        for (t, m, c), r in zip(keys, results)
+    ]
+    return pd.DataFrame(rows)
+
+
+def funnel_width_rule(navigation_error: float, tracking_error: float = 0.0) -> float:
+    """The smallest final funnel half-width eta_inf for which the true error can stay inside:
+    the controller keeps the estimated error within eta_inf, and the true error is the
+    estimated error minus the navigation error, so eta_inf must exceed the largest navigation
+    error on that axis plus the tracking error the law leaves on the estimate
+    (docs/navigation.md)."""
+    if navigation_error < 0 or tracking_error < 0:
+        raise ValueError("navigation_error and tracking_error must be >= 0")
+    return float(navigation_error + tracking_error)

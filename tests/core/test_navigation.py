@@ -1,0 +1,322 @@
+"""The navigation filter in the loop (docs/spec.md §15): the C++ estimate against the NumPy
+reference fed the recorded samples, consistency (NEES), the return of bottom lock, dead
+reckoning, what the funnel monitor and the controller see, and misuse."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import stats
+
+import auvfunnel as af
+from auvfunnel import reference_navigation as nav
+
+AIDING = ("ahrs", "dvl", "depth", "usbl")
+
+
+def filter_scenario(suite="bluerov2", duration=10.0, record_every=50, seabed=30.0, **changes):
+    s = af.paper_scenario(1)
+    s.duration = duration
+    s.control_period = 0.05
+    s.record_every = record_every
+    s.weights.enabled = False
+    s.sensors = getattr(af.SensorSuite, suite)()
+    s.environment.seabed_depth = seabed
+    s.navigation = "filter"
+    for key, value in changes.items():
+        target = s
+        *path, name = key.split(".")
+        for part in path:
+            target = getattr(target, part)
+        setattr(target, name, value)
+    return s
+
+
+def reference_of(result):
+    s = result.scenario
+    samples = {
+        name: dict(t=x.t, arrival=x.arrival, value=x.values, valid=x.valid)
+        for name, x in result.sensors.items()
+    }
+    steps = np.round(result.t / s.dt).astype(int)
+    return nav.run_navigation_filter(
+        s.sensors,
+        s.filter,
+        s.dt,
+        result.navigation_log["initial_state"],
+        s.q0[5],
+        samples,
+        steps,
+    )
+
+
+def relative(a, b):
+    return float(np.max(np.abs(np.asarray(a) - b) / np.maximum(1.0, np.abs(b))))
+
+
+@pytest.mark.parametrize("suite", ["bluerov2", "work_class"])
+def test_the_estimate_equals_the_numpy_reference(suite):
+    # USBL fixes arrive range/c + latency late: every one is fused at its checkpoint and the
+    # later checkpoints replayed; the DVL's altitude-dependent period puts its samples between
+    # IMU samples.
+    s = filter_scenario(suite, measure_velocity=True)
+    r = af.simulate(s, "pd")
+    assert r.finished and r.navigation == "filter"
+    ref = reference_of(r)
+    assert ref["status"] == "ok"
+    assert relative(r.q_estimate[:, :3], ref["p"]) < 1e-9
+    assert relative(r.q_estimate[:, 3:], ref["euler"]) < 1e-9
+    assert relative(r.nu_estimate, ref["nu"]) < 1e-9
+    assert np.max(np.abs(r.estimate_std - ref["std"]) / ref["std"]) < 1e-9
+    for name in AIDING:
+        mine, theirs = r.innovations(name), ref["innovations"][name]
+        assert len(mine["t"]) == len(theirs["t"]) > 0, name
+        np.testing.assert_array_equal(mine["t"], theirs["t"])
+        np.testing.assert_array_equal(mine["accepted"], theirs["accepted"])
+        ok = np.isfinite(theirs["nis"])
+        np.testing.assert_allclose(mine["nis"][ok], theirs["nis"][ok], rtol=1e-9, atol=1e-12)
+    delays = r.sensor_samples("usbl").arrival - r.sensor_samples("usbl").t
+    assert delays.min() > s.sensors.usbl.latency  # the replay was exercised
+
+
+def test_the_replay_of_a_delayed_fix_matters():
+    """Fusing each USBL fix at its validity time (the specification) and at its arrival (the
+    latency ignored) give different estimates: the reference's 'latest' mode is measurably
+    further from the C++ run, which agrees with the 'replay' one."""
+    s = filter_scenario("bluerov2", duration=6.0)
+    s.sensors.usbl.latency = 0.5
+    r = af.simulate(s, "pd")
+    ref = reference_of(r)
+    assert relative(r.q_estimate[:, :3], ref["p"]) < 1e-9
+    samples = {
+        name: dict(t=x.t, arrival=x.arrival, value=x.values, valid=x.valid)
+        for name, x in r.sensors.items()
+    }
+    steps = np.round(r.t / s.dt).astype(int)
+    ignored = nav.run_navigation_filter(
+        s.sensors,
+        s.filter,
+        s.dt,
+        r.navigation_log["initial_state"],
+        s.q0[5],
+        samples,
+        steps,
+        _delay_mode="latest",
+    )
+    assert np.max(np.abs(ignored["p"] - r.q_estimate[:, :3])) > 1e-3
+
+
+def test_runs_are_seeded_and_bit_identical():
+    a = af.simulate(filter_scenario(duration=3.0), "pd")
+    b = af.simulate(filter_scenario(duration=3.0), "pd")
+    assert np.array_equal(a.q_estimate, b.q_estimate)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.tau, b.tau)
+    other = filter_scenario(duration=3.0)
+    other.sensors.seed = 1
+    c = af.simulate(other, "pd")
+    assert not np.array_equal(a.q_estimate, c.q_estimate)
+
+
+def test_the_controller_reads_the_estimate_and_the_monitor_the_truth():
+    seen = []
+
+    class Recorder(af.Controller):
+        def reset(self, scenario):
+            pass
+
+        def update(self, t, m):
+            seen.append((t, np.array(m.q), np.array(m.nu)))
+            return af.kinematics_matrix(m.q).T @ (-50.0 * (m.q - m.q_desired))
+
+    s = filter_scenario(duration=2.0, record_every=50, measure_velocity=True)
+    r = af.simulate(s, Recorder())
+    assert r.finished
+    times = np.array([t for t, _, _ in seen])
+    rows = np.searchsorted(r.t, times)
+    # the controller's measurement at each sample is the recorded estimate of that step
+    np.testing.assert_array_equal(np.array([q for _, q, _ in seen]), r.q_estimate[rows])
+    np.testing.assert_array_equal(np.array([nu for _, _, nu in seen]), r.nu_estimate[rows])
+    # Result.e and min_margin are the truth's; e_estimated is what the controller saw
+    np.testing.assert_array_equal(r.e, r.q - r.q_desired)
+    np.testing.assert_allclose(r.e_estimated, r.q_estimate - r.q_desired, atol=1e-12)
+    assert not np.array_equal(r.e, r.e_estimated)
+    width = r.eta_upper - r.eta_lower
+    true_margin = np.minimum(r.eta_upper - r.e, r.e - r.eta_lower) / width
+    estimated_margin = np.minimum(r.eta_upper - r.e_estimated, r.e_estimated - r.eta_lower) / width
+    assert np.all(r.min_margin <= true_margin.min(axis=0) + 1e-12)
+    assert np.all(r.min_margin_estimated <= estimated_margin.min(axis=0) + 1e-12)
+    assert not np.array_equal(r.min_margin, r.min_margin_estimated)
+
+
+def test_the_filter_is_consistent_over_monte_carlo_runs():
+    """Average NEES over 50 runs inside the 95 % chi-square bounds (15 degrees of freedom).
+
+    A vehicle at rest level (its sensors then carry only the errors the filter models: white
+    noise, a turn-on and a slowly wandering bias); IMU 100 Hz with DVL, depth, AHRS roll and
+    pitch and a USBL."""
+    runs, nees = 50, []
+
+    class Zero(af.Controller):
+        def reset(self, scenario):
+            pass
+
+        def update(self, t, m):
+            return np.zeros(6)
+
+    for seed in range(runs):
+        s = af.paper_scenario(1)
+        s.duration = 20.0
+        s.record_every = 500  # 0.5 s, a multiple of the IMU period: the NEES is defined there
+        s.weights.enabled = False
+        s.q0 = np.array([0.0, 0.0, 10.0, 0.0, 0.0, 0.0])
+        s.trajectory = af.ConstantTrajectory(s.q0)
+        s.environment.disturbance_amplitude[:] = 0.0
+        s.environment.seabed_depth = 30.0
+        s.sensors = af.SensorSuite.bluerov2()
+        s.sensors.ahrs.heading_random_walk = 0.0  # not a state of the filter
+        s.sensors.usbl.dropout_probability = 0.0
+        s.sensors.seed = seed
+        s.navigation = "filter"
+        r = af.simulate(s, Zero())
+        assert r.finished
+        assert np.all(r.nees[1:] >= 0)
+        nees.append(r.nees[1:])
+    average = np.mean(nees, axis=0)  # per time over the runs
+    low, high = stats.chi2.ppf([0.025, 0.975], runs * 15) / runs
+    inside = np.mean((average > low) & (average < high))
+    assert inside >= 0.9, (average.round(2), low, high)
+    assert low < average.mean() < high
+
+
+def test_no_jump_beyond_three_sigma_when_bottom_lock_returns():
+    """The vehicle climbs out of the DVL's altitude window for about 30 s (no USBL: dead
+    reckoning in between) and comes back; at the first DVL sample with lock again the estimate
+    moves by less than 3 sigma of its prior."""
+    s = filter_scenario("bluerov2", duration=90.0, record_every=10, seabed=30.0)
+    t = af.SinusoidTrajectory()
+    t.offset = np.array([10.0, 10.0, 10.0, 0.0, 0.0, 0.0])
+    t.amplitude = np.array([0.0, 0.0, 5.0, 0.0, 0.0, 0.0])
+    t.frequency = np.array([0.0, 0.0, 2 * np.pi / 80.0, 0.0, 0.0, 0.0])
+    s.trajectory = t
+    s.q0 = np.array([10.0, 10.0, 10.0, 0.0, 0.0, 0.0])
+    s.sensors.usbl.rate = 0.0
+    s.sensors.dvl.max_altitude = 22.0
+    r = af.simulate(s, "pd")
+    assert r.finished
+    dvl = r.sensor_samples("dvl")
+    lost = np.flatnonzero(~dvl.valid)
+    assert len(lost) > 0
+    gap = dvl.t[lost[-1]] - dvl.t[lost[0]]
+    assert 25.0 < gap < 35.0, gap
+    back = dvl.t[lost[-1] + 1]
+    row = np.searchsorted(r.t, back)  # the first recorded step at or after the fix
+    before, after = row - 1, row
+    jump_p = np.abs(r.q_estimate[after, :3] - r.q_estimate[before, :3])
+    assert np.all(jump_p < 3 * r.estimate_std[before, 0:3] + 1e-6), jump_p
+    innovations = r.innovations("dvl")
+    first = np.searchsorted(innovations["t"], back)
+    assert innovations["accepted"][first]
+    # while lock was lost the velocity uncertainty grew, and the fix shrank it
+    grown = r.estimate_std[before, 3:6].max()
+    start = np.searchsorted(r.t, dvl.t[lost[0]])
+    assert grown > 2 * r.estimate_std[start, 3:6].max()
+    assert r.estimate_std[after + 5, 3:6].max() < grown
+
+
+def test_dead_reckoning_on_the_bluerov2_drifts_under_two_percent():
+    """IMU + DVL + depth + AHRS on the BlueROV2 over 300 s: the position error stays under 2 % of
+    the distance travelled; with the acoustic fixes it stays bounded."""
+    results = {}
+    for usbl in (False, True):
+        s = af.vehicle_scenario("bluerov2_heavy")
+        s.duration = 300.0
+        s.control_period = 0.05
+        s.record_every = 100
+        s.weights.enabled = False
+        s.sensors = af.SensorSuite.bluerov2()
+        s.environment.seabed_depth = s.q0[2] + 10.0
+        s.filter.initial_position_std[:] = 0.01  # the error is then the drift
+        if not usbl:
+            s.sensors.usbl.rate = 0.0
+        s.navigation = "filter"
+        results[usbl] = af.simulate(s, "pd")
+    dead = results[False]
+    assert dead.finished, dead.status
+    steps = np.linalg.norm(np.diff(dead.q[:, :3], axis=0), axis=1)
+    distance = steps.sum()
+    drift = np.linalg.norm(dead.q_estimate[:, :3] - dead.q[:, :3], axis=1)
+    assert distance > 20.0
+    assert drift.max() < 0.02 * distance, (drift.max(), distance)
+    fixed = results[True]
+    error = np.linalg.norm(fixed.q_estimate[:, :3] - fixed.q[:, :3], axis=1)
+    assert error[len(error) // 2 :].max() < 0.3
+
+
+def test_a_lost_covariance_ends_the_run_with_its_own_status():
+    s = filter_scenario(duration=3.0, record_every=1)
+    s.filter.process_noise_scale = 1e300
+    r = af.simulate(s, "pd")
+    assert r.status.status == af.Status.navigation_failed
+    assert "navigation_failed" in r.status.message and "covariance" in r.status.message
+    assert r.status.time > 0 and len(r.t) > 1
+    assert np.all(np.isfinite(r.q)) and np.all(np.isfinite(r.q_estimate))
+
+
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        ({"sensors.imu.rate": 0.0}, "sensors.imu.rate"),
+        ({"control_period": 0.0}, "sensors"),
+        ({"filter.gate_probability": 0.0}, "filter.gate_probability"),
+        ({"filter.history_duration": -1.0}, "filter.history_duration"),
+        ({"sensors.dvl.noise_std": 0.0}, "sensors.dvl.noise_std"),
+        ({"sensors.ahrs.rate": 200.0}, "sensors.ahrs.rate"),
+    ],
+)
+def test_misuse_of_the_filter_is_refused_naming_the_field(change, field):
+    s = filter_scenario(duration=1.0)
+    for key, value in change.items():
+        target = s
+        *path, name = key.split(".")
+        for part in path:
+            target = getattr(target, part)
+        setattr(target, name, value)
+    with pytest.raises(ValueError, match=field.replace(".", r"\.")):
+        af.simulate(s, "pd")
+
+
+def test_noise_on_the_truth_and_the_filter_together_is_refused():
+    s = filter_scenario(duration=1.0)
+    s.environment.measurement_noise_std[:] = 0.01
+    with pytest.raises(ValueError, match="measurement_noise_std"):
+        af.simulate(s, "pd")
+    s = filter_scenario(duration=1.0)
+    with pytest.raises(ValueError, match="navigation"):
+        s.navigation = "kalman"
+
+
+def test_results_with_the_filter_survive_the_file_round_trip(tmp_path):
+    r = af.simulate(filter_scenario(duration=2.0), "pd")
+    r.save(tmp_path / "r.npz")
+    back = af.load(tmp_path / "r.npz")
+    assert back.navigation == "filter"
+    for name in ("q_estimate", "nu_estimate", "estimate_std", "nees", "min_margin_estimated"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(r, name))
+    for name in r.sensors:
+        for part in ("t", "values", "valid", "arrival"):
+            np.testing.assert_array_equal(
+                getattr(back.sensor_samples(name), part), getattr(r.sensor_samples(name), part)
+            )
+    for name in AIDING:
+        np.testing.assert_array_equal(back.innovations(name)["nis"], r.innovations(name)["nis"])
+    with pytest.raises(ValueError, match="no samples"):
+        back.sensor_samples("sonar")
+
+
+def test_the_paper_runs_without_sensors_carry_no_navigation_arrays():
+    s = af.paper_scenario(1)
+    s.duration = 0.5
+    r = af.simulate(s, "nfrlc")
+    assert r.navigation == "truth" and r.sensors == {} and r.q_estimate.shape == (0, 6)
+    with pytest.raises(ValueError, match="innovations"):
+        r.innovations("dvl")
