@@ -92,6 +92,7 @@ nav:
       - The Gymnasium environment: gym.md
       - Vehicle, environment and trajectories: guide/vehicles.md
       - Real vehicles, thrusters and allocation: vehicles.md
+      - Sensors and the navigation filter: navigation.md
       - Metrics: guide/metrics.md
       - Comparisons, sweeps, uncertainty, Dask: guide/comparisons.md
       - Monte Carlo in SIMD lanes (batches): guide/batches.md

@@ -33,7 +33,8 @@ from .scenarios import (  # (the name tuples are documented with auvfunnel.scena
     vehicle_preset,
     vehicle_scenario,
 )
-from .simulation import Result, load, simulate, simulate_batch
+from .navigation import funnel_width_rule, navigation_study
+from .simulation import Result, SensorSamples, load, simulate, simulate_batch
 from .sweep import sweep
 from .uncertainty import Uncertainty, perturb
 
@@ -97,6 +98,9 @@ __all__ = [
     "sweep",
     "ControllerKind",
     "Result",
+    "SensorSamples",
+    "funnel_width_rule",
+    "navigation_study",
     "Scenario",
     "Status",
     "StatusInfo",

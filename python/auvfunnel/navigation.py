@@ -5,7 +5,7 @@ truth, white noise on the truth (today's ``measurement_noise_std``), the navigat
 nominal sensors and on degraded ones, and tabulates the true-error margin (what counts), the
 estimated-error margin (what the controller saw), whether the true error left the funnel, and
 the RMS of the true tracking error and of the navigation error. :func:`funnel_width_rule` states
-how wide a funnel's final width must be for a given navigation error.
+how wide a funnel must be for a given navigation error.
 """
 
 from __future__ import annotations
@@ -105,7 +105,10 @@ def navigation_row(result: Any) -> dict[str, Any]:
         "rms_attitude_error": float(np.sqrt(np.mean(np.sum(e[:, 3:] ** 2, axis=1)))),
     }
     if result.navigation == "filter":
-        n = np.asarray(result.navigation_error)
+        # the navigation error after the first tenth of the run (the initial error drawn from
+        # P_0 has been corrected by then)
+        settled = np.asarray(result.t) >= 0.1 * float(result.scenario.duration)
+        n = np.asarray(result.navigation_error)[settled]
         row["estimated_margin"] = float(np.min(result.min_margin_estimated))
         row["rms_navigation_position"] = float(np.sqrt(np.mean(np.sum(n[:, :3] ** 2, axis=1))))
         row["rms_navigation_attitude"] = float(np.sqrt(np.mean(np.sum(n[:, 6:9] ** 2, axis=1))))
@@ -147,12 +150,19 @@ def navigation_study(
     return pd.DataFrame(rows)
 
 
-def funnel_width_rule(navigation_error: float, tracking_error: float = 0.0) -> float:
-    """The smallest final funnel half-width eta_inf for which the true error can stay inside:
-    the controller keeps the estimated error within eta_inf, and the true error is the
-    estimated error minus the navigation error, so eta_inf must exceed the largest navigation
-    error on that axis plus the tracking error the law leaves on the estimate
-    (docs/navigation.md)."""
-    if navigation_error < 0 or tracking_error < 0:
-        raise ValueError("navigation_error and tracking_error must be >= 0")
-    return float(navigation_error + tracking_error)
+def funnel_width_rule(navigation_error: float, estimated_margin: float) -> float:
+    """The smallest funnel width (eta_upper - eta_lower) on an axis for which the true error
+    stays inside when the law keeps the estimated error at a normalised margin of at least
+    ``estimated_margin`` and the navigation error on that axis stays below
+    ``navigation_error``.
+
+    With e = e_hat - delta (delta = q_estimate - q) the margin definition of docs/spec.md §6
+    gives margin_true >= margin_estimated - |delta| / width, so the true error is inside
+    whenever width > |delta| / margin_estimated (docs/navigation.md)."""
+    if not navigation_error >= 0:
+        raise ValueError(f"navigation_error: must be >= 0, got {navigation_error!r}")
+    if not 0 < estimated_margin <= 0.5:
+        raise ValueError(
+            f"estimated_margin: must be in (0, 0.5] (a normalised margin), got {estimated_margin!r}"
+        )
+    return float(navigation_error / estimated_margin)

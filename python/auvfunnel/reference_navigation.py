@@ -81,15 +81,25 @@ MEASUREMENT_SIZE = {"imu": 6, "ahrs": 3, "dvl": 3, "depth": 1, "usbl": 3}
 
 # slices of the 16-vector nominal state and of the 15-vector error state (docs/spec.md §15)
 SL_P = slice(0, 3)
+"""Slice of the position p in the nominal state x (16)."""
 SL_V = slice(3, 6)
+"""Slice of the NED velocity v in x."""
 SL_Q = slice(6, 10)
+"""Slice of the quaternion (w, x, y, z) in x."""
 SL_BA = slice(10, 13)
+"""Slice of the accelerometer bias b_a in x."""
 SL_BG = slice(13, 16)
+"""Slice of the gyro bias b_g in x."""
 E_P = slice(0, 3)
+"""Slice of delta p in the error state (15)."""
 E_V = slice(3, 6)
+"""Slice of delta v in the error state."""
 E_TH = slice(6, 9)
+"""Slice of delta theta (local attitude error) in the error state."""
 E_BA = slice(9, 12)
+"""Slice of delta b_a in the error state."""
 E_BG = slice(12, 15)
+"""Slice of delta b_g in the error state."""
 
 _I3 = np.eye(3)
 
@@ -879,24 +889,37 @@ class NavigationFilter:
         if _delay_mode not in ("replay", "no_replay", "latest"):
             raise ValueError("unknown _delay_mode %r" % (_delay_mode,))
         self.sensors = sensors
+        """The sensor suite (attributes imu, ahrs, dvl, depth, usbl)."""
         self.imu = sensors.imu
+        """The IMU's settings (the filter's propagation reads them)."""
         self.settings = settings
+        """The filter settings (NavigationFilterParameters-like)."""
         self.delay_mode = _delay_mode
+        """'replay' (the specification), 'no_replay' or 'latest' (tests only)."""
         self.scale = float(settings.process_noise_scale)
+        """process_noise_scale, the factor on Q."""
         self.history_duration = float(settings.history_duration)
+        """How far back a delayed sample can be fused [s]."""
         self.gate_probability = float(settings.gate_probability)
+        """p_g of the chi-square gate (1: no gate)."""
         self.x0 = _vec(initial_state).copy()
+        """The filter's initial nominal state (16)."""
         if self.x0.shape != (16,):
             raise ValueError("initial_state must be a 16-vector (p, v, quaternion, b_a, b_g)")
         self.P0 = initial_covariance(settings, self.imu)
+        """P_0 of docs/spec.md §15."""
         self.history = []
+        """The checkpoints, oldest first (docs/spec.md §15 "Timing")."""
         self.t_f = 0.0
+        """The filter's time: the validity time of its last IMU sample [s]."""
         self._Q_cache = {}
         self.records = {
             name: {"t": [], "innovation": [], "nis": [], "accepted": [], "reason": []}
             for name in AIDING_SENSORS
         }
+        """Per aiding sensor: t, innovation, nis, accepted, reason of each first fusion."""
         self.rejected = {name: {"gate": 0, "too_old": 0} for name in AIDING_SENSORS}
+        """Per aiding sensor: counts of samples rejected by the gate and as too old."""
 
     # -- state access ------------------------------------------------------------------------
     def current(self):

@@ -343,8 +343,8 @@ def test_turn_on_bias_is_constant_over_a_run():
 
 
 def test_turn_on_and_initial_gauss_markov_spread_over_seeds():
-    """Over 3000 seeds the first sample's bias has the spread of its draw: gyro b_on (turn-on
-    only), accel b_gm,0 = sigma_b w (Gauss-Markov only, tau_b long); 9000 values per triad."""
+    """Over 4000 seeds the first sample's bias has the spread of its draw: gyro b_on (turn-on
+    only), accel b_gm,0 = sigma_b w (Gauss-Markov only, tau_b long); 12000 values per triad."""
     sigma_on, sigma_b = 0.01, 0.04
     s = rest_scenario(0.002)
     imu = s.sensors.imu
@@ -354,7 +354,7 @@ def test_turn_on_and_initial_gauss_markov_spread_over_seeds():
     imu.accel_bias_correlation_time = 1000.0
     truth = np.concatenate(nav.imu_true(REST, np.zeros(6), np.zeros(6), imu))
     first = []
-    for seed in range(3000):
+    for seed in range(1, 4001):
         s.sensors.seed = seed
         loop = af.ClosedLoop(s, Hold())
         loop.run()
@@ -578,9 +578,12 @@ def test_dvl_bottom_lock_window(seabed, lock):
         assert not np.any(x.values)
 
 
-@pytest.mark.parametrize("seabed", [10.5, 11.0, 25.0, 60.5, 80.0, math.inf])
+@pytest.mark.parametrize("seabed", [10.5, 11.0, 25.0, 30.5, 60.5, 80.0, math.inf])
 @pytest.mark.parametrize("min_rate", [0.0, 2.0])
 def test_dvl_altitude_dependent_period(seabed, min_rate):
+    """T(a) = 1/f + (1/f_min - 1/f) clamp(a/a_r, 0, 1) (no bottom: 1/f_min), rounded up to
+    ceil(T/h - 1e-9) steps (docs/spec.md §14.3): at a = 20 m, T/h = 230.00000000000003 gives
+    230 steps (231 without the 1e-9); a = 0.5 and 14.5 m give 54.5 -> 55 and 180.5 -> 181."""
     rate, rate_altitude = 20.0, 50.0
     s = rest_scenario(5.0)
     dvl = s.sensors.dvl
