@@ -15,7 +15,6 @@ namespace {
 
 using Quaternion = Eigen::Matrix<double, 4, 1>;  // w, x, y, z (Hamilton)
 using Matrix15 = NavigationFilter::Covariance;
-constexpr std::uint64_t kGoldenGamma = 0x9E3779B97F4A7C15ull;
 constexpr double kSmallAngle = 1e-12;
 
 // Blocks of the error state.
@@ -209,7 +208,7 @@ NavigationFilter::NavigationFilter(const SensorSuite& sensors,
 
 NavigationFilter::Nominal NavigationFilter::initial_estimate(const Vector6& q0,
                                                              const Vector6& nu0) const {
-  NormalGenerator g(sensors_.seed + std::uint64_t(6) * kGoldenGamma);
+  NormalGenerator g(sensor_seed(sensors_.seed, 6));
   Nominal x = Nominal::Zero();
   const Matrix3 r = rotation_matrix(q0);
   Vector3 dp, dv, dtheta;

@@ -18,10 +18,10 @@ std::string field(const char* sensor, const char* name) {
   return std::string("sensors.") + sensor + "." + name;
 }
 
-// round(x) when x is a whole number within 1e-9 (relative to max(1, x)), else -1.
+// round(x) when x is a whole number within 1e-9, else -1.
 long whole(double x) {
   const double r = std::round(x);
-  return std::abs(x - r) <= kWholeTolerance * std::max(1.0, std::abs(x)) ? long(r) : -1;
+  return std::abs(x - r) <= kWholeTolerance ? long(r) : -1;
 }
 
 void check_rate(const char* sensor, double rate, double dt) {
@@ -176,6 +176,13 @@ const char* sensor_name(SensorId id) {
   }
 }
 
+std::uint64_t sensor_seed(std::uint64_t seed, int j) {
+  std::uint64_t z = seed + std::uint64_t(j) * kGoldenGamma;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
 int sensor_width(SensorId id) {
   switch (id) {
     case SensorId::imu:
@@ -215,8 +222,7 @@ Sensors::Sensors(const SensorSuite& suite, double dt, double seabed_depth, long 
 
 void Sensors::reset() {
   for (int j = 0; j < kSensorCount; ++j) {
-    generators_[std::size_t(j)] =
-        NormalGenerator(suite_.seed + std::uint64_t(j + 1) * kGoldenGamma);
+    generators_[std::size_t(j)] = NormalGenerator(sensor_seed(suite_.seed, j + 1));
     records_[std::size_t(j)].size = 0;
     records_[std::size_t(j)].delivered = 0;
     next_step_[std::size_t(j)] = 0;

@@ -148,6 +148,7 @@ def test_the_controller_reads_the_estimate_and_the_monitor_the_truth():
     assert not np.array_equal(r.min_margin, r.min_margin_estimated)
 
 
+@pytest.mark.slow
 def test_the_filter_is_consistent_over_monte_carlo_runs():
     """Average NEES over 50 runs inside the 95 % chi-square bounds (15 degrees of freedom).
 
@@ -320,3 +321,23 @@ def test_the_paper_runs_without_sensors_carry_no_navigation_arrays():
     assert r.navigation == "truth" and r.sensors == {} and r.q_estimate.shape == (0, 6)
     with pytest.raises(ValueError, match="innovations"):
         r.innovations("dvl")
+
+
+def test_the_gym_env_observes_the_navigation_estimate():
+    """With sensors and navigation = 'filter' the env's measurement, and so its observation, is
+    the filter's estimate (the reward's breach term follows the true error)."""
+    pytest.importorskip("gymnasium")
+    from auvfunnel.gym import FunnelTrackingEnv
+
+    s = filter_scenario(duration=2.0)
+    env = FunnelTrackingEnv(scenario=s, control_period=0.05)
+    obs, _ = env.reset(seed=0)
+    for _ in range(10):
+        obs, *_ = env.step(np.zeros(env.action_space.shape, np.float32))
+    loop = env._envs.loops[0]
+    estimate = np.asarray(loop.measurement.q)
+    truth = np.asarray(loop.state[:6])
+    scale = env.config.observation.position_scale
+    np.testing.assert_allclose(obs[12:15], (estimate[:3] / scale).astype(np.float32), rtol=1e-6)
+    assert np.max(np.abs(estimate[:3] - truth[:3])) > 1e-4  # the estimate is not the truth
+    assert loop.uses_filter

@@ -550,6 +550,7 @@ def nees_monte_carlo(runs=NEES_RUNS, dt=NEES_DT, duration=NEES_DURATION):
     return np.array(nees)
 
 
+@pytest.mark.slow
 def test_filter_nees_within_chi_square_bounds():
     """Average NEES (15 dof) over 20 Monte Carlo runs of a turning vehicle with all five sensors
     on: within the two-sided 95 % bounds chi2_{15 N}(0.025, 0.975) / N at most output times,

@@ -10,8 +10,8 @@ paper scenario 1) checks the noiseless models against the NumPy reference of
 
 Statistical tolerances: every statistic is taken over >= 10^4 samples; a std within +-3 % of
 its setting (at >= 4 of its standard errors), a mean within 3 sigma / sqrt(n) of the truth, a
-fraction within about 4-5 of its standard errors. Each statistical test also asserts that a
-plausible wrong model (another period, a missing term) lies outside its tolerance, so that the
+fraction within about 4-5 of its standard errors. Several tests also assert that a plausible
+wrong model (another period, a missing term) lies outside their tolerance, so that the
 test is known to be able to fail.
 """
 
@@ -228,12 +228,12 @@ def test_ahrs_heading_is_wrapped():
 def test_sample_times_and_latencies():
     s = rest_scenario(4.0)
     rates = {"imu": 200.0, "ahrs": 40.0, "dvl": 10.0, "depth": 8.0, "usbl": 2.0}
-    latencies = {"imu": 0.003, "ahrs": 0.02, "dvl": 0.1, "depth": 0.0, "usbl": 0.25}
+    latencies = {"imu": 0.003, "ahrs": 0.02, "dvl": 0.1, "depth": 0.0, "usbl": 0.1}
     for name in SENSORS:
         getattr(s.sensors, name).rate = rates[name]
         getattr(s.sensors, name).latency = latencies[name]
     s.environment.seabed_depth = 30.0
-    s.sensors.usbl.transceiver_position = [0.0, 0.0, -290.0]  # range 300 m: (0.2 + 0.25) / h = 450
+    s.sensors.usbl.transceiver_position = [0.0, 0.0, -290.0]  # range 300 m
     r = run_at_rest(s)
     for name in SENSORS:
         x = r.sensor_samples(name)
@@ -246,20 +246,23 @@ def test_sample_times_and_latencies():
         assert np.allclose(x.arrival - x.t, latencies[name], rtol=0, atol=1e-12), name
         assert np.allclose(x.arrival / DT, np.rint(x.arrival / DT), rtol=0, atol=1e-9), name
     x = r.sensor_samples("usbl")
-    delay = math.ceil((300.0 / 1500.0 + 0.25) / DT - 1e-9)
-    assert delay == 450
+    # (300 / 1500 + 0.1) / h = 300.00000000000006 in floating point: 300 steps (301 without
+    # the 1e-9 of docs/spec.md §14.5)
+    delay = math.ceil((300.0 / 1500.0 + 0.1) / DT - 1e-9)
+    assert delay == 300 and math.ceil((300.0 / 1500.0 + 0.1) / DT) == 301
     assert np.allclose(x.arrival - x.t, delay * DT, rtol=0, atol=1e-12)
 
 
 def test_usbl_delay_rounds_up():
-    """A delay of 316.67 steps is delivered after 317 (docs/spec.md §14.5)."""
+    """A delay of (100 / 1480 + 0.25) / h = 317.57 steps is delivered after 318
+    (docs/spec.md §14.5)."""
     s = rest_scenario(3.0)
     usbl = s.sensors.usbl
     usbl.rate, usbl.latency, usbl.sound_speed = 5.0, 0.25, 1480.0
     usbl.transceiver_position = [60.0, -80.0, 10.0]  # range 100 m
     x = run_at_rest(s).sensor_samples("usbl")
     delay = math.ceil((100.0 / 1480.0 + 0.25) / DT - 1e-9)
-    assert delay == 318  # (0.0675676 + 0.25) / 0.001 = 317.57
+    assert delay == 318
     assert np.allclose(x.arrival - x.t, delay * DT, rtol=0, atol=1e-12)
 
 
@@ -776,14 +779,10 @@ def test_another_rate_of_one_sensor_leaves_the_others_unchanged(seeded):
     assert np.allclose(imu.arrival - first["imu"].arrival, 0.01, rtol=0, atol=1e-12)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="docs/spec.md §14 'Generators' seeds sensor j's splitmix64 with seed + j * "
-    "0x9E3779B97F4A7C15, which is the splitmix64 increment: generator j + 1 is generator j "
-    "shifted by one output, so the sensors' noises share their uniform numbers (here the USBL's "
-    "x noise equals the DVL's z noise exactly). The spec's seeding, not the C++, is at fault.",
-)
 def test_sensor_noises_are_independent_of_each_other():
+    # (each generator is seeded with splitmix64's output for seed + j * gamma, docs/spec.md §14:
+    # seeded with the sum itself, generator j + 1 repeated generator j one draw later and the
+    # USBL's x noise equalled the DVL's z noise exactly)
     s = rest_scenario(20.0)
     s.environment.seabed_depth = 30.0
     s.sensors.dvl.rate, s.sensors.dvl.noise_std = 500.0, 1.0
@@ -853,7 +852,8 @@ def test_bad_setting_is_refused_naming_the_field(sensor, field, value):
 
 def test_rate_must_give_a_whole_number_within_1e_9():
     """docs/spec.md §14 "Sample times": n = 1/(f h) must be a whole number within 1e-9, else
-    ValueError naming the rate. Here n = 100 + 5e-8."""
+    ValueError naming the rate (as auvfunnel.reference_navigation.sample_period_steps reads
+    it). Here n = 100 + 5e-8: off by 5e-8 > 1e-9, but within the relative 1e-9 * max(1, n)."""
     s = rest_scenario(0.1)
     s.sensors.imu.rate = 1.0 / ((100.0 + 5e-8) * DT)
     assert abs(1.0 / (s.sensors.imu.rate * DT) - 100.0) > 1e-8
@@ -892,21 +892,35 @@ def test_sensors_refuse_the_continuous_mode():
 
 
 def test_presets_validate_and_have_their_rates():
+    """The presets' values of the tables of docs/navigation.md "The presets"."""
+    deg = math.pi / 180.0
     blue, work = af.SensorSuite.bluerov2(), af.SensorSuite.work_class()
     for suite in (blue, work):
         suite.validate(DT)
         assert suite.any()
     assert af.SensorSuite().any() is False
     assert (blue.imu.rate, blue.ahrs.rate, blue.depth.rate, blue.usbl.rate) == (100, 50, 20, 1)
-    assert blue.dvl.rate == pytest.approx(1000.0 / 67.0)  # 15 Hz as 67 ms on the 1 ms grid
+    assert steps_of(blue.dvl.rate) == 67  # 15 Hz near the bottom as 67 ms on the 1 ms grid
     assert (blue.dvl.min_rate, blue.dvl.rate_altitude) == (2.0, 50.0)
     assert (blue.dvl.min_altitude, blue.dvl.max_altitude) == (0.05, 50.0)
+    assert (blue.dvl.noise_std, blue.dvl.noise_proportional) == (0.002, 0.01)
+    assert np.array_equal(blue.dvl.position, [-0.1, 0.0, 0.15])
+    assert blue.depth.noise_std == 0.01
+    assert blue.imu.gyro_noise_density == pytest.approx(0.004 * deg)
+    assert blue.imu.accel_noise_density == pytest.approx(100e-6 * 9.81)
+    assert np.allclose(blue.ahrs.attitude_noise_std, np.array([0.1, 0.1, 2.0]) * deg)
     assert (blue.usbl.noise_std, blue.usbl.noise_range_fraction) == (0.1, 0.01)
-    assert blue.usbl.latency == 0.1
+    assert (blue.usbl.latency, blue.usbl.dropout_probability) == (0.1, 0.05)
     assert (work.imu.rate, work.ahrs.rate, work.depth.rate, work.usbl.rate) == (200, 50, 10, 1)
     assert (work.dvl.rate, work.dvl.min_rate, work.dvl.rate_altitude) == (5.0, 1.0, 90.0)
     assert (work.dvl.min_altitude, work.dvl.max_altitude) == (0.7, 90.0)
-    assert work.usbl.noise_range_fraction == 0.002 and work.usbl.latency == 0.2
+    assert (work.dvl.noise_std, work.dvl.noise_proportional) == (0.001, 0.002)
+    assert work.imu.gyro_noise_density == pytest.approx(0.005 * deg / 60.0)  # 0.005 deg/sqrt(h)
+    assert (work.usbl.noise_std, work.usbl.noise_range_fraction) == (0.05, 0.002)
+    assert (work.usbl.latency, work.usbl.dropout_probability) == (0.2, 0.02)
+    for suite in (blue, work):
+        for name in ("imu", "dvl"):
+            assert np.array_equal(getattr(suite, name).rotation, np.eye(3)), name
 
 
 @pytest.mark.parametrize("preset", ["bluerov2", "work_class"])

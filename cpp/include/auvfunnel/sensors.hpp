@@ -118,6 +118,9 @@ struct SensorSuite {
 enum class SensorId : int { imu = 0, ahrs = 1, dvl = 2, depth = 3, usbl = 4, count = 5 };
 constexpr int kSensorCount = 5;
 const char* sensor_name(SensorId id);
+//! The seed of generator j of a suite seeded with `seed` (docs/spec.md §14): splitmix64's j-th
+//! output, mix(seed + j * 0x9E3779B97F4A7C15), so that the streams start far apart.
+std::uint64_t sensor_seed(std::uint64_t seed, int j);
 //! Values per sample: imu 6 (gyro, accel), ahrs 3, dvl 3, depth 1, usbl 3.
 int sensor_width(SensorId id);
 

@@ -393,7 +393,9 @@ class FunnelTrackingEnv(gymnasium.Env):
 
     ``Box`` of float32, 30 entries (36 where ``Scenario.measure_velocity``), every one bounded
     (:class:`auvfunnel.ObservationSettings` sets the limits). The measurement carries the
-    scenario's noise and delay.
+    scenario's noise and delay; with sensors and ``scenario.navigation = "filter"`` it is the
+    navigation filter's estimate (docs/spec.md §15: the agent observes what a vehicle knows,
+    while the breach penalty and the end of an episode follow the true error).
 
     | Index | Observation | Min | Max |
     |-------|-------------|-----|-----|
