@@ -24,6 +24,7 @@ from ._deprecation import lazy_attributes
 from .comparison import Comparison, compare
 from .controllers import Controller
 from .metrics import metrics, summary
+from .navigation import funnel_width_rule, navigation_study
 from .scenarios import (  # (the name tuples are documented with auvfunnel.scenarios)
     VEHICLE_PRESETS,  # noqa: F401
     VEHICLE_SCENARIOS,  # noqa: F401
@@ -33,7 +34,6 @@ from .scenarios import (  # (the name tuples are documented with auvfunnel.scena
     vehicle_preset,
     vehicle_scenario,
 )
-from .navigation import funnel_width_rule, navigation_study
 from .simulation import Result, SensorSamples, load, simulate, simulate_batch
 from .sweep import sweep
 from .uncertainty import Uncertainty, perturb
