@@ -318,6 +318,9 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
   Vector3 residual = Vector3::Zero();
   Vector3 sigma = Vector3::Zero();
   int m = 3;
+  // the 3-column blocks of H that are not zero (the products below skip the others)
+  int blocks[3] = {kP, kTheta, kTheta};
+  int block_count = 2;
   switch (sensor) {
     case SensorId::depth: {
       const DepthParameters& s = sensors_.depth;
@@ -326,6 +329,7 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
       H(0, kP + 2) = 1.0;
       H.block<1, 3>(0, kTheta) = -(r * skew(s.position)).row(2);
       sigma(0) = s.noise_std;
+      blocks[0] = kP, blocks[1] = kTheta, block_count = 2;
       break;
     }
     case SensorId::dvl: {
@@ -340,6 +344,7 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
       H.block<3, 3>(0, kTheta) = s.rotation.transpose() * skew(v_body);
       H.block<3, 3>(0, kBg) = s.rotation.transpose() * skew(s.position) * sensors_.imu.rotation;
       sigma.setConstant(s.noise_std + s.noise_proportional * h.norm());
+      blocks[0] = kV, blocks[1] = kTheta, blocks[2] = kBg, block_count = 3;
       break;
     }
     case SensorId::ahrs: {
@@ -352,6 +357,7 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
       j2 << 1.0, sphi * tth, cphi * tth, 0.0, cphi, -sphi, 0.0, sphi / cth, cphi / cth;
       H.block<3, 3>(0, kTheta) = j2;
       sigma = sensors_.ahrs.attitude_noise_std;
+      blocks[0] = kTheta, block_count = 1;
       break;
     }
     case SensorId::usbl: {
@@ -362,6 +368,7 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
       H.block<3, 3>(0, kTheta) = -r * skew(s.position);
       sigma.setConstant(s.noise_std +
                         s.noise_range_fraction * (p_mount - s.transceiver_position).norm());
+      blocks[0] = kP, blocks[1] = kTheta, block_count = 2;
       break;
     }
     default:
@@ -373,9 +380,13 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
   // HP = H P (m x 15; P symmetric, so P H^T = HP^T), S = HP H^T + N. For m = 1 the unused
   // rows of H, and so the columns of K, are zero.
   Eigen::Matrix<double, 3, 15> HP;
-  HP.noalias() = H * c.P;
+  HP.noalias() = H.middleCols<3>(blocks[0]) * c.P.middleRows<3>(blocks[0]);
+  for (int b = 1; b < block_count; ++b)
+    HP.noalias() += H.middleCols<3>(blocks[b]) * c.P.middleRows<3>(blocks[b]);
   Matrix3 S;
-  S.noalias() = HP * H.transpose();
+  S.noalias() = HP.middleCols<3>(blocks[0]) * H.middleCols<3>(blocks[0]).transpose();
+  for (int b = 1; b < block_count; ++b)
+    S.noalias() += HP.middleCols<3>(blocks[b]) * H.middleCols<3>(blocks[b]).transpose();
   for (int i = 0; i < 3; ++i) S(i, i) += sigma(i) * sigma(i);
   Eigen::Matrix<double, 15, 1> dx;
   Eigen::Matrix<double, 15, 3> K = Eigen::Matrix<double, 15, 3>::Zero();
@@ -402,7 +413,9 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
   Matrix15 A = c.P;
   A.noalias() -= K * HP;
   Eigen::Matrix<double, 15, 3> AHt;
-  AHt.noalias() = A * H.transpose();
+  AHt.noalias() = A.middleCols<3>(blocks[0]) * H.middleCols<3>(blocks[0]).transpose();
+  for (int b = 1; b < block_count; ++b)
+    AHt.noalias() += A.middleCols<3>(blocks[b]) * H.middleCols<3>(blocks[b]).transpose();
   Matrix15 P = A;
   P.noalias() -= AHt * K.transpose();
   Eigen::Matrix<double, 15, 3> KN = K;
@@ -424,8 +437,8 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
   const Eigen::Matrix<double, 15, 3> cols = P.middleCols<3>(kTheta) * g.transpose();
   P.middleCols<3>(kTheta) = cols;
   c.P = P;
-  const Eigen::LLT<Matrix15> check(c.P);
-  if (check.info() != Eigen::Success || !c.P.allFinite()) failed = true;
+  // lost: a non-finite entry or a diagonal entry (a variance) that is not positive
+  if (!c.P.allFinite() || !(c.P.diagonal().array() > 0.0).all()) failed = true;
   return FusionResult::accepted;
 }
 

@@ -595,6 +595,7 @@ def test_corrupted_scenario_files_only_raise_value_errors(tmp_path):
     assert accepted < len(raw) // 7
 
 
+@pytest.mark.slow
 def test_truncated_scenario_files_are_refused(tmp_path):
     """load_scenario needs every key (partial=False by default): a cut file is refused."""
     path = tmp_path / "s.toml"

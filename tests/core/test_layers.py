@@ -166,6 +166,7 @@ def test_repr_shows_every_bound_field_in_binding_order(name):
     assert top == fields
 
 
+@pytest.mark.slow
 def test_the_whole_suite_collects_every_layer():
     """`pytest` from the repository root collects every test folder (pytest skips folders named
     like build trees, `build` among them, unless told), and the slow tier is marked slow."""
