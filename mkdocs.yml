@@ -110,6 +110,7 @@ nav:
       - Real vehicles (thrusters): notebooks/09_real_vehicles.ipynb
       - Gymnasium: notebooks/10_gymnasium.ipynb
       - Chatter, step by step (notebook): notebooks/11_chatter.ipynb
+      - Sensors and the navigation filter: notebooks/12_navigation.ipynb
   - Reproduction of the paper: reproduction.md
   - Why the NFRLC chatters: chatter.md
   - Reliability: reliability.md

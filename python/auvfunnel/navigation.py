@@ -78,6 +78,10 @@ def navigation_scenario(
         )
     s.control_period = 0.01
     s.weights.enabled = False
+    # a vehicle that starts from a known fix (5 cm, 0.3 deg): the filter's default 0.5 m would
+    # put the estimated error outside a tight funnel at t = 0 for some seeds
+    s.filter.initial_position_std = np.full(3, 0.05)
+    s.filter.initial_attitude_std = np.full(3, 0.005)
     s.record_every = 10
     if duration is not None:
         s.duration = float(duration)
@@ -108,7 +112,10 @@ def navigation_row(result: Any) -> dict[str, Any]:
         # the navigation error after the first tenth of the run (the initial error drawn from
         # P_0 has been corrected by then)
         settled = np.asarray(result.t) >= 0.1 * float(result.scenario.duration)
-        n = np.asarray(result.navigation_error)[settled]
+        n = np.asarray(result.navigation_error)
+        n = n[settled] if settled.any() else n
+        if len(n) == 0:  # the run stopped before its first sample was recorded
+            n = np.full((1, 15), np.nan)
         row["estimated_margin"] = float(np.min(result.min_margin_estimated))
         row["rms_navigation_position"] = float(np.sqrt(np.mean(np.sum(n[:, :3] ** 2, axis=1))))
         row["rms_navigation_attitude"] = float(np.sqrt(np.mean(np.sum(n[:, 6:9] ** 2, axis=1))))

@@ -30,6 +30,7 @@ EXPECTED = [
     "09_real_vehicles.ipynb",
     "10_gymnasium.ipynb",
     "11_chatter.ipynb",
+    "12_navigation.ipynb",
 ]
 CELL_TIMEOUT = 300
 

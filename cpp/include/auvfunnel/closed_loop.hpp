@@ -265,11 +265,12 @@ class ClosedLoop {
   internal::LoopWorkspace work_;          //!< the continuous step's scratch
   Recorder recorder_;
   ThrusterActuator actuator_;
+  double wall_time_ = 0.0;
+  std::atomic<bool> busy_{false};
+  // Sensors and the navigation filter (last: the members the steps read stay where they were).
   Sensors sensors_;
   NavigationFilter filter_;
   NavigationRecord navigation_;
-  double wall_time_ = 0.0;
-  std::atomic<bool> busy_{false};
 };
 
 // The lane backends' door into a loop (internal/loop_state.hpp): the plain accessors inline.

@@ -54,10 +54,6 @@ struct LoopState {
   double time_signals_at = std::numeric_limits<double>::quiet_NaN();
   Vector6 min_margin = Vector6::Constant(std::numeric_limits<double>::infinity());
   double first_breach_time = -1.0;  //!< first time an unenforced funnel was left (-1: never)
-  //! The same for the estimated error (navigation = filter).
-  Vector6 min_margin_estimated = Vector6::Constant(std::numeric_limits<double>::infinity());
-  double first_breach_time_estimated = -1.0;
-  Vector6 e_estimated = Vector6::Zero();  //!< the estimated error of the present step
   StatusInfo status;
   bool record_now = false, weights_now = false;  //!< this step records a sample / weights
   // The digital loop.
@@ -73,6 +69,11 @@ struct LoopState {
   bool waiting = false;        //!< external driving: at a sample, waiting for apply()
   //! Digital loop: a control update wrote the controller blocks since the last check_state.
   bool controller_state_changed = true;
+  // The navigation filter (docs/spec.md §15; last, so that the members above keep their places).
+  //! The margins of the estimated error (navigation = filter), as min_margin of the true one.
+  Vector6 min_margin_estimated = Vector6::Constant(std::numeric_limits<double>::infinity());
+  double first_breach_time_estimated = -1.0;
+  Vector6 e_estimated = Vector6::Zero();  //!< the estimated error of the present step
 };
 
 //! The scratch of the continuous RK4 step (its four stages and the stage inputs x_hat).
