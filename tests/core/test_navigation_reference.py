@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import copy
 import math
-import types
 
 import numpy as np
 import pytest
@@ -37,74 +36,43 @@ def suite(dt):
     """A plausible sensor suite with all five sensors on and its filter settings (NEES-friendly:
     no scale errors, offsets, outliers, dropouts, heading random walk or Gauss-Markov biases,
     which the filter does not model)."""
-    imu = types.SimpleNamespace(
-        rate=1.0 / dt,
-        latency=0.0,
-        position=np.array([0.3, 0.05, 0.1]),
-        rotation=rot([0.0, 0.0, math.pi / 2]),
-        gravity=9.81,
-        gyro_noise_density=2e-4,
-        gyro_bias_turn_on=5e-4,
-        gyro_bias_instability=0.0,
-        gyro_bias_correlation_time=0.0,
-        gyro_bias_random_walk=2e-5,
-        gyro_scale_error=np.zeros(3),
-        accel_noise_density=2e-3,
-        accel_bias_turn_on=0.02,
-        accel_bias_instability=0.0,
-        accel_bias_correlation_time=0.0,
-        accel_bias_random_walk=2e-4,
-        accel_scale_error=np.zeros(3),
-    )
-    ahrs = types.SimpleNamespace(
-        rate=5.0,
-        latency=0.0,
-        attitude_noise_std=np.array([0.01, 0.01, 0.02]),
-        heading_random_walk=0.0,
-    )
-    dvl = types.SimpleNamespace(
-        rate=5.0,
-        min_rate=0.0,
-        rate_altitude=50.0,
-        latency=0.0,
-        position=np.array([0.5, 0.0, 0.3]),
-        rotation=rot([0.0, 0.0, math.pi / 4]),
-        noise_std=0.01,
-        noise_proportional=0.0,
-        scale_error=np.zeros(3),
-        min_altitude=0.5,
-        max_altitude=200.0,
-        dropout_rate=0.0,
-        dropout_duration=0.0,
-        outlier_probability=0.0,
-        outlier_std=0.0,
-    )
-    depth = types.SimpleNamespace(
-        rate=5.0, latency=0.0, position=np.array([-0.2, 0.0, 0.0]), noise_std=0.05, offset=0.0
-    )
-    usbl = types.SimpleNamespace(
-        rate=1.0,
-        latency=0.2,
-        position=np.array([0.0, 0.0, -0.3]),
-        transceiver_position=np.zeros(3),
-        noise_std=0.2,
-        noise_range_fraction=0.002,
-        sound_speed=1500.0,
-        dropout_probability=0.0,
-        outlier_probability=0.0,
-        outlier_std=0.0,
-    )
-    sensors = types.SimpleNamespace(imu=imu, ahrs=ahrs, dvl=dvl, depth=depth, usbl=usbl, seed=1)
-    settings = types.SimpleNamespace(
-        initial_position_std=np.array([1.0, 1.0, 0.3]),
-        initial_velocity_std=np.full(3, 0.1),
-        initial_attitude_std=np.array([0.02, 0.02, 0.05]),
-        initial_accel_bias_std=np.full(3, -1.0),
-        initial_gyro_bias_std=np.full(3, -1.0),
-        gate_probability=0.999,
-        history_duration=2.0,
-        process_noise_scale=1.0,
-    )
+    sensors, settings = nav.default_test_parameters()  # every sensor off: the template
+    on = {
+        "imu": dict(
+            rate=1.0 / dt,
+            position=np.array([0.3, 0.05, 0.1]),
+            rotation=rot([0.0, 0.0, math.pi / 2]),
+            gyro_noise_density=2e-4,
+            gyro_bias_turn_on=5e-4,
+            gyro_bias_random_walk=2e-5,
+            accel_noise_density=2e-3,
+            accel_bias_turn_on=0.02,
+            accel_bias_random_walk=2e-4,
+        ),
+        "ahrs": dict(rate=5.0, attitude_noise_std=np.array([0.01, 0.01, 0.02])),
+        "dvl": dict(
+            rate=5.0,
+            rate_altitude=50.0,
+            position=np.array([0.5, 0.0, 0.3]),
+            rotation=rot([0.0, 0.0, math.pi / 4]),
+            noise_std=0.01,
+            min_altitude=0.5,
+            max_altitude=200.0,
+        ),
+        "depth": dict(rate=5.0, position=np.array([-0.2, 0.0, 0.0]), noise_std=0.05),
+        "usbl": dict(
+            rate=1.0,
+            latency=0.2,
+            position=np.array([0.0, 0.0, -0.3]),
+            noise_std=0.2,
+            noise_range_fraction=0.002,
+        ),
+    }
+    for name, fields in on.items():
+        vars(getattr(sensors, name)).update(fields)
+    sensors.seed = 1
+    settings.initial_position_std = np.array([1.0, 1.0, 0.3])
+    settings.initial_attitude_std = np.array([0.02, 0.02, 0.05])
     return sensors, settings
 
 
