@@ -79,7 +79,7 @@ class MeasuredPd : public Controller {
 
 static void run_without_allocation(
     ControllerKind kind, bool stochastic, double period = 0.0, bool user = false, int vehicle = 0,
-    AllocationMethod method = AllocationMethod::constrained_least_squares) {
+    AllocationMethod method = AllocationMethod::constrained_least_squares, bool sensors = false) {
   Scenario s = paper_scenario(1);
   // thruster-driven vehicles (1: BlueROV2 Heavy, rational thruster dynamics; 2: RexROV2)
   if (vehicle == 1) s.vehicle = VehicleParameters::bluerov2_heavy();
@@ -94,6 +94,20 @@ static void run_without_allocation(
   if (stochastic) {
     s.environment.current_std = vector3(0.1, 0.1, 0.05);
     s.environment.measurement_noise_std.setConstant(1e-4);
+  }
+  if (sensors) {
+    // every sensor, DVL dropouts and outliers, delayed USBL fixes (replays) and a history ring
+    // that wraps within the run; the controller reads the filter (docs/spec.md §14-15)
+    s.sensors = SensorSuite::bluerov2();
+    s.environment.seabed_depth = 30.0;
+    s.sensors.dvl.dropout_rate = 1.0;
+    s.sensors.dvl.dropout_duration = 0.3;
+    s.sensors.dvl.outlier_probability = 0.2;
+    s.sensors.dvl.outlier_std = 1.0;
+    s.sensors.usbl.rate = 2.0;
+    s.sensors.usbl.latency = 0.3;
+    s.filter.history_duration = 0.5;
+    s.navigation = Navigation::filter;
   }
   std::shared_ptr<Controller> controller;
   if (user)
@@ -131,6 +145,12 @@ TEST_CASE(digital_pd_loop_allocates_nothing) {
 }
 TEST_CASE(user_controller_loop_allocates_nothing) {
   run_without_allocation(ControllerKind::pd, true, 0.01, true);
+}
+TEST_CASE(sensor_and_filter_loops_allocate_nothing) {
+  const AllocationMethod method = AllocationMethod::constrained_least_squares;
+  run_without_allocation(ControllerKind::pd, false, 0.05, false, 0, method, true);
+  run_without_allocation(ControllerKind::nfrlc, false, 0.01, false, 0, method, true);
+  run_without_allocation(ControllerKind::pd, false, 0.01, true, 1, method, true);
 }
 TEST_CASE(thruster_loops_allocate_nothing) {
   for (AllocationMethod method :

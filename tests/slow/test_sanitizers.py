@@ -208,6 +208,23 @@ WORKLOAD = textwrap.dedent(
             pass
         af.Result.from_loop(loop)
 
+    # sensors and the navigation filter (docs/spec.md §14-15): every sensor, delayed USBL fixes
+    # (replays), DVL dropouts and outliers, the ring of checkpoints wrapping, a lost covariance
+    for c in CONTROLLERS:
+        s = short(1, 3.0); s.control_period = 0.05
+        s.sensors = af.SensorSuite.bluerov2(); s.environment.seabed_depth = 30.0
+        s.sensors.dvl.dropout_rate = 1.0; s.sensors.dvl.dropout_duration = 0.3
+        s.sensors.dvl.outlier_probability = 0.2; s.sensors.dvl.outlier_std = 1.0
+        s.sensors.usbl.rate = 2.0; s.sensors.usbl.latency = 0.3
+        s.filter.history_duration = 0.5
+        s.navigation = "filter"; s.measure_velocity = True
+        r = run(s, c)
+        r.sensor_samples("dvl"); r.innovations("usbl"); np.asarray(r.nees).copy()
+        s.navigation = "truth"
+        run(s, c)
+        s.navigation = "filter"; s.filter.process_noise_scale = 1e300
+        run(s, c)
+
     # parallel loops and a shared loop
     loops = [af.ClosedLoop(short(1 + k % 2, 0.5), CONTROLLERS[k % 4]) for k in range(8)]
     threads = [threading.Thread(target=l.run) for l in loops]
@@ -331,7 +348,8 @@ def test_python_workload_under_asan_and_ubsan(sanitized_package, tmp_path):
     script.write_text(WORKLOAD)
     output = _run_python([str(script)], sanitized_package, timeout=900)
     assert "WORKLOAD OK" in output
-    for status in ("finished", "funnel_breach", "singular_attitude", "diverged", "refused"):
+    statuses = ("finished", "funnel_breach", "singular_attitude", "diverged", "refused")
+    for status in (*statuses, "navigation_failed"):
         assert status in output.split("statuses seen:")[1].splitlines()[0], status
 
 
