@@ -392,17 +392,27 @@ bool ClosedLoop::track_margins(double t, const StageSignals& sig) {
   return track_margins(t, sig.e.data(), sig.funnel.lower.data(), sig.funnel.upper.data());
 }
 
-bool ClosedLoop::track_margins(double t, const double* e, const double* lower,
-                               const double* upper) {
+namespace {
+// The funnel margins of e (docs/spec.md §6) into min_margin and first_breach_time; false when
+// an error is on or outside its funnel. (The true error's and, with the filter, the estimated
+// error's records.)
+bool update_margins(double t, const double* e, const double* lower, const double* upper,
+                    Vector6& min_margin, double& first_breach_time) {
   bool breached = false;
   for (int i = 0; i < 6; ++i) {
     const double width = upper[i] - lower[i];
     const double margin = std::min(upper[i] - e[i], e[i] - lower[i]) / width;
-    run_.min_margin(i) = std::min(run_.min_margin(i), margin);
+    min_margin(i) = std::min(min_margin(i), margin);
     breached = breached || margin <= 0.0;
   }
-  if (breached && run_.first_breach_time < 0.0) run_.first_breach_time = t;
+  if (breached && first_breach_time < 0.0) first_breach_time = t;
   return !breached;
+}
+}  // namespace
+
+bool ClosedLoop::track_margins(double t, const double* e, const double* lower,
+                               const double* upper) {
+  return update_margins(t, e, lower, upper, run_.min_margin, run_.first_breach_time);
 }
 
 bool ClosedLoop::stage(int index, double t, const StateVector& s, StateVector& ds,
@@ -875,31 +885,18 @@ bool ClosedLoop::sample_step() {
   }
   // The funnel at every step, on the measured pose of now (as the continuous mode's stage 1).
   sig.e = sig.q_measured - sig.desired.pose;
+  // With the filter the true error's margins (what counts) are only monitored, and the run
+  // ends, for a law that enforces its funnel, on the estimated error it sees (docs/spec.md §15).
+  const Vector6 e_true = run_.state.head<6>() - sig.desired.pose;
+  bool inside;
   if (config_.filter) {
-    // The true error's margins (what counts) are only monitored; the run ends, for a law that
-    // enforces its funnel, on the estimated error it sees (docs/spec.md §15).
-    const Vector6 e_true = run_.state.head<6>() - sig.desired.pose;
     track_margins(t, e_true.data(), sig.funnel.lower.data(), sig.funnel.upper.data());
-    bool breached = false;
-    for (int i = 0; i < 6; ++i) {
-      const double lower = sig.funnel.lower(i), upper = sig.funnel.upper(i);
-      const double margin = std::min(upper - sig.e(i), sig.e(i) - lower) / (upper - lower);
-      run_.min_margin_estimated(i) = std::min(run_.min_margin_estimated(i), margin);
-      breached = breached || margin <= 0.0;
-    }
-    if (breached && run_.first_breach_time_estimated < 0.0) run_.first_breach_time_estimated = t;
-    if (breached && config_.enforces_funnel) {
-      sig.breach_axis = ErrorTransform::evaluate(sig.e, sig.funnel, sig.transform);
-      if (sig.breach_axis < 0)
-        for (int i = 0; i < 6 && sig.breach_axis < 0; ++i)
-          if (!(sig.e(i) > sig.funnel.lower(i) && sig.e(i) < sig.funnel.upper(i)))
-            sig.breach_axis = i;
-      return fail_breach(t, sig);
-    }
-    // Recorded: e of the true pose (as Result.q); the estimated one in the navigation record.
-    run_.e_estimated = sig.e;
-    sig.e = e_true;
-  } else if (!track_margins(t, sig)) {
+    inside = update_margins(t, sig.e.data(), sig.funnel.lower.data(), sig.funnel.upper.data(),
+                            run_.min_margin_estimated, run_.first_breach_time_estimated);
+  } else {
+    inside = track_margins(t, sig);
+  }
+  if (!inside) {
     // (z of the transformation for the message; |z| >= pi/2 is margin <= 0)
     sig.breach_axis = ErrorTransform::evaluate(sig.e, sig.funnel, sig.transform);
     if (config_.enforces_funnel) {
@@ -909,6 +906,11 @@ bool ClosedLoop::sample_step() {
             sig.breach_axis = i;
       return fail_breach(t, sig);
     }
+  }
+  if (config_.filter) {
+    // Recorded: e of the true pose (as Result.q); the estimated one in the navigation record.
+    run_.e_estimated = sig.e;
+    sig.e = e_true;
   }
   if (run_.step % config_.control_steps == 0) build_measurement(t);
   return true;
