@@ -341,3 +341,21 @@ def test_the_gym_env_observes_the_navigation_estimate():
     np.testing.assert_allclose(obs[12:15], (estimate[:3] / scale).astype(np.float32), rtol=1e-6)
     assert np.max(np.abs(estimate[:3] - truth[:3])) > 1e-4  # the estimate is not the truth
     assert loop.uses_filter
+
+
+def test_the_true_margin_obeys_the_width_rule():
+    """m_true >= m_estimated - max|delta| / min width on every axis (docs/navigation.md), and
+    funnel_width_rule gives the width that makes the bound positive."""
+    from auvfunnel.navigation import navigation_scenario
+
+    r = af.simulate(navigation_scenario("bluerov2", "filter_degraded", duration=40.0), "pd")
+    delta = np.abs(r.q_estimate - r.q).max(axis=0)
+    width = (r.eta_upper - r.eta_lower).min(axis=0)
+    bound = r.min_margin_estimated - delta / width
+    assert np.all(r.min_margin >= bound - 1e-9), (r.min_margin, bound)
+    assert np.any(r.min_margin < r.min_margin_estimated)  # the filter costs margin somewhere
+    for i in np.flatnonzero(r.min_margin_estimated > 0):
+        needed = af.funnel_width_rule(delta[i], r.min_margin_estimated[i])
+        assert r.min_margin_estimated[i] - delta[i] / needed == pytest.approx(0.0, abs=1e-12)
+    with pytest.raises(ValueError, match="estimated_margin"):
+        af.funnel_width_rule(0.1, 0.0)
