@@ -12,6 +12,9 @@ endif()
 option(AUVFUNNEL_BUILD_PYTHON "Build the pybind11 extension auvfunnel._core" ON)
 option(AUVFUNNEL_BUILD_TESTS "Build the C++ unit tests (ctest)" OFF)
 option(AUVFUNNEL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(AUVFUNNEL_MALLOC_GUARD
+       "Arm Eigen's malloc guard in the core itself (EIGEN_RUNTIME_NO_MALLOC, -UNDEBUG): the no-malloc tests then link it instead of a second copy"
+       OFF)
 
 # Eigen: PyPI's cmeel-eigen (a build requirement; its package lives under
 # site-packages/cmeel.prefix), Debian's libeigen3-dev as a fallback.
@@ -37,7 +40,8 @@ set(AUVFUNNEL_SOURCES
     cpp/src/observer.cpp cpp/src/actor_network.cpp cpp/src/critic_network.cpp
     cpp/src/controller.cpp cpp/src/recorder.cpp cpp/src/closed_loop.cpp
     cpp/src/vector_math.cpp cpp/src/vector_env.cpp cpp/src/thrusters.cpp cpp/src/batch.cpp
-    cpp/src/simd_dispatch.cpp cpp/src/sensors.cpp cpp/src/navigation.cpp)
+    cpp/src/simd_dispatch.cpp cpp/src/sensors.cpp cpp/src/navigation.cpp
+    cpp/src/field_controllers.cpp)
 
 function(auvfunnel_library name)
   add_library(${name} STATIC ${AUVFUNNEL_SOURCES})
@@ -71,6 +75,12 @@ else()
 endif()
 
 auvfunnel_library(auvfunnel_core)
+if(AUVFUNNEL_MALLOC_GUARD)
+  # The guard only checks (Eigen asserts that malloc is allowed; a program that never forbids it
+  # runs as before), so the unit tests, the extension and the no-malloc tests share this core.
+  target_compile_definitions(auvfunnel_core PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+  target_compile_options(auvfunnel_core PUBLIC -UNDEBUG)
+endif()
 
 # The C++ library for users' own CMake projects: headers, the static library and a package
 # config (find_package(auvfunnel CONFIG) -> auvfunnel::auvfunnel_core).
@@ -98,9 +108,18 @@ if(AUVFUNNEL_BUILD_PYTHON)
     cpp/bindings/bind_networks.cpp cpp/bindings/bind_controller.cpp
     cpp/bindings/bind_closed_loop.cpp cpp/bindings/bind_vector_env.cpp
     cpp/bindings/bind_thrusters.cpp cpp/bindings/bind_batch.cpp
-    cpp/bindings/bind_sensors.cpp)
+    cpp/bindings/bind_sensors.cpp cpp/bindings/bind_field_controllers.cpp)
   target_link_libraries(_core PRIVATE auvfunnel_core)
   target_compile_options(_core PRIVATE ${AUVFUNNEL_WARNINGS})
+  # The binding files share most of their template instantiations (pybind11's casters, Eigen's
+  # types): compiled as one unit (CMake's unity build, in batches of 8 files) they cost a fraction
+  # of the compile time. The core is not: its units are large and build in parallel.
+  set_target_properties(_core PROPERTIES UNITY_BUILD ON)
+  if(AUVFUNNEL_SANITIZE AND NOT MSVC)
+    # The bindings only convert and forward: instrumented, but at -O0 (the last -O wins), which
+    # halves their compile time under the sanitizers; the core keeps the build type's level.
+    target_compile_options(_core PRIVATE -O0)
+  endif()
   install(TARGETS _core LIBRARY DESTINATION auvfunnel)
 endif()
 
@@ -116,11 +135,16 @@ if(AUVFUNNEL_BUILD_TESTS)
   # (asserts only check, the numbers are the same). On Linux every malloc/calloc/realloc call
   # of the core and the test is also routed through a counting wrapper (ld --wrap), which
   # catches what Eigen allocates even where its assertion would not fire.
-  auvfunnel_library(auvfunnel_core_nomalloc)
-  target_compile_definitions(auvfunnel_core_nomalloc PUBLIC EIGEN_RUNTIME_NO_MALLOC)
-  target_compile_options(auvfunnel_core_nomalloc PUBLIC -UNDEBUG)
+  if(AUVFUNNEL_MALLOC_GUARD)
+    set(_auvfunnel_guarded_core auvfunnel_core)
+  else()
+    auvfunnel_library(auvfunnel_core_nomalloc)
+    target_compile_definitions(auvfunnel_core_nomalloc PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+    target_compile_options(auvfunnel_core_nomalloc PUBLIC -UNDEBUG)
+    set(_auvfunnel_guarded_core auvfunnel_core_nomalloc)
+  endif()
   add_executable(auvfunnel_nomalloc_tests cpp/tests/test_no_malloc.cpp)
-  target_link_libraries(auvfunnel_nomalloc_tests PRIVATE auvfunnel_core_nomalloc)
+  target_link_libraries(auvfunnel_nomalloc_tests PRIVATE ${_auvfunnel_guarded_core})
   if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
     target_compile_definitions(auvfunnel_nomalloc_tests PRIVATE AUVFUNNEL_WRAP_MALLOC)
     target_link_options(auvfunnel_nomalloc_tests PRIVATE

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import os
 import re
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -44,6 +46,9 @@ _COMMON = dict(
 )
 settings.register_profile("ci", max_examples=60, **_COMMON)
 settings.register_profile("long", max_examples=2000, **_COMMON)
+# the properties re-run on the sanitized core (tests/slow/test_sanitizers.py): the same
+# strategies, fewer draws (the 'ci' draws already ran on the Release core)
+settings.register_profile("sanitize", max_examples=20, **_COMMON)
 if os.environ.get("HYPOTHESIS_PROFILE"):
     settings.load_profile(os.environ["HYPOTHESIS_PROFILE"])
 elif settings.get_current_profile_name() == "default":
@@ -156,3 +161,78 @@ __all__ = [
     "names_field",
     "require",
 ]
+
+
+# The notebooks executed once per session: tests/slow/test_notebooks.py checks each executed
+# notebook, and tests/slow/test_docs.py renders the same executed copies into the site
+# (AUVFUNNEL_DOCS_EXECUTED, read by tools/mkdocs_hooks.py), so they run once, not twice.
+NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
+NOTEBOOK_CELL_TIMEOUT = 300
+#: the cell appended (in memory only) that reports which auvfunnel the kernel imported
+CHECK_CELL = (
+    "import auvfunnel as _af, os as _os\nprint('AUVFUNNEL', _os.path.realpath(_af.__file__))"
+)
+
+
+class ExecutedNotebooks:
+    """Every notebook of ``notebooks/`` executed in quick mode (``AUVFUNNEL_QUICK=1``).
+
+    ``folder`` holds the executed copies (without the check cell) for the site;
+    ``errors[name]`` is the exception of a notebook that failed, ``imported[name]`` the
+    auvfunnel its kernel imported (printed by the check cell)."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self.errors: dict[str, BaseException] = {}
+        self.imported: dict[str, str] = {}
+        self.outputs: dict[str, list] = {}
+
+
+def _execute(path: Path, workdir: Path, result: ExecutedNotebooks) -> None:
+    import nbclient
+    import nbformat
+
+    nb = nbformat.read(path, as_version=4)
+    nb.cells.append(nbformat.v4.new_code_cell(CHECK_CELL))
+    workdir.mkdir(parents=True, exist_ok=True)
+    client = nbclient.NotebookClient(
+        nb,
+        timeout=NOTEBOOK_CELL_TIMEOUT,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(workdir)}},
+        allow_errors=False,
+    )
+    try:
+        client.execute()  # raises CellExecutionError on the first failing cell
+    except BaseException as error:  # reported by the notebook's own test
+        result.errors[path.name] = error
+        return
+    check = nb.cells.pop()
+    result.imported[path.name] = "".join(out.get("text", "") for out in check.get("outputs", []))
+    result.outputs[path.name] = [
+        out for cell in nb.cells if cell.cell_type == "code" for out in cell.get("outputs", [])
+    ]
+    nbformat.write(nb, result.folder / path.name)
+
+
+@pytest.fixture(scope="session")
+def executed_notebooks(tmp_path_factory) -> ExecutedNotebooks:
+    """The notebooks executed once, two kernels at a time (each kernel in its own scratch
+    folder). The kernels are subprocesses that inherit this environment: PYTHONPATH puts the
+    auvfunnel under test first, and AUVFUNNEL_QUICK=1 selects the quick variant."""
+    import auvfunnel
+
+    result = ExecutedNotebooks(tmp_path_factory.mktemp("executed-notebooks"))
+    work = tmp_path_factory.mktemp("notebook-work")
+    package_root = str(Path(auvfunnel.__file__).resolve().parent.parent)
+    with pytest.MonkeyPatch.context() as patch:
+        pythonpath = os.environ.get("PYTHONPATH", "")
+        patch.setenv("PYTHONPATH", os.pathsep.join(p for p in (package_root, pythonpath) if p))
+        patch.setenv("AUVFUNNEL_QUICK", "1")
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            for future in [
+                pool.submit(_execute, path, work / path.stem, result)
+                for path in sorted(NOTEBOOK_DIR.glob("*.ipynb"))
+            ]:
+                future.result()
+    return result

@@ -10,8 +10,10 @@ At build time they
   :func:`auvfunnel.paper.reproduction.figures`, the paper's full 100 s runs) into the site;
 * turn the reStructuredText roles of the docstrings (``:func:`x```) into plain code spans.
 
-``AUVFUNNEL_DOCS_EXECUTE=0`` renders the notebooks without executing them (a quick draft; the
-tests always execute them).
+``AUVFUNNEL_DOCS_EXECUTE=0`` renders the notebooks without executing them (a quick draft).
+``AUVFUNNEL_DOCS_EXECUTED=<folder>`` renders the executed copies found there instead of executing
+them again (every notebook must be there): the tests execute the notebooks once per session and
+build the site from those copies.
 """
 
 from __future__ import annotations
@@ -67,6 +69,17 @@ def _execute(source: Path, target: Path, workdir: Path) -> float:
 def _prepare_notebooks(out: Path) -> list[Path]:
     sources = sorted(NOTEBOOKS.glob("*.ipynb"))
     out.mkdir(parents=True, exist_ok=True)
+    executed = os.environ.get("AUVFUNNEL_DOCS_EXECUTED", "").strip()
+    if executed:
+        missing = [p.name for p in sources if not (Path(executed) / p.name).is_file()]
+        if missing:
+            raise FileNotFoundError(
+                f"AUVFUNNEL_DOCS_EXECUTED={executed} lacks the executed notebooks {missing}"
+            )
+        for path in sources:
+            shutil.copyfile(Path(executed) / path.name, out / path.name)
+        _log(f"notebooks rendered from the executed copies in {executed}")
+        return [out / p.name for p in sources]
     if not _flag("AUVFUNNEL_DOCS_EXECUTE", "1"):
         for path in sources:
             shutil.copyfile(path, out / path.name)

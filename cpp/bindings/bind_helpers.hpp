@@ -119,6 +119,32 @@ void add_repr(Class& cls, const char* type_name) {
   });
 }
 
+//! Pickling (hence copy.copy and copy.deepcopy) of a parameter struct from its bound fields, in
+//! the order they were bound: the state is a dict field -> value (arrays copied), restored by
+//! setting each field of a default-constructed struct (so every setter's checks apply).
+template <typename T, typename Class>
+void add_pickle(Class& cls) {
+  const py::handle type = cls;
+  cls.def(py::pickle(
+      [type](const py::object& self) {
+        py::dict state;
+        for (const auto item :
+             py::reinterpret_borrow<py::object>(type.attr("__dict__")).attr("items")()) {
+          const py::tuple pair = py::reinterpret_borrow<py::tuple>(item);
+          if (!PyObject_TypeCheck(pair[1].ptr(), &PyProperty_Type)) continue;
+          py::object v = self.attr(pair[0]);
+          if (py::isinstance<py::array>(v)) v = v.attr("copy")();
+          state[pair[0]] = v;
+        }
+        return state;
+      },
+      [type](const py::dict& state) {
+        py::object out = type();
+        for (const auto item : state) out.attr(item.first) = item.second;
+        return out.cast<T>();
+      }));
+}
+
 void bind_thrusters(py::module_& m);
 void bind_vehicle(py::module_& m);
 void bind_environment(py::module_& m);
@@ -132,6 +158,7 @@ void bind_vector_env(py::module_& m);
 void bind_batch(py::module_& m);
 void bind_sensors(py::module_& m);
 void bind_closed_loop(py::module_& m);
+void bind_field_controllers(py::module_& m);
 
 //! A numpy vector as a ThrusterVector (1..16 entries), ValueError naming field.
 ThrusterVector thruster_vector_from(const Eigen::VectorXd& v, const char* field);

@@ -13,6 +13,7 @@ void bind_observer(py::module_& m) {
   p.def("fastest_pole", &ObserverParameters::fastest_pole,
         "Magnitude of the fastest observer pole [rad/s].");
   add_repr(p, "ObserverParameters");
+  add_pickle<ObserverParameters>(p);
 
   py::class_<HighGainObserver>(m, "HighGainObserver",
                                "k_o l1' = l2, k_o l2' = -lambda_1 l2 - l1 + eps, Eq. (21)-(22).")

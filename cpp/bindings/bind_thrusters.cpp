@@ -57,6 +57,7 @@ void bind_thrusters(py::module_& m) {
   t.def("validate", &ThrusterParameters::validate, py::arg("index") = 0,
         "Raise ValueError naming the thruster and the invalid field.");
   add_repr(t, "ThrusterParameters");
+  add_pickle<ThrusterParameters>(t);
 
   py::enum_<AllocationMethod>(m, "AllocationMethod", "How tau is shared among the thrusters.")
       .value("pseudo_inverse_clipped", AllocationMethod::pseudo_inverse_clipped,

@@ -42,6 +42,7 @@ void bind_vehicle(py::module_& m) {
                "from ROS (x fwd, y left, z up) to NED by T = diag(1, -1, -1); 6 thrusters of "
                "+-1540 N, first order T = 0.05 s. See docs/vehicles.md.");
   add_repr(p, "VehicleParameters");
+  add_pickle<VehicleParameters>(p);
 
   py::class_<Vehicle>(m, "Vehicle", "The plant of Eq. (1)-(4) with validated parameters.")
       .def(py::init<const VehicleParameters&>(), py::arg("parameters") = VehicleParameters{},

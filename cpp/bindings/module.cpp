@@ -20,6 +20,7 @@ PYBIND11_MODULE(_core, m) {
   bind_sensors(m);
   bind_closed_loop(m);
   bind_controller_interface(m);
+  bind_field_controllers(m);
   bind_vector_env(m);
   bind_batch(m);
 }

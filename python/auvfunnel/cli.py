@@ -19,8 +19,9 @@ from collections.abc import Sequence
 
 from . import registry
 
-CONTROLLERS = registry.NAMES
-"""The built-in controller names the subcommands accept (:data:`auvfunnel.registry.NAMES`)."""
+CONTROLLERS = registry.ALL_NAMES
+"""The controller names the subcommands accept (:data:`auvfunnel.registry.ALL_NAMES`: the built-in
+laws and the field's)."""
 
 
 def _controller(spec: str):
@@ -244,8 +245,10 @@ def build_parser() -> argparse.ArgumentParser:
     cmp.add_argument(
         "--controllers",
         nargs="+",
-        default=list(CONTROLLERS),
-        help="built-in names and/or module:Class of your own controllers",
+        default=list(registry.NAMES),
+        help="names (default: the paper's four; also "
+        + ", ".join(registry.FIELD_NAMES)
+        + ") and/or module:Class of your own controllers",
     )
     _digital_options(cmp)
     cmp.add_argument(
@@ -259,7 +262,9 @@ def build_parser() -> argparse.ArgumentParser:
     cmp.set_defaults(func=cmd_compare)
     rep = sub.add_parser("report", help="tables, figures and claim-by-claim reproduction notes")
     rep.add_argument("--out", default="report")
-    rep.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
+    rep.add_argument(
+        "--controllers", nargs="+", default=list(registry.NAMES), choices=registry.NAMES
+    )
     rep.add_argument("--duration", type=float, default=None)
     rep.set_defaults(func=cmd_report)
     dig = sub.add_parser(

@@ -54,6 +54,15 @@ def _rebuild(cls: type, state: dict[str, Any]) -> Controller:
     return obj
 
 
+def _check_name(name: str) -> None:
+    """ValueError listing every name a run takes, for a name that is none of them."""
+    if name not in registry.ALL_NAMES:
+        raise ValueError(
+            f"controller: expected one of {', '.join(registry.ALL_NAMES)} (or a Controller), "
+            f"got {name!r}"
+        )
+
+
 def _builtin(name: str) -> _core.BuiltinController:
     return _core.make_controller(_core.controller_from_name(name))
 
@@ -102,7 +111,9 @@ def fresh_controller(controller: ControllerLike) -> str | _core.Controller:
     if isinstance(controller, _core.ControllerKind):
         return _core.controller_name(controller)
     if isinstance(controller, str):
-        _core.controller_from_name(controller)  # ValueError listing the valid names
+        if controller in registry.FIELD_NAMES:
+            return registry.field_law(controller).cls()  # a fresh law with its default gains
+        _check_name(controller)
         return controller
     if isinstance(controller, _core.Controller):
         return copy.deepcopy(controller)
@@ -114,7 +125,7 @@ def fresh_controller(controller: ControllerLike) -> str | _core.Controller:
                 "an auvfunnel.Controller"
             )
         return made
-    names = ", ".join(repr(name) for name in registry.NAMES)
+    names = ", ".join(repr(name) for name in registry.ALL_NAMES)
     raise TypeError(
         f"controller: expected a name ({names}), a ControllerKind, an auvfunnel.Controller or a "
         f"factory of one, got {type(controller).__name__}"
@@ -127,7 +138,8 @@ def controller_label(controller: ControllerLike) -> str:
     if isinstance(made, _core.ControllerKind):
         return _core.controller_name(made)
     if isinstance(made, str):
-        _core.controller_from_name(made)
+        if made not in registry.FIELD_NAMES:
+            _check_name(made)
         return made
     if isinstance(made, _core.Controller):
         return made.name()

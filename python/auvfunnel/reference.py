@@ -38,6 +38,8 @@ Choices made where the specification is not explicit (also listed in the report 
   record) but tau is the PD law and all adaptive derivatives are 0.
 """
 
+from types import SimpleNamespace
+
 import numpy as np
 
 N_AXES = 6
@@ -962,6 +964,14 @@ class SampledMeasurement:
         """Upper funnel bound at t_k."""
         self.tau_applied_previous = tau_prev.copy()
         """Tau_s held over the previous period."""
+        self.funnel = SimpleNamespace(
+            lower=f["eta_lower"].copy(),
+            upper=f["eta_upper"].copy(),
+            lower_dot=f["eta_lower_dot"].copy(),
+            upper_dot=f["eta_upper_dot"].copy(),
+        )
+        """The funnel bounds and their rates at t_k (``lower``, ``upper``, ``lower_dot``,
+        ``upper_dot``; the names of :class:`auvfunnel.FunnelState`)."""
 
 
 def simulate_sampled(

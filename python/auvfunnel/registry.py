@@ -13,7 +13,21 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["BuiltinLaw", "LAWS", "NAMES", "LABELS", "COLORS", "law", "label", "color"]
+__all__ = [
+    "BuiltinLaw",
+    "FieldLaw",
+    "LAWS",
+    "FIELD_LAWS",
+    "NAMES",
+    "FIELD_NAMES",
+    "ALL_NAMES",
+    "LABELS",
+    "COLORS",
+    "law",
+    "field_law",
+    "label",
+    "color",
+]
 
 
 @dataclass(frozen=True)
@@ -78,16 +92,87 @@ LAWS: tuple[BuiltinLaw, ...] = (
 )
 """The built-in laws, in the order of tables and legends."""
 
+
+@dataclass(frozen=True)
+class FieldLaw:
+    """One of the field's own controllers (docs/controllers.md): a C++ law on the
+    :class:`auvfunnel.Controller` interface, run in the digital loop (every ``control_period``,
+    or every ``dt`` where it is 0)."""
+
+    name: str
+    """The name runs take (``simulate(scenario, "lc_ppc")``) and report."""
+    label: str
+    """The display name of tables and legends."""
+    color: str
+    """The Matplotlib colour of its curves."""
+    class_name: str
+    """The name of its class in ``auvfunnel._core``."""
+    parameters_name: str
+    """The name of its parameter struct in ``auvfunnel._core``."""
+    description: str
+    """One line: what the law is and where it comes from."""
+
+    @property
+    def cls(self) -> type:
+        """The bound controller class, resolved on demand (``cls()``: the default gains)."""
+        from . import _core
+
+        return getattr(_core, self.class_name)
+
+    @property
+    def parameters(self) -> type:
+        """The bound parameter struct, resolved on demand."""
+        from . import _core
+
+        return getattr(_core, self.parameters_name)
+
+
+FIELD_LAWS: tuple[FieldLaw, ...] = (
+    FieldLaw(
+        "lc_ppc",
+        "LC-PPC",
+        "C4",
+        "LcPpcController",
+        "LcPpcParameters",
+        "Low-complexity prescribed-performance control (Bechlioulis & Rovithakis 2014): no "
+        "model, no approximator.",
+    ),
+    FieldLaw(
+        "funnel",
+        "Funnel (derivative)",
+        "C5",
+        "FunnelDerivativeController",
+        "FunnelControlParameters",
+        "Funnel control for relative degree two, u = -k0^2 e - k1 e_dot (Hackl et al. 2013).",
+    ),
+    FieldLaw(
+        "backstepping",
+        "Backstepping (model)",
+        "C6",
+        "BacksteppingController",
+        "BacksteppingParameters",
+        "Nonlinear backstepping on the nominal vehicle model (Fossen 2011, Ch. 13.3).",
+    ),
+)
+"""The field's controllers, in the order of tables and legends (after :data:`LAWS`)."""
+
 NAMES: tuple[str, ...] = tuple(entry.name for entry in LAWS)
 """The built-in controller names: ``("nfrlc", "ppc_mnn", "nppofc", "pd")``."""
 
-LABELS: dict[str, str] = {entry.name: entry.label for entry in LAWS}
-"""Name -> display label (the paper's names)."""
+FIELD_NAMES: tuple[str, ...] = tuple(entry.name for entry in FIELD_LAWS)
+"""The field's controllers: ``("lc_ppc", "funnel", "backstepping")``."""
 
-COLORS: dict[str, str] = {entry.name: entry.color for entry in LAWS}
+ALL_NAMES: tuple[str, ...] = NAMES + FIELD_NAMES
+"""Every name a run takes: the built-in laws, then the field's."""
+
+LABELS: dict[str, str] = {entry.name: entry.label for entry in (*LAWS, *FIELD_LAWS)}
+"""Name -> display label (the paper's names for the built-in laws)."""
+
+COLORS: dict[str, str] = {entry.name: entry.color for entry in (*LAWS, *FIELD_LAWS)}
 """Name -> Matplotlib colour."""
 
 _BY_NAME = {entry.name: entry for entry in LAWS}
+_FIELD_BY_NAME = {entry.name: entry for entry in FIELD_LAWS}
 
 
 def law(name: str) -> BuiltinLaw:
@@ -98,13 +183,23 @@ def law(name: str) -> BuiltinLaw:
         raise ValueError(f"controller: expected one of {', '.join(NAMES)}, got {name!r}") from None
 
 
+def field_law(name: str) -> FieldLaw:
+    """The :class:`FieldLaw` called ``name``; ValueError listing the names otherwise."""
+    try:
+        return _FIELD_BY_NAME[name]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"controller: expected one of {', '.join(FIELD_NAMES)}, got {name!r}"
+        ) from None
+
+
 def label(name: str) -> str:
-    """The display label of a built-in law; any other name (a user controller's) as given."""
-    entry = _BY_NAME.get(name)
-    return entry.label if entry is not None else name
+    """The display label of a built-in or field law; any other name (a user controller's) as
+    given."""
+    return LABELS.get(name, name)
 
 
 def color(name: str) -> str | None:
-    """The plot colour of a built-in law; None for any other name (Matplotlib's cycle)."""
-    entry = _BY_NAME.get(name)
-    return entry.color if entry is not None else None
+    """The plot colour of a built-in or field law; None for any other name (Matplotlib's
+    cycle)."""
+    return COLORS.get(name)

@@ -126,14 +126,22 @@ def test_every_notebook_is_in_the_nav():
 
 
 @pytest.fixture(scope="module")
-def site(tmp_path_factory):
-    """``mkdocs build --strict`` into a temporary folder, notebooks in quick mode."""
+def site(tmp_path_factory, executed_notebooks):
+    """``mkdocs build --strict`` into a temporary folder, with the notebooks that
+    tests/slow/test_notebooks.py checks (executed once per session, in quick mode)."""
     _require("mkdocs")
     _require("mkdocstrings")
     _require("mkdocs_jupyter")
     _require("material")
+    failed = sorted(executed_notebooks.errors)
+    assert not failed, f"notebooks that failed to execute (see test_notebook_executes): {failed}"
     out = tmp_path_factory.mktemp("site")
-    env = dict(os.environ, AUVFUNNEL_QUICK="1", AUVFUNNEL_DOCS_EXECUTE="1", NO_MKDOCS_2_WARNING="1")
+    env = dict(
+        os.environ,
+        AUVFUNNEL_QUICK="1",
+        AUVFUNNEL_DOCS_EXECUTED=str(executed_notebooks.folder),
+        NO_MKDOCS_2_WARNING="1",
+    )
     # The notebook kernels import the auvfunnel under test, like tests/slow/test_notebooks.py.
     package_root = str(Path(af.__file__).resolve().parent.parent)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)

@@ -32,7 +32,6 @@ EXPECTED = [
     "11_chatter.ipynb",
     "12_navigation.ipynb",
 ]
-CELL_TIMEOUT = 300
 
 
 def test_expected_notebooks_exist():
@@ -62,36 +61,14 @@ def test_notebook_uses_only_the_public_api(path):
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
-def test_notebook_executes(path, tmp_path, monkeypatch):
-    # The kernel is a subprocess: it inherits this environment, so it imports the same
-    # auvfunnel and runs the quick (short) variant.
-    package_root = str(Path(auvfunnel.__file__).resolve().parent.parent)
-    pythonpath = os.environ.get("PYTHONPATH", "")
-    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(p for p in (package_root, pythonpath) if p))
-    monkeypatch.setenv("AUVFUNNEL_QUICK", "1")
-    nb = nbformat.read(path, as_version=4)
-    # A last cell (in memory only) reports which auvfunnel the kernel imported.
-    nb.cells.append(
-        nbformat.v4.new_code_cell(
-            "import auvfunnel as _af, os as _os\nprint('AUVFUNNEL', _os.path.realpath(_af.__file__))"
-        )
-    )
-    client = nbclient.NotebookClient(
-        nb,
-        timeout=CELL_TIMEOUT,
-        kernel_name="python3",
-        resources={"metadata": {"path": str(tmp_path)}},
-        allow_errors=False,
-    )
-    client.execute()  # raises CellExecutionError on the first failing cell
-    errors = [
-        out
-        for cell in nb.cells
-        if cell.cell_type == "code"
-        for out in cell.get("outputs", [])
-        if out.get("output_type") == "error"
-    ]
+def test_notebook_executes(path, executed_notebooks):
+    # executed once per session (tests/slow/conftest.py), in quick mode, by a kernel that
+    # inherits this environment; the site renders the same executed copies
+    error = executed_notebooks.errors.get(path.name)
+    if error is not None:
+        raise error  # CellExecutionError: the failing cell and its traceback
+    errors = [o for o in executed_notebooks.outputs[path.name] if o.get("output_type") == "error"]
     assert not errors
     # The kernel imported the package under test, not another installed copy.
-    printed = "".join(out.get("text", "") for out in nb.cells[-1].get("outputs", []))
+    printed = executed_notebooks.imported[path.name]
     assert f"AUVFUNNEL {os.path.realpath(auvfunnel.__file__)}" in printed

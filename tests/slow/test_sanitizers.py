@@ -1,16 +1,17 @@
 """AddressSanitizer + UndefinedBehaviorSanitizer builds of the C++ core, its tests and the Python
-extension.
+extension, with Eigen's malloc guard armed.
 
-A build with ``-DAUVFUNNEL_SANITIZE=ON`` (``-fsanitize=address,undefined`` on the core and
-everything linked to it) of the targets ``auvfunnel_tests`` and ``_core`` is made once per
-session in a temp dir (``-j2``; about 15 minutes on 2 cores). The no-malloc tests are not
-built here: they need a second copy of the whole core (compiled with
-``EIGEN_RUNTIME_NO_MALLOC``), which under the sanitizers cost about 880 s of compiler time,
-and the hot loop they guard is the one ``auvfunnel_tests`` and the workload already run under
-ASan; the allocation guard itself runs in the Release build of ``tests/slow/test_cpp.py``.
-Then:
+A build with ``-DAUVFUNNEL_SANITIZE=ON -DAUVFUNNEL_MALLOC_GUARD=ON`` (``-fsanitize=address,undefined``
+on the core and everything linked to it; the core compiled with ``EIGEN_RUNTIME_NO_MALLOC`` and
+without ``NDEBUG``) of the targets ``auvfunnel_tests``, ``auvfunnel_nomalloc_tests`` and ``_core``
+is made once per session in a temp dir (``-j2``). It is the project's only C++ test build: the
+guard only checks (a program that never forbids allocation runs as before), so the unit tests,
+the no-allocation tests of the hot loop and the extension share one core. Then:
 
 * the C++ unit tests run under ASan+UBSan (leak checking on);
+* the no-malloc tests run under ASan+UBSan: the hot loop of every mode with Eigen's guard armed,
+  and every malloc/calloc/realloc of the core and the test routed through a counting wrapper
+  (``ld --wrap``, Linux), which catches what Eigen allocates even where its assertion would not;
 * a Python subprocess with the sanitizer runtimes in ``LD_PRELOAD`` (CPython itself is not
   instrumented, so ASan's runtime must come first) imports a temp copy of
   ``python/auvfunnel/*.py`` plus the sanitized ``_core``, runs ``tests/core/test_validation.py`` and a
@@ -20,9 +21,10 @@ Then:
   keeps its interned objects alive at exit by design.
 
 Any sanitizer report fails the test (``halt_on_error``; the output is also scanned).
-The optimisation is -O1 (the level ASan recommends; it also keeps the build short) with
-``-g`` for line numbers in reports, and without ``-DNDEBUG`` so that Eigen's own bounds
-assertions are armed too.
+The core is compiled at -O1 (the level ASan recommends) and the bindings at -O0 (they only
+convert and forward; -O0 halves their compile time), both with ``-g1`` (line tables: reports
+name file and line; full ``-g`` cost a third more compile time), without ``-DNDEBUG`` so that
+Eigen's own bounds assertions are armed too.
 """
 
 from __future__ import annotations
@@ -78,9 +80,10 @@ def sanitized_build(tmp_path_factory):
         str(build),
         "-DAUVFUNNEL_SANITIZE=ON",
         "-DAUVFUNNEL_BUILD_TESTS=ON",
+        "-DAUVFUNNEL_MALLOC_GUARD=ON",
         "-DAUVFUNNEL_BUILD_PYTHON=ON",
         "-DCMAKE_BUILD_TYPE=RelWithDebInfo",
-        "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g",
+        "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1",
         f"-Dpybind11_DIR={pybind11.get_cmake_dir()}",
         f"-DPython_EXECUTABLE={sys.executable}",
     ]
@@ -88,7 +91,7 @@ def sanitized_build(tmp_path_factory):
         configure += ["-G", "Ninja"]
     done = subprocess.run(configure, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-4000:]
-    targets = ["auvfunnel_tests", "_core"]
+    targets = ["auvfunnel_tests", "auvfunnel_nomalloc_tests", "_core"]
     done = subprocess.run(
         [cmake, "--build", str(build), "-j", "2", "--target", *targets],
         capture_output=True,
@@ -110,9 +113,10 @@ def _sanitizer_env(**extra) -> dict[str, str]:
     return env
 
 
-def test_cpp_tests_under_asan_and_ubsan(sanitized_build):
+@pytest.mark.parametrize("executable", ["auvfunnel_tests", "auvfunnel_nomalloc_tests"])
+def test_cpp_tests_under_asan_and_ubsan(sanitized_build, executable):
     done = subprocess.run(
-        [str(sanitized_build / "auvfunnel_tests")],
+        [str(sanitized_build / executable)],
         capture_output=True,
         text=True,
         timeout=900,
@@ -123,6 +127,10 @@ def test_cpp_tests_under_asan_and_ubsan(sanitized_build):
     assert not _reports(output), "\n".join(_reports(output)) + "\n" + output[-6000:]
     assert done.returncode == 0, output[-6000:]
     assert " 0 failed" in done.stdout.splitlines()[-1]
+    if executable == "auvfunnel_nomalloc_tests":
+        # the guards' self-test ran: Eigen's assertion is compiled in (and, on Linux, the
+        # malloc counter sees an Eigen temporary)
+        assert "ok     guards_catch_an_eigen_temporary" in done.stdout
 
 
 WORKLOAD = textwrap.dedent(
@@ -317,9 +325,9 @@ def _bootstrap(package_root: pathlib.Path, then: str) -> str:
     )
 
 
-def _run_python(args, package_root, timeout):
+def _run_python(args, package_root, timeout, profile=None):
     """Runs ``python <script>`` (args = [script]) or ``python -m pytest ...`` (args = ["-m",
-    "pytest", ...]) on the sanitized copy."""
+    "pytest", ...]) on the sanitized copy (``profile``: the hypothesis profile, tests/conftest.py)."""
     if args[:2] == ["-m", "pytest"]:
         then = f"import pytest\nsys.exit(pytest.main({args[2:]!r}))\n"
     else:
@@ -330,7 +338,7 @@ def _run_python(args, package_root, timeout):
         capture_output=True,
         text=True,
         timeout=timeout,
-        env=_python_env(package_root),
+        env=dict(_python_env(package_root), **({"HYPOTHESIS_PROFILE": profile} if profile else {})),
         cwd=str(ROOT),
     )
     output = done.stdout + done.stderr
@@ -363,9 +371,11 @@ def test_validation_tests_under_asan_and_ubsan(sanitized_package):
 
 
 def test_property_and_concurrency_tests_under_asan_and_ubsan(sanitized_package):
-    """The hypothesis properties (CI profile) and the thread/file tests on the sanitized core.
-    The memory-limit probe is left out: ASan reserves terabytes of address space, which the
-    probe's RLIMIT_AS forbids."""
+    """The hypothesis properties (the 'sanitize' profile: 20 draws each, the 'ci' profile's 60
+    already ran on the Release core) and the thread/file tests on the sanitized core. Left out:
+    the memory-limit probe (ASan reserves terabytes of address space, which the probe's
+    RLIMIT_AS forbids) and the every-byte truncation of a scenario file (a Python parser's work,
+    in the full suite on the Release core; the mid-line truncations stay)."""
     output = _run_python(
         [
             "-m",
@@ -376,11 +386,12 @@ def test_property_and_concurrency_tests_under_asan_and_ubsan(sanitized_package):
             "tests/core/test_properties.py",
             "tests/core/test_concurrency.py",
             "-k",
-            "not huge_valid_duration",
+            "not huge_valid_duration and not test_truncated_scenario_files_are_refused",
             "-W",
             "ignore::DeprecationWarning",
         ],
         sanitized_package,
         timeout=1800,
+        profile="sanitize",
     )
     assert " passed" in output and " failed" not in output

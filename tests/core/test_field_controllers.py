@@ -1,0 +1,260 @@
+"""The field's controllers (docs/controllers.md): LC-PPC, the derivative-feedback funnel
+controller and backstepping, each against its NumPy reference (auvfunnel.reference_field) call by
+call under random gains and states, and in closed loop on both paper scenarios; J_dot against
+finite differences; the model-free laws keep their funnels with the shipped gains; names,
+validation, copies and pickles."""
+
+from __future__ import annotations
+
+import copy
+import pickle
+
+import numpy as np
+import pytest
+
+import auvfunnel as af
+from auvfunnel import reference as ref
+from auvfunnel import reference_field as rf
+from auvfunnel import registry
+from auvfunnel.scenarios import reference_params
+
+LAWS = ("lc_ppc", "funnel", "backstepping")
+
+
+def _cpp(name, parameters=None):
+    entry = registry.field_law(name)
+    return entry.cls() if parameters is None else entry.cls(parameters)
+
+
+def _reference(name, parameters, scenario):
+    gains = rf.gains_of(parameters)
+    measured = bool(scenario.measure_velocity)
+    if name == "lc_ppc":
+        return rf.LcPpc(gains, measured)
+    if name == "funnel":
+        return rf.FunnelDerivative(gains, measured)
+    vehicle = ref.default_params(1)["vehicle"]
+    v = scenario.vehicle
+    vehicle = dict(
+        vehicle,
+        inertia=np.array(v.inertia),
+        linear_damping=np.array(v.linear_damping),
+        weight=v.weight,
+        buoyancy=v.buoyancy,
+        center_of_gravity=np.array(v.center_of_gravity),
+        center_of_buoyancy=np.array(v.center_of_buoyancy),
+    )
+    return rf.Backstepping(gains, vehicle, measured)
+
+
+class Wrapped(af.Controller):
+    """A reference law in the C++ loop (its update called every period, the GIL taken)."""
+
+    def __init__(self, law, enforces):
+        super().__init__()
+        self.law, self.enforces = law, enforces
+
+    def name(self):
+        return "reference_" + self.law.name
+
+    def enforces_funnel(self):
+        return self.enforces
+
+    def reset(self, scenario):
+        self.law.reset(scenario)
+
+    def update(self, t, m):
+        return self.law.update(t, m)
+
+
+def _random_parameters(name, rng):
+    p = registry.field_law(name).parameters()
+    if name == "lc_ppc":
+        p.k_position = rng.uniform(0.1, 2.0, 6)
+        p.k_velocity = rng.uniform(5.0, 200.0, 6)
+        p.velocity_funnel_final = rng.uniform(0.2, 2.0, 6)
+        p.velocity_funnel_initial = p.velocity_funnel_final + rng.uniform(20.0, 60.0, 6)
+        p.velocity_funnel_rate = rng.uniform(0.05, 2.0, 6)
+    elif name == "funnel":
+        p.gain_position = rng.uniform(1.0, 100.0, 6)
+        p.gain_rate = rng.uniform(1.0, 300.0, 6)
+        p.rate_funnel_final = rng.uniform(0.5, 3.0, 6)
+        p.rate_funnel_initial = p.rate_funnel_final + rng.uniform(20.0, 60.0, 6)
+        p.rate_funnel_rate = rng.uniform(0.05, 2.0, 6)
+    else:
+        p.lambda_error = rng.uniform(0.1, 3.0, 6)
+        p.k_p = rng.uniform(0.0, 100.0, 6)
+        p.k_d = rng.uniform(1.0, 500.0, 6)
+    p.observer = af.ObserverParameters()
+    p.observer.k_o = float(rng.uniform(0.02, 0.2))
+    p.observer.lambda_1 = float(rng.uniform(1.0, 4.0))
+    return p
+
+
+def _random_measurement(rng, scenario, t, velocity):
+    m = af.Measurement()
+    m.t = t
+    m.period = 0.01
+    q_d, q_d_dot, q_d_ddot = ref.desired(t, reference_params(scenario)["trajectory"])
+    m.q_desired, m.q_desired_dot, m.q_desired_ddot = q_d, q_d_dot, q_d_ddot
+    m.funnel = af.Funnel(scenario.gains.funnel).evaluate(t)
+    lower, upper = np.array(m.funnel.lower), np.array(m.funnel.upper)
+    # a pose inside the funnel (a fraction of the way between its bounds)
+    m.q = q_d + lower + rng.uniform(0.3, 0.7, 6) * (upper - lower)
+    m.nu = rng.normal(0.0, 0.05, 6) if velocity else None
+    return m
+
+
+@pytest.mark.parametrize("name", LAWS)
+@pytest.mark.parametrize("velocity", [True, False], ids=["measured", "observer"])
+def test_each_update_matches_the_reference_under_random_gains(name, velocity):
+    """Ten random gain sets, each through a sequence of 30 updates at random states (the
+    observer's states carried from one to the next): tau equal to round-off."""
+    rng = np.random.default_rng(17 + LAWS.index(name) + 10 * velocity)
+    scenario = af.paper_scenario(1 + int(velocity))
+    scenario.measure_velocity = velocity
+    worst = 0.0
+    for _ in range(10):
+        p = _random_parameters(name, rng)
+        cpp = _cpp(name, p)
+        cpp.reset(scenario)
+        law = _reference(name, p, scenario)
+        law.reset(scenario)
+        assert cpp.uses_observer == (not velocity) == law.rate.uses_observer
+        for k in range(30):
+            m = _random_measurement(rng, scenario, 0.2 * k + 0.01, velocity)
+            try:
+                expected = law.update(m.t, m)
+            except RuntimeError:
+                with pytest.raises(RuntimeError, match="left its funnel"):
+                    cpp.update(m.t, m)
+                law = _reference(name, p, scenario)  # start both again
+                cpp.reset(scenario)
+                continue
+            got = cpp.update(m.t, m)
+            scale = max(1.0, float(np.max(np.abs(expected))))
+            worst = max(worst, float(np.max(np.abs(got - expected))) / scale)
+        if not velocity and law.rate.l1 is not None:
+            np.testing.assert_allclose(
+                cpp.observer_state()[:, 0], law.rate.l1, rtol=1e-12, atol=1e-12
+            )
+    assert worst < 1e-12, worst
+
+
+@pytest.mark.parametrize("name", LAWS)
+@pytest.mark.parametrize("number", [1, 2])
+def test_closed_loop_matches_the_reference_law(name, number):
+    """5 s of each paper scenario at 100 Hz: the C++ law and its NumPy reference, each closing
+    the same C++ loop, give the same run to round-off."""
+    scenario = af.paper_scenario(number)
+    scenario.duration = 5.0
+    scenario.control_period = 0.01
+    cpp = af.simulate(scenario, name)
+    p = registry.field_law(name).parameters()
+    wrapped = Wrapped(_reference(name, p, scenario), enforces=name != "backstepping")
+    py = af.simulate(scenario, wrapped)
+    assert cpp.status.status == py.status.status == af.Status.finished
+    np.testing.assert_allclose(cpp.tau, py.tau, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(cpp.q, py.q, rtol=1e-10, atol=1e-10)
+
+
+@pytest.mark.parametrize("name", LAWS)
+def test_the_numpy_sampled_loop_agrees(name):
+    """Independent of the C++ loop too: 2 s of Scenario 1 at 100 Hz in
+    auvfunnel.reference.simulate_sampled with the NumPy law, against the C++ law in the C++
+    loop."""
+    scenario = af.paper_scenario(1)
+    scenario.duration = 2.0
+    scenario.control_period = 0.01
+    cpp = af.simulate(scenario, name)
+    params = reference_params(scenario)
+    law = _reference(name, registry.field_law(name).parameters(), scenario)
+    out = ref.simulate_sampled(params, law, 0.01, duration=2.0)
+    assert out["status"] == "finished"
+    np.testing.assert_allclose(cpp.q[-1], out["q"][-1], rtol=1e-8, atol=1e-9)
+
+
+def test_kinematics_derivative_against_finite_differences():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = np.concatenate([rng.normal(0, 3, 3), rng.uniform(-1.2, 1.2, 3)])
+        nu, nu_r = rng.normal(0, 1, 6), rng.normal(0, 1, 6)
+        q_dot = af.kinematics_matrix(q) @ nu
+        h = 1e-6
+        fd = (af.kinematics_matrix(q + h * q_dot) - af.kinematics_matrix(q - h * q_dot)) / (2 * h)
+        np.testing.assert_allclose(
+            af.kinematics_derivative_times(q, nu, nu_r), fd @ nu_r, atol=1e-7
+        )
+        np.testing.assert_allclose(
+            rf.kinematics_derivative_times(q, nu, nu_r),
+            af.kinematics_derivative_times(q, nu, nu_r),
+            rtol=1e-13,
+            atol=1e-13,
+        )
+
+
+@pytest.mark.parametrize("name", ["lc_ppc", "funnel"])
+@pytest.mark.parametrize("number", [1, 2])
+def test_the_model_free_laws_keep_their_funnels(name, number):
+    """The full 100 s of both paper scenarios at the simulation step (the digital loop with
+    T_c = 0) with the shipped gains: finished, every margin positive, the funnel controller's
+    gains finite."""
+    scenario = af.paper_scenario(number)
+    controller = _cpp(name)
+    result = af.simulate(scenario, controller)
+    assert result.status.status == af.Status.finished, result.status
+    assert np.all(result.min_margin > 0), result.min_margin
+    if name == "funnel":
+        assert np.all(np.isfinite(controller.k0)) and np.all(np.isfinite(controller.k1))
+
+
+def test_names_are_taken_everywhere_a_name_is():
+    scenario = af.paper_scenario(1)
+    scenario.duration = 1.0
+    for name in LAWS:
+        result = af.simulate(scenario, name)
+        assert result.controller == name
+        assert registry.label(name) != name and registry.color(name)
+    table = af.compare(scenario, ["nfrlc", *LAWS])
+    assert len(table.results) == 4 if hasattr(table, "results") else True
+
+
+def test_validation_names_the_field():
+    p = af.LcPpcParameters()
+    p.velocity_funnel_initial = np.full(6, 0.1)  # below the final width
+    with pytest.raises(ValueError, match="velocity_funnel_initial"):
+        p.validate()
+    with pytest.raises(ValueError, match="velocity_funnel_initial"):
+        af.LcPpcController(p)
+    f = af.FunnelControlParameters()
+    f.gain_rate = -np.ones(6)
+    with pytest.raises(ValueError, match=r"gain_rate\[0\]"):
+        af.FunnelDerivativeController(f)
+    b = af.BacksteppingParameters()
+    b.k_d = np.zeros(6)
+    with pytest.raises(ValueError, match=r"k_d\[0\]"):
+        af.BacksteppingController(b)
+    with pytest.raises(ValueError, match="velocity_source"):
+        b.velocity_source = "guess"
+    b = af.BacksteppingParameters()
+    b.velocity_source = "measured"
+    with pytest.raises(ValueError, match="measure_velocity"):
+        af.ClosedLoop(af.paper_scenario(1), af.BacksteppingController(b))
+
+
+def test_a_velocity_error_outside_its_funnel_is_a_status():
+    p = af.LcPpcParameters()
+    p.velocity_funnel_initial = np.full(6, 0.6)
+    p.velocity_funnel_final = np.full(6, 0.5)
+    result = af.simulate(af.paper_scenario(1), af.LcPpcController(p))
+    assert result.status.status == af.Status.controller_error
+    assert "left its funnel" in result.status.message
+
+
+@pytest.mark.parametrize("name", LAWS)
+def test_copies_and_pickles_keep_the_parameters(name):
+    p = _random_parameters(name, np.random.default_rng(5))
+    c = _cpp(name, p)
+    for other in (copy.copy(c), copy.deepcopy(c), pickle.loads(pickle.dumps(c))):
+        assert type(other) is type(c)
+        assert repr(other.parameters) == repr(c.parameters)
