@@ -93,6 +93,7 @@ nav:
       - Vehicle, environment and trajectories: guide/vehicles.md
       - Real vehicles, thrusters and allocation: vehicles.md
       - Sensors and the navigation filter: navigation.md
+      - The field's controllers (LC-PPC, funnel, backstepping): controllers.md
       - Metrics: guide/metrics.md
       - Comparisons, sweeps, uncertainty, Dask: guide/comparisons.md
       - Monte Carlo in SIMD lanes (batches): guide/batches.md

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AhrsParameters', 'AllocationMethod', 'AllocationSettings', 'BatchSettings', 'BuiltinController', 'ClosedLoop', 'ClosedLoopBatch', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DepthParameters', 'DesiredState', 'DvlParameters', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'ImuParameters', 'LoopPool', 'Measurement', 'MonitorSettings', 'Navigation', 'NavigationFilterParameters', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SensorSuite', 'SimdTarget', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'UsblParameters', 'Vehicle', 'VehicleParameters', 'WeightRecording', 'allocation_matrix', 'apply_batch', 'apply_batch_compatible', 'apply_batch_ready', 'batch_compatible', 'batch_lane_width', 'batch_refusal', 'batch_simd_target', 'chi_square_quantile', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_matrix', 'make_controller', 'network_input_layout', 'reinforcement_signal', 'rotation_matrix', 'run_batch', 'sensor_names', 'signal_names', 'simd_target', 'simd_target_name', 'simulate_open_loop', 'skew', 'state_layout', 'write_observations']
+__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AhrsParameters', 'AllocationMethod', 'AllocationSettings', 'BacksteppingController', 'BacksteppingParameters', 'BatchSettings', 'BuiltinController', 'ClosedLoop', 'ClosedLoopBatch', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DepthParameters', 'DesiredState', 'DvlParameters', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelControlParameters', 'FunnelController', 'FunnelDerivativeController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'ImuParameters', 'LcPpcController', 'LcPpcParameters', 'LoopPool', 'Measurement', 'MonitorSettings', 'Navigation', 'NavigationFilterParameters', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SensorSuite', 'SimdTarget', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'UsblParameters', 'Vehicle', 'VehicleParameters', 'VelocitySource', 'WeightRecording', 'allocation_matrix', 'apply_batch', 'apply_batch_compatible', 'apply_batch_ready', 'batch_compatible', 'batch_lane_width', 'batch_refusal', 'batch_simd_target', 'chi_square_quantile', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_derivative_times', 'kinematics_matrix', 'make_controller', 'network_input_layout', 'reinforcement_signal', 'rotation_matrix', 'run_batch', 'sensor_names', 'signal_names', 'simd_target', 'simd_target_name', 'simulate_open_loop', 'skew', 'state_layout', 'write_observations']
 class ThrusterDynamics:
     """
     Dynamics from a thruster's static force F(u) to the force it delivers.
@@ -61,11 +61,15 @@ class ThrusterParameters:
     """
     One thruster in the body frame of Eq. (1)-(2) (x forward, y starboard, z down): its column of the allocation matrix is [d; r x d].
     """
+    def __getstate__(self) -> dict:
+        ...
     def __init__(self) -> None:
         """
         A unit thruster at the origin pointing forward (+-1 N).
         """
     def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
         ...
     def validate(self, index: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
         """
@@ -368,11 +372,15 @@ class VehicleParameters:
         """
         RexROV2 of the UUV Simulator (uuvsimulator/rexrov2, after Berg 2012), converted from ROS (x fwd, y left, z up) to NED by T = diag(1, -1, -1); 6 thrusters of +-1540 N, first order T = 0.05 s. See docs/vehicles.md.
         """
+    def __getstate__(self) -> dict:
+        ...
     def __init__(self) -> None:
         """
         The pe1999 defaults.
         """
     def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
         ...
     def validate(self) -> None:
         """
@@ -1064,11 +1072,15 @@ class ObserverParameters:
     """
     High-gain observer (21)-(22). Defaults: k_o = lambda_1 = 10.
     """
+    def __getstate__(self) -> dict:
+        ...
     def __init__(self) -> None:
         """
         The paper's values.
         """
     def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
         ...
     def fastest_pole(self) -> float:
         """
@@ -3031,6 +3043,390 @@ class ClosedLoop:
         """
         Seconds spent running.
         """
+class VelocitySource:
+    """
+    Where a field law takes the error rate e_dot = J(q) nu - q_d_dot from (docs/controllers.md).
+    
+    Members:
+    
+      automatic : Measured where the scenario measures nu (Scenario.measure_velocity), else observer.
+    
+      measured : From the measured nu (a scenario that does not measure it is refused).
+    
+      observer : l2/k_o of the high-gain observer (21)-(22) fed with e, one RK4 step per period.
+    """
+    __members__: typing.ClassVar[dict[str, VelocitySource]]
+    automatic: typing.ClassVar[VelocitySource]
+    measured: typing.ClassVar[VelocitySource]
+    observer: typing.ClassVar[VelocitySource]
+    @typing.overload
+    def __eq__(self, other: VelocitySource) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: VelocitySource) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class LcPpcParameters:
+    """
+    Gains of low-complexity prescribed-performance control (Bechlioulis & Rovithakis, Automatica 2014): alpha = -k_position T(xi_1), u = -k_velocity T(xi_2), T(xi) = ln((1+xi)/(1-xi)), the velocity error in rho_v(t) = (rho_v0 - rho_vinf) exp(-l t) + rho_vinf.
+    """
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self) -> None:
+        """
+        The defaults (docs/controllers.md).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def k_position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        k_1 > 0 of the virtual rate alpha = -k_1 T(xi_1) [m/s, rad/s].
+        """
+    @k_position.setter
+    def k_position(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def k_velocity(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        k_2 > 0 of u = -k_2 T(xi_2) [N, N m].
+        """
+    @k_velocity.setter
+    def k_velocity(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def observer(self) -> ObserverParameters:
+        """
+        ObserverParameters of an estimated e_dot (default k_o = 0.05 s, lambda_1 = 2: a double pole at -20 rad/s).
+        """
+    @observer.setter
+    def observer(self, arg0: ObserverParameters) -> None:
+        ...
+    @property
+    def velocity_funnel_final(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        rho_v(inf) > 0 [m/s, rad/s].
+        """
+    @velocity_funnel_final.setter
+    def velocity_funnel_final(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def velocity_funnel_initial(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        rho_v(0) >= rho_v(inf); must exceed |e_v(0)| [m/s, rad/s].
+        """
+    @velocity_funnel_initial.setter
+    def velocity_funnel_initial(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def velocity_funnel_rate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        l > 0, the decay rate of rho_v [1/s].
+        """
+    @velocity_funnel_rate.setter
+    def velocity_funnel_rate(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def velocity_source(self) -> VelocitySource:
+        """
+        Where e_dot comes from: VelocitySource (or its name): automatic (measured where the scenario measures nu, else the observer), measured, observer.
+        """
+    @velocity_source.setter
+    def velocity_source(self, arg1: typing.Any) -> None:
+        ...
+class FunnelControlParameters:
+    """
+    Gains of the derivative-feedback funnel controller (Hackl et al., SIAM J. Control Optim. 2013): u = -gain_position k_0^2 e~ - gain_rate k_1 e~_dot, k_0 = 1/(1 - |e~|/w), k_1 = 1/(1 - |e~_dot|/psi_1(t)).
+    """
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self) -> None:
+        """
+        The defaults (docs/controllers.md).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def gain_position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        g_0 > 0 scaling k_0^2 e~ (1: the paper's law) [N/m, N m/rad].
+        """
+    @gain_position.setter
+    def gain_position(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def gain_rate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        g_1 > 0 scaling k_1 e~_dot (1: the paper's law) [N s/m, N m s/rad].
+        """
+    @gain_rate.setter
+    def gain_rate(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def observer(self) -> ObserverParameters:
+        """
+        ObserverParameters of an estimated e_dot (default k_o = 0.05 s, lambda_1 = 2: a double pole at -20 rad/s).
+        """
+    @observer.setter
+    def observer(self, arg0: ObserverParameters) -> None:
+        ...
+    @property
+    def rate_funnel_final(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        psi_1(inf) > 0 [m/s, rad/s].
+        """
+    @rate_funnel_final.setter
+    def rate_funnel_final(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def rate_funnel_initial(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        psi_1(0) >= psi_1(inf); must exceed |e~_dot(0)| [m/s, rad/s].
+        """
+    @rate_funnel_initial.setter
+    def rate_funnel_initial(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def rate_funnel_rate(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        Decay rate of psi_1 [1/s].
+        """
+    @rate_funnel_rate.setter
+    def rate_funnel_rate(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def velocity_source(self) -> VelocitySource:
+        """
+        Where e_dot comes from: VelocitySource (or its name): automatic (measured where the scenario measures nu, else the observer), measured, observer.
+        """
+    @velocity_source.setter
+    def velocity_source(self, arg1: typing.Any) -> None:
+        ...
+class BacksteppingParameters:
+    """
+    Gains of nonlinear backstepping on the nominal model (Fossen 2011, Ch. 13.3): tau = M nu_r_dot + C(nu) nu_r + D nu_r + g(q) - J^T K_p z_1 - K_d z_2.
+    """
+    def __getstate__(self) -> dict:
+        ...
+    def __init__(self) -> None:
+        """
+        The defaults (docs/controllers.md).
+        """
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, arg0: dict) -> None:
+        ...
+    def validate(self) -> None:
+        """
+        Raise ValueError naming the invalid field.
+        """
+    @property
+    def k_d(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        diag(K_d) > 0 [N s/m, N m s/rad].
+        """
+    @k_d.setter
+    def k_d(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def k_p(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        diag(K_p) >= 0 [N/m, N m/rad].
+        """
+    @k_p.setter
+    def k_p(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def lambda_error(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        diag(Lambda) > 0 of q_r_dot = q_d_dot - Lambda e [1/s].
+        """
+    @lambda_error.setter
+    def lambda_error(self, arg1: typing.Any) -> None:
+        ...
+    @property
+    def model(self) -> VehicleParameters:
+        """
+        VehicleParameters of the nominal model where model_from_scenario is False.
+        """
+    @model.setter
+    def model(self, arg0: VehicleParameters) -> None:
+        ...
+    @property
+    def model_from_scenario(self) -> bool:
+        """
+        True: the model is the scenario's vehicle; False: `model`.
+        """
+    @model_from_scenario.setter
+    def model_from_scenario(self, arg0: bool) -> None:
+        ...
+    @property
+    def observer(self) -> ObserverParameters:
+        """
+        ObserverParameters of an estimated e_dot (default k_o = 0.05 s, lambda_1 = 2: a double pole at -20 rad/s).
+        """
+    @observer.setter
+    def observer(self, arg0: ObserverParameters) -> None:
+        ...
+    @property
+    def velocity_source(self) -> VelocitySource:
+        """
+        Where e_dot comes from: VelocitySource (or its name): automatic (measured where the scenario measures nu, else the observer), measured, observer.
+        """
+    @velocity_source.setter
+    def velocity_source(self, arg1: typing.Any) -> None:
+        ...
+class LcPpcController(Controller):
+    """
+    Low-complexity prescribed-performance control (Bechlioulis & Rovithakis 2014), a Controller of the digital loop: no model, no approximator; the position funnel is enforced, a velocity error outside its funnel ends the run with controller_error.
+    """
+    def __copy__(self) -> LcPpcController:
+        """
+        A fresh controller with the same parameters (its states are set by reset()).
+        """
+    def __deepcopy__(self, memo: dict) -> LcPpcController:
+        """
+        A fresh controller with the same parameters.
+        """
+    def __init__(self, parameters: LcPpcParameters = ...) -> None:
+        """
+        The law with these parameters (validated: ValueError naming the field).
+        """
+    def __reduce__(self) -> tuple[type, tuple[LcPpcParameters]]:
+        """
+        Pickled as its class and parameters (a fresh controller where it lands).
+        """
+    def observer_state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 2]"]:
+        """
+        The observer's (l1, l2) as a (6, 2) array (zeros with a measured velocity).
+        """
+    @property
+    def parameters(self) -> LcPpcParameters:
+        """
+        The parameters (a copy).
+        """
+    @property
+    def uses_observer(self) -> bool:
+        """
+        True when e_dot comes from the observer (after reset, i.e. once a loop holds it).
+        """
+class FunnelDerivativeController(Controller):
+    """
+    The derivative-feedback funnel controller (Hackl et al. 2013), a Controller of the digital loop: gains k_0, k_1 grow as e~ and e~_dot near their funnels.
+    """
+    def __copy__(self) -> FunnelDerivativeController:
+        """
+        A fresh controller with the same parameters (its states are set by reset()).
+        """
+    def __deepcopy__(self, memo: dict) -> FunnelDerivativeController:
+        """
+        A fresh controller with the same parameters.
+        """
+    def __init__(self, parameters: FunnelControlParameters = ...) -> None:
+        """
+        The law with these parameters (validated: ValueError naming the field).
+        """
+    def __reduce__(self) -> tuple[type, tuple[FunnelControlParameters]]:
+        """
+        Pickled as its class and parameters (a fresh controller where it lands).
+        """
+    def observer_state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 2]"]:
+        """
+        The observer's (l1, l2) as a (6, 2) array (zeros with a measured velocity).
+        """
+    @property
+    def k0(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        k_0 of the last update (ones before the first).
+        """
+    @property
+    def k1(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        k_1 of the last update (ones before the first).
+        """
+    @property
+    def parameters(self) -> FunnelControlParameters:
+        """
+        The parameters (a copy).
+        """
+    @property
+    def uses_observer(self) -> bool:
+        """
+        True when e_dot comes from the observer (after reset, i.e. once a loop holds it).
+        """
+class BacksteppingController(Controller):
+    """
+    Nonlinear backstepping on the nominal model (Fossen 2011, Ch. 13.3), a Controller of the digital loop: M, C(nu), D and g(q) of the model, without its unmodelled drag and the current; the funnel is monitored, not enforced.
+    """
+    def __copy__(self) -> BacksteppingController:
+        """
+        A fresh controller with the same parameters (its states are set by reset()).
+        """
+    def __deepcopy__(self, memo: dict) -> BacksteppingController:
+        """
+        A fresh controller with the same parameters.
+        """
+    def __init__(self, parameters: BacksteppingParameters = ...) -> None:
+        """
+        The law with these parameters (validated: ValueError naming the field).
+        """
+    def __reduce__(self) -> tuple[type, tuple[BacksteppingParameters]]:
+        """
+        Pickled as its class and parameters (a fresh controller where it lands).
+        """
+    def observer_state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 2]"]:
+        """
+        The observer's (l1, l2) as a (6, 2) array (zeros with a measured velocity).
+        """
+    @property
+    def parameters(self) -> BacksteppingParameters:
+        """
+        The parameters (a copy).
+        """
+    @property
+    def uses_observer(self) -> bool:
+        """
+        True when e_dot comes from the observer (after reset, i.e. once a loop holds it).
+        """
 class ObservationSettings:
     """
     Scales of the funnel-tracking observation (float32, every entry bounded): rho, the funnel width ratio, the measured pose, q_d_dot, the previous action (and nu where measured).
@@ -3263,6 +3659,10 @@ def coriolis_matrix(inertia: typing.Annotated[numpy.typing.ArrayLike, numpy.floa
 def euler_rate_matrix(q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
     """
     J2(phi, theta): Euler-rate matrix; ValueError when |cos theta| < 1e-6.
+    """
+def kinematics_derivative_times(q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], nu: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"], nu_r: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+    """
+    J_dot(q, nu) nu_r, the time derivative of J(q) along body velocity nu applied to nu_r.
     """
 def kinematics_matrix(q: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[6, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 6]"]:
     """

@@ -65,20 +65,24 @@ class ErrorRate:
         self.uses_observer = source == "observer" or (
             source == "automatic" and not velocity_measured
         )
-        self.k_o = float(observer["k_o"])
-        self.lambda_1 = float(observer["lambda_1"])
+        """True when e_dot comes from the observer."""
+        self._k_o = float(observer["k_o"])
+        self._lambda_1 = float(observer["lambda_1"])
         self.l1 = None
+        """The observer's l1 (None before the first update)."""
         self.l2 = None
+        """The observer's l2 (None before the first update)."""
 
     def _derivative(self, l1, l2, e):
-        return l2 / self.k_o, (-self.lambda_1 * l2 - l1 + e) / self.k_o
+        return l2 / self._k_o, (-self._lambda_1 * l2 - l1 + e) / self._k_o
 
     def update(self, m, J, e):
+        """e_dot at the sample (the observer's estimate before its RK4 step of m.period)."""
         if not self.uses_observer:
             return J @ np.asarray(m.nu, dtype=float) - np.asarray(m.q_desired_dot, dtype=float)
         if self.l1 is None:
             self.l1, self.l2 = e.copy(), np.zeros(6)
-        rate = self.l2 / self.k_o
+        rate = self.l2 / self._k_o
         h = float(m.period)
         l1, l2 = self.l1, self.l2
         a1, b1 = self._derivative(l1, l2, e)
@@ -102,16 +106,21 @@ class LcPpc:
     tau = J^T u."""
 
     name = "lc_ppc"
+    """The name of the law."""
 
     def __init__(self, gains: dict, velocity_measured: bool):
         self.g = gains
+        """The gains (a dict keyed by the C++ field names, :func:`gains_of`)."""
         self.velocity_measured = velocity_measured
+        """Whether the scenario measures the body velocity."""
         self.reset(None)
 
     def reset(self, _scenario=None):
+        """Clears the observer (a new run)."""
         self.rate = ErrorRate(self.g["velocity_source"], self.g["observer"], self.velocity_measured)
 
     def update(self, t, m):
+        """Tau at the sample of ``m`` (before the saturation (3))."""
         q = np.asarray(m.q, dtype=float)
         J = kinematics_J(q)
         e = q - np.asarray(m.q_desired, dtype=float)
@@ -140,18 +149,23 @@ class FunnelDerivative:
     tau = J^T u."""
 
     name = "funnel"
+    """The name of the law."""
 
     def __init__(self, gains: dict, velocity_measured: bool):
         self.g = gains
+        """The gains (a dict keyed by the C++ field names, :func:`gains_of`)."""
         self.velocity_measured = velocity_measured
+        """Whether the scenario measures the body velocity."""
         self.reset(None)
 
     def reset(self, _scenario=None):
+        """Clears the observer (a new run)."""
         self.rate = ErrorRate(self.g["velocity_source"], self.g["observer"], self.velocity_measured)
         self.k0 = np.ones(6)
         self.k1 = np.ones(6)
 
     def update(self, t, m):
+        """Tau at the sample of ``m`` (before the saturation (3))."""
         q = np.asarray(m.q, dtype=float)
         J = kinematics_J(q)
         e = q - np.asarray(m.q_desired, dtype=float)
@@ -211,17 +225,23 @@ class Backstepping:
     ``weight`` ...)."""
 
     name = "backstepping"
+    """The name of the law."""
 
     def __init__(self, gains: dict, vehicle: dict, velocity_measured: bool):
         self.g = gains
+        """The gains (a dict keyed by the C++ field names, :func:`gains_of`)."""
         self.vehicle = vehicle
+        """The model (a vehicle dict of :func:`auvfunnel.reference.default_params`)."""
         self.velocity_measured = velocity_measured
+        """Whether the scenario measures the body velocity."""
         self.reset(None)
 
     def reset(self, _scenario=None):
+        """Clears the observer (a new run)."""
         self.rate = ErrorRate(self.g["velocity_source"], self.g["observer"], self.velocity_measured)
 
     def update(self, t, m):
+        """Tau at the sample of ``m`` (before the saturation (3))."""
         q = np.asarray(m.q, dtype=float)
         J = kinematics_J(q)
         J_inv = np.linalg.inv(J)

@@ -386,7 +386,15 @@ def test_the_registry_lists_the_core_laws_once():
         assert law.cls().name() == law.name
         assert law.kind == _core.controller_from_name(law.name)
         assert law.description and law.label and law.color
-    assert cli.CONTROLLERS == registry.NAMES == comparison.DEFAULT_CONTROLLERS
+    assert registry.NAMES == comparison.DEFAULT_CONTROLLERS
+    # the command line takes the field's laws too (docs/controllers.md)
+    assert cli.CONTROLLERS == registry.ALL_NAMES == registry.NAMES + registry.FIELD_NAMES
+    for law in registry.FIELD_LAWS:
+        assert issubclass(law.cls, _core.Controller) and law.cls().name() == law.name
+        assert isinstance(law.cls().parameters, law.parameters)
+        assert law.name not in _core.ControllerKind.__members__
+        assert registry.label(law.name) == law.label and registry.color(law.name) == law.color
+    assert len(set(registry.COLORS.values())) == len(registry.ALL_NAMES)
     assert comparison.LABELS == registry.LABELS
     assert reproduction.LABELS is registry.LABELS
     # the NumPy oracle keeps its own list (it implements these laws by hand): the same names
@@ -413,7 +421,7 @@ def test_registry_and_reference_import_nothing_of_the_core_at_import():
     package = ROOT / "python" / "auvfunnel"
     assert _top_level_imports(package / "registry.py") <= {"__future__", "dataclasses", "typing"}
     # the NumPy reference stays independent of the C++ core (and of the rest of the package)
-    assert _top_level_imports(package / "reference.py") <= {"numpy"}
+    assert _top_level_imports(package / "reference.py") <= {"numpy", "types"}
 
 
 def test_controller_error_messages_list_the_registry():

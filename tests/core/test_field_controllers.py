@@ -216,7 +216,24 @@ def test_names_are_taken_everywhere_a_name_is():
         assert result.controller == name
         assert registry.label(name) != name and registry.color(name)
     table = af.compare(scenario, ["nfrlc", *LAWS])
-    assert len(table.results) == 4 if hasattr(table, "results") else True
+    assert list(table.results) == ["nfrlc", *LAWS]
+    assert list(table.table.index) == ["nfrlc", *LAWS]
+    from auvfunnel.paper.studies import digital_control_study
+
+    frame = digital_control_study(
+        scenarios=(1,), controllers=LAWS, periods=(0.0, 0.05), delays=(0,), duration=1.0
+    )
+    assert set(frame["controller"]) == set(LAWS) and set(frame["status"]) == {"finished"}
+    sweep = af.sweep(scenario, {"gains.funnel.a": [[0.055] * 6]}, controllers=list(LAWS))
+    assert list(sweep["controller"]) == list(LAWS)
+
+
+def test_the_command_line_runs_a_field_law(tmp_path, capsys):
+    from auvfunnel import cli
+
+    cli.main(["run", "paper1", "--controller", "funnel", "--duration", "1", "--out", str(tmp_path)])
+    assert "status: finished at t = 1 s" in capsys.readouterr().out
+    assert af.load(str(tmp_path / "result.npz")).controller == "funnel"
 
 
 def test_validation_names_the_field():

@@ -233,6 +233,20 @@ WORKLOAD = textwrap.dedent(
         s.navigation = "filter"; s.filter.process_noise_scale = 1e300
         run(s, c)
 
+    # the field's controllers (docs/controllers.md): measured and observed velocity, every
+    # period and at 20 Hz, a velocity error that leaves its funnel, copies and pickles
+    import copy, pickle
+    for name in ("lc_ppc", "funnel", "backstepping"):
+        for velocity in (False, True):
+            for period in (0.0, 0.05):
+                s = short(1, 0.5); s.measure_velocity = velocity; s.control_period = period
+                run(s, name)
+        law = af.registry.field_law(name).cls()
+        copy.deepcopy(law); pickle.loads(pickle.dumps(law))
+    p = af.LcPpcParameters(); p.velocity_funnel_initial = np.full(6, 0.6); p.velocity_funnel_final = np.full(6, 0.5)
+    assert af.simulate(short(1, 0.5), af.LcPpcController(p)).status.status == af.Status.controller_error
+    af.kinematics_derivative_times(np.ones(6) * 0.3, np.ones(6), np.ones(6))
+
     # parallel loops and a shared loop
     loops = [af.ClosedLoop(short(1 + k % 2, 0.5), CONTROLLERS[k % 4]) for k in range(8)]
     threads = [threading.Thread(target=l.run) for l in loops]

@@ -6,13 +6,15 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _core
+from ..controllers import fresh_controller
 from .envs import FunnelTrackingEnv
 
 __all__ = ["reference_returns"]
 
 
 def reference_returns(controllers=("nfrlc", "ppc_mnn", "pd"), seeds=(0, 1, 2), **env_kwargs):
-    """The return of each built-in controller on the env, acting through the same action path
+    """The return of each built-in or field controller (any name of
+    :data:`auvfunnel.registry.ALL_NAMES`) on the env, acting through the same action path
     (its tau_k from the env's measurement, divided by tau_max and clipped to the box; with
     thruster actions allocated by the scenario's allocation and divided by the thrusters'
     limits), per seed. Returns {controller: [return per seed]}."""
@@ -23,7 +25,9 @@ def reference_returns(controllers=("nfrlc", "ppc_mnn", "pd"), seeds=(0, 1, 2), *
             env = FunnelTrackingEnv(**env_kwargs)
             env.reset(seed=int(seed))
             allocator = None
-            law = _core.make_controller(_core.controller_from_name(name))
+            law = fresh_controller(name)
+            if isinstance(law, str):
+                law = _core.make_controller(_core.controller_from_name(law))
             law.reset(env._episode.scenario)
             total, done = 0.0, False
             while not done:

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core
+from ..controllers import fresh_controller
 from ..metrics import AXES, summary
 from ..runner import check_backend, map_chunks, run_loops, workers_from
 from ..scenarios import paper_scenario
@@ -82,7 +83,10 @@ def _row(number: int, controller: str, period: float, delay: int, result: Result
 
 def _rows(cases: Sequence[tuple], duration: float | None, batch: bool) -> list[dict[str, Any]]:
     """The rows of a chunk of (scenario, controller, period, delay) cases, run on this thread."""
-    loops = [_core.ClosedLoop(_case_scenario(n, p, d, duration), c) for n, c, p, d in cases]
+    loops = [
+        _core.ClosedLoop(_case_scenario(n, p, d, duration), fresh_controller(c))
+        for n, c, p, d in cases
+    ]
     run_loops(loops, 1, batch)
     return [_row(n, c, p, d, Result.from_loop(loop)) for (n, c, p, d), loop in zip(cases, loops)]
 
