@@ -25,6 +25,7 @@ from .comparison import Comparison, compare
 from .controllers import Controller
 from .metrics import metrics, summary
 from .navigation import funnel_width_rule, navigation_study
+from .nmpc import NmpcController, NmpcSettings
 from .scenarios import (  # (the name tuples are documented with auvfunnel.scenarios)
     VEHICLE_PRESETS,  # noqa: F401
     VEHICLE_SCENARIOS,  # noqa: F401
@@ -101,6 +102,8 @@ __all__ = [
     "SensorSamples",
     "funnel_width_rule",
     "navigation_study",
+    "NmpcController",
+    "NmpcSettings",
     "Scenario",
     "Status",
     "StatusInfo",

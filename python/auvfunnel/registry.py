@@ -111,20 +111,22 @@ class FieldLaw:
     """The name of its parameter struct in ``auvfunnel._core``."""
     description: str
     """One line: what the law is and where it comes from."""
+    module: str = "auvfunnel._core"
+    """The module of its class (``auvfunnel._core`` for the C++ laws)."""
 
     @property
     def cls(self) -> type:
-        """The bound controller class, resolved on demand (``cls()``: the default gains)."""
-        from . import _core
+        """The controller class, resolved on demand (``cls()``: the default gains)."""
+        import importlib
 
-        return getattr(_core, self.class_name)
+        return getattr(importlib.import_module(self.module), self.class_name)
 
     @property
     def parameters(self) -> type:
-        """The bound parameter struct, resolved on demand."""
-        from . import _core
+        """The parameter struct (or settings class), resolved on demand."""
+        import importlib
 
-        return getattr(_core, self.parameters_name)
+        return getattr(importlib.import_module(self.module), self.parameters_name)
 
 
 FIELD_LAWS: tuple[FieldLaw, ...] = (
@@ -153,6 +155,15 @@ FIELD_LAWS: tuple[FieldLaw, ...] = (
         "BacksteppingParameters",
         "Nonlinear backstepping on the nominal vehicle model (Fossen 2011, Ch. 13.3).",
     ),
+    FieldLaw(
+        "nmpc",
+        "NMPC (CasADi)",
+        "C7",
+        "NmpcController",
+        "NmpcSettings",
+        "Nonlinear MPC on the nominal model, tau box hard, funnel soft (exact penalty); IPOPT.",
+        module="auvfunnel.nmpc",
+    ),
 )
 """The field's controllers, in the order of tables and legends (after :data:`LAWS`)."""
 
@@ -160,7 +171,7 @@ NAMES: tuple[str, ...] = tuple(entry.name for entry in LAWS)
 """The built-in controller names: ``("nfrlc", "ppc_mnn", "nppofc", "pd")``."""
 
 FIELD_NAMES: tuple[str, ...] = tuple(entry.name for entry in FIELD_LAWS)
-"""The field's controllers: ``("lc_ppc", "funnel", "backstepping")``."""
+"""The field's controllers: ``("lc_ppc", "funnel", "backstepping", "nmpc")``."""
 
 ALL_NAMES: tuple[str, ...] = NAMES + FIELD_NAMES
 """Every name a run takes: the built-in laws, then the field's."""

@@ -1,0 +1,75 @@
+"""The NMPC reference controller (auvfunnel.nmpc, CasADi/IPOPT): its inputs inside their box to
+solver tolerance at every period, every solve timed, an infeasible problem (a hard funnel that
+the input box cannot keep) as a status, the scenario it refuses, names, copies, validation."""
+
+from __future__ import annotations
+
+import copy
+import pickle
+
+import numpy as np
+import pytest
+from conftest import require
+
+require("casadi")  # the test extra: fail, never skip, where it is missing
+
+import auvfunnel as af  # noqa: E402
+from auvfunnel.nmpc import NmpcController, NmpcSettings  # noqa: E402
+
+
+def _scenario(duration=2.0, period=0.1, velocity=True):
+    s = af.paper_scenario(1)
+    s.duration = duration
+    s.control_period = period
+    s.measure_velocity = velocity
+    return s
+
+
+@pytest.mark.parametrize("velocity", [True, False], ids=["measured", "differenced"])
+def test_inputs_stay_in_their_box_and_every_solve_is_timed(velocity):
+    s = _scenario(velocity=velocity)
+    c = NmpcController(NmpcSettings(horizon=6))
+    r = af.simulate(s, c)
+    assert r.status.status == af.Status.finished, r.status
+    limit = np.asarray(s.vehicle.tau_max) / s.vehicle.saturation_ratio
+    assert np.all(np.abs(r.tau) <= limit * (1 + 1e-6) + 1e-6)
+    assert np.max(np.abs(r.tau) / limit) > 0.5  # the box is active, not trivially kept
+    summary = c.solve_time_summary()
+    assert summary["solves"] == round(s.duration / s.control_period) + 1 == len(c.solve_times)
+    assert 0 < summary["median"] <= summary["worst"] < 30
+    assert np.all(r.min_margin > 0)
+
+
+def test_an_infeasible_problem_is_a_status_not_a_hold():
+    s = _scenario()
+    s.vehicle.tau_max = np.full(6, 1e-3)  # nothing can move the vehicle ...
+    s.gains.funnel.a = np.full(6, 50.0)  # ... into a funnel that closes within a period
+    c = NmpcController(NmpcSettings(horizon=4, funnel_penalty=None))
+    r = af.simulate(s, c)
+    assert r.status.status == af.Status.controller_error
+    assert "IPOPT did not solve" in r.status.message
+    assert len(c.solve_times) == 1
+
+
+def test_it_refuses_a_scenario_without_a_control_period():
+    with pytest.raises(ValueError, match="control_period"):
+        af.ClosedLoop(_scenario(period=0.0), NmpcController())
+
+
+def test_by_name_and_copies():
+    r = af.simulate(_scenario(duration=0.5), "nmpc")
+    assert r.controller == "nmpc" and r.status.status == af.Status.finished
+    c = NmpcController(NmpcSettings(horizon=3, funnel_penalty=10.0))
+    for other in (copy.deepcopy(c), pickle.loads(pickle.dumps(c))):
+        assert other.settings.horizon == 3 and other.settings.funnel_penalty == 10.0
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [("horizon", 0), ("steps", 0), ("funnel_penalty", -1.0), ("tolerance", 0.0), ("q_weight", -np.ones(6))],
+)
+def test_settings_name_the_bad_field(field, value):
+    settings = NmpcSettings()
+    setattr(settings, field, value)
+    with pytest.raises(ValueError, match=field):
+        settings.validate()
