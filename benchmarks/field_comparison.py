@@ -18,6 +18,7 @@ import numpy as np
 
 import auvfunnel as af
 from auvfunnel import registry
+from auvfunnel.tuning import tuned_controller
 
 LAWS = ("nfrlc", "ppc_mnn", "nppofc", "pd", "lc_ppc", "funnel", "backstepping")
 
@@ -26,13 +27,18 @@ def _scenarios(duration):
     out = {}
     for number in (1, 2):
         s = af.paper_scenario(number)
-        out[f"paper {number}"] = s
+        out[f"paper{number}"] = s
     for name in ("bluerov2_heavy", "rexrov2"):
         out[name] = af.vehicle_scenario(name)
     for s in out.values():
         if duration is not None:
             s.duration = min(s.duration, duration)
     return out
+
+
+def _controller(name, plant):
+    """The built-in laws by name (the scenario's gains), the field's with their tuned gains."""
+    return tuned_controller(name, plant) if name in registry.FIELD_NAMES else name
 
 
 def _row(name, result, scenario):
@@ -78,11 +84,20 @@ def main() -> None:
             lines += ["", f"### {label}, {rate}", "", HEADER]
             for name in LAWS:
                 try:
-                    result = af.simulate(s, name)
+                    result = af.simulate(s, _controller(name, label))
                 except ValueError as error:
                     lines.append(f"| {registry.label(name)} | refused: {error} |")
                     continue
                 lines.append(_row(name, result, s))
+            if label.startswith("paper"):
+                from auvfunnel.paper.chatter import tuned_scenario
+
+                tuned = tuned_scenario(int(label[-1]))
+                tuned.control_period = period
+                if args.duration is not None:
+                    tuned.duration = min(tuned.duration, args.duration)
+                row = _row("nfrlc", af.simulate(tuned, "nfrlc"), tuned)
+                lines.append(row.replace("| NFRLC |", "| NFRLC (tuned settings) |", 1))
     lines += ["", "### Rate study (paper scenario 1): funnel kept at control period / delay", ""]
     periods = (0.0, 0.01, 0.02, 0.05)
     delays = (0, 1)
@@ -105,7 +120,7 @@ def main() -> None:
                     continue
                 s.measurement_delay = delay * period
                 try:
-                    r = af.simulate(s, name)
+                    r = af.simulate(s, _controller(name, "paper1"))
                 except ValueError:
                     cells.append("refused")
                     continue

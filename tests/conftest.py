@@ -24,6 +24,14 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if str(item.path).startswith(_SLOW):
             item.add_marker(pytest.mark.slow)
+        # pytest-xdist (-n auto --dist loadgroup): the tests that share an expensive session
+        # fixture run on one worker, so that it is made once (the sanitizer build; the executed
+        # notebooks, which the site renders)
+        name = item.path.name
+        if name == "test_sanitizers.py":
+            item.add_marker(pytest.mark.xdist_group("sanitizer_build"))
+        elif name in ("test_notebooks.py", "test_docs.py"):
+            item.add_marker(pytest.mark.xdist_group("executed_notebooks"))
 
 
 def relative_error(a, b) -> float:

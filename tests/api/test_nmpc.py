@@ -66,7 +66,13 @@ def test_by_name_and_copies():
 
 @pytest.mark.parametrize(
     "field, value",
-    [("horizon", 0), ("steps", 0), ("funnel_penalty", -1.0), ("tolerance", 0.0), ("q_weight", -np.ones(6))],
+    [
+        ("horizon", 0),
+        ("steps", 0),
+        ("funnel_penalty", -1.0),
+        ("tolerance", 0.0),
+        ("q_weight", -np.ones(6)),
+    ],
 )
 def test_settings_name_the_bad_field(field, value):
     settings = NmpcSettings()

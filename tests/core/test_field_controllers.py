@@ -11,6 +11,7 @@ import pickle
 
 import numpy as np
 import pytest
+from conftest import require
 
 import auvfunnel as af
 from auvfunnel import reference as ref
@@ -275,3 +276,51 @@ def test_copies_and_pickles_keep_the_parameters(name):
     for other in (copy.copy(c), copy.deepcopy(c), pickle.loads(pickle.dumps(c))):
         assert type(other) is type(c)
         assert repr(other.parameters) == repr(c.parameters)
+
+
+def test_the_tuning_objective_counts_a_funnel_left_as_a_run_lost():
+    from auvfunnel.paper.chatter import smoothness_objective
+    from auvfunnel.tuning import field_objective
+
+    reference = {"total_variation": 100.0, "control_energy": 10.0}
+    good = {"status": "finished", "min_margin": 0.1, "total_variation": 10.0, "control_energy": 1.0}
+    good["saturation_fraction"] = 0.0
+    assert field_objective([good], reference, 100.0) == smoothness_objective(
+        [good], reference, 100.0
+    )
+    assert field_objective([good], reference, 100.0) == pytest.approx(-2.0)
+    left = dict(good, min_margin=-0.01)  # finished (a monitored funnel) but outside it
+    assert field_objective([good, left], reference, 100.0) == 20.0
+    stopped = dict(good, status="funnel_breach", end_time=50.0)
+    assert field_objective([good, stopped], reference, 100.0) == 15.0
+
+
+def test_factors_scale_the_default_gains_and_a_short_search_runs():
+    require("optuna")  # the test extra: fail, never skip
+    from auvfunnel.tuning import SEARCH_SPACES, apply_factors, tune_field_law
+
+    p = apply_factors("funnel", {"gain_rate": 2.0, "rate_funnel_final": 30.0})
+    default = af.FunnelControlParameters()
+    np.testing.assert_array_equal(p.gain_rate, 2.0 * np.asarray(default.gain_rate))
+    assert np.all(np.asarray(p.rate_funnel_initial) >= np.asarray(p.rate_funnel_final))
+    with pytest.raises(ValueError, match="not searched"):
+        apply_factors("funnel", {"k_p": 2.0})
+    scenario = af.paper_scenario(1)
+    scenario.duration = 2.0
+    best, study = tune_field_law("backstepping", scenario, trials=3, plants=1)
+    assert set(best) == set(SEARCH_SPACES["backstepping"]) and len(study.trials) == 3
+    assert study.trials[0].params == {f: 1.0 for f in SEARCH_SPACES["backstepping"]}
+
+
+@pytest.mark.parametrize("name", LAWS)
+@pytest.mark.parametrize("number", [1, 2])
+def test_the_tuned_gains_keep_the_funnel(name, number):
+    """The gains the tuning route found (auvfunnel.tuning.TUNED_FIELD_FACTORS, rounded to four
+    digits) still keep every funnel over the full 100 s of the paper scenario they were tuned
+    on."""
+    from auvfunnel.tuning import TUNED_FIELD_FACTORS, tuned_controller
+
+    assert (name, f"paper{number}") in TUNED_FIELD_FACTORS
+    result = af.simulate(af.paper_scenario(number), tuned_controller(name, f"paper{number}"))
+    assert result.status.status == af.Status.finished, result.status
+    assert np.all(result.min_margin > 0), result.min_margin

@@ -1,0 +1,205 @@
+"""The same tuning route for every field law (docs/controllers.md): one objective, one budget.
+
+:func:`tune_field_law` searches the gains of ``lc_ppc``, ``funnel`` or ``backstepping`` with
+Optuna's TPE sampler (seeded): each searched quantity is a log-uniform factor, between a tenth
+and ten times, on a default gain vector of the law (:data:`SEARCH_SPACES`). A trial runs the
+scenario on its nominal plant and on ``plants`` perturbed plants (the uncertainty of the NFRLC's
+settings search, :data:`auvfunnel.paper.chatter.TUNING_UNCERTAINTY`) and is scored by
+:func:`field_objective`: the NFRLC search's smoothness objective (total variation, energy and
+saturation of tau_s against PPC-MNN's, lower is smoother) where every run finishes **inside
+the funnel**, and an infeasible score above every feasible one otherwise (a funnel left counts
+like a run lost, for the laws that do not stop at a breach too).
+
+:data:`TUNED_FIELD_FACTORS` holds what the search found for each law and shipped plant (40
+trials, 2 perturbed plants, seed 0: ``python3 benchmarks/tune_field_laws.py``);
+:func:`tuned_controller` builds the law with them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from . import _core, registry
+
+__all__ = [
+    "SEARCH_SPACES",
+    "TUNED_FIELD_FACTORS",
+    "field_objective",
+    "apply_factors",
+    "tune_field_law",
+    "tuned_controller",
+]
+
+SEARCH_SPACES: dict[str, tuple[str, ...]] = {
+    "lc_ppc": ("k_position", "k_velocity", "velocity_funnel_final", "velocity_funnel_rate"),
+    "funnel": ("gain_position", "gain_rate", "rate_funnel_final", "rate_funnel_rate"),
+    "backstepping": ("lambda_error", "k_p", "k_d"),
+}
+"""The gain vectors each law's search scales (one factor per vector, 0.1 to 10, log-uniform)."""
+
+TUNED_FIELD_FACTORS: dict[tuple[str, str], dict[str, float]] = {
+    ("lc_ppc", "paper1"): {
+        "k_position": 0.255,
+        "k_velocity": 9.5498,
+        "velocity_funnel_final": 3.0772,
+        "velocity_funnel_rate": 0.7737,
+    },  # objective -2.283
+    ("funnel", "paper1"): {
+        "gain_position": 0.4006,
+        "gain_rate": 4.704,
+        "rate_funnel_final": 0.1461,
+        "rate_funnel_rate": 0.3682,
+    },  # objective -1.974
+    ("backstepping", "paper1"): {
+        "lambda_error": 0.1246,
+        "k_p": 0.1894,
+        "k_d": 2.4893,
+    },  # objective -1.331
+    ("lc_ppc", "paper2"): {
+        "k_position": 0.3338,
+        "k_velocity": 1.8789,
+        "velocity_funnel_final": 0.7531,
+        "velocity_funnel_rate": 2.1327,
+    },  # objective -3.374
+    ("funnel", "paper2"): {
+        "gain_position": 0.7085,
+        "gain_rate": 8.1731,
+        "rate_funnel_final": 0.1065,
+        "rate_funnel_rate": 0.2267,
+    },  # objective -2.933
+    ("backstepping", "paper2"): {
+        "lambda_error": 0.102,
+        "k_p": 0.8339,
+        "k_d": 5.6935,
+    },  # objective -2.275
+    # ('lc_ppc', 'bluerov2_heavy'): no trial kept the funnel on every plant (best 17.635): the defaults
+    ("funnel", "bluerov2_heavy"): {
+        "gain_position": 0.4433,
+        "gain_rate": 0.2713,
+        "rate_funnel_final": 4.9965,
+        "rate_funnel_rate": 0.5133,
+    },  # objective -0.633
+    # ('backstepping', 'bluerov2_heavy'): no trial kept the funnel on every plant (best 20.000): the defaults
+    ("lc_ppc", "rexrov2"): {
+        "k_position": 0.1018,
+        "k_velocity": 9.333,
+        "velocity_funnel_final": 0.7601,
+        "velocity_funnel_rate": 1.5868,
+    },  # objective -0.667
+    ("funnel", "rexrov2"): {
+        "gain_position": 8.2223,
+        "gain_rate": 9.1728,
+        "rate_funnel_final": 1.4127,
+        "rate_funnel_rate": 0.4074,
+    },  # objective -0.467
+    ("backstepping", "rexrov2"): {
+        "lambda_error": 0.5468,
+        "k_p": 9.7309,
+        "k_d": 0.7778,
+    },  # objective -0.134
+}
+"""(law, plant) -> the factors the search found; plant: ``paper1``, ``paper2``,
+``bluerov2_heavy``, ``rexrov2``. Empty entries mean the defaults."""
+
+
+def apply_factors(name: str, factors: Mapping[str, float]) -> Any:
+    """The law's default parameters with each named gain vector scaled by its factor (the
+    velocity funnel's initial width is kept above the scaled final width)."""
+    p = registry.field_law(name).parameters()
+    for field, factor in factors.items():
+        if field not in SEARCH_SPACES[name]:
+            raise ValueError(f"{name}: {field!r} is not searched (one of {SEARCH_SPACES[name]})")
+        setattr(p, field, np.asarray(getattr(p, field)) * float(factor))
+    for initial, final in (
+        ("velocity_funnel_initial", "velocity_funnel_final"),
+        ("rate_funnel_initial", "rate_funnel_final"),
+    ):
+        if hasattr(p, initial):
+            setattr(p, initial, np.maximum(getattr(p, initial), getattr(p, final)))
+    p.validate()
+    return p
+
+
+def field_objective(
+    rows: Sequence[Mapping[str, Any]], reference: Mapping[str, float], duration: float
+) -> float:
+    """The score of one trial (lower is better): 10 + 10 x (the worst part of a run lost,
+    a run that leaves the funnel counting as wholly lost) where some run does not finish inside
+    the funnel, else the smoothness objective of the NFRLC search
+    (:func:`auvfunnel.paper.chatter.smoothness_objective`)."""
+    from .paper.chatter import smoothness_objective
+
+    kept = []
+    for row in rows:
+        row = dict(row)
+        margin = float(row.get("min_margin", -math.inf))
+        if row.get("status") == "finished" and not margin > 0:
+            row["status"], row["end_time"] = "funnel_left", 0.0
+        kept.append(row)
+    return smoothness_objective(kept, reference, duration)
+
+
+def tune_field_law(
+    name: str,
+    scenario: _core.Scenario,
+    trials: int = 40,
+    plants: int = 2,
+    seed: int = 0,
+    workers: int = 2,
+) -> tuple[dict[str, float], Any]:
+    """Search the factors of ``name`` on ``scenario`` (Optuna TPE, ``seed``); the defaults are
+    the first trial. Returns (best factors, the study). Needs ``optuna``."""
+    import optuna
+    import pandas as pd
+
+    from .metrics import summary
+    from .paper.chatter import TUNING_UNCERTAINTY
+    from .simulation import simulate
+    from .sweep import Uncertainty, sweep
+
+    if name not in SEARCH_SPACES:
+        raise ValueError(f"name: expected one of {', '.join(SEARCH_SPACES)}, got {name!r}")
+    reference = summary(simulate(scenario, controller="ppc_mnn"))
+    uncertainty = Uncertainty(**TUNING_UNCERTAINTY)
+    law = registry.field_law(name)
+
+    def objective(trial: Any) -> float:
+        factors = {f: trial.suggest_float(f, 0.1, 10.0, log=True) for f in SEARCH_SPACES[name]}
+        try:
+            controller = law.cls(apply_factors(name, factors))
+        except ValueError:
+            return 30.0
+        rows = sweep(scenario, controllers=[controller], workers=workers, progress=False)
+        if plants > 0:
+            perturbed = sweep(
+                scenario,
+                controllers=[controller],
+                samples=plants,
+                seed=seed,
+                uncertainty=uncertainty,
+                workers=workers,
+                progress=False,
+            )
+            rows = pd.concat([rows, perturbed])
+        records = rows.to_dict("records")
+        trial.set_user_attr(
+            "kept", sum(r["status"] == "finished" and r["min_margin"] > 0 for r in records)
+        )
+        return field_objective(records, reference, scenario.duration)
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(seed=seed))
+    study.enqueue_trial({f: 1.0 for f in SEARCH_SPACES[name]})
+    study.optimize(objective, n_trials=trials)
+    return dict(study.best_params), study
+
+
+def tuned_controller(name: str, plant: str) -> _core.Controller:
+    """The law with the factors :data:`TUNED_FIELD_FACTORS` holds for ``plant`` (the defaults
+    where it holds none)."""
+    factors = TUNED_FIELD_FACTORS.get((name, plant), {})
+    return registry.field_law(name).cls(apply_factors(name, factors))
