@@ -1,8 +1,8 @@
 """Nonlinear model-predictive control on the nominal model (docs/controllers.md): CasADi with its
 IPOPT, a Python controller on the public :class:`auvfunnel.Controller` interface.
 
-At every sample t_k (every ``Scenario.control_period``; the law refuses a scenario without one)
-it solves, from the measured state x_k = (q, nu),
+At every sample t_k (every ``Scenario.control_period``; in a scenario without one, every
+``NmpcSettings.period`` inside the loop's every-step updates, tau held in between) it solves, from the measured state x_k = (q, nu),
 
     min  sum_{j=1..N} (e_j' Q e_j + e_dot_j' Q_v e_dot_j) + sum_{j=0..N-1} tau_j' R tau_j
          + rho sum_{j=1..N} 1's_j
@@ -51,6 +51,9 @@ class NmpcSettings:
 
     horizon: int = 10
     """N, the prediction intervals of T_c each [-]."""
+    period: float = 0.05
+    """T_c where the scenario has no control period (it is updated every step h there: the law
+    solves every ``period``, a whole multiple of h, and holds tau in between) [s]."""
     steps: int = 1
     """RK4 steps of the nominal model per interval [-]."""
     q_weight: np.ndarray = field(default_factory=lambda: np.array([100.0] * 3 + [400.0] * 3))
@@ -74,6 +77,8 @@ class NmpcSettings:
         """Raise ValueError naming the first invalid field and its value."""
         if not isinstance(self.horizon, int) or self.horizon < 1:
             raise ValueError(f"horizon: must be an integer >= 1, got {self.horizon!r}")
+        if not (math.isfinite(self.period) and self.period > 0):
+            raise ValueError(f"period: must be > 0, got {self.period!r}")
         if not isinstance(self.steps, int) or self.steps < 1:
             raise ValueError(f"steps: must be an integer >= 1, got {self.steps!r}")
         for name in ("q_weight", "rate_weight", "tau_weight"):
@@ -220,17 +225,21 @@ class NmpcController(Controller):
         return NmpcController(copy.deepcopy(self.settings, memo))
 
     def reset(self, scenario: _core.Scenario) -> None:
-        """Builds the problem for ``scenario`` (its control period, model, limits, trajectory
-        and funnel); ValueError where the scenario has no control period."""
+        """Builds the problem for ``scenario`` (its control period, or ``settings.period`` where
+        it has none; its model, limits, trajectory and funnel)."""
         ca = _casadi()
         st = self.settings
         st.validate()
         period = float(scenario.control_period)
+        self._hold_steps = 1
         if period <= 0:
-            raise ValueError(
-                "nmpc: set Scenario.control_period (e.g. 0.05 or 0.1 s): the law solves one "
-                "problem per period"
-            )
+            steps = round(st.period / scenario.dt)
+            if steps < 1 or abs(steps * scenario.dt - st.period) > 1e-9 * st.period:
+                raise ValueError(
+                    f"nmpc: settings.period ({st.period:g} s) must be a whole multiple of the "
+                    f"scenario's dt ({scenario.dt:g} s)"
+                )
+            period, self._hold_steps = steps * scenario.dt, steps
         vehicle = scenario.vehicle if st.model_from_scenario else st.model
         f, rate = _model(ca, vehicle)
         h = period / st.steps
@@ -294,6 +303,8 @@ class NmpcController(Controller):
         self._p = (x0, q_ref, q_ref_dot, lower, upper)
         self._previous_q = None
         self._warm = None
+        self._held = None
+        self._calls = 0
         self.solve_times = []
 
     def _horizon_data(self, t: float):
@@ -313,6 +324,9 @@ class NmpcController(Controller):
         """tau_k: the first input of the problem solved from the measured state at t_k."""
         if self._opti is None:
             raise RuntimeError("nmpc: reset(scenario) was not called")
+        calls, self._calls = self._calls, self._calls + 1
+        if calls % self._hold_steps:
+            return self._held  # between two solves of a scenario without a control period
         q = np.asarray(m.q, dtype=float)
         if m.has_velocity:
             nu = np.asarray(m.nu, dtype=float)
@@ -350,6 +364,7 @@ class NmpcController(Controller):
         X = np.asarray(solution.value(self._X)).reshape(12, -1)
         U = np.asarray(solution.value(self._U)).reshape(6, -1)
         self._warm = (X, U)
+        self._held = U[:, 0].copy()
         return U[:, 0]
 
 

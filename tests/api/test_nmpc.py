@@ -1,6 +1,7 @@
 """The NMPC reference controller (auvfunnel.nmpc, CasADi/IPOPT): its inputs inside their box to
 solver tolerance at every period, every solve timed, an infeasible problem (a hard funnel that
-the input box cannot keep) as a status, the scenario it refuses, names, copies, validation."""
+the input box cannot keep) as a status, its own period inside an every-step loop, names,
+copies, validation."""
 
 from __future__ import annotations
 
@@ -51,9 +52,18 @@ def test_an_infeasible_problem_is_a_status_not_a_hold():
     assert len(c.solve_times) == 1
 
 
-def test_it_refuses_a_scenario_without_a_control_period():
-    with pytest.raises(ValueError, match="control_period"):
-        af.ClosedLoop(_scenario(period=0.0), NmpcController())
+def test_without_a_control_period_it_solves_every_settings_period_and_holds():
+    s = _scenario(duration=1.0, period=0.0)
+    c = NmpcController(NmpcSettings(horizon=4, period=0.1))
+    r = af.simulate(s, c)
+    assert r.status.status == af.Status.finished
+    assert len(c.solve_times) == 11  # t = 0, 0.1, ..., 1.0 (the loop updates every 1 ms)
+    tau, t = np.asarray(r.tau), np.asarray(r.t)
+    first = t < 0.1 - 1e-9  # the samples held from the solve at t = 0
+    assert first.sum() > 1 and np.all(tau[first] == tau[0])
+    assert not np.all(tau[np.flatnonzero(~first)[0]] == tau[0])
+    with pytest.raises(ValueError, match="whole multiple"):
+        af.ClosedLoop(_scenario(period=0.0), NmpcController(NmpcSettings(period=0.0105)))
 
 
 def test_by_name_and_copies():
@@ -79,3 +89,12 @@ def test_settings_name_the_bad_field(field, value):
     setattr(settings, field, value)
     with pytest.raises(ValueError, match=field):
         settings.validate()
+
+
+def test_compare_runs_every_law_on_a_paper_scenario():
+    """The 'done when' of the field's controllers: one compare() over every name."""
+    s = af.paper_scenario(1)
+    s.duration = 0.5
+    table = af.compare(s, list(af.registry.ALL_NAMES))
+    assert list(table.table.index) == list(af.registry.ALL_NAMES)
+    assert all(r.status.status == af.Status.finished for r in table.results.values())
