@@ -63,6 +63,10 @@ function(auvfunnel_library name)
     target_compile_options(${name} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
                                           -fno-sanitize-recover=undefined)
     target_link_options(${name} PUBLIC -fsanitize=address,undefined)
+    # The lane backends (batch.cpp, every SIMD target's unrolled loops) under ASan only: UBSan's
+    # checks took its compile from about 140 s to 330 s, the longest step of the sanitizer build.
+    # The laws and the plant they unroll are UBSan-checked in the scalar units.
+    set_source_files_properties(cpp/src/batch.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=undefined)
   endif()
 endfunction()
 

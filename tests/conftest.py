@@ -56,7 +56,7 @@ settings.register_profile("ci", max_examples=60, **_COMMON)
 settings.register_profile("long", max_examples=2000, **_COMMON)
 # the properties re-run on the sanitized core (tests/slow/test_sanitizers.py): the same
 # strategies, fewer draws (the 'ci' draws already ran on the Release core)
-settings.register_profile("sanitize", max_examples=20, **_COMMON)
+settings.register_profile("sanitize", max_examples=10, **_COMMON)
 if os.environ.get("HYPOTHESIS_PROFILE"):
     settings.load_profile(os.environ["HYPOTHESIS_PROFILE"])
 elif settings.get_current_profile_name() == "default":

@@ -68,23 +68,25 @@ def test_accelerations_match_reference(rng, general):
 
 @pytest.mark.slow  # a long run of the NumPy reference: the full suite runs it, not the fast tier
 def test_open_loop_run_matches_reference(rng):
+    """8 s (8,000 RK4 steps) of the open loop against the NumPy reference, constant and tabulated
+    input (20 s took 40 s of the fast tier for the same per-step check)."""
     v = af.VehicleParameters()
     env = af.EnvironmentParameters()
     q0 = np.array([1.0, -2.0, 3.0, 0.3, -0.2, 0.5])
     nu0 = np.array([0.2, 0.1, -0.1, 0.05, -0.05, 0.1])
     tau = np.array([50.0, -30.0, 20.0, 5.0, -4.0, 3.0])
-    ours = af.simulate_open_loop(v, env, q0, nu0, 20.0, 1e-3, tau=tau)
-    theirs = ref.simulate_open_loop(_vehicle_dict(v), _env_dict(env), q0, nu0, 20.0, 1e-3, tau=tau)
+    ours = af.simulate_open_loop(v, env, q0, nu0, 8.0, 1e-3, tau=tau)
+    theirs = ref.simulate_open_loop(_vehicle_dict(v), _env_dict(env), q0, nu0, 8.0, 1e-3, tau=tau)
     assert ours["status"].status == af.Status.finished
-    assert ours["q"].shape == (20001, 6)
+    assert ours["q"].shape == (8001, 6)
     assert relative_error(ours["q"], theirs["q"]) < 1e-9
     assert relative_error(ours["nu"], theirs["nu"]) < 1e-9
     # a tabulated input, interpolated linearly at each stage time
-    times = np.linspace(0.0, 20.0, 11)
+    times = np.linspace(0.0, 8.0, 11)
     values = rng.normal(0, 200, (11, 6))
-    ours = af.simulate_open_loop(v, env, q0, nu0, 20.0, 1e-3, tau_times=times, tau_values=values)
+    ours = af.simulate_open_loop(v, env, q0, nu0, 8.0, 1e-3, tau_times=times, tau_values=values)
     theirs = ref.simulate_open_loop(
-        _vehicle_dict(v), _env_dict(env), q0, nu0, 20.0, 1e-3, tau_times=times, tau_values=values
+        _vehicle_dict(v), _env_dict(env), q0, nu0, 8.0, 1e-3, tau_times=times, tau_values=values
     )
     assert relative_error(ours["q"], theirs["q"]) < 1e-9
     assert relative_error(ours["nu"], theirs["nu"]) < 1e-9

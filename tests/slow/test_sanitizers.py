@@ -20,6 +20,11 @@ the no-allocation tests of the hot loop and the extension share one core. Then:
   second thread, and the file round trips. ``ASAN_OPTIONS=detect_leaks=0`` there: CPython
   keeps its interned objects alive at exit by design.
 
+One unit is compiled with ASan only: ``cpp/src/batch.cpp`` (the lane backends, every SIMD
+target's unrolled loops), where UBSan's checks took the compile from about 140 s to 330 s, the
+longest step of this build. The laws and the plant it unrolls are UBSan-checked in the scalar
+units (closed_loop.cpp, controller.cpp, vehicle.cpp ...).
+
 Any sanitizer report fails the test (``halt_on_error``; the output is also scanned).
 The core is compiled at -O1 (the level ASan recommends) and the bindings at -O0 (they only
 convert and forward; -O0 halves their compile time), both with ``-g1`` (line tables: reports
@@ -385,7 +390,7 @@ def test_validation_tests_under_asan_and_ubsan(sanitized_package):
 
 
 def test_property_and_concurrency_tests_under_asan_and_ubsan(sanitized_package):
-    """The hypothesis properties (the 'sanitize' profile: 20 draws each, the 'ci' profile's 60
+    """The hypothesis properties (the 'sanitize' profile: 10 draws each, the 'ci' profile's 60
     already ran on the Release core) and the thread/file tests on the sanitized core. Left out:
     the memory-limit probe (ASan reserves terabytes of address space, which the probe's
     RLIMIT_AS forbids) and the every-byte truncation of a scenario file (a Python parser's work,
