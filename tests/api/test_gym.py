@@ -183,6 +183,15 @@ def test_reference_returns_are_reproducible_and_ordered():
     assert min(first["nfrlc"]) > max(first["pd"])  # the funnel law beats the PD floor
 
 
+def test_reference_returns_take_the_field_laws_by_name():
+    """The field's laws (docs/controllers.md) score through the same action path, by name."""
+    kwargs = dict(scenario=short(10.0))
+    returns = ag.reference_returns(("lc_ppc", "funnel", "pd"), seeds=(0,), **kwargs)
+    assert set(returns) == {"lc_ppc", "funnel", "pd"}
+    assert all(np.isfinite(v).all() for v in returns.values())
+    assert returns["lc_ppc"][0] > returns["pd"][0] and returns["funnel"][0] > returns["pd"][0]
+
+
 def test_thruster_free_vehicle_limits_scale_the_action():
     scenario = short()
     scenario.vehicle.tau_max = np.array([100.0, 100.0, 100.0, 10.0, 10.0, 10.0])
