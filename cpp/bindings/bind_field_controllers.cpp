@@ -183,7 +183,7 @@ void bind_field_controllers(py::module_& m) {
           throw py::value_error("q: the attitude is singular (|cos theta| < 1e-6)");
         Kinematics k;
         k.set(attitude);
-        return kinematics_derivative_times(k, q, nu, nu_r);
+        return kinematics_derivative_times(attitude, k, nu, nu_r);
       },
       py::arg("q"), py::arg("nu"), py::arg("nu_r"),
       "J_dot(q, nu) nu_r, the time derivative of J(q) along body velocity nu applied to nu_r.");

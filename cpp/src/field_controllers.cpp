@@ -48,17 +48,22 @@ void require_source(const std::string& field, VelocitySource source) {
     detail::fail(field, "must be a VelocitySource (automatic, measured or observer)", int(source));
 }
 
-// The kinematics of the measured pose; a singular attitude ends the run (controller_error).
-Kinematics measured_kinematics(const std::string& law, const Measurement& m) {
+// The attitude and kinematics of the measured pose, computed once per update (the trig values
+// serve J, J^{-1} and, for backstepping, J_dot); a singular attitude ends the run
+// (controller_error).
+struct MeasuredKinematics {
   Attitude attitude;
-  attitude.set(m.q);
-  if (attitude.singular())
+  Kinematics kinematics;
+};
+MeasuredKinematics measured_kinematics(const std::string& law, const Measurement& m) {
+  MeasuredKinematics out;
+  out.attitude.set(m.q);
+  if (out.attitude.singular())
     throw std::runtime_error(law +
                              ": the measured attitude is singular (|cos theta| < 1e-6) at t = " +
                              detail::format_number(m.t) + " s");
-  Kinematics kinematics;
-  kinematics.set(attitude);
-  return kinematics;
+  out.kinematics.set(out.attitude);
+  return out;
 }
 
 }  // namespace
@@ -141,7 +146,7 @@ void LcPpcController::reset(const Scenario& scenario) {
 }
 
 Vector6 LcPpcController::update(double t, const Measurement& m) {
-  const Kinematics kinematics = measured_kinematics("lc_ppc", m);
+  const Kinematics kinematics = measured_kinematics("lc_ppc", m).kinematics;
   const Vector6 e = m.q - m.desired.pose;
   const Vector6 e_dot = rate_.update(m, kinematics, e);
   const LcPpcParameters& p = parameters_;
@@ -189,7 +194,7 @@ void FunnelDerivativeController::reset(const Scenario& scenario) {
 }
 
 Vector6 FunnelDerivativeController::update(double t, const Measurement& m) {
-  const Kinematics kinematics = measured_kinematics("funnel", m);
+  const Kinematics kinematics = measured_kinematics("funnel", m).kinematics;
   const Vector6 e = m.q - m.desired.pose;
   const Vector6 e_dot = rate_.update(m, kinematics, e);
   const FunnelControlParameters& p = parameters_;
@@ -236,7 +241,7 @@ void BacksteppingController::reset(const Scenario& scenario) {
               "backstepping");
 }
 
-Vector6 kinematics_derivative_times(const Kinematics& k, const Vector6& q, const Vector6& nu,
+Vector6 kinematics_derivative_times(const Attitude& a, const Kinematics& k, const Vector6& nu,
                                     const Vector6& nu_r) {
   // J_1_dot = J_1 S(omega), omega the body rates nu(3..5)
   const Vector3 omega = nu.tail<3>();
@@ -244,7 +249,7 @@ Vector6 kinematics_derivative_times(const Kinematics& k, const Vector6& q, const
   Vector6 out;
   out.head<3>() = k.rotation * omega.cross(v_r);
   // J_2_dot = dJ_2/dphi phi_dot + dJ_2/dtheta theta_dot, (phi_dot, theta_dot, psi_dot) = J_2 omega
-  const double sp = std::sin(q(3)), cp = std::cos(q(3)), st = std::sin(q(4)), ct = std::cos(q(4));
+  const double sp = a.sin_phi, cp = a.cos_phi, st = a.sin_theta, ct = a.cos_theta;
   const Vector3 euler_dot = k.euler_rate * omega;
   const double tt = st / ct, sec2 = 1.0 / (ct * ct);
   Matrix3 d_phi, d_theta;
@@ -255,7 +260,8 @@ Vector6 kinematics_derivative_times(const Kinematics& k, const Vector6& q, const
 }
 
 Vector6 BacksteppingController::update(double, const Measurement& m) {
-  const Kinematics kinematics = measured_kinematics("backstepping", m);
+  const MeasuredKinematics measured = measured_kinematics("backstepping", m);
+  const Kinematics& kinematics = measured.kinematics;
   const Vector6 e = m.q - m.desired.pose;
   const Vector6 e_dot = rate_.update(m, kinematics, e);
   const BacksteppingParameters& p = parameters_;
@@ -265,8 +271,8 @@ Vector6 BacksteppingController::update(double, const Measurement& m) {
   const Vector6 nu_r =
       kinematics.apply_inverse(m.desired.velocity - p.lambda_error.cwiseProduct(e));
   const Vector6 q_r_ddot = m.desired.acceleration - p.lambda_error.cwiseProduct(e_dot);
-  const Vector6 nu_r_dot =
-      kinematics.apply_inverse(q_r_ddot - kinematics_derivative_times(kinematics, m.q, nu, nu_r));
+  const Vector6 nu_r_dot = kinematics.apply_inverse(
+      q_r_ddot - kinematics_derivative_times(measured.attitude, kinematics, nu, nu_r));
   const Vector6 z_2 = nu - nu_r;
   const Matrix6& inertia = model_.parameters().inertia;
   return inertia * nu_r_dot + coriolis_matrix(inertia, nu) * nu_r +

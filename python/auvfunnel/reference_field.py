@@ -100,12 +100,10 @@ def _centre_and_width(m):
     return 0.5 * (upper + lower), 0.5 * (upper - lower)
 
 
-class LcPpc:
-    """Low-complexity prescribed-performance control (Bechlioulis & Rovithakis 2014):
-    xi_1 = (e - c)/w, alpha = -k_1 T(xi_1), xi_2 = (e_dot - alpha)/rho_v(t), u = -k_2 T(xi_2),
-    tau = J^T u."""
+class _FieldLaw:
+    """What the three laws share: the gains, the velocity source and the error rate."""
 
-    name = "lc_ppc"
+    name = ""
     """The name of the law."""
 
     def __init__(self, gains: dict, velocity_measured: bool):
@@ -118,6 +116,15 @@ class LcPpc:
     def reset(self, _scenario=None):
         """Clears the observer (a new run)."""
         self.rate = ErrorRate(self.g["velocity_source"], self.g["observer"], self.velocity_measured)
+
+
+class LcPpc(_FieldLaw):
+    """Low-complexity prescribed-performance control (Bechlioulis & Rovithakis 2014):
+    xi_1 = (e - c)/w, alpha = -k_1 T(xi_1), xi_2 = (e_dot - alpha)/rho_v(t), u = -k_2 T(xi_2),
+    tau = J^T u."""
+
+    name = "lc_ppc"
+    """The name of the law."""
 
     def update(self, t, m):
         """Tau at the sample of ``m`` (before the saturation (3))."""
@@ -143,7 +150,7 @@ class LcPpc:
         return J.T @ u
 
 
-class FunnelDerivative:
+class FunnelDerivative(_FieldLaw):
     """Funnel control for relative degree two (Hackl et al. 2013) on the centred error:
     k_0 = 1/(1 - |e~|/w), k_1 = 1/(1 - |e~_dot|/psi_1(t)), u = -g_0 k_0^2 e~ - g_1 k_1 e~_dot,
     tau = J^T u."""
@@ -151,16 +158,9 @@ class FunnelDerivative:
     name = "funnel"
     """The name of the law."""
 
-    def __init__(self, gains: dict, velocity_measured: bool):
-        self.g = gains
-        """The gains (a dict keyed by the C++ field names, :func:`gains_of`)."""
-        self.velocity_measured = velocity_measured
-        """Whether the scenario measures the body velocity."""
-        self.reset(None)
-
     def reset(self, _scenario=None):
-        """Clears the observer (a new run)."""
-        self.rate = ErrorRate(self.g["velocity_source"], self.g["observer"], self.velocity_measured)
+        """Clears the observer and the gains k_0, k_1 (a new run)."""
+        super().reset(_scenario)
         self.k0 = np.ones(6)
         self.k1 = np.ones(6)
 
@@ -217,7 +217,7 @@ def kinematics_derivative_times(q, nu, nu_r):
     return out
 
 
-class Backstepping:
+class Backstepping(_FieldLaw):
     """Nonlinear backstepping on the nominal model (Fossen 2011, Ch. 13.3): nu_r = J^-1(q_d_dot
     - Lambda e), nu_r_dot = J^-1(q_d_ddot - Lambda e_dot - J_dot nu_r), z_2 = nu - nu_r,
     tau = M nu_r_dot + C(nu) nu_r + D nu_r + g(q) - J^T K_p e - K_d z_2. ``vehicle``: the model
@@ -228,17 +228,9 @@ class Backstepping:
     """The name of the law."""
 
     def __init__(self, gains: dict, vehicle: dict, velocity_measured: bool):
-        self.g = gains
-        """The gains (a dict keyed by the C++ field names, :func:`gains_of`)."""
         self.vehicle = vehicle
         """The model (a vehicle dict of :func:`auvfunnel.reference.default_params`)."""
-        self.velocity_measured = velocity_measured
-        """Whether the scenario measures the body velocity."""
-        self.reset(None)
-
-    def reset(self, _scenario=None):
-        """Clears the observer (a new run)."""
-        self.rate = ErrorRate(self.g["velocity_source"], self.g["observer"], self.velocity_measured)
+        super().__init__(gains, velocity_measured)
 
     def update(self, t, m):
         """Tau at the sample of ``m`` (before the saturation (3))."""

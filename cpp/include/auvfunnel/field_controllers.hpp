@@ -197,8 +197,9 @@ class BacksteppingController : public Controller {
 };
 
 //! J_dot(q, nu) nu_r: the time derivative of J(q) = blkdiag(J_1, J_2) along the motion with body
-//! velocity nu, applied to nu_r (BacksteppingController).
-Vector6 kinematics_derivative_times(const Kinematics& kinematics, const Vector6& q,
+//! velocity nu, applied to nu_r (BacksteppingController), from the trig values and the
+//! kinematics of q already computed for the update.
+Vector6 kinematics_derivative_times(const Attitude& attitude, const Kinematics& kinematics,
                                     const Vector6& nu, const Vector6& nu_r);
 
 }  // namespace auvfunnel
