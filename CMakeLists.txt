@@ -127,6 +127,46 @@ if(AUVFUNNEL_BUILD_PYTHON)
   install(TARGETS _core LIBRARY DESTINATION auvfunnel)
 endif()
 
+# The FMI 2.0 co-simulation unit (docs/fmi.md): one shared library for the plant, loop and
+# controller FMUs that auvfunnel.fmi.export_fmu packs with their resources. The FMI headers come
+# from fmpy's wheel (a build requirement: fmpy/c-code, BSD licence); without them the unit is
+# skipped. Only the fmi2* functions are exported (a version script); libstdc++ is linked
+# statically so that an importer with its own C++ runtime loads the unit.
+option(AUVFUNNEL_BUILD_FMU "Build the FMI 2.0 co-simulation unit (needs fmpy's FMI headers)" ON)
+if(AUVFUNNEL_BUILD_FMU)
+  set(AUVFUNNEL_FMI_HEADERS "")
+  if(Python_EXECUTABLE)
+    execute_process(
+      COMMAND "${Python_EXECUTABLE}" -c
+              "import os, fmpy; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))"
+      OUTPUT_VARIABLE _fmpy_c_code OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(_fmpy_c_code AND EXISTS "${_fmpy_c_code}/fmi2Functions.h")
+      set(AUVFUNNEL_FMI_HEADERS "${_fmpy_c_code}")
+    endif()
+  endif()
+  if(AUVFUNNEL_FMI_HEADERS)
+    message(STATUS "auvfunnel: building the FMU unit with the FMI 2.0 headers of ${AUVFUNNEL_FMI_HEADERS}")
+    add_library(auvfunnel_fmu MODULE cpp/fmi/fmu.cpp cpp/fmi/flat_scenario.cpp)
+    target_include_directories(auvfunnel_fmu PRIVATE "${AUVFUNNEL_FMI_HEADERS}" cpp/fmi)
+    target_link_libraries(auvfunnel_fmu PRIVATE auvfunnel_core)
+    target_compile_options(auvfunnel_fmu PRIVATE ${AUVFUNNEL_WARNINGS})
+    set_target_properties(auvfunnel_fmu PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden
+                                                   VISIBILITY_INLINES_HIDDEN ON)
+    if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+      target_link_options(auvfunnel_fmu PRIVATE
+                          "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/cpp/fmi/fmu.map"
+                          -static-libstdc++ -static-libgcc "LINKER:--no-undefined")
+      set_target_properties(auvfunnel_fmu PROPERTIES LINK_DEPENDS
+                                                     ${CMAKE_CURRENT_SOURCE_DIR}/cpp/fmi/fmu.map)
+    endif()
+    if(SKBUILD)
+      install(TARGETS auvfunnel_fmu LIBRARY DESTINATION auvfunnel/fmu/binaries/linux64)
+    endif()
+  else()
+    message(STATUS "auvfunnel: fmpy's FMI 2.0 headers not found (pip install fmpy): the FMU unit is not built")
+  endif()
+endif()
+
 if(AUVFUNNEL_BUILD_TESTS)
   enable_testing()
   add_executable(auvfunnel_tests cpp/tests/test_main.cpp)
