@@ -25,6 +25,7 @@ lanes) and :func:`map_chunks` spreads chunks of tasks over a backend.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import warnings
@@ -159,6 +160,7 @@ def map_chunks(
     progress: bool | None = None,
     desc: str = "run",
     unit: str = "case",
+    on_crash: Callable[[Any, str], Any] | None = None,
 ) -> list:
     """``fn(chunk, *args)`` over chunks of ``items`` on ``backend``; the outputs in item order.
 
@@ -167,48 +169,342 @@ def map_chunks(
     items, by default whole batches of ``lanes`` with about four chunks per worker (``fn`` and
     the items must pickle). ``workers``: threads or processes (None: one per CPU), or the
     worker processes of the ``LocalCluster`` started when ``client`` is None (``"dask"``).
-    ``progress`` counts items on a tqdm bar.
+    ``progress`` counts items on a tqdm bar. ``on_crash(item, message)``: the output of an item
+    whose process died (see :func:`stream_chunks`); None: such a death raises.
     """
     check_backend(backend)
     items = list(items)
     workers = check_workers(workers)
-    bar = None
-    if items and _want_progress(progress, len(items)):
-        from tqdm.auto import tqdm
+    size = chunk_size(len(items), workers, backend, client, lanes, chunk)
+    parts = _chunks(items, size)
+    outputs: list = [None] * len(parts)
 
-        bar = tqdm(total=len(items), unit=unit, desc=desc)
+    def keep(index: int, part: Sequence[Any], rows: list) -> None:
+        outputs[index] = rows
 
-    def done(rows: list) -> list:
-        if bar is not None:
-            bar.update(len(rows))
-        return rows
-
+    bar = _bar(progress, len(items), 0, desc, unit)
     try:
-        if backend == "threads":
-            chunks = _chunks(items, max(1, lanes))
-            count = resolve_workers(workers, len(chunks))
-            if count <= 1:
-                outputs = [done(fn(part, *args)) for part in chunks]
-            else:
-                from concurrent.futures import ThreadPoolExecutor
-
-                with ThreadPoolExecutor(max_workers=count) as pool:
-                    outputs = [done(rows) for rows in pool.map(lambda p: fn(p, *args), chunks)]
-        elif backend == "processes":
-            import itertools
-            from concurrent.futures import ProcessPoolExecutor
-
-            count = resolve_workers(workers)
-            chunks = _chunks(items, _chunk_size(len(items), count, lanes, chunk))
-            with ProcessPoolExecutor(max_workers=count) as pool:
-                mapped = pool.map(fn, chunks, *(itertools.repeat(a) for a in args))
-                outputs = [done(rows) for rows in mapped]
-        else:
-            outputs = _map_dask(fn, items, args, workers, client, lanes, chunk, done)
+        stream_chunks(
+            fn,
+            enumerate(parts),
+            args,
+            sink=keep,
+            workers=resolve_workers(workers, len(parts)) if backend == "threads" else workers,
+            backend=backend,
+            client=client,
+            on_crash=on_crash,
+            bar=bar,
+        )
     finally:
         if bar is not None:
             bar.close()
     return [row for rows in outputs for row in rows]
+
+
+def _bar(progress: bool | None, total: int, initial: int, desc: str, unit: str):
+    if total <= initial or not _want_progress(progress, total - initial):
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, initial=initial, unit=unit, desc=desc)
+
+
+def chunk_size(
+    items: int, workers: int | None, backend: str, client: Any, lanes: int, chunk: int | None
+) -> int:
+    """Items per task: ``lanes`` on threads; else ``chunk``, by default whole batches of
+    ``lanes`` with about four chunks per worker (of the Dask client where one is given)."""
+    if backend == "threads":
+        return max(1, lanes)
+    count = resolve_workers(workers)
+    if backend == "dask" and client is not None:
+        count = max(1, len(client.scheduler_info().get("workers", {})) or count)
+    return max(1, _chunk_size(max(1, items), count, max(1, lanes), chunk))
+
+
+def _ignore_sigint() -> None:  # a process worker: Ctrl-C is the driver's to handle
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class WorkerCrash(RuntimeError):
+    """A worker process died while it ran a task (and no ``on_crash`` was given)."""
+
+
+def stream_chunks(
+    fn: Callable[..., list],
+    chunks: Any,
+    args: tuple = (),
+    *,
+    sink: Callable[[int, Sequence[Any], list], None],
+    workers: int | None = None,
+    backend: str = "threads",
+    client: Any = None,
+    on_crash: Callable[[Any, str], Any] | None = None,
+    bar: Any = None,
+    in_flight: int | None = None,
+) -> None:
+    """Run ``fn(part, *args)`` for every ``(index, part)`` of the iterable ``chunks`` and hand
+    each result to ``sink(index, part, outputs)`` in this thread as soon as it ends.
+
+    Memory stays bounded: ``chunks`` is consumed lazily, at most ``in_flight`` (default twice
+    the workers) parts are submitted at once, and nothing is kept once ``sink`` returned.
+
+    Faults:
+
+    * **Ctrl-C** (KeyboardInterrupt in this thread): no new part starts; the parts already
+      running end and go to ``sink`` ("threads" and "processes": their workers ignore SIGINT;
+      "dask": unfinished parts are cancelled); then the KeyboardInterrupt propagates. A second
+      Ctrl-C stops the waiting.
+    * **A process that dies** ("processes": ``os._exit``, an abort, a segfault; "dask": a task
+      that killed its workers until Dask gave up, ``KilledWorker``): the pool is rebuilt and the
+      parts that were running are run again item by item, one at a time, so that the item that
+      kills its process is found; its output is ``on_crash(item, message)`` (None: a
+      :class:`WorkerCrash` is raised). A Dask worker lost for another reason is Dask's to handle:
+      it reschedules the task on another worker.
+    * **An exception from sink** (e.g. the store's disk is full): nothing new starts, the
+      running parts end unread, the exception propagates.
+    """
+    check_backend(backend)
+    if backend == "dask":
+        _stream_dask(fn, chunks, args, sink, workers, client, on_crash, bar, in_flight)
+    else:
+        _stream_pool(fn, chunks, args, sink, workers, backend, on_crash, bar, in_flight)
+
+
+class _Interrupts:
+    """While active (in the main thread only), the first Ctrl-C sets ``requested`` instead of
+    raising where the driver happens to be (half-way through storing a chunk, say); a second
+    one raises KeyboardInterrupt at once."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: Any = None
+
+    def __enter__(self) -> _Interrupts:
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            current = signal.getsignal(signal.SIGINT)
+            if current is signal.default_int_handler:
+                self._previous = current
+
+                def handler(signum, frame):
+                    self.requested = True
+                    signal.signal(signal.SIGINT, signal.default_int_handler)
+
+                signal.signal(signal.SIGINT, handler)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        import signal
+
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+
+def _stream_pool(fn, chunks, args, sink, workers, backend, on_crash, bar, in_flight) -> None:
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    count = resolve_workers(workers)
+    limit = in_flight or 2 * count
+    processes = backend == "processes"
+
+    def new_pool():
+        if processes:
+            return ProcessPoolExecutor(max_workers=count, initializer=_ignore_sigint)
+        return ThreadPoolExecutor(max_workers=count)
+
+    def deliver(index, part, rows):
+        sink(index, part, rows)
+        if bar is not None:
+            bar.update(len(part))
+
+    iterator = iter(chunks)
+    pending: dict = {}
+    pool = new_pool()
+    interrupts = _Interrupts()
+    try:
+        with interrupts:
+            held = None  # a part that could not be submitted (the pool broke meanwhile)
+            while True:
+                broken = False
+                while len(pending) < limit and not interrupts.requested:
+                    task = held if held is not None else next(iterator, None)
+                    if task is None:
+                        break
+                    try:
+                        future = pool.submit(fn, task[1], *args)
+                    except BrokenProcessPool:
+                        held, broken = task, True
+                        break
+                    held = None
+                    pending[future] = task
+                if not pending and not broken:
+                    break
+                done, _ = wait(list(pending), timeout=0.2, return_when=FIRST_COMPLETED)
+                for future in done:
+                    index, part = pending[future]
+                    try:
+                        rows = future.result()
+                    except BrokenProcessPool:
+                        broken = True  # a suspect, with the others still running
+                        continue
+                    deliver(index, part, rows)
+                    del pending[future]
+                if broken:
+                    pool = _isolate(fn, args, pending, pool, new_pool, deliver, on_crash)
+            if interrupts.requested:
+                raise KeyboardInterrupt
+    except KeyboardInterrupt:
+        # no new part starts; those running end and are stored, unless Ctrl-C comes again
+        for future in pending:
+            future.cancel()
+        try:
+            for future, (index, part) in pending.items():
+                if not future.cancelled():
+                    try:
+                        rows = future.result()
+                    except Exception:  # noqa: BLE001 - a part that failed is not stored
+                        continue
+                    deliver(index, part, rows)
+        except KeyboardInterrupt:
+            pass  # a second Ctrl-C: stop waiting
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    except BaseException:
+        for future in pending:
+            future.cancel()
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _isolate(fn, args, pending, pool, new_pool, deliver, on_crash):
+    """After a worker process died: deliver the parts that finished, rebuild the pool and run
+    the others again item by item, one at a time, so that the item that kills its process is
+    found (its output: ``on_crash(item, message)``). Returns the new pool."""
+    from concurrent.futures import wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    wait(list(pending))  # a broken pool reports every future
+    survivors = []
+    for future, (index, part) in list(pending.items()):
+        if future.exception() is None:
+            deliver(index, part, future.result())
+        else:
+            survivors.append((index, part))
+    pending.clear()
+    pool.shutdown(wait=True, cancel_futures=True)
+    pool = new_pool()
+    for index, part in survivors:
+        rows = []
+        for item in part:
+            try:
+                rows.extend(pool.submit(fn, [item], *args).result())
+            except BrokenProcessPool as error:
+                if on_crash is None:
+                    raise WorkerCrash(
+                        f"a worker process died while it ran {item!r}: {error}"
+                    ) from None
+                rows.append(on_crash(item, _crash_message(error)))
+                pool.shutdown(wait=True, cancel_futures=True)
+                pool = new_pool()
+        deliver(index, part, rows)
+    return pool
+
+
+def _crash_message(error: BaseException) -> str:
+    return (
+        "the worker process running this case died (os._exit, an abort or a crash of native "
+        f"code); the pool was rebuilt and the other cases ran on ({type(error).__name__})"
+    )
+
+
+def _stream_dask(fn, chunks, args, sink, workers, client, on_crash, bar, in_flight) -> None:
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    own = client is None
+    cluster = None
+    if own:
+        cluster = LocalCluster(
+            n_workers=resolve_workers(workers),
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+        )
+        client = Client(cluster)
+    pending: dict = {}
+    try:
+        n_workers = max(
+            1, len(client.scheduler_info().get("workers", {})) or resolve_workers(workers)
+        )
+        limit = in_flight or 2 * n_workers
+        iterator = iter(chunks)
+        queue = as_completed()
+
+        def submit() -> None:
+            while len(pending) < limit:
+                task = next(iterator, None)
+                if task is None:
+                    return
+                index, part = task
+                future = client.submit(fn, list(part), *args, pure=False)
+                pending[future] = (index, part)
+                queue.add(future)
+
+        interrupts = _Interrupts()
+        with interrupts:
+            submit()
+            for future in queue:
+                _dask_deliver(future, pending, client, fn, args, sink, on_crash, bar)
+                if interrupts.requested:
+                    raise KeyboardInterrupt
+                submit()
+    except KeyboardInterrupt:
+        done = [f for f in pending if f.done() and f.status == "finished"]
+        client.cancel([f for f in pending if f not in done])
+        for future in done:
+            index, part = pending[future]
+            sink(index, part, future.result())
+        raise
+    except BaseException:
+        with contextlib.suppress(Exception):
+            client.cancel(list(pending))
+        raise
+    finally:
+        if own:
+            client.close()
+            cluster.close()
+
+
+def _dask_deliver(future, pending, client, fn, args, sink, on_crash, bar) -> None:
+    from distributed.scheduler import KilledWorker
+
+    index, part = pending[future]
+    try:
+        rows = future.result()
+    except KilledWorker as error:
+        rows = []
+        for item in part:
+            single = client.submit(fn, [item], *args, pure=False)
+            try:
+                rows.extend(single.result())
+            except KilledWorker as again:
+                if on_crash is None:
+                    raise WorkerCrash(
+                        f"Dask gave up on {item!r}: it killed its workers: {again}"
+                    ) from error
+                rows.append(on_crash(item, _crash_message(again)))
+            single.release()
+    sink(index, part, rows)
+    del pending[future]
+    future.release()
+    if bar is not None:
+        bar.update(len(part))
 
 
 def _map_dask(fn, items, args, workers, client, lanes, chunk, done) -> list:

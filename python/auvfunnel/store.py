@@ -1,0 +1,466 @@
+"""The durable store of a sweep: every finished case's row on disk as it arrives.
+
+A store is a folder::
+
+    manifest.json          what the store is for: format, package version, kind, definition
+    rows/NNNNNN-<sha>.parquet   row fragments, one per finished chunk of cases
+    traces/<key>-<sha>.npz      the decimated traces of one case (sweeps with ``traces=k``)
+    corrupt/               fragments that failed their check, moved aside (their cases rerun)
+    .lock                  held (``flock``) by the one process writing the store
+
+Why Parquet fragments (pyarrow) rather than one SQLite file: a fragment is written once and
+never changed, so a crash can at worst leave a temporary file that no reader looks at; a
+damaged fragment costs only its own cases (they run again), never the whole study; the rows
+keep their types exactly (float64 bit for bit, lists of floats for vector grid values) and any
+Parquet reader (pandas, DuckDB, Polars) reads the folder without auvfunnel.
+
+How a fragment is written: to ``rows/.tmp-*``, flushed and ``fsync``-ed, renamed into place
+(``os.replace``, atomic on POSIX) and the folder ``fsync``-ed. Its name carries the SHA-256 of
+its bytes, checked on every read: a truncated or altered fragment is detected, moved to
+``corrupt/`` with a warning, and its cases are run again by the next resume.
+
+Every row carries its case's *key*: the SHA-256 of the case's scenario (as its dict), its
+controller's description, its seed and the package version (:func:`case_key`). A resumed call
+runs only the cases whose keys are missing. A store written by another package version or for
+another sweep (another definition: base scenario, grid, samples, seed, controllers,
+uncertainty, traces) is refused with a :class:`StoreMismatchError` naming what differs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import hashlib
+import io
+import json
+import os
+import pickle
+import time
+import uuid
+import warnings
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "FORMAT",
+    "StoreError",
+    "StoreMismatchError",
+    "StoreBusyError",
+    "StoreWriteError",
+    "SweepStore",
+    "canonical_json",
+    "content_key",
+    "controller_description",
+    "case_key",
+]
+
+FORMAT = "auvfunnel-sweep-store/1"
+"""The store's layout version (written in ``manifest.json``)."""
+
+_KEY = "_key"
+_ORDER = "_order"
+_TRACE = "_trace"
+
+
+class StoreError(Exception):
+    """Base class of the errors of a sweep store."""
+
+
+class StoreMismatchError(StoreError, ValueError):
+    """The store was written by another package version or for another sweep."""
+
+
+class StoreBusyError(StoreError, RuntimeError):
+    """Another process is writing the store."""
+
+
+class StoreWriteError(StoreError, OSError):
+    """A row or trace could not be written (disk full, read-only folder, ...); what was stored
+    before stays readable."""
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value
+
+
+def canonical_json(value: Any) -> str:
+    """``value`` as JSON with sorted keys and exact floats (``repr``): equal content, equal text."""
+    return json.dumps(_plain(value), sort_keys=True, separators=(",", ":"), allow_nan=True)
+
+
+def content_key(value: Any) -> str:
+    """The SHA-256 (hex) of :func:`canonical_json` of ``value``."""
+    return hashlib.sha256(canonical_json(value).encode()).hexdigest()
+
+
+def controller_description(controller: Any) -> Any:
+    """What identifies a controller in a case key: a name as is; an object or a factory by its
+    name, its type and the SHA-256 of its pickle (its parameters and states); one that does not
+    pickle (threads backend only) by its name and type alone."""
+    from . import _core
+    from .controllers import controller_label
+
+    if isinstance(controller, str):
+        return controller
+    if isinstance(controller, _core.ControllerKind):
+        return _core.controller_name(controller)
+    kind = type(controller)
+    description = {
+        "label": controller_label(controller),
+        "type": f"{kind.__module__}.{kind.__qualname__}",
+    }
+    try:
+        description["pickle_sha256"] = hashlib.sha256(pickle.dumps(controller, 4)).hexdigest()
+    except Exception:  # noqa: BLE001 - pickling fails in many ways; the name then identifies it
+        pass
+    return description
+
+
+def case_key(case: Mapping[str, Any]) -> str:
+    """The key of a case of :func:`auvfunnel.sweep.make_cases`: the SHA-256 of its scenario, its
+    controller's description, its seed (entropy and spawn key) and the package version."""
+    return content_key(
+        {
+            "scenario": case["scenario"],
+            "controller": controller_description(case.get("controller_object", case["controller"])),
+            "seed": [case.get("seed_entropy"), list(case.get("seed_spawn_key", ()))],
+            "version": _version(),
+        }
+    )
+
+
+def _differences(stored: Any, given: Any, path: str = "", out: list | None = None) -> list[str]:
+    out = [] if out is None else out
+    if isinstance(stored, dict) and isinstance(given, dict):
+        for name in list(stored) + [k for k in given if k not in stored]:
+            where = f"{path}.{name}" if path else str(name)
+            if name not in stored:
+                out.append(f"{where}: absent in the store, {_short(given[name])} in this call")
+            elif name not in given:
+                out.append(f"{where}: {_short(stored[name])} in the store, absent in this call")
+            else:
+                _differences(stored[name], given[name], where, out)
+    elif stored != given:
+        out.append(f"{path}: {_short(stored)} in the store, {_short(given)} in this call")
+    return out
+
+
+def _short(value: Any) -> str:
+    text = json.dumps(value, sort_keys=True)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _fsync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    """``data`` to ``path`` through a temporary file, fsync and rename (never a partial file)."""
+    tmp = path.parent / f".tmp-{uuid.uuid4().hex}-{path.name}"
+    try:
+        with open(tmp, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+        _fsync_dir(path.parent)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+
+
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()[:24]
+
+
+class SweepStore:
+    """A sweep store folder (see the module's docstring). Open it with :meth:`open`; write with
+    :meth:`write` while holding :meth:`writing`; read with :meth:`rows`."""
+
+    def __init__(self, path: str | os.PathLike, manifest: dict[str, Any]) -> None:
+        self.path = Path(path)
+        self.manifest = manifest
+        self._lock_handle: Any = None
+        self._sequence = 0
+        self._keys: dict[str, int] | None = None
+        self._traces: dict[str, Path] = {}
+
+    # -- opening ---------------------------------------------------------------------------------
+    @classmethod
+    def open(cls, path: str | os.PathLike, kind: str, definition: Mapping[str, Any]) -> SweepStore:
+        """The store at ``path`` for a ``kind`` of run with this ``definition``: created when the
+        folder is absent or empty; else its manifest must match (:class:`StoreMismatchError`
+        naming each difference)."""
+        folder = Path(path)
+        manifest = {
+            "format": FORMAT,
+            "package_version": _version(),
+            "kind": kind,
+            "definition": json.loads(canonical_json(definition)),
+        }
+        target = folder / "manifest.json"
+        if target.exists():
+            stored = cls._read_manifest(folder)
+            if stored.get("format") != FORMAT:
+                raise StoreMismatchError(
+                    f"sweep store {folder}: its format is {stored.get('format')!r}, this "
+                    f"auvfunnel reads {FORMAT!r}; use another folder"
+                )
+            if stored.get("package_version") != manifest["package_version"]:
+                raise StoreMismatchError(
+                    f"sweep store {folder} was written by auvfunnel "
+                    f"{stored.get('package_version')}, this is {manifest['package_version']}: "
+                    "its rows would not be comparable; finish it with that version or use "
+                    "another folder"
+                )
+            if stored.get("kind") != kind:
+                raise StoreMismatchError(
+                    f"sweep store {folder} holds a {stored.get('kind')!r} run, not a {kind!r} "
+                    "one; use another folder"
+                )
+            diff = _differences(stored.get("definition"), manifest["definition"])
+            if diff:
+                shown = "; ".join(diff[:6]) + (
+                    f"; and {len(diff) - 6} more" if len(diff) > 6 else ""
+                )
+                raise StoreMismatchError(
+                    f"sweep store {folder} was written for another {kind}: {shown}. Use another "
+                    "folder, or the same arguments to resume it"
+                )
+            return cls(folder, stored)
+        if folder.exists() and any(folder.iterdir()):
+            raise StoreMismatchError(
+                f"sweep store {folder}: the folder exists, is not empty and has no manifest.json: "
+                "not a sweep store; give an empty or new folder"
+            )
+        try:
+            for sub in ("rows", "traces"):
+                (folder / sub).mkdir(parents=True, exist_ok=True)
+            manifest["created"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+            _write_atomic(target, json.dumps(manifest, indent=1, sort_keys=True).encode())
+        except OSError as error:
+            raise StoreWriteError(
+                error.errno, f"sweep store {folder}: cannot create it: {error.strerror}"
+            ) from error
+        return cls(folder, manifest)
+
+    @classmethod
+    def read(cls, path: str | os.PathLike) -> SweepStore:
+        """An existing store, for reading (ValueError when ``path`` holds none)."""
+        folder = Path(path)
+        return cls(folder, cls._read_manifest(folder))
+
+    @staticmethod
+    def _read_manifest(folder: Path) -> dict[str, Any]:
+        target = folder / "manifest.json"
+        try:
+            return json.loads(target.read_text())
+        except FileNotFoundError:
+            raise StoreMismatchError(
+                f"sweep store {folder}: no manifest.json, not a sweep store"
+            ) from None
+        except (OSError, ValueError) as error:
+            raise StoreMismatchError(
+                f"sweep store {folder}: manifest.json is unreadable ({error})"
+            ) from None
+
+    @property
+    def definition(self) -> dict[str, Any]:
+        """The definition of the run the store is for."""
+        return self.manifest["definition"]
+
+    # -- writing ---------------------------------------------------------------------------------
+    @contextlib.contextmanager
+    def writing(self) -> Iterator[SweepStore]:
+        """Hold the store's lock (``flock`` on ``.lock``; released by the system if the process
+        dies): a second process writing the same store gets :class:`StoreBusyError`."""
+        import fcntl
+
+        try:
+            handle = open(self.path / ".lock", "a+")  # noqa: SIM115 - held for the block
+        except OSError as error:
+            raise StoreWriteError(
+                error.errno, f"sweep store {self.path}: cannot open its lock: {error.strerror}"
+            ) from error
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            raise StoreBusyError(
+                f"sweep store {self.path} is being written by another process; wait for it to "
+                "end (or stop it) and run again"
+            ) from None
+        self._lock_handle = handle
+        try:
+            yield self
+        finally:
+            self._lock_handle = None
+            fcntl.flock(handle, fcntl.LOCK_UN)
+            handle.close()
+
+    def write(self, rows: Sequence[Mapping[str, Any]], keys: Sequence[str]) -> None:
+        """Store ``rows`` (dicts with an ``_order``: their place in the run) under ``keys``:
+        their traces first (one file per case), then one fragment; each atomic and fsync-ed.
+        An OSError becomes a :class:`StoreWriteError` naming the path."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        if not rows:
+            return
+        records = []
+        target: Path = self.path
+        try:
+            for row, key in zip(rows, keys):
+                record = {name: _plain(value) for name, value in row.items() if name != "trace"}
+                record[_KEY] = key
+                if "trace" in row:
+                    buffer = io.BytesIO()
+                    np.savez(buffer, **{n: np.asarray(v) for n, v in row["trace"].items()})
+                    data = buffer.getvalue()
+                    target = self.path / "traces" / f"{key}-{_sha(data)}.npz"
+                    _write_atomic(target, data)
+                    self._traces[key] = target
+                    record[_TRACE] = target.name
+                records.append(record)
+            names: list[str] = []
+            for record in records:
+                names.extend(name for name in record if name not in names)
+            columns = {}
+            for name in names:
+                values = [record.get(name) for record in records]
+                try:
+                    columns[name] = pa.array(values)
+                except (pa.ArrowInvalid, pa.ArrowTypeError, OverflowError):
+                    # mixed types in one column (e.g. a grid of strings and numbers): as JSON
+                    columns[name] = pa.array(
+                        [None if v is None else "json:" + json.dumps(v) for v in values]
+                    )
+            table = pa.Table.from_pydict(columns)
+            sink = pa.BufferOutputStream()
+            pq.write_table(table, sink)
+            data = sink.getvalue().to_pybytes()
+            self._sequence += 1
+            name = f"{time.time_ns():020d}-{os.getpid()}-{self._sequence:06d}-{_sha(data)}.parquet"
+            target = self.path / "rows" / name
+            _write_atomic(target, data)
+        except OSError as error:
+            stored = len(self.keys())
+            raise StoreWriteError(
+                error.errno,
+                f"sweep store {self.path}: cannot write {target}: "
+                f"{error.strerror or errno.errorcode.get(error.errno or 0, error)}. The {stored} "
+                f"cases stored before are intact (auvfunnel.load_sweep({str(self.path)!r})); "
+                "free space or make the folder writable and run the same call again to finish",
+            ) from error
+        if self._keys is not None:
+            for record in records:
+                self._keys.setdefault(record[_KEY], int(record.get(_ORDER, -1)))
+
+    # -- reading ---------------------------------------------------------------------------------
+    def _fragments(self) -> list[Path]:
+        folder = self.path / "rows"
+        if not folder.is_dir():
+            return []
+        return sorted(p for p in folder.iterdir() if p.suffix == ".parquet" and p.name[0] != ".")
+
+    def _quarantine(self, path: Path, why: str) -> None:
+        warnings.warn(
+            f"sweep store {self.path}: {path.relative_to(self.path)} is {why}; moved to corrupt/, "
+            "its cases run again",
+            RuntimeWarning,
+            stacklevel=4,
+        )
+        with contextlib.suppress(OSError):
+            (self.path / "corrupt").mkdir(exist_ok=True)
+            os.replace(path, self.path / "corrupt" / path.name)
+
+    def _read_fragment(self, path: Path) -> list[dict[str, Any]] | None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        data = path.read_bytes()
+        if not path.stem.endswith(_sha(data)):
+            self._quarantine(path, "damaged (its content does not match its checksum)")
+            return None
+        try:
+            records = pq.read_table(pa.BufferReader(data)).to_pylist()
+        except Exception as error:  # noqa: BLE001 - a fragment that passed its checksum but fails
+            self._quarantine(path, f"unreadable ({error})")
+            return None
+        for record in records:
+            for name, value in list(record.items()):
+                if value is None:
+                    del record[name]  # absent from this row
+                elif isinstance(value, str) and value.startswith("json:"):
+                    record[name] = json.loads(value[5:])
+        return records
+
+    def _trace_ok(self, record: Mapping[str, Any]) -> bool:
+        name = record.get(_TRACE)
+        if name is None:
+            return True
+        path = self.path / "traces" / name
+        try:
+            data = path.read_bytes()
+        except OSError:
+            return False
+        if not Path(name).stem.endswith(_sha(data)):
+            self._quarantine(path, "damaged (its content does not match its checksum)")
+            return False
+        return True
+
+    def records(self) -> list[dict[str, Any]]:
+        """Every stored row that passes its checks (fragment checksum, trace file), once per key,
+        in the run's order (``_order``)."""
+        seen: dict[str, dict[str, Any]] = {}
+        for path in self._fragments():
+            records = self._read_fragment(path)
+            for record in records or ():
+                key = record.get(_KEY)
+                if key is not None and key not in seen and self._trace_ok(record):
+                    seen[key] = record
+        out = sorted(seen.values(), key=lambda record: record.get(_ORDER, 0))
+        self._keys = {record[_KEY]: int(record.get(_ORDER, -1)) for record in out}
+        return out
+
+    def keys(self) -> dict[str, int]:
+        """The keys of the stored cases and their places in the run."""
+        if self._keys is None:
+            self.records()
+        return dict(self._keys or {})
+
+    def rows(self, traces: bool = True) -> list[dict[str, Any]]:
+        """The stored rows as the run made them (``_key``/``_order`` removed; with ``traces``
+        the ``trace`` dicts read back)."""
+        out = []
+        for record in self.records():
+            row = {n: v for n, v in record.items() if n not in (_KEY, _ORDER, _TRACE)}
+            if traces and _TRACE in record:
+                with np.load(self.path / "traces" / record[_TRACE]) as data:
+                    row["trace"] = {name: data[name] for name in data.files}
+            out.append(row)
+        return out
