@@ -93,8 +93,12 @@ void log(Instance* c, fmi2Status status, const char* category, const std::string
   if (!c || !c->callbacks.logger) return;
   // Errors and discards always reach the logger; the rest only with logging on.
   if (!c->logging && status != fmi2Error && status != fmi2Discard && status != fmi2Fatal) return;
-  c->callbacks.logger(c->callbacks.componentEnvironment, c->name.c_str(), status, category, "%s",
-                      message.c_str());
+  // The message is the format itself ('%' doubled): right for printf-style loggers and for
+  // the loggers that print the format as it is.
+  std::string format;
+  for (char ch : message) format += ch == '%' ? std::string("%%") : std::string(1, ch);
+  c->callbacks.logger(c->callbacks.componentEnvironment, c->name.c_str(), status, category,
+                      format.c_str());
 }
 
 fmi2Status fail(Instance* c, const std::string& message) {
@@ -314,7 +318,7 @@ fmi2Status advance(Instance& c, double h) {
         log(&c, fmi2Discard, "logStatusDiscard", c.discard_message);
         return fmi2Discard;
       }
-      c.time = c.start + double(c.log.size() + 1) * c.period;
+      c.time = m.t + h;
       return fmi2OK;
     }
   }
@@ -634,6 +638,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     }
     for (const StepRecord& r : s.log) {
       x->input_values = r.inputs;
+      x->time = r.t;
       const fmi2Status status = advance(*x, r.h);
       x->log.push_back(r);
       if (status == fmi2Error) return fail(x, "fmi2SetFMUstate: the replay failed");
@@ -732,6 +737,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     return fail(x, "fmi2DoStep: the communication point " + number(currentCommunicationPoint) +
                        " s is not the unit's time " + number(x->time) +
                        " s (roll back with fmi2SetFMUstate)");
+  x->time = currentCommunicationPoint;
   StepRecord record{currentCommunicationPoint, communicationStepSize, x->input_values};
   const fmi2Status status = advance(*x, communicationStepSize);
   if (status != fmi2Error) x->log.push_back(std::move(record));
