@@ -360,19 +360,22 @@ def _stream_pool(fn, chunks, args, sink, workers, backend, on_crash, bar, in_fli
             if interrupts.requested:
                 raise KeyboardInterrupt
     except KeyboardInterrupt:
-        # no new part starts; those running end and are stored, unless Ctrl-C comes again
+        # After the first Ctrl-C in the main thread the loop above let the running parts end
+        # and stored them: this is a second Ctrl-C (stop waiting). Raised directly (a driver
+        # outside the main thread): no new part starts, those running end and are stored.
         for future in pending:
             future.cancel()
-        try:
-            for future, (index, part) in pending.items():
-                if not future.cancelled():
-                    try:
-                        rows = future.result()
-                    except Exception:  # noqa: BLE001 - a part that failed is not stored
-                        continue
-                    deliver(index, part, rows)
-        except KeyboardInterrupt:
-            pass  # a second Ctrl-C: stop waiting
+        if not interrupts.requested:
+            try:
+                for future, (index, part) in pending.items():
+                    if not future.cancelled():
+                        try:
+                            rows = future.result()
+                        except Exception:  # noqa: BLE001 - a part that failed is not stored
+                            continue
+                        deliver(index, part, rows)
+            except KeyboardInterrupt:
+                pass  # Ctrl-C again: stop waiting
         pool.shutdown(wait=False, cancel_futures=True)
         raise
     except BaseException:

@@ -301,7 +301,10 @@ class SweepStore:
         import fcntl
 
         try:
-            handle = open(self.path / ".lock", "a+")  # noqa: SIM115 - held for the block
+            # read-only: a lock held open for writing would keep the folder's file system from
+            # being remounted read-only (and flock needs no write access)
+            fd = os.open(self.path / ".lock", os.O_RDONLY | os.O_CREAT, 0o644)
+            handle = os.fdopen(fd, "rb")
         except OSError as error:
             raise StoreWriteError(
                 error.errno, f"sweep store {self.path}: cannot open its lock: {error.strerror}"

@@ -23,6 +23,7 @@ from conftest import require
 
 import auvfunnel as af
 from auvfunnel import store as store_module
+from auvfunnel.scenarios import scenario_from_dict
 from auvfunnel.store import StoreBusyError, StoreMismatchError, StoreWriteError, SweepStore
 from auvfunnel.sweep import load_sweep, make_cases, run_cases, sweep
 
@@ -286,3 +287,342 @@ def test_a_case_that_kills_its_process_is_a_crashed_row(tmp_path, monkeypatch, w
     reference = _reference().loc[ok]
     # (the crashed rows' gaps made some columns object-typed: compare the values)
     _same(frame.loc[ok, reference.columns].astype(reference.dtypes.to_dict()), reference)
+
+
+class _Tmpfs:
+    """A small tmpfs of its own (a real full disk, a real read-only remount); skipped where
+    this process may not mount."""
+
+    def __init__(self, path: Path, size: str = "2m") -> None:
+        self.path = path
+        path.mkdir()
+        done = subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)],
+            capture_output=True,
+            text=True,
+        )
+        if done.returncode != 0:
+            pytest.skip(f"cannot mount a tmpfs here ({done.stderr.strip()})")
+
+    def close(self) -> None:
+        subprocess.run(["umount", "-l", str(self.path)], capture_output=True)
+
+
+@pytest.mark.parametrize(
+    "action, why",
+    [("fill_disk", "No space left on device"), ("read_only", "Read-only file system")],
+)
+def test_a_full_or_read_only_disk_is_a_clear_error(tmp_path, action, why):
+    """The store on a 2 MiB tmpfs: mid-sweep the disk is filled (or remounted read-only) by
+    the case DURATIONS[5]: the sweep stops with a StoreWriteError naming the path and the
+    cause; what was stored before is readable; with space (write access) back, the same call
+    finishes the sweep, equal to an uninterrupted run."""
+    disk = _Tmpfs(tmp_path / "disk")
+    try:
+        store, marker = disk.path / "store", tmp_path / "marker"
+        done = _drive(
+            action=action,
+            trigger=DURATIONS[5],
+            marker=str(marker),
+            store=str(store),
+            target=str(disk.path),
+        )
+        assert done.returncode == 1
+        last = done.stderr.strip().splitlines()[-1]
+        assert last.startswith("auvfunnel.store.StoreWriteError: ") and why in last, last
+        assert f"cannot write {store}/rows/" in last and "are intact" in last
+        before = load_sweep(store)
+        assert 0 < len(before) < len(DURATIONS)
+        if action == "fill_disk":
+            (disk.path / "filler").unlink()
+        else:
+            subprocess.run(["mount", "-o", "remount,rw", str(disk.path)], check=True)
+        assert not [p for p in (store / "rows").iterdir() if p.name.startswith(".tmp")]
+        finished = _resume(store, marker, action=action, target=str(disk.path))
+        pd.testing.assert_frame_equal(finished.loc[before.index], before, check_exact=True)
+        _same(finished, _reference())
+    finally:
+        disk.close()
+
+
+def test_a_write_error_is_a_clear_error_where_mount_is_not_allowed(tmp_path, monkeypatch):
+    """The same promise with the error injected (ENOSPC on the third fragment), for machines
+    where the test above cannot mount a file system."""
+    real = store_module._write_atomic
+    calls = []
+
+    def failing(path, data):
+        if path.parent.name == "rows":
+            calls.append(path)
+            if len(calls) == 3:
+                raise OSError(28, "No space left on device")
+        real(path, data)
+
+    monkeypatch.setattr(store_module, "_write_atomic", failing)
+    with pytest.raises(StoreWriteError, match=r"No space left on device\. The 2 cases stored"):
+        sweep(
+            _base(),
+            grid=GRID,
+            controllers=["pd"],
+            batch=False,
+            store=tmp_path / "s",
+            progress=False,
+        )
+    assert len(load_sweep(tmp_path / "s")) == 2
+
+
+_HALF_WRITE = r"""
+import os, sys, json
+import auvfunnel as af
+from auvfunnel import store
+real = store._write_atomic
+count = [0]
+def dying(path, data):
+    if path.parent.name == "rows":
+        count[0] += 1
+        if count[0] == 3:
+            real_open = open
+            # the process dies half-way through writing a fragment
+            import builtins
+            def half(file, mode="r", *a, **k):
+                handle = real_open(file, mode, *a, **k)
+                if "w" in mode:
+                    write = handle.write
+                    def cut(b):
+                        write(b[: len(b) // 2]); handle.flush(); os._exit(9)
+                    handle.write = cut
+                return handle
+            builtins.open = half
+    real(path, data)
+store._write_atomic = dying
+af.sweep(af.paper_scenario(1), grid={"duration": json.loads(sys.argv[2])}, controllers=["pd"],
+         batch=False, store=sys.argv[1], progress=False)
+"""
+
+
+def test_a_process_dying_mid_write_leaves_no_partial_fragment(tmp_path):
+    """The driver dies half-way through writing its third fragment: the half-written bytes are
+    in a temporary file only, never under a fragment's name (write, fsync, rename), so the
+    store reads back its two fragments without a warning and a resume finishes it."""
+    store = tmp_path / "s"
+    done = subprocess.run(
+        [sys.executable, "-c", _HALF_WRITE, str(store), json.dumps(DURATIONS)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=_env(),
+    )
+    assert done.returncode == 9, done.stderr[-2000:]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a damaged fragment would warn
+        before = load_sweep(store)
+    assert len(before) == 2
+    assert [p.name[:5] for p in (store / "rows").iterdir()].count(".tmp-") == 1
+    finished = sweep(
+        _base(), grid=GRID, controllers=["pd"], batch=False, store=store, progress=False
+    )
+    plain = sweep(_base(), grid=GRID, controllers=["pd"], batch=False, progress=False)
+    _same(finished, plain)
+
+
+def test_a_damaged_fragment_is_detected_and_its_cases_rerun(tmp_path):
+    """One fragment truncated, one with a flipped byte: both are moved to corrupt/ with a
+    warning, never read as data; the resume runs exactly their cases again."""
+    store = tmp_path / "s"
+    plain = sweep(_base(), grid=GRID, controllers=["pd"], batch=False, progress=False)
+    sweep(_base(), grid=GRID, controllers=["pd"], batch=False, store=store, progress=False)
+    fragments = sorted((store / "rows").glob("*.parquet"))
+    assert len(fragments) == len(DURATIONS)
+    import pyarrow.parquet as pq
+
+    damaged = sorted(pq.read_table(fragments[i]).column("case")[0].as_py() for i in (2, 7))
+    data = fragments[2].read_bytes()
+    fragments[2].write_bytes(data[: len(data) // 3])
+    data = bytearray(fragments[7].read_bytes())
+    data[len(data) // 2] ^= 0x01
+    fragments[7].write_bytes(bytes(data))
+    with pytest.warns(RuntimeWarning, match="damaged") as caught:
+        partial = load_sweep(store)
+    assert len(caught) == 2 and len(partial) == len(DURATIONS) - 2
+    assert sorted(set(plain.index) - set(partial.index)) == damaged
+    assert sorted(p.name for p in (store / "corrupt").iterdir()) == sorted(
+        [fragments[2].name, fragments[7].name]
+    )
+    finished = sweep(
+        _base(), grid=GRID, controllers=["pd"], batch=False, store=store, progress=False
+    )
+    _same(finished, plain)
+    # the others were not run again: their rows, wall times included, are those stored before
+    pd.testing.assert_frame_equal(finished.drop(index=damaged), partial, check_exact=True)
+
+
+def test_a_store_for_another_sweep_or_version_is_refused(tmp_path, monkeypatch):
+    store = tmp_path / "s"
+    sweep(
+        _base(),
+        grid={"duration": [0.2, 0.3]},
+        samples=2,
+        seed=1,
+        controllers=["pd"],
+        store=store,
+        progress=False,
+    )
+    cases = [
+        ({"seed": 2}, r"seed: 1 in the store, 2 in this call"),
+        ({"samples": 3}, r"samples: 2 in the store, 3 in this call"),
+        ({"controllers": ["nfrlc"]}, r"controllers"),
+        ({"grid": {"duration": [0.2, 0.4]}}, r"grid\.duration: \[0\.2, 0\.3\] in the store"),
+        ({"traces": 5}, r"traces: 0 in the store, 5 in this call"),
+    ]
+    for change, message in cases:
+        kwargs = {
+            "grid": {"duration": [0.2, 0.3]},
+            "samples": 2,
+            "seed": 1,
+            "controllers": ["pd"],
+            **change,
+        }
+        with pytest.raises(StoreMismatchError, match=message):
+            sweep(_base(), store=store, progress=False, **kwargs)
+    other = _base()
+    other.record_every = other.record_every + 1
+    with pytest.raises(StoreMismatchError, match="base_scenario_sha256"):
+        sweep(
+            other,
+            grid={"duration": [0.2, 0.3]},
+            samples=2,
+            seed=1,
+            controllers=["pd"],
+            store=store,
+            progress=False,
+        )
+    monkeypatch.setattr(af, "__version__", "9.9.9")
+    with pytest.raises(StoreMismatchError, match=r"written by auvfunnel 0\.1\.0, this is 9\.9\.9"):
+        sweep(
+            _base(),
+            grid={"duration": [0.2, 0.3]},
+            samples=2,
+            seed=1,
+            controllers=["pd"],
+            store=store,
+            progress=False,
+        )
+    monkeypatch.undo()
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    with pytest.raises(StoreMismatchError, match="not a sweep store"):
+        sweep(_base(), store=tmp_path / "other", progress=False)
+    with pytest.raises(StoreMismatchError, match="holds a 'sweep' run, not a 'cases' one"):
+        run_cases(make_cases(_base()), store=store)
+
+
+def test_two_writers_are_refused(tmp_path):
+    store = SweepStore.open(tmp_path / "s", "sweep", {"x": 1})
+    with store.writing():
+        with pytest.raises(StoreBusyError, match="being written by another process"):
+            with SweepStore.open(tmp_path / "s", "sweep", {"x": 1}).writing():
+                pass
+    with SweepStore.open(tmp_path / "s", "sweep", {"x": 1}).writing():
+        pass  # released
+
+
+def test_the_progress_bar_starts_from_the_stored_cases(tmp_path, capsys):
+    store = tmp_path / "s"
+    sweep(
+        _base(),
+        grid={"duration": DURATIONS[:4]},
+        controllers=["pd"],
+        batch=False,
+        store=store,
+        progress=False,
+    )
+    fragments = sorted((store / "rows").glob("*.parquet"))
+    fragments[-1].unlink()  # one case left to run
+    capsys.readouterr()
+    sweep(
+        _base(),
+        grid={"duration": DURATIONS[:4]},
+        controllers=["pd"],
+        batch=False,
+        store=store,
+        progress=True,
+    )
+    err = capsys.readouterr().err
+    assert "3/4" in err and "4/4" in err and "0/4" not in err
+
+
+def test_run_cases_with_a_store_resumes(tmp_path):
+    cases = make_cases(
+        _base(),
+        grid={"duration": [0.2, 0.3, 0.4]},
+        samples=2,
+        seed=5,
+        controllers=["pd", "nfrlc"],
+        uncertainty=UNCERTAINTY,
+    )
+    plain = pd.DataFrame(run_cases(cases))
+    first = pd.DataFrame(run_cases(cases[:5], store=tmp_path / "part"))
+    assert len(first) == 5
+    stored = pd.DataFrame(run_cases(cases, store=tmp_path / "s"))
+    pd.testing.assert_frame_equal(_numbers(plain), _numbers(stored), check_exact=True)
+    with pytest.raises(StoreMismatchError, match="another cases"):
+        run_cases(cases[:5], store=tmp_path / "s")
+
+
+# -- runs never share a controller's state -------------------------------------------------------
+
+
+@pytest.mark.parametrize("backend", ["threads", "processes", "dask"])
+def test_parallel_cases_never_share_a_controller(backend, monkeypatch):
+    """One stateful Python controller object handed to a sweep of 8 cases on 2 workers: each
+    case must run its own copy, with exactly the numbers of the same cases run one by one with
+    fresh copies (a shared object mixes the integral states of cases running at once)."""
+    import copy
+
+    from faults import StatefulPd
+
+    if backend == "dask":
+        require("dask.distributed")
+    monkeypatch.setenv("PYTHONPATH", _env()["PYTHONPATH"])
+    controller = StatefulPd(kp=10.0, kd=30.0, ki=50.0)  # never saturated: tau is the law's
+    grid = {"duration": [round(1.0 + 0.05 * i, 2) for i in range(8)]}
+    frame = sweep(
+        _base(),
+        grid=grid,
+        controllers=[controller],
+        backend=backend,
+        workers=2,
+        batch_size=2,
+        progress=False,
+    )
+    cases = make_cases(_base(), grid=grid, controllers=[controller])
+    one_by_one = []
+    for case in cases:
+        scenario = scenario_from_dict(case["scenario"])
+        scenario.weights.enabled = False
+        one_by_one.append(af.summary(af.simulate(scenario, copy.deepcopy(controller))))
+    for (_, row), expected in zip(frame.iterrows(), one_by_one):
+        for name in ("iae", "final_abs_error", "control_energy", "total_variation"):
+            assert row[name] == expected[name], (row.name, name)
+
+
+def test_a_comparison_never_shares_a_controller():
+    """compare() runs each controller object on its own copy: the same object listed under
+    two scenarios' comparisons, run at once on threads, gives the one-by-one numbers."""
+    import copy
+    from concurrent.futures import ThreadPoolExecutor
+
+    from faults import StatefulPd
+
+    controller = StatefulPd(kp=10.0, kd=30.0, ki=50.0)
+    scenarios = []
+    for duration in (1.0, 1.1, 1.2, 1.3):
+        scenario = _base()
+        scenario.duration = duration
+        scenarios.append(scenario)
+    with ThreadPoolExecutor(4) as pool:
+        tables = list(pool.map(lambda s: af.compare(s, [controller, "pd"]).table, scenarios))
+    for scenario, table in zip(scenarios, tables):
+        alone = af.summary(af.simulate(scenario, copy.deepcopy(controller)))
+        for name in ("iae", "control_energy", "total_variation"):
+            assert table.loc["stateful_pd", name] == alone[name]
