@@ -283,7 +283,10 @@ fmi2Status advance(Instance& c, double h) {
                             " s goes past the end of the run (stopTime, or the scenario's "
                             "duration " +
                             number(c.built.duration) + " s)");
-      const Status status = c.loop->run(n);
+      Status status = c.loop->run(n);
+      // At the end: the final sample at t_n (funnel monitor, status finished).
+      if (status == Status::running && c.loop->step_index() >= c.loop->total_steps())
+        status = c.loop->run(1);
       c.time = c.loop->time();
       if (status != Status::running && status != Status::finished) {
         c.discarded = true;

@@ -151,11 +151,14 @@ def fmu_binary() -> Path:
     the file ``AUVFUNNEL_FMU_BINARY`` names. FileNotFoundError when it was not built (the wheel
     builds it where fmpy's FMI headers were found at build time)."""
     override = os.environ.get("AUVFUNNEL_FMU_BINARY")
-    path = (
-        Path(override)
+    inside = Path("fmu") / "binaries" / "linux64" / f"{MODEL_IDENTIFIER}.so"
+    # the package's folder, or the extension's (an editable install keeps the built files there)
+    candidates = (
+        [Path(override)]
         if override
-        else Path(__file__).parent / "fmu" / "binaries" / "linux64" / f"{MODEL_IDENTIFIER}.so"
+        else [Path(__file__).parent / inside, Path(_core.__file__).parent / inside]
     )
+    path = next((c for c in candidates if c.is_file()), candidates[0])
     if not path.is_file():
         raise FileNotFoundError(
             f"the FMU binary {path} is missing: the package was built without fmpy's FMI 2.0 "
@@ -296,17 +299,32 @@ _SIGNALS = {
     "nu": ("body velocity nu = (u, v, w, p, q, r)", _RATE, _VELOCITY_AXES),
     "q_d": ("desired pose q_d(t) (docs/spec.md §2)", _POSE, _AXES),
     "e": ("tracking error e = q - q_d", _POSE, _AXES),
-    "tau": ("commanded tau, held over the last communication step (0 at the start)", _WRENCH, _AXES),
+    "tau": (
+        "commanded tau, held over the last communication step (0 at the start)",
+        _WRENCH,
+        _AXES,
+    ),
     "tau_applied": ("applied wrench tau_s (Eq. 3, or B f with thrusters)", _WRENCH, _AXES),
     "eta_lower": ("lower funnel bound eta_l(t) (docs/spec.md §4)", _POSE, _AXES),
     "eta_upper": ("upper funnel bound eta_u(t)", _POSE, _AXES),
-    "margin": ("normalised funnel margin min(eta_u - e, e - eta_l)/(eta_u - eta_l) now (docs/spec.md §6)", None, _AXES),
+    "margin": (
+        "normalised funnel margin min(eta_u - e, e - eta_l)/(eta_u - eta_l) now (docs/spec.md §6)",
+        None,
+        _AXES,
+    ),
     "min_margin": ("minimum normalised funnel margin so far (docs/spec.md §6)", None, _AXES),
 }
 
 
-def _vector(variables: list, signal: str, causality: str, *, what: str | None = None,
-            start: float | None = None, variability: str = "continuous") -> None:
+def _vector(
+    variables: list,
+    signal: str,
+    causality: str,
+    *,
+    what: str | None = None,
+    start: float | None = None,
+    variability: str = "continuous",
+) -> None:
     description, units, axes = _SIGNALS[signal]
     for i in range(6):
         variables.append(
@@ -332,46 +350,102 @@ def _io_variables(what: str, scenario: _core.Scenario, inputs: str) -> list[_Var
             for i in range(thrusters):
                 v.append(
                     _Variable(
-                        f"thrust_demand[{i + 1}]", len(v), "input", "thrust_demand", i,
-                        unit="N", start=0.0,
+                        f"thrust_demand[{i + 1}]",
+                        len(v),
+                        "input",
+                        "thrust_demand",
+                        i,
+                        unit="N",
+                        start=0.0,
                         description=f"demanded force of thruster {i + 1}, held over each step "
                         "(clipped to its limits)",
                     )
                 )
         else:
-            _vector(v, "tau", "input", start=0.0,
-                    what="commanded tau (body frame), held over each communication step and "
-                    "saturated by (3) or allocated to the thrusters")
+            _vector(
+                v,
+                "tau",
+                "input",
+                start=0.0,
+                what="commanded tau (body frame), held over each communication step and "
+                "saturated by (3) or allocated to the thrusters",
+            )
         _vector(v, "q", "output")
         _vector(v, "nu", "output")
         _vector(v, "tau_applied", "output")
     elif what == "loop":
-        for signal in ("q", "nu", "q_d", "e", "tau", "tau_applied", "eta_lower", "eta_upper",
-                       "margin", "min_margin"):
+        for signal in (
+            "q",
+            "nu",
+            "q_d",
+            "e",
+            "tau",
+            "tau_applied",
+            "eta_lower",
+            "eta_upper",
+            "margin",
+            "min_margin",
+        ):
             _vector(v, signal, "output")
         v.append(
-            _Variable("status", len(v), "output", "status", 0, integer=True,
-                      variability="discrete",
-                      description="run status: 0 running, 1 finished, 2 funnel_breach, "
-                      "3 diverged, 4 singular_attitude, 5 controller_error")
+            _Variable(
+                "status",
+                len(v),
+                "output",
+                "status",
+                0,
+                integer=True,
+                variability="discrete",
+                description="run status: 0 running, 1 finished, 2 funnel_breach, "
+                "3 diverged, 4 singular_attitude, 5 controller_error",
+            )
         )
         v.append(
-            _Variable("first_breach_time", len(v), "output", "first_breach_time", 0, unit="s",
-                      variability="discrete",
-                      description="first time an error left its funnel (-1: never)")
+            _Variable(
+                "first_breach_time",
+                len(v),
+                "output",
+                "first_breach_time",
+                0,
+                unit="s",
+                variability="discrete",
+                description="first time an error left its funnel (-1: never)",
+            )
         )
     else:
-        _vector(v, "q", "input", start=0.0,
-                what="measured pose q at the step's start (held over the step)")
-        _vector(v, "nu", "input", start=0.0,
-                what="measured body velocity (read only where the scenario's measure_velocity is set)")
-        _vector(v, "tau", "output", variability="discrete",
-                what="tau_k of the law for the measurement of the step's start")
+        _vector(
+            v,
+            "q",
+            "input",
+            start=0.0,
+            what="measured pose q at the step's start (held over the step)",
+        )
+        _vector(
+            v,
+            "nu",
+            "input",
+            start=0.0,
+            what="measured body velocity (read only where the scenario's measure_velocity is set)",
+        )
+        _vector(
+            v,
+            "tau",
+            "output",
+            variability="discrete",
+            what="tau_k of the law for the measurement of the step's start",
+        )
     if thrusters and what in ("plant", "loop"):
         for i in range(thrusters):
             v.append(
-                _Variable(f"thrust[{i + 1}]", len(v), "output", "thrust", i, unit="N",
-                          description=f"delivered force of thruster {i + 1}")
+                _Variable(
+                    f"thrust[{i + 1}]",
+                    len(v),
+                    "output",
+                    "thrust",
+                    i,
+                    unit="N",
+                    description=f"delivered force of thruster {i + 1}",
+                )
             )
     return v
 
@@ -581,16 +655,13 @@ def export_fmu(
         law = _core.controller_name(_core.controller_from_name(controller))
         _core.ClosedLoop(scenario, _core.controller_from_name(law))  # refuses what cannot run
     elif inputs == "thrusters" and not len(scenario.vehicle.thrusters):
-        raise ValueError(
-            "inputs: 'thrusters' needs a vehicle with thrusters (e.g. bluerov2_heavy)"
-        )
+        raise ValueError("inputs: 'thrusters' needs a vehicle with thrusters (e.g. bluerov2_heavy)")
     entries = _scenario_entries(scenario)
     variables = _io_variables(what, scenario, inputs)
     variables += _parameters(entries)
     body = "".join(f"{key} = {' '.join(_tokens(key, value))}\n" for key, value in entries)
     variables_text = "# vr type causality signal index name\n" + "".join(
-        f"{v.vr} {'integer' if v.integer else 'real'} {v.causality} {v.signal} {v.index} "
-        f"{v.name}\n"
+        f"{v.vr} {'integer' if v.integer else 'real'} {v.causality} {v.signal} {v.index} {v.name}\n"
         for v in variables
     )
     header = f"fmu.kind = {what}\n" + (f"fmu.controller = {law}\n" if law else "")
@@ -647,9 +718,7 @@ class FmuController(Controller):
         try:
             from fmpy import extract, read_model_description
         except ImportError as error:  # pragma: no cover - the fmi extra
-            raise ImportError(
-                "FmuController needs fmpy: pip install 'auvfunnel[fmi]'"
-            ) from error
+            raise ImportError("FmuController needs fmpy: pip install 'auvfunnel[fmi]'") from error
         self.path = str(path)
         self._name = name
         md = read_model_description(self.path)
@@ -757,7 +826,9 @@ class FmuController(Controller):
             return function(*args)
         except Exception as error:
             log = "; ".join(m for m in self.messages[-3:] if m) or "no message"
-            raise RuntimeError(f"controller FMU {self.path}: {what} failed ({error}): {log}") from None
+            raise RuntimeError(
+                f"controller FMU {self.path}: {what} failed ({error}): {log}"
+            ) from None
 
     def reset(self, scenario: _core.Scenario) -> None:
         """Instantiate (or reset) the FMU for a run of ``scenario``: checks that its control
@@ -830,12 +901,24 @@ def add_cli(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("scenario", help="paper1, paper2, bluerov2_heavy, rexrov2 or a scenario TOML")
     p.add_argument("--what", required=True, choices=FMU_KINDS)
     p.add_argument("--out", required=True, help="the FMU file (NAME.fmu)")
-    p.add_argument("--controller", default="nfrlc", choices=registry.NAMES,
-                   help="the built-in law of a loop or controller FMU")
-    p.add_argument("--step", type=float, default=None,
-                   help="control period and default communication step [s] (default: the "
-                   "scenario's control_period, or 0.01)")
-    p.add_argument("--inputs", default="tau", choices=("tau", "thrusters"),
-                   help="a plant's inputs: tau, or the thrusters' forces")
+    p.add_argument(
+        "--controller",
+        default="nfrlc",
+        choices=registry.NAMES,
+        help="the built-in law of a loop or controller FMU",
+    )
+    p.add_argument(
+        "--step",
+        type=float,
+        default=None,
+        help="control period and default communication step [s] (default: the "
+        "scenario's control_period, or 0.01)",
+    )
+    p.add_argument(
+        "--inputs",
+        default="tau",
+        choices=("tau", "thrusters"),
+        help="a plant's inputs: tau, or the thrusters' forces",
+    )
     p.set_defaults(func=_cmd_export_fmu)
     return p

@@ -1,0 +1,451 @@
+"""The FMI 2.0 units (auvfunnel.fmi, docs/fmi.md), judged by importers the project did not write:
+fmpy (validation, simulation, its FMU2Slave) and libcosimpy (DNV's libcosim). The references are
+the library's own digital runs (docs/digital.md) at the same control period."""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import subprocess
+import zipfile
+
+import numpy as np
+import pytest
+
+import auvfunnel as af
+
+fmpy = pytest.importorskip("fmpy")
+pytest.importorskip("libcosimpy")
+from fmpy import read_model_description, simulate_fmu  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
+from fmpy.validation import validate_fmu  # noqa: E402
+
+from auvfunnel import fmi  # noqa: E402
+
+try:
+    fmi.fmu_binary()
+except FileNotFoundError as error:  # built without fmpy's headers
+    pytest.skip(str(error), allow_module_level=True)
+
+STEP = 0.01  # the communication step of every run [s]
+DURATION = 100.0
+
+FMI2_FUNCTIONS = """GetTypesPlatform GetVersion SetDebugLogging Instantiate FreeInstance
+SetupExperiment EnterInitializationMode ExitInitializationMode Terminate Reset GetReal GetInteger
+GetBoolean GetString SetReal SetInteger SetBoolean SetString GetFMUstate SetFMUstate FreeFMUstate
+SerializedFMUstateSize SerializeFMUstate DeSerializeFMUstate GetDirectionalDerivative
+EnterEventMode NewDiscreteStates EnterContinuousTimeMode CompletedIntegratorStep SetTime
+SetContinuousStates GetDerivatives GetEventIndicators GetContinuousStates
+GetNominalsOfContinuousStates SetRealInputDerivatives GetRealOutputDerivatives DoStep CancelStep
+GetStatus GetRealStatus GetIntegerStatus GetBooleanStatus GetStringStatus""".split()
+
+
+def rel(a, b) -> float:
+    """Largest relative deviation of a from b over the run (per sample, norm-wise)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape, (a.shape, b.shape)
+    scale = np.maximum(np.linalg.norm(b, axis=-1), 1e-300)
+    return float(np.max(np.linalg.norm(a - b, axis=-1) / scale))
+
+
+def bluerov2(control_period: float) -> af.Scenario:
+    s = af.vehicle_scenario("bluerov2_heavy")
+    s.duration = DURATION
+    s.control_period = control_period
+    s.record_every = 10  # every 10 ms, the communication points
+    return s
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    """The BlueROV2 plant (inputs tau), its NFRLC loop at T_c = 5 ms and 10 ms, and its PD as
+    a controller FMU (T_c = 10 ms)."""
+    d = tmp_path_factory.mktemp("fmu")
+    return {
+        "plant": fmi.export_fmu("bluerov2_heavy", "plant", d / "plant.fmu", step=STEP),
+        "loop": fmi.export_fmu("bluerov2_heavy", "loop", d / "loop.fmu", step=0.005),
+        "loop10": fmi.export_fmu("bluerov2_heavy", "loop", d / "loop10.fmu", step=STEP),
+        "pd": fmi.export_fmu(
+            "bluerov2_heavy", "controller", d / "pd.fmu", controller="pd", step=STEP
+        ),
+    }
+
+
+def refs(path, prefix: str, n: int = 6) -> list[int]:
+    by_name = {v.name: v.valueReference for v in read_model_description(str(path)).modelVariables}
+    return [by_name[f"{prefix}[{i}]"] for i in range(1, n + 1)]
+
+
+class Slave:
+    """An fmpy FMU2Slave with the unit's log messages collected."""
+
+    def __init__(self, path, tmp_path, stop=DURATION):
+        from fmpy import extract
+
+        self.md = read_model_description(str(path))
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=extract(str(path), unzipdir=str(tmp_path / path.stem)),
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName="test",
+            fmiCallLogger=None,
+        )
+        self.messages: list[str] = []
+        self.fmu.instantiate(callbacks=self._callbacks())
+        self.fmu.setupExperiment(startTime=0.0, stopTime=stop)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def _callbacks(self):
+        from fmpy.fmi2 import (
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+
+        libc = ctypes.CDLL(None)
+        libc.calloc.restype = ctypes.c_void_p
+        libc.free.argtypes = [ctypes.c_void_p]
+        callbacks = fmi2CallbackFunctions()
+        # the unit passes its message as the format itself (no printf arguments)
+        callbacks.logger = fmi2CallbackLoggerTYPE(
+            lambda env, name, status, category, message: self.messages.append(message.decode())
+        )
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(libc.calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(libc.free)
+        self._keep = callbacks  # alive as long as the instance
+        return callbacks
+
+    @property
+    def log(self) -> str:
+        return "\n".join(self.messages)
+
+
+# --------------------------------------------------------------------------------------------
+# What the importers check
+
+
+def test_fmpy_validate_finds_no_problem(fmus):
+    for path in (fmus["plant"], fmus["loop"], fmus["pd"]):  # (loop10 differs in a start value)
+        assert validate_fmu(str(path)) == [], path.name
+        with zipfile.ZipFile(path) as archive:
+            names = set(archive.namelist())
+        assert {
+            "modelDescription.xml",
+            "binaries/linux64/auvfunnel_fmu.so",
+            "resources/scenario.txt",
+            "resources/variables.txt",
+            "OspModelDescription.xml",
+        } <= names
+        assert path.with_name(path.stem + "_OspModelDescription.xml").is_file()
+
+
+@pytest.mark.skipif(shutil.which("nm") is None, reason="needs nm (binutils)")
+def test_nm_shows_every_fmi2_function_and_nothing_else():
+    out = subprocess.run(
+        ["nm", "-D", "--defined-only", str(fmi.fmu_binary())],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    exported = {line.split()[-1] for line in out.splitlines() if line.strip()}
+    assert {f"fmi2{f}" for f in FMI2_FUNCTIONS} <= exported
+    assert len(FMI2_FUNCTIONS) == 44
+    assert {s for s in exported if not s.startswith("fmi2")} == set()
+
+
+def test_model_description_is_complete(fmus):
+    md = read_model_description(str(fmus["loop"]))
+    assert md.coSimulation.canGetAndSetFMUstate and not md.coSimulation.canSerializeFMUstate
+    assert float(md.defaultExperiment.stepSize) == 0.005
+    params = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
+    assert params["q0[1]"].unit == "m" and params["q0[4]"].unit == "rad"
+    assert params["q0[1]"].variability == "fixed" and params["q0[1]"].initial == "exact"
+    assert float(params["control_period"].start) == 0.005
+    assert params["vehicle.inertia[1,1]"].start == "19.86"
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
+    assert [u.variable for u in md.outputs] == outputs
+    assert {v.name for v in outputs} >= {"q[1]", "q_d[6]", "tau[3]", "margin[2]", "status"}
+
+
+# --------------------------------------------------------------------------------------------
+# The loop: the library's digital loop, through fmpy and libcosimpy
+
+
+def library_loop(control_period: float):
+    return af.simulate(bluerov2(control_period), controller="nfrlc")
+
+
+def fmpy_loop(path, names):
+    return simulate_fmu(
+        str(path),
+        stop_time=DURATION,
+        step_size=STEP,
+        output_interval=STEP,
+        output=names,
+        fmi_call_logger=None,
+    )
+
+
+def libcosim_run(paths, steps, connect=None, drive=None):
+    """Runs the FMUs in libcosim (fixed step STEP) for ``steps`` steps; ``drive(k, observe,
+    override)`` may set inputs before each step. Returns the observer."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_step_size(step_size=int(round(STEP * 1e9)))
+    index = {
+        name: execution.add_local_slave(CosimLocalSlave(fmu_path=str(p), instance_name=name))
+        for name, p in paths.items()
+    }
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    manipulator = CosimManipulator.create_override()
+    execution.add_manipulator(manipulator)
+    rows = []
+
+    def observe(name, vrs):
+        return np.array(observer.last_real_values(slave_index=index[name], variable_references=vrs))
+
+    def override(name, vrs, values):
+        manipulator.slave_real_values(index[name], vrs, [float(x) for x in values])
+
+    for k in range(steps + 1):
+        rows.append(drive(k, observe, override) if drive else None)
+        if k < steps:
+            assert execution.step(), f"libcosim step {k} failed"
+    return rows
+
+
+def test_loop_fmu_in_fmpy_and_libcosimpy_equals_the_library(fmus):
+    """The NFRLC loop at T_c = 5 ms, 100 s at a 10 ms communication step (two control periods
+    per step), in both importers: the library's digital run to <= 1e-9 (measured: 0)."""
+    reference = library_loop(0.005)
+    assert reference.status_name == "finished"
+    q_names = [f"q[{i}]" for i in range(1, 7)]
+    tau_names = [f"tau[{i}]" for i in range(1, 7)]
+    result = fmpy_loop(fmus["loop"], q_names + tau_names + ["status"])
+    assert len(result) == len(reference.t) == 10001
+    np.testing.assert_allclose(result["time"], reference.t, rtol=0, atol=1e-9)
+    q = np.column_stack([result[n] for n in q_names])
+    tau = np.column_stack([result[n] for n in tau_names])
+    assert rel(q, reference.q) <= 1e-9
+    # tau at t_k is the command held over the last control period (the library records each
+    # command at its period's start, here the second 5 ms period of every step)
+    assert np.all(np.isfinite(tau)) and np.abs(tau).max() > 0
+    assert result["status"][-1] == 1  # finished
+
+    q_vr = refs(fmus["loop"], "q")
+    rows = libcosim_run(
+        {"loop": fmus["loop"]}, 10000, drive=lambda k, observe, override: observe("loop", q_vr)
+    )
+    assert rel(np.array(rows[1:]), reference.q[1:]) <= 1e-9
+
+
+def test_loop_fmu_reports_the_breach_as_discard(fmus):
+    """At T_c = 10 ms the NFRLC loses its funnel on the BlueROV2 (docs/digital.md): the unit
+    returns fmi2Discard at the library's breach time with the library's message, and the
+    trajectory up to it is the library's."""
+    reference = library_loop(STEP)
+    assert reference.status_name == "funnel_breach"
+    messages = []
+    result = simulate_fmu(
+        str(fmus["loop10"]),
+        stop_time=DURATION,
+        step_size=STEP,
+        output_interval=STEP,
+        output=[f"{p}[{i}]" for p in ("q", "tau") for i in range(1, 7)],
+        logger=lambda *args: messages.append(args[-1].decode() if args[-1] else ""),
+    )
+    assert any("funnel breach" in m for m in messages), messages
+    n = len(reference.t)
+    q = np.column_stack([result[f"q[{i}]"] for i in range(1, 7)])
+    tau = np.column_stack([result[f"tau[{i}]"] for i in range(1, 7)])
+    assert result["time"][-1] == pytest.approx(reference.status.time, abs=1e-12)
+    # the rows up to the breach are the library's: the pose, and tau at t_k + T_c the command
+    # the library recorded at t_k (held over [t_k, t_k+1))
+    assert rel(q[: n - 1], reference.q[: n - 1]) <= 1e-9
+    assert rel(tau[1 : n - 1], reference.tau[: n - 2]) <= 1e-9
+
+
+# --------------------------------------------------------------------------------------------
+# The plant: closed in Python around the unit with a PD law, against the library running the
+# same law as a user controller at the same control period
+
+
+class PosePD(af.Controller):
+    """A PD on the measured pose and body velocity towards the helix."""
+
+    def __init__(self, trajectory, kp, kd):
+        super().__init__()
+        self.trajectory, self.kp, self.kd = trajectory, np.asarray(kp), np.asarray(kd)
+
+    def law(self, t, q, nu):
+        q_d = np.asarray(self.trajectory.evaluate(t).pose)
+        return self.kp * (q_d - q) - self.kd * nu
+
+    def update(self, t, m):
+        return self.law(t, np.asarray(m.q), np.asarray(m.nu))
+
+
+def pose_pd(scenario):
+    return PosePD(scenario.trajectory, scenario.gains.pd.pd_kp, scenario.gains.pd.pd_kd)
+
+
+def test_plant_fmu_in_fmpy_and_libcosimpy_equals_the_library(fmus, tmp_path):
+    s = bluerov2(STEP)
+    s.measure_velocity = True
+    law = pose_pd(s)
+    reference = af.simulate(s, controller=law)
+    assert reference.status_name == "finished"
+    times = reference.t
+
+    # fmpy's FMU2Slave, the loop closed here
+    slave = Slave(fmus["plant"], tmp_path)
+    fmu = slave.fmu
+    q_vr, nu_vr, tau_vr = (refs(fmus["plant"], p) for p in ("q", "nu", "tau"))
+    q = np.empty((len(times), 6))
+    nu = np.empty((len(times), 6))
+    for k, t in enumerate(times):
+        q[k], nu[k] = fmu.getReal(q_vr), fmu.getReal(nu_vr)
+        if k + 1 < len(times):
+            fmu.setReal(tau_vr, list(law.law(t, q[k], nu[k])))
+            fmu.doStep(t, STEP)
+    fmu.terminate()
+    fmu.freeInstance()
+    assert rel(q, reference.q) <= 1e-9
+    assert rel(nu[1:], reference.nu[1:]) <= 1e-9
+
+    # libcosim: the same law through its observer and override manipulator
+    def drive(k, observe, override):
+        # libcosim initialises the units at its first step: its observer shows their start
+        # values (the scenario's q0, nu0: the plant's initial outputs) only after it
+        qk, nuk = observe("plant", q_vr), observe("plant", nu_vr)
+        if k == 0:
+            qk, nuk = np.array(s.q0), np.array(s.nu0)
+        override("plant", tau_vr, law.law(k * STEP, qk, nuk))
+        return qk
+
+    rows = libcosim_run({"plant": fmus["plant"]}, len(times) - 1, drive=drive)
+    assert rel(np.array(rows), reference.q) <= 1e-9
+
+
+# --------------------------------------------------------------------------------------------
+# Rollback
+
+
+def test_rollback_replays_identical_outputs(fmus, tmp_path):
+    slave = Slave(fmus["loop"], tmp_path)
+    fmu = slave.fmu
+    vrs = refs(fmus["loop"], "q") + refs(fmus["loop"], "tau")
+    t = 0.0
+    for _ in range(50):
+        fmu.doStep(t, STEP)
+        t += STEP
+    state = fmu.getFMUstate()
+    first = []
+    for k in range(20):
+        fmu.doStep(t + k * STEP, STEP)
+        first.append(fmu.getReal(vrs))
+    fmu.setFMUstate(state)
+    second = []
+    for k in range(20):
+        fmu.doStep(t + k * STEP, STEP)
+        second.append(fmu.getReal(vrs))
+    fmu.freeFMUstate(state)
+    assert np.array_equal(first, second)
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+# --------------------------------------------------------------------------------------------
+# Import: a controller FMU flying an auvfunnel vehicle
+
+
+def test_fmu_controller_equals_the_builtin_digital_pd(fmus):
+    s = bluerov2(STEP)
+    reference = af.simulate(s, controller="pd")
+    flown = af.simulate(s, controller=fmi.FmuController(fmus["pd"]))
+    assert flown.status_name == reference.status_name == "finished"
+    assert rel(flown.q, reference.q) <= 1e-12
+    assert rel(flown.tau, reference.tau) <= 1e-12
+
+
+def test_fmu_controller_refuses_wrong_variables_and_period(fmus):
+    with pytest.raises(ValueError, match=r"q\[1\] is a Real output, expected a Real input"):
+        fmi.FmuController(fmus["plant"])
+    s = bluerov2(0.005)
+    with pytest.raises(ValueError, match="control_period"):
+        af.simulate(s, controller=fmi.FmuController(fmus["pd"]))
+
+
+# --------------------------------------------------------------------------------------------
+# Errors: fmi2Error / fmi2Discard with the library's message, never a crash
+
+
+def error_message(function, *args):
+    with pytest.raises(FMICallException) as caught:
+        function(*args)
+    return caught.value
+
+
+def test_a_step_that_is_not_a_multiple_of_h_is_an_error(fmus, tmp_path):
+    slave = Slave(fmus["loop"], tmp_path)
+    error = error_message(slave.fmu.doStep, 0.0, 0.0015)
+    assert error.status == 3  # fmi2Error
+    assert "not a whole multiple of the scenario's h = dt = 0.001 s" in slave.log
+    slave = Slave(fmus["plant"], tmp_path)
+    error_message(slave.fmu.doStep, 0.0, 0.005)  # half the plant's control period
+    assert "not a whole multiple of the unit's control_period 0.01" in slave.log
+
+
+def test_a_non_finite_input_is_an_error(fmus, tmp_path):
+    slave = Slave(fmus["plant"], tmp_path)
+    error = error_message(slave.fmu.setReal, refs(fmus["plant"], "tau")[:1], [float("nan")])
+    assert error.status == 3
+    assert "the input tau[1] = nan is not finite" in slave.log
+
+
+def test_a_singular_measurement_is_a_discard_of_the_controller(fmus, tmp_path):
+    slave = Slave(fmus["pd"], tmp_path)
+    q_vr = refs(fmus["pd"], "q")
+    slave.fmu.setReal(q_vr, [0.0, 0.0, 0.0, 0.0, np.pi / 2, 0.0])
+    error = error_message(slave.fmu.doStep, 0.0, STEP)
+    assert error.status == 2  # fmi2Discard
+    assert "attitude singularity" in slave.log
+
+
+def test_export_refuses_what_cannot_run(tmp_path):
+    with pytest.raises(ValueError, match="control_period"):
+        fmi.export_fmu("bluerov2_heavy", "loop", tmp_path / "x.fmu", step=0.0015)
+    with pytest.raises(ValueError, match="what"):
+        fmi.export_fmu("bluerov2_heavy", "vehicle", tmp_path / "x.fmu")
+    with pytest.raises(ValueError, match="thrusters"):
+        fmi.export_fmu("paper1", "plant", tmp_path / "x.fmu", inputs="thrusters")
+
+
+# --------------------------------------------------------------------------------------------
+# A deliberate breakage: a value reference shifted in modelDescription.xml is seen
+
+
+def test_a_shifted_value_reference_is_seen(fmus, tmp_path):
+    broken = tmp_path / "broken.fmu"
+    with zipfile.ZipFile(fmus["loop"]) as source, zipfile.ZipFile(broken, "w") as target:
+        for item in source.namelist():
+            data = source.read(item)
+            if item == "modelDescription.xml":  # q[1] reads the output of q[2]
+                data = data.replace(
+                    b'name="q[1]" valueReference="0"', b'name="q[1]" valueReference="1"'
+                )
+            target.writestr(item, data)
+    reference = library_loop(0.005)
+    result = simulate_fmu(
+        str(broken), stop_time=1.0, step_size=STEP, output_interval=STEP, output=["q[1]"]
+    )
+    assert rel(result["q[1]"][:, None], reference.q[: len(result), :1]) > 1e-3
