@@ -26,7 +26,7 @@ import tempfile
 import uuid
 import zipfile
 from pathlib import Path
-from typing import Any, Union
+from typing import Any
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -616,9 +616,9 @@ def _osp_description(variables: list[_Variable]) -> str:
 
 
 def export_fmu(
-    scenario: Union[_core.Scenario, str, os.PathLike],
+    scenario: _core.Scenario | str | os.PathLike,
     what: str,
-    out: Union[str, os.PathLike],
+    out: str | os.PathLike,
     *,
     controller: str = "nfrlc",
     step: float | None = None,
@@ -713,7 +713,7 @@ class FmuController(Controller):
     log messages.
     """
 
-    def __init__(self, path: Union[str, os.PathLike], *, name: str | None = None) -> None:
+    def __init__(self, path: str | os.PathLike, *, name: str | None = None) -> None:
         super().__init__()
         try:
             from fmpy import extract, read_model_description
