@@ -36,7 +36,7 @@ from .scenarios import (  # (the name tuples are documented with auvfunnel.scena
     vehicle_scenario,
 )
 from .simulation import Result, SensorSamples, load, simulate, simulate_batch
-from .sweep import sweep
+from .sweep import load_sweep, sweep
 from .uncertainty import Uncertainty, perturb
 
 __version__ = "0.1.0"
@@ -97,6 +97,7 @@ __all__ = [
     "report",  # noqa: F405  (served by __getattr__, from auvfunnel.paper)
     "summary",
     "sweep",
+    "load_sweep",
     "ControllerKind",
     "Result",
     "SensorSamples",

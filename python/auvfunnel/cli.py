@@ -7,7 +7,9 @@ auvfunnel compare paper2 --controllers nfrlc ppc_mnn nppofc pd --out cmp/
 auvfunnel report --out report/
 auvfunnel run paper1 --controller nfrlc --control-period 0.01 --delay 0.01 --out digital/
 auvfunnel run paper1 --controller mypackage.controllers:MyController --control-period 0.01
-auvfunnel digital-study --out digital_study/
+auvfunnel digital-study --out digital_study/ --store digital_store/
+auvfunnel sweep paper1 --controllers nfrlc pd --samples 200 --uncertainty inertia=0.2 \
+    --store mc_store/ --out mc/     # kill it at any moment; the same line resumes it
 """
 
 from __future__ import annotations
@@ -177,8 +179,94 @@ def cmd_digital_study(args: argparse.Namespace) -> int:
     from .paper.studies import main as study
 
     return study(
-        ["--out", args.out] + ([] if args.duration is None else ["--duration", str(args.duration)])
+        ["--out", args.out]
+        + ([] if args.duration is None else ["--duration", str(args.duration)])
+        + ([] if args.store is None else ["--store", args.store])
     )
+
+
+def _assignments(items: Sequence[str], what: str) -> dict[str, str]:
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name or not value:
+            raise ValueError(f"{what}: expected NAME=VALUE, got {item!r}")
+        out[name] = value
+    return out
+
+
+def _uncertainty(items: Sequence[str]):
+    from dataclasses import fields
+
+    from .uncertainty import Uncertainty
+
+    known = {f.name: f.type for f in fields(Uncertainty)}
+    values: dict = {}
+    for name, text in _assignments(items, "--uncertainty").items():
+        if name not in known:
+            raise ValueError(f"--uncertainty: unknown field {name!r} (one of {', '.join(known)})")
+        if name == "random_disturbance_phase":
+            if text.lower() not in ("true", "false", "1", "0"):
+                raise ValueError(f"--uncertainty: {name} takes true or false, got {text!r}")
+            values[name] = text.lower() in ("true", "1")
+        else:
+            try:
+                values[name] = float(text)
+            except ValueError:
+                raise ValueError(f"--uncertainty: {name}={text!r} is not a number") from None
+    return Uncertainty(**values) if values else None
+
+
+def _grid(items: Sequence[str]) -> dict[str, list[float]]:
+    grid = {}
+    for path, text in _assignments(items, "--grid").items():
+        try:
+            grid[path] = [float(v) for v in text.split(",")]
+        except ValueError:
+            raise ValueError(
+                f"--grid: {path}={text!r}: expected numbers separated by commas"
+            ) from None
+    return grid
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``auvfunnel sweep``: a Monte Carlo / grid sweep, resumable with ``--store``."""
+    from .store import StoreWriteError
+    from .sweep import sweep
+
+    scenario = _scenario(args.scenario, args.duration, args.partial, args.control_period)
+    controllers = [_controller(spec) for spec in args.controllers]
+    try:
+        frame = sweep(
+            scenario,
+            grid=_grid(args.grid),
+            samples=args.samples,
+            seed=args.seed,
+            controllers=controllers,
+            uncertainty=_uncertainty(args.uncertainty),
+            backend=args.backend,
+            workers=args.workers,
+            store=args.store,
+            progress=None,
+        )
+    except KeyboardInterrupt as interrupt:
+        print(f"auvfunnel: {interrupt}", file=sys.stderr)
+        return 130
+    except StoreWriteError as error:
+        print(f"auvfunnel: {error}", file=sys.stderr)
+        return 1
+    os.makedirs(args.out, exist_ok=True)
+    frame.to_csv(os.path.join(args.out, "sweep.csv"))
+    kept = frame["status"].eq("finished") & frame.filter(like="min_margin_").gt(0.0).all(axis=1)
+    table = (
+        frame.assign(kept=kept)
+        .groupby("controller")
+        .agg(cases=("status", "size"), kept=("kept", "mean"), rms_error=("rms_error", "mean"))
+    )
+    print(table.to_string())
+    where = f" (store: {args.store})" if args.store else ""
+    print(f"wrote {args.out}/sweep.csv ({len(frame)} cases){where}")
+    return 0
 
 
 def cmd_gym_baselines(args: argparse.Namespace) -> int:
@@ -273,7 +361,41 @@ def build_parser() -> argparse.ArgumentParser:
     )
     dig.add_argument("--out", default="digital_study")
     dig.add_argument("--duration", type=float, default=None)
+    dig.add_argument(
+        "--store", default=None, help="a folder: each run stored as it ends; the same line resumes"
+    )
     dig.set_defaults(func=cmd_digital_study)
+    swp = sub.add_parser(
+        "sweep", help="Monte Carlo / grid sweep over perturbed plants (resumable with --store)"
+    )
+    swp.add_argument("scenario", help="paper1, paper2, a vehicle scenario or a TOML file")
+    swp.add_argument("--controllers", nargs="+", default=["nfrlc"], help="names or module:Class")
+    swp.add_argument("--samples", type=int, default=10, help="perturbed plants per grid point")
+    swp.add_argument("--seed", type=int, default=0)
+    swp.add_argument(
+        "--uncertainty",
+        nargs="*",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="fields of auvfunnel.Uncertainty, e.g. inertia=0.2 linear_damping=0.2",
+    )
+    swp.add_argument(
+        "--grid",
+        nargs="*",
+        default=[],
+        metavar="PATH=V1,V2",
+        help="scenario parameter paths and values, e.g. gains.funnel.a[0:3]=0.5,1.0",
+    )
+    swp.add_argument("--backend", default="threads", choices=["threads", "processes", "dask"])
+    swp.add_argument("--workers", type=int, default=None)
+    swp.add_argument(
+        "--store", default=None, help="a folder: each case stored as it ends; the same line resumes"
+    )
+    swp.add_argument("--control-period", type=float, default=None)
+    swp.add_argument("--partial", action="store_true")
+    swp.add_argument("--duration", type=float, default=None)
+    swp.add_argument("--out", default="sweep")
+    swp.set_defaults(func=cmd_sweep)
     gym = sub.add_parser(
         "gym-baselines",
         help="returns of the built-in controllers on the Gymnasium env (reference scores)",

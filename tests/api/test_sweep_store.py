@@ -626,3 +626,40 @@ def test_a_comparison_never_shares_a_controller():
         alone = af.summary(af.simulate(scenario, copy.deepcopy(controller)))
         for name in ("iae", "control_energy", "total_variation"):
             assert table.loc["stateful_pd", name] == alone[name]
+
+
+def test_the_digital_study_resumes_from_its_store(tmp_path):
+    from auvfunnel.paper.studies import digital_control_study
+
+    kwargs = dict(scenarios=(1,), controllers=("pd", "nfrlc"), periods=(0.0, 0.01),
+                  delays=(0, 1), duration=0.3, progress=False)
+    plain = digital_control_study(**kwargs)
+    digital_control_study(store=tmp_path / "s", workers=1, **kwargs)
+    fragments = sorted((tmp_path / "s" / "rows").glob("*.parquet"))
+    assert len(fragments) == len(plain)  # one case per chunk: each stored as it ended
+    for fragment in fragments[1::2]:
+        fragment.unlink()
+    resumed = digital_control_study(store=tmp_path / "s", **kwargs)
+    pd.testing.assert_frame_equal(plain, resumed, check_exact=True)
+    with pytest.raises(StoreMismatchError, match=r"duration: 0\.3 in the store, 0\.4"):
+        digital_control_study(store=tmp_path / "s", **{**kwargs, "duration": 0.4})
+
+
+def test_the_command_line_sweep_resumes_and_refuses_another(tmp_path, capsys):
+    from auvfunnel.cli import main
+
+    line = ["sweep", "paper1", "--controllers", "pd", "--samples", "3", "--uncertainty",
+            "inertia=0.2", "--duration", "0.3", "--store", str(tmp_path / "s"),
+            "--out", str(tmp_path / "out")]
+    assert main(line) == 0
+    first = pd.read_csv(tmp_path / "out" / "sweep.csv")
+    (sorted((tmp_path / "s" / "rows").glob("*.parquet"))[-1]).unlink()
+    assert main(line) == 0
+    pd.testing.assert_frame_equal(
+        _numbers(first), _numbers(pd.read_csv(tmp_path / "out" / "sweep.csv"))
+    )
+    capsys.readouterr()
+    assert main(line[:7] + ["inertia=0.3"] + line[8:]) == 1
+    assert "uncertainty.inertia: 0.2 in the store, 0.3 in this call" in capsys.readouterr().err
+    assert main(line[:7] + ["inertia"] + line[8:]) == 1
+    assert "expected NAME=VALUE" in capsys.readouterr().err

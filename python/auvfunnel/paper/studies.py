@@ -91,6 +91,20 @@ def _rows(cases: Sequence[tuple], duration: float | None, batch: bool) -> list[d
     return [_row(n, c, p, d, Result.from_loop(loop)) for (n, c, p, d), loop in zip(cases, loops)]
 
 
+def _crashed_row(case: tuple, message: str) -> dict[str, Any]:
+    number, controller, period, delay = case
+    return {
+        "scenario": number,
+        "controller": controller,
+        "control_period": period,
+        "delay_periods": delay,
+        "delay": delay * period,
+        "status": "crashed",
+        "kept": False,
+        "message": message,
+    }
+
+
 def digital_control_study(
     scenarios: Sequence[int] = (1, 2),
     controllers: Sequence[str] = ("nfrlc", "ppc_mnn", "pd"),
@@ -102,6 +116,7 @@ def digital_control_study(
     batch: bool = False,
     progress: bool | None = None,
     client: Any = None,
+    store: Any = None,
 ):
     """Run every (scenario, controller, period, delay) case; return a pandas DataFrame.
 
@@ -115,6 +130,9 @@ def digital_control_study(
     per CPU; 1: serial), ``backend`` ("threads": the core releases the GIL; "processes";
     "dask" with ``client``), ``batch`` (the continuous cases in vector lanes; off by default:
     the digital cases cannot batch) and ``progress``; the rows do not depend on them.
+    ``store`` (a folder): each row is written there as its case ends and the same call again
+    runs only the cases not stored yet (:func:`auvfunnel.sweep.sweep`'s store, kind
+    ``digital_study``); a case whose process dies is a row with status ``crashed``.
     """
     import pandas as pd
 
@@ -127,17 +145,51 @@ def digital_control_study(
         for p in periods
         for d in (delays if p > 0 else (0,))
     ]
-    rows = map_chunks(
-        _rows,
-        cases,
-        (duration, batch),
-        workers=workers,
-        backend=backend,
-        client=client,
-        lanes=_core.batch_lane_width() if batch else 1,
-        progress=progress,
-        desc="digital study",
-    )
+    lanes = _core.batch_lane_width() if batch else 1
+    if store is not None:
+        from ..store import SweepStore, content_key, controller_description
+        from ..sweep import run_durable
+
+        definition = {
+            "scenarios": list(scenarios),
+            "controllers": [controller_description(c) for c in controllers],
+            "periods": list(periods),
+            "delays": list(delays),
+            "duration": duration,
+        }
+        opened = SweepStore.open(store, "digital_study", definition)
+        version = opened.manifest["package_version"]
+        place = {case: i for i, case in enumerate(cases)}
+        run_durable(
+            _rows,
+            ((content_key([list(case), duration, version]), case) for case in cases),
+            (duration, batch),
+            opened,
+            len(cases),
+            order=place.__getitem__,
+            on_crash=_crashed_row,
+            workers=workers,
+            backend=backend,
+            client=client,
+            lanes=lanes,
+            chunk=None,
+            progress=progress,
+            desc="digital study",
+        )
+        rows = SweepStore.read(store).rows()
+    else:
+        rows = map_chunks(
+            _rows,
+            cases,
+            (duration, batch),
+            workers=workers,
+            backend=backend,
+            client=client,
+            lanes=lanes,
+            progress=progress,
+            desc="digital study",
+            on_crash=_crashed_row,
+        )
     frame = pd.DataFrame(rows)
     frame.attrs["duration"] = duration
     return frame
@@ -211,9 +263,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="The digital control study (docs/digital.md).")
     parser.add_argument("--out", default="digital_study")
     parser.add_argument("--duration", type=float, default=None)
+    parser.add_argument(
+        "--store",
+        default=None,
+        help="a folder: every run is stored as it ends; rerun the same line to resume",
+    )
     args = parser.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
-    frame = digital_control_study(duration=args.duration)
+    frame = digital_control_study(duration=args.duration, store=args.store)
     frame.to_csv(os.path.join(args.out, "digital_study.csv"), index=False)
     with open(os.path.join(args.out, "digital_study.md"), "w") as handle:
         handle.write(digital_study_markdown(frame))
