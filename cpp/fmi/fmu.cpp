@@ -80,6 +80,8 @@ struct Instance {
   double period = 0.0;
   std::unique_ptr<ClosedLoop> loop;
   std::shared_ptr<BuiltinController> controller;
+  std::unique_ptr<Vehicle> vehicle;  // the controller's saturation (3)
+  std::unique_ptr<Funnel> funnel;
   Measurement measurement;
   Vector6 tau_out = Vector6::Zero();
   std::string discard_message;
@@ -223,6 +225,8 @@ void build(Instance& c) {
       s.validate();
       c.controller = make_controller(c.law);
       c.controller->reset(s);
+      c.vehicle = std::make_unique<Vehicle>(s.vehicle);
+      c.funnel = std::make_unique<Funnel>(s.gains.funnel);
       c.measurement.q.setZero();
       c.measurement.nu.setZero();
       c.measurement.tau_applied_previous.setZero();
@@ -308,11 +312,11 @@ fmi2Status advance(Instance& c, double h) {
         m.nu(i) = m.has_velocity ? input(c, "nu", std::size_t(i)) : 0.0;
       }
       evaluate_trajectory(c.built.trajectory, m.t, m.desired);
-      Funnel(c.built.gains.funnel).evaluate(m.t, m.funnel);
+      c.funnel->evaluate(m.t, m.funnel);
       try {
         const Vector6 tau = c.controller->update(m.t, m);
         if (!tau.allFinite()) throw std::runtime_error("the law returned a non-finite tau");
-        m.tau_applied_previous = Vehicle(c.built.vehicle).saturate(tau);
+        m.tau_applied_previous = c.vehicle->saturate(tau);
         c.tau_out = tau;
       } catch (const std::exception& error) {
         c.discarded = true;
