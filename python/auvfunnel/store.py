@@ -102,9 +102,18 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def _json_default(value: Any) -> Any:
+    if isinstance(value, (np.ndarray, np.generic)):
+        return value.tolist()
+    raise TypeError(f"cannot describe {type(value).__name__} in a sweep store's key")
+
+
 def canonical_json(value: Any) -> str:
-    """``value`` as JSON with sorted keys and exact floats (``repr``): equal content, equal text."""
-    return json.dumps(_plain(value), sort_keys=True, separators=(",", ":"), allow_nan=True)
+    """``value`` as JSON with sorted keys and exact floats (``repr``): equal content, equal text
+    (NumPy arrays and scalars as their lists and numbers, tuples as lists)."""
+    return json.dumps(
+        value, sort_keys=True, separators=(",", ":"), allow_nan=True, default=_json_default
+    )
 
 
 def content_key(value: Any) -> str:

@@ -1,0 +1,128 @@
+"""The durable sweep store: its overhead per case and the driver's memory over a long sweep.
+
+    python benchmarks/sweep_store.py --overhead 2000          # store vs no store, same cases
+    python benchmarks/sweep_store.py --memory 100000          # RSS over a 10^5-case stored sweep
+
+``--overhead N``: the same N short cases (Scenario 1, PD, ``--duration`` s) swept without and
+with a store (fresh folder), alternated over ``--repeats`` rounds in this process; prints the
+wall time per case of each and the store's extra time per case (median of the rounds).
+
+``--memory N``: one stored sweep of N short cases; a sampler thread reads the resident set
+(/proc/self/statm) every second; prints it at every tenth of the cases stored and the growth
+from the first tenth to the end (rows stream to the store: the driver keeps none of them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import statistics
+import tempfile
+import threading
+import time
+
+import auvfunnel as af
+
+PAGE = os.sysconf("SC_PAGE_SIZE")
+
+
+def rss() -> int:
+    with open("/proc/self/statm") as handle:
+        return int(handle.read().split()[1]) * PAGE
+
+
+def _base(duration: float):
+    scenario = af.paper_scenario(1)
+    scenario.duration = duration
+    scenario.record_every = 10
+    return scenario
+
+
+def overhead(cases: int, duration: float, repeats: int, workers: int | None) -> None:
+    base = _base(duration)
+    grid = {"duration": [duration + 1e-6 * i for i in range(cases)]}  # N distinct cases
+    plain_times, store_times = [], []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        af.sweep(base, grid=grid, controllers=["pd"], workers=workers, progress=False)
+        plain_times.append(time.perf_counter() - start)
+        folder = tempfile.mkdtemp(prefix="store-bench-")
+        try:
+            start = time.perf_counter()
+            af.sweep(base, grid=grid, controllers=["pd"], workers=workers, progress=False,
+                     store=folder)
+            store_times.append(time.perf_counter() - start)
+            fragments = len(os.listdir(os.path.join(folder, "rows")))
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+    plain, stored = statistics.median(plain_times), statistics.median(store_times)
+    print(f"{cases} cases of {duration} s (PD, Scenario 1), workers={workers}, "
+          f"median of {repeats} rounds; {fragments} fragments")
+    print(f"  without store: {1e3 * plain / cases:.3f} ms per case")
+    print(f"  with store:    {1e3 * stored / cases:.3f} ms per case "
+          f"(ratio {stored / plain:.2f}, +{1e3 * (stored - plain) / cases:.3f} ms per case)")
+
+
+def memory(cases: int, duration: float, workers: int | None) -> None:
+    base = _base(duration)
+    grid = {"duration": [duration + 1e-7 * i for i in range(cases)]}
+    folder = tempfile.mkdtemp(prefix="store-memory-")
+    samples: list[tuple[float, int, int]] = []
+    done = threading.Event()
+    rows = os.path.join(folder, "rows")
+
+    def sampler() -> None:
+        while not done.is_set():
+            stored = len(os.listdir(rows)) if os.path.isdir(rows) else 0
+            samples.append((time.perf_counter(), stored, rss()))
+            done.wait(1.0)
+
+    thread = threading.Thread(target=sampler, daemon=True)
+    start = time.perf_counter()
+    thread.start()
+    try:
+        frame = af.sweep(base, grid=grid, controllers=["pd"], workers=workers, progress=False,
+                         store=folder)
+        done.set()
+        thread.join()
+        end_rss = rss()
+        fragments = len(os.listdir(rows))
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    wall = time.perf_counter() - start
+    print(f"{cases} cases of {duration} s in {wall:.0f} s ({1e3 * wall / cases:.2f} ms per case), "
+          f"{fragments} fragments, {len(frame)} rows read back")
+    print("  stored fragments   driver RSS [MiB]")
+    step = max(1, fragments // 10)
+    shown = set()
+    for _, stored, resident in samples:
+        bucket = stored // step
+        if bucket not in shown:
+            shown.add(bucket)
+            print(f"  {stored:9d}          {resident / 2**20:8.1f}")
+    running = [r for _, s, r in samples if s >= step]
+    if running:
+        print(f"  growth from the first tenth to the last sample: "
+              f"{(running[-1] - running[0]) / 2**20:+.1f} MiB; after reading the table back: "
+              f"{end_rss / 2**20:.1f} MiB")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--overhead", type=int, default=0)
+    parser.add_argument("--memory", type=int, default=0)
+    parser.add_argument("--duration", type=float, default=0.05)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--workers", type=int, default=None)
+    args = parser.parse_args()
+    if args.overhead:
+        overhead(args.overhead, args.duration, args.repeats, args.workers)
+    if args.memory:
+        memory(args.memory, args.duration, args.workers)
+    if not (args.overhead or args.memory):
+        parser.print_help()
+
+
+if __name__ == "__main__":
+    main()
