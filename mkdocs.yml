@@ -93,6 +93,7 @@ nav:
       - Vehicle, environment and trajectories: guide/vehicles.md
       - Real vehicles, thrusters and allocation: vehicles.md
       - Sensors and the navigation filter: navigation.md
+      - Co-simulation (FMI 2.0 FMUs): fmi.md
       - The field's controllers (LC-PPC, funnel, backstepping): controllers.md
       - Metrics: guide/metrics.md
       - Comparisons, sweeps, uncertainty, Dask: guide/comparisons.md
@@ -128,6 +129,7 @@ nav:
       - Metrics: api/metrics.md
       - Comparisons and the paper report: api/comparison.md
       - Sweeps and uncertainty: api/sweep.md
+      - Co-simulation (FMI 2.0): api/fmi.md
       - Chatter (ablations, settings search): api/chatter.md
       - Plots: api/plotting.md
       - Command line: api/cli.md

@@ -23,6 +23,7 @@ from ._core import (
 from ._deprecation import lazy_attributes
 from .comparison import Comparison, compare
 from .controllers import Controller
+from .fmi import FmuController, export_fmu
 from .metrics import metrics, summary
 from .navigation import funnel_width_rule, navigation_study
 from .nmpc import NmpcController, NmpcSettings
@@ -85,6 +86,8 @@ __all__ = [
     "get_include",
     "Comparison",
     "Controller",
+    "FmuController",
+    "export_fmu",
     "Measurement",
     "NfrlcController",
     "PpcMnnController",
