@@ -7,6 +7,7 @@ from __future__ import annotations
 import ctypes
 import shutil
 import subprocess
+import tempfile
 import zipfile
 
 import numpy as np
@@ -86,7 +87,7 @@ class Slave:
         self.md = read_model_description(str(path))
         self.fmu = FMU2Slave(
             guid=self.md.guid,
-            unzipDirectory=extract(str(path), unzipdir=str(tmp_path / path.stem)),
+            unzipDirectory=extract(str(path), unzipdir=tempfile.mkdtemp(dir=tmp_path)),
             modelIdentifier=self.md.coSimulation.modelIdentifier,
             instanceName="test",
             fmiCallLogger=None,
@@ -334,6 +335,21 @@ def test_plant_fmu_in_fmpy_and_libcosimpy_equals_the_library(fmus, tmp_path):
 
     rows = libcosim_run({"plant": fmus["plant"]}, len(times) - 1, drive=drive)
     assert rel(np.array(rows), reference.q) <= 1e-9
+
+
+def test_plant_step_of_several_periods_holds_the_input(fmus, tmp_path):
+    """A 30 ms step of the plant (control period 10 ms) is three periods under the same tau."""
+    q_vr, tau_vr = refs(fmus["plant"], "q"), refs(fmus["plant"], "tau")
+    tau = [20.0, -10.0, 30.0, 1.0, -0.5, 0.8]
+    one = Slave(fmus["plant"], tmp_path).fmu
+    one.setReal(tau_vr, tau)
+    one.doStep(0.0, 3 * STEP)
+    three = Slave(fmus["plant"], tmp_path).fmu
+    three.setReal(tau_vr, tau)
+    for k in range(3):
+        three.doStep(k * STEP, STEP)
+    assert one.getReal(q_vr) == three.getReal(q_vr)
+    assert one.getReal(q_vr) != Slave(fmus["plant"], tmp_path).fmu.getReal(q_vr)
 
 
 # --------------------------------------------------------------------------------------------
