@@ -8,6 +8,8 @@ auvfunnel report --out report/
 auvfunnel run paper1 --controller nfrlc --control-period 0.01 --delay 0.01 --out digital/
 auvfunnel run paper1 --controller mypackage.controllers:MyController --control-period 0.01
 auvfunnel digital-study --out digital_study/ --store digital_store/
+auvfunnel bench core-v1 --controller my_module:MyController --out bench/mine/
+auvfunnel bench-report bench/mine/ bench/nfrlc/ --out scoreboard/
 auvfunnel sweep paper1 --controllers nfrlc pd --samples 200 --uncertainty inertia=0.2 \
     --store mc_store/ --out mc/     # kill it at any moment; the same line resumes it
 """
@@ -292,6 +294,51 @@ def cmd_gym_baselines(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    """``auvfunnel bench``: score a controller on a benchmark suite (docs/bench.md)."""
+    from . import bench
+    from .store import StoreWriteError
+
+    try:
+        result = bench.run(
+            args.suite,
+            args.controller,
+            args.out,
+            name=args.name,
+            backend=args.backend,
+            workers=args.workers,
+            progress=None,
+        )
+    except KeyboardInterrupt as interrupt:
+        print(f"auvfunnel: {interrupt}", file=sys.stderr)
+        return 130
+    except StoreWriteError as error:
+        print(f"auvfunnel: {error}", file=sys.stderr)
+        return 1
+    a = result.aggregate
+    print(
+        f"{result.controller} on {result.suite_id}: score {a['score']:.4f}, funnel kept in "
+        f"{a['kept']}/{a['cases']} cases [{a['kept_low']:.2f}, {a['kept_high']:.2f}], "
+        f"quality {a['quality']:.4f}"
+    )
+    print(
+        result.scores_frame()[
+            ["cases", "kept", "margin_median", "rms_error", "total_variation"]
+        ].to_string()
+    )
+    print(f"wrote {args.out}/results.json and timing.json")
+    return 0
+
+
+def cmd_bench_report(args: argparse.Namespace) -> int:
+    """``auvfunnel bench-report``: the scoreboard of several bench results."""
+    from .bench import report
+
+    paths = report(args.results, args.out)
+    print(f"wrote {paths['markdown']} and {paths['html']}")
+    return 0
+
+
 def _digital_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--control-period",
@@ -396,6 +443,26 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--duration", type=float, default=None)
     swp.add_argument("--out", default="sweep")
     swp.set_defaults(func=cmd_sweep)
+    bench = sub.add_parser(
+        "bench", help="score a controller on a fixed, versioned benchmark suite (core-v1, quick)"
+    )
+    bench.add_argument("suite", help="a suite id (core-v1, quick-v1), name (core) or TOML file")
+    bench.add_argument(
+        "--controller",
+        required=True,
+        help="a built-in law, module:Class of your own, or a Stable-Baselines3 policy .zip",
+    )
+    bench.add_argument("--out", required=True, help="result folder (resumes when it exists)")
+    bench.add_argument("--name", default=None, help="the name a policy is reported under")
+    bench.add_argument("--backend", default="threads", choices=["threads", "processes", "dask"])
+    bench.add_argument("--workers", type=int, default=None)
+    bench.set_defaults(func=cmd_bench)
+    bench_report = sub.add_parser(
+        "bench-report", help="a Markdown and HTML scoreboard of bench result folders"
+    )
+    bench_report.add_argument("results", nargs="+", help="folders written by auvfunnel bench")
+    bench_report.add_argument("--out", default="scoreboard")
+    bench_report.set_defaults(func=cmd_bench_report)
     gym = sub.add_parser(
         "gym-baselines",
         help="returns of the built-in controllers on the Gymnasium env (reference scores)",
