@@ -370,7 +370,8 @@ def test_import_paths_of_today_work_without_warnings():
         exec(f"from auvfunnel.gym import {', '.join(today)}", namespace)
         exec("from auvfunnel._gym_plugin import ENV_ID, register_envs", namespace)
     assert [str(w.message) for w in caught] == []
-    assert ag.__all__ == today
+    # (auvfunnel.gym.policy's names follow today's)
+    assert ag.__all__ == today + ["PolicyController", "load_policy", "check_policy"]
     assert ag.FunnelTrackingEnv is ag.envs.FunnelTrackingEnv
     assert ag.reference_returns is ag.baselines.reference_returns
     assert plugin.register_envs is ag.plugin.register_envs and plugin.ENV_ID == ag.ENV_ID

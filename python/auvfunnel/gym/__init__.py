@@ -19,7 +19,10 @@ observation spaces, rewards, starting state, episode end, arguments, version his
 * :mod:`auvfunnel.gym.envs`: the envs, their settings and the one transition implementation;
 * :mod:`auvfunnel.gym.plugin`: the ids and their registration;
 * :mod:`auvfunnel.gym.baselines`: :func:`reference_returns`, the built-in controllers' scores
-  through the same action path (``auvfunnel gym-baselines`` prints them).
+  through the same action path (``auvfunnel gym-baselines`` prints them);
+* :mod:`auvfunnel.gym.policy`: :class:`PolicyController`, a trained policy (a Stable-Baselines3
+  model or any ``obs -> action`` callable) as a controller with the env's observation and
+  action (:func:`load_policy` reads an SB3 ``.zip``, :func:`check_policy` refuses a mismatch).
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from .envs import (
     RewardWeights,
 )
 from .plugin import ENV_ID, register_envs
+from .policy import PolicyController, check_policy, load_policy
 
 __all__ = [
     "ENV_ID",
@@ -43,6 +47,9 @@ __all__ = [
     "ACTION_MODES",
     "reference_returns",
     "register_envs",
+    "PolicyController",
+    "load_policy",
+    "check_policy",
 ]
 
 register_envs()
