@@ -235,8 +235,11 @@ def test_a_trained_ppo_zip_is_scored_as_its_predict(tmp_path):
     row = int(np.flatnonzero(result.t == env.loop.time)[0])
     assert np.array_equal(np.concatenate([result.q[row], result.nu[row]]), env.loop.state[:12])
 
-    again = af.simulate(digital(scenario), pickle.loads(pickle.dumps(controller)))
-    assert np.array_equal(again.q, result.q)
+    # pickles (process backends): the loaded model, and the trained one, whose env does not
+    # pickle (the model travels as the bytes of its save)
+    for held in (controller, ag.PolicyController(model, name="ppo")):
+        again = af.simulate(digital(scenario), pickle.loads(pickle.dumps(held)))
+        assert np.array_equal(again.q, result.q)
 
 
 @pytest.mark.parametrize("name", ALGORITHMS)

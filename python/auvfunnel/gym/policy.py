@@ -250,7 +250,8 @@ class PolicyController(Controller):
         out[0:6] = _clipped((e - 0.5 * (upper + lower)) / half, s.rho_limit)
         out[6:12] = _clipped((upper - lower) / self._width0, 1.0)
         out[12:15] = _clipped(q[:3] / s.position_scale, 10.0)
-        # glibc's sin, cos and atan2, as the C++ (math.*, not NumPy's own SIMD versions)
+        # the C++ calls glibc's sin, cos and atan2: math.* are those (NumPy's own loops gave
+        # the same float32 entries in the tests, but need not)
         out[15:18] = [math.atan2(math.sin(a), math.cos(a)) for a in q[3:].tolist()]
         out[18:24] = _clipped(np.asarray(m.q_desired_dot, dtype=np.float64), s.rate_limit)
         out[24:30] = _clipped(self._previous, 1.0)
