@@ -720,6 +720,7 @@ class FmuController(Controller):
         except ImportError as error:  # pragma: no cover - the fmi extra
             raise ImportError("FmuController needs fmpy: pip install 'auvfunnel[fmi]'") from error
         self.path = str(path)
+        """The controller FMU's file."""
         self._name = name
         md = read_model_description(self.path)
         if md.fmiVersion != "2.0" or md.coSimulation is None:
@@ -767,12 +768,14 @@ class FmuController(Controller):
                 f"{self.path}: the FMU gives no DefaultExperiment stepSize (its control period)"
             )
         self.period = float(step)
+        """The control period T_c: the FMU's DefaultExperiment step [s]."""
         self._md = md
         self._tmp = tempfile.TemporaryDirectory(prefix="auvfunnel_fmu_")
         self._dir = extract(self.path, unzipdir=self._tmp.name)
         self._fmu = None
         self._time = 0.0
         self.messages: list[str] = []
+        """The FMU's log messages of the present run (its errors and discards)."""
         self._callbacks = None
 
     def name(self) -> str:
