@@ -465,3 +465,21 @@ def test_a_shifted_value_reference_is_seen(fmus, tmp_path):
         str(broken), stop_time=1.0, step_size=STEP, output_interval=STEP, output=["q[1]"]
     )
     assert rel(result["q[1]"][:, None], reference.q[: len(result), :1]) > 1e-3
+
+
+def test_add_cli_adds_export_fmu(tmp_path, capsys):
+    """``add_cli`` (wired into ``auvfunnel``'s parser by cli.py) parses and runs export-fmu."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="auvfunnel")
+    fmi.add_cli(parser.add_subparsers(dest="command", required=True))
+    out = tmp_path / "bluerov2_nfrlc.fmu"
+    args = parser.parse_args(
+        ["export-fmu", "bluerov2_heavy", "--what", "loop", "--step", "0.005", "--out", str(out)]
+    )
+    assert args.func(args) == 0
+    assert "wrote" in capsys.readouterr().out
+    md = read_model_description(str(out))
+    assert md.modelName == "auvfunnel_loop" and float(md.defaultExperiment.stepSize) == 0.005
+    with pytest.raises(SystemExit):
+        parser.parse_args(["export-fmu", "paper1", "--what", "vehicle", "--out", "x.fmu"])
