@@ -192,6 +192,7 @@ class PolicyController(Controller):
         self._name = name
         self._size = 0
         self._velocity = False
+        self._limits = np.zeros(0)
         self._tau_max = np.ones(ACTION_SIZE)
         self._width0: np.ndarray | None = None
         self._previous = np.zeros(ACTION_SIZE)
@@ -213,6 +214,18 @@ class PolicyController(Controller):
         check_policy(self, scenario)
         self._velocity = bool(scenario.measure_velocity)
         self._size = _core.ObservationSettings.size(self._velocity)
+        o = self.observation
+        self._limits = np.concatenate(
+            [
+                np.full(6, o.rho_limit),  # rho
+                np.ones(6),  # the width ratio
+                np.full(3, 10.0),  # the position over position_scale
+                np.full(3, np.inf),  # (the angles: wrapped, not clipped)
+                np.full(6, o.rate_limit),  # q_d_dot
+                np.ones(6),  # the previous action
+                np.full(6, o.rate_limit) if self._velocity else [],  # nu
+            ]
+        )
         self._tau_max = np.array(scenario.vehicle.tau_max, dtype=np.float64)
         self._width0 = None
         self._previous = np.zeros(ACTION_SIZE)
@@ -238,7 +251,6 @@ class PolicyController(Controller):
         entry. The first call of a run takes the funnel's width at t = 0 from ``m``."""
         if self._size == 0:
             raise RuntimeError("PolicyController.observe() before reset(scenario)")
-        s = self.observation
         q = np.asarray(m.q, dtype=np.float64)
         lower = np.asarray(m.eta_lower, dtype=np.float64)
         upper = np.asarray(m.eta_upper, dtype=np.float64)
@@ -246,17 +258,18 @@ class PolicyController(Controller):
             self._width0 = upper - lower  # the env's episode.width0 (its first measurement)
         e = q - np.asarray(m.q_desired, dtype=np.float64)
         half = 0.5 * (upper - lower)
-        out = np.empty(self._size, dtype=np.float32)
-        out[0:6] = _clipped((e - 0.5 * (upper + lower)) / half, s.rho_limit)
-        out[6:12] = _clipped((upper - lower) / self._width0, 1.0)
-        out[12:15] = _clipped(q[:3] / s.position_scale, 10.0)
-        # the C++ calls glibc's sin, cos and atan2: math.* are those (NumPy's own loops gave
-        # the same float32 entries in the tests, but need not)
-        out[15:18] = [math.atan2(math.sin(a), math.cos(a)) for a in q[3:].tolist()]
-        out[18:24] = _clipped(np.asarray(m.q_desired_dot, dtype=np.float64), s.rate_limit)
-        out[24:30] = _clipped(self._previous, 1.0)
+        raw = np.zeros(self._size)  # in double, each entry clipped to its own limit below
+        raw[0:6] = (e - 0.5 * (upper + lower)) / half
+        raw[6:12] = (upper - lower) / self._width0
+        raw[12:15] = q[:3] / self.observation.position_scale
+        raw[18:24] = np.asarray(m.q_desired_dot, dtype=np.float64)
+        raw[24:30] = self._previous
         if self._velocity:
-            out[30:36] = _clipped(np.asarray(m.nu, dtype=np.float64), s.rate_limit)
+            raw[30:36] = np.asarray(m.nu, dtype=np.float64)
+        out = _clipped(raw, self._limits).astype(np.float32)
+        # the angles, wrapped and not clipped: the C++ calls glibc's sin, cos and atan2, which
+        # math.* are (NumPy's own loops gave the same float32 entries in the tests, but need not)
+        out[15:18] = [math.atan2(math.sin(a), math.cos(a)) for a in q[3:].tolist()]
         return out
 
     def act(self, obs: np.ndarray) -> Any:
