@@ -489,7 +489,12 @@ def _real(x: float) -> str:
 
 
 def _model_description(
-    what: str, law: str | None, guid: str, variables: list[_Variable], scenario: _core.Scenario
+    what: str,
+    law: str | None,
+    guid: str,
+    variables: list[_Variable],
+    scenario: _core.Scenario,
+    name: str,
 ) -> str:
     description = {
         "plant": "auvfunnel 6-DOF AUV plant (docs/spec.md §1): inputs held over each step",
@@ -501,7 +506,7 @@ def _model_description(
         '<?xml version="1.0" encoding="UTF-8"?>',
         "<fmiModelDescription",
         '  fmiVersion="2.0"',
-        f'  modelName="auvfunnel_{what}"',
+        f"  modelName={quoteattr(name)}",
         f'  guid="{guid}"',
         f"  description={quoteattr(description)}",
         '  generationTool="auvfunnel.fmi"',
@@ -626,7 +631,7 @@ def export_fmu(
 ) -> Path:
     """Write an FMI 2.0 co-simulation FMU of ``scenario`` to ``out`` (``NAME.fmu``) and return
     its path; an ``OspModelDescription.xml`` is packed inside and written beside it as
-    ``NAME_OspModelDescription.xml`` (the OSP convention).
+    ``NAME_OspModelDescription.xml`` (the OSP convention: the model name is ``NAME``).
 
     ``scenario``: a :class:`Scenario`, ``"paper1"``/``"paper2"``, a vehicle scenario name
     (``"bluerov2_heavy"``) or a TOML file. ``what``: ``"plant"`` (the vehicle of docs/spec.md §1
@@ -670,11 +675,13 @@ def export_fmu(
     guid = "{" + str(uuid.UUID(digest[:32])) + "}"
     resource = f"# auvfunnel FMU scenario (auvfunnel.fmi), format 1\nfmu.guid = {guid}\n"
     resource += header + body
-    model = _model_description(what, law, guid, variables, scenario)
-    osp = _osp_description(variables)
     out = Path(out)
     if out.suffix != ".fmu":
         raise ValueError(f"out: an FMU file ends in .fmu, got {str(out)!r}")
+    # The model name is the file's stem: libcosim finds the OSP sidecar as
+    # <modelName>_OspModelDescription.xml beside the FMU.
+    model = _model_description(what, law, guid, variables, scenario, out.stem)
+    osp = _osp_description(variables)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(out.name + ".part")
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:

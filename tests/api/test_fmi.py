@@ -480,6 +480,53 @@ def test_add_cli_adds_export_fmu(tmp_path, capsys):
     assert args.func(args) == 0
     assert "wrote" in capsys.readouterr().out
     md = read_model_description(str(out))
-    assert md.modelName == "auvfunnel_loop" and float(md.defaultExperiment.stepSize) == 0.005
+    assert md.modelName == "bluerov2_nfrlc" and float(md.defaultExperiment.stepSize) == 0.005
     with pytest.raises(SystemExit):
         parser.parse_args(["export-fmu", "paper1", "--what", "vehicle", "--out", "x.fmu"])
+
+
+OSP_SYSTEM = """<?xml version="1.0" encoding="utf-8" ?>
+<OspSystemStructure xmlns="http://opensimulationplatform.com/MSMI/OSPSystemStructure" version="0.1">
+  <StartTime>0.0</StartTime>
+  <BaseStepSize>0.01</BaseStepSize>
+  <Algorithm>fixedStep</Algorithm>
+  <Simulators>
+    <Simulator name="plant" source="bluerov2_plant.fmu"/>
+    <Simulator name="pd" source="bluerov2_pd.fmu"/>
+  </Simulators>
+  <Connections>
+    <VariableGroupConnection>
+      <VariableGroup simulator="plant" name="pose_output"/>
+      <VariableGroup simulator="pd" name="pose_input"/>
+    </VariableGroupConnection>
+    <VariableGroupConnection>
+      <VariableGroup simulator="pd" name="tau_output"/>
+      <VariableGroup simulator="plant" name="tau_input"/>
+    </VariableGroupConnection>
+  </Connections>
+</OspSystemStructure>
+"""
+
+
+def test_osp_system_of_plant_and_controller_runs_in_libcosim(tmp_path):
+    """The OSP route: libcosim reads an OspSystemStructure that connects the units by the
+    variable groups of their OspModelDescription sidecars, and the PD flies the plant for 100 s
+    (with the one-period delay of a fixed-step master, so not compared with the library)."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    plant = fmi.export_fmu("bluerov2_heavy", "plant", tmp_path / "bluerov2_plant.fmu")
+    fmi.export_fmu("bluerov2_heavy", "controller", tmp_path / "bluerov2_pd.fmu", controller="pd")
+    (tmp_path / "OspSystemStructure.xml").write_text(OSP_SYSTEM)
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_osp_config_file(osp_path=str(tmp_path))
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    assert execution.simulate_until(target_time=int(DURATION * 1e9))
+    q = observer.last_real_values(
+        slave_index=execution.slave_index_from_instance_name("plant"),
+        variable_references=refs(plant, "q"),
+    )
+    q_d = af.vehicle_scenario("bluerov2_heavy").trajectory.evaluate(DURATION).pose
+    assert np.all(np.isfinite(q)) and np.max(np.abs(np.array(q) - q_d)) < 0.5, (q, q_d)
