@@ -65,14 +65,15 @@ def noisy_scenario(duration=8.0, **fields):
     return scenario
 
 
-def env_episode(scenario, act, observation=None):
-    """One episode of the env (its random parts off: the scenario as given): the observations
-    (the first and each step's), the raw actions, and the env."""
+def env_episode(scenario, act, observation=None, randomization=None):
+    """One episode of the env (by default its random parts off: the scenario as given): the
+    observations (the first and each step's), the raw actions, the env and whether it was
+    truncated."""
     env = ag.FunnelTrackingEnv(
         scenario,
         control_period=PERIOD,
         observation=observation,
-        randomization=ag.Randomization(environment_seed=False),
+        randomization=randomization or ag.Randomization(environment_seed=False),
     )
     obs, _ = env.reset(seed=0)
     observations, actions, done = [obs], [], False
@@ -92,26 +93,38 @@ def digital(scenario):
 
 
 CASES = {
-    "noise": dict(fields={}, observation=None),
+    "noise": dict(fields={}),
     "velocity, delay, tight limits": dict(
         fields={"measure_velocity": True, "measurement_delay": 0.002},
         observation=dict(rho_limit=0.3, rate_limit=0.05, position_scale=3.0),
+    ),
+    "navigation filter, randomized episode": dict(
+        fields={"navigation": "filter"},
+        filter=True,
+        randomization=dict(initial_pose_fraction=0.5, uncertainty=af.Uncertainty()),
     ),
 }
 
 
 @pytest.mark.parametrize("case", list(CASES))
 def test_a_callable_flies_the_envs_episode_bit_for_bit(case):
-    fields, settings = CASES[case]["fields"], CASES[case]["observation"]
+    fields, settings = CASES[case]["fields"], CASES[case].get("observation")
     observation = None
     if settings:
         observation = af.ObservationSettings()
         for name, value in settings.items():
             setattr(observation, name, value)
     scenario = noisy_scenario(**fields)
+    if CASES[case].get("filter"):
+        scenario.sensors = af.SensorSuite.bluerov2()  # the noise is the sensors'
+        scenario.environment.measurement_noise_std = np.zeros(6)
+        scenario.environment.seabed_depth = 30.0
+    randomization = None
+    if "randomization" in CASES[case]:
+        randomization = ag.Randomization(**CASES[case]["randomization"])
     size = 36 if scenario.measure_velocity else 30
     policy = LinearPolicy(size)
-    env_obs, env_actions, env, truncated = env_episode(scenario, policy, observation)
+    env_obs, env_actions, env, truncated = env_episode(scenario, policy, observation, randomization)
     assert truncated, "the policy must keep the funnel: the two runs then end at the same time"
     assert np.abs(env_actions).max() > 1.0  # the clipping is exercised
     if settings:  # so are the observation's limits
@@ -119,8 +132,13 @@ def test_a_callable_flies_the_envs_episode_bit_for_bit(case):
         assert np.any(np.abs(env_obs[:, 18:24]) == np.float32(settings["rate_limit"]))
 
     controller = ag.PolicyController(policy, observation, name="linear", record=True)
-    result = af.simulate(digital(scenario), controller)
+    # the episode's scenario: the one given with the env's period, or the one drawn at reset
+    flown = env.loop.scenario if randomization else digital(scenario)
+    if randomization:
+        assert not np.array_equal(flown.q0, scenario.q0)  # (drawn)
+    result = af.simulate(flown, controller)
     assert result.status_name == "finished" and result.controller == "linear"
+    assert result.navigation == flown.navigation.name
     # one update per env step, and one at t_n (the env's last observation; its tau never acts)
     built = np.array(controller.observations)
     taken = np.array(controller.actions)
