@@ -700,8 +700,10 @@ def export_fmu(
 # --------------------------------------------------------------------------------------------
 
 
-def _rebuild_fmu_controller(path: str, name: str | None) -> FmuController:
-    return FmuController(path, name=name)
+def _rebuild_fmu_controller(
+    path: str, name: str | None, variables: dict[str, str], period: float | None
+) -> FmuController:
+    return FmuController(path, name=name, variables=variables, period=period)
 
 
 class FmuController(Controller):
@@ -711,8 +713,11 @@ class FmuController(Controller):
     The FMU must have the Real inputs ``q[1]`` .. ``q[6]`` (the measured pose, m and rad), may
     have ``nu[1]`` .. ``nu[6]`` (the body velocity, set where the scenario measures it) and must
     have the Real outputs ``tau[1]`` .. ``tau[6]`` (N, N m, body frame); anything else is refused
-    here with the list of what is missing, before any run. Its ``DefaultExperiment`` step is the
-    control period: a run must use ``Scenario.control_period`` equal to it (checked at reset).
+    here with the list of what is missing, before any run. An FMU built elsewhere with other
+    names maps them with ``variables`` (``{"q": "eta", "tau": "tau_cmd"}``: ``eta[1..6]``,
+    ``tau_cmd[1..6]``). Its ``DefaultExperiment`` step is the control period (``period``
+    where the FMU gives none): a run must use ``Scenario.control_period`` equal to it (checked
+    at reset).
     Parameters named ``q0[1]`` .. ``q0[6]`` / ``nu0[...]``, where the FMU has them, are set from
     the scenario. At each sample t_k: the inputs are set to the measurement, the FMU takes one
     step from t_k of T_c, and its ``tau`` is tau_k (held over [t_k, t_k+1) by the loop). An FMU
@@ -720,7 +725,14 @@ class FmuController(Controller):
     log messages.
     """
 
-    def __init__(self, path: str | os.PathLike, *, name: str | None = None) -> None:
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        *,
+        name: str | None = None,
+        variables: dict[str, str] | None = None,
+        period: float | None = None,
+    ) -> None:
         super().__init__()
         try:
             from fmpy import extract, read_model_description
@@ -729,6 +741,14 @@ class FmuController(Controller):
         self.path = str(path)
         """The controller FMU's file."""
         self._name = name
+        self._variables = {"q": "q", "nu": "nu", "tau": "tau", **(variables or {})}
+        unknown = set(self._variables) - {"q", "nu", "tau"}
+        if unknown:
+            raise ValueError(
+                f"variables: the roles are 'q', 'nu' and 'tau', got {sorted(unknown)} (map each "
+                "role to the name of the FMU's 6 variables, e.g. {'q': 'eta'})"
+            )
+        self._period_given = period
         md = read_model_description(self.path)
         if md.fmiVersion != "2.0" or md.coSimulation is None:
             raise ValueError(
@@ -737,7 +757,8 @@ class FmuController(Controller):
             )
         by_name = {v.name: v for v in md.modelVariables}
 
-        def refs(prefix: str, causality: str, required: bool) -> list[int] | None:
+        def refs(role: str, causality: str, required: bool) -> list[int] | None:
+            prefix = self._variables[role]
             found, problems = [], []
             for i in range(1, 7):
                 v = by_name.get(f"{prefix}[{i}]")
@@ -754,7 +775,7 @@ class FmuController(Controller):
                     f"{self.path}: not a controller FMU for FmuController: "
                     + "; ".join(problems)
                     + " (it needs Real inputs q[1..6], optional Real inputs nu[1..6] and Real "
-                    "outputs tau[1..6])"
+                    "outputs tau[1..6]; other names: FmuController(path, variables={'q': ...}))"
                 )
             return found or None
 
@@ -770,9 +791,11 @@ class FmuController(Controller):
             )
         }
         step = md.defaultExperiment.stepSize if md.defaultExperiment else None
-        if step is None:
+        step = period if period is not None else step
+        if step is None or not float(step) > 0.0:
             raise ValueError(
-                f"{self.path}: the FMU gives no DefaultExperiment stepSize (its control period)"
+                f"{self.path}: the FMU gives no DefaultExperiment stepSize (its control period): "
+                "pass FmuController(path, period=...)"
             )
         self.period = float(step)
         """The control period T_c: the FMU's DefaultExperiment step [s]."""
@@ -790,7 +813,10 @@ class FmuController(Controller):
         return self._name or f"fmu:{self._md.modelName}"
 
     def __reduce_ex__(self, protocol: Any) -> tuple:
-        return (_rebuild_fmu_controller, (self.path, self._name))
+        return (
+            _rebuild_fmu_controller,
+            (self.path, self._name, dict(self._variables), self._period_given),
+        )
 
     def _logger(self, env, instance, status, category, message) -> None:
         self.messages.append(message.decode("utf-8", "replace") if message else "")

@@ -81,7 +81,7 @@ def refs(path, prefix: str, n: int = 6) -> list[int]:
 class Slave:
     """An fmpy FMU2Slave with the unit's log messages collected."""
 
-    def __init__(self, path, tmp_path, stop=DURATION):
+    def __init__(self, path, tmp_path, stop=DURATION, parameters=None, initialize=True):
         from fmpy import extract
 
         self.md = read_model_description(str(path))
@@ -96,7 +96,10 @@ class Slave:
         self.fmu.instantiate(callbacks=self._callbacks())
         self.fmu.setupExperiment(startTime=0.0, stopTime=stop)
         self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
+        if parameters:
+            self.fmu.setReal(list(parameters), list(parameters.values()))
+        if initialize:
+            self.fmu.exitInitializationMode()
 
     def _callbacks(self):
         from fmpy.fmi2 import (
@@ -530,3 +533,95 @@ def test_osp_system_of_plant_and_controller_runs_in_libcosim(tmp_path):
     )
     q_d = af.vehicle_scenario("bluerov2_heavy").trajectory.evaluate(DURATION).pose
     assert np.all(np.isfinite(q)) and np.max(np.abs(np.array(q) - q_d)) < 0.5, (q, q_d)
+
+
+# --------------------------------------------------------------------------------------------
+# More of the same: parameters, thruster inputs, the NFRLC as a controller FMU, renamed variables
+
+
+def parameter_refs(path) -> dict[str, int]:
+    md = read_model_description(str(path))
+    return {v.name: v.valueReference for v in md.modelVariables if v.causality == "parameter"}
+
+
+def test_parameters_reach_the_scenario(fmus, tmp_path):
+    """q0 set as FMU parameters gives the library's run from that q0; one outside the funnel is
+    refused at fmi2ExitInitializationMode with the library's message."""
+    p = parameter_refs(fmus["loop"])
+    s = bluerov2(0.005)
+    s.duration = 2.0
+    s.q0 = np.array(s.q0) + np.array([0.1, -0.1, 0.05, 0.02, -0.02, 0.03])
+    reference = af.simulate(s, controller="nfrlc")
+    slave = Slave(
+        fmus["loop"],
+        tmp_path,
+        stop=2.0,
+        parameters={p[f"q0[{i + 1}]"]: float(x) for i, x in enumerate(s.q0)},
+    )
+    q_vr = refs(fmus["loop"], "q")
+    q = [slave.fmu.getReal(q_vr)]
+    for k in range(200):
+        slave.fmu.doStep(k * STEP, STEP)
+        q.append(slave.fmu.getReal(q_vr))
+    assert rel(q, reference.q) <= 1e-9
+
+    bad = Slave(fmus["loop"], tmp_path, parameters={p["q0[1]"]: 100.0}, initialize=False)
+    error = error_message(bad.fmu.exitInitializationMode)
+    assert error.status == 3
+    assert "q0: the initial error on axis 0 (x) is e = 99, outside the funnel" in bad.log
+
+
+def test_plant_fmu_with_thruster_inputs_equals_the_library(tmp_path):
+    """Thruster force demands held over each 10 ms step: the library's loop driven from outside
+    (ClosedLoop.apply_thrusters) with the same demands."""
+    path = fmi.export_fmu("bluerov2_heavy", "plant", tmp_path / "t.fmu", inputs="thrusters")
+    s = bluerov2(STEP)
+    s.duration = 5.0
+    loop = af.ClosedLoop(s, af.ExternalController())
+    loop.start_external()
+    slave = Slave(path, tmp_path, stop=5.0)
+    demand_vr = refs(path, "thrust_demand", 8)
+    q_vr = refs(path, "q")
+    rng = np.random.default_rng(3)
+    for k in range(500):
+        f = rng.uniform(-20.0, 20.0, 8)
+        slave.fmu.setReal(demand_vr, list(f))
+        slave.fmu.doStep(k * STEP, STEP)
+        loop.apply_thrusters(f)
+    assert rel(slave.fmu.getReal(q_vr), np.array(loop.state[:6])) <= 1e-9
+    thrust = slave.fmu.getReal(refs(path, "thrust", 8))
+    assert np.all(np.isfinite(thrust)) and np.abs(thrust).max() > 0
+
+
+def test_fmu_controller_equals_the_builtin_digital_nfrlc(tmp_path):
+    s = bluerov2(0.005)
+    s.duration = 20.0
+    path = fmi.export_fmu(s, "controller", tmp_path / "nfrlc.fmu", controller="nfrlc")
+    reference = af.simulate(s, controller="nfrlc")
+    flown = af.simulate(s, controller=fmi.FmuController(path))
+    assert flown.status_name == reference.status_name == "finished"
+    assert rel(flown.q, reference.q) <= 1e-12
+    assert rel(flown.tau, reference.tau) <= 1e-12
+
+
+def test_fmu_controller_maps_other_names(fmus, tmp_path):
+    """A controller FMU built elsewhere with its own names (eta, tau_cmd) flies through the
+    variables mapping; without it, it is refused naming what is missing."""
+    renamed = tmp_path / "renamed.fmu"
+    with zipfile.ZipFile(fmus["pd"]) as source, zipfile.ZipFile(renamed, "w") as target:
+        for item in source.namelist():
+            data = source.read(item)
+            if item == "modelDescription.xml":
+                data = data.replace(b'name="q[', b'name="eta[').replace(
+                    b'name="tau[', b'name="tau_cmd['
+                )
+            target.writestr(item, data)
+    with pytest.raises(ValueError, match=r"q\[1\] is missing"):
+        fmi.FmuController(renamed)
+    s = bluerov2(STEP)
+    s.duration = 10.0
+    reference = af.simulate(s, controller="pd")
+    flown = af.simulate(
+        s, controller=fmi.FmuController(renamed, variables={"q": "eta", "tau": "tau_cmd"})
+    )
+    assert rel(flown.q, reference.q) <= 1e-12
