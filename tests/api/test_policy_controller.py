@@ -198,6 +198,23 @@ def test_a_scenario_the_policy_cannot_fly_says_what_to_set():
         ag.check_policy(Spaces((30,), (n,)), thrusters)
 
 
+def test_stop_at_breach_ends_the_run_in_the_period_the_env_ends_its_episode():
+    scenario = noisy_scenario(duration=4.0)
+
+    def push(obs):
+        return np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # full surge: leaves the funnel
+
+    _, actions, env, truncated = env_episode(scenario, push)
+    assert not truncated
+    goes_on = af.simulate(digital(scenario), ag.PolicyController(push))
+    stops = af.simulate(digital(scenario), ag.PolicyController(push, stop_at_breach=True))
+    assert goes_on.status_name == "finished" and goes_on.first_breach_time > 0
+    assert stops.status_name == "funnel_breach"
+    assert stops.first_breach_time == goes_on.first_breach_time
+    # the env finishes the period of the breach: its episode has that period as last step
+    assert len(actions) - 1 == int(stops.first_breach_time // PERIOD)
+
+
 def test_the_controller_pickles_and_copies_with_its_policy():
     scenario = digital(noisy_scenario(duration=2.0))
     controller = ag.PolicyController(LinearPolicy(), name="linear")

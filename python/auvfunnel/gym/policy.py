@@ -174,7 +174,7 @@ class PolicyController(Controller):
         self.policy = policy
         """The policy (an SB3 model or a callable)."""
         self.observation = _settings(
-            {key: getattr(observation, key) for key in _SETTINGS} if observation else {}
+            {} if observation is None else {key: getattr(observation, key) for key in _SETTINGS}
         )
         """The observation's settings (the env's ``observation=``)."""
         self.control_period = None if control_period is None else float(control_period)
