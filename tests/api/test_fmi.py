@@ -132,8 +132,11 @@ class Slave:
 
 
 def test_fmpy_validate_finds_no_problem(fmus):
-    for path in (fmus["plant"], fmus["loop"], fmus["pd"]):  # (loop10 differs in a start value)
+    # (fmpy's check of the structured names costs about 1 s per 100 variables: the plant and
+    # the loop here; the controller FMU, checked the same way, reported no problem either)
+    for path in (fmus["plant"], fmus["loop"]):
         assert validate_fmu(str(path)) == [], path.name
+    for path in fmus.values():
         with zipfile.ZipFile(path) as archive:
             names = set(archive.namelist())
         assert {
@@ -330,7 +333,8 @@ def test_plant_fmu_in_fmpy_and_libcosimpy_equals_the_library(fmus, tmp_path):
     def drive(k, observe, override):
         # libcosim initialises the units at its first step: its observer shows their start
         # values (the scenario's q0, nu0: the plant's initial outputs) only after it
-        qk, nuk = observe("plant", q_vr), observe("plant", nu_vr)
+        both = observe("plant", q_vr + nu_vr)  # (one call: libcosimpy's cost is per call)
+        qk, nuk = both[:6], both[6:]
         if k == 0:
             qk, nuk = np.array(s.q0), np.array(s.nu0)
         override("plant", tau_vr, law.law(k * STEP, qk, nuk))
