@@ -174,8 +174,11 @@ def test_mismatched_spaces_are_refused_before_any_step():
 
 def test_a_scenario_the_policy_cannot_fly_says_what_to_set():
     policy = LinearPolicy()
-    with pytest.raises(ValueError, match=r"set scenario.control_period = 0.05"):
-        ag.check_policy(policy, noisy_scenario())  # control_period 0: continuous
+    continuous = noisy_scenario()  # control_period 0
+    with pytest.raises(ValueError, match=r"is 0 \(the continuous.*control_period = 0.05"):
+        ag.check_policy(policy, continuous)
+    with pytest.raises(ValueError, match=r"is 0 \(the continuous.*the env's control_period"):
+        ag.check_policy(policy, continuous, control_period=None)
     other = noisy_scenario()
     other.control_period = 0.1
     with pytest.raises(ValueError, match=r"acts every 0.05 s.*control_period=0.1"):
