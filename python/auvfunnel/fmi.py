@@ -913,14 +913,17 @@ class FmuController(Controller):
 
 
 def _cmd_export_fmu(args: argparse.Namespace) -> int:
-    path = export_fmu(
-        args.scenario,
-        args.what,
-        args.out,
-        controller=args.controller,
-        step=args.step,
-        inputs=args.inputs,
-    )
+    try:
+        path = export_fmu(
+            args.scenario,
+            args.what,
+            args.out,
+            controller=args.controller,
+            step=args.step,
+            inputs=args.inputs,
+        )
+    except FileNotFoundError as error:  # no unit in this build: the command's error message
+        raise ValueError(str(error)) from None
     print(f"wrote {path} (and {path.with_name(path.stem + '_OspModelDescription.xml')})")
     return 0
 
