@@ -50,18 +50,23 @@ def overhead(cases: int, duration: float, repeats: int, workers: int | None) -> 
         folder = tempfile.mkdtemp(prefix="store-bench-")
         try:
             start = time.perf_counter()
-            af.sweep(base, grid=grid, controllers=["pd"], workers=workers, progress=False,
-                     store=folder)
+            af.sweep(
+                base, grid=grid, controllers=["pd"], workers=workers, progress=False, store=folder
+            )
             store_times.append(time.perf_counter() - start)
             fragments = len(os.listdir(os.path.join(folder, "rows")))
         finally:
             shutil.rmtree(folder, ignore_errors=True)
     plain, stored = statistics.median(plain_times), statistics.median(store_times)
-    print(f"{cases} cases of {duration} s (PD, Scenario 1), workers={workers}, "
-          f"median of {repeats} rounds; {fragments} fragments")
+    print(
+        f"{cases} cases of {duration} s (PD, Scenario 1), workers={workers}, "
+        f"median of {repeats} rounds; {fragments} fragments"
+    )
     print(f"  without store: {1e3 * plain / cases:.3f} ms per case")
-    print(f"  with store:    {1e3 * stored / cases:.3f} ms per case "
-          f"(ratio {stored / plain:.2f}, +{1e3 * (stored - plain) / cases:.3f} ms per case)")
+    print(
+        f"  with store:    {1e3 * stored / cases:.3f} ms per case "
+        f"(ratio {stored / plain:.2f}, +{1e3 * (stored - plain) / cases:.3f} ms per case)"
+    )
 
 
 def memory(cases: int, duration: float, workers: int | None) -> None:
@@ -82,8 +87,9 @@ def memory(cases: int, duration: float, workers: int | None) -> None:
     start = time.perf_counter()
     thread.start()
     try:
-        frame = af.sweep(base, grid=grid, controllers=["pd"], workers=workers, progress=False,
-                         store=folder)
+        frame = af.sweep(
+            base, grid=grid, controllers=["pd"], workers=workers, progress=False, store=folder
+        )
         done.set()
         thread.join()
         end_rss = rss()
@@ -91,8 +97,10 @@ def memory(cases: int, duration: float, workers: int | None) -> None:
     finally:
         shutil.rmtree(folder, ignore_errors=True)
     wall = time.perf_counter() - start
-    print(f"{cases} cases of {duration} s in {wall:.0f} s ({1e3 * wall / cases:.2f} ms per case), "
-          f"{fragments} fragments, {len(frame)} rows read back")
+    print(
+        f"{cases} cases of {duration} s in {wall:.0f} s ({1e3 * wall / cases:.2f} ms per case), "
+        f"{fragments} fragments, {len(frame)} rows read back"
+    )
     print("  stored fragments   driver RSS [MiB]")
     step = max(1, fragments // 10)
     shown = set()
@@ -101,11 +109,14 @@ def memory(cases: int, duration: float, workers: int | None) -> None:
         if bucket not in shown:
             shown.add(bucket)
             print(f"  {stored:9d}          {resident / 2**20:8.1f}")
-    running = [r for _, s, r in samples if s >= step]
+    running = [r for _, s, r in samples if step <= s < fragments]  # before the read-back
     if running:
-        print(f"  growth from the first tenth to the last sample: "
-              f"{(running[-1] - running[0]) / 2**20:+.1f} MiB; after reading the table back: "
-              f"{end_rss / 2**20:.1f} MiB")
+        print(
+            f"  growth from the first tenth to the last sample before the table is read "
+            f"back: {(running[-1] - running[0]) / 2**20:+.1f} MiB "
+            f"({(running[-1] - running[0]) / (0.9 * cases):.0f} B per case); after reading "
+            f"the {len(frame)}-row table back: {end_rss / 2**20:.1f} MiB"
+        )
 
 
 def main() -> None:

@@ -388,9 +388,8 @@ class SweepStore:
                 f"cases stored before are intact (auvfunnel.load_sweep({str(self.path)!r})); "
                 "free space or make the folder writable and run the same call again to finish",
             ) from error
-        if self._keys is not None:
-            for record in records:
-                self._keys.setdefault(record[_KEY], int(record.get(_ORDER, -1)))
+        # (the keys read at the start stay as they were: a long sweep keeps no per-row state)
+        self._keys = None
 
     # -- reading ---------------------------------------------------------------------------------
     def _fragments(self) -> list[Path]:

@@ -631,8 +631,14 @@ def test_a_comparison_never_shares_a_controller():
 def test_the_digital_study_resumes_from_its_store(tmp_path):
     from auvfunnel.paper.studies import digital_control_study
 
-    kwargs = dict(scenarios=(1,), controllers=("pd", "nfrlc"), periods=(0.0, 0.01),
-                  delays=(0, 1), duration=0.3, progress=False)
+    kwargs = dict(
+        scenarios=(1,),
+        controllers=("pd", "nfrlc"),
+        periods=(0.0, 0.01),
+        delays=(0, 1),
+        duration=0.3,
+        progress=False,
+    )
     plain = digital_control_study(**kwargs)
     digital_control_study(store=tmp_path / "s", workers=1, **kwargs)
     fragments = sorted((tmp_path / "s" / "rows").glob("*.parquet"))
@@ -648,9 +654,22 @@ def test_the_digital_study_resumes_from_its_store(tmp_path):
 def test_the_command_line_sweep_resumes_and_refuses_another(tmp_path, capsys):
     from auvfunnel.cli import main
 
-    line = ["sweep", "paper1", "--controllers", "pd", "--samples", "3", "--uncertainty",
-            "inertia=0.2", "--duration", "0.3", "--store", str(tmp_path / "s"),
-            "--out", str(tmp_path / "out")]
+    line = [
+        "sweep",
+        "paper1",
+        "--controllers",
+        "pd",
+        "--samples",
+        "3",
+        "--uncertainty",
+        "inertia=0.2",
+        "--duration",
+        "0.3",
+        "--store",
+        str(tmp_path / "s"),
+        "--out",
+        str(tmp_path / "out"),
+    ]
     assert main(line) == 0
     first = pd.read_csv(tmp_path / "out" / "sweep.csv")
     (sorted((tmp_path / "s" / "rows").glob("*.parquet"))[-1]).unlink()
@@ -663,3 +682,55 @@ def test_the_command_line_sweep_resumes_and_refuses_another(tmp_path, capsys):
     assert "uncertainty.inertia: 0.2 in the store, 0.3 in this call" in capsys.readouterr().err
     assert main(line[:7] + ["inertia"] + line[8:]) == 1
     assert "expected NAME=VALUE" in capsys.readouterr().err
+
+
+_STORE_MEMORY_PROBE = r"""
+import json, os, sys, threading, time
+import auvfunnel as af
+page = os.sysconf("SC_PAGE_SIZE")
+def rss():
+    with open("/proc/self/statm") as handle:
+        return int(handle.read().split()[1]) * page
+base = af.paper_scenario(1)
+base.duration, base.record_every = 0.02, 10
+n = int(sys.argv[2])
+grid = {"duration": [0.02 + 1e-7 * i for i in range(n)]}
+rows = os.path.join(sys.argv[1], "rows")
+samples = []
+done = threading.Event()
+def sample():
+    while not done.is_set():
+        stored = len(os.listdir(rows)) if os.path.isdir(rows) else 0
+        samples.append((stored, rss()))
+        done.wait(0.05)
+warm = {"duration": [0.03 + 1e-7 * i for i in range(200)]}  # imports, arenas, pools
+af.sweep(base, grid=warm, controllers=["pd"], workers=1, progress=False,
+         store=sys.argv[1] + "-warm")
+before = rss()
+thread = threading.Thread(target=sample, daemon=True)
+thread.start()
+af.sweep(base, grid=grid, controllers=["pd"], workers=1, progress=False, store=sys.argv[1])
+done.set()
+thread.join()
+total = len(os.listdir(rows))
+running = [r for s, r in samples if s < total]  # before the table is read back
+print(json.dumps({"fragments": total, "before": before, "peak": max(running)}))
+"""
+
+
+def test_a_stored_sweep_keeps_the_drivers_memory_flat(tmp_path):
+    """2000 short cases streamed to a store, after a warm-up sweep: the driver's resident set
+    peaks less than 30 MiB above where it started (cases are made as the workers need them,
+    rows go to disk). Building every case up front, as a sweep without a store does, takes
+    about 28 KiB per case here (55 MiB)."""
+    done = subprocess.run(
+        [sys.executable, "-c", _STORE_MEMORY_PROBE, str(tmp_path / "s"), "2000"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=_env(),
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    m = json.loads(done.stdout.strip().splitlines()[-1])
+    assert m["fragments"] == 2000 // af.batch_lane_width()
+    assert m["peak"] - m["before"] < 30 * 2**20, m

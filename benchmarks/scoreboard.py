@@ -1,0 +1,52 @@
+"""The scoreboard of every built-in law on a benchmark suite (docs/bench/scoreboard.md).
+
+    python benchmarks/scoreboard.py                  # core-v1, every law, all cores
+    python benchmarks/scoreboard.py --suite quick-v1 --laws pd nfrlc
+
+Each law is scored with ``auvfunnel.bench.run`` into ``benchmarks/results/<suite>/<law>/``
+(resumable: an interrupted run goes on where it stopped), then ``auvfunnel.bench.report``
+writes the Markdown page, its HTML twin and the figures into ``--out`` (default
+``docs/bench``). The NMPC (``nmpc``) is left out by default: one IPOPT solve per control
+period takes about 100 ms (docs/controllers.md), a suite of 119 cases of 60-100 s would take
+hours; pass ``--laws ... nmpc`` to include it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from auvfunnel import bench, registry
+
+ROOT = Path(__file__).resolve().parent
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--suite", default="core-v1")
+    default = [n for n in registry.NAMES + registry.FIELD_NAMES if n != "nmpc"]
+    parser.add_argument("--laws", nargs="+", default=default)
+    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--out", default=str(ROOT.parent / "docs" / "bench"))
+    args = parser.parse_args()
+    suite = bench.load_suite(args.suite)
+    folders = []
+    for law in args.laws:
+        folder = ROOT / "results" / suite.id / law
+        start = time.perf_counter()
+        result = bench.run(suite, law, folder, workers=args.workers, progress=False)
+        a = result.aggregate
+        print(
+            f"{law:13s} score {a['score']:.4f}  kept {a['kept']:3d}/{a['cases']}  "
+            f"quality {a['quality']:.4f}  ({time.perf_counter() - start:.0f} s wall, "
+            f"{result.timing.get('case_wall_time_sum', float('nan')):.0f} s of runs)",
+            flush=True,
+        )
+        folders.append(folder)
+    paths = bench.report(folders, args.out)
+    print(f"wrote {paths['markdown']} and {paths['html']}")
+
+
+if __name__ == "__main__":
+    main()
