@@ -8,6 +8,7 @@ auvfunnel report --out report/
 auvfunnel run paper1 --controller nfrlc --control-period 0.01 --delay 0.01 --out digital/
 auvfunnel run paper1 --controller mypackage.controllers:MyController --control-period 0.01
 auvfunnel digital-study --out digital_study/ --store digital_store/
+auvfunnel export-fmu bluerov2_heavy --what plant --out bluerov2.fmu
 auvfunnel bench core-v1 --controller my_module:MyController --out bench/mine/
 auvfunnel bench-report bench/mine/ bench/nfrlc/ --out scoreboard/
 auvfunnel sweep paper1 --controllers nfrlc pd --samples 200 --uncertainty inertia=0.2 \
@@ -443,6 +444,9 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--duration", type=float, default=None)
     swp.add_argument("--out", default="sweep")
     swp.set_defaults(func=cmd_sweep)
+    from .fmi import add_cli as add_fmi_cli
+
+    add_fmi_cli(sub)  # export-fmu
     bench = sub.add_parser(
         "bench", help="score a controller on a fixed, versioned benchmark suite (core-v1, quick)"
     )

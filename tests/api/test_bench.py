@@ -303,3 +303,29 @@ def test_the_command_line_scores_and_reports(quick_threads, tmp_path, capsys):
     assert "share a controller name" in capsys.readouterr().err
     assert main(["bench", "quick-v1", "--controller", "nfrlc", "--out", str(out)]) == 1
     assert 'controller: "pd" in the store, "nfrlc" in this call' in capsys.readouterr().err
+
+
+def test_a_policy_is_scored_at_its_own_rate_and_checked_before_any_case():
+    """A deterministic callable policy (obs -> action) through the env's observation and
+    action (auvfunnel.gym.PolicyController): every case runs at the policy's period; a policy
+    whose action has the wrong size is refused before any case runs."""
+    require("gymnasium")
+    from auvfunnel.gym import PolicyController
+
+    def linear(obs):
+        obs = np.asarray(obs, dtype=np.float64)
+        return np.clip(-0.5 * obs[:6], -1.0, 1.0)
+
+    policy = PolicyController(linear, control_period=0.05, name="linear_policy")
+    result = bench.run("quick-v1", policy, progress=False)
+    assert result.controller == "linear_policy" and len(result.rows) == 6
+    assert {r["status"] for r in result.rows} <= {"finished", "funnel_breach"}
+    again = bench.run(
+        "quick-v1",
+        PolicyController(linear, control_period=0.05, name="linear_policy"),
+        progress=False,
+    )
+    assert again.rows == result.rows  # deterministic
+    wrong = PolicyController(lambda obs: np.zeros(5), control_period=0.05, name="wrong")
+    with pytest.raises(ValueError, match=r"task 'paper1_short', condition 'nominal'.*\(6,\)"):
+        bench.run("quick-v1", wrong, progress=False)

@@ -144,9 +144,12 @@ def _cases(suite: Suite, controller: Any, label: str) -> list[dict[str, Any]]:
 
     out = []
     scenarios: dict[tuple[str, str], Any] = {}
+    period = _policy_period(controller)
     for case in suite.cases():
         task = suite.task(case.task)
         scenario = suite.case_scenario(case)
+        if period is not None:
+            scenario.control_period = period
         scenarios.setdefault((case.task, case.condition), scenario)
         entry = {
             "case": case.index,
@@ -166,19 +169,30 @@ def _cases(suite: Suite, controller: Any, label: str) -> list[dict[str, Any]]:
     return out
 
 
+def _is_policy(controller: Any) -> bool:
+    try:
+        from ..gym.policy import PolicyController
+    except ImportError:  # no gymnasium: no policies
+        return False
+    return isinstance(controller, PolicyController)
+
+
+def _policy_period(controller: Any) -> float | None:
+    """A policy acts at the env step it was trained at: every case of a policy runs at that
+    control period (the env's default, 0.05 s, for a policy that accepts any)."""
+    if not _is_policy(controller):
+        return None
+    return controller.control_period if controller.control_period is not None else 0.05
+
+
 def _check_policy(controller: Any, scenarios: Mapping[tuple[str, str], Any]) -> None:
-    check = getattr(controller, "check", None)
-    if check is None:
-        try:
-            from ..gym.policy import PolicyController, check_policy
-        except ImportError:
-            return
-        if not isinstance(controller, PolicyController):
-            return
-        check = lambda scenario: check_policy(controller, scenario)  # noqa: E731
+    if not _is_policy(controller):
+        return
+    from ..gym.policy import check_policy
+
     for (task, condition), scenario in scenarios.items():
         try:
-            check(scenario)
+            check_policy(controller, scenario)
         except ValueError as error:
             raise ValueError(f"task {task!r}, condition {condition!r}: {error}") from None
 
