@@ -94,6 +94,7 @@ nav:
       - Real vehicles, thrusters and allocation: vehicles.md
       - Sensors and the navigation filter: navigation.md
       - Co-simulation (FMI 2.0 FMUs): fmi.md
+      - Benchmark suites and the scoreboard: bench.md
       - The field's controllers (LC-PPC, funnel, backstepping): controllers.md
       - Metrics: guide/metrics.md
       - Comparisons, sweeps, uncertainty, Dask: guide/comparisons.md
@@ -113,6 +114,7 @@ nav:
       - Gymnasium: notebooks/10_gymnasium.ipynb
       - Chatter, step by step (notebook): notebooks/11_chatter.ipynb
       - Sensors and the navigation filter: notebooks/12_navigation.ipynb
+  - Scoreboard (core-v1): bench/scoreboard.md
   - Reproduction of the paper: reproduction.md
   - Why the NFRLC chatters: chatter.md
   - Reliability: reliability.md
@@ -130,6 +132,7 @@ nav:
       - Comparisons and the paper report: api/comparison.md
       - Sweeps and uncertainty: api/sweep.md
       - Co-simulation (FMI 2.0): api/fmi.md
+      - Benchmark suites: api/bench.md
       - Chatter (ablations, settings search): api/chatter.md
       - Plots: api/plotting.md
       - Command line: api/cli.md
