@@ -6,7 +6,9 @@
 Each law is scored with ``auvfunnel.bench.run`` into ``benchmarks/results/<suite>/<law>/``
 (resumable: an interrupted run goes on where it stopped), then ``auvfunnel.bench.report``
 writes the Markdown page, its HTML twin and the figures into ``--out`` (default
-``docs/bench``). The NMPC (``nmpc``) is left out by default: one IPOPT solve per control
+``docs/bench``); the results files are copied into the package
+(``python/auvfunnel/bench/builtin/<suite>/<law>/``), where ``auvfunnel bench-report DIR
+--builtins`` finds them. The NMPC (``nmpc``) is left out by default: one IPOPT solve per control
 period takes about 100 ms (docs/controllers.md), a suite of 119 cases of 60-100 s would take
 hours; pass ``--laws ... nmpc`` to include it.
 """
@@ -14,6 +16,7 @@ hours; pass ``--laws ... nmpc`` to include it.
 from __future__ import annotations
 
 import argparse
+import shutil
 import time
 from pathlib import Path
 
@@ -46,6 +49,13 @@ def main() -> None:
         folders.append(folder)
     paths = bench.report(folders, args.out)
     print(f"wrote {paths['markdown']} and {paths['html']}")
+    shipped = bench.BUILTIN_DIR / suite.id
+    for folder in folders:  # what `auvfunnel bench-report DIR --builtins` compares against
+        target = shipped / folder.name
+        target.mkdir(parents=True, exist_ok=True)
+        for name in ("results.json", "timing.json"):
+            shutil.copyfile(folder / name, target / name)
+    print(f"copied the results to {shipped}")
 
 
 if __name__ == "__main__":

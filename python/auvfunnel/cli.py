@@ -333,9 +333,21 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def cmd_bench_report(args: argparse.Namespace) -> int:
     """``auvfunnel bench-report``: the scoreboard of several bench results."""
-    from .bench import report
+    from .bench import builtin_results, load_result, report
 
-    paths = report(args.results, args.out)
+    results = [load_result(folder) for folder in args.results]
+    if args.builtins:
+        if not results:
+            raise ValueError("bench-report --builtins: give at least one result folder")
+        given = {r.controller for r in results}
+        shipped = [r for r in builtin_results(results[0].suite_id) if r.controller not in given]
+        if not shipped:
+            raise ValueError(
+                f"bench-report --builtins: no built-in results shipped for {results[0].suite_id} "
+                "and this package version (run benchmarks/scoreboard.py)"
+            )
+        results += shipped
+    paths = report(results, args.out)
     print(f"wrote {paths['markdown']} and {paths['html']}")
     return 0
 
@@ -464,7 +476,12 @@ def build_parser() -> argparse.ArgumentParser:
     bench_report = sub.add_parser(
         "bench-report", help="a Markdown and HTML scoreboard of bench result folders"
     )
-    bench_report.add_argument("results", nargs="+", help="folders written by auvfunnel bench")
+    bench_report.add_argument("results", nargs="*", help="folders written by auvfunnel bench")
+    bench_report.add_argument(
+        "--builtins",
+        action="store_true",
+        help="add the shipped results of every built-in law on the same suite",
+    )
     bench_report.add_argument("--out", default="scoreboard")
     bench_report.set_defaults(func=cmd_bench_report)
     gym = sub.add_parser(

@@ -329,3 +329,46 @@ def test_a_policy_is_scored_at_its_own_rate_and_checked_before_any_case():
     wrong = PolicyController(lambda obs: np.zeros(5), control_period=0.05, name="wrong")
     with pytest.raises(ValueError, match=r"task 'paper1_short', condition 'nominal'.*\(6,\)"):
         bench.run("quick-v1", wrong, progress=False)
+
+
+def test_the_shipped_scoreboard_results_are_current_and_consistent():
+    """The built-in laws' core-v1 results shipped in the package (benchmarks/scoreboard.py):
+    scored on this suite's bytes by this package version, every case present, and the
+    scores and aggregate recomputed from their rows equal to the stored ones."""
+    from auvfunnel import registry
+    from auvfunnel.bench.score import score_table
+
+    suite = bench.load_suite("core-v1")
+    shipped = bench.builtin_results(suite)
+    assert {r.controller for r in shipped} == set(registry.NAMES + registry.FIELD_NAMES) - {"nmpc"}
+    for result in shipped:
+        assert [row["case"] for row in result.rows] == list(range(len(suite.cases())))
+        assert aggregate(result.rows, suite) == result.aggregate
+        _same_scores(score_table(result.rows, suite), result.scores)
+
+
+def _same_scores(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        assert x.keys() == y.keys()
+        for k in x:
+            both_nan = isinstance(x[k], float) and math.isnan(x[k]) and math.isnan(y[k])
+            assert both_nan or x[k] == y[k], (k, x[k], y[k])
+
+
+def test_bench_report_with_the_builtins(quick_threads, tmp_path, capsys):
+    from auvfunnel.cli import main
+
+    assert (
+        main(
+            [
+                "bench-report",
+                str(quick_threads["pd"].path),
+                "--builtins",
+                "--out",
+                str(tmp_path / "b"),
+            ]
+        )
+        == 1
+    )
+    assert "no built-in results shipped for quick-v1" in capsys.readouterr().err

@@ -11,12 +11,14 @@ side by side in Markdown and static HTML. The score and its aggregate are define
 from __future__ import annotations
 
 from .report import report
-from .run import BenchResult, load_result, resolve_controller, run
+from .run import BUILTIN_DIR, BenchResult, builtin_results, load_result, resolve_controller, run
 from .score import aggregate, rank, score_table, wilson_interval
 from .suite import Condition, Suite, Task, list_suites, load_suite
 
 __all__ = [
+    "BUILTIN_DIR",
     "BenchResult",
+    "builtin_results",
     "Condition",
     "Suite",
     "Task",

@@ -128,9 +128,7 @@ def _figures(results: Sequence[BenchResult], folder: Path) -> list[tuple[str, st
     tasks = list(dict.fromkeys(s["task"] for s in ranked[0].scores))
     for task in tasks:
         conditions = [s["condition"] for s in ranked[0].scores if s["task"] == task]
-        fig, ax = plt.subplots(
-            figsize=(max(6.0, 1.4 * len(conditions) * max(1, len(names)) / 2), 3.6)
-        )
+        fig, ax = plt.subplots(figsize=(min(14.0, 2.0 + 1.4 * len(conditions)), 3.6))
         width = 0.8 / max(1, len(names))
         for j, result in enumerate(ranked):
             for i, condition in enumerate(conditions):
@@ -157,8 +155,9 @@ def _figures(results: Sequence[BenchResult], folder: Path) -> list[tuple[str, st
                         color=colors[j % len(colors)],
                     )
         ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_yscale("symlog", linthresh=0.1)  # breaches can be far deeper than margins are wide
         ax.set_xticks(range(len(conditions)), conditions, rotation=20)
-        ax.set_ylabel("smallest true-error margin")
+        ax.set_ylabel("smallest true-error margin (symlog)")
         ax.set_title(f"{task}: margin of every case (line: median; < 0: funnel left)")
         ax.legend(fontsize=8)
         fig.tight_layout()
@@ -166,29 +165,37 @@ def _figures(results: Sequence[BenchResult], folder: Path) -> list[tuple[str, st
         fig.savefig(folder / name, dpi=100)
         plt.close(fig)
         out.append((name, f"{task}: the smallest true-error margin of every case"))
-    keys = [(s["task"], s["condition"]) for s in ranked[0].scores]
-    fig, ax = plt.subplots(figsize=(max(8.0, 0.45 * len(keys) * max(1, len(names)) / 2), 3.8))
+    rows_of_panels = math.ceil(len(tasks) / 2)
+    fig, axes = plt.subplots(
+        rows_of_panels, 2, figsize=(13.0, 2.8 * rows_of_panels), squeeze=False, sharey=True
+    )
     width = 0.8 / max(1, len(names))
-    for j, result in enumerate(ranked):
-        by_key = {(s["task"], s["condition"]): s for s in result.scores}
-        xs = np.arange(len(keys)) + (j - (len(names) - 1) / 2) * width
-        rates = np.array([by_key[k]["kept_rate"] for k in keys])
-        low = rates - np.array([by_key[k]["kept_low"] for k in keys])
-        high = np.array([by_key[k]["kept_high"] for k in keys]) - rates
-        ax.errorbar(
-            xs,
-            1.0 - rates,
-            yerr=[high, low],
-            fmt="o",
-            ms=4,
-            capsize=2,
-            color=colors[j % len(colors)],
-            label=result.controller,
-        )
-    ax.set_xticks(range(len(keys)), [f"{t}\n{c}" for t, c in keys], rotation=90, fontsize=7)
-    ax.set_ylabel("breach rate (Wilson 95 %)")
-    ax.set_ylim(-0.05, 1.05)
-    ax.legend(fontsize=8, ncol=min(4, len(names)))
+    for panel, task in zip(axes.flat, tasks):
+        conditions = [s["condition"] for s in ranked[0].scores if s["task"] == task]
+        for j, result in enumerate(ranked):
+            by_key = {(s["task"], s["condition"]): s for s in result.scores}
+            xs = np.arange(len(conditions)) + (j - (len(names) - 1) / 2) * width
+            rates = np.array([by_key[(task, c)]["kept_rate"] for c in conditions])
+            low = rates - np.array([by_key[(task, c)]["kept_low"] for c in conditions])
+            high = np.array([by_key[(task, c)]["kept_high"] for c in conditions]) - rates
+            panel.errorbar(
+                xs,
+                1.0 - rates,
+                yerr=[high, low],
+                fmt="o",
+                ms=3,
+                capsize=2,
+                color=colors[j % len(colors)],
+                label=result.controller,
+            )
+        panel.set_xticks(range(len(conditions)), conditions, fontsize=8)
+        panel.set_title(task, fontsize=9)
+        panel.set_ylim(-0.05, 1.05)
+        panel.set_ylabel("breach rate")
+    for panel in list(axes.flat)[len(tasks) :]:
+        panel.set_visible(False)
+    axes.flat[0].legend(fontsize=7, ncol=min(4, len(names)))
+    fig.suptitle("Breach rate (1 - kept rate) with its Wilson 95 % interval", fontsize=10)
     fig.tight_layout()
     fig.savefig(folder / "breach_rates.png", dpi=100)
     plt.close(fig)

@@ -24,7 +24,19 @@ from ..runner import check_backend, map_chunks, workers_from
 from .score import aggregate, case_rows, failed_row, score_table
 from .suite import Suite, load_suite
 
-__all__ = ["BenchResult", "resolve_controller", "run", "load_result", "RESULTS_FORMAT"]
+__all__ = [
+    "BUILTIN_DIR",
+    "BenchResult",
+    "builtin_results",
+    "resolve_controller",
+    "run",
+    "load_result",
+    "RESULTS_FORMAT",
+]
+
+BUILTIN_DIR = Path(__file__).resolve().parent / "builtin"
+"""The built-in laws' results shipped with the package (``builtin/<suite>/<law>/``), written by
+``benchmarks/scoreboard.py``."""
 
 RESULTS_FORMAT = "auvfunnel-bench-results/1"
 """The layout version of ``results.json``."""
@@ -352,3 +364,18 @@ def load_result(folder: str | os.PathLike) -> BenchResult:
         timing=timing,
         path=target.parent,
     )
+
+
+def builtin_results(suite: str | Suite) -> list[BenchResult]:
+    """The shipped results of the built-in laws on ``suite`` (scored by this package version on
+    this suite's bytes; an empty list when none were shipped)."""
+    from .. import __version__
+
+    suite = load_suite(suite)
+    folder = BUILTIN_DIR / suite.id
+    out = []
+    for path in sorted(folder.glob("*/results.json")) if folder.is_dir() else []:
+        result = load_result(path.parent)
+        if result.suite_sha256 == suite.sha256 and result.package_version == __version__:
+            out.append(result)
+    return out
