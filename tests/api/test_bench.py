@@ -60,6 +60,14 @@ def test_the_shipped_suites_load_and_are_versioned():
     # every case's scenario is fixed by the suite: the same draw twice
     case = core.cases()[5]
     assert scenario_to_dict(core.case_scenario(case)) == scenario_to_dict(core.case_scenario(case))
+    # every sample of a condition is a case of its own: its own plant draw or its own noise
+    for task in core.tasks:
+        for condition in task.conditions:
+            group = [c for c in core.cases() if (c.task, c.condition) == (task.name, condition)]
+            texts = {
+                json.dumps(scenario_to_dict(core.case_scenario(c)), sort_keys=True) for c in group
+            }
+            assert len(texts) == len(group) == core.conditions[condition].samples
     sensors = core.scenario("bluerov2_helix", "sensors")
     assert str(sensors.navigation) == "Navigation.filter" and sensors.control_period == 0.01
     lag = core.scenario("rexrov2_helix", "thruster_lag")

@@ -185,7 +185,11 @@ class Suite:
         return scenario
 
     def case_scenario(self, case: BenchCase) -> _core.Scenario:
-        """The scenario of one case: its task and condition, and its draw."""
+        """The scenario of one case: its task and condition, and its draws. The plant is
+        perturbed from ``SeedSequence(seed, spawn_key=(t, c, k))`` where the condition has an
+        uncertainty; the seeds of the environment's random streams (noise, current) and of the
+        sensors then come from ``SeedSequence(seed, spawn_key=(t, c, k, 1))``, so that every
+        sample of a condition draws its own noise."""
         from ..uncertainty import Uncertainty, perturb
 
         scenario = self.scenario(case.task, case.condition)
@@ -193,6 +197,14 @@ class Suite:
         if condition.uncertainty:
             sequence = np.random.SeedSequence(self.seed, spawn_key=case.spawn_key)
             scenario = perturb(scenario, Uncertainty(**condition.uncertainty), sequence)
+        streams = np.random.SeedSequence(self.seed, spawn_key=(*case.spawn_key, 1))
+        environment_seed, sensor_seed = (int(v) >> 1 for v in streams.generate_state(2, np.uint64))
+        environment = scenario.environment
+        environment.seed = environment_seed
+        scenario.environment = environment
+        sensors = scenario.sensors
+        sensors.seed = sensor_seed
+        scenario.sensors = sensors
         return scenario
 
 
