@@ -177,10 +177,10 @@ def map_chunks(
     workers = check_workers(workers)
     size = chunk_size(len(items), workers, backend, client, lanes, chunk)
     parts = _chunks(items, size)
-    outputs: list = [None] * len(parts)
+    outputs: dict = {}
 
-    def keep(index: int, part: Sequence[Any], rows: list) -> None:
-        outputs[index] = rows
+    def keep(key: Any, part: Sequence[Any], rows: list) -> None:
+        outputs[key] = rows  # key: (chunk index, offset in the chunk)
 
     bar = _bar(progress, len(items), 0, desc, unit)
     try:
@@ -198,7 +198,7 @@ def map_chunks(
     finally:
         if bar is not None:
             bar.close()
-    return [row for rows in outputs for row in rows]
+    return [row for key in sorted(outputs) for row in outputs[key]]
 
 
 def _bar(progress: bool | None, total: int, initial: int, desc: str, unit: str):
@@ -246,23 +246,28 @@ def stream_chunks(
     in_flight: int | None = None,
 ) -> None:
     """Run ``fn(part, *args)`` for every ``(index, part)`` of the iterable ``chunks`` and hand
-    each result to ``sink(index, part, outputs)`` in this thread as soon as it ends.
+    each result to ``sink(key, part, outputs)`` in this thread as soon as it ends; ``key`` is
+    ``(index, offset)``, the part being ``chunk[offset:offset + len(part)]`` (a chunk is split
+    only to find an item that kills its process, below).
 
     Memory stays bounded: ``chunks`` is consumed lazily, at most ``in_flight`` (default twice
-    the workers) parts are submitted at once, and nothing is kept once ``sink`` returned.
+    the workers; with "processes" at most one per worker, since the pool hands each worker a
+    task ahead) parts are submitted at once, and nothing is kept once ``sink`` returned.
 
     Faults:
 
-    * **Ctrl-C** (KeyboardInterrupt in this thread): no new part starts; the parts already
-      running end and go to ``sink`` ("threads" and "processes": their workers ignore SIGINT;
-      "dask": unfinished parts are cancelled); then the KeyboardInterrupt propagates. A second
-      Ctrl-C stops the waiting.
+    * **Ctrl-C** (in the main thread): no new part starts (those submitted but not yet handed
+      to a worker are cancelled); the parts already running end and go to ``sink``
+      ("threads" and "processes": their workers ignore SIGINT; "dask": unfinished parts are
+      cancelled); then KeyboardInterrupt propagates. A second Ctrl-C stops at once (a process
+      pool's workers are terminated; running threads end on their own).
     * **A process that dies** ("processes": ``os._exit``, an abort, a segfault; "dask": a task
-      that killed its workers until Dask gave up, ``KilledWorker``): the pool is rebuilt and the
-      parts that were running are run again item by item, one at a time, so that the item that
-      kills its process is found; its output is ``on_crash(item, message)`` (None: a
-      :class:`WorkerCrash` is raised). A Dask worker lost for another reason is Dask's to handle:
-      it reschedules the task on another worker.
+      that killed its workers until Dask gave up, ``KilledWorker``): the pool is rebuilt; the
+      parts that had not started are submitted again as they were, those that were running are
+      split in halves and run again (bisection), down to single items that run alone, so that
+      the item that kills its process is found; its output is ``on_crash(item, message)``
+      (None: a :class:`WorkerCrash` is raised). A Dask worker lost for another reason is
+      Dask's to handle: it reschedules the task on another worker.
     * **An exception from sink** (e.g. the store's disk is full): nothing new starts, the
       running parts end unread, the exception propagates.
     """
@@ -306,118 +311,171 @@ class _Interrupts:
 
 
 def _stream_pool(fn, chunks, args, sink, workers, backend, on_crash, bar, in_flight) -> None:
+    from collections import deque
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
     count = resolve_workers(workers)
-    limit = in_flight or 2 * count
     processes = backend == "processes"
+    limit = in_flight or 2 * count
+    if processes:
+        # a process pool hands each worker one task ahead (its call queue): with at most one
+        # part per worker in flight, a part not started is always one that can be cancelled
+        limit = min(limit, count)
 
     def new_pool():
         if processes:
             return ProcessPoolExecutor(max_workers=count, initializer=_ignore_sigint)
         return ThreadPoolExecutor(max_workers=count)
 
-    def deliver(index, part, rows):
-        sink(index, part, rows)
+    def deliver(key, part, rows):
+        sink(key, part, rows)
         if bar is not None:
             bar.update(len(part))
 
-    iterator = iter(chunks)
+    # tasks are (key, part), key = (chunk index, offset of the part in its chunk): after a
+    # worker process died, a part that was running is split in halves to find the item that
+    # kills its process (bisection), a part that had not started is submitted again as it was
+    iterator = (((index, 0), part) for index, part in chunks)
+    retry: deque = deque()  # parts to submit before the iterator's
+    alone: deque = deque()  # single items that were running when a process died
     pending: dict = {}
-    pool = new_pool()
+    started: set = set()  # futures seen running (handed to a worker)
+    requeued: set = set()  # keys of parts submitted again after a break
+    pool = [new_pool()]
     interrupts = _Interrupts()
+
+    def next_task():
+        if retry:
+            return retry.popleft()
+        return next(iterator, None)
+
+    def broke() -> None:
+        """The pool broke: keep what finished, split what was running, requeue the rest."""
+        wait(list(pending))  # a broken pool reports every future
+        failed = [f for f in pending if f.exception() is not None]
+        # a part that died before it was seen running is a suspect too when no other was seen
+        # (and a part that failed twice without being seen running is one)
+        suspects = {f for f in failed if f in started or pending[f][0] in requeued}
+        suspects = suspects or set(failed)
+        for future, (key, part) in list(pending.items()):
+            if future.exception() is None:
+                deliver(key, part, future.result())
+            elif future in suspects and len(part) > 1:
+                half = len(part) // 2
+                retry.appendleft(((key[0], key[1] + half), part[half:]))
+                retry.appendleft(((key[0], key[1]), part[:half]))
+            elif future in suspects:
+                alone.append((key, part))
+            else:
+                retry.append((key, part))
+                requeued.add(key)
+        pending.clear()
+        started.clear()
+        pool[0].shutdown(wait=True, cancel_futures=True)
+        pool[0] = new_pool()
+
+    def run_alone() -> None:
+        """Each suspect item alone in the pool: the one that kills its process is a crash."""
+        while alone and not interrupts.requested:
+            key, part = alone.popleft()
+            try:
+                rows = pool[0].submit(fn, part, *args).result()
+            except BrokenProcessPool as error:
+                if on_crash is None:
+                    raise WorkerCrash(
+                        f"a worker process died while it ran {part[0]!r}: {error}"
+                    ) from None
+                rows = [on_crash(part[0], _crash_message(error))]
+                pool[0].shutdown(wait=True, cancel_futures=True)
+                pool[0] = new_pool()
+            deliver(key, part, rows)
+
     try:
         with interrupts:
-            held = None  # a part that could not be submitted (the pool broke meanwhile)
+            held = None  # a task that could not be submitted (the pool broke meanwhile)
             while True:
+                if interrupts.requested:
+                    # no new part starts: cancel those not handed to a worker yet
+                    for future in [f for f in pending if f.cancel()]:
+                        del pending[future]
+                    retry.clear()
+                    alone.clear()
+                    held = None
                 broken = False
-                while len(pending) < limit and not interrupts.requested:
-                    task = held if held is not None else next(iterator, None)
+                if alone and not pending:
+                    run_alone()
+                    continue
+                while len(pending) < limit and not interrupts.requested and not alone:
+                    task = held if held is not None else next_task()
                     if task is None:
                         break
                     try:
-                        future = pool.submit(fn, task[1], *args)
+                        future = pool[0].submit(fn, task[1], *args)
                     except BrokenProcessPool:
                         held, broken = task, True
                         break
                     held = None
                     pending[future] = task
-                if not pending and not broken:
+                if not pending and not broken and not alone:
                     break
-                done, _ = wait(list(pending), timeout=0.2, return_when=FIRST_COMPLETED)
-                for future in done:
-                    index, part = pending[future]
-                    try:
-                        rows = future.result()
-                    except BrokenProcessPool:
-                        broken = True  # a suspect, with the others still running
-                        continue
-                    deliver(index, part, rows)
-                    del pending[future]
+                if pending:
+                    done, _ = wait(list(pending), timeout=0.2, return_when=FIRST_COMPLETED)
+                    started.update(f for f in pending if f.running())
+                    for future in done:
+                        key, part = pending[future]
+                        if future.cancelled():
+                            del pending[future]
+                            continue
+                        try:
+                            rows = future.result()
+                        except BrokenProcessPool:
+                            broken = True
+                            continue
+                        deliver(key, part, rows)
+                        del pending[future]
                 if broken:
-                    pool = _isolate(fn, args, pending, pool, new_pool, deliver, on_crash)
+                    if held is not None:
+                        retry.appendleft(held)
+                        held = None
+                    broke()
             if interrupts.requested:
                 raise KeyboardInterrupt
     except KeyboardInterrupt:
         # After the first Ctrl-C in the main thread the loop above let the running parts end
-        # and stored them: this is a second Ctrl-C (stop waiting). Raised directly (a driver
+        # and stored them: this is a second Ctrl-C (stop at once). Raised directly (a driver
         # outside the main thread): no new part starts, those running end and are stored.
         for future in pending:
             future.cancel()
         if not interrupts.requested:
             try:
-                for future, (index, part) in pending.items():
+                for future, (key, part) in pending.items():
                     if not future.cancelled():
                         try:
                             rows = future.result()
                         except Exception:  # noqa: BLE001 - a part that failed is not stored
                             continue
-                        deliver(index, part, rows)
+                        deliver(key, part, rows)
             except KeyboardInterrupt:
                 pass  # Ctrl-C again: stop waiting
-        pool.shutdown(wait=False, cancel_futures=True)
+        _stop(pool[0], processes)
         raise
     except BaseException:
         for future in pending:
             future.cancel()
-        pool.shutdown(wait=True, cancel_futures=True)
+        pool[0].shutdown(wait=True, cancel_futures=True)
         raise
-    pool.shutdown(wait=True)
+    pool[0].shutdown(wait=True)
 
 
-def _isolate(fn, args, pending, pool, new_pool, deliver, on_crash):
-    """After a worker process died: deliver the parts that finished, rebuild the pool and run
-    the others again item by item, one at a time, so that the item that kills its process is
-    found (its output: ``on_crash(item, message)``). Returns the new pool."""
-    from concurrent.futures import wait
-    from concurrent.futures.process import BrokenProcessPool
-
-    wait(list(pending))  # a broken pool reports every future
-    survivors = []
-    for future, (index, part) in list(pending.items()):
-        if future.exception() is None:
-            deliver(index, part, future.result())
-        else:
-            survivors.append((index, part))
-    pending.clear()
-    pool.shutdown(wait=True, cancel_futures=True)
-    pool = new_pool()
-    for index, part in survivors:
-        rows = []
-        for item in part:
-            try:
-                rows.extend(pool.submit(fn, [item], *args).result())
-            except BrokenProcessPool as error:
-                if on_crash is None:
-                    raise WorkerCrash(
-                        f"a worker process died while it ran {item!r}: {error}"
-                    ) from None
-                rows.append(on_crash(item, _crash_message(error)))
-                pool.shutdown(wait=True, cancel_futures=True)
-                pool = new_pool()
-        deliver(index, part, rows)
-    return pool
+def _stop(pool: Any, processes: bool) -> None:
+    """Shut ``pool`` down without waiting; a process pool's workers are terminated (they
+    ignore SIGINT), a thread pool's running tasks end on their own."""
+    if processes:
+        for process in list(getattr(pool, "_processes", {}).values()):
+            with contextlib.suppress(Exception):
+                process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _crash_message(error: BaseException) -> str:
@@ -456,7 +514,7 @@ def _stream_dask(fn, chunks, args, sink, workers, client, on_crash, bar, in_flig
                     return
                 index, part = task
                 future = client.submit(fn, list(part), *args, pure=False)
-                pending[future] = (index, part)
+                pending[future] = ((index, 0), part)
                 queue.add(future)
 
         interrupts = _Interrupts()

@@ -34,7 +34,6 @@ import hashlib
 import io
 import json
 import os
-import pickle
 import time
 import uuid
 import warnings
@@ -121,10 +120,59 @@ def content_key(value: Any) -> str:
     return hashlib.sha256(canonical_json(value).encode()).hexdigest()
 
 
+def _code_identity(obj: Any) -> dict[str, Any]:
+    """A class's or function's name and the SHA-256 of its source (where Python finds it), so
+    that editing a controller's code changes the keys of its cases."""
+    import inspect
+
+    out: dict[str, Any] = {
+        "name": f"{getattr(obj, '__module__', '?')}.{getattr(obj, '__qualname__', repr(obj))}"
+    }
+    try:
+        out["source_sha256"] = hashlib.sha256(inspect.getsource(obj).encode()).hexdigest()
+    except (OSError, TypeError):
+        pass  # built in, or defined where no source is kept
+    return out
+
+
+def _canonical(value: Any, depth: int = 0) -> Any:
+    """``value`` as plain JSON data, the same in every process (sets sorted, no addresses):
+    what a controller's description is made of."""
+    if depth > 24:
+        return f"<{type(value).__qualname__}>"
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    if isinstance(value, (np.ndarray, np.generic)):
+        return value.tolist()
+    if isinstance(value, (bytes, bytearray)):
+        return {"bytes_sha256": hashlib.sha256(bytes(value)).hexdigest()}
+    if isinstance(value, Mapping):
+        return {
+            str(k): _canonical(v, depth + 1)
+            for k, v in sorted(value.items(), key=lambda i: str(i[0]))
+        }
+    if isinstance(value, (list, tuple)):
+        return [_canonical(v, depth + 1) for v in value]
+    if isinstance(value, (set, frozenset)):
+        return sorted((_canonical(v, depth + 1) for v in value), key=canonical_json)
+    if isinstance(value, type) or (callable(value) and hasattr(value, "__code__")):
+        return _code_identity(value)
+    try:
+        reduced = value.__reduce_ex__(4)
+    except Exception:  # noqa: BLE001 - an object that does not reduce: its type names it
+        return {"type": _code_identity(type(value))}
+    if isinstance(reduced, str):  # a global (e.g. an enum member)
+        return {"global": reduced}
+    return {
+        "type": _code_identity(type(value)),
+        "reduced": _canonical(list(reduced[1:3]), depth + 1),
+    }
+
+
 def controller_description(controller: Any) -> Any:
-    """What identifies a controller in a case key: a name as is; an object or a factory by its
-    name, its type and the SHA-256 of its pickle (its parameters and states); one that does not
-    pickle (threads backend only) by its name and type alone."""
+    """What identifies a controller in a case key: a name as is; an object by its name, its
+    type (with the SHA-256 of its class's source) and its state (parameters and attributes,
+    made canonical: the same in every process); a factory by its name and code."""
     from . import _core
     from .controllers import controller_label
 
@@ -132,15 +180,12 @@ def controller_description(controller: Any) -> Any:
         return controller
     if isinstance(controller, _core.ControllerKind):
         return _core.controller_name(controller)
-    kind = type(controller)
-    description = {
-        "label": controller_label(controller),
-        "type": f"{kind.__module__}.{kind.__qualname__}",
-    }
-    try:
-        description["pickle_sha256"] = hashlib.sha256(pickle.dumps(controller, 4)).hexdigest()
-    except Exception:  # noqa: BLE001 - pickling fails in many ways; the name then identifies it
-        pass
+    description = {"label": controller_label(controller)}
+    if isinstance(controller, _core.Controller):
+        description["type"] = _code_identity(type(controller))
+        description["state"] = _canonical(controller)
+    else:
+        description["factory"] = _canonical(controller)
     return description
 
 
@@ -216,7 +261,8 @@ class SweepStore:
         self._lock_handle: Any = None
         self._sequence = 0
         self._keys: dict[str, int] | None = None
-        self._traces: dict[str, Path] = {}
+        self.stored_count = 0
+        """Cases stored: those found by :meth:`keys` and those written since (no re-read)."""
 
     # -- opening ---------------------------------------------------------------------------------
     @classmethod
@@ -310,8 +356,9 @@ class SweepStore:
         import fcntl
 
         try:
-            # read-only: a lock held open for writing would keep the folder's file system from
-            # being remounted read-only (and flock needs no write access)
+            # read-only where it can (a file held open for writing keeps a file system from
+            # being remounted read-only); NFS emulates flock with fcntl locks, which need a file
+            # open for writing: then read-write
             fd = os.open(self.path / ".lock", os.O_RDONLY | os.O_CREAT, 0o644)
             handle = os.fdopen(fd, "rb")
         except OSError as error:
@@ -319,13 +366,24 @@ class SweepStore:
                 error.errno, f"sweep store {self.path}: cannot open its lock: {error.strerror}"
             ) from error
         try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as error:
+                if error.errno != errno.EBADF:
+                    raise
+                handle.close()  # NFS: the lock needs write access
+                handle = os.fdopen(os.open(self.path / ".lock", os.O_RDWR), "rb")
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as error:
             handle.close()
-            raise StoreBusyError(
-                f"sweep store {self.path} is being written by another process; wait for it to "
-                "end (or stop it) and run again"
-            ) from None
+            if error.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                raise StoreBusyError(
+                    f"sweep store {self.path} is being written by another process; wait for it "
+                    "to end (or stop it) and run again"
+                ) from None
+            raise StoreWriteError(
+                error.errno, f"sweep store {self.path}: cannot lock it: {error.strerror}"
+            ) from error
         self._lock_handle = handle
         try:
             yield self
@@ -338,9 +396,6 @@ class SweepStore:
         """Store ``rows`` (dicts with an ``_order``: their place in the run) under ``keys``:
         their traces first (one file per case), then one fragment; each atomic and fsync-ed.
         An OSError becomes a :class:`StoreWriteError` naming the path."""
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
         if not rows:
             return
         records = []
@@ -355,32 +410,12 @@ class SweepStore:
                     data = buffer.getvalue()
                     target = self.path / "traces" / f"{key}-{_sha(data)}.npz"
                     _write_atomic(target, data)
-                    self._traces[key] = target
                     record[_TRACE] = target.name
                 records.append(record)
-            names: list[str] = []
-            for record in records:
-                names.extend(name for name in record if name not in names)
-            columns = {}
-            for name in names:
-                values = [record.get(name) for record in records]
-                try:
-                    columns[name] = pa.array(values)
-                except (pa.ArrowInvalid, pa.ArrowTypeError, OverflowError):
-                    # mixed types in one column (e.g. a grid of strings and numbers): as JSON
-                    columns[name] = pa.array(
-                        [None if v is None else "json:" + json.dumps(v) for v in values]
-                    )
-            table = pa.Table.from_pydict(columns)
-            sink = pa.BufferOutputStream()
-            pq.write_table(table, sink)
-            data = sink.getvalue().to_pybytes()
-            self._sequence += 1
-            name = f"{time.time_ns():020d}-{os.getpid()}-{self._sequence:06d}-{_sha(data)}.parquet"
-            target = self.path / "rows" / name
-            _write_atomic(target, data)
+            target = self._write_records(records)
         except OSError as error:
-            stored = len(self.keys())
+            stored = self.stored_count
+            target = getattr(error, "target", target)
             raise StoreWriteError(
                 error.errno,
                 f"sweep store {self.path}: cannot write {target}: "
@@ -390,6 +425,42 @@ class SweepStore:
             ) from error
         # (the keys read at the start stay as they were: a long sweep keeps no per-row state)
         self._keys = None
+        self.stored_count += len(records)
+
+    def _write_records(self, records: Sequence[Mapping[str, Any]]) -> Path:
+        """One fragment of ``records`` (plain dicts with their ``_key``), written atomically."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        names: list[str] = []
+        seen: set[str] = set()
+        for record in records:
+            for name in record:
+                if name not in seen:
+                    seen.add(name)
+                    names.append(name)
+        columns = {}
+        for name in names:
+            values = [record.get(name) for record in records]
+            try:
+                columns[name] = pa.array(values)
+            except (pa.ArrowInvalid, pa.ArrowTypeError, OverflowError):
+                # mixed types in one column (e.g. a grid of strings and numbers): as JSON
+                columns[name] = pa.array(
+                    [None if v is None else "json:" + json.dumps(v) for v in values]
+                )
+        sink = pa.BufferOutputStream()
+        pq.write_table(pa.Table.from_pydict(columns), sink)
+        data = sink.getvalue().to_pybytes()
+        self._sequence += 1
+        name = f"{time.time_ns():020d}-{os.getpid()}-{self._sequence:06d}-{_sha(data)}.parquet"
+        target = self.path / "rows" / name
+        try:
+            _write_atomic(target, data)
+        except OSError as error:
+            error.target = target  # type: ignore[attr-defined] - for the caller's message
+            raise
+        return target
 
     # -- reading ---------------------------------------------------------------------------------
     def _fragments(self) -> list[Path]:
@@ -413,7 +484,11 @@ class SweepStore:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        data = path.read_bytes()
+        try:
+            data = path.read_bytes()
+        except OSError as error:
+            self._quarantine(path, f"unreadable ({error.strerror})")
+            return None
         if not path.stem.endswith(_sha(data)):
             self._quarantine(path, "damaged (its content does not match its checksum)")
             return None
@@ -456,7 +531,29 @@ class SweepStore:
                     seen[key] = record
         out = sorted(seen.values(), key=lambda record: record.get(_ORDER, 0))
         self._keys = {record[_KEY]: int(record.get(_ORDER, -1)) for record in out}
+        self.stored_count = len(self._keys)
         return out
+
+    def fragment_count(self) -> int:
+        """How many row fragments the store holds."""
+        return len(self._fragments())
+
+    def compact(self) -> None:
+        """Merge every fragment into one (written like any fragment, then the others removed):
+        a finished sweep of 10^5 cases reads back from one file instead of thousands. A crash
+        half-way leaves rows twice, which reading keeps once."""
+        fragments = self._fragments()
+        if len(fragments) <= 1:
+            return
+        records = self.records()
+        if not records:
+            return
+        self._write_records(records)
+        for path in fragments:
+            with contextlib.suppress(OSError):
+                path.unlink()
+        with contextlib.suppress(OSError):
+            _fsync_dir(self.path / "rows")
 
     def keys(self) -> dict[str, int]:
         """The keys of the stored cases and their places in the run."""

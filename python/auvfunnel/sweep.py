@@ -155,8 +155,8 @@ def make_cases(
 
 
 def _plain(value: Any) -> Any:
-    if isinstance(value, np.ndarray):
-        return value.tolist()
+    if isinstance(value, (np.ndarray, tuple)):
+        return np.asarray(value).tolist() if isinstance(value, np.ndarray) else list(value)
     if isinstance(value, np.generic):
         return value.item()
     return value
@@ -261,19 +261,20 @@ def _run_cases_stored(cases, trace_every, batch, workers, store) -> list[dict[st
     from .store import SweepStore, case_key, content_key
 
     cases = list(cases)
-    keys = [case_key(case) for case in cases]
+    # a case's place is part of its key: the same case given twice is two rows
+    keys = [content_key([case_key(case), i]) for i, case in enumerate(cases)]
     definition = {"cases_sha256": content_key(keys), "count": len(cases), "traces": trace_every}
     opened = SweepStore.open(store, "cases", definition)
-    place = {id(case): i for i, case in enumerate(cases)}
+    positioned = [(key, (i, case)) for i, (key, case) in enumerate(zip(keys, cases))]
     width = _core.batch_lane_width() if batch else 1
     run_durable(
-        _run_batch,
-        zip(keys, cases),
+        _run_positioned,
+        positioned,
         (trace_every, batch),
         opened,
         len(cases),
-        order=lambda case: place[id(case)],
-        on_crash=_crashed_row,
+        order=lambda item: item[0],
+        on_crash=lambda item, message: _crashed_row(item[1], message),
         workers=workers,
         backend="threads",
         client=None,
@@ -283,6 +284,10 @@ def _run_cases_stored(cases, trace_every, batch, workers, store) -> list[dict[st
         desc="run_cases",
     )
     return SweepStore.read(store).rows(traces=True)
+
+
+def _run_positioned(items, trace_every: int = 0, batch: bool = True) -> list[dict[str, Any]]:
+    return run_cases([case for _, case in items], trace_every, batch)
 
 
 def _run_batch(
@@ -328,6 +333,11 @@ def _interrupted(what: str, stored: int, total: int, path: Any) -> KeyboardInter
         f"{what} interrupted: {stored} of {total} cases are stored in {path}; run the same "
         "call again to finish the rest"
     )
+
+
+COMPACT_ABOVE = 256
+"""A finished stored run with more fragments than this is merged into one
+(:meth:`auvfunnel.store.SweepStore.compact`)."""
 
 
 def run_durable(
@@ -390,10 +400,12 @@ def run_durable(
                 bar=bar,
             )
         except KeyboardInterrupt:
-            raise _interrupted(desc, len(store.keys()), total, store.path) from None
+            raise _interrupted(desc, store.stored_count, total, store.path) from None
         finally:
             if bar is not None:
                 bar.close()
+        if store.stored_count >= total and store.fragment_count() > COMPACT_ABOVE:
+            store.compact()  # a finished long run reads back from one fragment
 
 
 def _keyed(part: Sequence[tuple[str, Any]], fn: Any, args: tuple) -> list:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import time
 
 import numpy as np
 
@@ -92,6 +93,11 @@ class Fault(StatefulPd):
             except OSError:
                 pass  # the file system is full
         elif action == "read_only":
-            subprocess.run(["mount", "-o", "remount,ro", self.target], check=True)
+            for _ in range(100):  # busy while the driver writes a fragment there: retry
+                if subprocess.run(["mount", "-o", "remount,ro", self.target]).returncode == 0:
+                    break
+                time.sleep(0.02)
+            else:
+                raise RuntimeError(f"could not remount {self.target} read-only")
         else:
             raise ValueError(f"unknown action {action!r}")

@@ -32,6 +32,7 @@ require("pyarrow")
 HERE = Path(__file__).resolve().parent
 DURATIONS = [round(0.20 + 0.01 * i, 2) for i in range(12)]
 GRID = {"duration": DURATIONS}
+LONG = [round(1.0 + 0.01 * i, 2) for i in range(12)]
 UNCERTAINTY = af.Uncertainty(inertia=0.2, linear_damping=0.2, random_disturbance_phase=True)
 
 
@@ -53,10 +54,16 @@ def _same(a: pd.DataFrame, b: pd.DataFrame) -> None:
     pd.testing.assert_frame_equal(_numbers(a), _numbers(b), check_exact=True)
 
 
-def _reference(**kwargs) -> pd.DataFrame:
+def faults_module():
+    import faults
+
+    return faults
+
+
+def _reference(grid=None, **kwargs) -> pd.DataFrame:
     from faults import StatefulPd
 
-    return sweep(_base(), grid=GRID, controllers=[StatefulPd()], progress=False, **kwargs)
+    return sweep(_base(), grid=grid or GRID, controllers=[StatefulPd()], progress=False, **kwargs)
 
 
 _DRIVER = r"""
@@ -167,6 +174,28 @@ def test_the_key_tells_every_case_apart(tmp_path):
     describe = store_module.controller_description
     assert describe(StatefulPd(kp=100.0)) == describe(StatefulPd(kp=100.0))
     assert describe(StatefulPd(kp=100.0)) != describe(StatefulPd(kp=101.0))
+    # the same in every process: a set attribute under two hash seeds (a pickle differs)
+    probe = (
+        "import json, faults; c = faults.StatefulPd(); c.tags = {'alpha', 'beta', 'gamma'}; "
+        "from auvfunnel.store import controller_description as d; "
+        "print(json.dumps(d(c), sort_keys=True))"
+    )
+    outputs = {
+        subprocess.run(
+            [sys.executable, "-c", probe],
+            capture_output=True,
+            text=True,
+            env={**_env(), "PYTHONHASHSEED": seed},
+            check=True,
+        ).stdout
+        for seed in ("1", "2")
+    }
+    assert len(outputs) == 1
+    # a controller's code is part of it: another class body, another description
+    assert (
+        describe(StatefulPd())["type"]["source_sha256"]
+        != store_module._code_identity(faults_module().Fault)["source_sha256"]
+    )
 
 
 def test_resume_after_the_driver_is_killed(tmp_path):
@@ -185,17 +214,18 @@ def test_resume_after_the_driver_is_killed(tmp_path):
 
 
 def test_ctrl_c_starts_no_new_case_and_says_what_is_stored(tmp_path):
-    """A real SIGINT to the driver while case DURATIONS[5] starts, on 2 worker threads: the
-    KeyboardInterrupt names the count and the folder; every case that began is stored (the
-    running ones end first), none began after; a rerun finishes the sweep."""
+    """A real SIGINT to the driver while case LONG[5] starts, on 2 worker threads (4 cases
+    in flight): the KeyboardInterrupt names the count and the folder; every case that began is
+    stored (the running ones end first), no queued case begins after; a rerun finishes it."""
     store, marker, log = tmp_path / "store", tmp_path / "marker", tmp_path / "log"
+    # cases of about 0.1 s: longer than the driver takes to see the Ctrl-C
     script = _DRIVER.replace('Fault(spec["action"]', 'Fault(spec["action"]')
     spec = {
         "action": "sigint_driver",
-        "trigger": DURATIONS[5],
+        "trigger": LONG[5],
         "marker": str(marker),
         "store": str(store),
-        "durations": DURATIONS,
+        "durations": LONG,
         "workers": 2,
     }
     done = subprocess.run(
@@ -215,16 +245,21 @@ def test_ctrl_c_starts_no_new_case_and_says_what_is_stored(tmp_path):
     stored = load_sweep(store)
     message = done.stderr.strip().splitlines()[-1]
     assert message == (
-        f"KeyboardInterrupt: sweep interrupted: {len(stored)} of {len(DURATIONS)} cases are "
+        f"KeyboardInterrupt: sweep interrupted: {len(stored)} of {len(LONG)} cases are "
         f"stored in {store}; run the same call again to finish the rest"
     ), done.stderr[-2000:]
-    began = {float(x) for x in log.read_text().split()}
-    assert began == set(stored["duration"]) and len(stored) < len(DURATIONS)
+    order = [float(x) for x in log.read_text().split()]
+    assert set(order) == set(stored["duration"]) and len(stored) < len(LONG)
+    # after the SIGINT (sent as the case LONG[5] began) at most the other worker's next
+    # case may begin (already handed to it); the cases queued behind are cancelled
+    assert len(order[order.index(LONG[5]) + 1 :]) <= 1, order
     from faults import Fault
 
-    fault = Fault("sigint_driver", DURATIONS[5], marker=str(marker), log=str(log))
-    finished = sweep(_base(), grid=GRID, controllers=[fault], store=store, progress=False)
-    _same(finished, _reference())
+    fault = Fault("sigint_driver", LONG[5], marker=str(marker), log=str(log))
+    finished = sweep(
+        _base(), grid={"duration": LONG}, controllers=[fault], store=store, progress=False
+    )
+    _same(finished, _reference(grid={"duration": LONG}))
 
 
 def test_a_killed_dask_worker_loses_no_row(tmp_path, monkeypatch):
@@ -734,3 +769,78 @@ def test_a_stored_sweep_keeps_the_drivers_memory_flat(tmp_path):
     m = json.loads(done.stdout.strip().splitlines()[-1])
     assert m["fragments"] == 2000 // af.batch_lane_width()
     assert m["peak"] - m["before"] < 30 * 2**20, m
+
+
+_QUEUED_PROBE = r"""
+import json, os, signal, sys, threading, time
+from auvfunnel.runner import stream_chunks
+backend = sys.argv[1]
+def slow(part):
+    with open(sys.argv[2], "a") as handle:
+        handle.write(f"{part[0]} {time.time()}\n")
+    time.sleep(0.6)
+    return [x * 10 for x in part]
+if __name__ == "__main__":
+    got = []
+    start = time.time()
+    threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+    try:
+        stream_chunks(slow, enumerate([[i] for i in range(8)]), sink=lambda k, p, r: got.extend(r),
+                      workers=2, backend=backend, in_flight=4)
+    except KeyboardInterrupt:
+        print(json.dumps({"got": sorted(got), "sigint": start + 0.3, "end": time.time()}))
+"""
+
+
+@pytest.mark.parametrize("backend", ["threads", "processes"])
+def test_the_first_ctrl_c_cancels_what_is_queued(tmp_path, backend):
+    """stream_chunks with 2 workers and 4 parts in flight, each 0.6 s long, SIGINT at 0.3 s:
+    the two running parts end and are delivered, the two queued never start."""
+    log = tmp_path / "log"
+    done = subprocess.run(
+        [sys.executable, "-c", _QUEUED_PROBE, backend, str(log)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=_env(),
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    m = json.loads(done.stdout.strip().splitlines()[-1])
+    starts = [float(line.split()[1]) for line in log.read_text().splitlines()]
+    assert m["got"] == [0, 10] and len(starts) == 2, (m, starts)
+    assert all(t < m["sigint"] for t in starts)
+    assert m["end"] - m["sigint"] < 1.0  # the running parts' remaining 0.3 s, not 0.9 more
+
+
+def test_run_cases_keeps_a_case_given_twice_and_resumes(tmp_path):
+    """The same case twice is two rows, in the order given, with or without a store; a
+    half-finished store of run_cases resumes to the same rows."""
+    cases = make_cases(_base(), grid={"duration": [0.2, 0.3, 0.4]}, controllers=["pd"])
+    given = [cases[0], cases[1], cases[0], cases[2]]
+    plain = pd.DataFrame(run_cases(given))
+    stored = pd.DataFrame(run_cases(given, store=tmp_path / "s"))
+    pd.testing.assert_frame_equal(_numbers(plain), _numbers(stored), check_exact=True)
+    assert list(stored["case"]) == [0, 1, 0, 2]
+    fragments = sorted((tmp_path / "s" / "rows").glob("*.parquet"))
+    for fragment in fragments[1:]:  # a half-finished store
+        fragment.unlink()
+    resumed = pd.DataFrame(run_cases(given, store=tmp_path / "s"))
+    pd.testing.assert_frame_equal(_numbers(plain), _numbers(resumed), check_exact=True)
+
+
+def test_a_long_finished_sweep_is_compacted_into_one_fragment(tmp_path, monkeypatch):
+    """Above COMPACT_ABOVE fragments a finished stored sweep is merged into one fragment (a
+    10^5-case sweep then reads back from one file); the table is unchanged, and a crash after
+    the merge but before the old fragments are removed reads each row once."""
+    sweep_module = sys.modules["auvfunnel.sweep"]  # (auvfunnel.sweep is also the function)
+    monkeypatch.setattr(sweep_module, "COMPACT_ABOVE", 4)
+    store = tmp_path / "s"
+    plain = sweep(_base(), grid=GRID, controllers=["pd"], batch=False, progress=False)
+    stored = sweep(_base(), grid=GRID, controllers=["pd"], batch=False, store=store, progress=False)
+    assert len(list((store / "rows").glob("*.parquet"))) == 1
+    _same(plain, stored)
+    pd.testing.assert_frame_equal(load_sweep(store), stored, check_exact=True)
+    opened = SweepStore.read(store)
+    opened._write_records(opened.records())  # as if the merge ran and the crash came before
+    assert len(list((store / "rows").glob("*.parquet"))) == 2
+    pd.testing.assert_frame_equal(load_sweep(store), stored, check_exact=True)
