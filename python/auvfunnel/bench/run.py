@@ -280,6 +280,12 @@ def run(
             desc=f"bench {suite.id}",
         )
         records = SweepStore.read(folder / "cases").records()
+        if len(records) != len(cases):
+            raise RuntimeError(
+                f"bench: {len(cases) - len(records)} of {len(cases)} cases are missing from "
+                f"{folder / 'cases'} (a damaged fragment was moved to corrupt/): run the same "
+                "command again to score them"
+            )
         keys = [r["_key"] for r in records]
         rows = [{k: v for k, v in r.items() if not k.startswith("_")} for r in records]
     else:
