@@ -48,7 +48,9 @@ def main() -> None:
         )
         folders.append(folder)
     paths = bench.report(folders, args.out)
-    print(f"wrote {paths['markdown']} and {paths['html']}")
+    # the site renders the Markdown page; a raw HTML page there would bypass its theme
+    paths["html"].unlink()
+    print(f"wrote {paths['markdown']}")
     shipped = bench.BUILTIN_DIR / suite.id
     for folder in folders:  # what `auvfunnel bench-report DIR --builtins` compares against
         target = shipped / folder.name

@@ -255,6 +255,11 @@ class SweepStore:
     """A sweep store folder (see the module's docstring). Open it with :meth:`open`; write with
     :meth:`write` while holding :meth:`writing`; read with :meth:`rows`."""
 
+    path: Path
+    """The store's folder."""
+    manifest: dict[str, Any]
+    """``manifest.json``: format, package version, kind and definition."""
+
     def __init__(self, path: str | os.PathLike, manifest: dict[str, Any]) -> None:
         self.path = Path(path)
         self.manifest = manifest

@@ -727,9 +727,9 @@ def rss():
     with open("/proc/self/statm") as handle:
         return int(handle.read().split()[1]) * page
 base = af.paper_scenario(1)
-base.duration, base.record_every = 0.02, 10
+base.duration, base.record_every = 0.01, 10
 n = int(sys.argv[2])
-grid = {"duration": [0.02 + 1e-7 * i for i in range(n)]}
+grid = {"duration": [0.01 + 1e-7 * i for i in range(n)]}
 rows = os.path.join(sys.argv[1], "rows")
 samples = []
 done = threading.Event()
@@ -738,7 +738,7 @@ def sample():
         stored = len(os.listdir(rows)) if os.path.isdir(rows) else 0
         samples.append((stored, rss()))
         done.wait(0.05)
-warm = {"duration": [0.03 + 1e-7 * i for i in range(200)]}  # imports, arenas, pools
+warm = {"duration": [0.03 + 1e-7 * i for i in range(100)]}  # imports, arenas, pools
 af.sweep(base, grid=warm, controllers=["pd"], workers=1, progress=False,
          store=sys.argv[1] + "-warm")
 before = rss()
@@ -754,12 +754,12 @@ print(json.dumps({"fragments": total, "before": before, "peak": max(running)}))
 
 
 def test_a_stored_sweep_keeps_the_drivers_memory_flat(tmp_path):
-    """2000 short cases streamed to a store, after a warm-up sweep: the driver's resident set
-    peaks less than 30 MiB above where it started (cases are made as the workers need them,
+    """1000 short cases streamed to a store, after a warm-up sweep: the driver's resident set
+    peaks less than 12 MiB above where it started (cases are made as the workers need them,
     rows go to disk). Building every case up front, as a sweep without a store does, takes
-    about 28 KiB per case here (55 MiB)."""
+    about 28 KiB per case here (27 MiB)."""
     done = subprocess.run(
-        [sys.executable, "-c", _STORE_MEMORY_PROBE, str(tmp_path / "s"), "2000"],
+        [sys.executable, "-c", _STORE_MEMORY_PROBE, str(tmp_path / "s"), "1000"],
         capture_output=True,
         text=True,
         timeout=300,
@@ -767,8 +767,8 @@ def test_a_stored_sweep_keeps_the_drivers_memory_flat(tmp_path):
     )
     assert done.returncode == 0, done.stderr[-3000:]
     m = json.loads(done.stdout.strip().splitlines()[-1])
-    assert m["fragments"] == 2000 // af.batch_lane_width()
-    assert m["peak"] - m["before"] < 30 * 2**20, m
+    assert m["fragments"] == 1000 // af.batch_lane_width()
+    assert m["peak"] - m["before"] < 12 * 2**20, m  # measured: 3.3 MiB
 
 
 _QUEUED_PROBE = r"""

@@ -47,19 +47,25 @@ class BenchResult:
     """The scores of one controller on one suite (what ``results.json`` holds)."""
 
     suite_id: str
+    """The suite's id (``core-v1``)."""
     suite_sha256: str
+    """The SHA-256 of the suite file the cases were scored on."""
     package_version: str
+    """The auvfunnel version that scored them."""
     controller: str
     """The name it is reported under."""
     controller_description: Any
+    """What identifies the controller (:func:`auvfunnel.store.controller_description`)."""
     rows: list[dict[str, Any]]
     """One per case, in the suite's order (without wall times)."""
     scores: list[dict[str, Any]]
     """One per task and condition (:func:`auvfunnel.bench.score.score_table`)."""
     aggregate: dict[str, Any]
+    """The suite's aggregate (:func:`auvfunnel.bench.score.aggregate`)."""
     timing: dict[str, Any] = field(default_factory=dict)
     """Wall times (not part of ``results.json``)."""
     path: Path | None = None
+    """The result folder (None: scored without one)."""
 
     def frame(self):
         """The rows as a pandas DataFrame indexed by case."""

@@ -50,7 +50,9 @@ class Condition:
     """What a condition changes on a task's scenario (a ``[conditions.<name>]`` table)."""
 
     name: str
+    """The condition's name (its table in the suite file)."""
     description: str = ""
+    """What it changes, in words."""
     samples: int = 1
     """Cases drawn under this condition (Monte Carlo count; seeds fixed by the suite)."""
     uncertainty: Mapping[str, Any] | None = None
@@ -72,10 +74,13 @@ class Task:
     """A scenario to score (a ``[[tasks]]`` entry)."""
 
     name: str
+    """The task's name."""
     base: str
     """``paper1``, ``paper2``, ``bluerov2_heavy`` or ``rexrov2``."""
     conditions: tuple[str, ...]
+    """The names of the conditions it is scored under."""
     description: str = ""
+    """What it is, in words."""
     scenario: Mapping[str, Any] = field(default_factory=dict)
     """A partial scenario dict laid over the base."""
     settling_time: float = 0.0
@@ -91,10 +96,15 @@ class BenchCase:
     """One case of a suite: a task under a condition, sample ``sample`` (its seed fixed)."""
 
     index: int
+    """Its place in the suite (``Suite.cases()``)."""
     task: str
+    """The task's name."""
     condition: str
+    """The condition's name."""
     sample: int
+    """Its sample number under the condition."""
     spawn_key: tuple[int, ...]
+    """``(t, c, k)``: the spawn key of its SeedSequence."""
 
 
 @dataclass(frozen=True)
@@ -102,11 +112,17 @@ class Suite:
     """A loaded suite (see the module's docstring)."""
 
     name: str
+    """The suite's name (``core``)."""
     version: int
+    """Its version (``1`` for ``core-v1``)."""
     seed: int
+    """The entropy of every case's SeedSequence."""
     description: str
+    """What it is, in words."""
     conditions: Mapping[str, Condition]
+    """Its conditions by name."""
     tasks: tuple[Task, ...]
+    """Its tasks, in order."""
     source: str
     """The suite file's text (what its ``sha256`` is of)."""
 
