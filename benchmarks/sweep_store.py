@@ -101,21 +101,26 @@ def memory(cases: int, duration: float, workers: int | None) -> None:
         f"{cases} cases of {duration} s in {wall:.0f} s ({1e3 * wall / cases:.2f} ms per case), "
         f"{fragments} fragments, {len(frame)} rows read back"
     )
+    # the run ends at the most fragments seen (a finished long run is then compacted into one)
+    last = max(range(len(samples)), key=lambda i: samples[i][1]) if samples else 0
+    run = samples[: last + 1]
+    most = run[-1][1] if run else 0
     print("  stored fragments   driver RSS [MiB]")
-    step = max(1, fragments // 10)
+    step = max(1, most // 10)
     shown = set()
-    for _, stored, resident in samples:
-        bucket = stored // step
-        if bucket not in shown:
-            shown.add(bucket)
+    for _, stored, resident in run:
+        if stored // step not in shown:
+            shown.add(stored // step)
             print(f"  {stored:9d}          {resident / 2**20:8.1f}")
-    running = [r for _, s, r in samples if step <= s < fragments]  # before the read-back
-    if running:
+    tenth = [r for _, stored, r in run if stored >= step]
+    if tenth:
         print(
-            f"  growth from the first tenth to the last sample before the table is read "
-            f"back: {(running[-1] - running[0]) / 2**20:+.1f} MiB "
-            f"({(running[-1] - running[0]) / (0.9 * cases):.0f} B per case); after reading "
-            f"the {len(frame)}-row table back: {end_rss / 2**20:.1f} MiB"
+            f"  growth from the first tenth to the end of the run: "
+            f"{(tenth[-1] - tenth[0]) / 2**20:+.1f} MiB "
+            f"({(tenth[-1] - tenth[0]) / (0.9 * cases):.0f} B per case); peak afterwards "
+            f"(compaction, reading the {len(frame)}-row table back): "
+            f"{max(r for _, _, r in samples[last:]) / 2**20:.1f} MiB, at the end "
+            f"{end_rss / 2**20:.1f} MiB"
         )
 
 
