@@ -566,36 +566,3 @@ def _dask_deliver(future, pending, client, fn, args, sink, on_crash, bar) -> Non
     future.release()
     if bar is not None:
         bar.update(len(part))
-
-
-def _map_dask(fn, items, args, workers, client, lanes, chunk, done) -> list:
-    """Chunks submitted to a dask.distributed client, collected as they end (in item order)."""
-    from dask.distributed import Client, LocalCluster, as_completed
-
-    own = client is None
-    cluster = None
-    if own:
-        cluster = LocalCluster(
-            n_workers=resolve_workers(workers),
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-        )
-        client = Client(cluster)
-    try:
-        n_workers = max(
-            1, len(client.scheduler_info().get("workers", {})) or resolve_workers(workers)
-        )
-        chunks = _chunks(items, _chunk_size(len(items), n_workers, lanes, chunk))
-        outputs: list = [None] * len(chunks)
-        futures = {
-            client.submit(fn, list(part), *args, pure=False): i for i, part in enumerate(chunks)
-        }
-        for future in as_completed(list(futures)):
-            outputs[futures[future]] = done(future.result())
-            future.release()
-    finally:
-        if own:
-            client.close()
-            cluster.close()
-    return outputs

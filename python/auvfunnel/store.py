@@ -566,12 +566,14 @@ class SweepStore:
             self.records()
         return dict(self._keys or {})
 
-    def rows(self, traces: bool = True) -> list[dict[str, Any]]:
+    def rows(self, traces: bool = True, keys: bool = False) -> list[dict[str, Any]]:
         """The stored rows as the run made them (``_key``/``_order`` removed; with ``traces``
-        the ``trace`` dicts read back)."""
+        the ``trace`` dicts read back; with ``keys`` each row's key as ``key``)."""
         out = []
         for record in self.records():
             row = {n: v for n, v in record.items() if n not in (_KEY, _ORDER, _TRACE)}
+            if keys:
+                row["key"] = record[_KEY]
             if traces and _TRACE in record:
                 with np.load(self.path / "traces" / record[_TRACE]) as data:
                     row["trace"] = {name: data[name] for name in data.files}

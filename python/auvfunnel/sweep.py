@@ -543,16 +543,7 @@ def load_sweep(path: Any, traces: bool = True, keys: bool = False):
     if opened.manifest.get("kind") != "sweep":
         rows = opened.rows(traces)
         return pd.DataFrame(rows)
-    records = opened.records()
-    rows = []
-    for record in records:
-        row = {n: v for n, v in record.items() if n not in ("_key", "_order", "_trace")}
-        if keys:
-            row["key"] = record["_key"]
-        if traces and "_trace" in record:
-            with np.load(opened.path / "traces" / record["_trace"]) as data:
-                row["trace"] = {name: data[name] for name in data.files}
-        rows.append(row)
+    rows = opened.rows(traces, keys=keys)
     definition = opened.definition
     frame = pd.DataFrame(rows)
     if len(frame):
@@ -574,7 +565,7 @@ def collect_dask(cases, client, workers, batch_size, traces, collect, batch=True
     to ``collect`` as it ends."""
     import warnings
 
-    from .runner import _map_dask
+    from .runner import chunk_size, stream_chunks
 
     warnings.warn(
         "auvfunnel.sweep.collect_dask is deprecated: use sweep(..., backend='dask') or "
@@ -583,8 +574,15 @@ def collect_dask(cases, client, workers, batch_size, traces, collect, batch=True
         stacklevel=2,
     )
 
-    def done(rows):
-        collect(rows)
-        return rows
-
-    _map_dask(_run_batch, list(cases), (traces, batch), workers, client, width, batch_size, done)
+    cases = list(cases)
+    size = chunk_size(len(cases), workers, "dask", client, width, batch_size)
+    parts = [cases[i : i + size] for i in range(0, len(cases), size)]
+    stream_chunks(
+        _run_batch,
+        enumerate(parts),
+        (traces, batch),
+        sink=lambda key, part, rows: collect(rows),
+        workers=workers,
+        backend="dask",
+        client=client,
+    )
