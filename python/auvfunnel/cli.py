@@ -234,30 +234,22 @@ def _grid(items: Sequence[str]) -> dict[str, list[float]]:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``auvfunnel sweep``: a Monte Carlo / grid sweep, resumable with ``--store``."""
-    from .store import StoreWriteError
     from .sweep import sweep
 
     scenario = _scenario(args.scenario, args.duration, args.partial, args.control_period)
     controllers = [_controller(spec) for spec in args.controllers]
-    try:
-        frame = sweep(
-            scenario,
-            grid=_grid(args.grid),
-            samples=args.samples,
-            seed=args.seed,
-            controllers=controllers,
-            uncertainty=_uncertainty(args.uncertainty),
-            backend=args.backend,
-            workers=args.workers,
-            store=args.store,
-            progress=None,
-        )
-    except KeyboardInterrupt as interrupt:
-        print(f"auvfunnel: {interrupt}", file=sys.stderr)
-        return 130
-    except StoreWriteError as error:
-        print(f"auvfunnel: {error}", file=sys.stderr)
-        return 1
+    frame = sweep(
+        scenario,
+        grid=_grid(args.grid),
+        samples=args.samples,
+        seed=args.seed,
+        controllers=controllers,
+        uncertainty=_uncertainty(args.uncertainty),
+        backend=args.backend,
+        workers=args.workers,
+        store=args.store,
+        progress=None,
+    )
     os.makedirs(args.out, exist_ok=True)
     frame.to_csv(os.path.join(args.out, "sweep.csv"))
     kept = frame["status"].eq("finished") & frame.filter(like="min_margin_").gt(0.0).all(axis=1)
@@ -298,24 +290,16 @@ def cmd_gym_baselines(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     """``auvfunnel bench``: score a controller on a benchmark suite (docs/bench.md)."""
     from . import bench
-    from .store import StoreWriteError
 
-    try:
-        result = bench.run(
-            args.suite,
-            args.controller,
-            args.out,
-            name=args.name,
-            backend=args.backend,
-            workers=args.workers,
-            progress=None,
-        )
-    except KeyboardInterrupt as interrupt:
-        print(f"auvfunnel: {interrupt}", file=sys.stderr)
-        return 130
-    except StoreWriteError as error:
-        print(f"auvfunnel: {error}", file=sys.stderr)
-        return 1
+    result = bench.run(
+        args.suite,
+        args.controller,
+        args.out,
+        name=args.name,
+        backend=args.backend,
+        workers=args.workers,
+        progress=None,
+    )
     a = result.aggregate
     print(
         f"{result.controller} on {result.suite_id}: score {a['score']:.4f}, funnel kept in "
@@ -498,13 +482,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``auvfunnel`` command; a ``ValueError`` prints its message, exit 1."""
+    """Entry point of the ``auvfunnel`` command: a ``ValueError`` or a store that cannot be
+    written prints its message (exit 1); Ctrl-C of a stored run says what is stored (exit 130)."""
+    from .store import StoreWriteError
+
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except ValueError as error:
+    except (ValueError, StoreWriteError) as error:
         print(f"auvfunnel: {error}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt as interrupt:
+        print(f"auvfunnel: {interrupt}", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
