@@ -35,19 +35,37 @@ else()
   set(AUVFUNNEL_WARNINGS -Wall -Wextra -Wpedantic)
 endif()
 
+# The core, by layer (cpp/src/<layer>/; docs/architecture.md): numerics (scalar and lane types,
+# SIMD kernels and their dispatch, RK4), model (vehicle, environment, thrusters, trajectory),
+# control (funnel, observer, networks, the laws), navigation (sensors, filter) and simulation
+# (the loop, the lane backends, the vector env, the recorder).
 set(AUVFUNNEL_SOURCES
-    cpp/src/vehicle.cpp cpp/src/environment.cpp cpp/src/trajectory.cpp cpp/src/funnel.cpp
-    cpp/src/observer.cpp cpp/src/actor_network.cpp cpp/src/critic_network.cpp
-    cpp/src/controller.cpp cpp/src/recorder.cpp cpp/src/closed_loop.cpp
-    cpp/src/vector_math.cpp cpp/src/vector_env.cpp cpp/src/thrusters.cpp cpp/src/batch.cpp
-    cpp/src/simd_dispatch.cpp cpp/src/sensors.cpp cpp/src/navigation.cpp
-    cpp/src/field_controllers.cpp)
+    cpp/src/numerics/vector_math.cpp
+    cpp/src/numerics/simd_dispatch.cpp
+    cpp/src/model/vehicle.cpp
+    cpp/src/model/environment.cpp
+    cpp/src/model/thrusters.cpp
+    cpp/src/model/trajectory.cpp
+    cpp/src/control/funnel.cpp
+    cpp/src/control/observer.cpp
+    cpp/src/control/actor_network.cpp
+    cpp/src/control/critic_network.cpp
+    cpp/src/control/controller.cpp
+    cpp/src/control/field_controllers.cpp
+    cpp/src/navigation/sensors.cpp
+    cpp/src/navigation/navigation.cpp
+    cpp/src/simulation/recorder.cpp
+    cpp/src/simulation/closed_loop.cpp
+    cpp/src/simulation/batch.cpp
+    cpp/src/simulation/vector_env.cpp)
 
 function(auvfunnel_library name)
   add_library(${name} STATIC ${AUVFUNNEL_SOURCES})
   target_include_directories(
     ${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
                    $<INSTALL_INTERFACE:${AUVFUNNEL_INSTALL_DIR}include>)
+  # the private headers by layer: #include "numerics/scalar.hpp", "model/vehicle_generic.hpp"
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
   target_link_libraries(${name} PUBLIC Eigen3::Eigen)
   target_compile_options(${name} PRIVATE ${AUVFUNNEL_WARNINGS})
   if(NOT MSVC)
@@ -60,13 +78,17 @@ function(auvfunnel_library name)
   find_package(Threads REQUIRED)
   target_link_libraries(${name} PUBLIC Threads::Threads)
   if(AUVFUNNEL_SANITIZE)
-    target_compile_options(${name} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer
-                                          -fno-sanitize-recover=undefined)
+    # UBSan on this library and every target that links it, but one that sets the target
+    # property AUVFUNNEL_NO_UBSAN (the bindings, below): ASan only there.
+    target_compile_options(
+      ${name} PUBLIC -fsanitize=address -fno-omit-frame-pointer
+                     $<$<NOT:$<BOOL:$<TARGET_PROPERTY:AUVFUNNEL_NO_UBSAN>>>:-fsanitize=undefined>
+                     -fno-sanitize-recover=undefined)
     target_link_options(${name} PUBLIC -fsanitize=address,undefined)
     # The lane backends (batch.cpp, every SIMD target's unrolled loops) under ASan only: UBSan's
     # checks took its compile from about 140 s to 330 s, the longest step of the sanitizer build.
     # The laws and the plant they unroll are UBSan-checked in the scalar units.
-    set_source_files_properties(cpp/src/batch.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=undefined)
+    set_source_files_properties(cpp/src/simulation/batch.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=undefined)
   endif()
 endfunction()
 
@@ -120,9 +142,12 @@ if(AUVFUNNEL_BUILD_PYTHON)
   # of the compile time. The core is not: its units are large and build in parallel.
   set_target_properties(_core PROPERTIES UNITY_BUILD ON)
   if(AUVFUNNEL_SANITIZE AND NOT MSVC)
-    # The bindings only convert and forward: instrumented, but at -O0 (the last -O wins), which
-    # halves their compile time under the sanitizers; the core keeps the build type's level.
+    # The bindings only convert and forward: under ASan (every access of theirs checked) but not
+    # UBSan, and at -O0 (the last -O wins); the core they call keeps both sanitizers and the
+    # build type's level. UBSan doubled the bindings' compile (unity_1: 133 s against 69 s), and
+    # -O0 halves it again.
     target_compile_options(_core PRIVATE -O0)
+    set_target_properties(_core PROPERTIES AUVFUNNEL_NO_UBSAN ON)
   endif()
   install(TARGETS _core LIBRARY DESTINATION auvfunnel)
 endif()
@@ -171,7 +196,7 @@ if(AUVFUNNEL_BUILD_TESTS)
   enable_testing()
   add_executable(auvfunnel_tests cpp/tests/test_main.cpp)
   target_link_libraries(auvfunnel_tests PRIVATE auvfunnel_core)
-  # the tests also check the private kernels (cpp/src/vector_math.hpp) against libm
+  # the tests also check the private kernels (cpp/src/numerics/vector_math.hpp) against libm
   target_include_directories(auvfunnel_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
   add_test(NAME auvfunnel_tests COMMAND auvfunnel_tests)
   # The hot loop must not allocate: the same tests with Eigen's malloc guard armed. The guard

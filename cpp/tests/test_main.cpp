@@ -5,8 +5,8 @@
 
 #include "auvfunnel/closed_loop.hpp"
 #include "check.hpp"
-#include "input_layer.hpp"
-#include "vector_math.hpp"
+#include "numerics/input_layer.hpp"
+#include "numerics/vector_math.hpp"
 
 using namespace auvfunnel;
 

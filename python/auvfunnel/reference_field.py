@@ -1,5 +1,5 @@
 """Plain NumPy reference of the field's controllers (docs/controllers.md): the same equations as
-``cpp/src/field_controllers.cpp``, written again without the C++ core, for the tests.
+``cpp/src/control/field_controllers.cpp``, written again without the C++ core, for the tests.
 
 Each law is an object with ``reset(anything)`` and ``update(t, m) -> tau`` that reads a
 measurement by the attribute names of :class:`auvfunnel.Measurement` (``t``, ``period``, ``q``,

@@ -10,6 +10,7 @@ the first run that creates it acts, every later run proceeds), else every time.
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 import subprocess
@@ -83,6 +84,7 @@ class Fault(StatefulPd):
         elif action == "exit":
             os._exit(3)
         elif action == "abort":
+            faulthandler.disable()  # the abort is the point: no traceback dump in the log
             os.abort()
         elif action == "fill_disk":
             try:

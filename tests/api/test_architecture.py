@@ -169,3 +169,22 @@ def test_every_link_of_the_page_leads_to_a_page_and_anchor():
         elif anchor and page.suffix == ".md" and anchor not in _anchors(page):
             bad.append(target)
     assert not bad, f"links of docs/architecture.md that lead nowhere: {bad}"
+
+
+#: The layers of cpp/src/, in order: a layer includes private headers of its own layer and of
+#: the layers before it only (docs/architecture.md, "C++ sources").
+LAYERS = ("numerics", "model", "control", "navigation", "simulation")
+
+
+def test_the_core_is_in_folders_by_layer_and_no_layer_includes_a_later_one():
+    src = ROOT / "cpp" / "src"
+    assert sorted(p.name for p in src.iterdir() if p.is_dir()) == sorted(LAYERS)
+    assert not [p.name for p in src.iterdir() if p.is_file()], "a source file outside the layers"
+    wrong = []
+    for path in src.rglob("*.[ch]pp"):
+        layer = LAYERS.index(path.parent.name)
+        for included in re.findall(r'^#include "(\w+)/[\w.]+"', path.read_text(), re.M):
+            if included in LAYERS and LAYERS.index(included) > layer:
+                wrong.append(f"{path.relative_to(ROOT)} includes {included}/")
+            assert included in LAYERS or included == "auvfunnel", (path, included)
+    assert not wrong, wrong

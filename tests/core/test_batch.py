@@ -1,4 +1,4 @@
-"""The batched closed loop (cpp/src/batch.cpp): several cases in the lanes of the vector units
+"""The batched closed loop (cpp/src/simulation/batch.cpp): several cases in the lanes of the vector units
 give, case by case, exactly the numbers of the same case run alone."""
 
 from __future__ import annotations

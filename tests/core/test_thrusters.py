@@ -121,6 +121,40 @@ def test_a_bad_thruster_is_refused_naming_it_and_its_field(fields, field):
         af.allocation_matrix(good[:3] + [bad] + good[4:])
 
 
+def test_a_transfer_function_is_refused_exactly_when_a_pole_is_not_in_the_left_half_plane():
+    """The Routh-Hurwitz test of the denominator against numpy's roots, degrees 1 to 4, with
+    random (and marginal) polynomials: refused iff some root has a real part >= 0."""
+    rng = np.random.default_rng(5)
+    cases = [[1.0, 1.0, 1.0, 1.0], [1.0, 0.0, 1.0], [2.0, 4.0, 2.0], [1.0, 2.0, 3.0, 4.0, 1.0]]
+    for degree in (1, 2, 3, 4):
+        for _ in range(60):
+            roots = rng.normal(-0.3, 1.0, degree) + 0j
+            for k in range(0, degree - 1, 2):  # some complex pairs
+                if rng.random() < 0.5:
+                    roots[k], roots[k + 1] = complex(roots[k].real, 1.5), complex(roots[k].real, -1.5)
+            cases.append(list(np.real(np.poly(roots)) * rng.uniform(0.5, 3.0)))
+    refused = accepted = 0
+    for denominator in cases:
+        if abs(denominator[-1]) < 1e-6:
+            continue
+        stable = bool(np.all(np.roots(denominator).real < -1e-9))
+        t = _thruster(
+            dynamics=af.ThrusterDynamics.transfer_function,
+            numerator=[denominator[-1]],
+            denominator=denominator,
+        )
+        try:
+            t.validate()
+        except ValueError as error:
+            assert "denominator" in str(error) and "stable" in str(error)
+            assert not stable, denominator
+            refused += 1
+        else:
+            assert stable, denominator
+            accepted += 1
+    assert refused > 20 and accepted > 20
+
+
 def test_a_set_of_rank_below_six_names_what_it_cannot_actuate():
     horizontal = af.VehicleParameters.bluerov2_heavy().thrusters[:4]
     with pytest.raises(ValueError, match=r"rank < 6: the set cannot actuate .*heave") as error:

@@ -20,14 +20,15 @@ the no-allocation tests of the hot loop and the extension share one core. Then:
   second thread, and the file round trips. ``ASAN_OPTIONS=detect_leaks=0`` there: CPython
   keeps its interned objects alive at exit by design.
 
-One unit is compiled with ASan only: ``cpp/src/batch.cpp`` (the lane backends, every SIMD
+One unit is compiled with ASan only: ``cpp/src/simulation/batch.cpp`` (the lane backends, every SIMD
 target's unrolled loops), where UBSan's checks took the compile from about 140 s to 330 s, the
 longest step of this build. The laws and the plant it unrolls are UBSan-checked in the scalar
 units (closed_loop.cpp, controller.cpp, vehicle.cpp ...).
 
 Any sanitizer report fails the test (``halt_on_error``; the output is also scanned).
-The core is compiled at -O1 (the level ASan recommends) and the bindings at -O0 (they only
-convert and forward; -O0 halves their compile time), both with ``-g1`` (line tables: reports
+The core is compiled at -O1 (the level ASan recommends) and the bindings at -O0 and under ASan
+only (they only convert and forward; UBSan doubled their compile time and -O0 halves it; the
+core they call keeps both sanitizers), both with ``-g1`` (line tables: reports
 name file and line; full ``-g`` cost a third more compile time), without ``-DNDEBUG`` so that
 Eigen's own bounds assertions are armed too.
 """

@@ -107,8 +107,8 @@ Scenario paper_scenario(int number);
 //! Classical RK4 step of ds/dt = f(t, s) from t to t_next = t + h; f returns false to abort
 //! (the step is then not applied and `failed_stage` tells which stage, 1..4, failed). The last
 //! stage is evaluated at t_next exactly, so that callers may reuse time-only signals of it.
-//! Deprecated: the library's own RK4 is internal (cpp/src/integrator.hpp); this copy goes in
-//! the next release.
+//! Deprecated: the library's own RK4 is internal (cpp/src/numerics/integrator.hpp); this copy goes
+//! in the next release.
 template <typename State, typename F>
 [[deprecated("auvfunnel::rk4_step is not part of the API any more; it goes in the next release")]]
 bool rk4_step(F&& f, double t, double t_next, State& s, State& k1, State& k2, State& k3, State& k4,

@@ -29,7 +29,8 @@ constexpr int kRules = 6;
 constexpr int kInputs = 79;
 
 // Fixed-size storage generic over the scalar type (double, or the four-lane scalar of the
-// batched loop, cpp/src/scalar.hpp): the data structs below are templates with a double alias.
+// batched loop, cpp/src/numerics/scalar.hpp): the data structs below are templates with a double
+// alias.
 template <typename T>
 using Vector3T = Eigen::Matrix<T, 3, 1>;
 template <typename T>

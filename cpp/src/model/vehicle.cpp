@@ -3,8 +3,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
-#include "vector_math.hpp"
-#include "vehicle_generic.hpp"
+#include "model/vehicle_generic.hpp"
+#include "numerics/vector_math.hpp"
 
 namespace auvfunnel {
 

@@ -1,7 +1,7 @@
 #include "auvfunnel/funnel.hpp"
 
-#include "funnel_generic.hpp"
-#include "vector_math.hpp"
+#include "control/funnel_generic.hpp"
+#include "numerics/vector_math.hpp"
 
 namespace auvfunnel {
 

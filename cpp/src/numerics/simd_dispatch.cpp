@@ -2,13 +2,13 @@
 // (simd::use_avx2, input_layer::simd_target) and what a batch runs (SimdTarget, resolved here).
 // The kernels' own dispatch tables sit beside the kernels (closed_loop.cpp, actor_network.cpp,
 // vector_math.cpp, batch.cpp) and ask these functions.
-#include "simd_dispatch.hpp"
+#include "numerics/simd_dispatch.hpp"
 
 #include <cstdlib>
 #include <cstring>
 
-#include "input_layer.hpp"
-#include "lanes.hpp"
+#include "numerics/input_layer.hpp"
+#include "numerics/lanes.hpp"
 
 namespace auvfunnel {
 

@@ -1,9 +1,9 @@
 #include "auvfunnel/critic_network.hpp"
 
 #include "auvfunnel/actor_network.hpp"
-#include "input_layer.hpp"
-#include "networks_generic.hpp"
-#include "vector_math.hpp"
+#include "control/networks_generic.hpp"
+#include "numerics/input_layer.hpp"
+#include "numerics/vector_math.hpp"
 
 namespace auvfunnel {
 

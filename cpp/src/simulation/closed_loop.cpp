@@ -2,11 +2,11 @@
 
 #include <algorithm>
 
-#include "input_layer.hpp"
-#include "integrator.hpp"
-#include "lane_kernels.hpp"
-#include "lanes.hpp"
-#include "vehicle_generic.hpp"
+#include "model/vehicle_generic.hpp"
+#include "numerics/input_layer.hpp"
+#include "numerics/integrator.hpp"
+#include "numerics/lane_kernels.hpp"
+#include "numerics/lanes.hpp"
 
 #if defined(__GNUC__) || defined(__clang__)
 #define AUVFUNNEL_COLD __attribute__((cold, noinline))

@@ -1,8 +1,7 @@
 #include "auvfunnel/thrusters.hpp"
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 #include <algorithm>
 
 namespace auvfunnel {
@@ -157,16 +156,24 @@ void ThrusterParameters::validate(int index) const {
       if (std::abs(dc - 1.0) > 1e-9)
         fail(field("numerator"), "K(0) = numerator[-1] / denominator[-1] must be 1 (K(0) shown)",
              dc);
+      // Stable iff every pole is in the open left half-plane: the Routh-Hurwitz test (the
+      // first column of the Routh array all of one sign; degree <= 4, so no root finding).
+      const double lead = denominator.front();
+      double routh[kMaxThrusterOrder + 1][kMaxThrusterOrder + 2] = {};
       const int order = int(denominator.size()) - 1;
-      Eigen::MatrixXd companion = Eigen::MatrixXd::Zero(order, order);
-      for (int j = 0; j < order; ++j)
-        companion(0, j) = -denominator[std::size_t(j + 1)] / denominator[0];
-      for (int i = 1; i < order; ++i) companion(i, i - 1) = 1.0;
-      const Eigen::VectorXcd poles = companion.eigenvalues();
-      for (int k = 0; k < order; ++k)
-        if (!(poles(k).real() < 0.0))
-          fail(field("denominator"), "K(s) must be stable (a pole's real part shown)",
-               poles(k).real());
+      for (int k = 0; k <= order; ++k) routh[k % 2][k / 2] = denominator[std::size_t(k)] / lead;
+      for (int i = 2; i <= order; ++i)
+        for (int j = 0; j + 1 < kMaxThrusterOrder + 2; ++j)
+          routh[i][j] = routh[i - 1][0] == 0.0 ? 0.0
+                                               : (routh[i - 1][0] * routh[i - 2][j + 1] -
+                                                  routh[i - 2][0] * routh[i - 1][j + 1]) /
+                                                     routh[i - 1][0];
+      for (int i = 0; i <= order; ++i)
+        if (!(routh[i][0] > 0.0))
+          fail(field("denominator"),
+               "K(s) must be stable: every pole in the open left half-plane (the first Routh "
+               "array entry that is not positive shown, for a leading coefficient of 1)",
+               routh[i][0]);
       break;
     }
   }
@@ -189,20 +196,21 @@ AllocationMatrix allocation_matrix(const std::vector<ThrusterParameters>& thrust
     b.col(i).head<3>() = d;
     b.col(i).tail<3>() = thrusters[std::size_t(i)].position.cross(d);
   }
-  // Rank 6: every direction of the wrench space is reachable; else name what is not.
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Eigen::MatrixXd(b), Eigen::ComputeFullU);
-  const Eigen::VectorXd s = svd.singularValues();
-  const double tol = 1e-9 * std::max(1.0, s.size() ? s(0) : 0.0);
-  int rank = 0;
-  for (int k = 0; k < s.size(); ++k) rank += s(k) > tol;
+  // Rank 6: every direction of the wrench space is reachable; else name what is not. Full-pivot
+  // LU of B^T: its rank (pivots above 1e-9 of the largest) and its kernel, the unreachable
+  // wrench directions u with u^T B = 0.
+  Eigen::FullPivLU<Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxThrusters, 6>> lu(b.transpose());
+  lu.setThreshold(1e-9);
+  const int rank = int(lu.rank());
   if (rank < 6) {
     std::string lost;
-    const Eigen::MatrixXd u = svd.matrixU();
-    for (int k = rank; k < 6; ++k) {
+    const Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6> kernel = lu.kernel();
+    for (int k = 0; k < int(kernel.cols()); ++k) {
       // the unreachable direction u_k, named by its largest entries
+      const Vector6 u = kernel.col(k).normalized();
       std::string part;
       for (int j = 0; j < 6; ++j)
-        if (std::abs(u(j, k)) > 0.3) part += (part.empty() ? "" : "+") + std::string(kDofNames[j]);
+        if (std::abs(u(j)) > 0.3) part += (part.empty() ? "" : "+") + std::string(kDofNames[j]);
       lost += (lost.empty() ? "" : ", ") + part;
     }
     detail::fail("thrusters", "B has rank < 6: the set cannot actuate " + lost + " (rank shown)",

@@ -5,9 +5,9 @@
 
 #include "auvfunnel/actor_network.hpp"
 #include "auvfunnel/critic_network.hpp"
-#include "lane_kernels.hpp"
-#include "scalar.hpp"
-#include "vector_math.hpp"
+#include "numerics/lane_kernels.hpp"
+#include "numerics/scalar.hpp"
+#include "numerics/vector_math.hpp"
 
 namespace auvfunnel::generic {
 

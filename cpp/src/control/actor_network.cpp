@@ -3,11 +3,11 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "input_layer.hpp"
-#include "lane_kernels.hpp"
-#include "lanes.hpp"
-#include "networks_generic.hpp"
-#include "vector_math.hpp"
+#include "control/networks_generic.hpp"
+#include "numerics/input_layer.hpp"
+#include "numerics/lane_kernels.hpp"
+#include "numerics/lanes.hpp"
+#include "numerics/vector_math.hpp"
 
 namespace auvfunnel {
 

@@ -6,7 +6,7 @@
 // its stage form (docs/architecture.md, "The continuous step").
 #pragma once
 
-#include "scalar.hpp"
+#include "numerics/scalar.hpp"
 
 namespace auvfunnel::internal {
 

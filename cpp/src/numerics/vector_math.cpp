@@ -1,9 +1,9 @@
 // The matrix kernels of the adaptive laws (vector_math.hpp), compiled per target and dispatched
 // once.
-#include "vector_math.hpp"
+#include "numerics/vector_math.hpp"
 
-#include "lane_kernels.hpp"
-#include "lanes.hpp"
+#include "numerics/lane_kernels.hpp"
+#include "numerics/lanes.hpp"
 
 namespace auvfunnel::vmath {
 

@@ -7,8 +7,8 @@
 #pragma once
 
 #include "auvfunnel/common.hpp"
-#include "input_layer.hpp"
-#include "scalar.hpp"
+#include "numerics/input_layer.hpp"
+#include "numerics/scalar.hpp"
 
 namespace auvfunnel::kernels {
 

@@ -17,7 +17,7 @@
 #include <cstring>
 #include <type_traits>
 
-#include "lanes.hpp"
+#include "numerics/lanes.hpp"
 
 namespace auvfunnel {
 

@@ -11,14 +11,14 @@
 #include "auvfunnel/actor_network.hpp"
 #include "auvfunnel/controller.hpp"
 #include "auvfunnel/critic_network.hpp"
-#include "funnel_generic.hpp"
-#include "input_layer.hpp"
-#include "lane_kernels.hpp"
-#include "networks_generic.hpp"
-#include "observer_generic.hpp"
-#include "scalar.hpp"
-#include "vector_math.hpp"
-#include "vehicle_generic.hpp"
+#include "control/funnel_generic.hpp"
+#include "control/networks_generic.hpp"
+#include "control/observer_generic.hpp"
+#include "model/vehicle_generic.hpp"
+#include "numerics/input_layer.hpp"
+#include "numerics/lane_kernels.hpp"
+#include "numerics/scalar.hpp"
+#include "numerics/vector_math.hpp"
 
 namespace auvfunnel::generic {
 

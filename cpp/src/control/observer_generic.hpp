@@ -1,7 +1,7 @@
 // The high-gain observer (21)-(22) written once over the scalar type (scalar.hpp).
 #pragma once
 
-#include "scalar.hpp"
+#include "numerics/scalar.hpp"
 
 namespace auvfunnel::generic {
 

@@ -2,7 +2,7 @@
 
 #include <complex>
 
-#include "observer_generic.hpp"
+#include "control/observer_generic.hpp"
 
 namespace auvfunnel {
 

@@ -1,9 +1,9 @@
 #include "auvfunnel/controller.hpp"
 
 #include "auvfunnel/closed_loop.hpp"
-#include "controller_generic.hpp"
-#include "integrator.hpp"
-#include "vector_math.hpp"
+#include "control/controller_generic.hpp"
+#include "numerics/integrator.hpp"
+#include "numerics/vector_math.hpp"
 
 namespace auvfunnel {
 

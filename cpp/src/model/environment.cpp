@@ -1,7 +1,7 @@
 #include "auvfunnel/environment.hpp"
 
-#include "environment_generic.hpp"
-#include "vector_math.hpp"
+#include "model/environment_generic.hpp"
+#include "numerics/vector_math.hpp"
 
 namespace auvfunnel {
 

@@ -16,15 +16,15 @@
 #include <optional>
 #include <thread>
 
-#include "controller_generic.hpp"
-#include "environment_generic.hpp"
-#include "funnel_generic.hpp"
-#include "input_layer.hpp"
-#include "integrator.hpp"
-#include "lane_kernels.hpp"
-#include "scalar.hpp"
-#include "simd_dispatch.hpp"
-#include "vehicle_generic.hpp"
+#include "control/controller_generic.hpp"
+#include "control/funnel_generic.hpp"
+#include "model/environment_generic.hpp"
+#include "model/vehicle_generic.hpp"
+#include "numerics/input_layer.hpp"
+#include "numerics/integrator.hpp"
+#include "numerics/lane_kernels.hpp"
+#include "numerics/scalar.hpp"
+#include "numerics/simd_dispatch.hpp"
 
 namespace auvfunnel {
 

@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <cstring>
 
-#include "scalar.hpp"
+#include "numerics/scalar.hpp"
 
 // Always inlined: the RK4 stage calls them on its serial chain, where a call costs latency.
 #if defined(__GNUC__) || defined(__clang__)

@@ -8,8 +8,8 @@
 #pragma once
 
 #include "auvfunnel/vehicle.hpp"
-#include "scalar.hpp"
-#include "vector_math.hpp"
+#include "numerics/scalar.hpp"
+#include "numerics/vector_math.hpp"
 
 namespace auvfunnel::generic {
 
