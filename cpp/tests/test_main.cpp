@@ -1,9 +1,12 @@
 // C++ unit tests of the core, mirroring the Python tests in tests/.
 #include <Eigen/LU>
+#include <algorithm>
+#include <array>
 #include <cstring>
 #include <random>
 
 #include "auvfunnel/closed_loop.hpp"
+#include "auvfunnel/internal/fields.hpp"
 #include "check.hpp"
 #include "numerics/input_layer.hpp"
 #include "numerics/vector_math.hpp"
@@ -264,3 +267,84 @@ TEST_CASE(input_layer_kernels_agree_across_targets_and_with_plain_sums) {
 }
 
 int main() { return check::run_all(); }
+
+// ---------------------------------------------------------------------------------------------
+// The field lists of internal/fields.hpp cover their structs: every byte of the double form is
+// a visited field or alignment padding (a gap before a member shorter than its alignment that
+// ends on it, or the tail before sizeof). A member added to a struct and not to its list fails.
+
+namespace {
+
+struct Coverage {
+  const char* base;
+  std::vector<std::array<std::size_t, 3>> fields;  // offset, end, alignment
+  template <typename T>
+  void operator()(const char*, const T& field) {
+    const std::size_t offset = std::size_t(reinterpret_cast<const char*>(&field) - base);
+    fields.push_back({offset, offset + sizeof(T), alignof(T)});
+  }
+};
+
+//! "" when the visit covers S, else what it misses.
+template <typename S, typename Visit>
+std::string uncovered(Visit&& visit) {
+  S s{};
+  Coverage c{reinterpret_cast<const char*>(&s), {}};
+  visit(c, s);
+  std::sort(c.fields.begin(), c.fields.end());
+  std::size_t at = 0;
+  for (const auto& [offset, end, alignment] : c.fields) {
+    if (offset < at) return "two fields overlap at byte " + std::to_string(offset);
+    // padding: fewer bytes than the field's alignment, up to an aligned offset
+    if (offset - at >= alignment || offset % alignment != 0)
+      return "bytes " + std::to_string(at) + ".." + std::to_string(offset) + " not visited";
+    at = end;
+  }
+  if (sizeof(S) - at >= alignof(S))
+    return "bytes " + std::to_string(at) + ".." + std::to_string(sizeof(S)) + " not visited";
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE(field_lists_cover_their_structs) {
+  using namespace auvfunnel::internal;
+  auto law = [](auto& c, auto& s) { visit_law_constants(c, s); };
+  auto plant = [](auto& c, auto& s) { visit_plant_constants(c, s); };
+  auto funnel = [](auto& c, auto& s) { visit_funnel_parameters(c, s); };
+  auto funnel_state = [](auto& c, auto& s) { visit_funnel_state(c, s); };
+  auto transform = [](auto& c, auto& s) { visit_transform_state(c, s); };
+  auto desired = [](auto& c, auto& s) { visit_desired_state(c, s); };
+  auto actor = [](auto& c, auto& s) { visit_actor_state(c, s); };
+  auto critic = [](auto& c, auto& s) { visit_critic_state(c, s); };
+  CHECK(uncovered<auvfunnel::internal::LawConstantsT<double>>(law).empty());
+  CHECK(uncovered<auvfunnel::PlantConstantsT<double>>(plant).empty());
+  CHECK(uncovered<auvfunnel::FunnelParameters>(funnel).empty());
+  CHECK(uncovered<auvfunnel::FunnelStateT<double>>(funnel_state).empty());
+  CHECK(uncovered<auvfunnel::TransformStateT<double>>(transform).empty());
+  CHECK(uncovered<auvfunnel::DesiredStateT<double>>(desired).empty());
+  CHECK(uncovered<auvfunnel::ActorStateT<double>>(actor).empty());
+  CHECK(uncovered<auvfunnel::CriticStateT<double>>(critic).empty());
+  // StageSignalsT: every field but breach_axis (an int, kept by the lanes themselves)
+  auto stage = [](auto& c, auto& s) {
+    visit_stage_signals(c, s);
+    c("breach_axis", s.breach_axis);
+  };
+  const std::string stage_gap = uncovered<auvfunnel::internal::StageSignalsT<double>>(stage);
+  CHECK(stage_gap.empty());
+  if (!stage_gap.empty()) std::printf("    StageSignalsT: %s\n", stage_gap.c_str());
+  // and the check itself finds a missing member: PlantConstantsT without its last two fields
+  auto short_plant = [](auto& c, auto& s) {
+    c("inertia", s.inertia), c("inertia_inverse", s.inertia_inverse);
+    c("linear_damping", s.linear_damping), c("quadratic_drag", s.quadratic_drag);
+    c("tau_max", s.tau_max), c("moment_gravity", s.moment_gravity);
+  };
+  CHECK(!uncovered<auvfunnel::PlantConstantsT<double>>(short_plant).empty());
+  auto middle_missing = [](auto& c, auto& s) {
+    c("k_o", s.k_o), c("lambda_1", s.lambda_1);  // inverse_k_o between them is missing
+  };
+  struct Three {
+    double k_o = 1.0, inverse_k_o = 1.0, lambda_1 = 1.0;
+  };
+  CHECK(!uncovered<Three>(middle_missing).empty());
+}

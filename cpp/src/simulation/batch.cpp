@@ -16,6 +16,7 @@
 #include <optional>
 #include <thread>
 
+#include "auvfunnel/internal/fields.hpp"
 #include "control/controller_generic.hpp"
 #include "control/funnel_generic.hpp"
 #include "model/environment_generic.hpp"
@@ -62,98 +63,6 @@ void unpack(double& dst, const RealN<N>& src, int k) {
   dst = src[k];
 }
 
-// Every numeric field of the generic structs, as pairs (for pack/unpack).
-template <typename A, typename B, typename F>
-void each_funnel(A& x, B& y, F&& f) {
-  f(x.eta, y.eta);
-  f(x.eta_dot, y.eta_dot);
-  f(x.eta_ddot, y.eta_ddot);
-  f(x.lower, y.lower);
-  f(x.lower_dot, y.lower_dot);
-  f(x.lower_ddot, y.lower_ddot);
-  f(x.upper, y.upper);
-  f(x.upper_dot, y.upper_dot);
-  f(x.upper_ddot, y.upper_ddot);
-}
-
-template <typename A, typename B, typename F>
-void each_field(A& a, B& b, F&& f) {
-  f(a.t, b.t);
-  f(a.desired.pose, b.desired.pose);
-  f(a.desired.velocity, b.desired.velocity);
-  f(a.desired.acceleration, b.desired.acceleration);
-  each_funnel(a.funnel, b.funnel, f);
-  f(a.q_measured, b.q_measured);
-  f(a.e, b.e);
-  f(a.transform.z, b.transform.z);
-  f(a.transform.epsilon, b.transform.epsilon);
-  f(a.transform.T, b.transform.T);
-  f(a.transform.d_eps_d_upper, b.transform.d_eps_d_upper);
-  f(a.transform.d_eps_d_lower, b.transform.d_eps_d_lower);
-  f(a.transform.Psi, b.transform.Psi);
-  f(a.kappa, b.kappa);
-  f(a.epsilon_dot_hat, b.epsilon_dot_hat);
-  f(a.filtered_error_hat, b.filtered_error_hat);
-  f(a.nu_hat, b.nu_hat);
-  f(a.x_hat, b.x_hat);
-  f(a.actor.xi, b.actor.xi);
-  f(a.actor.sigma, b.actor.sigma);
-  f(a.actor.sigma_prime_diagonal, b.actor.sigma_prime_diagonal);
-  f(a.actor.sigma_prime_xi, b.actor.sigma_prime_xi);
-  f(a.actor.output, b.actor.output);
-  f(a.critic.sigma_f, b.critic.sigma_f);
-  f(a.critic.output, b.critic.output);
-  f(a.reinforcement, b.reinforcement);
-  f(a.rho, b.rho);
-  f(a.H, b.H);
-  f(a.hbar, b.hbar);
-  f(a.tau, b.tau);
-  f(a.tau_applied, b.tau_applied);
-  f(a.disturbance, b.disturbance);
-  f(a.epsilon_dot_true, b.epsilon_dot_true);
-  f(a.observer_error, b.observer_error);
-  f(a.critic_sum, b.critic_sum);
-}
-
-template <typename A, typename B, typename F>
-void each_constant(A& a, B& b, F&& f) {
-  f(a.lambda_epsilon, b.lambda_epsilon);
-  f(a.k_p, b.k_p);
-  f(a.c_r, b.c_r);
-  f(a.q_gain, b.q_gain);
-  f(a.theta, b.theta);
-  f(a.p0, b.p0);
-  f(a.k_robust, b.k_robust);
-  f(a.input_scale, b.input_scale);
-  f(a.k_o, b.k_o);
-  f(a.inverse_k_o, b.inverse_k_o);
-  f(a.lambda_1, b.lambda_1);
-  f(a.gamma_w, b.gamma_w);
-  f(a.w_leak, b.w_leak);
-  f(a.gamma_v, b.gamma_v);
-  f(a.v_leak, b.v_leak);
-  f(a.linear_lower, b.linear_lower);
-  f(a.linear_upper, b.linear_upper);
-  f(a.constant_lower, b.constant_lower);
-  f(a.constant_upper, b.constant_upper);
-  f(a.gamma_f, b.gamma_f);
-  f(a.f_leak, b.f_leak);
-  f(a.pd_kp, b.pd_kp);
-  f(a.pd_kd, b.pd_kd);
-}
-
-template <typename A, typename B, typename F>
-void each_plant(A& a, B& b, F&& f) {
-  f(a.inertia, b.inertia);
-  f(a.inertia_inverse, b.inertia_inverse);
-  f(a.linear_damping, b.linear_damping);
-  f(a.quadratic_drag, b.quadratic_drag);
-  f(a.tau_max, b.tau_max);
-  f(a.moment_gravity, b.moment_gravity);
-  f(a.weight_minus_buoyancy, b.weight_minus_buoyancy);
-  f(a.saturation_ratio, b.saturation_ratio);
-}
-
 //! A read-only or writable view of lanes as an indexable vector.
 template <typename R>
 struct Span {
@@ -198,7 +107,7 @@ struct LaneBackend {
       Vector6T<R> eta_0, eta_inf, a, alpha, beta;
     } funnel;
     struct DisturbanceLanes {
-      Vector6T<R> disturbance_frequency, disturbance_phase, disturbance_amplitude;
+      Vector6T<R> disturbance_amplitude, disturbance_frequency, disturbance_phase;
     } disturbance;
     // per-lane scratch (recording, failure messages)
     StateVector lane_state, lane_states[N];
@@ -230,14 +139,17 @@ struct LaneBackend {
     for (int i = 0; i < layout::size; ++i) b.s[i].set(k, Access::state(l).state(i));
     pack(b.tau_prev, k, Access::state(l).tau_prev);
     internal::LawConstantsT<double> c = Access::builtin(l)->law_constants();
-    each_constant(b.law, c, [&](auto& dst, auto& src) { pack(dst, k, src); });
+    internal::visit_law_constants([&](const char*, auto& dst, auto& src) { pack(dst, k, src); },
+                                  b.law, c);
     PlantConstantsT<double> p = l.vehicle().constants();
-    each_plant(b.plant, p, [&](auto& dst, auto& src) { pack(dst, k, src); });
+    internal::visit_plant_constants([&](const char*, auto& dst, auto& src) { pack(dst, k, src); },
+                                    b.plant, p);
     b.leak.set(k, Access::builtin(l)->input_weight_leak());
     b.cos_theta_start.set(k, Access::state(l).cos_theta_start);
     b.input_weights_norm2.set(k, Access::state(l).input_weights_norm2);
     StageSignals s0 = Access::state(l).signals;
-    each_field(b.sig, s0, [&](auto& dst, auto& src) { pack(dst, k, src); });
+    internal::visit_stage_signals([&](const char*, auto& dst, auto& src) { pack(dst, k, src); },
+                                  b.sig, s0);
     load_time_parameters(b.funnel, b.disturbance, k, l);
   }
 
@@ -245,16 +157,10 @@ struct LaneBackend {
   template <typename FunnelLanes, typename DisturbanceLanes>
   static void load_time_parameters(FunnelLanes& funnel, DisturbanceLanes& disturbance, int k,
                                    const ClosedLoop& l) {
-    const FunnelParameters& f = Access::funnel(l).parameters();
-    pack(funnel.eta_0, k, f.eta_0);
-    pack(funnel.eta_inf, k, f.eta_inf);
-    pack(funnel.a, k, f.a);
-    pack(funnel.alpha, k, f.alpha);
-    pack(funnel.beta, k, f.beta);
-    const EnvironmentParameters& e = Access::environment(l).parameters();
-    pack(disturbance.disturbance_frequency, k, e.disturbance_frequency);
-    pack(disturbance.disturbance_phase, k, e.disturbance_phase);
-    pack(disturbance.disturbance_amplitude, k, e.disturbance_amplitude);
+    auto pack_lane = [k](const char*, auto& dst, const auto& src) { pack(dst, k, src); };
+    internal::visit_funnel_parameters(pack_lane, funnel, Access::funnel(l).parameters());
+    internal::visit_disturbance_parameters(pack_lane, disturbance,
+                                           Access::environment(l).parameters());
   }
 
   template <int N>
@@ -263,7 +169,8 @@ struct LaneBackend {
   }
   template <int N>
   static void unpack_signals(const CaseLanes<N>& b, int k, StageSignals& out) {
-    each_field(out, b.sig, [&](auto& dst, auto& src) { unpack(dst, src, k); });
+    internal::visit_stage_signals([&](const char*, auto& dst, auto& src) { unpack(dst, src, k); },
+                                  out, b.sig);
   }
 
   // Lane k stops: its loop takes the batch's state, time and step (its status is set).
@@ -732,7 +639,8 @@ struct LaneBackend {
     b.first_breach_time[k] = Access::state(l).first_breach_time;
     b.step_index.set(k, double(Access::state(l).step));
     PlantConstantsT<double> p = l.vehicle().constants();
-    each_plant(b.plant, p, [&](auto& dst, auto& src) { pack(dst, k, src); });
+    internal::visit_plant_constants([&](const char*, auto& dst, auto& src) { pack(dst, k, src); },
+                                    b.plant, p);
     load_time_parameters(b.funnel, b.disturbance_parameters, k, l);
   }
 
@@ -894,7 +802,9 @@ struct LaneBackend {
         ClosedLoop& l = *b.loops[k];
         StageSignals& sig = Access::state(l).signals;
         unpack(sig.e, b.e, k);
-        each_funnel(sig.funnel, b.funnel_state, [&](auto& dst, auto& src) { unpack(dst, src, k); });
+        internal::visit_funnel_state(
+            [&](const char*, auto& dst, auto& src) { unpack(dst, src, k); }, sig.funnel,
+            b.funnel_state);
         sig.breach_axis = ErrorTransform::evaluate(sig.e, sig.funnel, sig.transform);
       }
     }
@@ -921,7 +831,8 @@ struct LaneBackend {
     StageSignals& sig = Access::state(l).signals;
     sig.t = Access::state(l).time;
     sig.desired = b.desired[k];
-    each_funnel(sig.funnel, b.funnel_state, [&](auto& dst, auto& src) { unpack(dst, src, k); });
+    internal::visit_funnel_state([&](const char*, auto& dst, auto& src) { unpack(dst, src, k); },
+                                 sig.funnel, b.funnel_state);
     sig.disturbance = Access::state(l).disturbance_next;
     unpack(sig.q_measured, b.q_measured, k);
     unpack(sig.e, b.e, k);
