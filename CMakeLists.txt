@@ -134,7 +134,8 @@ if(AUVFUNNEL_BUILD_PYTHON)
     cpp/bindings/bind_networks.cpp cpp/bindings/bind_controller.cpp
     cpp/bindings/bind_closed_loop.cpp cpp/bindings/bind_vector_env.cpp
     cpp/bindings/bind_thrusters.cpp cpp/bindings/bind_batch.cpp
-    cpp/bindings/bind_sensors.cpp cpp/bindings/bind_field_controllers.cpp)
+    cpp/bindings/bind_sensors.cpp cpp/bindings/bind_navigation.cpp
+    cpp/bindings/bind_field_controllers.cpp)
   target_link_libraries(_core PRIVATE auvfunnel_core)
   target_compile_options(_core PRIVATE ${AUVFUNNEL_WARNINGS})
   # The binding files share most of their template instantiations (pybind11's casters, Eigen's

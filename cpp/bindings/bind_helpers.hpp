@@ -157,6 +157,7 @@ void bind_controller_interface(py::module_& m);
 void bind_vector_env(py::module_& m);
 void bind_batch(py::module_& m);
 void bind_sensors(py::module_& m);
+void bind_navigation(py::module_& m);
 void bind_closed_loop(py::module_& m);
 void bind_field_controllers(py::module_& m);
 

@@ -18,6 +18,7 @@ PYBIND11_MODULE(_core, m) {
   bind_networks(m);
   bind_controller(m);
   bind_sensors(m);
+  bind_navigation(m);
   bind_closed_loop(m);
   bind_controller_interface(m);
   bind_field_controllers(m);

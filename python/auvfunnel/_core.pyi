@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AhrsParameters', 'AllocationMethod', 'AllocationSettings', 'BacksteppingController', 'BacksteppingParameters', 'BatchSettings', 'BuiltinController', 'ClosedLoop', 'ClosedLoopBatch', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DepthParameters', 'DesiredState', 'DvlParameters', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelControlParameters', 'FunnelController', 'FunnelDerivativeController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'ImuParameters', 'LcPpcController', 'LcPpcParameters', 'LoopPool', 'Measurement', 'MonitorSettings', 'Navigation', 'NavigationFilterParameters', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SensorSuite', 'SimdTarget', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'UsblParameters', 'Vehicle', 'VehicleParameters', 'VelocitySource', 'WeightRecording', 'allocation_matrix', 'apply_batch', 'apply_batch_compatible', 'apply_batch_ready', 'batch_compatible', 'batch_lane_width', 'batch_refusal', 'batch_simd_target', 'chi_square_quantile', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_derivative_times', 'kinematics_matrix', 'make_controller', 'network_input_layout', 'reinforcement_signal', 'rotation_matrix', 'run_batch', 'sensor_names', 'signal_names', 'simd_target', 'simd_target_name', 'simulate_open_loop', 'skew', 'state_layout', 'write_observations']
+__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AhrsParameters', 'AllocationMethod', 'AllocationSettings', 'BacksteppingController', 'BacksteppingParameters', 'BatchSettings', 'BuiltinController', 'ClosedLoop', 'ClosedLoopBatch', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DepthParameters', 'DesiredState', 'DvlParameters', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelControlParameters', 'FunnelController', 'FunnelDerivativeController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'ImuParameters', 'LcPpcController', 'LcPpcParameters', 'LoopPool', 'Measurement', 'MonitorSettings', 'Navigation', 'NavigationFilter', 'NavigationFilterParameters', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SensorSuite', 'SimdTarget', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'UsblParameters', 'Vehicle', 'VehicleParameters', 'VelocitySource', 'WeightRecording', 'allocation_matrix', 'apply_batch', 'apply_batch_compatible', 'apply_batch_ready', 'batch_compatible', 'batch_lane_width', 'batch_refusal', 'batch_simd_target', 'chi_square_quantile', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_derivative_times', 'kinematics_matrix', 'make_controller', 'network_input_layout', 'reinforcement_signal', 'rotation_matrix', 'run_batch', 'sensor_names', 'signal_names', 'simd_target', 'simd_target_name', 'simulate_open_loop', 'skew', 'state_layout', 'write_observations']
 class ThrusterDynamics:
     """
     Dynamics from a thruster's static force F(u) to the force it delivers.
@@ -2517,6 +2517,81 @@ class Navigation:
     @property
     def value(self) -> int:
         ...
+class NavigationFilter:
+    """
+    The navigation filter of docs/spec.md §15 on its own: the error-state EKF (position, velocity, attitude, accelerometer and gyro biases) that the loop runs with navigation = 'filter', fed one sample at a time: IMU samples propagate it, AHRS, DVL, depth and USBL samples are gated and fused at their validity time (a delayed one at its checkpoint, then replayed). Feed it logged sensor data, or another simulator's, in the loop's order (auvfunnel.navigation.run_filter does that). The GIL is held: one filter per thread.
+    """
+    def __init__(self, sensors: SensorSuite, dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex, parameters: NavigationFilterParameters = ...) -> None:
+        """
+        Validate the suite (the IMU on; every aiding sensor that is on with a positive noise; sample periods and latencies whole multiples of dt) and the parameters (ValueError naming the field), and preallocate the history and the innovation tables for `duration` seconds of steps dt (rows past them are not recorded). Call start() before the first sample.
+        """
+    def deliver(self, sensor: str, t: typing.SupportsFloat | typing.SupportsIndex, value: typing.Any, valid: bool = True) -> bool:
+        """
+        One sample of validity time t: 'imu' ([gyro 3, accel 3] in the IMU frame) propagates the filter to t; 'ahrs' (roll, pitch, heading), 'dvl' (velocity in the DVL frame), 'depth' (1) or 'usbl' (position, NED) is gated and fused at the latest checkpoint at or before t (an invalid one is ignored). Returns False when the covariance stopped being finite or positive definite (failure says where); the filter then refuses further samples until start().
+        """
+    def end_step(self) -> None:
+        """
+        End a step that delivered samples: pose and body_velocity from the current state (the loop calls it once per step with deliveries).
+        """
+    def error(self, q: typing.Any, nu: typing.Any, imu_bias: typing.Any) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[15, 1]"]:
+        """
+        The true error state against the current estimate (15: dp, dv, dtheta, db_a, db_g) for the true pose q, body velocity nu and IMU bias [gyro 3, accel 3] (§15).
+        """
+    def initial_estimate(self, q0: typing.Any, nu0: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The filter's own initial error draw around the true pose q0 and body velocity nu0 (generator 6 of §14, seeded by the suite's seed), as the loop starts it: the nominal state (16: p, v, quaternion w x y z, b_a, b_g).
+        """
+    def innovations(self, sensor: str) -> dict:
+        """
+        The first fusion of every valid sample of an aiding sensor: t, innovation (n x 3; depth: the first column), nis, result (0 accepted, 1 gate, 2 too old).
+        """
+    def nees(self, error: typing.Any) -> float:
+        """
+        dx^T P^-1 dx of an error() (15 degrees of freedom); inf if P is lost.
+        """
+    def rejected(self, sensor: str) -> int:
+        """
+        Samples of a sensor rejected (gate and too old).
+        """
+    def start(self, x0: typing.Any, psi0: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        """
+        Start at t = 0 from the nominal state x0 (16: p, v, quaternion w x y z, b_a, b_g) with P = P_0 of §15; psi0 starts the unwrapped heading of pose. Empties the innovation tables.
+        """
+    @property
+    def body_velocity(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        The estimated body velocity (R^T v, and the rates of the last IMU sample less the gyro bias) as of the last end_step() [m/s, rad/s].
+        """
+    @property
+    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[15, 15]"]:
+        """
+        P (15 x 15: dp, dv, dtheta, db_a, db_g) at the filter's time (a copy).
+        """
+    @property
+    def failure(self) -> str:
+        """
+        Why the covariance was lost ('' while the filter is healthy).
+        """
+    @property
+    def pose(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
+        """
+        The estimated pose (x, y, z, phi, theta, psi unwrapped) as of the last end_step() [m, rad].
+        """
+    @property
+    def standard_deviation(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[15, 1]"]:
+        """
+        sqrt(diag P): p, v, theta, b_a, b_g.
+        """
+    @property
+    def state(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The nominal state (16: p, v, quaternion w x y z, b_a, b_g) at the filter's time.
+        """
+    @property
+    def time(self) -> float:
+        """
+        The filter's time: the validity time of its last IMU sample [s].
+        """
 class Status:
     """
     How a run ended.

@@ -5,7 +5,8 @@ truth, white noise on the truth (today's ``measurement_noise_std``), the navigat
 nominal sensors and on degraded ones, and tabulates the true-error margin (what counts), the
 estimated-error margin (what the controller saw), whether the true error left the funnel, and
 the RMS of the true tracking error and of the navigation error. :func:`funnel_width_rule` states
-how wide a funnel must be for a given navigation error.
+how wide a funnel must be for a given navigation error. :func:`run_filter` runs the loop's
+navigation filter (:class:`auvfunnel.NavigationFilter`) over logged sensor samples.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ __all__ = [
     "navigation_scenario",
     "navigation_row",
     "navigation_study",
+    "run_filter",
 ]
 
 MEASUREMENTS = ("truth", "white_noise", "filter", "filter_degraded")
@@ -173,3 +175,120 @@ def funnel_width_rule(navigation_error: float, estimated_margin: float) -> float
             f"estimated_margin: must be in (0, 0.5] (a normalised margin), got {estimated_margin!r}"
         )
     return float(navigation_error / estimated_margin)
+
+
+def run_filter(
+    sensors: _core.SensorSuite,
+    samples: dict[str, Any],
+    dt: float,
+    initial_state: Any,
+    psi0: float = 0.0,
+    parameters: _core.NavigationFilterParameters | None = None,
+    output_steps: Any = None,
+) -> dict[str, Any]:
+    """Run the navigation filter of docs/spec.md §15 over logged sensor samples, as the loop
+    does: the same C++ filter (:class:`auvfunnel.NavigationFilter`), fed in the loop's order.
+
+    ``samples`` maps a sensor name ('imu', 'ahrs', 'dvl', 'depth', 'usbl') to ``(t, arrival,
+    values, valid)``: validity times, arrival times (validity plus latency), values (n x width,
+    in the sensor's frame; the IMU's are gyro then accel) and validity flags, e.g. what
+    ``ClosedLoop.sensor_samples(name)`` returns. A sample arriving at a is delivered at step
+    round(a / dt); within a step the sensors come in the order imu, ahrs, dvl, depth, usbl and
+    each sensor's samples in their order. ``initial_state`` is the filter's nominal state at
+    t = 0 (16: p, v, quaternion w x y z, b_a, b_g), e.g. ``NavigationFilter.initial_estimate``
+    or the loop's ``navigation()["initial_state"]``; ``psi0`` starts the unwrapped heading.
+
+    Returns a dict: 'steps' (every step with a delivery, or ``output_steps``), 't', 'pose'
+    (n x 6), 'body_velocity' (n x 6), 'std' (n x 15), 'filter_time' (n), 'innovations' and
+    'rejected' per aiding sensor, 'status' ('ok' or 'navigation_failed'), 'failure' (the
+    filter's message, '' if none), 'failure_time' (the step's time, or None) and 'filter' (the
+    :class:`auvfunnel.NavigationFilter` at the end: its state, covariance, ...). On a failure
+    the rows stop at the last step before it.
+    """
+    names = _core.sensor_names()
+    unknown = set(samples) - set(names)
+    if unknown:
+        raise ValueError(f"samples: unknown sensor(s) {sorted(unknown)} (known: {list(names)})")
+    if "imu" not in samples:
+        raise ValueError("samples: the filter propagates on the IMU: 'imu' samples are needed")
+    events = []
+    last = 0
+    for rank, name in enumerate(names):
+        if name not in samples:
+            continue
+        t, arrival, values, valid = samples[name]
+        t = np.asarray(t, dtype=float)
+        arrival = np.asarray(arrival, dtype=float)
+        values = np.asarray(values, dtype=float).reshape(len(t), -1)
+        valid = np.asarray(valid, dtype=bool)
+        if not (len(arrival) == len(values) == len(valid) == len(t)):
+            raise ValueError(f"samples[{name!r}]: t, arrival, values and valid differ in length")
+        steps = np.rint(arrival / dt).astype(np.int64)
+        if len(steps) and np.any(np.diff(steps) < 0):
+            raise ValueError(f"samples[{name!r}]: arrival times must not decrease")
+        for i in range(len(t)):
+            events.append((int(steps[i]), rank, i, name, float(t[i]), values[i], bool(valid[i])))
+        if len(steps):
+            last = max(last, int(steps[-1]))
+    events.sort(key=lambda e: (e[0], e[1], e[2]))
+    duration = (last + 2) * dt
+    nav = _core.NavigationFilter(
+        sensors,
+        dt,
+        duration,
+        parameters if parameters is not None else _core.NavigationFilterParameters(),
+    )
+    nav.start(np.asarray(initial_state, dtype=float), float(psi0))
+    wanted = None if output_steps is None else np.asarray(output_steps, dtype=np.int64)
+    if wanted is not None and np.any(np.diff(wanted) < 0):
+        raise ValueError("output_steps must be sorted")
+    rows: dict[str, list] = {"steps": [], "pose": [], "body_velocity": [], "std": [], "time": []}
+    status, failure_time = "ok", None
+
+    def report(step):
+        rows["steps"].append(step)
+        rows["pose"].append(nav.pose)
+        rows["body_velocity"].append(nav.body_velocity)
+        rows["std"].append(nav.standard_deviation)
+        rows["time"].append(nav.time)
+
+    e, w = 0, 0
+    while e < len(events):
+        step = events[e][0]
+        if wanted is not None:  # the outputs of the steps before this one's deliveries
+            while w < len(wanted) and wanted[w] < step:
+                report(int(wanted[w]))
+                w += 1
+        ok = True
+        while e < len(events) and events[e][0] == step:
+            _, _, _, name, t, value, valid = events[e]
+            e += 1
+            if not nav.deliver(name, t, value, valid):
+                ok = False
+                break
+        if not ok:
+            status, failure_time = "navigation_failed", step * dt
+            break
+        nav.end_step()
+        if wanted is None:
+            report(step)
+        elif w < len(wanted) and wanted[w] == step:
+            report(step)
+            w += 1
+    if status == "ok" and wanted is not None:
+        while w < len(wanted):
+            report(int(wanted[w]))
+            w += 1
+    result: dict[str, Any] = {
+        "steps": np.asarray(rows["steps"], dtype=np.int64),
+        "pose": np.asarray(rows["pose"], dtype=float).reshape(-1, 6),
+        "body_velocity": np.asarray(rows["body_velocity"], dtype=float).reshape(-1, 6),
+        "std": np.asarray(rows["std"], dtype=float).reshape(-1, 15),
+        "filter_time": np.asarray(rows["time"], dtype=float),
+    }
+    result["t"] = result["steps"] * dt
+    result["innovations"] = {n: nav.innovations(n) for n in names[1:]}
+    result["rejected"] = {n: nav.rejected(n) for n in names[1:]}
+    result["status"], result["failure"], result["failure_time"] = status, nav.failure, failure_time
+    result["filter"] = nav
+    return result

@@ -359,3 +359,84 @@ def test_the_true_margin_obeys_the_width_rule():
         assert r.min_margin_estimated[i] - delta[i] / needed == pytest.approx(0.0, abs=1e-12)
     with pytest.raises(ValueError, match="estimated_margin"):
         af.funnel_width_rule(0.1, 0.0)
+
+
+# ------------------------------------------------------------------ the filter on its own
+
+
+@pytest.mark.parametrize("suite", ["bluerov2", "work_class"])
+def test_the_filter_on_its_own_over_the_loops_samples_gives_the_loops_estimate(suite):
+    """af.NavigationFilter fed the loop's recorded samples (af.navigation.run_filter, logged
+    data's route) gives the loop's estimate, covariance and innovations bit for bit."""
+    s = filter_scenario(suite, measure_velocity=True)
+    r = af.simulate(s, "pd")
+    assert r.finished
+    x0 = af.NavigationFilter(s.sensors, s.dt, s.duration, s.filter).initial_estimate(s.q0, s.nu0)
+    np.testing.assert_array_equal(x0, r.navigation_log["initial_state"])
+    steps = np.round(r.t / s.dt).astype(int)
+    samples = {}  # what the loop delivered: the samples arriving by its last step
+    for name, x in r.sensors.items():
+        kept = np.round(x.arrival / s.dt) <= steps[-1]
+        samples[name] = (x.t[kept], x.arrival[kept], x.values[kept], x.valid[kept])
+    out = af.navigation.run_filter(s.sensors, samples, s.dt, x0, s.q0[5], s.filter, steps)
+    assert out["status"] == "ok" and out["failure"] == ""
+    np.testing.assert_array_equal(out["steps"], steps)
+    np.testing.assert_array_equal(out["pose"], r.q_estimate)
+    np.testing.assert_array_equal(out["body_velocity"], r.nu_estimate)
+    np.testing.assert_array_equal(out["std"], r.estimate_std)
+    for name in AIDING:
+        mine, loop = out["innovations"][name], r.innovations(name)
+        assert len(mine["t"]) == len(loop["t"]) > 0, name
+        np.testing.assert_array_equal(mine["t"], loop["t"])
+        np.testing.assert_array_equal(mine["result"] == 0, loop["accepted"])
+        np.testing.assert_array_equal(mine["nis"], loop["nis"])
+    # without output steps: one row per step that delivered a sample, the last one the loop's
+    every = af.navigation.run_filter(s.sensors, samples, s.dt, x0, s.q0[5], s.filter)
+    assert len(every["steps"]) > len(steps)
+    np.testing.assert_array_equal(every["pose"][-1], out["pose"][-1])
+
+
+def test_the_filter_on_its_own_refuses_misuse_and_reports_a_lost_covariance():
+    s = filter_scenario(duration=3.0)
+    f = af.NavigationFilter(s.sensors, s.dt, s.duration, s.filter)
+    with pytest.raises(ValueError, match="start"):
+        f.deliver("imu", 0.01, np.zeros(6))
+    with pytest.raises(ValueError, match="start"):
+        _ = f.state
+    x0 = f.initial_estimate(s.q0, s.nu0)
+    bad = x0.copy()
+    bad[6] = 2.0
+    with pytest.raises(ValueError, match="quaternion"):
+        f.start(bad, 0.0)
+    f.start(x0, s.q0[5])
+    with pytest.raises(ValueError, match="unknown sensor 'sonar'"):
+        f.deliver("sonar", 0.0, [0.0])
+    with pytest.raises(ValueError, match="dvl samples have 3 values, got 2"):
+        f.deliver("dvl", 0.0, [0.0, 0.0])
+    with pytest.raises(ValueError, match=r"value\[1\] must be finite"):
+        f.deliver("imu", 0.01, [0.0, np.nan, 0.0, 0.0, 0.0, -9.81])
+    assert f.deliver("imu", 0.01, [0.0, 0.0, 0.0, 0.0, 0.0, -9.81])
+    assert f.deliver("imu", 0.02, [0.0, 0.0, 0.0, 0.0, 0.0, -9.81])
+    with pytest.raises(ValueError, match="time order"):
+        f.deliver("imu", 0.01, np.zeros(6))
+    with pytest.raises(ValueError, match="IMU propagates"):
+        f.innovations("imu")
+    with pytest.raises(ValueError, match="duration"):
+        af.NavigationFilter(s.sensors, s.dt, 0.0, s.filter)
+    broken = s.sensors.copy()
+    broken.imu.rate = 0.0
+    with pytest.raises(ValueError, match="sensors.imu.rate"):
+        af.NavigationFilter(broken, s.dt, s.duration, s.filter)
+    # a lost covariance: run_filter over a failed loop's samples fails where the loop did, with
+    # its message; deliver() said False, and the filter refuses further samples
+    s.filter.process_noise_scale = 1e300
+    r = af.simulate(s, "pd")
+    assert r.status.status == af.Status.navigation_failed
+    samples = {name: (x.t, x.arrival, x.values, x.valid) for name, x in r.sensors.items()}
+    x0 = r.navigation_log["initial_state"]
+    out = af.navigation.run_filter(s.sensors, samples, s.dt, x0, s.q0[5], s.filter)
+    assert out["status"] == "navigation_failed"
+    assert r.status.message == "navigation_failed: " + out["failure"]
+    assert out["failure_time"] == pytest.approx(r.status.time, abs=1e-12)
+    with pytest.raises(ValueError, match="has failed"):
+        out["filter"].deliver("imu", 10.0, [0, 0, 0, 0, 0, -9.81])

@@ -89,6 +89,8 @@ class NavigationFilter {
   //! Samples rejected (gate and too_old) per sensor.
   long rejected(SensorId id) const { return rejected_[int(id)]; }
   const std::string& failure() const { return failure_; }
+  //! True once start() has been called (state(), time() and deliver() need it).
+  bool started() const { return count_ > 0; }
   //! The chi-square quantile chi2_m(p) for m = 1 or 3 (bisection on the closed-form CDF).
   static double chi_square_quantile(int m, double p);
 
