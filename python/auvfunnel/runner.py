@@ -340,7 +340,7 @@ def _stream_pool(fn, chunks, args, sink, workers, backend, on_crash, bar, in_fli
     retry: deque = deque()  # parts to submit before the iterator's
     alone: deque = deque()  # single items that were running when a process died
     pending: dict = {}
-    started: set = set()  # futures seen running (handed to a worker)
+    started: set = set()  # futures of ``pending`` seen running (handed to a worker)
     requeued: set = set()  # keys of parts submitted again after a break
     pool = [new_pool()]
     interrupts = _Interrupts()
@@ -426,6 +426,7 @@ def _stream_pool(fn, chunks, args, sink, workers, backend, on_crash, bar, in_fli
                         key, part = pending[future]
                         if future.cancelled():
                             del pending[future]
+                            started.discard(future)
                             continue
                         try:
                             rows = future.result()
@@ -434,6 +435,8 @@ def _stream_pool(fn, chunks, args, sink, workers, backend, on_crash, bar, in_fli
                             continue
                         deliver(key, part, rows)
                         del pending[future]
+                        # a finished future holds its rows: keep none (a long sweep's memory)
+                        started.discard(future)
                 if broken:
                     if held is not None:
                         retry.appendleft(held)
