@@ -8,6 +8,7 @@ At every sample t_k (every ``Scenario.control_period``; in a scenario without on
          + rho sum_{j=1..N} 1's_j
     s.t. x_{j+1} = RK4(x_j, tau_j, T_c)           (the nominal model, ``steps`` RK4 steps)
          -tau_max/r <= tau_j <= tau_max/r           (the box of (3): tau is never clipped)
+         (with thrusters: tau_j = B F_j, max_reverse <= F_j <= max_forward instead)
          eta_l(t_j) - s_j <= e_j <= eta_u(t_j) + s_j,  s_j >= 0
 
 with e_j = q_j - q_d(t_j), e_dot_j = J(q_j) nu_j - q_d_dot(t_j), t_j = t_k + j T_c: the funnel
@@ -15,7 +16,10 @@ as a soft state constraint with an exact (L1) penalty rho (``funnel_penalty = No
 constraint), warm-started from the previous solution shifted by one interval. The nominal model
 is the scenario's vehicle (``model_from_scenario``) or ``NmpcSettings.model``: M, C(nu) in the
 plant's Fossen form, the linear damping D and g(q); not the quadratic drag, the current or the
-disturbance (as for backstepping). nu is measured where the scenario measures it, else the
+disturbance (as for backstepping). On a vehicle with thrusters the decision is the thruster
+forces F_j in their box, tau_j = B F_j (B of ``allocation_matrix``; the static forces: the
+loop's actuator adds the force curve, dead band and dynamics); the forces of the last solve are
+:attr:`NmpcController.thruster_forces`. nu is measured where the scenario measures it, else the
 backward difference nu = J(q)^-1 (q_k - q_k-1)/T_c (zero at the first sample).
 
 Every solve's wall time is kept (:attr:`NmpcController.solve_times`); a solve IPOPT does not
@@ -185,6 +189,9 @@ class NmpcController(Controller):
         self.settings.validate()
         self.solve_times: list[float] = []
         """Wall time of every solve [s]."""
+        self.thruster_forces: np.ndarray | None = None
+        """The thruster forces F_0 of the last solve on a vehicle with thrusters (tau = B F_0)
+        [N]; tau itself on one without."""
         self._opti = None
 
     def name(self) -> str:
@@ -249,10 +256,22 @@ class NmpcController(Controller):
         self._funnel = _core.Funnel(scenario.gains.funnel)
         limit = np.asarray(vehicle.tau_max, dtype=float) / float(vehicle.saturation_ratio)
         self._limit = limit
+        # A vehicle with thrusters: the decision is the thruster forces F_j in their box
+        # [max_reverse, max_forward] (the static forces; the loop's actuator adds its force
+        # curve and dynamics), tau_j = B F_j. Without: tau_j in the box of (3).
+        thrusters = list(scenario.vehicle.thrusters)
+        if thrusters:
+            B = np.asarray(_core.allocation_matrix(thrusters), dtype=float)
+            force_lower = np.array([t.max_reverse for t in thrusters], dtype=float)
+            force_upper = np.array([t.max_forward for t in thrusters], dtype=float)
+        else:
+            B, force_lower, force_upper = np.eye(6), -limit, limit
+        self._allocation = B
+        self._force_box = (force_lower, force_upper)
 
         opti = ca.Opti()
         X = opti.variable(12, N + 1)
-        U = opti.variable(6, N)
+        U = opti.variable(B.shape[1], N)
         x0 = opti.parameter(12)
         q_ref = opti.parameter(6, N + 1)
         q_ref_dot = opti.parameter(6, N + 1)
@@ -270,17 +289,18 @@ class NmpcController(Controller):
             opti.subject_to(ca.vec(slack) >= 0)
         for j in range(N):
             x = X[:, j]
+            tau = ca.mtimes(B, U[:, j]) if thrusters else U[:, j]
             for _ in range(st.steps):
-                k1 = f(x, U[:, j])
-                k2 = f(x + 0.5 * h * k1, U[:, j])
-                k3 = f(x + 0.5 * h * k2, U[:, j])
-                k4 = f(x + h * k3, U[:, j])
+                k1 = f(x, tau)
+                k2 = f(x + 0.5 * h * k1, tau)
+                k3 = f(x + 0.5 * h * k2, tau)
+                k4 = f(x + h * k3, tau)
                 x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
             opti.subject_to(X[:, j + 1] == x)
-            opti.subject_to(opti.bounded(-limit, U[:, j], limit))
+            opti.subject_to(opti.bounded(force_lower, U[:, j], force_upper))
             e = X[:6, j + 1] - q_ref[:, j + 1]
             e_dot = rate(X[:, j + 1]) - q_ref_dot[:, j + 1]
-            cost += ca.bilin(Q, e, e) + ca.bilin(Qv, e_dot, e_dot) + ca.bilin(R, U[:, j], U[:, j])
+            cost += ca.bilin(Q, e, e) + ca.bilin(Qv, e_dot, e_dot) + ca.bilin(R, tau, tau)
             if slack is None:
                 opti.subject_to(opti.bounded(lower[:, j + 1], e, upper[:, j + 1]))
             else:
@@ -306,6 +326,7 @@ class NmpcController(Controller):
         self._held = None
         self._calls = 0
         self.solve_times = []
+        self.thruster_forces = None
 
     def _horizon_data(self, t: float):
         N = self.settings.horizon
@@ -362,10 +383,11 @@ class NmpcController(Controller):
             ) from None
         self.solve_times.append(time.perf_counter() - started)
         X = np.asarray(solution.value(self._X)).reshape(12, -1)
-        U = np.asarray(solution.value(self._U)).reshape(6, -1)
+        U = np.asarray(solution.value(self._U)).reshape(self._allocation.shape[1], -1)
         self._warm = (X, U)
-        self._held = U[:, 0].copy()
-        return U[:, 0]
+        self.thruster_forces = U[:, 0].copy()
+        self._held = self._allocation @ U[:, 0]
+        return self._held.copy()
 
 
 def _rebuild_nmpc(settings: NmpcSettings) -> NmpcController:

@@ -98,3 +98,34 @@ def test_compare_runs_every_law_on_a_paper_scenario():
     table = af.compare(s, list(af.registry.ALL_NAMES))
     assert list(table.table.index) == list(af.registry.ALL_NAMES)
     assert all(r.status.status == af.Status.finished for r in table.results.values())
+
+
+def test_on_a_thruster_vehicle_the_box_is_on_the_thruster_forces():
+    """BlueROV2 Heavy: the decision is the eight thruster forces in [max_reverse, max_forward];
+    tau = B F, so the commanded wrench is one the thrusters can deliver (the tau box is not
+    used)."""
+    s = af.vehicle_scenario("bluerov2_heavy")
+    s.duration = 1.0
+    s.control_period = 0.1
+    s.measure_velocity = True
+    forces = []
+
+    class Recording(NmpcController):
+        def update(self, t, m):
+            tau = super().update(t, m)
+            forces.append((self.thruster_forces.copy(), tau.copy()))
+            return tau
+
+    c = Recording(NmpcSettings(horizon=5))
+    r = af.simulate(s, c)
+    assert r.status.status == af.Status.finished, r.status
+    B = np.asarray(af.allocation_matrix(list(s.vehicle.thrusters)))
+    low = np.array([t.max_reverse for t in s.vehicle.thrusters])
+    high = np.array([t.max_forward for t in s.vehicle.thrusters])
+    assert len(forces) == 11
+    for f, tau in forces:
+        assert f.shape == (8,)
+        assert np.all(f >= low - 1e-6) and np.all(f <= high + 1e-6)
+        np.testing.assert_allclose(tau, B @ f, rtol=0, atol=1e-12)
+    worst = max(np.max(np.maximum(f / high, f / low)) for f, _ in forces)
+    assert worst > 0.9  # some thruster reaches its limit: the box is active
