@@ -755,7 +755,7 @@ print(json.dumps({"fragments": total, "before": before, "peak": max(running)}))
 
 def test_a_stored_sweep_keeps_the_drivers_memory_flat(tmp_path):
     """1000 short cases streamed to a store, after a warm-up sweep: the driver's resident set
-    peaks less than 12 MiB above where it started (cases are made as the workers need them,
+    peaks less than 6 MiB above where it started (cases are made as the workers need them,
     rows go to disk). Building every case up front, as a sweep without a store does, takes
     about 28 KiB per case here (27 MiB)."""
     done = subprocess.run(
@@ -768,7 +768,43 @@ def test_a_stored_sweep_keeps_the_drivers_memory_flat(tmp_path):
     assert done.returncode == 0, done.stderr[-3000:]
     m = json.loads(done.stdout.strip().splitlines()[-1])
     assert m["fragments"] == 1000 // af.batch_lane_width()
-    assert m["peak"] - m["before"] < 12 * 2**20, m  # measured: 3.3 MiB
+    # measured: 2.8 MiB (3.6 to 4 MiB while stream_chunks kept its finished futures)
+    assert m["peak"] - m["before"] < 6 * 2**20, m
+
+
+class _Token:
+    """An output whose lifetime a weak reference shows."""
+
+
+def _slow_tokens(part):
+    import time
+
+    time.sleep(0.004)  # long enough for the driver to see the part running
+    return [_Token() for _ in part]
+
+
+@pytest.mark.parametrize("backend", ["threads", "processes"])
+def test_stream_chunks_keeps_no_output_it_handed_on(backend):
+    """200 parts on 2 workers: once sink returned, stream_chunks holds nothing of a part (no
+    finished future, which holds its outputs): at most the parts in flight are alive. It used to
+    keep every future it had seen running (here 195 of the 200 parts on threads, 102 on
+    processes; 0.8 KB per case of a stored sweep's driver)."""
+    import weakref
+
+    from auvfunnel.runner import stream_chunks
+
+    delivered: list = []
+    alive: list[int] = []
+
+    def sink(key, part, outputs):
+        alive.append(sum(ref() is not None for ref in delivered))
+        delivered.extend(weakref.ref(output) for output in outputs)
+
+    stream_chunks(
+        _slow_tokens, enumerate([[i] for i in range(200)]), sink=sink, workers=2, backend=backend
+    )
+    assert len(delivered) == 200
+    assert max(alive) <= 4, alive[-20:]  # in flight: twice the workers
 
 
 _QUEUED_PROBE = r"""
