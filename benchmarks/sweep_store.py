@@ -8,8 +8,10 @@ with a store (fresh folder), alternated over ``--repeats`` rounds in this proces
 wall time per case of each and the store's extra time per case (median of the rounds).
 
 ``--memory N``: one stored sweep of N short cases; a sampler thread reads the resident set
-(/proc/self/statm) every second; prints it at every tenth of the cases stored and the growth
-from the first tenth to the end (rows stream to the store: the driver keeps none of them).
+(/proc/self/statm) and the number of objects the garbage collector tracks every half second;
+prints them at every tenth of the cases stored and the growth from the first tenth to the end
+of the run (rows stream to the store: the driver keeps none of them), then the peak of the
+compaction and read-back that follow.
 """
 
 from __future__ import annotations
@@ -70,57 +72,74 @@ def overhead(cases: int, duration: float, repeats: int, workers: int | None) -> 
 
 
 def memory(cases: int, duration: float, workers: int | None) -> None:
+    import gc
+
+    from auvfunnel.store import SweepStore
+
     base = _base(duration)
     grid = {"duration": [duration + 1e-7 * i for i in range(cases)]}
     folder = tempfile.mkdtemp(prefix="store-memory-")
-    samples: list[tuple[float, int, int]] = []
-    done = threading.Event()
+    # (time, fragments stored, RSS, objects tracked by gc, run over: compacting or reading back)
+    samples: list[tuple[float, int, int, int, bool]] = []
+    done, over = threading.Event(), threading.Event()
     rows = os.path.join(folder, "rows")
+    compact = SweepStore.compact
+
+    def compact_marked(self):  # the run ends where the compaction begins
+        over.set()
+        return compact(self)
 
     def sampler() -> None:
         while not done.is_set():
+            ended = over.is_set()
             stored = len(os.listdir(rows)) if os.path.isdir(rows) else 0
-            samples.append((time.perf_counter(), stored, rss()))
-            done.wait(1.0)
+            samples.append((time.perf_counter(), stored, rss(), len(gc.get_objects()), ended))
+            done.wait(0.5)
 
     thread = threading.Thread(target=sampler, daemon=True)
     start = time.perf_counter()
+    SweepStore.compact = compact_marked  # type: ignore[method-assign]
     thread.start()
     try:
         frame = af.sweep(
             base, grid=grid, controllers=["pd"], workers=workers, progress=False, store=folder
         )
+        over.set()
         done.set()
         thread.join()
         end_rss = rss()
         fragments = len(os.listdir(rows))
     finally:
+        SweepStore.compact = compact  # type: ignore[method-assign]
         shutil.rmtree(folder, ignore_errors=True)
     wall = time.perf_counter() - start
     print(
         f"{cases} cases of {duration} s in {wall:.0f} s ({1e3 * wall / cases:.2f} ms per case), "
         f"{fragments} fragments, {len(frame)} rows read back"
     )
-    # the run ends at the most fragments seen (a finished long run is then compacted into one)
-    last = max(range(len(samples)), key=lambda i: samples[i][1]) if samples else 0
-    run = samples[: last + 1]
-    most = run[-1][1] if run else 0
-    print("  stored fragments   driver RSS [MiB]")
+    run = [sample for sample in samples if not sample[4]]
+    most = max((stored for _, stored, *_ in run), default=0)
+    print("  stored fragments   driver RSS [MiB]   gc objects")
     step = max(1, most // 10)
     shown = set()
-    for _, stored, resident in run:
+    for _, stored, resident, objects, _ in run:
         if stored // step not in shown:
             shown.add(stored // step)
-            print(f"  {stored:9d}          {resident / 2**20:8.1f}")
-    tenth = [r for _, stored, r in run if stored >= step]
+            print(f"  {stored:9d}          {resident / 2**20:8.1f}        {objects:9d}")
+    tenth = [(stored, r, o) for _, stored, r, o, _ in run if stored >= step]
     if tenth:
+        (first, r0, o0), (last, r1, o1) = tenth[0], tenth[-1]
+        per_case = (last - first) / most * cases if most else 0
         print(
-            f"  growth from the first tenth to the end of the run: "
-            f"{(tenth[-1] - tenth[0]) / 2**20:+.1f} MiB "
-            f"({(tenth[-1] - tenth[0]) / (0.9 * cases):.0f} B per case); peak afterwards "
-            f"(compaction, reading the {len(frame)}-row table back): "
-            f"{max(r for _, _, r in samples[last:]) / 2**20:.1f} MiB, at the end "
-            f"{end_rss / 2**20:.1f} MiB"
+            f"  growth from the first tenth to the end of the run ({per_case:.0f} cases): "
+            f"{(r1 - r0) / 2**20:+.1f} MiB ({(r1 - r0) / max(per_case, 1):+.0f} B per case), "
+            f"{o1 - o0:+d} gc objects"
+        )
+    after = [r for _, _, r, _, ended in samples if ended]
+    if after:
+        print(
+            f"  afterwards (compaction, reading the {len(frame)}-row table back): peak "
+            f"{max(after) / 2**20:.1f} MiB, at the end {end_rss / 2**20:.1f} MiB"
         )
 
 
