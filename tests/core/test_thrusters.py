@@ -131,7 +131,10 @@ def test_a_transfer_function_is_refused_exactly_when_a_pole_is_not_in_the_left_h
             roots = rng.normal(-0.3, 1.0, degree) + 0j
             for k in range(0, degree - 1, 2):  # some complex pairs
                 if rng.random() < 0.5:
-                    roots[k], roots[k + 1] = complex(roots[k].real, 1.5), complex(roots[k].real, -1.5)
+                    roots[k], roots[k + 1] = (
+                        complex(roots[k].real, 1.5),
+                        complex(roots[k].real, -1.5),
+                    )
             cases.append(list(np.real(np.poly(roots)) * rng.uniform(0.5, 3.0)))
     refused = accepted = 0
     for denominator in cases:
