@@ -81,16 +81,23 @@ print("rows", len(frame))
 """
 
 
-def _drive(**spec) -> subprocess.CompletedProcess:
-    spec.setdefault("durations", DURATIONS)
+def _python(
+    script: str, *args: str, timeout: float = 300, **options
+) -> subprocess.CompletedProcess:
+    """``python -c script args...`` in the test environment, its output captured."""
+    options.setdefault("env", _env())
     return subprocess.run(
-        [sys.executable, "-c", _DRIVER, json.dumps(spec)],
+        [sys.executable, "-c", script, *args],
         capture_output=True,
         text=True,
-        timeout=300,
-        env=_env(),
-        cwd=HERE,
+        timeout=timeout,
+        **options,
     )
+
+
+def _drive(**spec) -> subprocess.CompletedProcess:
+    spec.setdefault("durations", DURATIONS)
+    return _python(_DRIVER, json.dumps(spec), cwd=HERE)
 
 
 def _resume(store, marker, action="sigkill", **kwargs) -> pd.DataFrame:
@@ -228,19 +235,8 @@ def test_ctrl_c_starts_no_new_case_and_says_what_is_stored(tmp_path):
         "durations": LONG,
         "workers": 2,
     }
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-c",
-            script.replace('target=spec.get("target"))', f"target=None, log={str(log)!r})"),
-            json.dumps(spec),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env=_env(),
-        cwd=HERE,
-    )
+    script = script.replace('target=spec.get("target"))', f"target=None, log={str(log)!r})")
+    done = _python(script, json.dumps(spec), cwd=HERE)
     assert done.returncode != 0
     stored = load_sweep(store)
     message = done.stderr.strip().splitlines()[-1]
@@ -440,13 +436,7 @@ def test_a_process_dying_mid_write_leaves_no_partial_fragment(tmp_path):
     in a temporary file only, never under a fragment's name (write, fsync, rename), so the
     store reads back its two fragments without a warning and a resume finishes it."""
     store = tmp_path / "s"
-    done = subprocess.run(
-        [sys.executable, "-c", _HALF_WRITE, str(store), json.dumps(DURATIONS)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env=_env(),
-    )
+    done = _python(_HALF_WRITE, str(store), json.dumps(DURATIONS))
     assert done.returncode == 9, done.stderr[-2000:]
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a damaged fragment would warn
@@ -758,13 +748,7 @@ def test_a_stored_sweep_keeps_the_drivers_memory_flat(tmp_path):
     peaks less than 6 MiB above where it started (cases are made as the workers need them,
     rows go to disk). Building every case up front, as a sweep without a store does, takes
     about 28 KiB per case here (27 MiB)."""
-    done = subprocess.run(
-        [sys.executable, "-c", _STORE_MEMORY_PROBE, str(tmp_path / "s"), "1000"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env=_env(),
-    )
+    done = _python(_STORE_MEMORY_PROBE, str(tmp_path / "s"), "1000")
     assert done.returncode == 0, done.stderr[-3000:]
     m = json.loads(done.stdout.strip().splitlines()[-1])
     assert m["fragments"] == 1000 // af.batch_lane_width()
@@ -833,13 +817,7 @@ def test_the_first_ctrl_c_cancels_what_is_queued(tmp_path, backend):
     """stream_chunks with 2 workers and 4 parts in flight, each 0.6 s long, SIGINT at 0.3 s:
     the two running parts end and are delivered, the two queued never start."""
     log = tmp_path / "log"
-    done = subprocess.run(
-        [sys.executable, "-c", _QUEUED_PROBE, backend, str(log)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env=_env(),
-    )
+    done = _python(_QUEUED_PROBE, backend, str(log), timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
     m = json.loads(done.stdout.strip().splitlines()[-1])
     starts = [float(line.split()[1]) for line in log.read_text().splitlines()]
