@@ -468,19 +468,7 @@ void bind_closed_loop(py::module_& m) {
             d["initial_state"] = to_numpy(f.initial_state().data(), 16, 1);
             py::dict innovations, rejected;
             for (int j = 1; j < kSensorCount; ++j) {
-              const InnovationRecord& in = f.innovations(SensorId(j));
-              py::dict one;
-              one["t"] = to_numpy(in.t.data(), in.size, 1);
-              py::array_t<double> values({py::ssize_t(in.size), py::ssize_t(3)});
-              if (in.size)
-                std::copy(in.innovation.data(), in.innovation.data() + 3 * in.size,
-                          values.mutable_data());
-              one["innovation"] = values;
-              one["nis"] = to_numpy(in.nis.data(), in.size, 1);
-              py::array_t<std::uint8_t> result(in.size);
-              for (long k = 0; k < in.size; ++k) result.mutable_at(k) = in.result[std::size_t(k)];
-              one["result"] = result;
-              innovations[sensor_name(SensorId(j))] = one;
+              innovations[sensor_name(SensorId(j))] = innovation_dict(f.innovations(SensorId(j)));
               rejected[sensor_name(SensorId(j))] = f.rejected(SensorId(j));
             }
             d["innovations"] = innovations;

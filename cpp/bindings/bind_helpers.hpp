@@ -11,6 +11,7 @@
 #include <string>
 
 #include "auvfunnel/common.hpp"
+#include "auvfunnel/navigation.hpp"
 #include "auvfunnel/thrusters.hpp"
 
 namespace py = pybind11;
@@ -144,6 +145,10 @@ void add_pickle(Class& cls) {
         return out.cast<T>();
       }));
 }
+
+//! The innovations of one aiding sensor as a dict of arrays: t, innovation (n x 3), nis, result
+//! (bind_navigation.cpp; the loop's navigation() and NavigationFilter.innovations share it).
+py::dict innovation_dict(const InnovationRecord& record);
 
 void bind_thrusters(py::module_& m);
 void bind_vehicle(py::module_& m);

@@ -33,6 +33,20 @@ Eigen::Matrix<double, Size, 1> vector_of(const py::handle& obj, const char* fiel
 
 }  // namespace
 
+py::dict innovation_dict(const InnovationRecord& in) {
+  py::dict one;
+  one["t"] = to_numpy(in.t.data(), in.size, 1);
+  py::array_t<double> values({py::ssize_t(in.size), py::ssize_t(3)});
+  if (in.size)
+    std::copy(in.innovation.data(), in.innovation.data() + 3 * in.size, values.mutable_data());
+  one["innovation"] = values;
+  one["nis"] = to_numpy(in.nis.data(), in.size, 1);
+  py::array_t<std::uint8_t> result(in.size);
+  for (long k = 0; k < in.size; ++k) result.mutable_at(k) = in.result[std::size_t(k)];
+  one["result"] = result;
+  return one;
+}
+
 void bind_navigation(py::module_& m) {
   py::class_<NavigationFilter>(
       m, "NavigationFilter",
@@ -118,7 +132,11 @@ void bind_navigation(py::module_& m) {
           "covariance stopped being finite or positive definite (failure says where); the "
           "filter then refuses further samples until start().")
       .def(
-          "end_step", [](NavigationFilter& f) { started(f), f.end_step(); },
+          "end_step",
+          [](NavigationFilter& f) {
+            started(f);
+            f.end_step();
+          },
           "End a step that delivered samples: pose and body_velocity from the current state "
           "(the loop calls it once per step with deliveries).")
       .def_property_readonly(
@@ -171,19 +189,7 @@ void bind_navigation(py::module_& m) {
             const SensorId id = sensor_id(sensor, "innovations");
             if (id == SensorId::imu)
               throw py::value_error("innovations: the IMU propagates, it has no innovations");
-            const InnovationRecord& in = f.innovations(id);
-            py::dict one;
-            one["t"] = to_numpy(in.t.data(), in.size, 1);
-            py::array_t<double> values({py::ssize_t(in.size), py::ssize_t(3)});
-            if (in.size)
-              std::copy(in.innovation.data(), in.innovation.data() + 3 * in.size,
-                        values.mutable_data());
-            one["innovation"] = values;
-            one["nis"] = to_numpy(in.nis.data(), in.size, 1);
-            py::array_t<std::uint8_t> result(in.size);
-            for (long k = 0; k < in.size; ++k) result.mutable_at(k) = in.result[std::size_t(k)];
-            one["result"] = result;
-            return one;
+            return innovation_dict(f.innovations(id));
           },
           py::arg("sensor"),
           "The first fusion of every valid sample of an aiding sensor: t, innovation (n x 3; "
