@@ -421,12 +421,14 @@ def _stream_pool(fn, chunks, args, sink, workers, backend, on_crash, bar, in_fli
                     break
                 if pending:
                     done, _ = wait(list(pending), timeout=0.2, return_when=FIRST_COMPLETED)
+                    # the futures of ``pending`` seen running: never one that left it (a
+                    # finished future holds its rows; a long sweep's memory)
+                    started.intersection_update(pending)
                     started.update(f for f in pending if f.running())
                     for future in done:
                         key, part = pending[future]
                         if future.cancelled():
                             del pending[future]
-                            started.discard(future)
                             continue
                         try:
                             rows = future.result()
@@ -435,8 +437,6 @@ def _stream_pool(fn, chunks, args, sink, workers, backend, on_crash, bar, in_fli
                             continue
                         deliver(key, part, rows)
                         del pending[future]
-                        # a finished future holds its rows: keep none (a long sweep's memory)
-                        started.discard(future)
                 if broken:
                     if held is not None:
                         retry.appendleft(held)
