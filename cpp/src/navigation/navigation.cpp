@@ -281,20 +281,24 @@ bool NavigationFilter::propagate(const Checkpoint& from, Checkpoint& to) const {
   const Matrix3 f_accel_bias = -r * imu.rotation * dt;              // F(v, b_a)
   const Matrix3 f_rotation = exp_rotation(omega * dt).transpose();  // F(theta, theta)
   const Matrix3 f_gyro_bias = -imu.rotation * dt;                   // F(theta, b_g)
-  const Matrix15& P0 = from.P;
-  Matrix15 M = P0;
-  M.middleRows<3>(kP).noalias() += dt * P0.middleRows<3>(kV);
-  M.middleRows<3>(kV).noalias() += f_theta * P0.middleRows<3>(kTheta);
-  M.middleRows<3>(kV).noalias() += f_accel_bias * P0.middleRows<3>(kBa);
-  M.middleRows<3>(kTheta).noalias() = f_rotation * P0.middleRows<3>(kTheta);
-  M.middleRows<3>(kTheta).noalias() += f_gyro_bias * P0.middleRows<3>(kBg);
+  // In place in to.P (= P0 first): the row blocks of F P in the order p, v, theta (each reads
+  // rows not yet changed), then its column blocks p, v, theta the same way.
   Matrix15& P = to.P;
-  P = M;
-  P.middleCols<3>(kP).noalias() += dt * M.middleCols<3>(kV);
-  P.middleCols<3>(kV).noalias() += M.middleCols<3>(kTheta) * f_theta.transpose();
-  P.middleCols<3>(kV).noalias() += M.middleCols<3>(kBa) * f_accel_bias.transpose();
-  P.middleCols<3>(kTheta).noalias() = M.middleCols<3>(kTheta) * f_rotation.transpose();
-  P.middleCols<3>(kTheta).noalias() += M.middleCols<3>(kBg) * f_gyro_bias.transpose();
+  P = from.P;
+  P.middleRows<3>(kP) += dt * P.middleRows<3>(kV);
+  P.middleRows<3>(kV).noalias() += f_theta.lazyProduct(P.middleRows<3>(kTheta));
+  P.middleRows<3>(kV).noalias() += f_accel_bias.lazyProduct(P.middleRows<3>(kBa));
+  Eigen::Matrix<double, 3, 15> rows;
+  rows.noalias() = f_rotation.lazyProduct(P.middleRows<3>(kTheta));
+  rows.noalias() += f_gyro_bias.lazyProduct(P.middleRows<3>(kBg));
+  P.middleRows<3>(kTheta) = rows;
+  P.middleCols<3>(kP) += dt * P.middleCols<3>(kV);
+  P.middleCols<3>(kV).noalias() += P.middleCols<3>(kTheta).lazyProduct(f_theta.transpose());
+  P.middleCols<3>(kV).noalias() += P.middleCols<3>(kBa).lazyProduct(f_accel_bias.transpose());
+  Eigen::Matrix<double, 15, 3> cols;
+  cols.noalias() = P.middleCols<3>(kTheta).lazyProduct(f_rotation.transpose());
+  cols.noalias() += P.middleCols<3>(kBg).lazyProduct(f_gyro_bias.transpose());
+  P.middleCols<3>(kTheta) = cols;
   const double scale = parameters_.process_noise_scale;
   for (int i = 0; i < 3; ++i) {
     P(kV + i, kV + i) += scale * sigma_ad_ * sigma_ad_ * dt * dt;
@@ -377,16 +381,17 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
   }
   for (int i = 0; i < 3; ++i) innovation[i] = i < m ? residual(i) : 0.0;
 
-  // HP = H P (m x 15; P symmetric, so P H^T = HP^T), S = HP H^T + N. For m = 1 the unused
-  // rows of H, and so the columns of K, are zero.
-  Eigen::Matrix<double, 3, 15> HP;
-  HP.noalias() = H.middleCols<3>(blocks[0]) * c.P.middleRows<3>(blocks[0]);
+  // PHt = P H^T (15 x m, over H's blocks; = (H P)^T, P symmetric), S = H P H^T + N. For m = 1
+  // the unused rows of H, and so the columns of PHt and K, are zero.
+  Eigen::Matrix<double, 15, 3> PHt;
+  PHt.noalias() = c.P.middleCols<3>(blocks[0]).lazyProduct(H.middleCols<3>(blocks[0]).transpose());
   for (int b = 1; b < block_count; ++b)
-    HP.noalias() += H.middleCols<3>(blocks[b]) * c.P.middleRows<3>(blocks[b]);
+    PHt.noalias() +=
+        c.P.middleCols<3>(blocks[b]).lazyProduct(H.middleCols<3>(blocks[b]).transpose());
   Matrix3 S;
-  S.noalias() = HP.middleCols<3>(blocks[0]) * H.middleCols<3>(blocks[0]).transpose();
+  S.noalias() = H.middleCols<3>(blocks[0]).lazyProduct(PHt.middleRows<3>(blocks[0]));
   for (int b = 1; b < block_count; ++b)
-    S.noalias() += HP.middleCols<3>(blocks[b]) * H.middleCols<3>(blocks[b]).transpose();
+    S.noalias() += H.middleCols<3>(blocks[b]).lazyProduct(PHt.middleRows<3>(blocks[b]));
   for (int i = 0; i < 3; ++i) S(i, i) += sigma(i) * sigma(i);
   Eigen::Matrix<double, 15, 1> dx;
   Eigen::Matrix<double, 15, 3> K = Eigen::Matrix<double, 15, 3>::Zero();
@@ -394,7 +399,7 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
     nis = residual(0) * residual(0) / S(0, 0);
     if (!std::isfinite(nis)) return failed = true, FusionResult::gate;
     if (nis > gate_[1]) return FusionResult::gate;
-    K.col(0) = HP.row(0).transpose() / S(0, 0);
+    K.col(0) = PHt.col(0) / S(0, 0);
     dx = K.col(0) * residual(0);
   } else {
     const Eigen::LLT<Matrix3> llt(S);
@@ -402,26 +407,38 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
       failed = true;
       return FusionResult::gate;
     }
-    nis = residual.dot(llt.solve(residual));
+    // S^-1 from the factor (S = L L^T, S^-1 = L^-T L^-1): a 3x3 triangular inverse
+    const Matrix3 l_inverse = llt.matrixL().solve(Matrix3::Identity());
+    const Matrix3 s_inverse = l_inverse.transpose().lazyProduct(l_inverse);
+    nis = residual.dot(s_inverse * residual);
     if (!std::isfinite(nis)) return failed = true, FusionResult::gate;
     if (nis > gate_[3]) return FusionResult::gate;
-    K = llt.solve(HP).transpose();
+    K.noalias() = PHt.lazyProduct(s_inverse);
     dx = K * residual;
   }
-  // The Joseph form (I - KH) P (I - KH)^T + K N K^T by its factors: A = P - K HP, then
-  // A - (A H^T) K^T + K N K^T; symmetrised.
-  Matrix15 A = c.P;
-  A.noalias() -= K * HP;
-  Eigen::Matrix<double, 15, 3> AHt;
-  AHt.noalias() = A.middleCols<3>(blocks[0]) * H.middleCols<3>(blocks[0]).transpose();
-  for (int b = 1; b < block_count; ++b)
-    AHt.noalias() += A.middleCols<3>(blocks[b]) * H.middleCols<3>(blocks[b]).transpose();
-  Matrix15 P = A;
-  P.noalias() -= AHt * K.transpose();
-  Eigen::Matrix<double, 15, 3> KN = K;
-  for (int i = 0; i < 3; ++i) KN.col(i) *= sigma(i) * sigma(i);
-  P.noalias() += KN * K.transpose();
-  P = (0.5 * (P + P.transpose())).eval();
+  // The Joseph form (I - KH) P (I - KH)^T + K N K^T by its factors, without a 15x15 temporary:
+  // with A = P - K H P, it is A - (A H^T) K^T + K N K^T = P - K (PHt)^T + (K N - A H^T) K^T,
+  // where A H^T needs only the columns of A in H's blocks.
+  Eigen::Matrix<double, 15, 3> KN;  // K N - A H^T
+  for (int i = 0; i < 3; ++i) KN.col(i) = K.col(i) * (sigma(i) * sigma(i));
+  for (int b = 0; b < block_count; ++b) {
+    Eigen::Matrix<double, 15, 3> a_block = c.P.middleCols<3>(blocks[b]);
+    a_block.noalias() -= K.lazyProduct(PHt.middleRows<3>(blocks[b]).transpose());
+    KN.noalias() -= a_block.lazyProduct(H.middleCols<3>(blocks[b]).transpose());
+  }
+  // On the upper triangle (i <= j), mirrored: the symmetrisation. In place: entry (i, j) reads
+  // only itself of P.
+  Matrix15& P = c.P;
+  for (int j = 0; j < 15; ++j) {
+    const double k0 = K(j, 0), k1 = K(j, 1), k2 = K(j, 2);
+    const double h0 = PHt(j, 0), h1 = PHt(j, 1), h2 = PHt(j, 2);
+    double* column = P.col(j).data();
+    for (int i = 0; i <= j; ++i)
+      column[i] += (KN(i, 0) * k0 + KN(i, 1) * k1 + KN(i, 2) * k2) -
+                   (K(i, 0) * h0 + K(i, 1) * h1 + K(i, 2) * h2);
+  }
+  for (int j = 1; j < 15; ++j)
+    for (int i = 0; i < j; ++i) P(j, i) = P(i, j);
   // injection
   c.x.segment<3>(0) += dx.segment<3>(kP);
   c.x.segment<3>(3) += dx.segment<3>(kV);
@@ -430,13 +447,14 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
   c.x.segment<4>(kQ) = qn / qn.norm();
   c.x.segment<3>(kBaN) += dx.segment<3>(kBa);
   c.x.segment<3>(kBgN) += dx.segment<3>(kBg);
-  // reset G P G^T, G = I but G(theta, theta) = I - S(dtheta / 2): its rows, then its columns
+  // reset G P G^T, G = I but G(theta, theta) = I - S(dtheta / 2). P is symmetric: its theta
+  // columns become C = P(:, theta) G^T, its theta rows C^T, and the corner G C(theta, :).
   const Matrix3 g = Matrix3::Identity() - skew(0.5 * dtheta);
-  const Eigen::Matrix<double, 3, 15> rows = g * P.middleRows<3>(kTheta);
-  P.middleRows<3>(kTheta) = rows;
-  const Eigen::Matrix<double, 15, 3> cols = P.middleCols<3>(kTheta) * g.transpose();
+  const Eigen::Matrix<double, 15, 3> cols = P.middleCols<3>(kTheta).lazyProduct(g.transpose());
+  const Matrix3 corner = g.lazyProduct(cols.middleRows<3>(kTheta));
   P.middleCols<3>(kTheta) = cols;
-  c.P = P;
+  P.middleRows<3>(kTheta) = cols.transpose();
+  P.block<3, 3>(kTheta, kTheta) = corner;
   // lost: a non-finite entry or a diagonal entry (a variance) that is not positive
   if (!c.P.allFinite() || !(c.P.diagonal().array() > 0.0).all()) failed = true;
   return FusionResult::accepted;
