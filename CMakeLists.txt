@@ -52,6 +52,7 @@ set(AUVFUNNEL_SOURCES
     cpp/src/control/critic_network.cpp
     cpp/src/control/controller.cpp
     cpp/src/control/field_controllers.cpp
+    cpp/src/control/plugin.cpp
     cpp/src/navigation/sensors.cpp
     cpp/src/navigation/navigation.cpp
     cpp/src/simulation/recorder.cpp
@@ -76,7 +77,7 @@ function(auvfunnel_library name)
     target_compile_options(${name} PRIVATE -fno-math-errno -fno-trapping-math -ffp-contract=off)
   endif()
   find_package(Threads REQUIRED)
-  target_link_libraries(${name} PUBLIC Threads::Threads)
+  target_link_libraries(${name} PUBLIC Threads::Threads ${CMAKE_DL_LIBS})
   if(AUVFUNNEL_SANITIZE)
     # UBSan on this library and every target that links it, but one that sets the target
     # property AUVFUNNEL_NO_UBSAN (the bindings, below): ASan only there.

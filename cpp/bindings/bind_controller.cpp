@@ -1,5 +1,6 @@
 #include "auvfunnel/closed_loop.hpp"
 #include "auvfunnel/controller.hpp"
+#include "auvfunnel/plugin.hpp"
 #include "bind_helpers.hpp"
 
 namespace auvfunnel::bindings {
@@ -287,6 +288,44 @@ void bind_controller(py::module_& m) {
       "The controller of a loop driven from outside (ClosedLoop.start_external() and apply(), "
       "e.g. a learning agent): never updated by such a loop.")
       .def(py::init<std::string>(), py::arg("name") = "external", "A name for results.");
+  py::class_<PluginController, Controller, std::shared_ptr<PluginController>> plugin(
+      m, "PluginController",
+      "A controller from a C++ plugin library (auvfunnel/plugin.hpp, "
+      "AUVFUNNEL_CONTROLLER_PLUGIN): written and built in C++ only, run at native speed (no "
+      "GIL in its update). A copy or an unpickled one is a fresh controller from the same "
+      "library and options. ValueError when the library cannot be loaded, is not a plugin, was "
+      "built against other headers, or its controller cannot be made.");
+  plugin.def(py::init<std::string, std::string>(), py::arg("path"), py::arg("options") = "",
+             "path: the shared library; options: a string handed to the plugin's constructor.");
+  plugin.def_property_readonly("path", &PluginController::path, "The library's path.");
+  plugin.def_property_readonly("options", &PluginController::options,
+                               "The options it was made with.");
+  plugin.def(
+      "__copy__",
+      [](const PluginController& x) {
+        return std::make_shared<PluginController>(x.path(), x.options());
+      },
+      "A fresh controller from the same library and options.");
+  plugin.def(
+      "__deepcopy__",
+      [](const PluginController& x, py::dict) {
+        return std::make_shared<PluginController>(x.path(), x.options());
+      },
+      py::arg("memo"), "A fresh controller from the same library and options.");
+  plugin.def(
+      "__reduce__",
+      [](const PluginController& x) {
+        return py::make_tuple(py::type::of<PluginController>(),
+                              py::make_tuple(x.path(), x.options()));
+      },
+      "Pickles as its library's path and options.");
+  plugin.def(
+      "__repr__",
+      [](const PluginController& x) {
+        return "PluginController(" + py::repr(py::str(x.path())).cast<std::string>() + ", " +
+               py::repr(py::str(x.options())).cast<std::string>() + ")";
+      },
+      "The path and options.");
   m.def("make_controller", &make_controller, py::arg("kind"),
         "A new built-in controller of that ControllerKind.");
 }

@@ -13,3 +13,8 @@ endif()
 find_package(auvfunnel CONFIG REQUIRED)
 add_executable(my_controller my_controller.cpp)
 target_link_libraries(my_controller PRIVATE auvfunnel::auvfunnel_core)
+
+# The same controller as a plugin library that auvfunnel loads (af.PluginController, auvfunnel
+# bench --controller path.so): no Python bindings to write.
+add_library(my_controller_plugin MODULE my_controller_plugin.cpp)
+target_link_libraries(my_controller_plugin PRIVATE auvfunnel::auvfunnel_core)

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AhrsParameters', 'AllocationMethod', 'AllocationSettings', 'BacksteppingController', 'BacksteppingParameters', 'BatchSettings', 'BuiltinController', 'ClosedLoop', 'ClosedLoopBatch', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DepthParameters', 'DesiredState', 'DvlParameters', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelControlParameters', 'FunnelController', 'FunnelDerivativeController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'ImuParameters', 'LcPpcController', 'LcPpcParameters', 'LoopPool', 'Measurement', 'MonitorSettings', 'Navigation', 'NavigationFilter', 'NavigationFilterParameters', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PpcMnnController', 'Scenario', 'SensorSuite', 'SimdTarget', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'UsblParameters', 'Vehicle', 'VehicleParameters', 'VelocitySource', 'WeightRecording', 'allocation_matrix', 'apply_batch', 'apply_batch_compatible', 'apply_batch_ready', 'batch_compatible', 'batch_lane_width', 'batch_refusal', 'batch_simd_target', 'chi_square_quantile', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_derivative_times', 'kinematics_matrix', 'make_controller', 'network_input_layout', 'reinforcement_signal', 'rotation_matrix', 'run_batch', 'sensor_names', 'signal_names', 'simd_target', 'simd_target_name', 'simulate_open_loop', 'skew', 'state_layout', 'write_observations']
+__all__: list[str] = ['ActorNetwork', 'ActorParameters', 'ActorState', 'AhrsParameters', 'AllocationMethod', 'AllocationSettings', 'BacksteppingController', 'BacksteppingParameters', 'BatchSettings', 'BuiltinController', 'ClosedLoop', 'ClosedLoopBatch', 'ConstantTrajectory', 'ControlAllocator', 'Controller', 'ControllerGains', 'ControllerKind', 'CriticNetwork', 'CriticParameters', 'CriticState', 'DepthParameters', 'DesiredState', 'DvlParameters', 'Environment', 'EnvironmentParameters', 'ErrorTransform', 'ExternalController', 'Funnel', 'FunnelControlParameters', 'FunnelController', 'FunnelDerivativeController', 'FunnelParameters', 'FunnelState', 'HelixTrajectory', 'HighGainObserver', 'ImuParameters', 'LcPpcController', 'LcPpcParameters', 'LoopPool', 'Measurement', 'MonitorSettings', 'Navigation', 'NavigationFilter', 'NavigationFilterParameters', 'NfrlcController', 'NfrlcParameters', 'NppofcController', 'ObservationSettings', 'ObserverParameters', 'PdController', 'PdParameters', 'PluginController', 'PpcMnnController', 'Scenario', 'SensorSuite', 'SimdTarget', 'SinusoidTrajectory', 'Status', 'StatusInfo', 'TableTrajectory', 'ThrusterActuator', 'ThrusterDynamics', 'ThrusterParameters', 'TransformState', 'UsblParameters', 'Vehicle', 'VehicleParameters', 'VelocitySource', 'WeightRecording', 'allocation_matrix', 'apply_batch', 'apply_batch_compatible', 'apply_batch_ready', 'batch_compatible', 'batch_lane_width', 'batch_refusal', 'batch_simd_target', 'chi_square_quantile', 'controller_from_name', 'controller_name', 'coriolis_matrix', 'euler_rate_matrix', 'kinematics_derivative_times', 'kinematics_matrix', 'make_controller', 'network_input_layout', 'reinforcement_signal', 'rotation_matrix', 'run_batch', 'sensor_names', 'signal_names', 'simd_target', 'simd_target_name', 'simulate_open_loop', 'skew', 'state_layout', 'write_observations']
 class ThrusterDynamics:
     """
     Dynamics from a thruster's static force F(u) to the force it delivers.
@@ -1833,6 +1833,40 @@ class ExternalController(Controller):
     def __init__(self, name: str = 'external') -> None:
         """
         A name for results.
+        """
+class PluginController(Controller):
+    """
+    A controller from a C++ plugin library (auvfunnel/plugin.hpp, AUVFUNNEL_CONTROLLER_PLUGIN): written and built in C++ only, run at native speed (no GIL in its update). A copy or an unpickled one is a fresh controller from the same library and options. ValueError when the library cannot be loaded, is not a plugin, was built against other headers, or its controller cannot be made.
+    """
+    def __copy__(self) -> PluginController:
+        """
+        A fresh controller from the same library and options.
+        """
+    def __deepcopy__(self, memo: dict) -> PluginController:
+        """
+        A fresh controller from the same library and options.
+        """
+    def __init__(self, path: str, options: str = '') -> None:
+        """
+        path: the shared library; options: a string handed to the plugin's constructor.
+        """
+    def __reduce__(self) -> tuple[type, tuple[str, str]]:
+        """
+        Pickles as its library's path and options.
+        """
+    def __repr__(self) -> str:
+        """
+        The path and options.
+        """
+    @property
+    def options(self) -> str:
+        """
+        The options it was made with.
+        """
+    @property
+    def path(self) -> str:
+        """
+        The library's path.
         """
 class ImuParameters:
     """

@@ -30,12 +30,19 @@ laws and the field's)."""
 
 
 def _controller(spec: str):
-    """A built-in name, or ``module:Class`` (a user controller class, made with no arguments)."""
+    """A built-in name, ``module:Class`` (a user controller class, made with no arguments) or a
+    C++ plugin library ``lib.so[:options]``."""
     if spec in CONTROLLERS:
         return spec
+    from .controllers import plugin_from_spec
+
+    plugin = plugin_from_spec(spec)
+    if plugin is not None:
+        return plugin
     if ":" not in spec:
         raise ValueError(
-            f"controller: '{spec}' is neither one of {', '.join(CONTROLLERS)} nor module:Class"
+            f"controller: '{spec}' is neither one of {', '.join(CONTROLLERS)}, module:Class nor "
+            "a plugin lib.so"
         )
     import importlib
 
@@ -450,7 +457,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--controller",
         required=True,
-        help="a built-in law, module:Class of your own, or a Stable-Baselines3 policy .zip",
+        help="a built-in law, module:Class of your own, a C++ plugin lib.so[:options], or a "
+        "Stable-Baselines3 policy .zip",
     )
     bench.add_argument("--out", required=True, help="result folder (resumes when it exists)")
     bench.add_argument("--name", default=None, help="the name a policy is reported under")

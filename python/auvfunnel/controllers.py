@@ -21,6 +21,9 @@ frame, N and N m, before the saturation (3)) held in between. Subclass :class:`C
 
     result = af.simulate(scenario, controller=MyPD())
 
+A controller written in C++ only (against the installed headers, ``auvfunnel/plugin.hpp``) runs
+as a :class:`PluginController` loaded from its shared library, without bindings of its own.
+
 The built-in laws (listed once in :mod:`auvfunnel.registry`) are :class:`NfrlcController`,
 :class:`PpcMnnController`, :class:`NppofcController` and :class:`PdController` (or their names,
 ``"nfrlc"`` ...). Wherever
@@ -33,7 +36,9 @@ controller, called once per run).
 from __future__ import annotations
 
 import copy
+import os
 import pickle
+import re
 from typing import Any, Callable, Union
 
 from . import _core, registry
@@ -44,7 +49,28 @@ __all__ = [
     "controller_label",
     "fresh_controller",
     "check_picklable",
+    "plugin_from_spec",
 ]
+
+# a C++ plugin library (auvfunnel/plugin.hpp), optionally with its options: lib.so[:options]
+_PLUGIN = re.compile(r"^(.+\.(?:so|dylib|dll)(?:\.[0-9]+)*)(?::(.*))?$", re.DOTALL)
+
+
+def plugin_from_spec(text: str) -> _core.PluginController | None:
+    """The C++ plugin controller of ``lib.so`` or ``lib.so:options`` (the options handed to its
+    constructor as they are), with the library's absolute path (so that workers load the same
+    file); None when ``text`` does not name a shared library. ValueError when the file is
+    missing or is not a plugin this installation can run."""
+    match = _PLUGIN.match(text)
+    if match is None:
+        return None
+    library, options = match.group(1), match.group(2) or ""
+    if not os.path.isfile(library):
+        raise ValueError(f"controller: no plugin library {library!r}")
+    try:
+        return _core.PluginController(os.path.abspath(library), options)
+    except ValueError as error:
+        raise ValueError(f"controller: {error}") from None
 
 
 def _rebuild(cls: type, state: dict[str, Any]) -> Controller:

@@ -19,7 +19,13 @@ from pathlib import Path
 from typing import Any
 
 from .. import _core
-from ..controllers import ControllerLike, check_picklable, controller_label, fresh_controller
+from ..controllers import (
+    ControllerLike,
+    check_picklable,
+    controller_label,
+    fresh_controller,
+    plugin_from_spec,
+)
 from ..runner import check_backend, map_chunks, workers_from
 from .score import aggregate, case_rows, failed_row, score_table
 from .suite import Suite, load_suite
@@ -117,7 +123,9 @@ def _none_to_nan(value: Any, key: str = "") -> Any:
 
 def resolve_controller(spec: ControllerLike | str, name: str | None = None):
     """A controller from a name (:data:`auvfunnel.registry.ALL_NAMES`), ``module:Class`` (a
-    class or factory, made with no arguments), the path of a Stable-Baselines3 ``.zip`` (through
+    class or factory, made with no arguments), a C++ plugin library ``lib.so`` or
+    ``lib.so:options`` (:class:`auvfunnel.PluginController`), the path of a Stable-Baselines3
+    ``.zip`` (through
     :func:`auvfunnel.gym.load_policy`), or a controller object or factory as it is. ValueError,
     before any case runs, when it cannot be loaded."""
     from .. import registry
@@ -134,10 +142,13 @@ def resolve_controller(spec: ControllerLike | str, name: str | None = None):
             except ImportError as error:
                 raise ValueError(f"controller: a policy needs gymnasium ({error})") from None
             return load_policy(text) if name is None else load_policy(text, name=name)
+        plugin = plugin_from_spec(text)
+        if plugin is not None:
+            return plugin
         if ":" not in text:
             raise ValueError(
                 f"controller: {text!r} is neither a built-in law ({', '.join(registry.ALL_NAMES)}),"
-                " module:Class nor a policy .zip"
+                " module:Class, a C++ plugin library (.so) nor a policy .zip"
             )
         import importlib
 
