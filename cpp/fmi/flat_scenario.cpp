@@ -269,6 +269,16 @@ FlatScenario FlatScenario::parse(const std::string& text) {
   return out;
 }
 
+std::string FlatScenario::text() const {
+  std::string out;
+  for (const FlatEntry& e : entries_) {
+    out += e.key + " =";
+    for (const std::string& token : e.tokens) out += " " + token;
+    out += "\n";
+  }
+  return out;
+}
+
 const FlatEntry& FlatScenario::entry(const std::string& key) const {
   const auto it = index_.find(key);
   if (it == index_.end()) bad(key, "missing");

@@ -41,6 +41,8 @@ class FlatScenario {
   //! wrong number of values or a value that is not a number (then Scenario::validate()).
   Scenario scenario() const;
   const std::vector<FlatEntry>& entries() const { return entries_; }
+  //! The entries as text that parse() reads back to the same entries (a serialized FMU state).
+  std::string text() const;
 
  private:
   std::vector<FlatEntry> entries_;

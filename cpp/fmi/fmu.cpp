@@ -6,9 +6,13 @@
 //! function is exported; the model-exchange ones answer fmi2Error (a co-simulation unit).
 //! Rollback (fmi2GetFMUstate / fmi2SetFMUstate) replays the unit's steps from its start with
 //! the inputs each step had: the library is deterministic, so the replayed state is the state.
+//! A state serializes as that record (the scenario's text, the inputs, the steps), so it can be
+//! saved and set in another instance of the same unit. The experiment may start at any time:
+//! the scenario's t = 0 is the unit's startTime.
 #include <algorithm>
 #include <cmath>
 #include <cstdarg>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <map>
@@ -74,6 +78,7 @@ struct Instance {
   std::vector<StepRecord> log;
   Phase phase = Phase::instantiated;
   double start = 0.0, stop = 0.0, time = 0.0;
+  double local = 0.0;  // the scenario's time: the unit's time minus its startTime
   bool stop_defined = false;
   // The model.
   Scenario built;
@@ -197,10 +202,10 @@ void build(Instance& c) {
         "control_period: must be > 0 in an FMU (the unit's control period and default "
         "communication step), got " +
         number(s.control_period));
-  if (std::abs(c.start) > 0.0)
-    throw std::invalid_argument("startTime: the scenario's time starts at 0, got " +
-                                number(c.start));
-  if (c.stop_defined) s.duration = c.stop;
+  if (!std::isfinite(c.start))
+    throw std::invalid_argument("startTime: must be finite, got " + number(c.start));
+  // the scenario's t = 0 is the experiment's start: it runs for stopTime - startTime
+  if (c.stop_defined) s.duration = c.stop - c.start;
   s.weights.enabled = false;
   s.record_every = 1;
   s.record_every = int(std::max<long>(1, std::min<long>(s.steps(), 1000000000L)));
@@ -237,6 +242,7 @@ void build(Instance& c) {
   }
   c.built = s;
   c.time = c.start;
+  c.local = 0.0;
 }
 
 // One doStep of the model from c.time over h with the present inputs (arguments checked).
@@ -267,7 +273,8 @@ fmi2Status advance(Instance& c, double h) {
           for (int i = 0; i < 6; ++i) tau(i) = input(c, "tau", std::size_t(i));
           status = c.loop->apply(tau);
         }
-        c.time = c.loop->time();
+        c.local = c.loop->time();
+        c.time = c.start + c.local;
         if (status != Status::running && status != Status::finished) {
           c.discarded = true;
           c.discard_message = c.loop->status().message;
@@ -291,7 +298,8 @@ fmi2Status advance(Instance& c, double h) {
       // At the end: the final sample at t_n (funnel monitor, status finished).
       if (status == Status::running && c.loop->step_index() >= c.loop->total_steps())
         status = c.loop->run(1);
-      c.time = c.loop->time();
+      c.local = c.loop->time();
+      c.time = c.start + c.local;
       if (status != Status::running && status != Status::finished) {
         c.discarded = true;
         c.discard_message = c.loop->status().message;
@@ -306,7 +314,7 @@ fmi2Status advance(Instance& c, double h) {
                             " s must be the controller's control_period " + number(c.period) +
                             " s (one update of the law per step)");
       Measurement& m = c.measurement;
-      m.t = c.time;
+      m.t = c.local;
       for (int i = 0; i < 6; ++i) {
         m.q(i) = input(c, "q", std::size_t(i));
         m.nu(i) = m.has_velocity ? input(c, "nu", std::size_t(i)) : 0.0;
@@ -325,7 +333,8 @@ fmi2Status advance(Instance& c, double h) {
         log(&c, fmi2Discard, "logStatusDiscard", c.discard_message);
         return fmi2Discard;
       }
-      c.time = m.t + h;
+      c.local = m.t + h;
+      c.time = c.start + c.local;
       return fmi2OK;
     }
   }
@@ -395,6 +404,121 @@ Snapshot snapshot(const Instance& c) {
   s.stop = c.stop;
   s.time = c.time;
   s.stop_defined = c.stop_defined;
+  return s;
+}
+
+// A serialized state: a header (the format, this unit's GUID and kind), then the Snapshot: the
+// scenario as text, the phase and times, the inputs, and every step (t, h, its inputs). Numbers
+// as their 8 bytes (a state is set on the same platform, as FMI 2.0 says).
+constexpr char kStateFormat[] = "auvfunnel-fmu-state/1";
+
+void put_bytes(std::string& out, const void* p, std::size_t n) {
+  out.append(static_cast<const char*>(p), n);
+}
+void put_size(std::string& out, std::uint64_t v) { put_bytes(out, &v, sizeof v); }
+void put_real(std::string& out, double v) { put_bytes(out, &v, sizeof v); }
+void put_text(std::string& out, const std::string& text) {
+  put_size(out, text.size());
+  out += text;
+}
+void put_reals(std::string& out, const std::vector<double>& v) {
+  put_size(out, v.size());
+  for (double x : v) put_real(out, x);
+}
+
+std::string serialize(const Snapshot& s) {
+  std::string out;
+  put_text(out, kStateFormat);
+  put_text(out, s.scenario.has("fmu.guid") ? s.scenario.word("fmu.guid") : "");
+  put_text(out, s.scenario.text());
+  put_size(out, std::uint64_t(s.phase));
+  put_size(out, s.stop_defined ? 1 : 0);
+  put_real(out, s.start);
+  put_real(out, s.stop);
+  put_real(out, s.time);
+  put_reals(out, s.inputs);
+  put_size(out, s.log.size());
+  for (const StepRecord& r : s.log) {
+    put_real(out, r.t);
+    put_real(out, r.h);
+    put_reals(out, r.inputs);
+  }
+  return out;
+}
+
+// Reads what serialize() wrote; std::invalid_argument for bytes that are not a state of this
+// unit (another format, another GUID, truncated, inputs of another width).
+class StateReader {
+ public:
+  explicit StateReader(const std::string& bytes) : bytes_(bytes) {}
+  void get(void* p, std::size_t n) {
+    if (n > bytes_.size() - at_)
+      throw std::invalid_argument("the state is truncated (" + std::to_string(bytes_.size()) +
+                                  " bytes)");
+    std::memcpy(p, bytes_.data() + at_, n);
+    at_ += n;
+  }
+  std::uint64_t size(std::uint64_t limit) {
+    std::uint64_t v = 0;
+    get(&v, sizeof v);
+    if (v > limit)
+      throw std::invalid_argument("not a serialized state of this unit (a length past its end)");
+    return v;
+  }
+  double real() {
+    double v = 0.0;
+    get(&v, sizeof v);
+    return v;
+  }
+  std::string text() {
+    const std::uint64_t n = size(bytes_.size() - at_);
+    std::string out = bytes_.substr(at_, std::size_t(n));
+    at_ += std::size_t(n);
+    return out;
+  }
+  std::vector<double> reals(std::size_t expected) {
+    const std::uint64_t n = size(bytes_.size());
+    if (n != expected)
+      throw std::invalid_argument("the state has " + std::to_string(n) + " inputs, the unit " +
+                                  std::to_string(expected));
+    std::vector<double> out(n);
+    for (double& v : out) v = real();
+    return out;
+  }
+  bool done() const { return at_ == bytes_.size(); }
+
+ private:
+  const std::string& bytes_;
+  std::size_t at_ = 0;
+};
+
+Snapshot deserialize(const Instance& c, const std::string& bytes) {
+  StateReader in(bytes);
+  if (in.text() != kStateFormat)
+    throw std::invalid_argument(std::string("not a serialized state of this unit (format ") +
+                                kStateFormat + " expected)");
+  const std::string guid = in.text();
+  if (guid != c.resource.word("fmu.guid"))
+    throw std::invalid_argument("the state is of the unit " + guid + ", this unit is " +
+                                c.resource.word("fmu.guid"));
+  Snapshot s;
+  s.scenario = FlatScenario::parse(in.text());
+  const std::uint64_t phase = in.size(std::uint64_t(Phase::failed));
+  s.phase = Phase(phase);
+  s.stop_defined = in.size(1) != 0;
+  s.start = in.real();
+  s.stop = in.real();
+  s.time = in.real();
+  s.inputs = in.reals(c.inputs.size());
+  const std::uint64_t steps = in.size(bytes.size());
+  for (std::uint64_t k = 0; k < steps; ++k) {
+    StepRecord r;
+    r.t = in.real();
+    r.h = in.real();
+    r.inputs = in.reals(c.inputs.size());
+    s.log.push_back(std::move(r));
+  }
+  if (!in.done()) throw std::invalid_argument("the state has bytes after its end");
   return s;
 }
 
@@ -510,7 +634,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
   x->loop.reset();
   x->controller.reset();
   x->phase = Phase::instantiated;
-  x->start = x->stop = x->time = 0.0;
+  x->start = x->stop = x->time = x->local = 0.0;
   x->stop_defined = false;
   x->discarded = false;
   x->tau_out.setZero();
@@ -636,6 +760,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
   x->controller.reset();
   x->discarded = false;
   x->time = s.start;
+  x->local = 0.0;
   if (s.phase == Phase::stepping || s.phase == Phase::terminated) {
     // Replay: the unit's steps from its start with the inputs each one had.
     try {
@@ -646,6 +771,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     for (const StepRecord& r : s.log) {
       x->input_values = r.inputs;
       x->time = r.t;
+      x->local = r.t - s.start;
       const fmi2Status status = advance(*x, r.h);
       x->log.push_back(r);
       if (status == fmi2Error) return fail(x, "fmi2SetFMUstate: the replay failed");
@@ -664,15 +790,39 @@ fmi2Status fmi2FreeFMUstate(fmi2Component, fmi2FMUstate* state) {
   return fmi2OK;
 }
 
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate, size_t*) {
-  return fail(instance(c),
-              "fmi2SerializedFMUstateSize: not supported (canSerializeFMUstate = false)");
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t* size) {
+  if (!c) return fmi2Error;
+  if (!state || !size) return fail(instance(c), "fmi2SerializedFMUstateSize: null arguments");
+  *size = serialize(*static_cast<const Snapshot*>(state)).size();
+  return fmi2OK;
 }
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate, fmi2Byte[], size_t) {
-  return fail(instance(c), "fmi2SerializeFMUstate: not supported (canSerializeFMUstate = false)");
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[],
+                                 size_t size) {
+  if (!c) return fmi2Error;
+  if (!state || !bytes) return fail(instance(c), "fmi2SerializeFMUstate: null arguments");
+  const std::string out = serialize(*static_cast<const Snapshot*>(state));
+  if (size < out.size())
+    return fail(instance(c), "fmi2SerializeFMUstate: the buffer holds " + std::to_string(size) +
+                                 " bytes, the state needs " + std::to_string(out.size()) +
+                                 " (fmi2SerializedFMUstateSize)");
+  std::memcpy(bytes, out.data(), out.size());
+  return fmi2OK;
 }
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte[], size_t, fmi2FMUstate*) {
-  return fail(instance(c), "fmi2DeSerializeFMUstate: not supported (canSerializeFMUstate = false)");
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size,
+                                   fmi2FMUstate* state) {
+  if (!c) return fmi2Error;
+  Instance* x = instance(c);
+  if (!state || (size && !bytes)) return fail(x, "fmi2DeSerializeFMUstate: null arguments");
+  try {
+    Snapshot s = deserialize(*x, std::string(bytes, size));
+    if (*state)
+      *static_cast<Snapshot*>(*state) = std::move(s);
+    else
+      *state = new Snapshot(std::move(s));
+  } catch (const std::exception& error) {
+    return fail(x, std::string("fmi2DeSerializeFMUstate: ") + error.what());
+  }
+  return fmi2OK;
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference[], size_t,
@@ -745,6 +895,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                        " s is not the unit's time " + number(x->time) +
                        " s (roll back with fmi2SetFMUstate)");
   x->time = currentCommunicationPoint;
+  x->local = currentCommunicationPoint - x->start;
   StepRecord record{currentCommunicationPoint, communicationStepSize, x->input_values};
   const fmi2Status status = advance(*x, communicationStepSize);
   if (status != fmi2Error) x->log.push_back(std::move(record));

@@ -522,7 +522,7 @@ def _model_description(
         '    canBeInstantiatedOnlyOncePerProcess="false"',
         '    canNotUseMemoryManagementFunctions="true"',
         '    canGetAndSetFMUstate="true"',
-        '    canSerializeFMUstate="false"',
+        '    canSerializeFMUstate="true"',
         '    providesDirectionalDerivative="false"/>',
         "  <UnitDefinitions>",
     ]

@@ -81,7 +81,7 @@ def refs(path, prefix: str, n: int = 6) -> list[int]:
 class Slave:
     """An fmpy FMU2Slave with the unit's log messages collected."""
 
-    def __init__(self, path, tmp_path, stop=DURATION, parameters=None, initialize=True):
+    def __init__(self, path, tmp_path, stop=DURATION, parameters=None, initialize=True, start=0.0):
         from fmpy import extract
 
         self.md = read_model_description(str(path))
@@ -94,7 +94,7 @@ class Slave:
         )
         self.messages: list[str] = []
         self.fmu.instantiate(callbacks=self._callbacks())
-        self.fmu.setupExperiment(startTime=0.0, stopTime=stop)
+        self.fmu.setupExperiment(startTime=start, stopTime=stop)
         self.fmu.enterInitializationMode()
         if parameters:
             self.fmu.setReal(list(parameters), list(parameters.values()))
@@ -165,7 +165,7 @@ def test_nm_shows_every_fmi2_function_and_nothing_else():
 
 def test_model_description_is_complete(fmus):
     md = read_model_description(str(fmus["loop"]))
-    assert md.coSimulation.canGetAndSetFMUstate and not md.coSimulation.canSerializeFMUstate
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     assert float(md.defaultExperiment.stepSize) == 0.005
     params = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
     assert params["q0[1]"].unit == "m" and params["q0[4]"].unit == "rad"
@@ -385,6 +385,102 @@ def test_rollback_replays_identical_outputs(fmus, tmp_path):
     assert np.array_equal(first, second)
     fmu.terminate()
     fmu.freeInstance()
+
+
+def _plant_steps(fmu, vrs_tau, vrs_out, t0, steps):
+    """Steps of the plant FMU with a tau input that changes every step; the outputs after each."""
+    out = []
+    for k in range(steps):
+        fmu.setReal(vrs_tau, [5.0 * np.sin(0.3 * (t0 + k * STEP) + i) for i in range(6)])
+        fmu.doStep(t0 + k * STEP, STEP)
+        out.append(fmu.getReal(vrs_out))
+    return out
+
+
+def _loop_steps(fmu, vrs_out, t0, steps):
+    out = []
+    for k in range(steps):
+        fmu.doStep(t0 + k * STEP, STEP)
+        out.append(fmu.getReal(vrs_out))
+    return out
+
+
+@pytest.mark.parametrize("kind", ["plant", "loop10"])
+def test_a_serialized_state_is_set_in_another_instance(fmus, tmp_path, kind):
+    """canSerializeFMUstate: a state taken after 50 steps, serialized to bytes and deserialized
+    in a fresh instance of the same unit, continues exactly as the first instance does (the
+    plant with an input that changes every step: the inputs travel with the state)."""
+    path = fmus[kind]
+    tau = refs(path, "tau")
+    out = refs(path, "q") + refs(path, "nu" if kind == "plant" else "tau")
+
+    def steps(fmu, t0, n):
+        if kind == "plant":
+            return _plant_steps(fmu, tau, out, t0, n)
+        return _loop_steps(fmu, out, t0, n)
+
+    first = Slave(path, tmp_path).fmu
+    steps(first, 0.0, 50)
+    t = 50 * STEP
+    state = first.getFMUstate()
+    data = first.serializeFMUstate(state)
+    first.freeFMUstate(state)
+    expected = steps(first, t, 20)
+    second = Slave(path, tmp_path).fmu
+    restored = second.deSerializeFMUstate(data)
+    second.setFMUstate(restored)
+    second.freeFMUstate(restored)
+    assert np.array_equal(steps(second, t, 20), expected)
+    for fmu in (first, second):
+        fmu.terminate()
+        fmu.freeInstance()
+
+
+def test_bytes_that_are_not_a_state_of_the_unit_are_refused(fmus, tmp_path):
+    loop = Slave(fmus["loop10"], tmp_path)
+    _loop_steps(loop.fmu, [], 0.0, 3)
+    state = loop.fmu.getFMUstate()
+    data = loop.fmu.serializeFMUstate(state)
+    plant = Slave(fmus["plant"], tmp_path)
+    with pytest.raises(FMICallException):
+        plant.fmu.deSerializeFMUstate(data)  # another unit's state
+    assert "the state is of the unit" in plant.log
+    with pytest.raises(FMICallException):
+        loop.fmu.deSerializeFMUstate(data[:-5])
+    assert "the state is truncated" in loop.log
+    with pytest.raises(FMICallException):
+        loop.fmu.deSerializeFMUstate(b"x" * 40)
+    assert "not a serialized state of this unit" in loop.log
+
+
+@pytest.mark.parametrize("kind", ["loop10", "pd"])
+def test_an_experiment_that_starts_later_runs_the_scenario_from_its_start(fmus, tmp_path, kind):
+    """startTime = 7.5 s: the scenario's t = 0 is the experiment's start, so every output equals
+    that of the run started at 0, step for step (the loop exactly: its time is its own; the
+    controller to rounding: its time is the importer's communication point minus 7.5 s), and
+    the run lasts stopTime - startTime."""
+    path = fmus[kind]
+    inputs = refs(path, "q") if kind == "pd" else []
+    out = refs(path, "tau") if kind == "pd" else refs(path, "q") + refs(path, "margin")
+    runs = []
+    for start in (0.0, 7.5):
+        slave = Slave(path, tmp_path, start=start, stop=start + 2.0)
+        fmu, rows = slave.fmu, []
+        for k in range(200):
+            if inputs:
+                fmu.setReal(inputs, [0.1 * np.cos(0.05 * k + i) for i in range(6)])
+            fmu.doStep(start + k * STEP, STEP)
+            rows.append(fmu.getReal(out))
+        if kind == "loop10":  # the run ends at stopTime: one step more is past its end
+            with pytest.raises(FMICallException):
+                fmu.doStep(start + 200 * STEP, STEP)
+            assert "goes past the end of the run" in slave.log
+        runs.append(np.array(rows))
+        fmu.freeInstance()
+    if kind == "loop10":
+        assert np.array_equal(runs[0], runs[1])
+    else:
+        np.testing.assert_allclose(runs[1], runs[0], rtol=1e-12, atol=1e-12)
 
 
 # --------------------------------------------------------------------------------------------
