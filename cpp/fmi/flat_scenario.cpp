@@ -87,6 +87,13 @@ struct Values {
     for (int i = 0; i < N; ++i) out(i) = v[std::size_t(i)];
     return out;
   }
+  Matrix3 matrix3() const {  // row-major
+    const auto v = exactly(9);
+    Matrix3 out;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) out(r, c) = v[std::size_t(3 * r + c)];
+    return out;
+  }
   Matrix6 matrix6() const {  // row-major
     const auto v = exactly(36);
     Matrix6 out;
@@ -117,9 +124,74 @@ const std::map<std::string, Setter>& setters() {
          const std::string w = v.word();
          if (w == "truth")
            s.navigation = Navigation::truth;
+         else if (w == "filter")
+           s.navigation = Navigation::filter;
          else
-           bad(v.e.key, "the FMU supports navigation = truth only, got " + w);
+           bad(v.e.key, "expected truth or filter, got " + w);
        }},
+      // the sensors (docs/spec.md §14) and the navigation filter (§15)
+      {"sensors.imu.rate", AF_REAL(sensors.imu.rate)},
+      {"sensors.imu.latency", AF_REAL(sensors.imu.latency)},
+      {"sensors.imu.gravity", AF_REAL(sensors.imu.gravity)},
+      {"sensors.imu.gyro_noise_density", AF_REAL(sensors.imu.gyro_noise_density)},
+      {"sensors.imu.gyro_bias_turn_on", AF_REAL(sensors.imu.gyro_bias_turn_on)},
+      {"sensors.imu.gyro_bias_instability", AF_REAL(sensors.imu.gyro_bias_instability)},
+      {"sensors.imu.gyro_bias_correlation_time", AF_REAL(sensors.imu.gyro_bias_correlation_time)},
+      {"sensors.imu.gyro_bias_random_walk", AF_REAL(sensors.imu.gyro_bias_random_walk)},
+      {"sensors.imu.accel_noise_density", AF_REAL(sensors.imu.accel_noise_density)},
+      {"sensors.imu.accel_bias_turn_on", AF_REAL(sensors.imu.accel_bias_turn_on)},
+      {"sensors.imu.accel_bias_instability", AF_REAL(sensors.imu.accel_bias_instability)},
+      {"sensors.imu.accel_bias_correlation_time", AF_REAL(sensors.imu.accel_bias_correlation_time)},
+      {"sensors.imu.accel_bias_random_walk", AF_REAL(sensors.imu.accel_bias_random_walk)},
+      {"sensors.imu.position", AF_VEC(sensors.imu.position, 3)},
+      {"sensors.imu.gyro_scale_error", AF_VEC(sensors.imu.gyro_scale_error, 3)},
+      {"sensors.imu.accel_scale_error", AF_VEC(sensors.imu.accel_scale_error, 3)},
+      {"sensors.imu.rotation",
+       [](Scenario& s, const Values& v) { s.sensors.imu.rotation = v.matrix3(); }},
+      {"sensors.ahrs.rate", AF_REAL(sensors.ahrs.rate)},
+      {"sensors.ahrs.latency", AF_REAL(sensors.ahrs.latency)},
+      {"sensors.ahrs.heading_random_walk", AF_REAL(sensors.ahrs.heading_random_walk)},
+      {"sensors.ahrs.attitude_noise_std", AF_VEC(sensors.ahrs.attitude_noise_std, 3)},
+      {"sensors.dvl.rate", AF_REAL(sensors.dvl.rate)},
+      {"sensors.dvl.min_rate", AF_REAL(sensors.dvl.min_rate)},
+      {"sensors.dvl.rate_altitude", AF_REAL(sensors.dvl.rate_altitude)},
+      {"sensors.dvl.latency", AF_REAL(sensors.dvl.latency)},
+      {"sensors.dvl.noise_std", AF_REAL(sensors.dvl.noise_std)},
+      {"sensors.dvl.noise_proportional", AF_REAL(sensors.dvl.noise_proportional)},
+      {"sensors.dvl.min_altitude", AF_REAL(sensors.dvl.min_altitude)},
+      {"sensors.dvl.max_altitude", AF_REAL(sensors.dvl.max_altitude)},
+      {"sensors.dvl.dropout_rate", AF_REAL(sensors.dvl.dropout_rate)},
+      {"sensors.dvl.dropout_duration", AF_REAL(sensors.dvl.dropout_duration)},
+      {"sensors.dvl.outlier_probability", AF_REAL(sensors.dvl.outlier_probability)},
+      {"sensors.dvl.outlier_std", AF_REAL(sensors.dvl.outlier_std)},
+      {"sensors.dvl.position", AF_VEC(sensors.dvl.position, 3)},
+      {"sensors.dvl.scale_error", AF_VEC(sensors.dvl.scale_error, 3)},
+      {"sensors.dvl.rotation",
+       [](Scenario& s, const Values& v) { s.sensors.dvl.rotation = v.matrix3(); }},
+      {"sensors.depth.rate", AF_REAL(sensors.depth.rate)},
+      {"sensors.depth.latency", AF_REAL(sensors.depth.latency)},
+      {"sensors.depth.noise_std", AF_REAL(sensors.depth.noise_std)},
+      {"sensors.depth.offset", AF_REAL(sensors.depth.offset)},
+      {"sensors.depth.position", AF_VEC(sensors.depth.position, 3)},
+      {"sensors.usbl.rate", AF_REAL(sensors.usbl.rate)},
+      {"sensors.usbl.latency", AF_REAL(sensors.usbl.latency)},
+      {"sensors.usbl.noise_std", AF_REAL(sensors.usbl.noise_std)},
+      {"sensors.usbl.noise_range_fraction", AF_REAL(sensors.usbl.noise_range_fraction)},
+      {"sensors.usbl.sound_speed", AF_REAL(sensors.usbl.sound_speed)},
+      {"sensors.usbl.dropout_probability", AF_REAL(sensors.usbl.dropout_probability)},
+      {"sensors.usbl.outlier_probability", AF_REAL(sensors.usbl.outlier_probability)},
+      {"sensors.usbl.outlier_std", AF_REAL(sensors.usbl.outlier_std)},
+      {"sensors.usbl.position", AF_VEC(sensors.usbl.position, 3)},
+      {"sensors.usbl.transceiver_position", AF_VEC(sensors.usbl.transceiver_position, 3)},
+      {"sensors.seed", [](Scenario& s, const Values& v) { s.sensors.seed = v.unsigned64(); }},
+      {"filter.initial_position_std", AF_VEC(filter.initial_position_std, 3)},
+      {"filter.initial_velocity_std", AF_VEC(filter.initial_velocity_std, 3)},
+      {"filter.initial_attitude_std", AF_VEC(filter.initial_attitude_std, 3)},
+      {"filter.initial_accel_bias_std", AF_VEC(filter.initial_accel_bias_std, 3)},
+      {"filter.initial_gyro_bias_std", AF_VEC(filter.initial_gyro_bias_std, 3)},
+      {"filter.gate_probability", AF_REAL(filter.gate_probability)},
+      {"filter.history_duration", AF_REAL(filter.history_duration)},
+      {"filter.process_noise_scale", AF_REAL(filter.process_noise_scale)},
       {"vehicle.inertia", [](Scenario& s, const Values& v) { s.vehicle.inertia = v.matrix6(); }},
       {"vehicle.linear_damping",
        [](Scenario& s, const Values& v) { s.vehicle.linear_damping = v.matrix6(); }},
@@ -385,8 +457,8 @@ Scenario FlatScenario::scenario() const {
     const auto it = setters().find(e.key);
     if (it == setters().end())
       bad(e.key,
-          "not a field the FMU reads (sensors, the navigation filter and recording "
-          "settings are not part of an FMU scenario)");
+          "not a field the FMU reads (recording settings and the weight record are not part "
+          "of an FMU scenario)");
     it->second(s, v);
   }
   if (!trajectory_kind.empty() || any_trajectory) {

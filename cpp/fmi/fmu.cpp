@@ -341,6 +341,29 @@ fmi2Status advance(Instance& c, double h) {
   return fmi2Error;
 }
 
+// The latest sample of a sensor delivered by now (docs/spec.md §14: a sample reaches the loop
+// at its arrival time): signal "sensor.<name>" (element i), "sensor.<name>.valid" (1/0) or
+// "sensor.<name>.time" (its validity time; -1 before the first).
+double sensor_output(const ClosedLoop& l, const std::string& signal, std::size_t i) {
+  const std::string rest = signal.substr(7);
+  const std::string name = rest.substr(0, rest.find('.'));
+  const std::string field = rest.size() > name.size() ? rest.substr(name.size() + 1) : "";
+  for (int j = 0; j < int(SensorId::count); ++j) {
+    const SensorId id = SensorId(j);
+    if (name != sensor_name(id)) continue;
+    const SensorRecord& r = l.sensors().record(id);
+    const double now = l.time() + 0.5 * l.scenario().dt;
+    for (long k = r.size - 1; k >= 0; --k) {
+      if (r.arrival[std::size_t(k)] > now) continue;
+      if (field == "valid") return r.valid[std::size_t(k)] ? 1.0 : 0.0;
+      if (field == "time") return r.t[std::size_t(k)];
+      return r.value[std::size_t(k) * std::size_t(r.width) + i];
+    }
+    return field == "time" ? -1.0 : 0.0;
+  }
+  return 0.0;
+}
+
 double output(const Instance& c, const Variable& v) {
   const std::size_t i = v.index;
   if (c.kind == Kind::controller) {
@@ -360,6 +383,9 @@ double output(const Instance& c, const Variable& v) {
   if (g == "status") return double(int(l.status().status));
   if (g == "first_breach_time") return l.first_breach_time();
   if (g == "min_margin") return l.min_margin()(int(i));
+  if (g.compare(0, 7, "sensor.") == 0) return sensor_output(l, g, i);
+  if (g == "q_estimate") return l.uses_filter() ? l.navigation_filter().pose()(int(i)) : s(int(i));
+  if (g == "min_margin_estimated") return l.min_margin_estimated()(int(i));
   DesiredState d;
   evaluate_trajectory(c.built.trajectory, l.time(), d);
   if (g == "q_d") return d.pose(int(i));

@@ -67,6 +67,7 @@ _UNITS: dict[str, dict[str, int]] = {
     "s": {"s": 1},
     "m/s": {"m": 1, "s": -1},
     "rad/s": {"rad": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
     "N": {"kg": 1, "m": 1, "s": -2},
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "N/m": {"kg": 1, "s": -2},
@@ -223,19 +224,8 @@ def _scenario_entries(scenario: _core.Scenario) -> list[tuple[str, Any]]:
     from .files import scenario_to_dict
 
     data = scenario_to_dict(scenario)
-    default = scenario_to_dict(_core.Scenario())
-    if data.get("sensors") != default.get("sensors"):
-        raise ValueError(
-            "sensors: the FMU does not take the sensors and their samples yet (docs/fmi.md, "
-            "limits): export a scenario without sensors"
-        )
-    if data.get("navigation") != "truth":
-        raise ValueError(
-            f"navigation: the FMU supports 'truth' only, got {data.get('navigation')!r}"
-        )
     entries: list[tuple[str, Any]] = []
-    for section in ("weights", "sensors", "filter"):
-        data.pop(section, None)
+    data.pop("weights", None)  # the weight record is not part of an FMU
     _flatten(data, "", entries)
     return entries
 
@@ -342,6 +332,67 @@ def _vector(
         )
 
 
+# each sensor's sample (docs/spec.md §14): its elements, their units and what they are
+_SENSOR_OUTPUTS = {
+    "imu": (
+        ["rad/s"] * 3 + ["m/s2"] * 3,
+        ["gyro x", "gyro y", "gyro z", "specific force x", "specific force y", "specific force z"],
+    ),
+    "ahrs": (["rad"] * 3, ["roll", "pitch", "heading"]),
+    "dvl": (["m/s"] * 3, ["velocity x", "velocity y", "velocity z"]),
+    "depth": (["m"], ["depth"]),
+    "usbl": (["m"] * 3, ["north", "east", "down"]),
+}
+
+
+def _sensor_variables(scenario: _core.Scenario, first: int) -> list[_Variable]:
+    """The outputs of each sensor that is on: its latest sample delivered by now (values,
+    validity flag, validity time), as the loop sees it (docs/spec.md §14)."""
+    out: list[_Variable] = []
+    for name, (units, labels) in _SENSOR_OUTPUTS.items():
+        if not getattr(scenario.sensors, name).rate > 0.0:
+            continue
+        signal = f"sensor.{name}"
+        for i, (unit, label) in enumerate(zip(units, labels)):
+            out.append(
+                _Variable(
+                    f"sensor_{name}[{i + 1}]",
+                    first + len(out),
+                    "output",
+                    signal,
+                    i,
+                    unit=unit,
+                    variability="discrete",
+                    description=f"{name}: {label} of its latest sample delivered by now",
+                )
+            )
+        out.append(
+            _Variable(
+                f"sensor_{name}_valid",
+                first + len(out),
+                "output",
+                f"{signal}.valid",
+                0,
+                integer=True,
+                variability="discrete",
+                description=f"{name}: 1 when that sample is valid, 0 otherwise (or none yet)",
+            )
+        )
+        out.append(
+            _Variable(
+                f"sensor_{name}_time",
+                first + len(out),
+                "output",
+                f"{signal}.time",
+                0,
+                unit="s",
+                variability="discrete",
+                description=f"{name}: the validity time of that sample (-1 before the first)",
+            )
+        )
+    return out
+
+
 def _io_variables(what: str, scenario: _core.Scenario, inputs: str) -> list[_Variable]:
     v: list[_Variable] = []
     thrusters = len(scenario.vehicle.thrusters)
@@ -434,6 +485,25 @@ def _io_variables(what: str, scenario: _core.Scenario, inputs: str) -> list[_Var
             variability="discrete",
             what="tau_k of the law for the measurement of the step's start",
         )
+    if what in ("plant", "loop"):
+        v += _sensor_variables(scenario, len(v))
+    if what == "loop" and scenario.navigation == _core.Navigation.filter:
+        for name, description in (
+            ("q_estimate", "the navigation filter's pose estimate, what the law reads (§15)"),
+            ("min_margin_estimated", "minimum normalised margin of the estimated error so far"),
+        ):
+            for i in range(6):
+                v.append(
+                    _Variable(
+                        f"{name}[{i + 1}]",
+                        len(v),
+                        "output",
+                        name,
+                        i,
+                        unit=_POSE[i] if name == "q_estimate" else None,
+                        description=f"{description}; axis {_AXES[i]}",
+                    )
+                )
     if thrusters and what in ("plant", "loop"):
         for i in range(thrusters):
             v.append(

@@ -483,6 +483,81 @@ def test_an_experiment_that_starts_later_runs_the_scenario_from_its_start(fmus, 
         np.testing.assert_allclose(runs[1], runs[0], rtol=1e-12, atol=1e-12)
 
 
+def test_loop_fmu_with_the_sensors_and_the_filter_equals_the_library(tmp_path):
+    """The BlueROV2 with its sensor suite, the PD on the navigation filter's estimate: the loop
+    FMU in fmpy gives the library's pose bit for bit, and its q_estimate and sensor outputs are
+    the library's filter estimate and samples as of the last simulation step it has taken
+    (t - h inside the run, t at its end)."""
+    s = af.vehicle_scenario("bluerov2_heavy")
+    s.duration = 10.0
+    s.sensors = af.SensorSuite.bluerov2()
+    s.environment.seabed_depth = 30.0
+    s.navigation = af.Navigation.filter
+    s.control_period = STEP
+    path = fmi.export_fmu(s, "loop", tmp_path / "navigation.fmu", controller="pd", step=STEP)
+    names = [v.name for v in read_model_description(str(path)).modelVariables]
+    for name in ("q_estimate[6]", "min_margin_estimated[1]", "sensor_imu[6]", "sensor_usbl_time"):
+        assert name in names
+    outputs = ["q[1]", "q[6]", "q_estimate[1]", "q_estimate[5]", "min_margin_estimated[3]"]
+    outputs += ["sensor_depth[1]", "sensor_depth_valid", "sensor_usbl[2]", "sensor_usbl_time"]
+    r = simulate_fmu(str(path), stop_time=10.0, output_interval=STEP, output=outputs)
+    s.record_every = 1
+    lib = af.simulate(s, "pd")
+    assert lib.status.status == af.Status.finished
+    rows = np.arange(len(r)) * 10  # the FMU's samples in the library's steps
+    assert np.array_equal(r["q[1]"], lib.q[rows, 0])
+    assert np.array_equal(r["q[6]"], lib.q[rows, 5])
+    before = np.maximum(rows - 1, 0)  # the last step taken
+    before[-1] = rows[-1]  # the run's final sample at its end
+    for i, name in ((0, "q_estimate[1]"), (4, "q_estimate[5]")):
+        assert np.array_equal(r[name][1:], lib.q_estimate[before[1:], i])
+    assert r["min_margin_estimated[3]"][-1] == lib.min_margin_estimated[2]
+    for sensor, name, column in (("depth", "sensor_depth[1]", 0), ("usbl", "sensor_usbl[2]", 1)):
+        samples = lib.sensor_samples(sensor)
+        for k in range(1, len(r)):
+            now = r["time"][k] - (s.dt if k < len(r) - 1 else 0.0)
+            delivered = np.nonzero(samples.arrival <= now + 0.5 * s.dt)[0]
+            expected = samples.values[delivered[-1], column] if len(delivered) else 0.0
+            assert r[name][k] == expected, (sensor, k)
+    usbl = lib.sensor_samples("usbl")
+    assert set(r["sensor_usbl_time"][150:]) <= set(usbl.t)  # validity times of fixes
+    assert r["sensor_depth_valid"][-1] == 1
+
+
+def test_plant_fmu_outputs_the_sensor_samples(tmp_path):
+    """The plant FMU with the BlueROV2 suite, driven at a constant tau: each sensor's outputs
+    are its latest sample delivered by the unit's time (the externally driven loop samples at
+    the end of each period, as for an agent), equal to the library's own external loop."""
+    s = af.vehicle_scenario("bluerov2_heavy")
+    s.duration = 2.0
+    s.sensors = af.SensorSuite.bluerov2()
+    s.environment.seabed_depth = 30.0
+    s.control_period = STEP
+    path = fmi.export_fmu(s, "plant", tmp_path / "plant_sensors.fmu", step=STEP)
+    slave = Slave(path, tmp_path, stop=2.0)
+    tau = refs(path, "tau")
+    imu = refs(path, "sensor_imu")
+    by_name = {v.name: v.valueReference for v in read_model_description(str(path)).modelVariables}
+    dvl_valid = by_name["sensor_dvl_valid"]
+    got, valid = [], []
+    for k in range(100):
+        slave.fmu.setReal(tau, [20.0, 0.0, 5.0, 0.0, 0.0, 1.0])
+        slave.fmu.doStep(k * STEP, STEP)
+        got.append(slave.fmu.getReal(imu))
+        valid.append(slave.fmu.getInteger([dvl_valid])[0])
+    loop = af.ClosedLoop(s, af.ExternalController())
+    loop.start_external()
+    expected = []
+    for _ in range(100):
+        loop.apply(np.array([20.0, 0.0, 5.0, 0.0, 0.0, 1.0]))  # one control period
+        _, arrival, values, _ = loop.sensor_samples("imu")
+        last = np.nonzero(arrival <= loop.time + 0.5 * s.dt)[0][-1]
+        expected.append(values[last])
+    assert np.array_equal(np.array(got), np.array(expected))
+    assert set(valid) == {1}  # bottom lock at 30 m
+    slave.fmu.freeInstance()
+
+
 # --------------------------------------------------------------------------------------------
 # Import: a controller FMU flying an auvfunnel vehicle
 
