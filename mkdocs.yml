@@ -115,6 +115,7 @@ nav:
       - Chatter, step by step (notebook): notebooks/11_chatter.ipynb
       - Sensors and the navigation filter: notebooks/12_navigation.ipynb
   - Scoreboard (core-v1): bench/scoreboard.md
+  - Scoreboard (quick-v1, with the NMPC): bench/quick-v1/scoreboard.md
   - Reproduction of the paper: reproduction.md
   - Why the NFRLC chatters: chatter.md
   - Reliability: reliability.md

@@ -1,7 +1,8 @@
 """The scoreboard of every built-in law on a benchmark suite (docs/bench/scoreboard.md).
 
     python benchmarks/scoreboard.py                  # core-v1, every law, all cores
-    python benchmarks/scoreboard.py --suite quick-v1 --laws pd nfrlc
+    python benchmarks/scoreboard.py --suite quick-v1 --laws nfrlc ppc_mnn nppofc pd lc_ppc \
+        funnel backstepping nmpc --out docs/bench/quick-v1    # the quick suite's, NMPC included
 
 Each law is scored with ``auvfunnel.bench.run`` into ``benchmarks/results/<suite>/<law>/``
 (resumable: an interrupted run goes on where it stopped), then ``auvfunnel.bench.report``

@@ -339,16 +339,19 @@ def test_a_policy_is_scored_at_its_own_rate_and_checked_before_any_case():
         bench.run("quick-v1", wrong, progress=False)
 
 
-def test_the_shipped_scoreboard_results_are_current_and_consistent():
-    """The built-in laws' core-v1 results shipped in the package (benchmarks/scoreboard.py):
-    scored on this suite's bytes by this package version, every case present, and the
-    scores and aggregate recomputed from their rows equal to the stored ones."""
+@pytest.mark.parametrize("suite_id", ["core-v1", "quick-v1"])
+def test_the_shipped_scoreboard_results_are_current_and_consistent(suite_id):
+    """The built-in laws' results shipped in the package (benchmarks/scoreboard.py): scored on
+    this suite's bytes by this package version, every case present, and the scores and
+    aggregate recomputed from their rows equal to the stored ones. core-v1 has every law but
+    the NMPC (hours of IPOPT solves); the quick suite has every law."""
     from auvfunnel import registry
     from auvfunnel.bench.score import score_table
 
-    suite = bench.load_suite("core-v1")
+    suite = bench.load_suite(suite_id)
     shipped = bench.builtin_results(suite)
-    assert {r.controller for r in shipped} == set(registry.NAMES + registry.FIELD_NAMES) - {"nmpc"}
+    laws = set(registry.NAMES + registry.FIELD_NAMES)
+    assert {r.controller for r in shipped} == (laws - {"nmpc"} if suite_id == "core-v1" else laws)
     for result in shipped:
         assert [row["case"] for row in result.rows] == list(range(len(suite.cases())))
         assert aggregate(result.rows, suite) == result.aggregate
@@ -365,18 +368,22 @@ def _same_scores(a, b):
 
 
 def test_bench_report_with_the_builtins(quick_threads, tmp_path, capsys):
+    """--builtins puts a result beside every built-in law's shipped results on its suite (the
+    quick suite's include the NMPC); a suite with none shipped is refused with a message."""
+    from auvfunnel import registry
     from auvfunnel.cli import main
 
+    out = tmp_path / "b"
     assert (
-        main(
-            [
-                "bench-report",
-                str(quick_threads["pd"].path),
-                "--builtins",
-                "--out",
-                str(tmp_path / "b"),
-            ]
-        )
-        == 1
+        main(["bench-report", str(quick_threads["pd"].path), "--builtins", "--out", str(out)]) == 0
     )
-    assert "no built-in results shipped for quick-v1" in capsys.readouterr().err
+    page = (out / "scoreboard.md").read_text()
+    for law in registry.NAMES + registry.FIELD_NAMES:
+        assert f"| {law} |" in page, law
+    # a suite of one's own: no built-in results to put beside it
+    mine = tmp_path / "mine.toml"
+    text = (bench.suite.SUITES_DIR / "quick-v1.toml").read_text()
+    mine.write_text(text.replace('name = "quick"', 'name = "mine"'))
+    result = bench.run(str(mine), "pd", tmp_path / "mine", progress=False)
+    assert main(["bench-report", str(result.path), "--builtins", "--out", str(tmp_path / "c")]) == 1
+    assert "no built-in results shipped for mine-v1" in capsys.readouterr().err

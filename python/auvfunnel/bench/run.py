@@ -391,10 +391,14 @@ def load_result(folder: str | os.PathLike) -> BenchResult:
 
 def builtin_results(suite: str | Suite) -> list[BenchResult]:
     """The shipped results of the built-in laws on ``suite`` (scored by this package version on
-    this suite's bytes; an empty list when none were shipped)."""
+    this suite's bytes; an empty list when none were shipped, as for a suite of one's own, given
+    by its id or as a Suite)."""
     from .. import __version__
 
-    suite = load_suite(suite)
+    try:
+        suite = load_suite(suite)
+    except ValueError:
+        return []  # an id of no shipped suite (a suite of one's own): nothing was scored here
     folder = BUILTIN_DIR / suite.id
     out = []
     for path in sorted(folder.glob("*/results.json")) if folder.is_dir() else []:
