@@ -448,7 +448,7 @@ def _io_variables(what: str, scenario: _core.Scenario, inputs: str) -> list[_Var
                 integer=True,
                 variability="discrete",
                 description="run status: 0 running, 1 finished, 2 funnel_breach, "
-                "3 diverged, 4 singular_attitude, 5 controller_error",
+                "3 diverged, 4 singular_attitude, 5 controller_error, 6 navigation_failed",
             )
         )
         v.append(
