@@ -7,6 +7,7 @@
 
 #include "auvfunnel/closed_loop.hpp"
 #include "auvfunnel/internal/fields.hpp"
+#include "auvfunnel/plugin.hpp"
 #include "check.hpp"
 #include "numerics/input_layer.hpp"
 #include "numerics/vector_math.hpp"
@@ -107,6 +108,28 @@ TEST_CASE(invalid_initial_error_is_refused) {
     thrown = std::string(e.what()).find("axis 0") != std::string::npos;
   }
   CHECK(thrown);
+}
+
+// Mirrors tests/slow/test_cpp_package.py (which builds a real plugin against the installed
+// package): what cannot be a plugin is refused with a message naming the library and why.
+TEST_CASE(plugin_loading_refuses_what_it_cannot_run) {
+  auto message = [](const std::string& path) {
+    try {
+      PluginController c(path);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string missing = message("/nonexistent/libnothing.so");
+  CHECK(missing.find("controller plugin /nonexistent/libnothing.so: cannot be loaded") == 0);
+  const std::string not_plugin = message("libm.so.6");  // a library without the four symbols
+  CHECK(not_plugin.find("is not an auvfunnel controller plugin (no symbol auvfunnel_plugin_abi") !=
+        std::string::npos);
+  CHECK(message("").find("the path is empty") != std::string::npos);
+  const PluginAbi abi = plugin_abi();
+  CHECK(abi.interface_version == 1 && abi.scenario_size == sizeof(Scenario));
+  CHECK(abi.measurement_size == sizeof(Measurement) && abi.eigen_alignment > 0);
 }
 
 TEST_CASE(parameters_name_the_bad_field) {
