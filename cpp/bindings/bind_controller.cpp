@@ -300,17 +300,12 @@ void bind_controller(py::module_& m) {
   plugin.def_property_readonly("path", &PluginController::path, "The library's path.");
   plugin.def_property_readonly("options", &PluginController::options,
                                "The options it was made with.");
+  auto fresh = [](const PluginController& x) {
+    return std::make_shared<PluginController>(x.path(), x.options());
+  };
+  plugin.def("__copy__", fresh, "A fresh controller from the same library and options.");
   plugin.def(
-      "__copy__",
-      [](const PluginController& x) {
-        return std::make_shared<PluginController>(x.path(), x.options());
-      },
-      "A fresh controller from the same library and options.");
-  plugin.def(
-      "__deepcopy__",
-      [](const PluginController& x, py::dict) {
-        return std::make_shared<PluginController>(x.path(), x.options());
-      },
+      "__deepcopy__", [fresh](const PluginController& x, py::dict) { return fresh(x); },
       py::arg("memo"), "A fresh controller from the same library and options.");
   plugin.def(
       "__reduce__",

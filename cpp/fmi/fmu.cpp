@@ -78,7 +78,6 @@ struct Instance {
   std::vector<StepRecord> log;
   Phase phase = Phase::instantiated;
   double start = 0.0, stop = 0.0, time = 0.0;
-  double local = 0.0;  // the scenario's time: the unit's time minus its startTime
   bool stop_defined = false;
   // The model.
   Scenario built;
@@ -242,7 +241,6 @@ void build(Instance& c) {
   }
   c.built = s;
   c.time = c.start;
-  c.local = 0.0;
 }
 
 // One doStep of the model from c.time over h with the present inputs (arguments checked).
@@ -273,8 +271,7 @@ fmi2Status advance(Instance& c, double h) {
           for (int i = 0; i < 6; ++i) tau(i) = input(c, "tau", std::size_t(i));
           status = c.loop->apply(tau);
         }
-        c.local = c.loop->time();
-        c.time = c.start + c.local;
+        c.time = c.start + c.loop->time();
         if (status != Status::running && status != Status::finished) {
           c.discarded = true;
           c.discard_message = c.loop->status().message;
@@ -298,8 +295,7 @@ fmi2Status advance(Instance& c, double h) {
       // At the end: the final sample at t_n (funnel monitor, status finished).
       if (status == Status::running && c.loop->step_index() >= c.loop->total_steps())
         status = c.loop->run(1);
-      c.local = c.loop->time();
-      c.time = c.start + c.local;
+      c.time = c.start + c.loop->time();
       if (status != Status::running && status != Status::finished) {
         c.discarded = true;
         c.discard_message = c.loop->status().message;
@@ -314,7 +310,7 @@ fmi2Status advance(Instance& c, double h) {
                             " s must be the controller's control_period " + number(c.period) +
                             " s (one update of the law per step)");
       Measurement& m = c.measurement;
-      m.t = c.local;
+      m.t = c.time - c.start;  // the scenario's time
       for (int i = 0; i < 6; ++i) {
         m.q(i) = input(c, "q", std::size_t(i));
         m.nu(i) = m.has_velocity ? input(c, "nu", std::size_t(i)) : 0.0;
@@ -333,8 +329,7 @@ fmi2Status advance(Instance& c, double h) {
         log(&c, fmi2Discard, "logStatusDiscard", c.discard_message);
         return fmi2Discard;
       }
-      c.local = m.t + h;
-      c.time = c.start + c.local;
+      c.time = c.start + (m.t + h);
       return fmi2OK;
     }
   }
@@ -660,7 +655,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
   x->loop.reset();
   x->controller.reset();
   x->phase = Phase::instantiated;
-  x->start = x->stop = x->time = x->local = 0.0;
+  x->start = x->stop = x->time = 0.0;
   x->stop_defined = false;
   x->discarded = false;
   x->tau_out.setZero();
@@ -786,7 +781,6 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
   x->controller.reset();
   x->discarded = false;
   x->time = s.start;
-  x->local = 0.0;
   if (s.phase == Phase::stepping || s.phase == Phase::terminated) {
     // Replay: the unit's steps from its start with the inputs each one had.
     try {
@@ -797,7 +791,6 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     for (const StepRecord& r : s.log) {
       x->input_values = r.inputs;
       x->time = r.t;
-      x->local = r.t - s.start;
       const fmi2Status status = advance(*x, r.h);
       x->log.push_back(r);
       if (status == fmi2Error) return fail(x, "fmi2SetFMUstate: the replay failed");
@@ -921,7 +914,6 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                        " s is not the unit's time " + number(x->time) +
                        " s (roll back with fmi2SetFMUstate)");
   x->time = currentCommunicationPoint;
-  x->local = currentCommunicationPoint - x->start;
   StepRecord record{currentCommunicationPoint, communicationStepSize, x->input_values};
   const fmi2Status status = advance(*x, communicationStepSize);
   if (status != fmi2Error) x->log.push_back(std::move(record));

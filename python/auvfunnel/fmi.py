@@ -303,6 +303,16 @@ _SIGNALS = {
         _AXES,
     ),
     "min_margin": ("minimum normalised funnel margin so far (docs/spec.md §6)", None, _AXES),
+    "q_estimate": (
+        "the navigation filter's pose estimate, what the law reads (docs/spec.md §15)",
+        _POSE,
+        _AXES,
+    ),
+    "min_margin_estimated": (
+        "minimum normalised margin of the estimated error so far",
+        None,
+        _AXES,
+    ),
 }
 
 
@@ -366,30 +376,23 @@ def _sensor_variables(scenario: _core.Scenario, first: int) -> list[_Variable]:
                     description=f"{name}: {label} of its latest sample delivered by now",
                 )
             )
-        out.append(
-            _Variable(
-                f"sensor_{name}_valid",
-                first + len(out),
-                "output",
-                f"{signal}.valid",
-                0,
-                integer=True,
-                variability="discrete",
-                description=f"{name}: 1 when that sample is valid, 0 otherwise (or none yet)",
+        for suffix, integer, unit, description in (
+            ("valid", True, None, "1 when that sample is valid, 0 otherwise (or none yet)"),
+            ("time", False, "s", "the validity time of that sample (-1 before the first)"),
+        ):
+            out.append(
+                _Variable(
+                    f"sensor_{name}_{suffix}",
+                    first + len(out),
+                    "output",
+                    f"{signal}.{suffix}",
+                    0,
+                    integer=integer,
+                    unit=unit,
+                    variability="discrete",
+                    description=f"{name}: {description}",
+                )
             )
-        )
-        out.append(
-            _Variable(
-                f"sensor_{name}_time",
-                first + len(out),
-                "output",
-                f"{signal}.time",
-                0,
-                unit="s",
-                variability="discrete",
-                description=f"{name}: the validity time of that sample (-1 before the first)",
-            )
-        )
     return out
 
 
@@ -488,22 +491,8 @@ def _io_variables(what: str, scenario: _core.Scenario, inputs: str) -> list[_Var
     if what in ("plant", "loop"):
         v += _sensor_variables(scenario, len(v))
     if what == "loop" and scenario.navigation == _core.Navigation.filter:
-        for name, description in (
-            ("q_estimate", "the navigation filter's pose estimate, what the law reads (§15)"),
-            ("min_margin_estimated", "minimum normalised margin of the estimated error so far"),
-        ):
-            for i in range(6):
-                v.append(
-                    _Variable(
-                        f"{name}[{i + 1}]",
-                        len(v),
-                        "output",
-                        name,
-                        i,
-                        unit=_POSE[i] if name == "q_estimate" else None,
-                        description=f"{description}; axis {_AXES[i]}",
-                    )
-                )
+        _vector(v, "q_estimate", "output")
+        _vector(v, "min_margin_estimated", "output")
     if thrusters and what in ("plant", "loop"):
         for i in range(thrusters):
             v.append(
