@@ -597,14 +597,23 @@ def test_corrupted_scenario_files_only_raise_value_errors(tmp_path):
 
 @pytest.mark.slow
 def test_truncated_scenario_files_are_refused(tmp_path):
-    """load_scenario needs every key (partial=False by default): a cut file is refused."""
+    """load_scenario needs every key (partial=False by default): a cut file is refused.
+
+    Cut at both sides of every line break (a file missing its last keys, whole lines), at every
+    byte of the last three lines (a value cut short: ``12.5`` -> ``12``) and at every 7th byte
+    elsewhere (cuts inside keys, headers and values): every byte took 7,000 loads, 39 s.
+    """
     path = tmp_path / "s.toml"
     s = af.paper_scenario(2)
     s.duration = 12.5
     s.to_toml(path)
     raw = path.read_bytes()
+    breaks = [i for i, byte in enumerate(raw) if byte == ord("\n")]
+    tail = breaks[-4] if len(breaks) >= 4 else 0
+    cuts = {i + d for i in breaks for d in (0, 1)} | set(range(tail, len(raw)))
+    cuts |= set(range(1, len(raw), 7))
     broken = tmp_path / "broken.toml"
-    for n in range(1, len(raw) - 1):
+    for n in sorted(c for c in cuts if 1 <= c < len(raw) - 1):
         broken.write_bytes(raw[:n])
         try:
             loaded = af.load_scenario(broken)

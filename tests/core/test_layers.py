@@ -4,6 +4,7 @@ C++ core, and the batches' SIMD target is an enum (the old ints still work, with
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -167,35 +168,35 @@ def test_repr_shows_every_bound_field_in_binding_order(name):
 
 
 @pytest.mark.slow
-def test_the_whole_suite_collects_every_layer():
+def test_the_whole_suite_collects_every_layer(tmp_path):
     """`pytest` from the repository root collects every test folder (pytest skips folders named
-    like build trees, `build` among them, unless told), and the slow tier is marked slow."""
+    like build trees, `build` among them, unless told), and the slow tier is marked slow.
+
+    One collection (it takes most of this test's time): a plugin prints each collected test with
+    whether `-m "not slow"` would keep it."""
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[2]
+    (tmp_path / "layers_probe.py").write_text(
+        textwrap.dedent(
+            """
+            def pytest_collection_finish(session):
+                for item in session.items:
+                    slow = item.get_closest_marker("slow") is not None
+                    print("LAYER", "slow" if slow else "fast", item.nodeid)
+            """
+        )
+    )
     out = subprocess.run(
-        [sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider"],
+        [sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider"]
+        + ["-p", "layers_probe"],
         cwd=root,
         capture_output=True,
         text=True,
+        env={**os.environ, "PYTHONPATH": str(tmp_path)},
     )
-    ids = [line for line in out.stdout.splitlines() if "::" in line]
-    folders = {line.split("/")[1] for line in ids if line.startswith("tests/")}
+    tiers = [line.split(maxsplit=2)[1:] for line in out.stdout.splitlines() if line.startswith("LAYER ")]
+    folders = {nodeid.split("/")[1] for _, nodeid in tiers if nodeid.startswith("tests/")}
     assert {"core", "api", "paper", "slow"} <= folders, (folders, out.stderr[-2000:])
-    fast = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pytest",
-            "--collect-only",
-            "-q",
-            "-m",
-            "not slow",
-            "-p",
-            "no:cacheprovider",
-        ],
-        cwd=root,
-        capture_output=True,
-        text=True,
-    )
-    assert not [line for line in fast.stdout.splitlines() if line.startswith("tests/slow/")]
+    fast_in_slow = [n for tier, n in tiers if tier == "fast" and n.startswith("tests/slow/")]
+    assert not fast_in_slow, fast_in_slow
