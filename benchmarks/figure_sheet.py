@@ -13,8 +13,13 @@ in alternating rounds (best round of each kept), three ways of making the same s
 * ``fixed, decimated``: ``figure_sheet(result)`` as it is, the axes placed once where
   constrained layout would put them, no layout engine: one draw.
 
+* ``matplotlib's floor``: no auvfunnel code at all: a plain matplotlib sheet of the same size,
+  dpi and 4x4 grid (panel (a) in 3-D), placed once (no layout engine, one draw), each panel with a title, axis labels, a grid, three
+  short lines (100 samples) and their legend. What any sheet of sixteen such panels costs in
+  matplotlib: the sheet cannot get much below it.
+
 For each: wall time of building the sheet and of saving it, CPU time, and the ratio of each
-to the last. The machine's load is printed before and after (the times are wall times of
+to the fixed layout's. The machine's load is printed before and after (the times are wall times of
 one process: on a busy machine take the best of more rounds). ``--every N`` records every
 Nth step instead of every 10th (longer lines: more for decimation to drop).
 
@@ -37,16 +42,44 @@ import matplotlib.pyplot as plt  # noqa: E402
 import auvfunnel as af  # noqa: E402
 from auvfunnel import plotting  # noqa: E402
 
+FLOOR = "matplotlib's floor"
 VARIANTS = {
     # name: (constrained layout, decimate)
     "constrained, every sample": (True, False),
     "constrained, decimated": (True, True),
     "fixed, decimated": (False, True),
+    FLOOR: (None, False),
 }
 
 
-def build(result, constrained: bool, decimate: bool):
-    """The sheet of ``figure_sheet(result, title=..., decimate=...)``, laid out either way."""
+def floor_sheet(figsize=(22.0, 17.0)):
+    """Sixteen plain matplotlib panels on the sheet's grid (see the module docstring)."""
+    import numpy as np
+
+    fig = plt.figure(figsize=figsize)  # no layout engine, like the sheet: one draw
+    fig.subplots_adjust(left=0.04, right=0.99, bottom=0.04, top=0.95, wspace=0.3, hspace=0.35)
+    t = np.linspace(0.0, 100.0, 100)
+    for n in range(16):
+        ax = fig.add_subplot(4, 4, n + 1, projection="3d" if n == 0 else None)
+        for j in range(3):
+            if n == 0:
+                ax.plot(t, np.sin(t / (10 + j)), np.cos(t / (10 + j)), label=f"line {j + 1}")
+            else:
+                ax.plot(t, np.sin(t / (10 + j)), label=f"line {j + 1}")
+        ax.set_title(f"({'abcdefghijklmnop'[n]}) panel {n + 1}", loc="left", fontsize="medium")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("value [-]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small")
+    fig.suptitle("paper1: nfrlc", fontsize="x-large")
+    return fig
+
+
+def build(result, constrained: bool | None, decimate: bool):
+    """The sheet of ``figure_sheet(result, title=..., decimate=...)``, laid out either way
+    (``constrained=None``: :func:`floor_sheet` instead)."""
+    if constrained is None:
+        return floor_sheet()
     if not constrained:
         return plotting.figure_sheet(result, title="paper1: nfrlc", decimate=decimate)
     return plotting._figure_sheet(
@@ -62,7 +95,9 @@ def build(result, constrained: bool, decimate: bool):
     )
 
 
-def sheet_time(result, dpi: float, constrained: bool, decimate: bool) -> tuple[float, float, float]:
+def sheet_time(
+    result, dpi: float, constrained: bool | None, decimate: bool
+) -> tuple[float, float, float]:
     """(wall build, wall save, cpu total) seconds of one sheet + savefig."""
     cpu = time.process_time()
     start = time.perf_counter()
@@ -113,6 +148,8 @@ def main() -> None:
             f"{total:5.2f} s wall ({cpu:5.2f} s CPU), {total / now:4.2f}x the fixed layout's"
         )
     print(f"(wall, best of {args.rounds} rounds each, alternating in one process)")
+    floor = sum(best[FLOOR][:2])
+    print(f"the sheet is {now / floor:.2f}x matplotlib's floor for sixteen panels ({floor:.2f} s)")
 
 
 if __name__ == "__main__":

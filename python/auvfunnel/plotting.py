@@ -41,8 +41,10 @@ anti-aliasing inside a column (on the Scenario 1 sheet at 110 dpi, 0.07 % of the
 differ by more than 64/255), and only the renderer's own resolution is exact: vector output
 (PDF, SVG, PS), which a viewer may zoom, gets every sample, and so do dashed or dotted lines
 (their dash pattern follows the path's length) and lines with markers. ``decimate=False``
-draws every sample everywhere. Decimation saves drawing time in proportion to the samples per
-pixel column; the cost of the axes themselves (ticks, labels, layout) stays.
+draws every sample everywhere. The weight panels draw their entries as one decimated line
+collection (``ax.collections``; with ``decimate=False`` or a line-only keyword such as a
+marker, one line each). Decimation saves drawing time in proportion to the samples per pixel
+column; the cost of the axes themselves (ticks, labels, legends) stays.
 
 matplotlib is imported only when a function is called, so ``import auvfunnel`` (and even
 ``from auvfunnel import plotting``) works without it.
@@ -337,10 +339,92 @@ def _decimated_line_class() -> type:
     return _DecimatedLine2D
 
 
+_DECIMATED_COLLECTION_CLASS: type | None = None
+
+
+def _decimated_collection_class() -> type:
+    """The LineCollection subclass of many decimated lines on shared x samples (made on first use)."""
+    global _DECIMATED_COLLECTION_CLASS
+    if _DECIMATED_COLLECTION_CLASS is not None:
+        return _DECIMATED_COLLECTION_CLASS
+    from matplotlib.backends.backend_agg import RendererAgg
+    from matplotlib.collections import LineCollection
+    from matplotlib.path import Path
+
+    class _DecimatedLineCollection(LineCollection):
+        """k lines on the same n x samples (``y`` of shape (n, k)) as one artist, each drawn
+        like a :class:`_DecimatedLine2D`: on a raster (Agg) renderer from the samples its pixel
+        columns can show (:func:`minmax_decimation` of all k lines at once), on vector
+        renderers in full. One artist instead of k lines: the weight panels' hundreds of
+        entries cost one artist's set-up and one draw call, not hundreds.
+        """
+
+        def __init__(self, x: np.ndarray, y: np.ndarray, **kwargs: Any):
+            self._x = np.asarray(x, dtype=float)
+            self._y = np.asarray(y, dtype=float)
+            segments = [np.column_stack((self._x, self._y[:, j])) for j in range(self._y.shape[1])]
+            super().__init__(segments, **kwargs)
+            self._decimation_cache = None  # (view, keep, paths) of the last draw
+
+        def __getstate__(self):
+            state = super().__getstate__()
+            state["_decimation_cache"] = None  # made again at the next draw
+            return state
+
+        def draw(self, renderer):
+            paths = self._decimated_paths(renderer)
+            if paths is None:
+                return super().draw(renderer)
+            full = self._paths
+            self._paths = paths
+            try:
+                return super().draw(renderer)
+            finally:
+                self._paths = full
+
+        def _decimated_paths(self, renderer):
+            ax = self.axes
+            if (
+                not isinstance(renderer, RendererAgg)
+                or ax is None
+                or ax.name != "rectilinear"
+                or self.get_transform() != ax.transData
+                or any(dashes[1] is not None for dashes in self.get_linestyle())
+            ):
+                return None
+            left, right = sorted(ax.bbox.intervalx)
+            if len(self._x) <= 8 * (right - left + 3):
+                return None  # no more samples than decimation would keep
+            view = (left, right, *ax.viewLim.intervalx, ax.get_xscale())
+            cache = self._decimation_cache
+            if cache is not None and cache[0] == view:
+                return cache[2]
+            points = np.column_stack((self._x, np.full(len(self._x), ax.viewLim.y0)))
+            px = ax.transData.transform(points)[:, 0]
+            step = np.diff(px)
+            if not np.isfinite(px).all() or ((step < 0).any() and (step > 0).any()):
+                return None  # gaps in x or x not in order: draw every sample
+            columns = np.clip(np.floor(px), np.floor(left) - 1, np.ceil(right)).astype(np.int64)
+            keep = minmax_decimation(columns, self._y)
+            paths = [
+                Path(np.column_stack((self._x[keep[:, j]], self._y[keep[:, j], j])))
+                for j in range(self._y.shape[1])
+            ]
+            self._decimation_cache = (view, keep, paths)
+            return paths
+
+    _DecimatedLineCollection.__module__ = __name__
+    _DecimatedLineCollection.__qualname__ = "_DecimatedLineCollection"
+    _DECIMATED_COLLECTION_CLASS = _DecimatedLineCollection
+    return _DecimatedLineCollection
+
+
 def __getattr__(name: str) -> Any:
-    # Unpickling a figure looks the line class up by name before any plot made it.
+    # Unpickling a figure looks the line classes up by name before any plot made them.
     if name == "_DecimatedLine2D":
         return _decimated_line_class()
+    if name == "_DecimatedLineCollection":
+        return _decimated_collection_class()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
@@ -871,6 +955,45 @@ def plot_reinforcement_angular(
 
 
 # --------------------------------------------------------------------------- panels (n)-(o)
+# The keyword arguments a weight panel's entries may take as one collection (with others, e.g.
+# a marker, each entry is a line of its own).
+_ENTRY_COLLECTION_KEYS = {"color", "c", "linewidth", "lw", "alpha", "zorder", "label"}
+
+
+def _plot_entries(ax, t: np.ndarray, w: np.ndarray, decimate: bool, kw: dict) -> None:
+    """Every column of ``w`` against ``t`` as it looks drawn by ``ax.plot(t, w, **kw)``.
+
+    With ``decimate`` (and only the keywords of :data:`_ENTRY_COLLECTION_KEYS`): one
+    :class:`_DecimatedLineCollection`, coloured from the axes' colour cycle like ``ax.plot``
+    (one colour for all given ``color``), solid with matplotlib's line caps and joins, the
+    view autoscaled as ``ax.plot`` does. Otherwise ``ax.plot`` itself: one Line2D per entry.
+    """
+    import matplotlib as mpl
+
+    if not decimate or not set(kw) <= _ENTRY_COLLECTION_KEYS or w.shape[1] == 1:
+        _plot(ax, t, w, decimate=decimate, **kw)
+        return
+    kw = dict(kw)
+    color = kw.pop("color", kw.pop("c", None))
+    colors = (
+        [color]
+        if color is not None
+        else [ax._get_lines.get_next_color() for _ in range(w.shape[1])]
+    )
+    collection = _decimated_collection_class()(
+        t,
+        w,
+        colors=colors,
+        linewidths=kw.pop("linewidth", kw.pop("lw", mpl.rcParams["lines.linewidth"])),
+        capstyle=mpl.rcParams["lines.solid_capstyle"],
+        joinstyle=mpl.rcParams["lines.solid_joinstyle"],
+        antialiaseds=mpl.rcParams["lines.antialiased"],
+        **kw,
+    )
+    ax.add_collection(collection, autolim=True)
+    ax.autoscale_view()
+
+
 def _plot_weights(ax, results, labels, attr, ylabel, title, legend, style, decimate):
     from matplotlib.lines import Line2D
 
@@ -885,12 +1008,12 @@ def _plot_weights(ax, results, labels, attr, ylabel, title, legend, style, decim
             continue  # weight recording disabled for this run
         if several:
             kw = _line_kwargs(style, color=_result_color(i), linewidth=0.6, alpha=0.6)
-            _plot(ax, t, w, decimate=decimate, **kw)
+            _plot_entries(ax, t, w, decimate, kw)
             handles.append(Line2D([], [], color=_result_color(i), label=lab))
         else:
             # One result: matplotlib's colour cycle over the entries, like the paper.
             kw = _line_kwargs(style, linewidth=0.7)
-            _plot(ax, t, w, decimate=decimate, **kw)
+            _plot_entries(ax, t, w, decimate, kw)
     loc = _legend_loc(legend)
     if not handles and not several:
         handles = [Line2D([], [], color="0.3", label=f"{labels[0]} (all recorded entries)")]

@@ -52,6 +52,21 @@ def _data_lines(ax):
     return [ln for ln in ax.get_lines() if len(ln.get_xdata()) > 2]
 
 
+def _entries(ax):
+    """(x, y) of every drawn data line: the 2-D lines with more than two points and each line
+    of a line collection (the weight panels draw their entries as one collection)."""
+    from matplotlib.collections import LineCollection
+
+    out = [
+        (np.asarray(ln.get_xdata(), float), np.asarray(ln.get_ydata(), float))
+        for ln in _data_lines(ax)
+    ]
+    for collection in ax.collections:
+        if isinstance(collection, LineCollection):
+            out += [(seg[:, 0], seg[:, 1]) for seg in collection.get_segments()]
+    return out
+
+
 def _has_line(ax, x, y):
     x, y = np.asarray(x), np.asarray(y)
     for ln in ax.get_lines():
@@ -59,6 +74,13 @@ def _has_line(ax, x, y):
         if lx.shape == x.shape and np.allclose(lx, x) and np.allclose(ly, y):
             return True
     return False
+
+
+def _has_entry(ax, x, y):
+    x, y = np.asarray(x), np.asarray(y)
+    return any(
+        lx.shape == x.shape and np.allclose(lx, x) and np.allclose(ly, y) for lx, ly in _entries(ax)
+    )
 
 
 def _hlines(ax):
@@ -124,7 +146,7 @@ def test_every_panel_draws_on_one_and_several(runs, letter, several):
     ax = fig.add_subplot(projection="3d") if letter == "a" else fig.add_subplot()
     out = func(results, ax=ax)
     assert out is ax
-    assert ax.get_lines(), f"panel {letter} drew no line"
+    assert ax.get_lines() or _entries(ax), f"panel {letter} drew no line"
     assert ax.get_legend() is not None, f"panel {letter} has no legend"
     if letter != "a":
         assert ax.get_xlabel() == "t [s]"
@@ -333,17 +355,39 @@ def test_reinforcement(runs, func, cols):
 
 
 # ------------------------------------------------------------------------ panels (n)-(o)
-def test_weight_entries(runs, one):
-    ax = plotting.plot_W_weights(one)
-    assert len(_data_lines(ax)) == one.W.shape[1] == 42
+@pytest.mark.parametrize("decimate", [True, False])
+def test_weight_entries(runs, one, decimate):
+    ax = plotting.plot_W_weights(one, decimate=decimate)
+    assert len(_entries(ax)) == one.W.shape[1] == 42
     for k in (0, 17, 41):
-        assert _has_line(ax, one.t_weights, one.W[:, k])
-    ax = plotting.plot_V_weights(one)
-    assert len(_data_lines(ax)) == one.V.shape[1]
-    assert _has_line(ax, one.t_weights, one.V[:, 123])
-    ax = plotting.plot_V_weights(runs)
-    assert len(_data_lines(ax)) == sum(r.V.shape[1] for r in runs)
+        assert _has_entry(ax, one.t_weights, one.W[:, k])
+    ax = plotting.plot_V_weights(one, decimate=decimate)
+    assert len(_entries(ax)) == one.V.shape[1]
+    assert _has_entry(ax, one.t_weights, one.V[:, 123])
+    ax = plotting.plot_V_weights(runs, decimate=decimate)
+    assert len(_entries(ax)) == sum(r.V.shape[1] for r in runs)
     assert set(CONTROLLERS) <= set(_legend_texts(ax))
+
+
+def test_weight_entries_look_as_lines_do(one):
+    """The decimated weight panel's one collection has the colours, width, caps and view
+    limits of the lines ``ax.plot`` makes of the same entries (decimate=False)."""
+    import matplotlib as mpl
+
+    drawn = {}
+    for decimate in (True, False):
+        fig = plt.figure(figsize=(6, 4))
+        ax = plotting.plot_W_weights(one, ax=fig.add_subplot(), decimate=decimate)
+        fig.canvas.draw()
+        drawn[decimate] = ax
+    collection, lines = drawn[True].collections[0], _data_lines(drawn[False])
+    colors = [mpl.colors.to_rgba(ln.get_color()) for ln in lines]
+    np.testing.assert_array_equal(collection.get_colors(), colors)
+    assert set(collection.get_linewidths()) == {ln.get_linewidth() for ln in lines} == {0.7}
+    assert collection.get_capstyle() == lines[0].get_solid_capstyle()
+    assert collection.get_joinstyle() == lines[0].get_solid_joinstyle()
+    np.testing.assert_allclose(drawn[True].get_xlim(), drawn[False].get_xlim())
+    np.testing.assert_allclose(drawn[True].get_ylim(), drawn[False].get_ylim())
 
 
 def test_weight_entries_chosen_subset():
@@ -352,7 +396,7 @@ def test_weight_entries_chosen_subset():
     r = af.simulate(s, "nfrlc")
     assert r.V.shape[1] == 3
     ax = plotting.plot_V_weights(r)
-    assert len(_data_lines(ax)) == 3
+    assert len(_entries(ax)) == 3
 
 
 # ---------------------------------------------------------------------------- panel (p)
@@ -595,7 +639,7 @@ def test_weight_panels_without_recorded_weights():
     r = af.simulate(s, "nfrlc")
     for func in (plotting.plot_W_weights, plotting.plot_V_weights):
         ax = func(r)
-        assert not _data_lines(ax)
+        assert not _entries(ax)
     fig = plotting.figure_sheet(r)
     assert len(fig.get_axes()) == 16
 
@@ -707,8 +751,16 @@ def _drawn_vertices(monkeypatch, fig):
         counts.append(len(path.vertices))
         return original(self, gc, path, transform, rgbFace)
 
+    renderer = fig.canvas.get_renderer()
+    collections = renderer.draw_path_collection  # bound per renderer, not a method
+
+    def collection_spy(gc, master_transform, paths, *args, **kwargs):
+        counts.extend(len(path.vertices) for path in paths)
+        return collections(gc, master_transform, paths, *args, **kwargs)
+
     with monkeypatch.context() as patch:
         patch.setattr(RendererAgg, "draw_path", spy)
+        patch.setattr(renderer, "draw_path_collection", collection_spy)
         fig.canvas.draw()
     return counts
 

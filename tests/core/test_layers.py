@@ -195,7 +195,9 @@ def test_the_whole_suite_collects_every_layer(tmp_path):
         text=True,
         env={**os.environ, "PYTHONPATH": str(tmp_path)},
     )
-    tiers = [line.split(maxsplit=2)[1:] for line in out.stdout.splitlines() if line.startswith("LAYER ")]
+    tiers = [
+        line.split(maxsplit=2)[1:] for line in out.stdout.splitlines() if line.startswith("LAYER ")
+    ]
     folders = {nodeid.split("/")[1] for _, nodeid in tiers if nodeid.startswith("tests/")}
     assert {"core", "api", "paper", "slow"} <= folders, (folders, out.stderr[-2000:])
     fast_in_slow = [n for tier, n in tiers if tier == "fast" and n.startswith("tests/slow/")]
