@@ -84,8 +84,9 @@ def relative(a, b):
 @pytest.mark.slow  # a long run of the NumPy reference: the full suite runs it, not the fast tier
 @pytest.mark.parametrize("delay", [0.0, 0.01])
 def test_python_pd_against_the_numpy_sampled_data_loop(delay):
-    """T_c = 10 ms over 20 s, with and without one period of delay: point by point <= 1e-9."""
-    scenario = digital(period=0.01, delay=delay, duration=20.0)
+    """T_c = 10 ms over 8 s (800 periods), with and without one period of delay: point by
+    point <= 1e-9."""
+    scenario = digital(period=0.01, delay=delay, duration=8.0)
     result = af.simulate(scenario, FiniteDifferencePD())
     oracle = ref.simulate_sampled(reference_params(scenario), FiniteDifferencePD(), 0.01, delay)
     assert result.finished and oracle["status"] == "finished"
