@@ -20,7 +20,10 @@ the no-allocation tests of the hot loop and the extension share one core. Then:
   second thread, and the file round trips. ``ASAN_OPTIONS=detect_leaks=0`` there: CPython
   keeps its interned objects alive at exit by design.
 
-One unit is compiled with ASan only: ``cpp/src/simulation/batch.cpp`` (the lane backends, every SIMD
+UBSan runs without three of its checks (CMakeLists.txt): ``null`` (ASan reports the
+dereference), ``object-size`` (ASan's exact bounds) and ``alignment`` (Eigen's alignment
+assertions, armed without NDEBUG); they took the Eigen-heavy units a third longer to compile
+(vehicle.cpp: 61 s against 40 s). One unit is compiled with ASan only: ``cpp/src/simulation/batch.cpp`` (the lane backends, every SIMD
 target's unrolled loops), where UBSan's checks took the compile from about 140 s to 330 s, the
 longest step of this build. The laws and the plant it unrolls are UBSan-checked in the scalar
 units (closed_loop.cpp, controller.cpp, vehicle.cpp ...).
