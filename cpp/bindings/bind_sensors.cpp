@@ -49,6 +49,11 @@ void bind_sensors(py::module_& m) {
                     "Accelerometer bias random walk [m/s^2/sqrt(s)].");
   eigen_field(imu, "accel_scale_error", &ImuParameters::accel_scale_error,
               "Scale error of the accelerometers [-].");
+  imu.def_readwrite("interval_average", &ImuParameters::interval_average,
+                    "True: each sample reads the mean of the true rate and specific force over "
+                    "the interval that ends at it (a strapdown IMU's increments, a MEMS IMU's "
+                    "decimation filter); False (default): their values at t_k "
+                    "(docs/spec.md §14.1).");
   imu.def("validate", &ImuParameters::validate, py::arg("dt"),
           "Raise ValueError naming the first invalid field and its value.");
   add_repr(imu, "ImuParameters");

@@ -146,6 +146,7 @@ const std::map<std::string, Setter>& setters() {
       {"sensors.imu.position", AF_VEC(sensors.imu.position, 3)},
       {"sensors.imu.gyro_scale_error", AF_VEC(sensors.imu.gyro_scale_error, 3)},
       {"sensors.imu.accel_scale_error", AF_VEC(sensors.imu.accel_scale_error, 3)},
+      {"sensors.imu.interval_average", AF_BOOL(sensors.imu.interval_average)},
       {"sensors.imu.rotation",
        [](Scenario& s, const Values& v) { s.sensors.imu.rotation = v.matrix3(); }},
       {"sensors.ahrs.rate", AF_REAL(sensors.ahrs.rate)},

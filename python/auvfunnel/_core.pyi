@@ -1987,6 +1987,14 @@ class ImuParameters:
     def gyro_scale_error(self, arg1: typing.Any) -> None:
         ...
     @property
+    def interval_average(self) -> bool:
+        """
+        True: each sample reads the mean of the true rate and specific force over the interval that ends at it (a strapdown IMU's increments, a MEMS IMU's decimation filter); False (default): their values at t_k (docs/spec.md §14.1).
+        """
+    @interval_average.setter
+    def interval_average(self, arg0: bool) -> None:
+        ...
+    @property
     def latency(self) -> float:
         """
         Delivery delay, a whole multiple of dt [s].

@@ -155,8 +155,12 @@ OPTIONAL_GAIN_FIELDS = (
 """Gain fields added to format version 1 later (the ablation switches of docs/chatter.md): a
 complete file written before them may omit them (their defaults, the paper's law, are what such
 a file meant)."""
+OPTIONAL_SENSOR_FIELDS = ("imu.interval_average",)
+"""Sensor fields added later: a complete file written before them may omit them (the default,
+point samples, is what such a file meant)."""
 _OPTIONAL = {
     *OPTIONAL_FIELDS,
+    *(f"sensors.{n}" for n in OPTIONAL_SENSOR_FIELDS),
     *(f"vehicle.{n}" for n in OPTIONAL_VEHICLE_FIELDS),
     *(f"gains.{n}" for n in OPTIONAL_GAIN_FIELDS),
 }

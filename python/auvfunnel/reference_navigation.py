@@ -265,6 +265,29 @@ def imu_true(q, nu, nu_dot, imu):
     return Rs.T @ omega, Rs.T @ accel
 
 
+def imu_interval_average(q_rows, nu_rows, period, imu):
+    """The true angular rate and specific force of ``imu`` averaged over one sample interval
+    of length ``period`` (docs/spec.md §14.1, ``interval_average``), from the plant's q and nu
+    at every step of the interval, both ends included (rows k - n ... k): the mean of nu_dot is
+    exactly (nu_k - nu_{k-n}) / T, the means of omega, omega x nu_1, omega x (omega x r) and
+    R^T g_n follow the trapezoid rule over the n steps. Returns (omega_s, f_s)."""
+    q_rows, nu_rows = np.asarray(q_rows, float), np.asarray(nu_rows, float)
+    n = len(q_rows) - 1
+    Rs, r = _vec(imu.rotation), _vec(imu.position)
+    g_n = np.array([0.0, 0.0, float(imu.gravity)])
+    mean = np.zeros(12)
+    for j, (q, nu) in enumerate(zip(q_rows, nu_rows)):
+        omega, nu1 = nu[3:6], nu[0:3]
+        terms = np.concatenate(
+            [omega, _cross(omega, nu1), _cross(omega, _cross(omega, r)), rotation_J1(q).T @ g_n]
+        )
+        mean += (0.5 if j in (0, n) else 1.0) * terms
+    mean /= n
+    nu_dot = (nu_rows[-1] - nu_rows[0]) / float(period)
+    accel = nu_dot[0:3] + mean[3:6] + _cross(nu_dot[3:6], r) + mean[6:9] - mean[9:12]
+    return Rs.T @ mean[0:3], Rs.T @ accel
+
+
 def dvl_true(q, nu, dvl):
     """Bottom-track velocity of the DVL mount in the sensor frame, v_s = R_s^T (nu1 + omega x r)
     (docs/spec.md §14.3; q is unused: the velocity is relative to a still seabed)."""
@@ -1187,6 +1210,7 @@ def default_test_parameters():
         accel_bias_correlation_time=0.0,
         accel_bias_random_walk=0.0,
         accel_scale_error=np.zeros(3),
+        interval_average=False,
     )
     ahrs = SimpleNamespace(
         rate=0.0, latency=0.0, attitude_noise_std=np.zeros(3), heading_random_walk=0.0

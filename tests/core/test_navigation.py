@@ -189,6 +189,46 @@ def test_the_filter_is_consistent_over_monte_carlo_runs():
     assert low < average.mean() < high
 
 
+def _closed_loop_nees(interval_average: bool, runs: int = 30) -> np.ndarray:
+    """NEES at each recorded time of `runs` seeds of Scenario 1 under PD at 20 Hz on the
+    filter's estimate, with the work-class suite (its AHRS heading random walk, not a state of
+    the filter, off)."""
+    nees = []
+    for seed in range(runs):
+        s = af.paper_scenario(1)
+        s.duration = 30.0
+        s.control_period = 0.05
+        s.record_every = 500
+        s.weights.enabled = False
+        s.environment.seabed_depth = 30.0
+        s.sensors = af.SensorSuite.work_class()
+        s.sensors.imu.interval_average = interval_average
+        s.sensors.ahrs.heading_random_walk = 0.0
+        s.sensors.seed = seed
+        s.navigation = "filter"
+        r = af.simulate(s, "pd")
+        assert r.finished, r.status
+        assert np.all(r.nees[1:] >= 0)
+        nees.append(r.nees[1:])
+    return np.mean(nees, axis=0)
+
+
+def test_the_filter_is_consistent_in_closed_loop_on_interval_averaged_imu_samples():
+    """A vehicle that moves and turns under a controller: with the IMU's interval means
+    (interval_average, the presets' setting) the average NEES over 30 runs stays inside the
+    95 % chi-square bounds at most times; with point samples held over each interval the
+    filter is overconfident (the rates change within the interval and the filter does not
+    know it)."""
+    runs = 30
+    low, high = stats.chi2.ppf([0.025, 0.975], runs * 15) / runs
+    average = _closed_loop_nees(True, runs)
+    inside = np.mean((average > low) & (average < high))
+    assert inside >= 0.8, (average.round(2), low, high)
+    assert low < average.mean() < high
+    point = _closed_loop_nees(False, runs)
+    assert point.mean() > 2 * high, point.round(1)
+
+
 def test_no_jump_beyond_three_sigma_when_bottom_lock_returns():
     """The vehicle climbs out of the DVL's altitude window for about 30 s (no USBL: dead
     reckoning in between) and comes back; at the first DVL sample with lock again the estimate

@@ -495,6 +495,33 @@ def test_moving_imu_scale_errors():
     assert np.max(np.abs(y.values - np.where(y.valid[:, None], v, 0.0))) > 1e-4
 
 
+def test_moving_imu_interval_average():
+    """interval_average: every sample but the first (a point sample: no interval ends at t_0)
+    reads the mean of the true rate and specific force over the interval that ends at it
+    (docs/spec.md §14.1), here 10 steps of a moving, rotating vehicle with a lever arm."""
+    s = moving_scenario(scale_errors=True)
+    s.sensors.imu.rate = 100.0
+    s.sensors.imu.interval_average = True
+    r = af.simulate(s, "pd")
+    assert r.finished, r.status
+    x = r.sensor_samples("imu")
+    n, period = 10, 0.01
+    k = np.rint(x.t / s.dt).astype(int)
+    assert np.array_equal(k, np.arange(0, len(r.t), n))
+    point = imu_expected(s, r, accelerations(s, r))[k]
+    scale = np.concatenate([1 + s.sensors.imu.gyro_scale_error, 1 + s.sensors.imu.accel_scale_error])
+    expected = [point[0]]
+    for j in k[1:]:
+        omega_s, f_s = nav.imu_interval_average(
+            r.q[j - n : j + 1], r.nu[j - n : j + 1], period, s.sensors.imu
+        )
+        expected.append(scale * np.concatenate([omega_s, f_s]))
+    error = np.max(np.abs(x.values - np.array(expected)))
+    assert error < 1e-9, error
+    # the test can fail: the point samples are not the means
+    assert np.max(np.abs(x.values[1:] - point[1:])) > 1e-3
+
+
 def test_moving_dvl_lock_period_and_value(moving_run):
     """Bottom-track velocity with a lever arm and a rotation; lock in [min, max] altitude of the
     mount (a = d_sea - z - (R r)_3); the next sample ceil(T(a)/h - 1e-9) steps later."""

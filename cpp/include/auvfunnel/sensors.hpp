@@ -36,6 +36,10 @@ struct ImuParameters {
   double accel_bias_correlation_time = 0.0;     //!< [s]
   double accel_bias_random_walk = 0.0;          //!< [m/s^2/sqrt(s)]
   Vector3 accel_scale_error = Vector3::Zero();  //!< [-]
+  //! true: each sample reads the mean of the true rate and specific force over the interval
+  //! that ends at it (a strapdown IMU's increments, a MEMS IMU's decimation filter); false:
+  //! their values at t_k (docs/spec.md §14.1) [-]
+  bool interval_average = false;
   //! Throws std::invalid_argument naming the field (as "sensors.imu.<field>") and the value.
   void validate(double dt) const;
 };
@@ -157,6 +161,11 @@ class Sensors {
   bool imu_due(long k) const { return imu_steps_ > 0 && k % imu_steps_ == 0; }
   //! Whether any sensor samples at step k.
   bool due(long k) const;
+  //! Whether the IMU averages over its intervals: the loop then calls accumulate() at every
+  //! step, before sample().
+  bool averaging() const { return imu_steps_ > 0 && suite_.imu.interval_average; }
+  //! Adds step k's rate terms to the IMU's interval sums (docs/spec.md §14.1, interval_average).
+  void accumulate(long k, const Vector6& nu, const Kinematics& kinematics);
   //! Takes the samples due at step k (t = k h) from the plant's q, nu and (for the IMU) nu_dot
   //! (docs/spec.md §14). Returns false when a table is full (never in a validated run).
   bool sample(long k, const Vector6& q, const Vector6& nu, const Vector6& nu_dot,
@@ -185,6 +194,11 @@ class Sensors {
   Vector3 accel_on_ = Vector3::Zero(), accel_gm_ = Vector3::Zero(), accel_rw_ = Vector3::Zero();
   double heading_bias_ = 0.0;
   Vector6 last_imu_bias_ = Vector6::Zero();
+  // interval_average: the trapezoid sums of omega, omega x nu_1, omega x (omega x r) and
+  // R^T g_n since the last IMU sample, the terms of step k at a sample step, nu at that sample
+  Eigen::Matrix<double, 12, 1> imu_sum_ = Eigen::Matrix<double, 12, 1>::Zero();
+  Eigen::Matrix<double, 12, 1> imu_now_ = Eigen::Matrix<double, 12, 1>::Zero();
+  Vector6 imu_nu_ = Vector6::Zero();
   double dvl_dropout_until_ = -std::numeric_limits<double>::infinity();
   double dvl_last_t_ = std::numeric_limits<double>::quiet_NaN();
 };

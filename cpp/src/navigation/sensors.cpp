@@ -237,6 +237,9 @@ void Sensors::reset() {
   accel_rw_.setZero();
   heading_bias_ = 0.0;
   last_imu_bias_.setZero();
+  imu_sum_.setZero();
+  imu_now_.setZero();
+  imu_nu_.setZero();
   dvl_dropout_until_ = -std::numeric_limits<double>::infinity();
   dvl_last_t_ = std::numeric_limits<double>::quiet_NaN();
 }
@@ -272,6 +275,18 @@ void bias_step(NormalGenerator& g, double instability, double correlation_time, 
 }
 }  // namespace
 
+void Sensors::accumulate(long k, const Vector6& nu, const Kinematics& kinematics) {
+  const ImuParameters& p = suite_.imu;
+  const Vector3 v1 = nu.head<3>(), omega = nu.tail<3>();
+  Eigen::Matrix<double, 12, 1> terms;
+  terms << omega, omega.cross(v1), omega.cross(omega.cross(p.position)),
+      kinematics.rotation.transpose() * Vector3(0.0, 0.0, p.gravity);
+  if (k == next_step_[0])
+    imu_now_ = terms;  // the sample of this step closes the interval (sample())
+  else
+    imu_sum_ += terms;
+}
+
 bool Sensors::sample(long k, const Vector6& q, const Vector6& nu, const Vector6& nu_dot,
                      const Kinematics& kinematics) {
   const double t = double(k) * dt_;
@@ -302,12 +317,29 @@ bool Sensors::sample(long k, const Vector6& q, const Vector6& nu, const Vector6&
       }
       imu_started_ = true;
     }
-    const Vector3 omega_dot = nu_dot.tail<3>();
-    const Vector3 gravity_n(0.0, 0.0, p.gravity);
-    const Vector3 a_mount = nu_dot.head<3>() + omega.cross(v1) + omega_dot.cross(p.position) +
-                            omega.cross(omega.cross(p.position));
-    const Vector3 f_s = p.rotation.transpose() * (a_mount - rotation.transpose() * gravity_n);
-    const Vector3 omega_s = p.rotation.transpose() * omega;
+    Vector3 f_s, omega_s;
+    if (p.interval_average && k > 0) {
+      // The means over (t_k - T, t_k]: of nu_dot exactly (nu_k - nu_{k-n}) / T, of the other
+      // terms by the trapezoid rule over the interval's steps.
+      const Eigen::Matrix<double, 12, 1> mean =
+          (imu_sum_ + 0.5 * imu_now_) / double(period_steps_[0]);
+      const Vector6 nu_dot_mean = (nu - imu_nu_) / period;
+      const Vector3 a_mount = nu_dot_mean.head<3>() + mean.segment<3>(3) +
+                              nu_dot_mean.tail<3>().cross(p.position) + mean.segment<3>(6);
+      f_s = p.rotation.transpose() * (a_mount - mean.segment<3>(9));
+      omega_s = p.rotation.transpose() * mean.head<3>();
+    } else {
+      const Vector3 omega_dot = nu_dot.tail<3>();
+      const Vector3 gravity_n(0.0, 0.0, p.gravity);
+      const Vector3 a_mount = nu_dot.head<3>() + omega.cross(v1) + omega_dot.cross(p.position) +
+                              omega.cross(omega.cross(p.position));
+      f_s = p.rotation.transpose() * (a_mount - rotation.transpose() * gravity_n);
+      omega_s = p.rotation.transpose() * omega;
+    }
+    if (p.interval_average) {  // the next interval starts here
+      imu_sum_ = 0.5 * imu_now_;
+      imu_nu_ = nu;
+    }
     const double sigma_g = p.gyro_noise_density * std::sqrt(suite_.imu.rate);
     const double sigma_a = p.accel_noise_density * std::sqrt(suite_.imu.rate);
     const Vector3 bias_g = gyro_on_ + gyro_gm_ + gyro_rw_;
@@ -441,6 +473,7 @@ SensorSuite SensorSuite::bluerov2() {
   const double deg = kPi / 180.0;
   // MEMS IMU (ICM-20602-class, as on the BlueROV2's flight controller), 100 Hz.
   s.imu.rate = 100.0;
+  s.imu.interval_average = true;  // its output is low-pass filtered and decimated, not a point
   s.imu.gyro_noise_density = 0.004 * deg;             // 0.004 deg/s/sqrt(Hz)
   s.imu.gyro_bias_turn_on = 0.05 * deg;               // after the start-up calibration
   s.imu.gyro_bias_instability = 10.0 * deg / 3600.0;  // 10 deg/h
@@ -482,6 +515,7 @@ SensorSuite SensorSuite::work_class() {
   const double deg = kPi / 180.0;
   // FOG-grade INS IMU, 200 Hz: ARW 0.005 deg/sqrt(h), bias stability 0.01 deg/h.
   s.imu.rate = 200.0;
+  s.imu.interval_average = true;  // an INS IMU outputs angle and velocity increments
   s.imu.gyro_noise_density = 0.005 * deg / 60.0;
   s.imu.gyro_bias_turn_on = 0.01 * deg / 3600.0;
   s.imu.gyro_bias_instability = 0.01 * deg / 3600.0;

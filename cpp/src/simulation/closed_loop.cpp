@@ -923,12 +923,14 @@ AUVFUNNEL_COLD bool ClosedLoop::fail_navigation(double t) {
 
 bool ClosedLoop::sense(double t) {
   const long k = run_.step;
+  if (sensors_.averaging())
+    sensors_.accumulate(k, run_.state.segment<6>(layout::nu), run_.step_kinematics);
   if (sensors_.due(k)) {
     // The IMU reads the acceleration of t_k^-: the plant derivative at x_k under the wrench of
     // the step that ends at t_k (zero at t_0), delta(t_k) and the current of now (§14.1).
     Vector6 nu_dot = Vector6::Zero();
     const Vector6 nu = run_.state.segment<6>(layout::nu);
-    if (sensors_.imu_due(k)) {
+    if (sensors_.imu_due(k) && !(sensors_.averaging() && k > 0)) {  // a mean needs no nu_dot
       Vector6 q_dot;
       const Vector3* current = config_.current ? &environment_.current() : nullptr;
       generic::plant_derivative(vehicle_.constants(), run_.step_attitude, run_.step_kinematics, nu,
