@@ -509,7 +509,9 @@ def test_moving_imu_interval_average():
     k = np.rint(x.t / s.dt).astype(int)
     assert np.array_equal(k, np.arange(0, len(r.t), n))
     point = imu_expected(s, r, accelerations(s, r))[k]
-    scale = np.concatenate([1 + s.sensors.imu.gyro_scale_error, 1 + s.sensors.imu.accel_scale_error])
+    scale = np.concatenate(
+        [1 + s.sensors.imu.gyro_scale_error, 1 + s.sensors.imu.accel_scale_error]
+    )
     expected = [point[0]]
     for j in k[1:]:
         omega_s, f_s = nav.imu_interval_average(
