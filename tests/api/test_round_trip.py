@@ -251,3 +251,27 @@ def test_a_field_added_to_a_bound_struct_is_written_and_read_without_a_list_to_e
     assert read.extra == 2.5 and read.max_weight_norm == wider.max_weight_norm
     with pytest.raises(ValueError, match="monitors.extra: expected a number, got a boolean"):
         files._set_fields(read, {"extra": True}, "monitors")
+
+
+def test_a_file_written_before_interval_average_reads_point_samples(tmp_path):
+    """A complete file from before ``sensors.imu.interval_average`` existed (its digest over a
+    content without the key) loads, and its IMU reads point samples, as the file meant; a file
+    without an older key is still refused."""
+    import tomli_w
+
+    from auvfunnel import files
+
+    s = af.paper_scenario(1)
+    s.sensors = af.SensorSuite.bluerov2()  # the preset's means: the key is true here
+    for key, loads in (("interval_average", True), ("rate", False)):
+        data = files.scenario_to_dict(s)
+        del data["sensors"]["imu"][key]
+        path = tmp_path / f"without_{key}.toml"
+        path.write_bytes(tomli_w.dumps({"sha256": files._digest(data), **data}).encode())
+        if loads:
+            loaded = af.load_scenario(path)
+            assert loaded.sensors.imu.interval_average is False
+            assert loaded.sensors.imu.rate == s.sensors.imu.rate
+        else:
+            with pytest.raises(ValueError, match="sensors.imu.rate"):
+                af.load_scenario(path)
