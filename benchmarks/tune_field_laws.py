@@ -1,7 +1,7 @@
 """The tuning of the field laws (auvfunnel.tuning): every law on every shipped plant with the same
 objective and budget; prints TUNED_FIELD_FACTORS for python/auvfunnel/tuning.py.
 
-    python3 benchmarks/tune_field_laws.py [--trials 40] [--plants 2] [--laws ...] [--targets ...]
+    python3 benchmarks/tune_field_laws.py [--trials 160] [--plants 2] [--laws ...] [--targets ...]
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ def scenario_of(target: str) -> af.Scenario:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--trials", type=int, default=40)
+    parser.add_argument("--trials", type=int, default=160)
     parser.add_argument("--plants", type=int, default=2)
     parser.add_argument("--laws", nargs="+", default=list(SEARCH_SPACES))
     parser.add_argument("--targets", nargs="+", default=list(TARGETS))

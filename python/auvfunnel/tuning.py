@@ -2,7 +2,13 @@
 
 :func:`tune_field_law` searches the gains of ``lc_ppc``, ``funnel`` or ``backstepping`` with
 Optuna's TPE sampler (seeded): each searched quantity is a log-uniform factor, between a tenth
-and ten times, on a default gain vector of the law (:data:`SEARCH_SPACES`). A trial runs the
+and ten times, on a default gain vector of the law (:data:`SEARCH_SPACES`), one factor for the
+vector's translational half (surge, sway, heave) and one for its rotational half (roll, pitch,
+yaw): :func:`search_factors` names them (``k_velocity.translation``, ``k_velocity.rotation``).
+The two halves act on bodies of very different inertia (a BlueROV2's roll inertia is about a
+thousandth of its mass in SI units), which one factor per vector cannot serve; the search goes
+coarse to fine, whole vectors first and then the halves from the best whole-vector point
+(:func:`tune_field_law`). A trial runs the
 scenario on its nominal plant and on ``plants`` perturbed plants (the uncertainty of the NFRLC's
 settings search, :data:`auvfunnel.paper.chatter.TUNING_UNCERTAINTY`) and is scored by
 :func:`field_objective`: the NFRLC search's smoothness objective (total variation, energy and
@@ -10,8 +16,8 @@ saturation of tau_s against PPC-MNN's, lower is smoother) where every run finish
 the funnel**, and an infeasible score above every feasible one otherwise (a funnel left counts
 like a run lost, for the laws that do not stop at a breach too).
 
-:data:`TUNED_FIELD_FACTORS` holds what the search found for each law and shipped plant (40
-trials, 2 perturbed plants, seed 0: ``python3 benchmarks/tune_field_laws.py``);
+:data:`TUNED_FIELD_FACTORS` holds what the search found for each law and shipped plant (160
+trials, 40 coarse and 120 fine, 2 perturbed plants, seed 0: ``python3 benchmarks/tune_field_laws.py``);
 :func:`tuned_controller` builds the law with them.
 """
 
@@ -27,6 +33,8 @@ from . import _core, registry
 
 __all__ = [
     "SEARCH_SPACES",
+    "SEARCH_GROUPS",
+    "search_factors",
     "TUNED_FIELD_FACTORS",
     "field_objective",
     "apply_factors",
@@ -39,7 +47,20 @@ SEARCH_SPACES: dict[str, tuple[str, ...]] = {
     "funnel": ("gain_position", "gain_rate", "rate_funnel_final", "rate_funnel_rate"),
     "backstepping": ("lambda_error", "k_p", "k_d"),
 }
-"""The gain vectors each law's search scales (one factor per vector, 0.1 to 10, log-uniform)."""
+"""The gain vectors each law's search scales (one factor per half of each vector, 0.1 to 10,
+log-uniform: :data:`SEARCH_GROUPS`)."""
+
+SEARCH_GROUPS: dict[str, slice] = {"translation": slice(0, 3), "rotation": slice(3, 6)}
+"""The halves of a gain vector that the search scales apart: ``<field>.<group>`` factors."""
+
+
+def search_factors(name: str) -> tuple[str, ...]:
+    """The factors :func:`tune_field_law` searches for law ``name``: ``<field>.<group>`` for each
+    gain vector of :data:`SEARCH_SPACES` and each half of :data:`SEARCH_GROUPS`."""
+    if name not in SEARCH_SPACES:
+        raise ValueError(f"name: expected one of {', '.join(SEARCH_SPACES)}, got {name!r}")
+    return tuple(f"{field}.{group}" for field in SEARCH_SPACES[name] for group in SEARCH_GROUPS)
+
 
 TUNED_FIELD_FACTORS: dict[tuple[str, str], dict[str, float]] = {
     ("lc_ppc", "paper1"): {
@@ -107,13 +128,21 @@ TUNED_FIELD_FACTORS: dict[tuple[str, str], dict[str, float]] = {
 
 
 def apply_factors(name: str, factors: Mapping[str, float]) -> Any:
-    """The law's default parameters with each named gain vector scaled by its factor (the
-    velocity funnel's initial width is kept above the scaled final width)."""
+    """The law's default parameters with each named gain vector scaled by its factor: a
+    ``<field>`` factor scales the whole vector, a ``<field>.<group>`` factor one half of it
+    (:data:`SEARCH_GROUPS`); the velocity funnel's initial width is kept above the scaled final
+    width."""
     p = registry.field_law(name).parameters()
-    for field, factor in factors.items():
-        if field not in SEARCH_SPACES[name]:
-            raise ValueError(f"{name}: {field!r} is not searched (one of {SEARCH_SPACES[name]})")
-        setattr(p, field, np.asarray(getattr(p, field)) * float(factor))
+    for key, factor in factors.items():
+        field, _, group = key.partition(".")
+        if field not in SEARCH_SPACES[name] or (group and group not in SEARCH_GROUPS):
+            raise ValueError(
+                f"{name}: {key!r} is not searched (one of {SEARCH_SPACES[name]}, each whole or "
+                f"as <field>.{'|'.join(SEARCH_GROUPS)})"
+            )
+        value = np.array(getattr(p, field), dtype=float)
+        value[SEARCH_GROUPS[group] if group else slice(None)] *= float(factor)
+        setattr(p, field, value)
     for initial, final in (
         ("velocity_funnel_initial", "velocity_funnel_final"),
         ("rate_funnel_initial", "rate_funnel_final"),
@@ -146,13 +175,21 @@ def field_objective(
 def tune_field_law(
     name: str,
     scenario: _core.Scenario,
-    trials: int = 40,
+    trials: int = 160,
     plants: int = 2,
     seed: int = 0,
     workers: int = 2,
+    coarse_trials: int | None = None,
 ) -> tuple[dict[str, float], Any]:
-    """Search the factors of ``name`` on ``scenario`` (Optuna TPE, ``seed``); the defaults are
-    the first trial. Returns (best factors, the study). Needs ``optuna``."""
+    """Search the factors of ``name`` on ``scenario`` (Optuna TPE, ``seed``), coarse to fine.
+
+    The coarse stage (``coarse_trials`` trials, a quarter of ``trials`` by default) scales each
+    gain vector of :data:`SEARCH_SPACES` whole, starting from the defaults; the fine stage (the
+    rest) scales each half apart (:func:`search_factors`), starting from the coarse stage's best
+    with both halves at its factor, so the fine stage ends no worse than the coarse one and the
+    six- to eight-factor search does not start blind. Returns (the best factors, keyed by
+    :func:`search_factors`; the fine stage's study, whose ``user_attrs["coarse"]`` holds the
+    coarse stage's best ``params`` and ``value``). Needs ``optuna``."""
     import optuna
     import pandas as pd
 
@@ -167,8 +204,8 @@ def tune_field_law(
     uncertainty = Uncertainty(**TUNING_UNCERTAINTY)
     law = registry.field_law(name)
 
-    def objective(trial: Any) -> float:
-        factors = {f: trial.suggest_float(f, 0.1, 10.0, log=True) for f in SEARCH_SPACES[name]}
+    def score(trial: Any, keys: Sequence[str]) -> float:
+        factors = {f: trial.suggest_float(f, 0.1, 10.0, log=True) for f in keys}
         try:
             controller = law.cls(apply_factors(name, factors))
         except ValueError:
@@ -191,10 +228,26 @@ def tune_field_law(
         )
         return field_objective(records, reference, scenario.duration)
 
+    if coarse_trials is None:
+        coarse_trials = trials // 4
+    if not 0 <= coarse_trials <= trials:
+        raise ValueError(f"coarse_trials: expected 0 to trials ({trials}), got {coarse_trials}")
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    whole = SEARCH_SPACES[name]
+    start = {f: 1.0 for f in whole}
+    coarse: dict[str, Any] = {"params": dict(start), "value": None}
+    if coarse_trials > 0:
+        study = optuna.create_study(
+            direction="minimize", sampler=optuna.samplers.TPESampler(seed=seed)
+        )
+        study.enqueue_trial(start)
+        study.optimize(lambda trial: score(trial, whole), n_trials=coarse_trials)
+        coarse = {"params": dict(study.best_params), "value": study.best_value}
+    halves = search_factors(name)
     study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(seed=seed))
-    study.enqueue_trial({f: 1.0 for f in SEARCH_SPACES[name]})
-    study.optimize(objective, n_trials=trials)
+    study.set_user_attr("coarse", coarse)
+    study.enqueue_trial({key: coarse["params"][key.partition(".")[0]] for key in halves})
+    study.optimize(lambda trial: score(trial, halves), n_trials=trials - coarse_trials)
     return dict(study.best_params), study
 
 

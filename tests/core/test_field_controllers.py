@@ -297,30 +297,74 @@ def test_the_tuning_objective_counts_a_funnel_left_as_a_run_lost():
 
 def test_factors_scale_the_default_gains_and_a_short_search_runs():
     require("optuna")  # the test extra: fail, never skip
-    from auvfunnel.tuning import SEARCH_SPACES, apply_factors, tune_field_law
+    from auvfunnel.tuning import SEARCH_SPACES, apply_factors, search_factors, tune_field_law
 
     p = apply_factors("funnel", {"gain_rate": 2.0, "rate_funnel_final": 30.0})
     default = af.FunnelControlParameters()
     np.testing.assert_array_equal(p.gain_rate, 2.0 * np.asarray(default.gain_rate))
     assert np.all(np.asarray(p.rate_funnel_initial) >= np.asarray(p.rate_funnel_final))
-    with pytest.raises(ValueError, match="not searched"):
-        apply_factors("funnel", {"k_p": 2.0})
+    # A half's factor scales that half only (translation: surge, sway, heave).
+    p = apply_factors("lc_ppc", {"k_velocity.rotation": 0.5, "k_position.translation": 3.0})
+    default = af.LcPpcParameters()
+    expected = np.asarray(default.k_velocity, dtype=float)
+    expected[3:] *= 0.5
+    np.testing.assert_array_equal(p.k_velocity, expected)
+    expected = np.asarray(default.k_position, dtype=float)
+    expected[:3] *= 3.0
+    np.testing.assert_array_equal(p.k_position, expected)
+    for bad in ("k_p", "gain_rate.roll"):
+        with pytest.raises(ValueError, match="not searched"):
+            apply_factors("funnel", {bad: 2.0})
+    assert search_factors("backstepping") == tuple(
+        f"{field}.{half}"
+        for field in SEARCH_SPACES["backstepping"]
+        for half in ("translation", "rotation")
+    )
     scenario = af.paper_scenario(1)
     scenario.duration = 2.0
-    best, study = tune_field_law("backstepping", scenario, trials=3, plants=1)
-    assert set(best) == set(SEARCH_SPACES["backstepping"]) and len(study.trials) == 3
-    assert study.trials[0].params == {f: 1.0 for f in SEARCH_SPACES["backstepping"]}
+    best, study = tune_field_law("backstepping", scenario, trials=3, plants=1, coarse_trials=0)
+    assert set(best) == set(search_factors("backstepping")) and len(study.trials) == 3
+    assert study.trials[0].params == {f: 1.0 for f in search_factors("backstepping")}
+    # Coarse to fine: the fine stage starts from the coarse stage's best, both halves at its
+    # whole-vector factor, and so ends no worse.
+    best, study = tune_field_law("funnel", scenario, trials=5, plants=0, coarse_trials=3)
+    coarse = study.user_attrs["coarse"]
+    assert set(coarse["params"]) == set(SEARCH_SPACES["funnel"])
+    assert coarse["params"] != {f: 1.0 for f in SEARCH_SPACES["funnel"]}
+    assert len(study.trials) == 2
+    assert study.trials[0].params == {
+        key: coarse["params"][key.partition(".")[0]] for key in search_factors("funnel")
+    }
+    assert study.best_value <= coarse["value"]
+    with pytest.raises(ValueError, match="coarse_trials"):
+        tune_field_law("backstepping", scenario, trials=2, plants=0, coarse_trials=3)
 
 
-@pytest.mark.parametrize("name", LAWS)
-@pytest.mark.parametrize("number", [1, 2])
-def test_the_tuned_gains_keep_the_funnel(name, number):
+def _tuned_entries() -> list[tuple[str, str]]:
+    from auvfunnel.tuning import TUNED_FIELD_FACTORS
+
+    return sorted(TUNED_FIELD_FACTORS)
+
+
+def test_the_search_tuned_every_law_on_the_paper_scenarios():
+    from auvfunnel.tuning import TUNED_FIELD_FACTORS
+
+    for name in LAWS:
+        for plant in ("paper1", "paper2"):
+            assert (name, plant) in TUNED_FIELD_FACTORS
+
+
+@pytest.mark.parametrize(("name", "plant"), _tuned_entries())
+def test_the_tuned_gains_keep_the_funnel(name, plant):
     """The gains the tuning route found (auvfunnel.tuning.TUNED_FIELD_FACTORS, rounded to four
-    digits) still keep every funnel over the full 100 s of the paper scenario they were tuned
-    on."""
-    from auvfunnel.tuning import TUNED_FIELD_FACTORS, tuned_controller
+    digits) still keep every funnel over the full 100 s of the scenario they were tuned on."""
+    from auvfunnel.tuning import tuned_controller
 
-    assert (name, f"paper{number}") in TUNED_FIELD_FACTORS
-    result = af.simulate(af.paper_scenario(number), tuned_controller(name, f"paper{number}"))
+    scenario = (
+        af.paper_scenario(int(plant[-1]))
+        if plant.startswith("paper")
+        else af.vehicle_scenario(plant)
+    )
+    result = af.simulate(scenario, tuned_controller(name, plant))
     assert result.status.status == af.Status.finished, result.status
     assert np.all(result.min_margin > 0), result.min_margin
