@@ -64,64 +64,110 @@ def search_factors(name: str) -> tuple[str, ...]:
 
 TUNED_FIELD_FACTORS: dict[tuple[str, str], dict[str, float]] = {
     ("lc_ppc", "paper1"): {
-        "k_position": 0.255,
-        "k_velocity": 9.5498,
-        "velocity_funnel_final": 3.0772,
-        "velocity_funnel_rate": 0.7737,
-    },  # objective -2.283
+        "k_position.translation": 0.451,
+        "k_position.rotation": 0.708,
+        "k_velocity.translation": 8.9764,
+        "k_velocity.rotation": 2.8072,
+        "velocity_funnel_final.translation": 6.8435,
+        "velocity_funnel_final.rotation": 2.7732,
+        "velocity_funnel_rate.translation": 1.7293,
+        "velocity_funnel_rate.rotation": 3.0717,
+    },  # objective -2.310
     ("funnel", "paper1"): {
-        "gain_position": 0.4006,
-        "gain_rate": 4.704,
-        "rate_funnel_final": 0.1461,
-        "rate_funnel_rate": 0.3682,
-    },  # objective -1.974
+        "gain_position.translation": 0.447,
+        "gain_position.rotation": 0.2319,
+        "gain_rate.translation": 5.7112,
+        "gain_rate.rotation": 3.1812,
+        "rate_funnel_final.translation": 0.1132,
+        "rate_funnel_final.rotation": 0.164,
+        "rate_funnel_rate.translation": 0.4008,
+        "rate_funnel_rate.rotation": 0.3785,
+    },  # objective -2.001
     ("backstepping", "paper1"): {
-        "lambda_error": 0.1246,
-        "k_p": 0.1894,
-        "k_d": 2.4893,
-    },  # objective -1.331
+        "lambda_error.translation": 0.1037,
+        "lambda_error.rotation": 0.291,
+        "k_p.translation": 0.1867,
+        "k_p.rotation": 0.1624,
+        "k_d.translation": 1.858,
+        "k_d.rotation": 3.0487,
+    },  # objective -1.535
     ("lc_ppc", "paper2"): {
-        "k_position": 0.3338,
-        "k_velocity": 1.8789,
-        "velocity_funnel_final": 0.7531,
-        "velocity_funnel_rate": 2.1327,
-    },  # objective -3.374
+        "k_position.translation": 0.3723,
+        "k_position.rotation": 0.6701,
+        "k_velocity.translation": 1.8763,
+        "k_velocity.rotation": 1.4518,
+        "velocity_funnel_final.translation": 0.6133,
+        "velocity_funnel_final.rotation": 1.1444,
+        "velocity_funnel_rate.translation": 2.0078,
+        "velocity_funnel_rate.rotation": 1.7619,
+    },  # objective -3.379
     ("funnel", "paper2"): {
-        "gain_position": 0.7085,
-        "gain_rate": 8.1731,
-        "rate_funnel_final": 0.1065,
-        "rate_funnel_rate": 0.2267,
-    },  # objective -2.933
+        "gain_position.translation": 0.9359,
+        "gain_position.rotation": 0.4362,
+        "gain_rate.translation": 6.449,
+        "gain_rate.rotation": 1.6038,
+        "rate_funnel_final.translation": 0.1005,
+        "rate_funnel_final.rotation": 0.2465,
+        "rate_funnel_rate.translation": 0.2919,
+        "rate_funnel_rate.rotation": 0.2286,
+    },  # objective -2.973
     ("backstepping", "paper2"): {
-        "lambda_error": 0.102,
-        "k_p": 0.8339,
-        "k_d": 5.6935,
-    },  # objective -2.275
-    # ('lc_ppc', 'bluerov2_heavy'): no trial kept the funnel on every plant (best 17.635): the defaults
+        "lambda_error.translation": 0.1001,
+        "lambda_error.rotation": 0.1276,
+        "k_p.translation": 0.3295,
+        "k_p.rotation": 0.1353,
+        "k_d.translation": 5.3857,
+        "k_d.rotation": 5.6263,
+    },  # objective -2.370
+    ("lc_ppc", "bluerov2_heavy"): {
+        "k_position.translation": 0.1084,
+        "k_position.rotation": 0.8758,
+        "k_velocity.translation": 4.5675,
+        "k_velocity.rotation": 0.1441,
+        "velocity_funnel_final.translation": 9.9671,
+        "velocity_funnel_final.rotation": 3.7645,
+        "velocity_funnel_rate.translation": 0.1658,
+        "velocity_funnel_rate.rotation": 0.4069,
+    },  # objective -0.758
     ("funnel", "bluerov2_heavy"): {
-        "gain_position": 0.4433,
-        "gain_rate": 0.2713,
-        "rate_funnel_final": 4.9965,
-        "rate_funnel_rate": 0.5133,
-    },  # objective -0.633
+        "gain_position.translation": 0.1042,
+        "gain_position.rotation": 0.1228,
+        "gain_rate.translation": 1.0892,
+        "gain_rate.rotation": 0.108,
+        "rate_funnel_final.translation": 5.0924,
+        "rate_funnel_final.rotation": 9.5208,
+        "rate_funnel_rate.translation": 0.2659,
+        "rate_funnel_rate.rotation": 0.1342,
+    },  # objective -0.797
     # ('backstepping', 'bluerov2_heavy'): no trial kept the funnel on every plant (best 20.000): the defaults
     ("lc_ppc", "rexrov2"): {
-        "k_position": 0.1018,
-        "k_velocity": 9.333,
-        "velocity_funnel_final": 0.7601,
-        "velocity_funnel_rate": 1.5868,
-    },  # objective -0.667
+        "k_position.translation": 0.1202,
+        "k_position.rotation": 0.1122,
+        "k_velocity.translation": 9.8638,
+        "k_velocity.rotation": 5.1045,
+        "velocity_funnel_final.translation": 0.7098,
+        "velocity_funnel_final.rotation": 0.3716,
+        "velocity_funnel_rate.translation": 1.3834,
+        "velocity_funnel_rate.rotation": 1.7189,
+    },  # objective -0.673
     ("funnel", "rexrov2"): {
-        "gain_position": 8.2223,
-        "gain_rate": 9.1728,
-        "rate_funnel_final": 1.4127,
-        "rate_funnel_rate": 0.4074,
-    },  # objective -0.467
+        "gain_position.translation": 9.4682,
+        "gain_position.rotation": 8.8597,
+        "gain_rate.translation": 9.7049,
+        "gain_rate.rotation": 6.0677,
+        "rate_funnel_final.translation": 0.7034,
+        "rate_funnel_final.rotation": 0.8995,
+        "rate_funnel_rate.translation": 0.4089,
+        "rate_funnel_rate.rotation": 0.1689,
+    },  # objective -0.477
     ("backstepping", "rexrov2"): {
-        "lambda_error": 0.5468,
-        "k_p": 9.7309,
-        "k_d": 0.7778,
-    },  # objective -0.134
+        "lambda_error.translation": 0.1052,
+        "lambda_error.rotation": 0.8233,
+        "k_p.translation": 0.5822,
+        "k_p.rotation": 7.1538,
+        "k_d.translation": 1.6689,
+        "k_d.rotation": 5.2502,
+    },  # objective -0.504
 }
 """(law, plant) -> the factors the search found; plant: ``paper1``, ``paper2``,
 ``bluerov2_heavy``, ``rexrov2``. Empty entries mean the defaults."""
