@@ -293,11 +293,22 @@ def test_the_tuning_objective_counts_a_funnel_left_as_a_run_lost():
     assert field_objective([good, left], reference, 100.0) == 20.0
     stopped = dict(good, status="funnel_breach", end_time=50.0)
     assert field_objective([good, stopped], reference, 100.0) == 15.0
+    # Inside, but closer to the edge than MARGIN_FLOOR (1 % of the funnel's width): lost too.
+    grazing = dict(good, min_margin=0.005)
+    assert field_objective([good, grazing], reference, 100.0) == 20.0
+    assert field_objective([good, grazing], reference, 100.0, margin_floor=0.0) == -2.0
 
 
 def test_factors_scale_the_default_gains_and_a_short_search_runs():
     require("optuna")  # the test extra: fail, never skip
-    from auvfunnel.tuning import SEARCH_SPACES, apply_factors, search_factors, tune_field_law
+    from auvfunnel.tuning import (
+        SEARCH_SPACES,
+        apply_factors,
+        inertia_ratio,
+        search_factors,
+        search_range,
+        tune_field_law,
+    )
 
     p = apply_factors("funnel", {"gain_rate": 2.0, "rate_funnel_final": 30.0})
     default = af.FunnelControlParameters()
@@ -324,6 +335,24 @@ def test_factors_scale_the_default_gains_and_a_short_search_runs():
     scenario.duration = 2.0
     best, study = tune_field_law("backstepping", scenario, trials=3, plants=1, coarse_trials=0)
     assert set(best) == set(search_factors("backstepping")) and len(study.trials) == 3
+    # The search draws from search_range: 0.1 to 10 on the paper's vehicle ...
+    for key, distribution in study.trials[-1].distributions.items():
+        assert (distribution.low, distribution.high) == (0.1, 10.0), key
+    # ... and on a lighter vehicle backstepping's physical K_p, K_d reach down to the defaults
+    # scaled by its inertia (the BlueROV2's roll and pitch need about 0.03 of them).
+    bluerov2 = af.vehicle_scenario("bluerov2_heavy")
+    assert inertia_ratio(bluerov2, "rotation") == pytest.approx(0.469 / 66.667, rel=1e-3)
+    assert search_range("backstepping", "k_d.rotation", bluerov2)[0] < 0.03
+    assert search_range("backstepping", "k_p", bluerov2)[0] == pytest.approx(
+        0.1 * inertia_ratio(bluerov2, "rotation")
+    )
+    assert search_range("backstepping", "lambda_error.rotation", bluerov2) == (0.1, 10.0)
+    assert search_range("lc_ppc", "k_velocity.rotation", bluerov2) == (0.1, 10.0)
+    assert search_range("backstepping", "k_p", af.vehicle_scenario("rexrov2")) == (0.1, 10.0)
+    bluerov2.duration = 1.0
+    _, study = tune_field_law("backstepping", bluerov2, trials=2, plants=0, coarse_trials=0)
+    low = study.trials[-1].distributions["k_d.rotation"].low
+    assert low == search_range("backstepping", "k_d.rotation", bluerov2)[0]
     assert study.trials[0].params == {f: 1.0 for f in search_factors("backstepping")}
     # Coarse to fine: the fine stage starts from the coarse stage's best, both halves at its
     # whole-vector factor, and so ends no worse.
@@ -358,7 +387,7 @@ def test_the_search_tuned_every_law_on_the_paper_scenarios():
 def test_the_tuned_gains_keep_the_funnel(name, plant):
     """The gains the tuning route found (auvfunnel.tuning.TUNED_FIELD_FACTORS, rounded to four
     digits) still keep every funnel over the full 100 s of the scenario they were tuned on."""
-    from auvfunnel.tuning import tuned_controller
+    from auvfunnel.tuning import MARGIN_FLOOR, tuned_controller
 
     scenario = (
         af.paper_scenario(int(plant[-1]))
@@ -367,4 +396,5 @@ def test_the_tuned_gains_keep_the_funnel(name, plant):
     )
     result = af.simulate(scenario, tuned_controller(name, plant))
     assert result.status.status == af.Status.finished, result.status
-    assert np.all(result.min_margin > 0), result.min_margin
+    # The search kept MARGIN_FLOOR on every axis; the rounding may cost a little of it.
+    assert np.all(result.min_margin > 0.5 * MARGIN_FLOOR), result.min_margin
