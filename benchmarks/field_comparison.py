@@ -18,7 +18,7 @@ import numpy as np
 
 import auvfunnel as af
 from auvfunnel import registry
-from auvfunnel.tuning import tuned_controller
+from auvfunnel.tuning import SEARCH_SPACES, TUNED_FIELD_FACTORS, apply_factors, tuned_controller
 
 LAWS = ("nfrlc", "ppc_mnn", "nppofc", "pd", "lc_ppc", "funnel", "backstepping")
 
@@ -34,6 +34,32 @@ def _scenarios(duration):
         if duration is not None:
             s.duration = min(s.duration, duration)
     return out
+
+
+def _halves(vector):
+    """'t / r' where each half (surge-heave, roll-yaw) holds one value, the halves listed
+    otherwise."""
+    parts = []
+    for half in (vector[:3], vector[3:]):
+        values = sorted(set(half.tolist()), key=half.tolist().index)
+        parts.append(", ".join(f"{v:.3g}" for v in (values if len(values) > 1 else half[:1])))
+    return " / ".join(parts)
+
+
+def _gain_tables(plants):
+    """One table per field law: each searched gain vector as tuned for each plant (the defaults
+    where TUNED_FIELD_FACTORS holds no entry), three significant digits."""
+    lines = ["", "### Tuned gains (translation / rotation)"]
+    for name, fields in SEARCH_SPACES.items():
+        lines += ["", f"**{registry.label(name)}**", ""]
+        lines.append("| plant | " + " | ".join(f"`{f}`" for f in fields) + " |")
+        lines.append("|---|" + "---|" * len(fields))
+        for plant in ("defaults", *plants):
+            factors = TUNED_FIELD_FACTORS.get((name, plant), {})
+            p = apply_factors(name, factors)
+            cells = [_halves(np.asarray(getattr(p, f), dtype=float)) for f in fields]
+            lines.append(f"| {plant} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _controller(name, plant):
@@ -133,6 +159,7 @@ def main() -> None:
                     + ")"
                 )
         lines.append(f"| {registry.label(name)} | " + " | ".join(cells) + " |")
+    lines += _gain_tables(list(_scenarios(args.duration)))
     text = "\n".join(lines)
     print(text)
     print(f"\n({time.perf_counter() - started:.0f} s)")

@@ -88,7 +88,8 @@ def search_range(
     below 1. Why: backstepping's default K_p and K_d suit the paper's vehicle; on the BlueROV2
     Heavy (roll inertia 0.45 against 40 kg m^2) its roll and pitch need far smaller ones (by
     hand, Lambda's rotational half at 1: 0.03 on K_p's and K_d's rotational halves keeps the
-    funnel on the nominal plant, 0.1 does not; the search found about 0.008), below 0.1."""
+    funnel on the nominal plant, 0.1 does not; the search settled at 0.075 of K_p's and 0.0045
+    of K_d's), below 0.1."""
     field, _, group = key.partition(".")
     if scenario is None or field not in PHYSICAL_GAINS.get(name, ()):
         return 0.1, 10.0
