@@ -2,7 +2,8 @@
 
     python benchmarks/scoreboard.py                  # core-v1, every law, all cores
     python benchmarks/scoreboard.py --suite quick-v1 --laws nfrlc ppc_mnn nppofc pd lc_ppc \
-        funnel backstepping nmpc --out docs/bench/quick-v1    # the quick suite's, NMPC included
+        funnel backstepping nmpc lc_ppc@tuned funnel@tuned backstepping@tuned \
+        --out docs/bench/quick-v1    # the quick suite's, NMPC included
 
 Each law is scored with ``auvfunnel.bench.run`` into ``benchmarks/results/<suite>/<law>/``
 (resumable: an interrupted run goes on where it stopped), then ``auvfunnel.bench.report``
@@ -11,7 +12,9 @@ writes the Markdown page, its HTML twin and the figures into ``--out`` (default
 (``python/auvfunnel/bench/builtin/<suite>/<law>/``), where ``auvfunnel bench-report DIR
 --builtins`` finds them. The NMPC (``nmpc``) is left out by default: one IPOPT solve per control
 period takes about 100 ms (docs/controllers.md), a suite of 119 cases of 60-100 s would take
-hours; pass ``--laws ... nmpc`` to include it.
+hours; pass ``--laws ... nmpc`` to include it. ``<law>@tuned`` (in ``<law>_tuned/``) is a field
+law with the gains of ``auvfunnel.tuning`` for each task's plant, beside the same law at its
+defaults.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import time
 from pathlib import Path
 
 from auvfunnel import bench, registry
+from auvfunnel.tuning import SEARCH_SPACES
 
 ROOT = Path(__file__).resolve().parent
 
@@ -30,6 +34,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--suite", default="core-v1")
     default = [n for n in registry.NAMES + registry.FIELD_NAMES if n != "nmpc"]
+    default += [f"{n}{registry.TUNED_SUFFIX}" for n in SEARCH_SPACES]
     parser.add_argument("--laws", nargs="+", default=default)
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--out", default=str(ROOT.parent / "docs" / "bench"))
@@ -37,7 +42,7 @@ def main() -> None:
     suite = bench.load_suite(args.suite)
     folders = []
     for law in args.laws:
-        folder = ROOT / "results" / suite.id / law
+        folder = ROOT / "results" / suite.id / law.replace(registry.TUNED_SUFFIX, "_tuned")
         start = time.perf_counter()
         result = bench.run(suite, law, folder, workers=args.workers, progress=False)
         a = result.aggregate

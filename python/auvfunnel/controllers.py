@@ -164,7 +164,7 @@ def controller_label(controller: ControllerLike) -> str:
     if isinstance(made, _core.ControllerKind):
         return _core.controller_name(made)
     if isinstance(made, str):
-        if made not in registry.FIELD_NAMES:
+        if made not in registry.FIELD_NAMES and registry.tuned_base(made) is None:
             _check_name(made)
         return made
     if isinstance(made, _core.Controller):

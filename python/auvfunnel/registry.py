@@ -204,13 +204,31 @@ def field_law(name: str) -> FieldLaw:
         ) from None
 
 
+TUNED_SUFFIX = "@tuned"
+"""``<law>@tuned``: a field law with the gains :mod:`auvfunnel.tuning` found for each plant,
+chosen per case by its plant (the benchmark's ``<law>@tuned`` entries)."""
+
+
+def tuned_base(name: Any) -> str | None:
+    """The field law of a ``<law>@tuned`` name (``lc_ppc@tuned`` -> ``lc_ppc``); None for any
+    other name or object."""
+    if isinstance(name, str) and name.endswith(TUNED_SUFFIX):
+        base = name[: -len(TUNED_SUFFIX)]
+        if base in _FIELD_BY_NAME and base != "nmpc":
+            return base
+    return None
+
+
 def label(name: str) -> str:
-    """The display label of a built-in or field law; any other name (a user controller's) as
-    given."""
+    """The display label of a built-in or field law (``<law>@tuned``: its label and
+    "(tuned)"); any other name (a user controller's) as given."""
+    base = tuned_base(name)
+    if base is not None:
+        return f"{LABELS[base]} (tuned)"
     return LABELS.get(name, name)
 
 
 def color(name: str) -> str | None:
-    """The plot colour of a built-in or field law; None for any other name (Matplotlib's
-    cycle)."""
-    return COLORS.get(name)
+    """The plot colour of a built-in or field law (``<law>@tuned``: the law's); None for any
+    other name (Matplotlib's cycle)."""
+    return COLORS.get(tuned_base(name) or name)

@@ -313,6 +313,33 @@ def test_the_command_line_scores_and_reports(quick_threads, tmp_path, capsys):
     assert 'controller: "pd" in the store, "nfrlc" in this call' in capsys.readouterr().err
 
 
+def test_a_tuned_field_law_flies_each_case_with_the_gains_of_its_plant(tmp_path):
+    """``<law>@tuned``: every case gets the law with the gains auvfunnel.tuning found for its
+    task's plant (the quick suite: Scenario 1 and the BlueROV2), reported under that name."""
+    from auvfunnel import registry
+    from auvfunnel.bench.run import _cases, resolve_controller
+    from auvfunnel.tuning import TUNED_FIELD_FACTORS, tuned_controller
+
+    suite = bench.load_suite("quick-v1")
+    assert resolve_controller("funnel@tuned") == "funnel@tuned"
+    assert registry.label("funnel@tuned") == "Funnel (derivative) (tuned)"
+    assert registry.color("funnel@tuned") == registry.color("funnel")
+    cases = _cases(suite, "funnel@tuned", "funnel@tuned")
+    bases = {suite.task(case["task"]).base for case in cases}
+    assert bases == {"paper1", "bluerov2_heavy"}
+    for case in cases:
+        base = suite.task(case["task"]).base
+        assert TUNED_FIELD_FACTORS[("funnel", base)]
+        expected = tuned_controller("funnel", base).parameters
+        assert repr(case["controller_object"].parameters) == repr(expected), base
+    for bad in ("nmpc@tuned", "pd@tuned", "lc_ppc@best"):
+        with pytest.raises(ValueError, match="neither a built-in law"):
+            bench.run("quick-v1", bad)
+    result = bench.run("quick-v1", "lc_ppc@tuned", tmp_path / "t", progress=False)
+    assert result.controller == "lc_ppc@tuned"
+    assert result.aggregate["kept"] > bench.run("quick-v1", "lc_ppc").aggregate["kept"]
+
+
 def test_a_policy_is_scored_at_its_own_rate_and_checked_before_any_case():
     """A deterministic callable policy (obs -> action) through the env's observation and
     action (auvfunnel.gym.PolicyController): every case runs at the policy's period; a policy
@@ -351,6 +378,7 @@ def test_the_shipped_scoreboard_results_are_current_and_consistent(suite_id):
     suite = bench.load_suite(suite_id)
     shipped = bench.builtin_results(suite)
     laws = set(registry.NAMES + registry.FIELD_NAMES)
+    laws |= {f"{law}@tuned" for law in ("lc_ppc", "funnel", "backstepping")}
     assert {r.controller for r in shipped} == (laws - {"nmpc"} if suite_id == "core-v1" else laws)
     for result in shipped:
         assert [row["case"] for row in result.rows] == list(range(len(suite.cases())))
@@ -378,7 +406,7 @@ def test_bench_report_with_the_builtins(quick_threads, tmp_path, capsys):
         main(["bench-report", str(quick_threads["pd"].path), "--builtins", "--out", str(out)]) == 0
     )
     page = (out / "scoreboard.md").read_text()
-    for law in registry.NAMES + registry.FIELD_NAMES:
+    for law in registry.NAMES + registry.FIELD_NAMES + ("lc_ppc@tuned",):
         assert f"| {law} |" in page, law
     # a suite of one's own: no built-in results to put beside it
     mine = tmp_path / "mine.toml"

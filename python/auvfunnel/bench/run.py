@@ -122,17 +122,18 @@ def _none_to_nan(value: Any, key: str = "") -> Any:
 
 
 def resolve_controller(spec: ControllerLike | str, name: str | None = None):
-    """A controller from a name (:data:`auvfunnel.registry.ALL_NAMES`), ``module:Class`` (a
-    class or factory, made with no arguments), a C++ plugin library ``lib.so`` or
-    ``lib.so:options`` (:class:`auvfunnel.PluginController`), the path of a Stable-Baselines3
-    ``.zip`` (through
-    :func:`auvfunnel.gym.load_policy`), or a controller object or factory as it is. ValueError,
+    """A controller from a name (:data:`auvfunnel.registry.ALL_NAMES`, or ``<law>@tuned``: a
+    field law with the gains :mod:`auvfunnel.tuning` found for each case's plant),
+    ``module:Class`` (a class or factory, made with no arguments), a C++ plugin library
+    ``lib.so`` or ``lib.so:options`` (:class:`auvfunnel.PluginController`), the path of a
+    Stable-Baselines3 ``.zip`` (through :func:`auvfunnel.gym.load_policy`), or a controller
+    object or factory as it is. ValueError,
     before any case runs, when it cannot be loaded."""
     from .. import registry
 
     if isinstance(spec, (str, os.PathLike)):
         text = os.fspath(spec)
-        if text in registry.ALL_NAMES:
+        if text in registry.ALL_NAMES or registry.tuned_base(text) is not None:
             return text
         if text.endswith(".zip"):
             if not os.path.isfile(text):
@@ -169,11 +170,13 @@ def resolve_controller(spec: ControllerLike | str, name: str | None = None):
 
 
 def _cases(suite: Suite, controller: Any, label: str) -> list[dict[str, Any]]:
+    from .. import registry
     from ..files import scenario_to_dict
 
     out = []
     scenarios: dict[tuple[str, str], Any] = {}
     period = _policy_period(controller)
+    tuned = registry.tuned_base(controller)
     for case in suite.cases():
         task = suite.task(case.task)
         scenario = suite.case_scenario(case)
@@ -191,11 +194,26 @@ def _cases(suite: Suite, controller: Any, label: str) -> list[dict[str, Any]]:
             "controller": label,
             "scenario": scenario_to_dict(scenario),
         }
-        if not isinstance(controller, (str, _core.ControllerKind)):
+        if tuned is not None:
+            entry["controller_object"] = _tuned_for(tuned, task.base)
+        elif not isinstance(controller, (str, _core.ControllerKind)):
             entry["controller_object"] = controller
         out.append(entry)
     _check_policy(controller, scenarios)
     return out
+
+
+def _tuned_for(name: str, base: str) -> Any:
+    """Law ``name`` with the gains tuned on plant ``base`` (ValueError where none were)."""
+    from ..tuning import TUNED_FIELD_FACTORS, tuned_controller
+
+    if (name, base) not in TUNED_FIELD_FACTORS:
+        tuned = sorted(plant for law, plant in TUNED_FIELD_FACTORS if law == name)
+        raise ValueError(
+            f"controller: {name}@tuned has no tuned gains for the base {base!r} "
+            f"(tuned on: {', '.join(tuned)})"
+        )
+    return tuned_controller(name, base)
 
 
 def _is_policy(controller: Any) -> bool:
