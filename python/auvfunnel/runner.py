@@ -420,7 +420,14 @@ def _stream_pool(fn, chunks, args, sink, workers, backend, on_crash, bar, in_fli
                 if not pending and not broken and not alone:
                     break
                 if pending:
-                    done, _ = wait(list(pending), timeout=0.2, return_when=FIRST_COMPLETED)
+                    # A Ctrl-C that lands in a worker thread (as it may: any thread takes a
+                    # process's signal) is seen here only when this wait returns: 50 ms.
+                    done, _ = wait(list(pending), timeout=0.05, return_when=FIRST_COMPLETED)
+                    if interrupts.requested:
+                        # cancel the queued parts before storing what finished (a store's
+                        # write takes long enough for a free worker to begin one more)
+                        for future in [f for f in pending if f.cancel()]:
+                            del pending[future]
                     # the futures of ``pending`` seen running: never one that left it (a
                     # finished future holds its rows; a long sweep's memory)
                     started.intersection_update(pending)

@@ -246,9 +246,10 @@ def test_ctrl_c_starts_no_new_case_and_says_what_is_stored(tmp_path):
     ), done.stderr[-2000:]
     order = [float(x) for x in log.read_text().split()]
     assert set(order) == set(stored["duration"]) and len(stored) < len(LONG)
-    # after the SIGINT (sent as the case LONG[5] began) at most the other worker's next
-    # case may begin (already handed to it); the cases queued behind are cancelled
-    assert len(order[order.index(LONG[5]) + 1 :]) <= 1, order
+    # after the SIGINT (sent as the case LONG[5] began) only the parts already queued in the
+    # pool may begin (4 in flight on 2 workers: 2 running, at most 2 queued; the driver cancels
+    # them once its store write in progress ends); no part is submitted after it
+    assert len(order[order.index(LONG[5]) + 1 :]) <= 2, order
     from faults import Fault
 
     fault = Fault("sigint_driver", LONG[5], marker=str(marker), log=str(log))
