@@ -345,6 +345,11 @@ def _stream_pool(fn, chunks, args, sink, workers, backend, on_crash, bar, in_fli
     pool = [new_pool()]
     interrupts = _Interrupts()
 
+    def cancel_queued() -> None:
+        """Cancel the parts not handed to a worker yet (they leave ``pending``)."""
+        for future in [f for f in pending if f.cancel()]:
+            del pending[future]
+
     def next_task():
         if retry:
             return retry.popleft()
@@ -397,8 +402,7 @@ def _stream_pool(fn, chunks, args, sink, workers, backend, on_crash, bar, in_fli
             while True:
                 if interrupts.requested:
                     # no new part starts: cancel those not handed to a worker yet
-                    for future in [f for f in pending if f.cancel()]:
-                        del pending[future]
+                    cancel_queued()
                     retry.clear()
                     alone.clear()
                     held = None
@@ -426,8 +430,7 @@ def _stream_pool(fn, chunks, args, sink, workers, backend, on_crash, bar, in_fli
                     if interrupts.requested:
                         # cancel the queued parts before storing what finished (a store's
                         # write takes long enough for a free worker to begin one more)
-                        for future in [f for f in pending if f.cancel()]:
-                            del pending[future]
+                        cancel_queued()
                     # the futures of ``pending`` seen running: never one that left it (a
                     # finished future holds its rows; a long sweep's memory)
                     started.intersection_update(pending)

@@ -127,8 +127,7 @@ def resolve_controller(spec: ControllerLike | str, name: str | None = None):
     ``module:Class`` (a class or factory, made with no arguments), a C++ plugin library
     ``lib.so`` or ``lib.so:options`` (:class:`auvfunnel.PluginController`), the path of a
     Stable-Baselines3 ``.zip`` (through :func:`auvfunnel.gym.load_policy`), or a controller
-    object or factory as it is. ValueError,
-    before any case runs, when it cannot be loaded."""
+    object or factory as it is. ValueError, before any case runs, when it cannot be loaded."""
     from .. import registry
 
     if isinstance(spec, (str, os.PathLike)):
