@@ -457,7 +457,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--controller",
         required=True,
-        help="a built-in law, module:Class of your own, a C++ plugin lib.so[:options], or a "
+        help="a built-in law, <law>@tuned (lc_ppc, funnel, backstepping at the gains tuned for "
+        "each task's plant), module:Class of your own, a C++ plugin lib.so[:options], or a "
         "Stable-Baselines3 policy .zip",
     )
     bench.add_argument("--out", required=True, help="result folder (resumes when it exists)")
