@@ -337,6 +337,9 @@ def test_a_tuned_field_law_flies_each_case_with_the_gains_of_its_plant(tmp_path)
             bench.run("quick-v1", bad)
     result = bench.run("quick-v1", "lc_ppc@tuned", tmp_path / "t", progress=False)
     assert result.controller == "lc_ppc@tuned"
+    # each case's tuned controller travels to process workers: the same rows
+    again = bench.run("quick-v1", "lc_ppc@tuned", backend="processes", workers=2, progress=False)
+    assert again.rows == result.rows
     assert result.aggregate["kept"] > bench.run("quick-v1", "lc_ppc").aggregate["kept"]
 
 
