@@ -1,5 +1,6 @@
 """The tuning of the field laws (auvfunnel.tuning): every law on every shipped plant with the same
-objective and budget; prints TUNED_FIELD_FACTORS for python/auvfunnel/tuning.py.
+objective and budget; prints TUNED_FIELD_FACTORS for python/auvfunnel/tuning.py at the end
+(paste it over the one there, then run ``ruff format``).
 
     python3 benchmarks/tune_field_laws.py [--trials 160] [--plants 2] [--laws ...] [--targets ...]
 """
@@ -45,6 +46,28 @@ def main() -> None:
     if args.out:
         with open(args.out, "w") as f:
             json.dump(found, f, indent=1)
+    print()
+    print(literal(found))
+
+
+def literal(found: dict) -> str:
+    """TUNED_FIELD_FACTORS as Python source, as python/auvfunnel/tuning.py holds it: factors
+    rounded to four decimals, the objective in a comment, a comment line (the defaults) where
+    no trial kept the funnel on every plant."""
+    lines = ["TUNED_FIELD_FACTORS: dict[tuple[str, str], dict[str, float]] = {"]
+    for key, entry in found.items():
+        name, target = key.split("/")
+        value = entry["value"]
+        if not entry["kept"] or value > 0:
+            lines.append(
+                f"    # ({name!r}, {target!r}): no trial kept the funnel on every plant "
+                f"(best {value:.3f}): the defaults"
+            )
+            continue
+        lines.append(f'    ("{name}", "{target}"): {{')
+        lines += [f'        "{k}": {round(v, 4)},' for k, v in entry["factors"].items()]
+        lines.append(f"    }},  # objective {value:.3f}")
+    return "\n".join(lines + ["}"])
 
 
 if __name__ == "__main__":
