@@ -114,6 +114,7 @@ nav:
       - Gymnasium: notebooks/10_gymnasium.ipynb
       - Chatter, step by step (notebook): notebooks/11_chatter.ipynb
       - Sensors and the navigation filter: notebooks/12_navigation.ipynb
+      - The field's controllers, tuned: notebooks/13_field_controllers.ipynb
   - Scoreboard (core-v1): bench/scoreboard.md
   - Scoreboard (quick-v1, with the NMPC): bench/quick-v1/scoreboard.md
   - Reproduction of the paper: reproduction.md

@@ -31,6 +31,7 @@ EXPECTED = [
     "10_gymnasium.ipynb",
     "11_chatter.ipynb",
     "12_navigation.ipynb",
+    "13_field_controllers.ipynb",
 ]
 
 
