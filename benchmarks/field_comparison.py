@@ -18,6 +18,7 @@ import numpy as np
 
 import auvfunnel as af
 from auvfunnel import registry
+from auvfunnel.paper.chatter import tuned_scenario
 from auvfunnel.tuning import SEARCH_SPACES, TUNED_FIELD_FACTORS, apply_factors, tuned_controller
 
 LAWS = ("nfrlc", "ppc_mnn", "nppofc", "pd", "lc_ppc", "funnel", "backstepping")
@@ -115,15 +116,13 @@ def main() -> None:
                     lines.append(f"| {registry.label(name)} | refused: {error} |")
                     continue
                 lines.append(_row(name, result, s))
-            if label.startswith("paper"):
-                from auvfunnel.paper.chatter import tuned_scenario
-
-                tuned = tuned_scenario(int(label[-1]))
-                tuned.control_period = period
-                if args.duration is not None:
-                    tuned.duration = min(tuned.duration, args.duration)
-                row = _row("nfrlc", af.simulate(tuned, "nfrlc"), tuned)
-                lines.append(row.replace("| NFRLC |", "| NFRLC (tuned settings) |", 1))
+            # the NFRLC with the settings of its own search (docs/chatter.md), on every plant
+            tuned = tuned_scenario(int(label[-1]) if label.startswith("paper") else label)
+            tuned.control_period = period
+            if args.duration is not None:
+                tuned.duration = min(tuned.duration, args.duration)
+            row = _row("nfrlc", af.simulate(tuned, "nfrlc"), tuned)
+            lines.append(row.replace("| NFRLC |", "| NFRLC (tuned settings) |", 1))
     lines += ["", "### Rate study (paper scenario 1): funnel kept at control period / delay", ""]
     periods = (0.0, 0.01, 0.02, 0.05)
     delays = (0, 1)

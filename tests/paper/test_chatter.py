@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import random_state, ref, reference_params, relative_error
+from conftest import random_state, ref, reference_params, relative_error, require
 from test_closed_loop import INTERMEDIATES
 
 import auvfunnel as af
@@ -263,3 +263,43 @@ def test_switched_run_matches_reference():
     assert ours.status_name == theirs["status"] == "finished"
     for key in ("q", "nu", "tau", "reinforcement", "F_norm", "V_norm", "p_hat"):
         assert relative_error(getattr(ours, key), theirs[key]) < 1e-8, key
+
+
+def test_a_scenarios_settings_round_trip_and_a_search_around_them_starts_there():
+    """scenario_settings is the inverse of apply_settings (the paper's scenario and both
+    vehicles, whose settings lie outside the paper-sized ranges); a search ``around`` them
+    starts with them and draws factors of 0.1 to 10 on each."""
+    require("optuna")  # the test extra: fail, never skip
+    from auvfunnel.paper.chatter import apply_settings, scenario_settings, tune
+
+    for s in (
+        af.paper_scenario(1),
+        af.vehicle_scenario("bluerov2_heavy"),
+        af.vehicle_scenario("rexrov2"),
+    ):
+        assert apply_settings(s, scenario_settings(s)).to_dict() == s.to_dict()
+    s = af.vehicle_scenario("rexrov2")
+    s.duration = 1.0
+    own = scenario_settings(s)
+    assert own["k_1_3"] < 1e-3 and own["k_o"] < 0.5  # below the paper-sized search's floors
+    _, study = tune(s, trials=2, plants=0, around=own)
+    assert study.trials[0].params == own
+    k = study.trials[1].distributions["k_1_3"]
+    assert (k.low, k.high) == pytest.approx((own["k_1_3"] / 10, own["k_1_3"] * 10))
+
+
+@pytest.mark.parametrize("name", ["bluerov2_heavy", "rexrov2"])
+def test_the_tuned_vehicle_settings_keep_the_funnel_more_smoothly(name):
+    """TUNED_VEHICLE_SETTINGS (the search around each vehicle's own settings): on the vehicle's
+    nominal plant the NFRLC keeps the funnel and its control varies less than with the
+    settings the vehicle's scenario carries."""
+    from auvfunnel.metrics import summary
+
+    tuned = af.chatter.tuned_scenario(name)
+    own = af.vehicle_scenario(name)
+    assert np.array_equal(tuned.q0, own.q0) and tuned.duration == own.duration
+    a, b = af.simulate(tuned, "nfrlc"), af.simulate(own, "nfrlc")
+    assert a.status_name == "finished" and np.min(a.min_margin) > 0
+    assert summary(a)["total_variation"] < summary(b)["total_variation"]
+    with pytest.raises(ValueError, match="rexrov2"):
+        af.chatter.tuned_scenario("no_such_vehicle")

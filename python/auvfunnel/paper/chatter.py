@@ -31,6 +31,8 @@ __all__ = [
     "tune",
     "TUNED_SETTINGS",
     "tuned_scenario",
+    "TUNED_VEHICLE_SETTINGS",
+    "scenario_settings",
     "window_signals",
 ]
 
@@ -218,6 +220,44 @@ def apply_settings(scenario: _core.Scenario, settings: Mapping[str, Any]) -> _co
     return s
 
 
+def scenario_settings(scenario: _core.Scenario) -> dict[str, Any]:
+    """The searched settings a scenario carries (the inverse of :func:`apply_settings` for a
+    scenario whose robust gains k_1 = k_2 = k_3 and whose input scaling is one of the searched
+    forms)."""
+    g = scenario.gains
+    scale = np.asarray(g.nfrlc.input_scale, dtype=float)
+    tau_max = np.asarray(scenario.vehicle.tau_max, dtype=float)
+    tau_prev = scale[INPUT_BLOCKS["tau_prev"]]
+    return {
+        "k_o": float(g.observer.k_o),
+        "lambda_1": float(g.observer.lambda_1),
+        "sigma_lower": float(g.critic.sigma_lower),
+        "sigma_ratio": float(g.critic.sigma_upper) / float(g.critic.sigma_lower),
+        "gamma_f": float(g.critic.gamma_f),
+        "delta_f": float(g.critic.delta_f),
+        "gamma_w": float(g.actor.gamma_w),
+        "gamma_v": float(g.actor.gamma_v),
+        "k_1_3": float(g.nfrlc.k_robust[0]),
+        "k_4": float(g.nfrlc.k_robust[3]),
+        "tau_prev_scale": "tau_max" if np.allclose(tau_prev, 1.0 / tau_max) else "one",
+        "q_scale": float(scale[INPUT_BLOCKS["q"]][0]),
+    }
+
+
+def _suggest_around(trial: Any, base: Mapping[str, Any]) -> dict[str, Any]:
+    """Each continuous setting a log-uniform factor of 0.1 to 10 on ``base`` (the critic's
+    width ratio kept at least 1), the two scalings as in :func:`_suggest`."""
+    out: dict[str, Any] = {}
+    for key, value in base.items():
+        if key in ("tau_prev_scale", "q_scale"):
+            continue
+        low = max(1.0, value / 10.0) if key == "sigma_ratio" else value / 10.0
+        out[key] = trial.suggest_float(key, low, max(low, value) * 10.0, log=True)
+    out["tau_prev_scale"] = trial.suggest_categorical("tau_prev_scale", ["one", "tau_max"])
+    out["q_scale"] = trial.suggest_categorical("q_scale", [1.0, 0.1])
+    return out
+
+
 def _suggest(trial: Any) -> dict[str, Any]:
     return {
         "k_o": trial.suggest_float("k_o", 0.5, 20.0, log=True),
@@ -260,6 +300,7 @@ def tune(
     workers: int = 2,
     backend: str = "threads",
     start: Sequence[Mapping[str, Any]] = (),
+    around: Mapping[str, Any] | None = None,
 ) -> tuple[dict[str, Any], Any]:
     """Search the NFRLC's settings for the smoothest control that keeps the funnel (Optuna TPE).
 
@@ -268,6 +309,9 @@ def tune(
     ``scenario`` and runs it with :func:`auvfunnel.sweep.sweep` on the nominal plant and on
     ``plants`` perturbed plants (:data:`TUNING_UNCERTAINTY`, seed ``seed``), scored by
     :func:`smoothness_objective`. The paper's settings and ``start`` are the first trials.
+    ``around`` (e.g. :func:`scenario_settings` of a vehicle's scenario, whose settings lie
+    outside the paper-sized ranges): search factors of 0.1 to 10 on those settings instead,
+    ``around`` itself the first trial.
     Returns (best settings, the Optuna study). Needs ``optuna`` (``pip install "auvfunnel[tune]"`` or ``pip install optuna``).
     """
     import optuna
@@ -281,7 +325,8 @@ def tune(
     uncertainty = Uncertainty(**TUNING_UNCERTAINTY)
 
     def objective(trial: Any) -> float:
-        candidate = apply_settings(scenario, _suggest(trial))
+        drawn = _suggest(trial) if around is None else _suggest_around(trial, around)
+        candidate = apply_settings(scenario, drawn)
         rows = sweep(candidate, workers=workers, backend=backend, progress=False)
         if plants > 0:
             perturbed = sweep(
@@ -302,7 +347,7 @@ def tune(
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(seed=seed))
-    study.enqueue_trial(dict(PAPER_SETTINGS))
+    study.enqueue_trial(dict(PAPER_SETTINGS if around is None else around))
     for settings in start:
         study.enqueue_trial(dict(settings))
     study.optimize(objective, n_trials=trials)
@@ -344,11 +389,55 @@ TUNED_SETTINGS: dict[int, dict[str, Any]] = {
 files ``docs/scenarios/nfrlc_tuned_s{1,2}.toml`` are the same scenarios (tested)."""
 
 
-def tuned_scenario(number: int) -> _core.Scenario:
-    """The paper's Scenario 1 or 2 with the NFRLC settings of :data:`TUNED_SETTINGS` (the
-    scenario of ``docs/scenarios/nfrlc_tuned_s{number}.toml``)."""
-    from ..scenarios import paper_scenario
+TUNED_VEHICLE_SETTINGS: dict[str, dict[str, Any]] = {
+    "bluerov2_heavy": {
+        "k_o": 99.27585537792362,
+        "lambda_1": 1.2541210082593122,
+        "sigma_lower": 0.7070573346568431,
+        "sigma_ratio": 4.212415765033371,
+        "gamma_f": 1.8288108798055356,
+        "delta_f": 0.0070866967350160966,
+        "gamma_w": 4.903262319948702e-05,
+        "gamma_v": 0.3152866677029842,
+        "k_1_3": 5.2928272164955624e-05,
+        "k_4": 2.004304932428031e-05,
+        "tau_prev_scale": "tau_max",
+        "q_scale": 1.0,
+    },  # objective 0.017 (the vehicle's own settings: 0.039)
+    "rexrov2": {
+        "k_o": 0.036052955645614664,
+        "lambda_1": 0.4086449525992249,
+        "sigma_lower": 0.7328334186096905,
+        "sigma_ratio": 1.399579049995341,
+        "gamma_f": 0.10419060775723321,
+        "delta_f": 0.015398093851262201,
+        "gamma_w": 0.015012478264797428,
+        "gamma_v": 0.364531310810026,
+        "k_1_3": 4.925802004683301e-06,
+        "k_4": 2.7192512421787033e-05,
+        "tau_prev_scale": "one",
+        "q_scale": 1.0,
+    },  # objective -0.209 (the vehicle's own settings: 0.349)
+}
+"""The same search on the shipped vehicles' own scenarios (:func:`auvfunnel.vehicle_scenario`;
+80 trials, 3 perturbed plants, seed 0), ``around`` each scenario's own settings
+(:func:`scenario_settings`, which lie outside the paper-sized ranges): a factor of 0.1 to 10 on
+each. :func:`tuned_scenario` applies them."""
 
+
+def tuned_scenario(number: int | str) -> _core.Scenario:
+    """The paper's Scenario 1 or 2 with the NFRLC settings of :data:`TUNED_SETTINGS` (the
+    scenario of ``docs/scenarios/nfrlc_tuned_s{number}.toml``), or a vehicle's scenario
+    (``"bluerov2_heavy"``, ``"rexrov2"``) with those of :data:`TUNED_VEHICLE_SETTINGS`."""
+    from ..scenarios import paper_scenario, vehicle_scenario
+
+    if isinstance(number, str):
+        if number not in TUNED_VEHICLE_SETTINGS:
+            raise ValueError(
+                f"number: tuned settings exist for scenarios 1 and 2 and the vehicles "
+                f"{', '.join(TUNED_VEHICLE_SETTINGS)}, got {number!r}"
+            )
+        return apply_settings(vehicle_scenario(number), TUNED_VEHICLE_SETTINGS[number])
     if number not in TUNED_SETTINGS:
         raise ValueError(f"number: tuned settings exist for scenarios 1 and 2, got {number!r}")
     return apply_settings(paper_scenario(number), TUNED_SETTINGS[number])
