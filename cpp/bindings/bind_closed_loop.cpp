@@ -460,12 +460,16 @@ void bind_closed_loop(py::module_& m) {
             const NavigationRecord& r = l.navigation_record();
             d["q_estimate"] = to_numpy(r.q_estimate.data(), r.rows, 6);
             d["nu_estimate"] = to_numpy(r.nu_estimate.data(), r.rows, 6);
-            d["estimate_std"] = to_numpy(r.estimate_std.data(), r.rows, 15);
+            d["estimate_std"] =
+                to_numpy(r.estimate_std.data(), r.rows, NavigationFilter::kErrorSize);
             d["e_estimated"] = to_numpy(r.e_estimated.data(), r.rows, 6);
-            d["navigation_error"] = to_numpy(r.navigation_error.data(), r.rows, 15);
+            d["navigation_error"] =
+                to_numpy(r.navigation_error.data(), r.rows, NavigationFilter::kErrorSize);
             d["nees"] = to_numpy(r.nees.data(), r.rows, 1);
             const NavigationFilter& f = l.navigation_filter();
-            d["initial_state"] = to_numpy(f.initial_state().data(), 16, 1);
+            d["initial_state"] = to_numpy(f.initial_state().data(),
+                                          int(NavigationFilter::Nominal::SizeAtCompileTime), 1);
+            d["nees_degrees_of_freedom"] = f.nees_degrees_of_freedom();
             py::dict innovations, rejected;
             for (int j = 1; j < kSensorCount; ++j) {
               innovations[sensor_name(SensorId(j))] = innovation_dict(f.innovations(SensorId(j)));
@@ -476,10 +480,10 @@ void bind_closed_loop(py::module_& m) {
             return d;
           },
           "The navigation filter's record (navigation = 'filter'): q_estimate, nu_estimate, "
-          "estimate_std (15: p, v, theta, b_a, b_g), e_estimated, navigation_error (15: the true "
-          "error state against the estimate) and nees (its NEES where the filter's time is the "
-          "row's, else -1) at the recorded samples; "
-          "initial_state (16: p, v, quaternion w x y z, b_a, b_g); innovations per aiding "
+          "estimate_std (16: p, v, theta, b_a, b_g, b_psi), e_estimated, navigation_error (16: "
+          "the true error state against the estimate) and nees (its NEES over "
+          "nees_degrees_of_freedom states where the filter's time is the row's, else -1) at the "
+          "recorded samples; initial_state (17: p, v, quaternion w x y z, b_a, b_g, b_psi); innovations per aiding "
           "sensor (t, innovation, nis, result: 0 accepted, 1 gate, 2 too old) and the rejected "
           "counts (docs/spec.md §15). Empty arrays without the filter.")
       .def("signals", &signals_dict, py::arg("copy") = true,

@@ -71,29 +71,43 @@ void bind_navigation(py::module_& m) {
            "(ValueError naming the field), and preallocate the history and the innovation "
            "tables for `duration` seconds of steps dt (rows past them are not recorded). Call "
            "start() before the first sample.")
+      .def_property_readonly_static(
+          "error_size", [](const py::object&) { return NavigationFilter::kErrorSize; },
+          "Size of the error state (16: dp, dv, dtheta, db_a, db_g, db_psi; docs/spec.md §15).")
       .def(
           "initial_estimate",
           [](const NavigationFilter& f, const py::object& q0, const py::object& nu0) {
             const NavigationFilter::Nominal x =
                 f.initial_estimate(vector_of<6>(q0, "q0"), vector_of<6>(nu0, "nu0"));
-            return to_numpy(x.data(), 16, 1);
+            return to_numpy(x.data(), int(x.size()), 1);
           },
           py::arg("q0"), py::arg("nu0"),
           "The filter's own initial error draw around the true pose q0 and body velocity nu0 "
           "(generator 6 of §14, seeded by the suite's seed), as the loop starts it: the nominal "
-          "state (16: p, v, quaternion w x y z, b_a, b_g).")
+          "state (17: p, v, quaternion w x y z, b_a, b_g, b_psi).")
       .def(
           "start",
           [](NavigationFilter& f, const py::object& x0, double psi0) {
-            NavigationFilter::Nominal x = vector_of<16>(x0, "x0");
+            // 17 entries, or the 16 of a state without the heading offset (b_psi = 0)
+            const std::vector<double> v = to_values(x0, "x0");
+            if (v.size() != 16 && v.size() != 17)
+              throw py::value_error("x0: the nominal state has 17 entries (p, v, quaternion w x "
+                                    "y z, b_a, b_g, b_psi; or 16 without b_psi), got " +
+                                    std::to_string(v.size()));
+            NavigationFilter::Nominal x = NavigationFilter::Nominal::Zero();
+            for (std::size_t i = 0; i < v.size(); ++i) {
+              if (!std::isfinite(v[i]))
+                throw py::value_error("x0[" + std::to_string(i) + "] must be finite");
+              x(Eigen::Index(i)) = v[i];
+            }
             const double norm = x.segment<4>(6).norm();
             if (!(std::abs(norm - 1.0) < 1e-6))
               throw py::value_error("x0[6:10]: the quaternion (w, x, y, z) must have norm 1");
             f.start(x, psi0);
           },
           py::arg("x0"), py::arg("psi0") = 0.0,
-          "Start at t = 0 from the nominal state x0 (16: p, v, quaternion w x y z, b_a, b_g) "
-          "with P = P_0 of §15; psi0 starts the unwrapped heading of pose. Empties the "
+          "Start at t = 0 from the nominal state x0 (17: p, v, quaternion w x y z, b_a, b_g, "
+          "b_psi; 16 entries: b_psi = 0) with P = P_0 of §15; psi0 starts the unwrapped heading of pose. Empties the "
           "innovation tables.")
       .def(
           "deliver",
@@ -149,18 +163,21 @@ void bind_navigation(py::module_& m) {
           "gyro bias) as of the last end_step() [m/s, rad/s].")
       .def_property_readonly(
           "state",
-          [](const NavigationFilter& f) { return to_numpy(started(f).state().data(), 16, 1); },
-          "The nominal state (16: p, v, quaternion w x y z, b_a, b_g) at the filter's time.")
+          [](const NavigationFilter& f) {
+            return to_numpy(started(f).state().data(), int(NavigationFilter::Nominal::SizeAtCompileTime), 1);
+          },
+          "The nominal state (17: p, v, quaternion w x y z, b_a, b_g, b_psi) at the filter's "
+          "time.")
       .def_property_readonly(
           "covariance",
           [](const NavigationFilter& f) {
             return NavigationFilter::Covariance(started(f).covariance());
           },
-          "P (15 x 15: dp, dv, dtheta, db_a, db_g) at the filter's time (a copy).")
+          "P (16 x 16: dp, dv, dtheta, db_a, db_g, db_psi) at the filter's time (a copy).")
       .def_property_readonly(
           "standard_deviation",
           [](const NavigationFilter& f) { return started(f).standard_deviation(); },
-          "sqrt(diag P): p, v, theta, b_a, b_g.")
+          "sqrt(diag P): p, v, theta, b_a, b_g, b_psi.")
       .def_property_readonly(
           "time", [](const NavigationFilter& f) { return started(f).time(); },
           "The filter's time: the validity time of its last IMU sample [s].")
@@ -170,19 +187,30 @@ void bind_navigation(py::module_& m) {
       .def(
           "error",
           [](const NavigationFilter& f, const py::object& q, const py::object& nu,
-             const py::object& imu_bias) {
-            return NavigationFilter::Vector15(started(f).error(
-                vector_of<6>(q, "q"), vector_of<6>(nu, "nu"), vector_of<6>(imu_bias, "imu_bias")));
+             const py::object& imu_bias, double heading_bias) {
+            if (!std::isfinite(heading_bias))
+              throw py::value_error("heading_bias: must be finite [rad]");
+            return NavigationFilter::ErrorVector(started(f).error(
+                vector_of<6>(q, "q"), vector_of<6>(nu, "nu"), vector_of<6>(imu_bias, "imu_bias"),
+                heading_bias));
           },
-          py::arg("q"), py::arg("nu"), py::arg("imu_bias"),
-          "The true error state against the current estimate (15: dp, dv, dtheta, db_a, db_g) "
-          "for the true pose q, body velocity nu and IMU bias [gyro 3, accel 3] (§15).")
+          py::arg("q"), py::arg("nu"), py::arg("imu_bias"), py::arg("heading_bias") = 0.0,
+          "The true error state against the current estimate (16: dp, dv, dtheta, db_a, db_g, "
+          "db_psi) for the true pose q, body velocity nu, IMU bias [gyro 3, accel 3] and AHRS "
+          "heading offset b_psi [rad] (§15).")
       .def(
           "nees",
           [](const NavigationFilter& f, const py::object& error) {
-            return started(f).nees(vector_of<15>(error, "error"));
+            return started(f).nees(vector_of<NavigationFilter::kErrorSize>(error, "error"));
           },
-          py::arg("error"), "dx^T P^-1 dx of an error() (15 degrees of freedom); inf if P is lost.")
+          py::arg("error"),
+          "dx^T P^-1 dx of an error() over nees_degrees_of_freedom states (16; 15 without a "
+          "heading random walk, whose b_psi is the known 0); inf if P is lost.")
+      .def_property_readonly(
+          "nees_degrees_of_freedom",
+          [](const NavigationFilter& f) { return f.nees_degrees_of_freedom(); },
+          "16 where the AHRS is on with a heading random walk (b_psi is a random state), else "
+          "15.")
       .def(
           "innovations",
           [](const NavigationFilter& f, const std::string& sensor) {

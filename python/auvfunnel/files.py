@@ -575,6 +575,7 @@ def save_result(result: Any, path: Any) -> None:
             for part, values in table.items():
                 arrays[f"innovation__{sensor}__{part}"] = values
         meta["rejected"] = {k: int(v) for k, v in log["rejected"].items()}
+        meta["nees_degrees_of_freedom"] = int(log.get("nees_degrees_of_freedom", 15))
     buffer = io.BytesIO()
     np.savez_compressed(buffer, meta=np.array(json.dumps(meta)), **arrays)
     _atomic_write_bytes(path, buffer.getvalue())
@@ -683,6 +684,8 @@ def _navigation_from_file(meta: dict, arrays: dict, broken: Any) -> dict[str, An
             "initial_state": out.pop("initial_state"),
             "innovations": innovations,
             "rejected": dict(meta.get("rejected", {})),
+            # files written before the heading offset was a state (15 error states): 15
+            "nees_degrees_of_freedom": int(meta.get("nees_degrees_of_freedom", 15)),
         }
         out["first_breach_time_estimated"] = float(meta.get("first_breach_time_estimated", -1.0))
     return out

@@ -117,7 +117,7 @@ def navigation_row(result: Any) -> dict[str, Any]:
         n = np.asarray(result.navigation_error)
         n = n[settled] if settled.any() else n
         if len(n) == 0:  # the run stopped before its first sample was recorded
-            n = np.full((1, 15), np.nan)
+            n = np.full((1, _core.NavigationFilter.error_size), np.nan)
         row["estimated_margin"] = float(np.min(result.min_margin_estimated))
         row["rms_navigation_position"] = float(np.sqrt(np.mean(np.sum(n[:, :3] ** 2, axis=1))))
         row["rms_navigation_attitude"] = float(np.sqrt(np.mean(np.sum(n[:, 6:9] ** 2, axis=1))))
@@ -195,11 +195,11 @@ def run_filter(
     ``ClosedLoop.sensor_samples(name)`` returns. A sample arriving at a is delivered at step
     round(a / dt); within a step the sensors come in the order imu, ahrs, dvl, depth, usbl and
     each sensor's samples in their order. ``initial_state`` is the filter's nominal state at
-    t = 0 (16: p, v, quaternion w x y z, b_a, b_g), e.g. ``NavigationFilter.initial_estimate``
+    t = 0 (17: p, v, quaternion w x y z, b_a, b_g, b_psi; or 16 without b_psi), e.g. ``NavigationFilter.initial_estimate``
     or the loop's ``navigation()["initial_state"]``; ``psi0`` starts the unwrapped heading.
 
     Returns a dict: 'steps' (every step with a delivery, or ``output_steps``), 't', 'pose'
-    (n x 6), 'body_velocity' (n x 6), 'std' (n x 15), 'filter_time' (n), 'innovations' and
+    (n x 6), 'body_velocity' (n x 6), 'std' (n x 16), 'filter_time' (n), 'innovations' and
     'rejected' per aiding sensor, 'status' ('ok' or 'navigation_failed'), 'failure' (the
     filter's message, '' if none), 'failure_time' (the step's time, or None) and 'filter' (the
     :class:`auvfunnel.NavigationFilter` at the end: its state, covariance, ...). On a failure
@@ -283,7 +283,7 @@ def run_filter(
         "steps": np.asarray(rows["steps"], dtype=np.int64),
         "pose": np.asarray(rows["pose"], dtype=float).reshape(-1, 6),
         "body_velocity": np.asarray(rows["body_velocity"], dtype=float).reshape(-1, 6),
-        "std": np.asarray(rows["std"], dtype=float).reshape(-1, 15),
+        "std": np.asarray(rows["std"], dtype=float).reshape(-1, _core.NavigationFilter.error_size),
         "filter_time": np.asarray(rows["time"], dtype=float),
     }
     result["t"] = result["steps"] * dt

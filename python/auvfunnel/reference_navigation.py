@@ -24,7 +24,7 @@ Contents
   filter with its history and replay of delayed samples: ``run_navigation_filter``.
 
 State vectors are 16-vectors ``x = (p 3, v 3, quaternion w, x, y, z 4, b_a 3, b_g 3)``; error
-states are 15-vectors ``(dp, dv, dtheta, db_a, db_g)``. Parameter objects are read by attribute
+states are 16-vectors ``(dp, dv, dtheta, db_a, db_g, db_psi)``. Parameter objects are read by attribute
 (any object with the field names of the C++ parameter structs, e.g. ``types.SimpleNamespace``).
 
 Choices made where docs/spec.md §14-15 is not explicit (also listed in the author's report):
@@ -71,7 +71,12 @@ EXP_SMALL_ANGLE = 1e-12
 WHOLE_NUMBER_TOLERANCE = 1e-9
 """Tolerance of the "whole number of steps" checks of docs/spec.md §14."""
 BIAS_STD_FLOOR = 1e-9
-"""Floor of a bias std of P0 taken from the IMU's turn-on std (docs/spec.md §15)."""
+"""Floor of a bias std of P0 taken from the IMU's turn-on std, and the P0 std of the AHRS
+heading offset (b_psi,0 = 0 is known; docs/spec.md §15)."""
+ERROR_SIZE = 16
+"""Size of the error state (dp, dv, dtheta, db_a, db_g, db_psi; docs/spec.md §15)."""
+STATE_SIZE = 17
+"""Size of the nominal state (p, v, q, b_a, b_g, b_psi; docs/spec.md §15)."""
 AIDING_SENSORS = ("ahrs", "dvl", "depth", "usbl")
 """The aiding sensors in their order of processing within a step (docs/spec.md §15)."""
 SENSOR_ORDER = ("imu",) + AIDING_SENSORS
@@ -79,9 +84,9 @@ SENSOR_ORDER = ("imu",) + AIDING_SENSORS
 MEASUREMENT_SIZE = {"imu": 6, "ahrs": 3, "dvl": 3, "depth": 1, "usbl": 3}
 """Size of each sensor's sample value (docs/spec.md §14)."""
 
-# slices of the 16-vector nominal state and of the 15-vector error state (docs/spec.md §15)
+# slices of the 17-vector nominal state and of the 16-vector error state (docs/spec.md §15)
 SL_P = slice(0, 3)
-"""Slice of the position p in the nominal state x (16)."""
+"""Slice of the position p in the nominal state x (17)."""
 SL_V = slice(3, 6)
 """Slice of the NED velocity v in x."""
 SL_Q = slice(6, 10)
@@ -90,8 +95,10 @@ SL_BA = slice(10, 13)
 """Slice of the accelerometer bias b_a in x."""
 SL_BG = slice(13, 16)
 """Slice of the gyro bias b_g in x."""
+SL_BPSI = 16
+"""Index of the AHRS heading offset b_psi in x."""
 E_P = slice(0, 3)
-"""Slice of delta p in the error state (15)."""
+"""Slice of delta p in the error state (16)."""
 E_V = slice(3, 6)
 """Slice of delta v in the error state."""
 E_TH = slice(6, 9)
@@ -100,6 +107,8 @@ E_BA = slice(9, 12)
 """Slice of delta b_a in the error state."""
 E_BG = slice(12, 15)
 """Slice of delta b_g in the error state."""
+E_BPSI = 15
+"""Index of delta b_psi (the AHRS heading offset) in the error state."""
 
 _I3 = np.eye(3)
 
@@ -610,9 +619,12 @@ def generate_samples(truth_fn, sensors, environment_seabed_depth, dt, duration, 
 # ---------------------------------------------------------------------------
 
 
-def make_state(p, v, quaternion, bias_accel, bias_gyro):
-    """The 16-vector nominal state x = (p, v, q, b_a, b_g) (docs/spec.md §15 "State")."""
-    return np.concatenate([_vec(p), _vec(v), _vec(quaternion), _vec(bias_accel), _vec(bias_gyro)])
+def make_state(p, v, quaternion, bias_accel, bias_gyro, heading_bias=0.0):
+    """The 17-vector nominal state x = (p, v, q, b_a, b_g, b_psi) (docs/spec.md §15
+    "State")."""
+    return np.concatenate(
+        [_vec(p), _vec(v), _vec(quaternion), _vec(bias_accel), _vec(bias_gyro), [heading_bias]]
+    )
 
 
 def _bias_std(values, turn_on, instability=0.0, correlation_time=0.0):
@@ -629,8 +641,8 @@ def _bias_std(values, turn_on, instability=0.0, correlation_time=0.0):
 
 
 def initial_covariance(settings, imu):
-    """P0 = diag(sigma_p^2, sigma_v^2, sigma_theta^2, sigma_ba^2, sigma_bg^2)
-    (docs/spec.md §15 "Initial state")."""
+    """P0 = diag(sigma_p^2, sigma_v^2, sigma_theta^2, sigma_ba^2, sigma_bg^2, 1e-18): the
+    heading offset's std is the floor (b_psi,0 = 0; docs/spec.md §15 "Initial state")."""
     std = np.concatenate(
         [
             _vec(settings.initial_position_std),
@@ -648,6 +660,7 @@ def initial_covariance(settings, imu):
                 imu.gyro_bias_instability,
                 imu.gyro_bias_correlation_time,
             ),
+            [BIAS_STD_FLOOR],
         ]
     )
     return np.diag(std**2)
@@ -685,13 +698,14 @@ def propagate_nominal(x, imu_sample, dt, imu, _terms=None):
 
 
 def propagation_jacobian(x, imu_sample, dt, imu, _terms=None):
-    """The error-state transition matrix F (15x15) exactly as printed in docs/spec.md §15:
-    rows (dp, dv, dtheta, db_a, db_g) =
-    [I, I dt, 0, 0, 0; 0, I, -R S(f') dt, -R R_s dt, 0; 0, 0, Exp(omega dt)^T, 0, -R_s dt;
-    0, 0, 0, I, 0; 0, 0, 0, 0, I], f' = f - omega x (omega x r), Exp as a Rodrigues matrix."""
+    """The error-state transition matrix F (16x16) exactly as printed in docs/spec.md §15:
+    rows (dp, dv, dtheta, db_a, db_g, db_psi) =
+    [I, I dt, 0, 0, 0, 0; 0, I, -R S(f') dt, -R R_s dt, 0, 0; 0, 0, Exp(omega dt)^T, 0, -R_s dt, 0;
+    0, 0, 0, I, 0, 0; 0, 0, 0, 0, I, 0; 0, 0, 0, 0, 0, 1], f' = f - omega x (omega x r), Exp as
+    a Rodrigues matrix."""
     omega, f_prime, R = _propagation_terms(x, imu_sample, imu) if _terms is None else _terms
     Rs = _vec(imu.rotation)
-    F = np.eye(15)
+    F = np.eye(ERROR_SIZE)
     F[E_P, E_V] = _I3 * dt
     F[E_V, E_TH] = -R @ skew(f_prime) * dt
     F[E_V, E_BA] = -R @ Rs * dt
@@ -700,10 +714,11 @@ def propagation_jacobian(x, imu_sample, dt, imu, _terms=None):
     return F
 
 
-def process_noise(imu, dt, scale=1.0):
-    """Q = diag(0, sigma_ad^2 dt^2 I, sigma_gd^2 dt^2 I, q_ba dt I, q_bg dt I) times
-    `process_noise_scale` (docs/spec.md §15), sigma_d = N sqrt(f_imu),
-    q_b = K^2 + 2 sigma_b^2/tau_b (the second term only where tau_b > 0)."""
+def process_noise(imu, dt, scale=1.0, ahrs=None):
+    """Q = diag(0, sigma_ad^2 dt^2 I, sigma_gd^2 dt^2 I, q_ba dt I, q_bg dt I, K_psi^2 dt)
+    times `process_noise_scale` (docs/spec.md §15), sigma_d = N sqrt(f_imu),
+    q_b = K^2 + 2 sigma_b^2/tau_b (the second term only where tau_b > 0), K_psi the AHRS's
+    heading random walk (0 without an AHRS, ``ahrs`` None or its rate 0)."""
     f_imu = float(imu.rate)
     sigma_ad = float(imu.accel_noise_density) * math.sqrt(f_imu)
     sigma_gd = float(imu.gyro_noise_density) * math.sqrt(f_imu)
@@ -720,6 +735,9 @@ def process_noise(imu, dt, scale=1.0):
     q_bg = q_bias(
         imu.gyro_bias_random_walk, imu.gyro_bias_instability, imu.gyro_bias_correlation_time
     )
+    q_psi = 0.0
+    if ahrs is not None and float(ahrs.rate) > 0:
+        q_psi = float(ahrs.heading_random_walk) ** 2
     diag = np.concatenate(
         [
             np.zeros(3),
@@ -727,6 +745,7 @@ def process_noise(imu, dt, scale=1.0):
             np.full(3, sigma_gd**2 * dt * dt),
             np.full(3, q_ba * dt),
             np.full(3, q_bg * dt),
+            [q_psi * dt],
         ]
     )
     return np.diag(diag * float(scale))
@@ -745,11 +764,11 @@ def propagate(x, P, imu_sample, dt, imu, scale=1.0, _Q=None):
 
 def depth_model(x, depth):
     """Depth model (docs/spec.md §15 table): h = p_3 + (R r)_3 (the offset d_0 is not known),
-    H: dp (0, 0, 1), dtheta -(R S(r))_{3,:}; N_y = sigma^2. Returns (h (1,), H (1,15), N (1,1))."""
+    H: dp (0, 0, 1), dtheta -(R S(r))_{3,:}; N_y = sigma^2. Returns (h (1,), H (1,16), N (1,1))."""
     R = quat_to_rotation(x[SL_Q])
     r = _vec(depth.position)
     h = np.array([x[2] + (R @ r)[2]])
-    H = np.zeros((1, 15))
+    H = np.zeros((1, ERROR_SIZE))
     H[0, 2] = 1.0
     H[0, E_TH] = -(R @ skew(r))[2, :]
     N = np.array([[float(depth.noise_std) ** 2]])
@@ -766,7 +785,7 @@ def dvl_model(x, y, imu_sample, imu, dvl):
     omega = imu_omega(x, imu_sample, imu)
     v_body = R.T @ x[SL_V]
     h = Rs.T @ (v_body + _cross(omega, r))
-    H = np.zeros((3, 15))
+    H = np.zeros((3, ERROR_SIZE))
     H[:, E_V] = Rs.T @ R.T
     H[:, E_TH] = Rs.T @ skew(v_body)
     H[:, E_BG] = Rs.T @ skew(r) @ _vec(imu.rotation)
@@ -775,13 +794,17 @@ def dvl_model(x, y, imu_sample, imu, dvl):
 
 
 def ahrs_model(x, ahrs):
-    """AHRS model (docs/spec.md §15 table): h = (phi, theta, psi) of q; H: dtheta J2(phi, theta)
-    (docs/spec.md §1.1); N_y = diag(sigma^2). Returns (h, H, N)."""
+    """AHRS model (docs/spec.md §15 table): h = (phi, theta, psi + b_psi) of q and the heading
+    offset; H: dtheta J2(phi, theta) (docs/spec.md §1.1), db_psi (0, 0, 1); N_y = diag(sigma^2).
+    Returns (h, H, N)."""
     euler = quat_to_euler(x[SL_Q])
-    H = np.zeros((3, 15))
+    h = euler.copy()
+    h[2] = euler[2] + x[SL_BPSI]
+    H = np.zeros((3, ERROR_SIZE))
     H[:, E_TH] = euler_rate_J2(_pose6(euler))
+    H[2, E_BPSI] = 1.0
     sigma = _vec(ahrs.attitude_noise_std)
-    return euler, H, np.diag(sigma**2)
+    return h, H, np.diag(sigma**2)
 
 
 def usbl_model(x, usbl):
@@ -790,7 +813,7 @@ def usbl_model(x, usbl):
     R = quat_to_rotation(x[SL_Q])
     r = _vec(usbl.position)
     h = x[SL_P] + R @ r
-    H = np.zeros((3, 15))
+    H = np.zeros((3, ERROR_SIZE))
     H[:, E_P] = _I3
     H[:, E_TH] = -R @ skew(r)
     rho = float(_norm(h - _vec(usbl.transceiver_position)))
@@ -800,31 +823,33 @@ def usbl_model(x, usbl):
 
 def inject(x, dx):
     """Error-state injection x (+) dx (docs/spec.md §15): p += dp, v += dv,
-    q <- q (x) Exp(dtheta) (normalised), biases += db."""
+    q <- q (x) Exp(dtheta) (normalised), biases (and the heading offset) += db."""
     out = x.copy()
     out[SL_P] = x[SL_P] + dx[E_P]
     out[SL_V] = x[SL_V] + dx[E_V]
     out[SL_Q] = quat_normalize(quat_multiply(x[SL_Q], quat_exp(dx[E_TH])))
     out[SL_BA] = x[SL_BA] + dx[E_BA]
     out[SL_BG] = x[SL_BG] + dx[E_BG]
+    out[SL_BPSI] = x[SL_BPSI] + dx[E_BPSI]
     return out
 
 
 def error_state(x_true, x_est):
     """The error state dx with x_true = x_est (+) dx: (p_t - p, v_t - v, Log(q^* (x) q_t),
-    b_a,t - b_a, b_g,t - b_g) (the local angle error of docs/spec.md §15)."""
-    dx = np.zeros(15)
+    b_a,t - b_a, b_g,t - b_g, b_psi,t - b_psi) (the local angle error of docs/spec.md §15)."""
+    dx = np.zeros(ERROR_SIZE)
     dx[E_P] = x_true[SL_P] - x_est[SL_P]
     dx[E_V] = x_true[SL_V] - x_est[SL_V]
     dx[E_TH] = quat_log(quat_multiply(quat_conjugate(x_est[SL_Q]), x_true[SL_Q]))
     dx[E_BA] = x_true[SL_BA] - x_est[SL_BA]
     dx[E_BG] = x_true[SL_BG] - x_est[SL_BG]
+    dx[E_BPSI] = x_true[SL_BPSI] - x_est[SL_BPSI]
     return dx
 
 
 def reset_jacobian(dtheta):
-    """G = blkdiag(I, I, I - S(dtheta/2), I, I) of the covariance reset (docs/spec.md §15)."""
-    G = np.eye(15)
+    """G = blkdiag(I, I, I - S(dtheta/2), I, I, 1) of the covariance reset (docs/spec.md §15)."""
+    G = np.eye(ERROR_SIZE)
     G[E_TH, E_TH] = _I3 - skew(0.5 * _vec(dtheta))
     return G
 
@@ -859,7 +884,7 @@ def ekf_update(x, P, y, h, H, N, threshold, heading_index=None):
         return x, P, eps, nis, False
     K = np.linalg.solve(S, H @ P).T  # = P H^T S^-1 (P, S symmetric)
     dx = K @ eps
-    A = np.eye(15) - K @ H
+    A = np.eye(ERROR_SIZE) - K @ H
     P_new = A @ P @ A.T + K @ N @ K.T
     P_new = 0.5 * (P_new + P_new.T)
     x_new = inject(x, dx)
@@ -926,9 +951,14 @@ class NavigationFilter:
         self.gate_probability = float(settings.gate_probability)
         """p_g of the chi-square gate (1: no gate)."""
         self.x0 = _vec(initial_state).copy()
-        """The filter's initial nominal state (16)."""
-        if self.x0.shape != (16,):
-            raise ValueError("initial_state must be a 16-vector (p, v, quaternion, b_a, b_g)")
+        """The filter's initial nominal state (17; a 16-vector gets b_psi = 0)."""
+        if self.x0.shape == (STATE_SIZE - 1,):
+            self.x0 = np.append(self.x0, 0.0)
+        if self.x0.shape != (STATE_SIZE,):
+            raise ValueError(
+                "initial_state must be a 17-vector (p, v, quaternion, b_a, b_g, b_psi) or a "
+                "16-vector without b_psi"
+            )
         self.P0 = initial_covariance(settings, self.imu)
         """P_0 of docs/spec.md §15."""
         self.history = []
@@ -958,7 +988,7 @@ class NavigationFilter:
         dt = t_next - checkpoint.t
         Q = self._Q_cache.get(dt)
         if Q is None:
-            Q = self._Q_cache[dt] = process_noise(self.imu, dt, self.scale)
+            Q = self._Q_cache[dt] = process_noise(self.imu, dt, self.scale, self.sensors.ahrs)
         x, P = propagate(checkpoint.x, checkpoint.P, imu_sample, dt, self.imu, _Q=Q)
         self._check(P, t_next)
         return x, P
@@ -1052,7 +1082,7 @@ class NavigationFilter:
 
     # -- output ------------------------------------------------------------------------------
     def estimate(self):
-        """(x, nu, std) of the current state: the 16-vector x, nu = (R^T v, omega) with omega of
+        """(x, nu, std) of the current state: the 17-vector x, nu = (R^T v, omega) with omega of
         the last IMU sample (0 before the first; docs/spec.md §15 "What the controller reads")
         and the square roots of diag P."""
         x, P, imu_sample = self.current()
@@ -1096,8 +1126,8 @@ def run_navigation_filter(
     """Run the error-state EKF of docs/spec.md §15 over given sensor samples.
 
     ``sensors`` is the suite (attributes imu, ahrs, dvl, depth, usbl), ``settings`` the filter
-    settings, ``dt`` the step h, ``initial_state`` the filter's 16-vector (p, v, q (w, x, y, z),
-    b_a, b_g) at t = 0, ``psi0`` the true heading psi(0) from which the reported heading is
+    settings, ``dt`` the step h, ``initial_state`` the filter's 17-vector (p, v, q (w, x, y, z),
+    b_a, b_g, b_psi; or 16 without b_psi) at t = 0, ``psi0`` the true heading psi(0) from which the reported heading is
     unwrapped, ``samples`` {sensor: {'t', 'arrival', 'value', 'valid'}} (validity times,
     arrival times, values in the sensor frame, validity), ``output_steps`` the sorted steps k at
     which the state after that step's deliveries is reported. A sample with arrival time a is
@@ -1105,13 +1135,13 @@ def run_navigation_filter(
     AHRS, DVL, depth, USBL, within a sensor by validity time.
 
     Returns a dict: 'steps', 't' (k dt), 'filter_time' (t_f), 'p', 'v' (n, 3), 'quaternion'
-    (n, 4), 'euler' (n, 3; psi unwrapped), 'nu' (n, 6), 'bias_accel', 'bias_gyro' (n, 3), 'std'
-    (n, 15), 'innovations' {sensor: {'t', 'innovation', 'nis', 'accepted', 'reason'}} (at each
+    (n, 4), 'euler' (n, 3; psi unwrapped), 'nu' (n, 6), 'bias_accel', 'bias_gyro' (n, 3), 'heading_bias' (n,), 'std'
+    (n, 16), 'innovations' {sensor: {'t', 'innovation', 'nis', 'accepted', 'reason'}} (at each
     sample's first fusion; NaN innovation for too_old), 'rejected' {sensor: {'gate', 'too_old'}},
     'status' ('ok' or 'navigation_failed') and, on failure, 'status_time' (the step's time) and
     'failure_filter_time' (the checkpoint time whose covariance failed); the arrays then hold the
     outputs before the failure. Private switches for tests: ``_delay_mode`` (see
-    :class:`NavigationFilter`) and ``_return_covariance`` (adds 'P', (n, 15, 15)).
+    :class:`NavigationFilter`) and ``_return_covariance`` (adds 'P', (n, 16, 16)).
     """
     dt = float(dt)
     output_steps = np.asarray(output_steps, dtype=np.int64)
@@ -1120,7 +1150,10 @@ def run_navigation_filter(
     nav = NavigationFilter(sensors, settings, initial_state, _delay_mode=_delay_mode)
     events = _delivery_list(samples, dt)
 
-    out = {key: [] for key in ("p", "v", "quaternion", "euler", "nu", "bias_accel", "bias_gyro")}
+    out = {
+        key: []
+        for key in ("p", "v", "quaternion", "euler", "nu", "bias_accel", "bias_gyro", "heading_bias")
+    }
     out["std"], out["filter_time"], out["steps"], out["P"] = [], [], [], []
     status, status_time, failure_filter_time = "ok", None, None
     psi_previous = float(psi0)
@@ -1151,6 +1184,7 @@ def run_navigation_filter(
             out["nu"].append(nu)
             out["bias_accel"].append(x[SL_BA].copy())
             out["bias_gyro"].append(x[SL_BG].copy())
+            out["heading_bias"].append(float(x[SL_BPSI]))
             out["std"].append(std)
             if _return_covariance:
                 out["P"].append(nav.current()[1].copy())
@@ -1161,13 +1195,14 @@ def run_navigation_filter(
         failure_filter_time = failure.filter_time
 
     widths = {"p": 3, "v": 3, "quaternion": 4, "euler": 3, "nu": 6, "bias_accel": 3}
-    widths.update({"bias_gyro": 3, "std": 15})
+    widths.update({"bias_gyro": 3, "std": ERROR_SIZE})
     result = {key: np.array(out[key], dtype=float).reshape(-1, w) for key, w in widths.items()}
+    result["heading_bias"] = np.array(out["heading_bias"], dtype=float)
     result["steps"] = np.array(out["steps"], dtype=np.int64)
     result["t"] = result["steps"] * dt
     result["filter_time"] = np.array(out["filter_time"], dtype=float)
     if _return_covariance:
-        result["P"] = np.array(out["P"], dtype=float).reshape(-1, 15, 15)
+        result["P"] = np.array(out["P"], dtype=float).reshape(-1, ERROR_SIZE, ERROR_SIZE)
     innovations = {}
     for name in AIDING_SENSORS:
         rec = nav.records[name]

@@ -60,6 +60,10 @@ class SensorSamples(NamedTuple):
     """Delivery times (n,) [s]: the validity time plus the latency (USBL: range / c + latency)."""
 
 
+_ERROR_SIZE = _core.NavigationFilter.error_size
+"""Size of the navigation filter's error state (docs/spec.md §15)."""
+
+
 def _empty(width: int) -> np.ndarray:
     return np.zeros((0, width))
 
@@ -163,18 +167,20 @@ class Result:
     filter. ``q`` and ``e`` stay those of the true pose."""
     nu_estimate: np.ndarray = field(default_factory=lambda: _empty(6))
     """The filter's estimated body velocity (n, 6) [m/s, rad/s]."""
-    estimate_std: np.ndarray = field(default_factory=lambda: _empty(15))
-    """sqrt(diag P) (n, 15): position (3), velocity (3, NED), attitude error (3, rad),
-    accelerometer bias (3), gyro bias (3)."""
+    estimate_std: np.ndarray = field(default_factory=lambda: _empty(_ERROR_SIZE))
+    """sqrt(diag P) (n, 16): position (3), velocity (3, NED), attitude error (3, rad),
+    accelerometer bias (3), gyro bias (3), AHRS heading offset (1, rad)."""
     e_estimated: np.ndarray = field(default_factory=lambda: _empty(6))
     """The error the controller saw, q_estimate − q_d (n, 6) [m, rad]."""
-    navigation_error: np.ndarray = field(default_factory=lambda: _empty(15))
-    """The true error state against the estimate (n, 15): δp, δv (NED), δθ (local, rad),
-    δb_a, δb_g (docs/spec.md §15); the truth of the row's time against the estimate of the
+    navigation_error: np.ndarray = field(default_factory=lambda: _empty(_ERROR_SIZE))
+    """The true error state against the estimate (n, 16): δp, δv (NED), δθ (local, rad),
+    δb_a, δb_g, δb_ψ (docs/spec.md §15); the truth of the row's time against the estimate of the
     filter's time (its last IMU sample)."""
     nees: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    """δxᵀ P⁻¹ δx of ``navigation_error`` (n,), 15 degrees of freedom, where the filter's time
-    is the row's (record_every a multiple of the IMU period); −1 elsewhere."""
+    """δxᵀ P⁻¹ δx of ``navigation_error`` (n,) where the filter's time is the row's
+    (record_every a multiple of the IMU period); −1 elsewhere. Its degrees of freedom are
+    ``navigation_log["nees_degrees_of_freedom"]``: 16, or 15 without an AHRS heading random walk
+    (b_ψ is then the known 0 and is left out)."""
     min_margin_estimated: np.ndarray = field(default_factory=lambda: np.full(6, np.inf))
     """Minimum normalised margin of the estimated error per axis (6,); +inf without the
     filter. ``min_margin`` is always the true error's."""
@@ -302,6 +308,7 @@ def _navigation_fields(loop: _core.ClosedLoop) -> dict[str, Any]:
             out[name] = record[name]
         out["navigation_log"] = {
             "initial_state": record["initial_state"],
+            "nees_degrees_of_freedom": int(record["nees_degrees_of_freedom"]),
             "innovations": {
                 name: table
                 for name, table in record["innovations"].items()

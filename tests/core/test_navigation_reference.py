@@ -94,7 +94,8 @@ class TurningTruth:
 
 
 def true_state(truth, k, imu_bias):
-    """The 16-vector state of the truth at step k (imu_bias: gyro 3, accel 3 of that sample)."""
+    """The 17-vector state of the truth at step k (imu_bias: gyro 3, accel 3 of that sample; the
+    suites here have no heading random walk: b_psi = 0)."""
     q, nu, _ = truth(k)
     R = ref.rotation_J1(q)
     return nav.make_state(q[:3], R @ nu[:3], nav.quat_from_euler(q[3:]), imu_bias[3:], imu_bias[:3])
@@ -104,7 +105,7 @@ def initial_filter_state(truth, sensors, settings, rng):
     """The true initial state plus an error drawn from P0 (p, v, theta; biases start at 0)."""
     x_true = true_state(truth, 0, np.zeros(6))
     std = np.sqrt(np.diag(nav.initial_covariance(settings, sensors.imu)))
-    return nav.inject(x_true, np.r_[std[:9] * rng.standard_normal(9), np.zeros(6)])
+    return nav.inject(x_true, np.r_[std[:9] * rng.standard_normal(9), np.zeros(7)])
 
 
 def nees_series(result, truth, samples):
@@ -117,9 +118,11 @@ def nees_series(result, truth, samples):
             result["quaternion"][i],
             result["bias_accel"][i],
             result["bias_gyro"][i],
+            result["heading_bias"][i],
         )
         e = nav.error_state(true_state(truth, k, samples["imu"]["bias"][k]), x_est)
-        values.append(float(e @ np.linalg.solve(result["P"][i], e)))
+        # b_psi is the known 0 here (no heading random walk): the other 15 states
+        values.append(float(e[:15] @ np.linalg.solve(result["P"][i][:15, :15], e[:15])))
     return np.array(values)
 
 
@@ -134,11 +137,11 @@ def random_state(rng):
     return x
 
 
-def numerical_jacobian(fun, x, size=15, step=1e-6):
+def numerical_jacobian(fun, x, size=nav.ERROR_SIZE, step=1e-6):
     """Central finite difference of fun(x (+) dx) w.r.t. the error state dx."""
     columns = []
     for i in range(size):
-        dx = np.zeros(15)
+        dx = np.zeros(nav.ERROR_SIZE)
         dx[i] = step
         columns.append((fun(nav.inject(x, dx)) - fun(nav.inject(x, -dx))) / (2 * step))
     return np.array(columns).T
@@ -437,11 +440,11 @@ def test_propagation_F_against_finite_differences():
         exact = exact_transition(x, imu_sample, dt, imu)
         # (the b_g columns of the p and v rows also depend on omega through Exp(omega dt/2),
         # which exact_transition leaves out: second order, compared by size below)
-        exact_mask = np.ones((15, 15), dtype=bool)
+        exact_mask = np.ones((nav.ERROR_SIZE, nav.ERROR_SIZE), dtype=bool)
         exact_mask[0:6, 12:15] = False
         np.testing.assert_allclose(exact[exact_mask], numerical[exact_mask], rtol=0, atol=2e-8)
         F = nav.propagation_jacobian(x, imu_sample, dt, imu)
-        mask = np.ones((15, 15), dtype=bool)
+        mask = np.ones((nav.ERROR_SIZE, nav.ERROR_SIZE), dtype=bool)
         for rs, cs in APPROXIMATE_BLOCKS:
             mask[rs, cs] = False
         np.testing.assert_allclose(F[mask], numerical[mask], rtol=0, atol=2e-8)
@@ -464,16 +467,17 @@ def test_update_injection_reset_and_gate():
     rng = np.random.default_rng(11)
     sensors, _ = suite(0.02)
     x = random_state(rng)
-    A = rng.normal(size=(15, 15))
-    P = A @ A.T * 1e-3 + np.eye(15) * 1e-3
+    n = nav.ERROR_SIZE
+    A = rng.normal(size=(n, n))
+    P = A @ A.T * 1e-3 + np.eye(n) * 1e-3
     h, H, N = nav.usbl_model(x, sensors.usbl)
     y = h + np.array([0.3, -0.2, 0.1])
     x_new, P_new, eps, nis, accepted = nav.ekf_update(x, P, y, h, H, N, math.inf)
     S = H @ P @ H.T + N
     K = P @ H.T @ np.linalg.inv(S)
     dx = K @ (y - h)
-    joseph = (np.eye(15) - K @ H) @ P @ (np.eye(15) - K @ H).T + K @ N @ K.T
-    G = np.eye(15)
+    joseph = (np.eye(n) - K @ H) @ P @ (np.eye(n) - K @ H).T + K @ N @ K.T
+    G = np.eye(n)
     G[6:9, 6:9] = np.eye(3) - ref.skew(dx[6:9] / 2)
     np.testing.assert_allclose(P_new, G @ ((joseph + joseph.T) / 2) @ G.T, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(x_new, nav.inject(x, dx), rtol=1e-12, atol=1e-15)

@@ -1,6 +1,7 @@
 //! \file navigation.hpp
 //! \brief The navigation filter of docs/spec.md §15: an error-state extended Kalman filter
-//! (position, velocity, attitude quaternion, accelerometer and gyro biases) propagated with the
+//! (position, velocity, attitude quaternion, accelerometer and gyro biases, the AHRS's heading
+//! offset) propagated with the
 //! IMU and aided by AHRS, DVL, depth and USBL, with chi-square gating and delayed samples
 //! fused at their validity time from a stored history (re-propagation and replay).
 #pragma once
@@ -46,9 +47,12 @@ struct InnovationRecord {
 //! allocates.
 class NavigationFilter {
  public:
-  using Nominal = Eigen::Matrix<double, 16, 1>;  //!< p, v, quaternion (w, x, y, z), b_a, b_g
-  using Covariance = Eigen::Matrix<double, 15, 15>;
-  using Vector15 = Eigen::Matrix<double, 15, 1>;
+  //! Size of the error state: dp, dv, dtheta, db_a, db_g, db_psi.
+  static constexpr int kErrorSize = 16;
+  //! p, v, quaternion (w, x, y, z), b_a, b_g, b_psi (the AHRS's heading offset)
+  using Nominal = Eigen::Matrix<double, 17, 1>;
+  using Covariance = Eigen::Matrix<double, kErrorSize, kErrorSize>;
+  using ErrorVector = Eigen::Matrix<double, kErrorSize, 1>;
 
   NavigationFilter() = default;
   //! Validates (the IMU on, every aiding sensor that is on with a positive noise) and
@@ -72,15 +76,19 @@ class NavigationFilter {
   //! The estimated body velocity (R^T v, omega of the last IMU sample) [m/s, rad/s], as of the
   //! last end_step().
   const Vector6& body_velocity() const { return nu_; }
-  //! sqrt(diag P) of the current state: p, v, theta, b_a, b_g.
-  Vector15 standard_deviation() const;
+  //! sqrt(diag P) of the current state: p, v, theta, b_a, b_g, b_psi.
+  ErrorVector standard_deviation() const;
   //! The error state of the truth against the current estimate, x_true = x (+) dx: dp, dv
-  //! (NED), dtheta = Log(q^-1 (x) q_true) (local), db_a, db_g (docs/spec.md §15), for the true
-  //! pose q, body velocity nu and IMU bias [gyro 3, accel 3].
-  Vector15 error(const Vector6& q, const Vector6& nu, const Vector6& imu_bias) const;
-  //! The normalised estimation error squared dx^T P^-1 dx of error() (15 degrees of freedom);
-  //! +inf when P is not positive definite.
-  double nees(const Vector15& error) const;
+  //! (NED), dtheta = Log(q^-1 (x) q_true) (local), db_a, db_g, db_psi (docs/spec.md §15), for
+  //! the true pose q, body velocity nu, IMU bias [gyro 3, accel 3] and AHRS heading offset.
+  ErrorVector error(const Vector6& q, const Vector6& nu, const Vector6& imu_bias,
+                    double heading_bias = 0.0) const;
+  //! The normalised estimation error squared dx^T P^-1 dx of error() over the random states
+  //! (nees_degrees_of_freedom(): without a heading random walk the heading offset is the known
+  //! b_psi = 0 and is left out); +inf when P is not positive definite.
+  double nees(const ErrorVector& error) const;
+  //! 16 where the AHRS is on with a heading random walk, else 15 (b_psi stays 0).
+  int nees_degrees_of_freedom() const { return q_bpsi_ > 0.0 ? kErrorSize : kErrorSize - 1; }
   const Nominal& state() const;
   const Covariance& covariance() const;
   const Nominal& initial_state() const { return initial_; }
@@ -129,7 +137,7 @@ class NavigationFilter {
   double dt_ = 0.0;
   Covariance P0_ = Covariance::Zero();
   Nominal initial_ = Nominal::Zero();
-  double q_ba_ = 0.0, q_bg_ = 0.0, sigma_ad_ = 0.0, sigma_gd_ = 0.0;
+  double q_ba_ = 0.0, q_bg_ = 0.0, q_bpsi_ = 0.0, sigma_ad_ = 0.0, sigma_gd_ = 0.0;
   double gate_[4] = {0.0, 0.0, 0.0, 0.0};  //!< chi2 quantiles for m = 1, 3
   std::vector<Checkpoint> ring_;
   long head_ = 0, count_ = 0;

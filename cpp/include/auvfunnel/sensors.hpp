@@ -178,6 +178,9 @@ class Sensors {
   bool enabled(SensorId id) const { return period_steps_[int(id)] > 0; }
   //! The IMU bias of its last sample b_k: [gyro 3, accel 3] (the truth the filter estimates).
   const Vector6& imu_bias() const { return last_imu_bias_; }
+  //! The AHRS heading offset b_psi of its last sample (docs/spec.md §14.2; 0 before the first):
+  //! the truth of the filter's heading-offset state.
+  double heading_bias() const { return last_heading_bias_; }
 
  private:
   void push(SensorId id, double t, double arrival, const double* value, bool valid);
@@ -192,7 +195,7 @@ class Sensors {
   bool imu_started_ = false;
   Vector3 gyro_on_ = Vector3::Zero(), gyro_gm_ = Vector3::Zero(), gyro_rw_ = Vector3::Zero();
   Vector3 accel_on_ = Vector3::Zero(), accel_gm_ = Vector3::Zero(), accel_rw_ = Vector3::Zero();
-  double heading_bias_ = 0.0;
+  double heading_bias_ = 0.0, last_heading_bias_ = 0.0;
   Vector6 last_imu_bias_ = Vector6::Zero();
   // interval_average: the trapezoid sums of omega, omega x nu_1, omega x (omega x r) and
   // R^T g_n since the last IMU sample, the terms of step k at a sample step, nu at that sample

@@ -14,13 +14,20 @@ namespace auvfunnel {
 namespace {
 
 using Quaternion = Eigen::Matrix<double, 4, 1>;  // w, x, y, z (Hamilton)
-using Matrix15 = NavigationFilter::Covariance;
+using Covariance = NavigationFilter::Covariance;
+using ErrorVector = NavigationFilter::ErrorVector;
+constexpr int kN = NavigationFilter::kErrorSize;
 constexpr double kSmallAngle = 1e-12;
 
-// Blocks of the error state.
-constexpr int kP = 0, kV = 3, kTheta = 6, kBa = 9, kBg = 12;
+// Blocks of the error state (kBpsi: the AHRS's heading offset, one entry).
+constexpr int kP = 0, kV = 3, kTheta = 6, kBa = 9, kBg = 12, kBpsi = 15;
 // Blocks of the nominal state.
-constexpr int kQ = 6, kBaN = 10, kBgN = 13;
+constexpr int kQ = 6, kBaN = 10, kBgN = 13, kBpsiN = 16;
+// The products below run over 3-column blocks of H: the heading offset's column is reached by
+// the block that ends with it (its first two columns, db_g's y and z, are zero in the AHRS's H).
+constexpr int kBpsiBlock = kBpsi - 2;
+// The floor of a standard deviation of P_0 (a positive P_0; docs/spec.md §15).
+constexpr double kStdFloor = 1e-9;
 
 Quaternion product(const Quaternion& a, const Quaternion& b) {
   Quaternion r;
@@ -156,7 +163,7 @@ NavigationFilter::NavigationFilter(const SensorSuite& sensors,
                    rates[j]);
 
   // P_0 and Q (docs/spec.md §15)
-  Vector15 d;
+  ErrorVector d;
   d.segment<3>(kP) = parameters_.initial_position_std;
   d.segment<3>(kV) = parameters_.initial_velocity_std;
   d.segment<3>(kTheta) = parameters_.initial_attitude_std;
@@ -164,7 +171,7 @@ NavigationFilter::NavigationFilter(const SensorSuite& sensors,
   auto initial_bias = [](double turn_on, double instability, double correlation_time) {
     double spread = turn_on * turn_on;
     if (correlation_time > 0.0) spread += instability * instability;
-    return std::max(std::sqrt(spread), 1e-9);
+    return std::max(std::sqrt(spread), kStdFloor);
   };
   const double ba0 = initial_bias(imu.accel_bias_turn_on, imu.accel_bias_instability,
                                   imu.accel_bias_correlation_time);
@@ -176,6 +183,7 @@ NavigationFilter::NavigationFilter(const SensorSuite& sensors,
     d(kBa + i) = ba < 0.0 ? ba0 : ba;
     d(kBg + i) = bg < 0.0 ? bg0 : bg;
   }
+  d(kBpsi) = kStdFloor;  // b_psi,0 = 0 (§14.2): known, floored
   P0_ = d.cwiseAbs2().asDiagonal();
   sigma_ad_ = imu.accel_noise_density * std::sqrt(imu.rate);
   sigma_gd_ = imu.gyro_noise_density * std::sqrt(imu.rate);
@@ -187,6 +195,9 @@ NavigationFilter::NavigationFilter(const SensorSuite& sensors,
   if (imu.gyro_bias_correlation_time > 0.0)
     q_bg_ += 2.0 * imu.gyro_bias_instability * imu.gyro_bias_instability /
              imu.gyro_bias_correlation_time;
+  q_bpsi_ = sensors_.ahrs.rate > 0.0
+                ? sensors_.ahrs.heading_random_walk * sensors_.ahrs.heading_random_walk
+                : 0.0;
   gate_[1] = chi_square_quantile(1, parameters_.gate_probability);
   gate_[3] = chi_square_quantile(3, parameters_.gate_probability);
 
@@ -275,6 +286,7 @@ bool NavigationFilter::propagate(const Checkpoint& from, Checkpoint& to) const {
   to.x.segment<4>(kQ) = qn / qn.norm();
   to.x.segment<3>(kBaN) = ba;
   to.x.segment<3>(kBgN) = bg;
+  to.x(kBpsiN) = from.x(kBpsiN);
 
   // P <- F P F^T with F = I but for five 3x3 blocks (§15), by blocks: F P, then (F P) F^T.
   const Matrix3 f_theta = -r * skew(f_origin) * dt;                 // F(v, theta)
@@ -283,19 +295,19 @@ bool NavigationFilter::propagate(const Checkpoint& from, Checkpoint& to) const {
   const Matrix3 f_gyro_bias = -imu.rotation * dt;                   // F(theta, b_g)
   // In place in to.P (= P0 first): the row blocks of F P in the order p, v, theta (each reads
   // rows not yet changed), then its column blocks p, v, theta the same way.
-  Matrix15& P = to.P;
+  Covariance& P = to.P;
   P = from.P;
   P.middleRows<3>(kP) += dt * P.middleRows<3>(kV);
   P.middleRows<3>(kV).noalias() += f_theta.lazyProduct(P.middleRows<3>(kTheta));
   P.middleRows<3>(kV).noalias() += f_accel_bias.lazyProduct(P.middleRows<3>(kBa));
-  Eigen::Matrix<double, 3, 15> rows;
+  Eigen::Matrix<double, 3, kN> rows;
   rows.noalias() = f_rotation.lazyProduct(P.middleRows<3>(kTheta));
   rows.noalias() += f_gyro_bias.lazyProduct(P.middleRows<3>(kBg));
   P.middleRows<3>(kTheta) = rows;
   P.middleCols<3>(kP) += dt * P.middleCols<3>(kV);
   P.middleCols<3>(kV).noalias() += P.middleCols<3>(kTheta).lazyProduct(f_theta.transpose());
   P.middleCols<3>(kV).noalias() += P.middleCols<3>(kBa).lazyProduct(f_accel_bias.transpose());
-  Eigen::Matrix<double, 15, 3> cols;
+  Eigen::Matrix<double, kN, 3> cols;
   cols.noalias() = P.middleCols<3>(kTheta).lazyProduct(f_rotation.transpose());
   cols.noalias() += P.middleCols<3>(kBg).lazyProduct(f_gyro_bias.transpose());
   P.middleCols<3>(kTheta) = cols;
@@ -306,7 +318,8 @@ bool NavigationFilter::propagate(const Checkpoint& from, Checkpoint& to) const {
     P(kBa + i, kBa + i) += scale * q_ba_ * dt;
     P(kBg + i, kBg + i) += scale * q_bg_ * dt;
   }
-  for (int i = 0; i < 15; ++i)
+  P(kBpsi, kBpsi) += scale * q_bpsi_ * dt;
+  for (int i = 0; i < kN; ++i)
     if (!(P(i, i) > 0.0) || !std::isfinite(P(i, i))) return false;
   return true;  // (a non-finite off-diagonal entry reaches the diagonal, or the next update's
                 // finiteness check, within a step)
@@ -318,7 +331,7 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
   const Quaternion q = c.x.segment<4>(kQ);
   const Matrix3 r = rotation_of(q);
   const Vector3 p = c.x.segment<3>(0), v = c.x.segment<3>(3);
-  Eigen::Matrix<double, 3, 15> H = Eigen::Matrix<double, 3, 15>::Zero();
+  Eigen::Matrix<double, 3, kN> H = Eigen::Matrix<double, 3, kN>::Zero();
   Vector3 residual = Vector3::Zero();
   Vector3 sigma = Vector3::Zero();
   int m = 3;
@@ -354,14 +367,15 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
     case SensorId::ahrs: {
       const Vector3 euler = euler_of(q);
       residual = Vector3(y[0], y[1], y[2]) - euler;
-      residual(2) = wrap(residual(2));
+      residual(2) = wrap(residual(2) - c.x(kBpsiN));  // the heading reads psi + b_psi
       const double sphi = std::sin(euler(0)), cphi = std::cos(euler(0));
       const double cth = std::cos(euler(1)), tth = std::tan(euler(1));
       Matrix3 j2;
       j2 << 1.0, sphi * tth, cphi * tth, 0.0, cphi, -sphi, 0.0, sphi / cth, cphi / cth;
       H.block<3, 3>(0, kTheta) = j2;
+      H(2, kBpsi) = 1.0;
       sigma = sensors_.ahrs.attitude_noise_std;
-      blocks[0] = kTheta, block_count = 1;
+      blocks[0] = kTheta, blocks[1] = kBpsiBlock, block_count = 2;
       break;
     }
     case SensorId::usbl: {
@@ -381,9 +395,9 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
   }
   for (int i = 0; i < 3; ++i) innovation[i] = i < m ? residual(i) : 0.0;
 
-  // PHt = P H^T (15 x m, over H's blocks; = (H P)^T, P symmetric), S = H P H^T + N. For m = 1
+  // PHt = P H^T (16 x m, over H's blocks; = (H P)^T, P symmetric), S = H P H^T + N. For m = 1
   // the unused rows of H, and so the columns of PHt and K, are zero.
-  Eigen::Matrix<double, 15, 3> PHt;
+  Eigen::Matrix<double, kN, 3> PHt;
   PHt.noalias() = c.P.middleCols<3>(blocks[0]).lazyProduct(H.middleCols<3>(blocks[0]).transpose());
   for (int b = 1; b < block_count; ++b)
     PHt.noalias() +=
@@ -393,8 +407,8 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
   for (int b = 1; b < block_count; ++b)
     S.noalias() += H.middleCols<3>(blocks[b]).lazyProduct(PHt.middleRows<3>(blocks[b]));
   for (int i = 0; i < 3; ++i) S(i, i) += sigma(i) * sigma(i);
-  Eigen::Matrix<double, 15, 1> dx;
-  Eigen::Matrix<double, 15, 3> K = Eigen::Matrix<double, 15, 3>::Zero();
+  ErrorVector dx;
+  Eigen::Matrix<double, kN, 3> K = Eigen::Matrix<double, kN, 3>::Zero();
   if (m == 1) {
     nis = residual(0) * residual(0) / S(0, 0);
     if (!std::isfinite(nis)) return failed = true, FusionResult::gate;
@@ -416,20 +430,20 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
     K.noalias() = PHt.lazyProduct(s_inverse);
     dx = K * residual;
   }
-  // The Joseph form (I - KH) P (I - KH)^T + K N K^T by its factors, without a 15x15 temporary:
+  // The Joseph form (I - KH) P (I - KH)^T + K N K^T by its factors, without a 16x16 temporary:
   // with A = P - K H P, it is A - (A H^T) K^T + K N K^T = P - K (PHt)^T + (K N - A H^T) K^T,
   // where A H^T needs only the columns of A in H's blocks.
-  Eigen::Matrix<double, 15, 3> KN;  // K N - A H^T
+  Eigen::Matrix<double, kN, 3> KN;  // K N - A H^T
   for (int i = 0; i < 3; ++i) KN.col(i) = K.col(i) * (sigma(i) * sigma(i));
   for (int b = 0; b < block_count; ++b) {
-    Eigen::Matrix<double, 15, 3> a_block = c.P.middleCols<3>(blocks[b]);
+    Eigen::Matrix<double, kN, 3> a_block = c.P.middleCols<3>(blocks[b]);
     a_block.noalias() -= K.lazyProduct(PHt.middleRows<3>(blocks[b]).transpose());
     KN.noalias() -= a_block.lazyProduct(H.middleCols<3>(blocks[b]).transpose());
   }
   // On the upper triangle (i <= j), mirrored: the symmetrisation. In place: entry (i, j) reads
   // only itself of P.
-  Matrix15& P = c.P;
-  for (int j = 0; j < 15; ++j) {
+  Covariance& P = c.P;
+  for (int j = 0; j < kN; ++j) {
     const double k0 = K(j, 0), k1 = K(j, 1), k2 = K(j, 2);
     const double h0 = PHt(j, 0), h1 = PHt(j, 1), h2 = PHt(j, 2);
     double* column = P.col(j).data();
@@ -437,7 +451,7 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
       column[i] += (KN(i, 0) * k0 + KN(i, 1) * k1 + KN(i, 2) * k2) -
                    (K(i, 0) * h0 + K(i, 1) * h1 + K(i, 2) * h2);
   }
-  for (int j = 1; j < 15; ++j)
+  for (int j = 1; j < kN; ++j)
     for (int i = 0; i < j; ++i) P(j, i) = P(i, j);
   // injection
   c.x.segment<3>(0) += dx.segment<3>(kP);
@@ -447,10 +461,11 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
   c.x.segment<4>(kQ) = qn / qn.norm();
   c.x.segment<3>(kBaN) += dx.segment<3>(kBa);
   c.x.segment<3>(kBgN) += dx.segment<3>(kBg);
+  c.x(kBpsiN) += dx(kBpsi);
   // reset G P G^T, G = I but G(theta, theta) = I - S(dtheta / 2). P is symmetric: its theta
   // columns become C = P(:, theta) G^T, its theta rows C^T, and the corner G C(theta, :).
   const Matrix3 g = Matrix3::Identity() - skew(0.5 * dtheta);
-  const Eigen::Matrix<double, 15, 3> cols = P.middleCols<3>(kTheta).lazyProduct(g.transpose());
+  const Eigen::Matrix<double, kN, 3> cols = P.middleCols<3>(kTheta).lazyProduct(g.transpose());
   const Matrix3 corner = g.lazyProduct(cols.middleRows<3>(kTheta));
   P.middleCols<3>(kTheta) = cols;
   P.middleRows<3>(kTheta) = cols.transpose();
@@ -553,10 +568,11 @@ void NavigationFilter::update_estimate() {
   nu_.tail<3>() = sensors_.imu.rotation * (gyro - c.x.segment<3>(kBgN));
 }
 
-NavigationFilter::Vector15 NavigationFilter::error(const Vector6& q, const Vector6& nu,
-                                                   const Vector6& imu_bias) const {
+NavigationFilter::ErrorVector NavigationFilter::error(const Vector6& q, const Vector6& nu,
+                                                      const Vector6& imu_bias,
+                                                      double heading_bias) const {
   const Nominal& x = state();
-  Vector15 dx;
+  ErrorVector dx;
   dx.segment<3>(kP) = q.head<3>() - x.segment<3>(0);
   dx.segment<3>(kV) = rotation_matrix(q) * nu.head<3>() - x.segment<3>(3);
   // dtheta = Log(q_hat^-1 (x) q_true)
@@ -571,16 +587,26 @@ NavigationFilter::Vector15 NavigationFilter::error(const Vector6& q, const Vecto
       n < kSmallAngle ? Vector3(2.0 * v) : Vector3(2.0 * std::atan2(n, d(0)) / n * v);
   dx.segment<3>(kBa) = imu_bias.tail<3>() - x.segment<3>(kBaN);
   dx.segment<3>(kBg) = imu_bias.head<3>() - x.segment<3>(kBgN);
+  dx(kBpsi) = heading_bias - x(kBpsiN);
   return dx;
 }
 
-double NavigationFilter::nees(const Vector15& error) const {
-  const Eigen::LLT<Covariance> llt(covariance());
+double NavigationFilter::nees(const ErrorVector& error) const {
+  if (nees_degrees_of_freedom() == kErrorSize) {
+    const Eigen::LLT<Covariance> llt(covariance());
+    if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+    return error.dot(llt.solve(error));
+  }
+  // b_psi is the known 0 (its variance the floor): the other 15 states
+  constexpr int m = kErrorSize - 1;
+  const Eigen::Matrix<double, m, m> p = covariance().topLeftCorner<m, m>();
+  const Eigen::LLT<Eigen::Matrix<double, m, m>> llt(p);
   if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
-  return error.dot(llt.solve(error));
+  const Eigen::Matrix<double, m, 1> e = error.head<m>();
+  return e.dot(llt.solve(e));
 }
 
-NavigationFilter::Vector15 NavigationFilter::standard_deviation() const {
+NavigationFilter::ErrorVector NavigationFilter::standard_deviation() const {
   return covariance().diagonal().cwiseSqrt();
 }
 

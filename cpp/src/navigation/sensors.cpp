@@ -236,6 +236,7 @@ void Sensors::reset() {
   accel_gm_.setZero();
   accel_rw_.setZero();
   heading_bias_ = 0.0;
+  last_heading_bias_ = 0.0;
   last_imu_bias_.setZero();
   imu_sum_.setZero();
   imu_now_.setZero();
@@ -366,6 +367,7 @@ bool Sensors::sample(long k, const Vector6& q, const Vector6& nu, const Vector6&
     value[0] = q(3) + p.attitude_noise_std(0) * g.next();
     value[1] = q(4) + p.attitude_noise_std(1) * g.next();
     value[2] = wrap_angle(q(5) + heading_bias_ + p.attitude_noise_std(2) * g.next());
+    last_heading_bias_ = heading_bias_;
     heading_bias_ += p.heading_random_walk * std::sqrt(period) * g.next();
     push(SensorId::ahrs, t, t + double(latency_steps_[1]) * dt_, value, true);
     next_step_[1] += period_steps_[1];

@@ -305,9 +305,9 @@ ClosedLoop::ClosedLoop(const Scenario& scenario, std::shared_ptr<Controller> con
     const std::size_t rows = std::size_t(config_.total_steps / scenario_.record_every + 2);
     navigation_.q_estimate.resize(6 * rows);
     navigation_.nu_estimate.resize(6 * rows);
-    navigation_.estimate_std.resize(15 * rows);
+    navigation_.estimate_std.resize(std::size_t(NavigationFilter::kErrorSize) * rows);
     navigation_.e_estimated.resize(6 * rows);
-    navigation_.navigation_error.resize(15 * rows);
+    navigation_.navigation_error.resize(std::size_t(NavigationFilter::kErrorSize) * rows);
     navigation_.nees.resize(rows);
   }
 
@@ -957,18 +957,20 @@ void ClosedLoop::record_navigation() {
   if (std::size_t(r.rows + 1) * 6 > r.q_estimate.size()) return;
   const std::size_t row = std::size_t(r.rows++);
   const Vector6 &pose = filter_.pose(), &nu = filter_.body_velocity();
-  const NavigationFilter::Vector15 sd = filter_.standard_deviation();
+  constexpr int n = NavigationFilter::kErrorSize;
+  const NavigationFilter::ErrorVector sd = filter_.standard_deviation();
   for (int i = 0; i < 6; ++i) {
     r.q_estimate[6 * row + std::size_t(i)] = pose(i);
     r.nu_estimate[6 * row + std::size_t(i)] = nu(i);
     r.e_estimated[6 * row + std::size_t(i)] = run_.e_estimated(i);
   }
-  for (int i = 0; i < 15; ++i) r.estimate_std[15 * row + std::size_t(i)] = sd(i);
+  for (int i = 0; i < n; ++i) r.estimate_std[n * row + std::size_t(i)] = sd(i);
   // The truth of now against the estimate of the filter's time (the last IMU sample): NEES only
   // where the two times agree.
-  const NavigationFilter::Vector15 dx =
-      filter_.error(run_.state.head<6>(), run_.state.segment<6>(layout::nu), sensors_.imu_bias());
-  for (int i = 0; i < 15; ++i) r.navigation_error[15 * row + std::size_t(i)] = dx(i);
+  const NavigationFilter::ErrorVector dx =
+      filter_.error(run_.state.head<6>(), run_.state.segment<6>(layout::nu), sensors_.imu_bias(),
+                    sensors_.heading_bias());
+  for (int i = 0; i < n; ++i) r.navigation_error[n * row + std::size_t(i)] = dx(i);
   r.nees[row] = std::abs(filter_.time() - run_.time) < 0.5 * scenario_.dt ? filter_.nees(dx) : -1.0;
 }
 
