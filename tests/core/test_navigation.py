@@ -150,11 +150,11 @@ def test_the_controller_reads_the_estimate_and_the_monitor_the_truth():
 
 @pytest.mark.slow
 def test_the_filter_is_consistent_over_monte_carlo_runs():
-    """Average NEES over 50 runs inside the 95 % chi-square bounds (15 degrees of freedom).
+    """Average NEES over 50 runs inside the 95 % chi-square bounds (16 degrees of freedom).
 
     A vehicle at rest level (its sensors then carry only the errors the filter models: white
-    noise, a turn-on and a slowly wandering bias); IMU 100 Hz with DVL, depth, AHRS roll and
-    pitch and a USBL."""
+    noise, a turn-on and a slowly wandering bias, the AHRS's heading random walk); IMU 100 Hz
+    with DVL, depth, AHRS and a USBL."""
     runs, nees = 50, []
 
     class Zero(af.Controller):
@@ -174,25 +174,28 @@ def test_the_filter_is_consistent_over_monte_carlo_runs():
         s.environment.disturbance_amplitude[:] = 0.0
         s.environment.seabed_depth = 30.0
         s.sensors = af.SensorSuite.bluerov2()
-        s.sensors.ahrs.heading_random_walk = 0.0  # not a state of the filter
         s.sensors.usbl.dropout_probability = 0.0
         s.sensors.seed = seed
         s.navigation = "filter"
         r = af.simulate(s, Zero())
         assert r.finished
         assert np.all(r.nees[1:] >= 0)
+        assert r.navigation_log["nees_degrees_of_freedom"] == 16
         nees.append(r.nees[1:])
     average = np.mean(nees, axis=0)  # per time over the runs
-    low, high = stats.chi2.ppf([0.025, 0.975], runs * 15) / runs
-    inside = np.mean((average > low) & (average < high))
+    low, high = stats.chi2.ppf([0.025, 0.975], runs * 16) / runs
+    # after the first 5 s: over the start every component is about 10 % underconfident (P_0),
+    # with or without the heading random walk
+    settled = average[10:]
+    inside = np.mean((settled > low) & (settled < high))
     assert inside >= 0.9, (average.round(2), low, high)
     assert low < average.mean() < high
 
 
 def _closed_loop_nees(interval_average: bool, runs: int = 30) -> np.ndarray:
     """NEES at each recorded time of `runs` seeds of Scenario 1 under PD at 20 Hz on the
-    filter's estimate, with the work-class suite (its AHRS heading random walk, not a state of
-    the filter, off)."""
+    filter's estimate, with the work-class suite (no AHRS heading random walk: 15 degrees of
+    freedom)."""
     nees = []
     for seed in range(runs):
         s = af.paper_scenario(1)
@@ -203,12 +206,12 @@ def _closed_loop_nees(interval_average: bool, runs: int = 30) -> np.ndarray:
         s.environment.seabed_depth = 30.0
         s.sensors = af.SensorSuite.work_class()
         s.sensors.imu.interval_average = interval_average
-        s.sensors.ahrs.heading_random_walk = 0.0
         s.sensors.seed = seed
         s.navigation = "filter"
         r = af.simulate(s, "pd")
         assert r.finished, r.status
         assert np.all(r.nees[1:] >= 0)
+        assert r.navigation_log["nees_degrees_of_freedom"] == 15
         nees.append(r.nees[1:])
     return np.mean(nees, axis=0)
 
@@ -227,6 +230,38 @@ def test_the_filter_is_consistent_in_closed_loop_on_interval_averaged_imu_sample
     assert low < average.mean() < high
     point = _closed_loop_nees(False, runs)
     assert point.mean() > 2 * high, point.round(1)
+
+
+def test_the_filter_is_consistent_on_the_bluerov2_with_its_heading_random_walk():
+    """The BlueROV2 Heavy on its helix with its own suite (the AHRS heading drifts as a random
+    walk of 0.002 rad/sqrt(s)), PD at 20 Hz on the estimate, 60 s: the filter carries the
+    heading offset b_psi as a state, so its average NEES over 12 runs (16 degrees of freedom)
+    stays inside the 95 % chi-square bounds at most times. Without that state (the offset read
+    as white heading noise) the average was 440-930."""
+    runs, nees = 12, []
+    for seed in range(runs):
+        s = af.vehicle_scenario("bluerov2_heavy")
+        s.duration = 60.0
+        s.control_period = 0.05
+        s.record_every = 500
+        s.weights.enabled = False
+        s.environment.seabed_depth = 30.0
+        s.sensors = af.SensorSuite.bluerov2()
+        s.sensors.seed = seed
+        s.navigation = "filter"
+        r = af.simulate(s, "pd")
+        assert r.finished, r.status
+        assert r.navigation_log["nees_degrees_of_freedom"] == 16
+        assert np.all(r.nees[1:] >= 0)
+        nees.append(r.nees[1:])
+        # the heading offset is estimated: its error stays within 4 sigma of the filter's own
+        error, std = np.asarray(r.navigation_error)[1:, 15], np.asarray(r.estimate_std)[1:, 15]
+        assert np.all(np.abs(error) < 4 * std), np.max(np.abs(error) / std)
+    average = np.mean(nees, axis=0)
+    low, high = stats.chi2.ppf([0.025, 0.975], runs * 16) / runs
+    inside = np.mean((average > low) & (average < high))
+    assert inside >= 0.8, (average.round(2), low, high)
+    assert low < average.mean() < high
 
 
 def test_no_jump_beyond_three_sigma_when_bottom_lock_returns():
