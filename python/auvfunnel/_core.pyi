@@ -2563,6 +2563,7 @@ class NavigationFilter:
     """
     The navigation filter of docs/spec.md §15 on its own: the error-state EKF (position, velocity, attitude, accelerometer and gyro biases) that the loop runs with navigation = 'filter', fed one sample at a time: IMU samples propagate it, AHRS, DVL, depth and USBL samples are gated and fused at their validity time (a delayed one at its checkpoint, then replayed). Feed it logged sensor data, or another simulator's, in the loop's order (auvfunnel.navigation.run_filter does that). The GIL is held: one filter per thread.
     """
+    error_size: typing.ClassVar[int] = 16
     def __init__(self, sensors: SensorSuite, dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex, parameters: NavigationFilterParameters = ...) -> None:
         """
         Validate the suite (the IMU on; every aiding sensor that is on with a positive noise; sample periods and latencies whole multiples of dt) and the parameters (ValueError naming the field), and preallocate the history and the innovation tables for `duration` seconds of steps dt (rows past them are not recorded). Call start() before the first sample.
@@ -2575,13 +2576,13 @@ class NavigationFilter:
         """
         End a step that delivered samples: pose and body_velocity from the current state (the loop calls it once per step with deliveries).
         """
-    def error(self, q: typing.Any, nu: typing.Any, imu_bias: typing.Any) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[15, 1]"]:
+    def error(self, q: typing.Any, nu: typing.Any, imu_bias: typing.Any, heading_bias: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[16, 1]"]:
         """
-        The true error state against the current estimate (15: dp, dv, dtheta, db_a, db_g) for the true pose q, body velocity nu and IMU bias [gyro 3, accel 3] (§15).
+        The true error state against the current estimate (16: dp, dv, dtheta, db_a, db_g, db_psi) for the true pose q, body velocity nu, IMU bias [gyro 3, accel 3] and AHRS heading offset b_psi [rad] (§15).
         """
     def initial_estimate(self, q0: typing.Any, nu0: typing.Any) -> numpy.typing.NDArray[numpy.float64]:
         """
-        The filter's own initial error draw around the true pose q0 and body velocity nu0 (generator 6 of §14, seeded by the suite's seed), as the loop starts it: the nominal state (16: p, v, quaternion w x y z, b_a, b_g).
+        The filter's own initial error draw around the true pose q0 and body velocity nu0 (generator 6 of §14, seeded by the suite's seed), as the loop starts it: the nominal state (17: p, v, quaternion w x y z, b_a, b_g, b_psi).
         """
     def innovations(self, sensor: str) -> dict:
         """
@@ -2589,7 +2590,7 @@ class NavigationFilter:
         """
     def nees(self, error: typing.Any) -> float:
         """
-        dx^T P^-1 dx of an error() (15 degrees of freedom); inf if P is lost.
+        dx^T P^-1 dx of an error() over nees_degrees_of_freedom states (16; 15 without a heading random walk, whose b_psi is the known 0); inf if P is lost.
         """
     def rejected(self, sensor: str) -> int:
         """
@@ -2597,7 +2598,7 @@ class NavigationFilter:
         """
     def start(self, x0: typing.Any, psi0: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         """
-        Start at t = 0 from the nominal state x0 (16: p, v, quaternion w x y z, b_a, b_g) with P = P_0 of §15; psi0 starts the unwrapped heading of pose. Empties the innovation tables.
+        Start at t = 0 from the nominal state x0 (17: p, v, quaternion w x y z, b_a, b_g, b_psi; 16 entries: b_psi = 0) with P = P_0 of §15; psi0 starts the unwrapped heading of pose. Empties the innovation tables.
         """
     @property
     def body_velocity(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
@@ -2605,9 +2606,9 @@ class NavigationFilter:
         The estimated body velocity (R^T v, and the rates of the last IMU sample less the gyro bias) as of the last end_step() [m/s, rad/s].
         """
     @property
-    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[15, 15]"]:
+    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[16, 16]"]:
         """
-        P (15 x 15: dp, dv, dtheta, db_a, db_g) at the filter's time (a copy).
+        P (16 x 16: dp, dv, dtheta, db_a, db_g, db_psi) at the filter's time (a copy).
         """
     @property
     def failure(self) -> str:
@@ -2615,19 +2616,24 @@ class NavigationFilter:
         Why the covariance was lost ('' while the filter is healthy).
         """
     @property
+    def nees_degrees_of_freedom(self) -> int:
+        """
+        16 where the AHRS is on with a heading random walk (b_psi is a random state), else 15.
+        """
+    @property
     def pose(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[6, 1]"]:
         """
         The estimated pose (x, y, z, phi, theta, psi unwrapped) as of the last end_step() [m, rad].
         """
     @property
-    def standard_deviation(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[15, 1]"]:
+    def standard_deviation(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[16, 1]"]:
         """
-        sqrt(diag P): p, v, theta, b_a, b_g.
+        sqrt(diag P): p, v, theta, b_a, b_g, b_psi.
         """
     @property
     def state(self) -> numpy.typing.NDArray[numpy.float64]:
         """
-        The nominal state (16: p, v, quaternion w x y z, b_a, b_g) at the filter's time.
+        The nominal state (17: p, v, quaternion w x y z, b_a, b_g, b_psi) at the filter's time.
         """
     @property
     def time(self) -> float:
@@ -3034,7 +3040,7 @@ class ClosedLoop:
         """
     def navigation(self) -> dict:
         """
-        The navigation filter's record (navigation = 'filter'): q_estimate, nu_estimate, estimate_std (15: p, v, theta, b_a, b_g), e_estimated, navigation_error (15: the true error state against the estimate) and nees (its NEES where the filter's time is the row's, else -1) at the recorded samples; initial_state (16: p, v, quaternion w x y z, b_a, b_g); innovations per aiding sensor (t, innovation, nis, result: 0 accepted, 1 gate, 2 too old) and the rejected counts (docs/spec.md §15). Empty arrays without the filter.
+        The navigation filter's record (navigation = 'filter'): q_estimate, nu_estimate, estimate_std (16: p, v, theta, b_a, b_g, b_psi), e_estimated, navigation_error (16: the true error state against the estimate) and nees (its NEES over nees_degrees_of_freedom states where the filter's time is the row's, else -1) at the recorded samples; initial_state (17: p, v, quaternion w x y z, b_a, b_g, b_psi); innovations per aiding sensor (t, innovation, nis, result: 0 accepted, 1 gate, 2 too old) and the rejected counts (docs/spec.md §15). Empty arrays without the filter.
         """
     def run(self, steps: typing.SupportsInt | typing.SupportsIndex = -1) -> Status:
         """
