@@ -483,7 +483,8 @@ void bind_closed_loop(py::module_& m) {
           "estimate_std (16: p, v, theta, b_a, b_g, b_psi), e_estimated, navigation_error (16: "
           "the true error state against the estimate) and nees (its NEES over "
           "nees_degrees_of_freedom states where the filter's time is the row's, else -1) at the "
-          "recorded samples; initial_state (17: p, v, quaternion w x y z, b_a, b_g, b_psi); innovations per aiding "
+          "recorded samples; initial_state (17: p, v, quaternion w x y z, b_a, b_g, b_psi); "
+          "innovations per aiding "
           "sensor (t, innovation, nis, result: 0 accepted, 1 gate, 2 too old) and the rejected "
           "counts (docs/spec.md §15). Empty arrays without the filter.")
       .def("signals", &signals_dict, py::arg("copy") = true,

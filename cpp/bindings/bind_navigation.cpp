@@ -48,14 +48,18 @@ py::dict innovation_dict(const InnovationRecord& in) {
 }
 
 void bind_navigation(py::module_& m) {
-  py::class_<NavigationFilter>(
+  py::class_<NavigationFilter> navigation_filter(
       m, "NavigationFilter",
       "The navigation filter of docs/spec.md §15 on its own: the error-state EKF (position, "
-      "velocity, attitude, accelerometer and gyro biases) that the loop runs with navigation = "
+      "velocity, attitude, accelerometer and gyro biases, the AHRS's heading offset) that the "
+      "loop runs with navigation = "
       "'filter', fed one sample at a time: IMU samples propagate it, AHRS, DVL, depth and USBL "
       "samples are gated and fused at their validity time (a delayed one at its checkpoint, "
       "then replayed). Feed it logged sensor data, or another simulator's, in the loop's order "
-      "(auvfunnel.navigation.run_filter does that). The GIL is held: one filter per thread.")
+      "(auvfunnel.navigation.run_filter does that). The GIL is held: one filter per thread. "
+      "error_size: the error state's size, 16 (dp, dv, dtheta, db_a, db_g, db_psi).");
+  navigation_filter.attr("error_size") = NavigationFilter::kErrorSize;
+  navigation_filter
       .def(py::init([](const SensorSuite& sensors, double dt, double duration,
                        const NavigationFilterParameters& parameters) {
              if (!(dt > 0.0) || !std::isfinite(dt))
@@ -71,9 +75,6 @@ void bind_navigation(py::module_& m) {
            "(ValueError naming the field), and preallocate the history and the innovation "
            "tables for `duration` seconds of steps dt (rows past them are not recorded). Call "
            "start() before the first sample.")
-      .def_property_readonly_static(
-          "error_size", [](const py::object&) { return NavigationFilter::kErrorSize; },
-          "Size of the error state (16: dp, dv, dtheta, db_a, db_g, db_psi; docs/spec.md §15).")
       .def(
           "initial_estimate",
           [](const NavigationFilter& f, const py::object& q0, const py::object& nu0) {
@@ -91,9 +92,10 @@ void bind_navigation(py::module_& m) {
             // 17 entries, or the 16 of a state without the heading offset (b_psi = 0)
             const std::vector<double> v = to_values(x0, "x0");
             if (v.size() != 16 && v.size() != 17)
-              throw py::value_error("x0: the nominal state has 17 entries (p, v, quaternion w x "
-                                    "y z, b_a, b_g, b_psi; or 16 without b_psi), got " +
-                                    std::to_string(v.size()));
+              throw py::value_error(
+                  "x0: the nominal state has 17 entries (p, v, quaternion w x "
+                  "y z, b_a, b_g, b_psi; or 16 without b_psi), got " +
+                  std::to_string(v.size()));
             NavigationFilter::Nominal x = NavigationFilter::Nominal::Zero();
             for (std::size_t i = 0; i < v.size(); ++i) {
               if (!std::isfinite(v[i]))
@@ -107,7 +109,8 @@ void bind_navigation(py::module_& m) {
           },
           py::arg("x0"), py::arg("psi0") = 0.0,
           "Start at t = 0 from the nominal state x0 (17: p, v, quaternion w x y z, b_a, b_g, "
-          "b_psi; 16 entries: b_psi = 0) with P = P_0 of §15; psi0 starts the unwrapped heading of pose. Empties the "
+          "b_psi; 16 entries: b_psi = 0) with P = P_0 of §15; psi0 starts the unwrapped heading of "
+          "pose. Empties the "
           "innovation tables.")
       .def(
           "deliver",
@@ -164,7 +167,8 @@ void bind_navigation(py::module_& m) {
       .def_property_readonly(
           "state",
           [](const NavigationFilter& f) {
-            return to_numpy(started(f).state().data(), int(NavigationFilter::Nominal::SizeAtCompileTime), 1);
+            return to_numpy(started(f).state().data(),
+                            int(NavigationFilter::Nominal::SizeAtCompileTime), 1);
           },
           "The nominal state (17: p, v, quaternion w x y z, b_a, b_g, b_psi) at the filter's "
           "time.")
@@ -190,9 +194,9 @@ void bind_navigation(py::module_& m) {
              const py::object& imu_bias, double heading_bias) {
             if (!std::isfinite(heading_bias))
               throw py::value_error("heading_bias: must be finite [rad]");
-            return NavigationFilter::ErrorVector(started(f).error(
-                vector_of<6>(q, "q"), vector_of<6>(nu, "nu"), vector_of<6>(imu_bias, "imu_bias"),
-                heading_bias));
+            return NavigationFilter::ErrorVector(
+                started(f).error(vector_of<6>(q, "q"), vector_of<6>(nu, "nu"),
+                                 vector_of<6>(imu_bias, "imu_bias"), heading_bias));
           },
           py::arg("q"), py::arg("nu"), py::arg("imu_bias"), py::arg("heading_bias") = 0.0,
           "The true error state against the current estimate (16: dp, dv, dtheta, db_a, db_g, "

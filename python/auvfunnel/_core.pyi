@@ -2561,7 +2561,7 @@ class Navigation:
         ...
 class NavigationFilter:
     """
-    The navigation filter of docs/spec.md §15 on its own: the error-state EKF (position, velocity, attitude, accelerometer and gyro biases) that the loop runs with navigation = 'filter', fed one sample at a time: IMU samples propagate it, AHRS, DVL, depth and USBL samples are gated and fused at their validity time (a delayed one at its checkpoint, then replayed). Feed it logged sensor data, or another simulator's, in the loop's order (auvfunnel.navigation.run_filter does that). The GIL is held: one filter per thread.
+    The navigation filter of docs/spec.md §15 on its own: the error-state EKF (position, velocity, attitude, accelerometer and gyro biases, the AHRS's heading offset) that the loop runs with navigation = 'filter', fed one sample at a time: IMU samples propagate it, AHRS, DVL, depth and USBL samples are gated and fused at their validity time (a delayed one at its checkpoint, then replayed). Feed it logged sensor data, or another simulator's, in the loop's order (auvfunnel.navigation.run_filter does that). The GIL is held: one filter per thread. error_size: the error state's size, 16 (dp, dv, dtheta, db_a, db_g, db_psi).
     """
     error_size: typing.ClassVar[int] = 16
     def __init__(self, sensors: SensorSuite, dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex, parameters: NavigationFilterParameters = ...) -> None:

@@ -795,14 +795,16 @@ def dvl_model(x, y, imu_sample, imu, dvl):
 
 def ahrs_model(x, ahrs):
     """AHRS model (docs/spec.md §15 table): h = (phi, theta, psi + b_psi) of q and the heading
-    offset; H: dtheta J2(phi, theta) (docs/spec.md §1.1), db_psi (0, 0, 1); N_y = diag(sigma^2).
+    offset; H: dtheta J2(phi, theta) (docs/spec.md §1.1), db_psi (0, 0, 1) where the AHRS has a
+    heading random walk (else 0: b_psi is the known 0); N_y = diag(sigma^2).
     Returns (h, H, N)."""
     euler = quat_to_euler(x[SL_Q])
     h = euler.copy()
     h[2] = euler[2] + x[SL_BPSI]
     H = np.zeros((3, ERROR_SIZE))
     H[:, E_TH] = euler_rate_J2(_pose6(euler))
-    H[2, E_BPSI] = 1.0
+    if float(ahrs.heading_random_walk) > 0:  # else b_psi is the known 0 (docs/spec.md §15)
+        H[2, E_BPSI] = 1.0
     sigma = _vec(ahrs.attitude_noise_std)
     return h, H, np.diag(sigma**2)
 
@@ -1152,7 +1154,16 @@ def run_navigation_filter(
 
     out = {
         key: []
-        for key in ("p", "v", "quaternion", "euler", "nu", "bias_accel", "bias_gyro", "heading_bias")
+        for key in (
+            "p",
+            "v",
+            "quaternion",
+            "euler",
+            "nu",
+            "bias_accel",
+            "bias_gyro",
+            "heading_bias",
+        )
     }
     out["std"], out["filter_time"], out["steps"], out["P"] = [], [], [], []
     status, status_time, failure_filter_time = "ok", None, None

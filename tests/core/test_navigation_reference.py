@@ -367,6 +367,8 @@ def test_update_jacobians_against_finite_differences(sensor):
         elif sensor == "dvl":
             model = lambda x: nav.dvl_model(x, y, imu_sample, sensors.imu, sensors.dvl)  # noqa: E731
         elif sensor == "ahrs":
+            # with a heading random walk: the heading offset's column is 1 (else the known 0)
+            sensors.ahrs.heading_random_walk = 0.002
             model = lambda x: nav.ahrs_model(x, sensors.ahrs)  # noqa: E731
         else:
             model = lambda x: nav.usbl_model(x, sensors.usbl)  # noqa: E731
@@ -750,3 +752,25 @@ def test_generator_bias_processes_and_imu_only_run():
     assert result["status"] == "ok" and np.abs(result["p"][-1] - [0, 0, 5.0]).max() < 0.3
     assert np.all(np.diff(result["std"][:, 3:6], axis=0) > 0)
     assert all(len(result["innovations"][name]["t"]) == 0 for name in nav.AIDING_SENSORS)
+
+
+def test_the_heading_offset_enters_the_ahrs_model_only_with_a_random_walk():
+    """h_psi = psi + b_psi with a dpsi/db_psi of 1 where the AHRS has a heading random walk; with
+    none b_psi is the known 0 and its column of H is 0 (docs/spec.md §15)."""
+    rng = np.random.default_rng(5)
+    sensors, _ = suite(0.02)
+    x = random_state(rng)
+    x[nav.SL_BPSI] = 0.1
+    euler = nav.quat_to_euler(x[nav.SL_Q])
+    sensors.ahrs.heading_random_walk = 0.002
+    h, H, _ = nav.ahrs_model(x, sensors.ahrs)
+    assert h[2] == pytest.approx(euler[2] + 0.1, abs=1e-15)
+    assert H[2, nav.E_BPSI] == 1.0 and not H[:2, nav.E_BPSI].any()
+    sensors.ahrs.heading_random_walk = 0.0
+    _, H, _ = nav.ahrs_model(x, sensors.ahrs)
+    assert not H[:, nav.E_BPSI].any()
+    Q = nav.process_noise(sensors.imu, 0.01, 1.0, sensors.ahrs)
+    assert Q[nav.E_BPSI, nav.E_BPSI] == 0.0
+    sensors.ahrs.heading_random_walk = 0.002
+    Q = nav.process_noise(sensors.imu, 0.01, 1.0, sensors.ahrs)
+    assert Q[nav.E_BPSI, nav.E_BPSI] == pytest.approx(0.002**2 * 0.01, rel=1e-12)

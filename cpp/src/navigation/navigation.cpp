@@ -373,9 +373,11 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
       Matrix3 j2;
       j2 << 1.0, sphi * tth, cphi * tth, 0.0, cphi, -sphi, 0.0, sphi / cth, cphi / cth;
       H.block<3, 3>(0, kTheta) = j2;
-      H(2, kBpsi) = 1.0;
       sigma = sensors_.ahrs.attitude_noise_std;
-      blocks[0] = kTheta, blocks[1] = kBpsiBlock, block_count = 2;
+      blocks[0] = kTheta, block_count = 1;
+      // the heading reads psi + b_psi; without a heading random walk b_psi is the known 0: its
+      // column stays 0 and the filter is the 15-state one, bit for bit (§15)
+      if (q_bpsi_ > 0.0) H(2, kBpsi) = 1.0, blocks[1] = kBpsiBlock, block_count = 2;
       break;
     }
     case SensorId::usbl: {
