@@ -56,9 +56,11 @@ void bind_navigation(py::module_& m) {
       "'filter', fed one sample at a time: IMU samples propagate it, AHRS, DVL, depth and USBL "
       "samples are gated and fused at their validity time (a delayed one at its checkpoint, "
       "then replayed). Feed it logged sensor data, or another simulator's, in the loop's order "
-      "(auvfunnel.navigation.run_filter does that). The GIL is held: one filter per thread. "
-      "error_size: the error state's size, 16 (dp, dv, dtheta, db_a, db_g, db_psi).");
-  navigation_filter.attr("error_size") = NavigationFilter::kErrorSize;
+      "(auvfunnel.navigation.run_filter does that). The GIL is held: one filter per thread.");
+  m.def(
+      "_navigation_error_size", [] { return NavigationFilter::kErrorSize; },
+      "The size of the navigation filter's error state, 16 (dp, dv, dtheta, db_a, db_g, db_psi; "
+      "docs/spec.md §15): the width of Result.estimate_std and Result.navigation_error.");
   navigation_filter
       .def(py::init([](const SensorSuite& sensors, double dt, double duration,
                        const NavigationFilterParameters& parameters) {

@@ -2561,9 +2561,8 @@ class Navigation:
         ...
 class NavigationFilter:
     """
-    The navigation filter of docs/spec.md §15 on its own: the error-state EKF (position, velocity, attitude, accelerometer and gyro biases, the AHRS's heading offset) that the loop runs with navigation = 'filter', fed one sample at a time: IMU samples propagate it, AHRS, DVL, depth and USBL samples are gated and fused at their validity time (a delayed one at its checkpoint, then replayed). Feed it logged sensor data, or another simulator's, in the loop's order (auvfunnel.navigation.run_filter does that). The GIL is held: one filter per thread. error_size: the error state's size, 16 (dp, dv, dtheta, db_a, db_g, db_psi).
+    The navigation filter of docs/spec.md §15 on its own: the error-state EKF (position, velocity, attitude, accelerometer and gyro biases, the AHRS's heading offset) that the loop runs with navigation = 'filter', fed one sample at a time: IMU samples propagate it, AHRS, DVL, depth and USBL samples are gated and fused at their validity time (a delayed one at its checkpoint, then replayed). Feed it logged sensor data, or another simulator's, in the loop's order (auvfunnel.navigation.run_filter does that). The GIL is held: one filter per thread.
     """
-    error_size: typing.ClassVar[int] = 16
     def __init__(self, sensors: SensorSuite, dt: typing.SupportsFloat | typing.SupportsIndex, duration: typing.SupportsFloat | typing.SupportsIndex, parameters: NavigationFilterParameters = ...) -> None:
         """
         Validate the suite (the IMU on; every aiding sensor that is on with a positive noise; sample periods and latencies whole multiples of dt) and the parameters (ValueError naming the field), and preallocate the history and the innovation tables for `duration` seconds of steps dt (rows past them are not recorded). Call start() before the first sample.
@@ -3723,6 +3722,10 @@ class ClosedLoopBatch:
         """
         The lanes of this batch (4, or 8 with AVX-512).
         """
+def _navigation_error_size() -> int:
+    """
+    The size of the navigation filter's error state, 16 (dp, dv, dtheta, db_a, db_g, db_psi; docs/spec.md §15): the width of Result.estimate_std and Result.navigation_error.
+    """
 def _paper_scenario(number: typing.SupportsInt | typing.SupportsIndex) -> Scenario:
     """
     The paper's Scenario 1 or 2 (docs/spec.md §1-2).

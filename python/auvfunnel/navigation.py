@@ -117,7 +117,7 @@ def navigation_row(result: Any) -> dict[str, Any]:
         n = np.asarray(result.navigation_error)
         n = n[settled] if settled.any() else n
         if len(n) == 0:  # the run stopped before its first sample was recorded
-            n = np.full((1, _core.NavigationFilter.error_size), np.nan)
+            n = np.full((1, _core._navigation_error_size()), np.nan)
         row["estimated_margin"] = float(np.min(result.min_margin_estimated))
         row["rms_navigation_position"] = float(np.sqrt(np.mean(np.sum(n[:, :3] ** 2, axis=1))))
         row["rms_navigation_attitude"] = float(np.sqrt(np.mean(np.sum(n[:, 6:9] ** 2, axis=1))))
@@ -283,7 +283,7 @@ def run_filter(
         "steps": np.asarray(rows["steps"], dtype=np.int64),
         "pose": np.asarray(rows["pose"], dtype=float).reshape(-1, 6),
         "body_velocity": np.asarray(rows["body_velocity"], dtype=float).reshape(-1, 6),
-        "std": np.asarray(rows["std"], dtype=float).reshape(-1, _core.NavigationFilter.error_size),
+        "std": np.asarray(rows["std"], dtype=float).reshape(-1, _core._navigation_error_size()),
         "filter_time": np.asarray(rows["time"], dtype=float),
     }
     result["t"] = result["steps"] * dt

@@ -60,7 +60,7 @@ class SensorSamples(NamedTuple):
     """Delivery times (n,) [s]: the validity time plus the latency (USBL: range / c + latency)."""
 
 
-_ERROR_SIZE = _core.NavigationFilter.error_size
+_ERROR_SIZE = _core._navigation_error_size()
 """Size of the navigation filter's error state (docs/spec.md §15)."""
 
 
