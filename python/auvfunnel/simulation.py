@@ -189,8 +189,9 @@ class Result:
     sensors: dict[str, SensorSamples] = field(default_factory=dict)
     """The samples of every sensor that was on, by name (see :meth:`sensor_samples`)."""
     navigation_log: dict[str, Any] = field(default_factory=dict)
-    """The filter's initial state (16: p, v, quaternion w x y z, b_a, b_g), its innovations
-    per aiding sensor (see :meth:`innovations`) and the rejected counts."""
+    """The filter's ``initial_state`` (17: p, v, quaternion w x y z, b_a, b_g, b_ψ), its
+    ``innovations`` per aiding sensor (see :meth:`innovations`), the ``rejected`` counts and
+    ``nees_degrees_of_freedom`` (16, or 15 without an AHRS heading random walk)."""
     extra: dict[str, Any] = field(default_factory=dict)
     """Free-form extra data a caller attaches (not saved by :meth:`save`)."""
 
