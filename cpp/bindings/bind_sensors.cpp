@@ -175,6 +175,10 @@ void bind_sensors(py::module_& m) {
               "sigma_ba of P_0; a negative entry: the IMU's accel_bias_turn_on [m/s^2].");
   eigen_field(nf, "initial_gyro_bias_std", &NavigationFilterParameters::initial_gyro_bias_std,
               "sigma_bg of P_0; a negative entry: the IMU's gyro_bias_turn_on [rad/s].");
+  nf.def_readwrite("initial_heading_bias_std",
+                   &NavigationFilterParameters::initial_heading_bias_std,
+                   "sigma of the AHRS heading offset b_psi in P_0; 0 (the default): known, "
+                   "b_psi,0 = 0 as in the loop's sensor model (the 1e-9 floor) [rad].");
   nf.def_readwrite("gate_probability", &NavigationFilterParameters::gate_probability,
                    "p_g of the chi-square innovation gate; 1 = no gate [-].");
   nf.def_readwrite("history_duration", &NavigationFilterParameters::history_duration,

@@ -190,6 +190,7 @@ const std::map<std::string, Setter>& setters() {
       {"filter.initial_attitude_std", AF_VEC(filter.initial_attitude_std, 3)},
       {"filter.initial_accel_bias_std", AF_VEC(filter.initial_accel_bias_std, 3)},
       {"filter.initial_gyro_bias_std", AF_VEC(filter.initial_gyro_bias_std, 3)},
+      {"filter.initial_heading_bias_std", AF_REAL(filter.initial_heading_bias_std)},
       {"filter.gate_probability", AF_REAL(filter.gate_probability)},
       {"filter.history_duration", AF_REAL(filter.history_duration)},
       {"filter.process_noise_scale", AF_REAL(filter.process_noise_scale)},

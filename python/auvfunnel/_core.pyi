@@ -2489,6 +2489,14 @@ class NavigationFilterParameters:
     def initial_gyro_bias_std(self, arg1: typing.Any) -> None:
         ...
     @property
+    def initial_heading_bias_std(self) -> float:
+        """
+        sigma of the AHRS heading offset b_psi in P_0; 0 (the default): known, b_psi,0 = 0 as in the loop's sensor model (the 1e-9 floor) [rad].
+        """
+    @initial_heading_bias_std.setter
+    def initial_heading_bias_std(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def initial_position_std(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
         """
         sigma_p of P_0 (and of the initial error drawn) [m].

@@ -641,8 +641,9 @@ def _bias_std(values, turn_on, instability=0.0, correlation_time=0.0):
 
 
 def initial_covariance(settings, imu):
-    """P0 = diag(sigma_p^2, sigma_v^2, sigma_theta^2, sigma_ba^2, sigma_bg^2, 1e-18): the
-    heading offset's std is the floor (b_psi,0 = 0; docs/spec.md §15 "Initial state")."""
+    """P0 = diag(sigma_p^2, sigma_v^2, sigma_theta^2, sigma_ba^2, sigma_bg^2, sigma_psi^2):
+    sigma_psi = max(initial_heading_bias_std, 1e-9), by default the floor (b_psi,0 = 0 is
+    known; docs/spec.md §15 "Initial state")."""
     std = np.concatenate(
         [
             _vec(settings.initial_position_std),
@@ -660,7 +661,7 @@ def initial_covariance(settings, imu):
                 imu.gyro_bias_instability,
                 imu.gyro_bias_correlation_time,
             ),
-            [BIAS_STD_FLOOR],
+            [max(float(getattr(settings, "initial_heading_bias_std", 0.0)), BIAS_STD_FLOOR)],
         ]
     )
     return np.diag(std**2)
@@ -1298,6 +1299,7 @@ def default_test_parameters():
         initial_attitude_std=np.full(3, 0.02),
         initial_accel_bias_std=np.full(3, -1.0),
         initial_gyro_bias_std=np.full(3, -1.0),
+        initial_heading_bias_std=0.0,
         gate_probability=0.999,
         history_duration=2.0,
         process_noise_scale=1.0,

@@ -347,6 +347,7 @@ def test_a_lost_covariance_ends_the_run_with_its_own_status():
         ({"filter.history_duration": -1.0}, "filter.history_duration"),
         ({"sensors.dvl.noise_std": 0.0}, "sensors.dvl.noise_std"),
         ({"sensors.ahrs.rate": 200.0}, "sensors.ahrs.rate"),
+        ({"filter.initial_heading_bias_std": -0.1}, "filter.initial_heading_bias_std"),
     ],
 )
 def test_misuse_of_the_filter_is_refused_naming_the_field(change, field):
@@ -359,6 +360,22 @@ def test_misuse_of_the_filter_is_refused_naming_the_field(change, field):
         setattr(target, name, value)
     with pytest.raises(ValueError, match=field.replace(".", r"\.")):
         af.simulate(s, "pd")
+
+
+def test_the_heading_offset_prior_is_a_setting():
+    """P_0's b_psi entry: the 1e-9 floor by default (b_psi,0 = 0 is known), the square of
+    initial_heading_bias_std otherwise, in the C++ filter and in the reference alike."""
+    suite = af.SensorSuite.bluerov2()
+    settings = af.NavigationFilterParameters()
+    q0, nu0 = np.array([0.0, 0.0, 10.0, 0.0, 0.0, 0.3]), np.zeros(6)
+    for std, variance in ((0.0, 1e-18), (0.05, 0.05**2)):
+        settings.initial_heading_bias_std = std
+        f = af.NavigationFilter(suite, 0.001, 1.0, settings)
+        f.start(f.initial_estimate(q0, nu0), 0.3)
+        assert f.covariance[15, 15] == pytest.approx(variance, rel=1e-12)
+        assert f.covariance[15, :15].max() == 0.0 == f.covariance[15, :15].min()
+        reference = nav.initial_covariance(settings, suite.imu)
+        np.testing.assert_allclose(np.diag(reference), np.diag(f.covariance), rtol=1e-12)
 
 
 def test_noise_on_the_truth_and_the_filter_together_is_refused():

@@ -24,6 +24,9 @@ struct NavigationFilterParameters {
   Vector3 initial_accel_bias_std = Vector3::Constant(-1.0);
   //! sigma_bg of P_0; a negative entry: the IMU's gyro_bias_turn_on [rad/s]
   Vector3 initial_gyro_bias_std = Vector3::Constant(-1.0);
+  //! sigma of b_psi (the AHRS heading offset) in P_0; 0: known (b_psi,0 = 0), the 1e-9 floor
+  //! [rad]
+  double initial_heading_bias_std = 0.0;
   double gate_probability = 0.999;   //!< p_g of the chi-square gate; 1 = no gate [-]
   double history_duration = 2.0;     //!< how far back a delayed sample can be fused [s]
   double process_noise_scale = 1.0;  //!< factor on Q [-]

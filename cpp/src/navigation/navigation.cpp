@@ -112,6 +112,10 @@ void NavigationFilterParameters::validate() const {
   detail::require_positive(name("initial_attitude_std"), initial_attitude_std);
   detail::require_finite(name("initial_accel_bias_std"), initial_accel_bias_std);
   detail::require_finite(name("initial_gyro_bias_std"), initial_gyro_bias_std);
+  detail::require_finite(name("initial_heading_bias_std"), initial_heading_bias_std);
+  if (initial_heading_bias_std < 0.0)
+    detail::fail(name("initial_heading_bias_std"), "must be >= 0 (0: the known b_psi,0 = 0)",
+                 initial_heading_bias_std);
   if (!(gate_probability > 0.0 && gate_probability <= 1.0))
     detail::fail(name("gate_probability"), "must be in (0, 1] (1: no gate)", gate_probability);
   detail::require_finite(name("history_duration"), history_duration);
@@ -183,7 +187,8 @@ NavigationFilter::NavigationFilter(const SensorSuite& sensors,
     d(kBa + i) = ba < 0.0 ? ba0 : ba;
     d(kBg + i) = bg < 0.0 ? bg0 : bg;
   }
-  d(kBpsi) = kStdFloor;  // b_psi,0 = 0 (§14.2): known, floored
+  // b_psi,0 = 0 (§14.2): known by default (the floor)
+  d(kBpsi) = std::max(parameters_.initial_heading_bias_std, kStdFloor);
   P0_ = d.cwiseAbs2().asDiagonal();
   sigma_ad_ = imu.accel_noise_density * std::sqrt(imu.rate);
   sigma_gd_ = imu.gyro_noise_density * std::sqrt(imu.rate);
