@@ -158,9 +158,13 @@ a file meant)."""
 OPTIONAL_SENSOR_FIELDS = ("imu.interval_average",)
 """Sensor fields added later: a complete file written before them may omit them (the default,
 point samples, is what such a file meant)."""
+OPTIONAL_FILTER_FIELDS = ("initial_heading_bias_std",)
+"""Navigation filter fields added later: a complete file written before them may omit them (the
+default, a known heading offset of 0, is what such a file meant)."""
 _OPTIONAL = {
     *OPTIONAL_FIELDS,
     *(f"sensors.{n}" for n in OPTIONAL_SENSOR_FIELDS),
+    *(f"filter.{n}" for n in OPTIONAL_FILTER_FIELDS),
     *(f"vehicle.{n}" for n in OPTIONAL_VEHICLE_FIELDS),
     *(f"gains.{n}" for n in OPTIONAL_GAIN_FIELDS),
 }

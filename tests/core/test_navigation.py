@@ -378,6 +378,21 @@ def test_the_heading_offset_prior_is_a_setting():
         np.testing.assert_allclose(np.diag(reference), np.diag(f.covariance), rtol=1e-12)
 
 
+def test_files_written_before_the_heading_offset_prior_still_load():
+    """A complete scenario file of format 1 written before initial_heading_bias_std existed
+    lacks its key: it loads (partial=False) with the default, 0; an original key is still
+    required."""
+    s = filter_scenario(duration=1.0)
+    s.filter.initial_heading_bias_std = 0.02
+    d = s.to_dict()
+    assert af.Scenario.from_dict(d, partial=False).filter.initial_heading_bias_std == 0.02
+    del d["filter"]["initial_heading_bias_std"]
+    assert af.Scenario.from_dict(d, partial=False).filter.initial_heading_bias_std == 0.0
+    del d["filter"]["gate_probability"]
+    with pytest.raises(ValueError, match=r"filter\.gate_probability"):
+        af.Scenario.from_dict(d, partial=False)
+
+
 def test_noise_on_the_truth_and_the_filter_together_is_refused():
     s = filter_scenario(duration=1.0)
     s.environment.measurement_noise_std[:] = 0.01
