@@ -148,6 +148,38 @@ def test_the_controller_reads_the_estimate_and_the_monitor_the_truth():
     assert not np.array_equal(r.min_margin, r.min_margin_estimated)
 
 
+def _filter_run(s: af.Scenario, suite: af.SensorSuite, seed: int, controller, dof: int):
+    """`s` with `suite` (seeded) and the filter in the loop, its NEES recorded every 0.5 s (a
+    multiple of the IMU period: the NEES is defined there) over a 30 m seabed; the run must
+    finish with NEES of `dof` degrees of freedom."""
+    s.record_every = 500
+    s.weights.enabled = False
+    s.environment.seabed_depth = 30.0
+    s.sensors = suite.copy()
+    s.sensors.seed = seed
+    s.navigation = "filter"
+    r = af.simulate(s, controller)
+    assert r.finished, r.status
+    assert np.all(r.nees[1:] >= 0)
+    assert r.navigation_log["nees_degrees_of_freedom"] == dof
+    return r
+
+
+def _chi_square_bounds(runs: int, dof: int) -> np.ndarray:
+    """The two-sided 95 % bounds of an average NEES over `runs` runs of `dof` states."""
+    return stats.chi2.ppf([0.025, 0.975], runs * dof) / runs
+
+
+def _assert_consistent(average, runs: int, dof: int, fraction: float, skip: int = 0) -> None:
+    """The average NEES inside the 95 % bounds at at least `fraction` of the times after the
+    first `skip`, and its mean over all times inside them."""
+    low, high = _chi_square_bounds(runs, dof)
+    checked = average[skip:]
+    inside = np.mean((checked > low) & (checked < high))
+    assert inside >= fraction, (average.round(2), low, high)
+    assert low < average.mean() < high
+
+
 @pytest.mark.slow
 def test_the_filter_is_consistent_over_monte_carlo_runs():
     """Average NEES over 50 runs inside the 95 % chi-square bounds (16 degrees of freedom).
@@ -164,55 +196,32 @@ def test_the_filter_is_consistent_over_monte_carlo_runs():
         def update(self, t, m):
             return np.zeros(6)
 
+    suite = af.SensorSuite.bluerov2()
+    suite.usbl.dropout_probability = 0.0
     for seed in range(runs):
         s = af.paper_scenario(1)
         s.duration = 20.0
-        s.record_every = 500  # 0.5 s, a multiple of the IMU period: the NEES is defined there
-        s.weights.enabled = False
         s.q0 = np.array([0.0, 0.0, 10.0, 0.0, 0.0, 0.0])
         s.trajectory = af.ConstantTrajectory(s.q0)
         s.environment.disturbance_amplitude[:] = 0.0
-        s.environment.seabed_depth = 30.0
-        s.sensors = af.SensorSuite.bluerov2()
-        s.sensors.usbl.dropout_probability = 0.0
-        s.sensors.seed = seed
-        s.navigation = "filter"
-        r = af.simulate(s, Zero())
-        assert r.finished
-        assert np.all(r.nees[1:] >= 0)
-        assert r.navigation_log["nees_degrees_of_freedom"] == 16
-        nees.append(r.nees[1:])
-    average = np.mean(nees, axis=0)  # per time over the runs
-    low, high = stats.chi2.ppf([0.025, 0.975], runs * 16) / runs
-    # after the first 5 s: over the start every component is about 10 % underconfident (P_0),
-    # with or without the heading random walk
-    settled = average[10:]
-    inside = np.mean((settled > low) & (settled < high))
-    assert inside >= 0.9, (average.round(2), low, high)
-    assert low < average.mean() < high
+        nees.append(_filter_run(s, suite, seed, Zero(), 16).nees[1:])
+    # per time over the runs, checked after the first 5 s: over the start every component is
+    # about 10 % underconfident (P_0), with or without the heading random walk
+    _assert_consistent(np.mean(nees, axis=0), runs, 16, 0.9, skip=10)
 
 
 def _closed_loop_nees(interval_average: bool, runs: int = 30) -> np.ndarray:
     """NEES at each recorded time of `runs` seeds of Scenario 1 under PD at 20 Hz on the
     filter's estimate, with the work-class suite (no AHRS heading random walk: 15 degrees of
     freedom)."""
+    suite = af.SensorSuite.work_class()
+    suite.imu.interval_average = interval_average
     nees = []
     for seed in range(runs):
         s = af.paper_scenario(1)
         s.duration = 30.0
         s.control_period = 0.05
-        s.record_every = 500
-        s.weights.enabled = False
-        s.environment.seabed_depth = 30.0
-        s.sensors = af.SensorSuite.work_class()
-        s.sensors.imu.interval_average = interval_average
-        s.sensors.seed = seed
-        s.navigation = "filter"
-        r = af.simulate(s, "pd")
-        assert r.finished, r.status
-        assert np.all(r.nees[1:] >= 0)
-        assert r.navigation_log["nees_degrees_of_freedom"] == 15
-        nees.append(r.nees[1:])
+        nees.append(_filter_run(s, suite, seed, "pd", 15).nees[1:])
     return np.mean(nees, axis=0)
 
 
@@ -223,13 +232,9 @@ def test_the_filter_is_consistent_in_closed_loop_on_interval_averaged_imu_sample
     filter is overconfident (the rates change within the interval and the filter does not
     know it)."""
     runs = 30
-    low, high = stats.chi2.ppf([0.025, 0.975], runs * 15) / runs
-    average = _closed_loop_nees(True, runs)
-    inside = np.mean((average > low) & (average < high))
-    assert inside >= 0.8, (average.round(2), low, high)
-    assert low < average.mean() < high
+    _assert_consistent(_closed_loop_nees(True, runs), runs, 15, 0.8)
     point = _closed_loop_nees(False, runs)
-    assert point.mean() > 2 * high, point.round(1)
+    assert point.mean() > 2 * _chi_square_bounds(runs, 15)[1], point.round(1)
 
 
 def test_the_filter_is_consistent_on_the_bluerov2_with_its_heading_random_walk():
@@ -243,25 +248,12 @@ def test_the_filter_is_consistent_on_the_bluerov2_with_its_heading_random_walk()
         s = af.vehicle_scenario("bluerov2_heavy")
         s.duration = 60.0
         s.control_period = 0.05
-        s.record_every = 500
-        s.weights.enabled = False
-        s.environment.seabed_depth = 30.0
-        s.sensors = af.SensorSuite.bluerov2()
-        s.sensors.seed = seed
-        s.navigation = "filter"
-        r = af.simulate(s, "pd")
-        assert r.finished, r.status
-        assert r.navigation_log["nees_degrees_of_freedom"] == 16
-        assert np.all(r.nees[1:] >= 0)
+        r = _filter_run(s, af.SensorSuite.bluerov2(), seed, "pd", 16)
         nees.append(r.nees[1:])
         # the heading offset is estimated: its error stays within 4 sigma of the filter's own
         error, std = np.asarray(r.navigation_error)[1:, 15], np.asarray(r.estimate_std)[1:, 15]
         assert np.all(np.abs(error) < 4 * std), np.max(np.abs(error) / std)
-    average = np.mean(nees, axis=0)
-    low, high = stats.chi2.ppf([0.025, 0.975], runs * 16) / runs
-    inside = np.mean((average > low) & (average < high))
-    assert inside >= 0.8, (average.round(2), low, high)
-    assert low < average.mean() < high
+    _assert_consistent(np.mean(nees, axis=0), runs, 16, 0.8)
 
 
 def test_no_jump_beyond_three_sigma_when_bottom_lock_returns():
