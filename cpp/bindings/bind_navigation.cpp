@@ -92,18 +92,17 @@ void bind_navigation(py::module_& m) {
           "start",
           [](NavigationFilter& f, const py::object& x0, double psi0) {
             // 17 entries, or the 16 of a state without the heading offset (b_psi = 0)
-            const std::vector<double> v = to_values(x0, "x0");
-            if (v.size() != 16 && v.size() != 17)
+            const py::ssize_t n = py::hasattr(x0, "__len__") ? py::ssize_t(py::len(x0)) : -1;
+            if (n != 16 && n != 17)
               throw py::value_error(
-                  "x0: the nominal state has 17 entries (p, v, quaternion w x "
-                  "y z, b_a, b_g, b_psi; or 16 without b_psi), got " +
-                  std::to_string(v.size()));
+                  "x0: the nominal state has 17 entries (p, v, quaternion w x y z, b_a, b_g, "
+                  "b_psi; or 16 without b_psi), got " +
+                  (n < 0 ? std::string("a scalar") : std::to_string(n)));
             NavigationFilter::Nominal x = NavigationFilter::Nominal::Zero();
-            for (std::size_t i = 0; i < v.size(); ++i) {
-              if (!std::isfinite(v[i]))
-                throw py::value_error("x0[" + std::to_string(i) + "] must be finite");
-              x(Eigen::Index(i)) = v[i];
-            }
+            if (n == 16)
+              x.head<16>() = vector_of<16>(x0, "x0");
+            else
+              x = vector_of<17>(x0, "x0");
             const double norm = x.segment<4>(6).norm();
             if (!(std::abs(norm - 1.0) < 1e-6))
               throw py::value_error("x0[6:10]: the quaternion (w, x, y, z) must have norm 1");

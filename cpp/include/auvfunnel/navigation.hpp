@@ -90,8 +90,13 @@ class NavigationFilter {
   //! (nees_degrees_of_freedom(): without a heading random walk the heading offset is the known
   //! b_psi = 0 and is left out); +inf when P is not positive definite.
   double nees(const ErrorVector& error) const;
-  //! 16 where the AHRS is on with a heading random walk, else 15 (b_psi stays 0).
-  int nees_degrees_of_freedom() const { return q_bpsi_ > 0.0 ? kErrorSize : kErrorSize - 1; }
+  //! Whether b_psi is a random state: the AHRS is on with a heading random walk. Otherwise it
+  //! is the known 0, its column of the AHRS model is 0 and the filter is the 15-state one.
+  bool estimates_heading_offset() const { return q_bpsi_ > 0.0; }
+  //! 16 where the heading offset is estimated, else 15 (b_psi stays 0).
+  int nees_degrees_of_freedom() const {
+    return estimates_heading_offset() ? kErrorSize : kErrorSize - 1;
+  }
   const Nominal& state() const;
   const Covariance& covariance() const;
   const Nominal& initial_state() const { return initial_; }

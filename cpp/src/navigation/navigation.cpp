@@ -382,7 +382,7 @@ FusionResult NavigationFilter::fuse(Checkpoint& c, SensorId sensor, const double
       blocks[0] = kTheta, block_count = 1;
       // the heading reads psi + b_psi; without a heading random walk b_psi is the known 0: its
       // column stays 0 and the filter is the 15-state one, bit for bit (§15)
-      if (q_bpsi_ > 0.0) H(2, kBpsi) = 1.0, blocks[1] = kBpsiBlock, block_count = 2;
+      if (estimates_heading_offset()) H(2, kBpsi) = 1.0, blocks[1] = kBpsiBlock, block_count = 2;
       break;
     }
     case SensorId::usbl: {
@@ -599,7 +599,7 @@ NavigationFilter::ErrorVector NavigationFilter::error(const Vector6& q, const Ve
 }
 
 double NavigationFilter::nees(const ErrorVector& error) const {
-  if (nees_degrees_of_freedom() == kErrorSize) {
+  if (estimates_heading_offset()) {
     const Eigen::LLT<Covariance> llt(covariance());
     if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
     return error.dot(llt.solve(error));
