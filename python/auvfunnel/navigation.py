@@ -195,8 +195,9 @@ def run_filter(
     ``ClosedLoop.sensor_samples(name)`` returns. A sample arriving at a is delivered at step
     round(a / dt); within a step the sensors come in the order imu, ahrs, dvl, depth, usbl and
     each sensor's samples in their order. ``initial_state`` is the filter's nominal state at
-    t = 0 (17: p, v, quaternion w x y z, b_a, b_g, b_psi; or 16 without b_psi), e.g. ``NavigationFilter.initial_estimate``
-    or the loop's ``navigation()["initial_state"]``; ``psi0`` starts the unwrapped heading.
+    t = 0 (17: p, v, quaternion w x y z, b_a, b_g, b_psi; or 16 without b_psi), e.g.
+    ``NavigationFilter.initial_estimate`` or the loop's ``navigation()["initial_state"]``;
+    ``psi0`` starts the unwrapped heading.
 
     Returns a dict: 'steps' (every step with a delivery, or ``output_steps``), 't', 'pose'
     (n x 6), 'body_velocity' (n x 6), 'std' (n x 16), 'filter_time' (n), 'innovations' and

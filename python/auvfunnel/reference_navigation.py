@@ -23,9 +23,10 @@ Contents
   ``inject``, ``reset_jacobian``, ``ekf_update``, ``error_state``, ``gate_threshold``; the
   filter with its history and replay of delayed samples: ``run_navigation_filter``.
 
-State vectors are 16-vectors ``x = (p 3, v 3, quaternion w, x, y, z 4, b_a 3, b_g 3)``; error
-states are 16-vectors ``(dp, dv, dtheta, db_a, db_g, db_psi)``. Parameter objects are read by attribute
-(any object with the field names of the C++ parameter structs, e.g. ``types.SimpleNamespace``).
+State vectors are 17-vectors ``x = (p 3, v 3, quaternion w, x, y, z 4, b_a 3, b_g 3, b_psi 1)``;
+error states are 16-vectors ``(dp, dv, dtheta, db_a, db_g, db_psi)``. Parameter objects are read
+by attribute (any object with the field names of the C++ parameter structs, e.g.
+``types.SimpleNamespace``).
 
 Choices made where docs/spec.md §14-15 is not explicit (also listed in the author's report):
 
@@ -661,7 +662,7 @@ def initial_covariance(settings, imu):
                 imu.gyro_bias_instability,
                 imu.gyro_bias_correlation_time,
             ),
-            [max(float(getattr(settings, "initial_heading_bias_std", 0.0)), BIAS_STD_FLOOR)],
+            [max(float(settings.initial_heading_bias_std), BIAS_STD_FLOOR)],
         ]
     )
     return np.diag(std**2)
@@ -1130,7 +1131,8 @@ def run_navigation_filter(
 
     ``sensors`` is the suite (attributes imu, ahrs, dvl, depth, usbl), ``settings`` the filter
     settings, ``dt`` the step h, ``initial_state`` the filter's 17-vector (p, v, q (w, x, y, z),
-    b_a, b_g, b_psi; or 16 without b_psi) at t = 0, ``psi0`` the true heading psi(0) from which the reported heading is
+    b_a, b_g, b_psi; or 16 without b_psi) at t = 0, ``psi0`` the true heading psi(0) from which
+    the reported heading is
     unwrapped, ``samples`` {sensor: {'t', 'arrival', 'value', 'valid'}} (validity times,
     arrival times, values in the sensor frame, validity), ``output_steps`` the sorted steps k at
     which the state after that step's deliveries is reported. A sample with arrival time a is
@@ -1138,8 +1140,8 @@ def run_navigation_filter(
     AHRS, DVL, depth, USBL, within a sensor by validity time.
 
     Returns a dict: 'steps', 't' (k dt), 'filter_time' (t_f), 'p', 'v' (n, 3), 'quaternion'
-    (n, 4), 'euler' (n, 3; psi unwrapped), 'nu' (n, 6), 'bias_accel', 'bias_gyro' (n, 3), 'heading_bias' (n,), 'std'
-    (n, 16), 'innovations' {sensor: {'t', 'innovation', 'nis', 'accepted', 'reason'}} (at each
+    (n, 4), 'euler' (n, 3; psi unwrapped), 'nu' (n, 6), 'bias_accel', 'bias_gyro' (n, 3),
+    'heading_bias' (n,), 'std' (n, 16), 'innovations' {sensor: {'t', 'innovation', 'nis', 'accepted', 'reason'}} (at each
     sample's first fusion; NaN innovation for too_old), 'rejected' {sensor: {'gate', 'too_old'}},
     'status' ('ok' or 'navigation_failed') and, on failure, 'status_time' (the step's time) and
     'failure_filter_time' (the checkpoint time whose covariance failed); the arrays then hold the
